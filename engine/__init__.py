@@ -1,0 +1,1 @@
+"""ExoCrutch engine: pure numerics (numpy, scipy) for the exoskeleton with robotic crutches."""

@@ -1,0 +1,62 @@
+"""Closed-form inverse kinematics with analytic derivatives (chain rule, no finite differences).
+
+Each function maps a task-space trajectory (value, first, second time derivative, each (N, …))
+to joint-space trajectories of the same kind. Polar form of a vector p = ℓ·e(β),
+e(β) = (sin β, cos β) is the building block: the crutch (ℓ = L5 + d6) and the two-link legs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ReachabilityError
+
+Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def polar(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray) -> tuple[Triple, Triple]:
+    """p (N, 2) = ℓ e(β): returns (ℓ, ℓ̇, ℓ̈) and (β, β̇, β̈)."""
+    x, z = p[:, 0], p[:, 1]
+    xd, zd = pd[:, 0], pd[:, 1]
+    xdd, zdd = pdd[:, 0], pdd[:, 1]
+    ell = np.hypot(x, z)
+    elld = (x * xd + z * zd) / ell
+    elldd = (xd**2 + zd**2 + x * xdd + z * zdd) / ell - elld**2 / ell
+    beta = np.arctan2(x, z)
+    betad = (z * xd - x * zd) / ell**2
+    betadd = (z * xdd - x * zdd) / ell**2 - 2 * betad * elld / ell
+    return (ell, elld, elldd), (beta, betad, betadd)
+
+
+def two_link(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, l1: float, l2: float, *, t: np.ndarray,
+             target: str) -> tuple[Triple, Triple]:
+    """Two-link chain p = l1·e(φ1) + l2·e(φ2) (ankle → knee → hip) on the knee-forward branch
+    θ = φ1 − φ2 ≥ 0 (A10). Returns (φ1, φ̇1, φ̈1) and (θ, θ̇, θ̈).
+
+    Raises ``ReachabilityError`` when |p| leaves the open interval (|l1 − l2|, l1 + l2).
+    """
+    (ell, elld, elldd), (beta, betad, betadd) = polar(p, pd, pdd)
+    reach, inner = l1 + l2, abs(l1 - l2)
+    margin = 1e-9 * reach
+    over = ell - (reach - margin)
+    under = (inner + margin) - ell
+    for bad, what in ((over, "too far"), (under, "too close")):
+        if np.any(bad > 0):
+            i = int(np.argmax(bad > 0))
+            worst = float(bad.max())
+            raise ReachabilityError(target, float(t[i]), max(worst, 0.0),
+                                    f"{what}: distance {ell[i]:.4f} m, legs reach {inner:.4f}..{reach:.4f} m")
+    u = (ell**2 - l1**2 - l2**2) / (2 * l1 * l2)
+    ud = ell * elld / (l1 * l2)
+    udd = (elld**2 + ell * elldd) / (l1 * l2)
+    th = np.arccos(u)
+    s, c = np.sin(th), np.cos(th)
+    thd = -ud / s
+    thdd = -(udd + c * thd**2) / s
+    gam = np.arctan2(l2 * s, l1 + l2 * c)
+    g1 = l2 * (l1 * c + l2) / ell**2  # dγ/dθ
+    g2 = l1 * l2 * s * (l2**2 - l1**2) / ell**4  # d²γ/dθ²
+    phi = beta + gam
+    phid = betad + g1 * thd
+    phidd = betadd + g1 * thdd + g2 * thd**2
+    return (phi, phid, phidd), (th, thd, thdd)

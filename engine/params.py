@@ -1,0 +1,364 @@
+"""Scenario parameters: frozen dataclasses in SI units, validated on construction.
+
+Defaults are the paper's values (Table 1, Table 3, the stage-2 bounds) plus the default
+resolutions of ``shared/paper/AMBIGUITIES.md`` (numbered ``A1``…``A22`` in the docs below and
+in MODEL.md). Every interpretation choice is a field, so a user can change it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from .errors import ParameterError
+
+#: C = π/2 − π/2.3, the trunk lean / stance-leg swing angle of eqs. (8), (9), (11) [rad].
+LEAN = math.pi / 2 - math.pi / 2.3
+
+JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta4", "theta5", "d6", "theta3r", "theta2r", "theta1r")
+"""Generalised coordinates in the order of eq. (1); index 5 (d6) is prismatic."""
+
+
+def _positive(name: str, value: float) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise ParameterError(name, f"must be a number, got {type(value).__name__}")
+    if not math.isfinite(value):
+        raise ParameterError(name, f"must be finite, got {value}")
+    if value <= 0:
+        raise ParameterError(name, f"must be positive, got {value}")
+
+
+def _nonnegative(name: str, value: float) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ParameterError(name, f"must be a finite number, got {value!r}")
+    if value < 0:
+        raise ParameterError(name, f"must not be negative, got {value}")
+
+
+def _in_range(name: str, value: float, lo: float, hi: float, *, open_lo: bool = False,
+              open_hi: bool = False) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ParameterError(name, f"must be a finite number, got {value!r}")
+    if (value < lo or (open_lo and value == lo)) or (value > hi or (open_hi and value == hi)):
+        left, right = "(" if open_lo else "[", ")" if open_hi else "]"
+        raise ParameterError(name, f"must lie in {left}{lo}, {hi}{right}, got {value}")
+
+
+def _choice(name: str, value: str, options: tuple[str, ...]) -> None:
+    if value not in options:
+        raise ParameterError(name, f"must be one of {', '.join(options)}; got {value!r}")
+
+
+@dataclass(frozen=True)
+class Body:
+    """Patient + exoskeleton segments (Table 1) and the paper-silent geometry.
+
+    Lengths in m, masses in kg. Links are uniform rods, I = M·L²/12 (eq. 17).
+    ``L0``/``M0`` foot (ankle height / foot mass, A12), ``L1``/``M1`` shank, ``L2``/``M2`` thigh,
+    ``L3``/``M3`` pelvis (hip → lower-back joint), ``L4``/``M4`` trunk (lower back → crutch
+    shoulder joint). ``l_af``/``l_ab`` ankle→toe / ankle→heel horizontal foot lengths of eq. (7)
+    (A11, not in the paper). ``motor_masses`` are the point masses on the 9 joint axes in eq. (1)
+    order (A13: 9 × 0.2 kg; the d6 motor sits where the rod enters the upper crutch tube).
+    ``com_fractions`` place each link's centre of mass as a fraction of its length from its
+    proximal joint (L0: from the ankle toward the sole; L5: from the shoulder; L6: from the tip
+    back up the rod); uniform rods give 0.5 (paper-silent, a parameter).
+    """
+
+    L0: float = 0.10
+    L1: float = 0.40
+    L2: float = 0.408
+    L3: float = 0.10
+    L4: float = 0.40
+    M0: float = 0.2
+    M1: float = 3.0
+    M2: float = 4.0
+    M3: float = 6.0
+    M4: float = 5.0
+    l_af: float = 0.15
+    l_ab: float = 0.05
+    motor_masses: tuple[float, ...] = (0.2,) * 9
+    com_fractions: tuple[float, ...] = (0.5,) * 7
+
+    def __post_init__(self) -> None:
+        for name in ("L0", "L1", "L2", "L3", "L4", "M0", "M1", "M2", "M3", "M4", "l_af", "l_ab"):
+            _positive(f"body.{name}", getattr(self, name))
+        object.__setattr__(self, "motor_masses", tuple(self.motor_masses))
+        object.__setattr__(self, "com_fractions", tuple(self.com_fractions))
+        if len(self.motor_masses) != 9:
+            raise ParameterError("body.motor_masses", f"needs 9 values (eq. 1 order), got {len(self.motor_masses)}")
+        for i, m in enumerate(self.motor_masses):
+            _nonnegative(f"body.motor_masses[{i}]", m)
+        if len(self.com_fractions) != 7:
+            raise ParameterError("body.com_fractions", f"needs 7 values (L0..L6), got {len(self.com_fractions)}")
+        for i, f in enumerate(self.com_fractions):
+            _in_range(f"body.com_fractions[{i}]", f, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Crutch:
+    """The active crutch: upper tube ``L5``/``M5`` on the shoulder joint θ5 and the telescopic
+    rod ``L6``/``M6`` driven by d6 (m, kg). The tip is at L5 + d6 from the θ5 joint (eq. 14).
+
+    ``rod_com`` (A14): ``"telescopic"`` — L6 slides inside L5 and ends at the tip, so M6's centre
+    is at L5 + d6 − L6·(1 − com_fractions[6]) … i.e. L6/2 above the tip by default;
+    ``"midway"`` — M6's centre at L5 + d6/2 (not a rigid body; no model export).
+    """
+
+    L5: float = 0.50
+    L6: float = 1.00
+    M5: float = 4.0
+    M6: float = 4.0
+    rod_com: Literal["telescopic", "midway"] = "telescopic"
+
+    def __post_init__(self) -> None:
+        for name in ("L5", "L6", "M5", "M6"):
+            _positive(f"crutch.{name}", getattr(self, name))
+        _choice("crutch.rod_com", self.rod_com, ("telescopic", "midway"))
+
+
+@dataclass(frozen=True)
+class Gait:
+    """Gait planning (Table 3, eqs. 3–12). Lengths m, times s, angles rad.
+
+    ``d`` step length, ``v`` walking speed, ``period_rule`` (A1) gives T_c = 2d/v (the printed
+    1.8 s) or the literal v/(2d); ``td_fraction`` (A2) T_d = fraction·T_c (the printed 2·T_c makes
+    stage 1 end before it starts); ``crutch_fraction`` T_crutch = fraction·T_c; ``k`` step index;
+    ``L_ao``/``H_ao`` swing-ankle apex; ``q_b``/``q_f`` ankle angle at toe-off / heel strike;
+    ``lean`` the angle C of eq. (9); ``crutch_lift`` the crutch-tip apex height of eq. (12)
+    (``None`` = L0, A15); ``spline_ends`` (A4) natural or clamped knots; ``hip_rule`` (A5)
+    θ_sa = C − θ4 or θ4 − C; ``hip_base`` (A6) hip arc about the stance ankle or the ground point;
+    ``pelvis_rule`` (A7) pelvis absolute angle 0 or the literal θ1l + θ2l + θ3l = 0.
+    """
+
+    d: float = 0.27
+    v: float = 0.30
+    period_rule: Literal["2d/v", "v/(2d)"] = "2d/v"
+    td_fraction: float = 0.2
+    crutch_fraction: float = 0.2
+    k: int = 1
+    L_ao: float = 0.25
+    H_ao: float = 0.16
+    q_b: float = 0.38
+    q_f: float = 0.38
+    lean: float = LEAN
+    crutch_lift: float | None = None
+    spline_ends: Literal["natural", "clamped"] = "natural"
+    hip_rule: Literal["C-theta4", "theta4-C"] = "C-theta4"
+    hip_base: Literal["ankle", "ground"] = "ankle"
+    pelvis_rule: Literal["absolute", "literal-sum"] = "absolute"
+
+    def __post_init__(self) -> None:
+        _positive("gait.d", self.d)
+        _positive("gait.v", self.v)
+        _choice("gait.period_rule", self.period_rule, ("2d/v", "v/(2d)"))
+        _in_range("gait.td_fraction", self.td_fraction, 0.0, 0.9)
+        _in_range("gait.crutch_fraction", self.crutch_fraction, 0.01, 2.0)
+        if not isinstance(self.k, int) or isinstance(self.k, bool) or not 0 <= self.k <= 1000:
+            raise ParameterError("gait.k", f"must be an integer step index in [0, 1000], got {self.k!r}")
+        _in_range("gait.L_ao", self.L_ao, -2 * self.d, 2 * self.d)
+        _positive("gait.H_ao", self.H_ao)
+        _in_range("gait.q_b", self.q_b, -1.2, 1.2)
+        _in_range("gait.q_f", self.q_f, -1.2, 1.2)
+        _in_range("gait.lean", self.lean, -0.8, 0.8)
+        if self.crutch_lift is not None:
+            _positive("gait.crutch_lift", self.crutch_lift)
+        _choice("gait.spline_ends", self.spline_ends, ("natural", "clamped"))
+        _choice("gait.hip_rule", self.hip_rule, ("C-theta4", "theta4-C"))
+        _choice("gait.hip_base", self.hip_base, ("ankle", "ground"))
+        _choice("gait.pelvis_rule", self.pelvis_rule, ("absolute", "literal-sum"))
+
+    @property
+    def Tc(self) -> float:
+        """Step period T_c [s] (Table 3, A1)."""
+        return 2 * self.d / self.v if self.period_rule == "2d/v" else self.v / (2 * self.d)
+
+    @property
+    def Td(self) -> float:
+        """Double-support interval T_d [s] (Table 3, A2)."""
+        return self.td_fraction * self.Tc
+
+    @property
+    def Tm(self) -> float:
+        """Time of the swing-ankle apex knot, T_m = (T_d + T_c)/2 [s] (Table 3)."""
+        return 0.5 * (self.Td + self.Tc)
+
+    @property
+    def T_crutch(self) -> float:
+        """Crutch swing duration [s] (Table 3)."""
+        return self.crutch_fraction * self.Tc
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Actuator bounds of stage 2: |τ5| ≤ ``tau5_max`` [N·m], |f6| ≤ ``f6_max`` [N]."""
+
+    tau5_max: float = 4100.0
+    f6_max: float = 2700.0
+
+    def __post_init__(self) -> None:
+        _positive("bounds.tau5_max", self.tau5_max)
+        _positive("bounds.f6_max", self.f6_max)
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Coulomb friction coefficients the user has at the crutch tip and the stance foot [-].
+
+    Defaults are the paper's critical values (eq. 22, A20)."""
+
+    mu_crutch: float = 0.2878
+    mu_foot: float = 0.1197
+
+    def __post_init__(self) -> None:
+        _in_range("friction.mu_crutch", self.mu_crutch, 0.0, 5.0, open_lo=True)
+        _in_range("friction.mu_foot", self.mu_foot, 0.0, 5.0, open_lo=True)
+
+
+@dataclass(frozen=True)
+class Options:
+    """Analysis options.
+
+    ``sdot0``: ``"lowest"`` (A18 default, the crutch lands at rest), ``"mid"``, ``"highest"`` or
+    a number [1/s] inside the feasible interval. ``method``: ``"exact"`` interval (affine in
+    w0 = ṡ0²) or the paper's ``"shooting"`` search. ``region_velocity`` (A18): evaluate
+    eqs. (30)–(31) at ``"rest"`` (q̇ = 0, the paper) or ``"planned"`` (q̇0 = q'(s0)·ṡ0).
+    ``include_foot_weight`` (A21): the stance-foot reaction carries the fixed stance foot's own
+    weight (foot + ankle motor). ``gravity`` [m/s²].
+    """
+
+    sdot0: str | float = "lowest"
+    method: Literal["exact", "shooting"] = "exact"
+    region_velocity: Literal["rest", "planned"] = "rest"
+    include_foot_weight: bool = True
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        if isinstance(self.sdot0, str):
+            _choice("options.sdot0", self.sdot0, ("lowest", "mid", "highest"))
+        else:
+            _positive("options.sdot0", self.sdot0)
+        _choice("options.method", self.method, ("exact", "shooting"))
+        _choice("options.region_velocity", self.region_velocity, ("rest", "planned"))
+        if not isinstance(self.include_foot_weight, bool):
+            raise ParameterError("options.include_foot_weight", "must be true or false")
+        _in_range("options.gravity", self.gravity, 0.0, 30.0)
+
+
+@dataclass(frozen=True)
+class Sampling:
+    """Sampling: ``rate_hz`` output samples per second of both stages (≥ 1 kHz by default);
+    ``stage2_grid`` points of the path grid on which eq. (27) is integrated exactly."""
+
+    rate_hz: float = 1000.0
+    stage2_grid: int = 2001
+
+    MIN_SAMPLES = 20
+    MAX_SAMPLES = 20000
+
+    def __post_init__(self) -> None:
+        _in_range("sampling.rate_hz", self.rate_hz, 10.0, 20000.0)
+        if not isinstance(self.stage2_grid, int) or isinstance(self.stage2_grid, bool):
+            raise ParameterError("sampling.stage2_grid", "must be an integer")
+        _in_range("sampling.stage2_grid", self.stage2_grid, 101, 20001)
+
+    def count(self, duration: float, name: str) -> int:
+        """Samples over ``duration`` [s] (both ends included); too few or too many raise."""
+        n = int(round(duration * self.rate_hz)) + 1
+        if not self.MIN_SAMPLES <= n <= self.MAX_SAMPLES:
+            raise ParameterError(
+                "sampling.rate_hz",
+                f"{name} of {duration:.3f} s at {self.rate_hz:g} Hz gives {n} samples; "
+                f"allowed {self.MIN_SAMPLES}..{self.MAX_SAMPLES}",
+            )
+        return n
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one analysis needs."""
+
+    body: Body = field(default_factory=Body)
+    crutch: Crutch = field(default_factory=Crutch)
+    gait: Gait = field(default_factory=Gait)
+    bounds: Bounds = field(default_factory=Bounds)
+    friction: Friction = field(default_factory=Friction)
+    options: Options = field(default_factory=Options)
+    sampling: Sampling = field(default_factory=Sampling)
+
+    def __post_init__(self) -> None:
+        g, b = self.gait, self.body
+        if g.td_fraction * g.Tc >= g.Tc:
+            raise ParameterError("gait.td_fraction", "stage 1 must start before it ends (T_d < T_c)")
+        leg = b.L1 + b.L2
+        if g.d >= 2 * leg:
+            raise ParameterError("gait.d", f"step {g.d} m exceeds what two legs of {leg:.3f} m can span")
+        self.sampling.count(g.Tc - g.Td, "stage 1")
+        self.sampling.count(g.T_crutch, "stage 2")
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of the whole device + patient model [kg] (both feet, 9 motors)."""
+        b, c = self.body, self.crutch
+        return 2 * (b.M0 + b.M1 + b.M2) + b.M3 + b.M4 + c.M5 + c.M6 + sum(b.motor_masses)
+
+
+_GROUPS = {f.name: f.type for f in dataclasses.fields(Scenario)}
+
+
+def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
+    """The complete scenario as plain JSON-able data (tuples become lists)."""
+
+    def plain(v: Any) -> Any:
+        return list(v) if isinstance(v, tuple) else v
+
+    return {
+        g: {f.name: plain(getattr(getattr(scenario, g), f.name)) for f in dataclasses.fields(getattr(scenario, g))}
+        for g in _GROUPS
+    }
+
+
+def scenario_from_dict(data: dict[str, Any], base: Scenario | None = None) -> Scenario:
+    """Merge a (partial) nested dict onto ``base`` (default: the paper's scenario).
+
+    Unknown groups or fields raise ``ParameterError`` naming them.
+    """
+    base = base or Scenario()
+    if not isinstance(data, dict):
+        raise ParameterError("scenario", "must be an object of parameter groups")
+    groups = {}
+    for gname, values in data.items():
+        if gname not in _GROUPS:
+            raise ParameterError(gname, f"unknown parameter group; known: {', '.join(_GROUPS)}")
+        if not isinstance(values, dict):
+            raise ParameterError(gname, "must be an object of fields")
+        current = getattr(base, gname)
+        known = {f.name for f in dataclasses.fields(current)}
+        for fname in values:
+            if fname not in known:
+                raise ParameterError(f"{gname}.{fname}", f"unknown field; known: {', '.join(sorted(known))}")
+        try:
+            groups[gname] = dataclasses.replace(current, **values)
+        except TypeError as exc:  # e.g. a tuple field given a scalar
+            raise ParameterError(gname, str(exc)) from exc
+    return dataclasses.replace(base, **groups)
+
+
+def paper() -> Scenario:
+    """The paper's model (Table 1, Table 3) with the AMBIGUITIES.md default resolutions."""
+    return Scenario()
+
+
+def heavier_patient() -> Scenario:
+    """A heavier patient: pelvis and trunk masses +50 %, thigh and shank +25 % (illustrative)."""
+    b = Body(M1=3.75, M2=5.0, M3=9.0, M4=7.5)
+    return Scenario(body=b)
+
+
+def tight_bounds() -> Scenario:
+    """Actuator bounds at a quarter of the paper's (1025 N·m, 675 N) (illustrative)."""
+    return Scenario(bounds=Bounds(tau5_max=1025.0, f6_max=675.0))
+
+
+PRESETS = {"paper": paper, "heavier-patient": heavier_patient, "tight-bounds": tight_bounds}

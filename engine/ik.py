@@ -44,8 +44,8 @@ def two_link(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, l1: float, l2: floa
         if np.any(bad > 0):
             i = int(np.argmax(bad > 0))
             worst = float(bad.max())
-            raise ReachabilityError(target, float(t[i]), max(worst, 0.0),
-                                    f"{what}: distance {ell[i]:.4f} m, legs reach {inner:.4f}..{reach:.4f} m")
+            detail = f"{what}: distance {ell[i]:.4f} m, legs reach {inner:.4f}..{reach:.4f} m"
+            raise ReachabilityError(target, float(t[i]), max(worst, 0.0), detail)
     u = (ell**2 - l1**2 - l2**2) / (2 * l1 * l2)
     ud = ell * elld / (l1 * l2)
     udd = (elld**2 + ell * elldd) / (l1 * l2)

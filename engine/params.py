@@ -17,7 +17,8 @@ from .errors import ParameterError
 #: C = π/2 − π/2.3, the trunk lean / stance-leg swing angle of eqs. (8), (9), (11) [rad].
 LEAN = math.pi / 2 - math.pi / 2.3
 
-JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta4", "theta5", "d6", "theta3r", "theta2r", "theta1r")
+JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta4", "theta5", "d6",
+               "theta3r", "theta2r", "theta1r")
 """Generalised coordinates in the order of eq. (1); index 5 (d6) is prismatic."""
 
 
@@ -87,11 +88,13 @@ class Body:
         object.__setattr__(self, "motor_masses", tuple(self.motor_masses))
         object.__setattr__(self, "com_fractions", tuple(self.com_fractions))
         if len(self.motor_masses) != 9:
-            raise ParameterError("body.motor_masses", f"needs 9 values (eq. 1 order), got {len(self.motor_masses)}")
+            raise ParameterError("body.motor_masses",
+                                 f"needs 9 values (eq. 1 order), got {len(self.motor_masses)}")
         for i, m in enumerate(self.motor_masses):
             _nonnegative(f"body.motor_masses[{i}]", m)
         if len(self.com_fractions) != 7:
-            raise ParameterError("body.com_fractions", f"needs 7 values (L0..L6), got {len(self.com_fractions)}")
+            raise ParameterError("body.com_fractions",
+                                 f"needs 7 values (L0..L6), got {len(self.com_fractions)}")
         for i, f in enumerate(self.com_fractions):
             _in_range(f"body.com_fractions[{i}]", f, 0.0, 1.0)
 
@@ -156,7 +159,8 @@ class Gait:
         _in_range("gait.td_fraction", self.td_fraction, 0.0, 0.9)
         _in_range("gait.crutch_fraction", self.crutch_fraction, 0.01, 2.0)
         if not isinstance(self.k, int) or isinstance(self.k, bool) or not 0 <= self.k <= 1000:
-            raise ParameterError("gait.k", f"must be an integer step index in [0, 1000], got {self.k!r}")
+            raise ParameterError("gait.k",
+                                 f"must be an integer step index in [0, 1000], got {self.k!r}")
         _in_range("gait.L_ao", self.L_ao, -2 * self.d, 2 * self.d)
         _positive("gait.H_ao", self.H_ao)
         _in_range("gait.q_b", self.q_b, -1.2, 1.2)
@@ -290,10 +294,12 @@ class Scenario:
     def __post_init__(self) -> None:
         g, b = self.gait, self.body
         if g.td_fraction * g.Tc >= g.Tc:
-            raise ParameterError("gait.td_fraction", "stage 1 must start before it ends (T_d < T_c)")
+            raise ParameterError("gait.td_fraction",
+                                 "stage 1 must start before it ends (T_d < T_c)")
         leg = b.L1 + b.L2
         if g.d >= 2 * leg:
-            raise ParameterError("gait.d", f"step {g.d} m exceeds what two legs of {leg:.3f} m can span")
+            raise ParameterError("gait.d",
+                                 f"step {g.d} m exceeds what two legs of {leg:.3f} m can span")
         self.sampling.count(g.Tc - g.Td, "stage 1")
         self.sampling.count(g.T_crutch, "stage 2")
 
@@ -314,7 +320,8 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         return list(v) if isinstance(v, tuple) else v
 
     return {
-        g: {f.name: plain(getattr(getattr(scenario, g), f.name)) for f in dataclasses.fields(getattr(scenario, g))}
+        g: {f.name: plain(getattr(getattr(scenario, g), f.name))
+            for f in dataclasses.fields(getattr(scenario, g))}
         for g in _GROUPS
     }
 
@@ -337,7 +344,8 @@ def scenario_from_dict(data: dict[str, Any], base: Scenario | None = None) -> Sc
         known = {f.name for f in dataclasses.fields(current)}
         for fname in values:
             if fname not in known:
-                raise ParameterError(f"{gname}.{fname}", f"unknown field; known: {', '.join(sorted(known))}")
+                raise ParameterError(f"{gname}.{fname}",
+                                     f"unknown field; known: {', '.join(sorted(known))}")
         try:
             groups[gname] = dataclasses.replace(current, **values)
         except TypeError as exc:  # e.g. a tuple field given a scalar

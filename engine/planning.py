@@ -41,7 +41,9 @@ class ThreeKnotSpline:
         e2 = e1 + e3
         if self.ends == "clamped":
             return np.array([0.0, e2 / (2 / h1 + 2 / h2), 0.0])
-        a = np.array([[2 / h1, 1 / h1, 0.0], [1 / h1, 2 / h1 + 2 / h2, 1 / h2], [0.0, 1 / h2, 2 / h2]])
+        a = np.array([[2 / h1, 1 / h1, 0.0],
+                      [1 / h1, 2 / h1 + 2 / h2, 1 / h2],
+                      [0.0, 1 / h2, 2 / h2]])
         return np.linalg.solve(a, np.array([e1, e2, e3]))  # Eq. (5)
 
     def __call__(self, t: np.ndarray) -> Triple:
@@ -77,7 +79,8 @@ class RestToRestCubic:
         T = self.t1 - self.t0
         u = (np.asarray(t, dtype=float) - self.t0) / T
         dy = self.y1 - self.y0
-        return (self.y0 + dy * (3 * u**2 - 2 * u**3), dy * (6 * u - 6 * u**2) / T, dy * (6 - 12 * u) / T**2)
+        return (self.y0 + dy * (3 * u**2 - 2 * u**3), dy * (6 * u - 6 * u**2) / T,
+                dy * (6 - 12 * u) / T**2)
 
 
 @dataclass(frozen=True)

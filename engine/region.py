@@ -1,0 +1,120 @@
+"""Contact separation at the start of stage 2, eqs. (30)–(32).
+
+At t0 the crutch tip is on the ground. With F = (0, τ5, f6) the normal force of each contact
+mode is affine in (τ5, f6); contact separates when λ_n ≤ 0, i.e. a·τ5 + b·f6 + c ≤ 0 (32).
+Modes: ``stick`` (eq. 30, λ_n from the full Λ) and ``slip+``/``slip-`` (eq. 31 with σ = ±1 and
+the user's μ). In eq. (31) λ_n = A/D, so λ_n ≤ 0 ⟺ sign(D)·A ≤ 0: the inequality is multiplied
+by sign(D) (D < 0 is the Painlevé-type case where the mode is infeasible for the other sign).
+The permissible region is the intersection of all modes, clipped to the bound box (A20).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import dynamics, kinematics
+from .model import ChainModel
+
+
+@dataclass(frozen=True)
+class Inequality:
+    """a·τ5 + b·f6 + c ≤ 0 lets the contact separate in ``mode``; ``denominator`` is eq. (31)'s D
+    (None for the sticking mode). a [1/(N·m)]·N, b [-], c [N]: each side is a normal force."""
+
+    mode: str
+    a: float
+    b: float
+    c: float
+    denominator: float | None = None
+
+    def value(self, tau5: float, f6: float) -> float:
+        return self.a * tau5 + self.b * f6 + self.c
+
+    def to_dict(self) -> dict:
+        return {"mode": self.mode, "a": self.a, "b": self.b, "c": self.c, "denominator": self.denominator}
+
+
+@dataclass(frozen=True)
+class RegionResult:
+    """``inequalities``; ``polygon`` (V, 2) vertices of the permissible region (empty if none);
+    ``point`` the time-scaling (τ5, f6) at t0 and ``inside``; ``segment`` (2, 2) the points the
+    feasible ṡ0 interval maps to (or None); ``box`` the bounds; ``margin`` the smallest slack
+    −(a·τ5 + b·f6 + c) of the point, normalised by |(a, b)| [N·m-equivalent]."""
+
+    inequalities: tuple[Inequality, ...]
+    polygon: np.ndarray
+    point: tuple[float, float] | None
+    inside: bool | None
+    segment: np.ndarray | None
+    box: tuple[float, float]
+    velocity: str
+    degenerate: tuple[str, ...] = ()
+
+
+def separation_inequalities(model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float) -> tuple[list[Inequality], list[str]]:
+    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6). Returns (inequalities, degenerate modes)."""
+    q0 = np.asarray(q0, dtype=float)[None]
+    qd0 = np.asarray(qd0, dtype=float)[None]
+    M, B, G = (x[0] for x in dynamics.terms(model, q0, qd0))
+    tip = np.array([model.index("tip")])
+    W = kinematics.jacobians(model, q0, tip)[0, 0]  # rows: tangential (x), normal (z)
+    Wdqd = kinematics.bias_accelerations(model, q0, qd0, tip)[0, 0]
+    Minv = np.linalg.inv(M)
+    E = np.eye(3)[:, 1:]  # F = E·(τ5, f6)
+    out: list[Inequality] = []
+    # Eq. (30): Λ = (W M⁻¹ Wᵀ)⁻¹ (W M⁻¹ (B + G − F) − Ẇq̇); take the normal row.
+    r = np.linalg.solve(W @ Minv @ W.T, np.eye(2))[1]
+    ab = -r @ W @ Minv @ E
+    c = r @ (W @ Minv @ (B + G) - Wdqd)
+    out.append(Inequality("stick", float(ab[0]), float(ab[1]), float(c)))
+    degenerate = []
+    Wt, Wn = W[0], W[1]
+    for sigma, name in ((1.0, "slip+"), (-1.0, "slip-")):
+        D = float(Wn @ Minv @ (Wn - sigma * mu * Wt))  # eq. (31) denominator
+        ab = -Wn @ Minv @ E
+        c = float(Wn @ Minv @ (B + G) - Wdqd[1])
+        if abs(D) < 1e-12 * float(np.abs(Wn @ Minv @ Wn)):
+            degenerate.append(name)
+            continue
+        sg = np.sign(D)
+        out.append(Inequality(name, float(sg * ab[0]), float(sg * ab[1]), float(sg * c), D))
+    return out, degenerate
+
+
+def clip_polygon(poly: np.ndarray, ineq: Inequality) -> np.ndarray:
+    """Sutherland–Hodgman: the part of convex ``poly`` (V, 2) with a·x + b·y + c ≤ 0."""
+    if len(poly) == 0:
+        return poly
+    vals = poly @ np.array([ineq.a, ineq.b]) + ineq.c
+    out = []
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        vp, vq = vals[i], vals[(i + 1) % len(poly)]
+        if vp <= 0:
+            out.append(p)
+        if (vp < 0 < vq) or (vq < 0 < vp):
+            out.append(p + (q - p) * (vp / (vp - vq)))
+    return np.array(out).reshape(-1, 2)
+
+
+def permissible_region(inequalities: list[Inequality], box: tuple[float, float]) -> np.ndarray:
+    """Intersection of the half-planes and |τ5| ≤ box[0], |f6| ≤ box[1], as polygon vertices."""
+    t, f = box
+    poly = np.array([[-t, -f], [t, -f], [t, f], [-t, f]], dtype=float)
+    for ineq in inequalities:
+        poly = clip_polygon(poly, ineq)
+    return poly
+
+
+def region_analysis(model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float, box: tuple[float, float],
+                    point: tuple[float, float] | None, segment: np.ndarray | None, velocity: str) -> RegionResult:
+    """Eq. (32) region, the time-scaling point and whether it guarantees lift-off."""
+    ineqs, degenerate = separation_inequalities(model, q0, qd0, mu)
+    poly = permissible_region(ineqs, box)
+    inside = None
+    if point is not None:
+        inside = bool(all(i.value(*point) <= 0 for i in ineqs)
+                      and abs(point[0]) <= box[0] and abs(point[1]) <= box[1])
+    return RegionResult(tuple(ineqs), poly, point, inside, segment, box, velocity, tuple(degenerate))

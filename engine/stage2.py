@@ -1,0 +1,420 @@
+"""Movement stage 2: the under-actuated crutch swing, eqs. (23)–(29).
+
+The legs are frozen at the stage-1 final pose (A22), leaving q = (θ4, θ5, d6) with θ4 passive.
+Along the geometric path q(s) (eqs. 11–12, s = nominal time, A18) eq. (25) reads
+
+    a(s)·s̈ + b(s)·ṡ² + c(s) = (τ4, τ5, f6),  c = ID(q, 0, 0), a = ID(q, 0, q′) − c,
+    b = ID(q, q′, q″) − c                                            (toppra's coefficients)
+
+and its θ4 row (τ4 = 0) is eq. (27): A·s̈ + B·ṡ² + C = 0 with A, B, C = a₀, b₀, c₀ (A17).
+With w = ṡ², eq. (27) is the linear ODE dw/ds = −2(B·w + C)/A, so w(s) = α(s)·w0 + β(s) and
+τ5, f6 are affine in w0 = ṡ0²: the feasible ṡ0 interval is exact (``method="exact"``). The
+paper's shooting search on eq. (28) is kept as ``method="shooting"``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import cumulative_simpson, solve_ivp
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+from . import dynamics, kinematics
+from .model import ChainModel, reduced_model
+from .params import Scenario
+from .planning import Stage2Plan, plan_stage2
+from .stage1 import Motion, crutch_ik
+
+
+@dataclass(frozen=True)
+class Path:
+    """q(s), q′(s), q″(s) of the reduced model, (K, 3) each, on the grid ``s`` (K,)."""
+
+    s: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+
+@dataclass(frozen=True)
+class Stage2Setup:
+    """The reduced model and the geometric path; ``q_legs`` is the frozen stage-1 final pose."""
+
+    model: ChainModel
+    plan: Stage2Plan
+    q_full_final: np.ndarray
+
+    def path(self, s: np.ndarray, sc: Scenario) -> Path:
+        """Eqs. (11)–(12) through the crutch inverse kinematics: q(s) and its s-derivatives."""
+        s = np.asarray(s, dtype=float)
+        th4 = self.plan.th4(s)
+        z = np.zeros_like(s)
+        q_up = tuple(np.stack([th4[i], z, z], axis=1) for i in range(3))
+        xc, zc = self.plan.xc(s), self.plan.zc(s)
+        tip = tuple(np.stack([xc[i], zc[i]], axis=1) for i in range(3))
+        th5, d6 = crutch_ik(self.model, q_up, tip, sc, self.model.index("shoulder"), 0)
+        q, dq, ddq = (np.stack([th4[i], th5[i], d6[i]], axis=1) for i in range(3))
+        return Path(s, q, dq, ddq)
+
+
+def stage2_setup(sc: Scenario, q_full_final: np.ndarray, full: ChainModel) -> Stage2Setup:
+    """Reduced model rooted at the lower-back joint of the frozen final stage-1 pose (A22)."""
+    q_full_final = np.asarray(q_full_final, dtype=float)
+    base = kinematics.positions(full, q_full_final, np.array([full.index("lowback")]))[0, 0]
+    pelvis = float(kinematics.link_angles(full, q_full_final)[0, 2])
+    return Stage2Setup(reduced_model(sc, base, pelvis), plan_stage2(sc), q_full_final)
+
+
+@dataclass(frozen=True)
+class Coefficients:
+    """Eq. (25)/(27) coefficients on a path grid: ``a``, ``b``, ``c`` (K, 3); A, B, C = row θ4."""
+
+    s: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
+    @property
+    def A(self) -> np.ndarray:
+        return self.a[:, 0]
+
+    @property
+    def B(self) -> np.ndarray:
+        return self.b[:, 0]
+
+    @property
+    def C(self) -> np.ndarray:
+        return self.c[:, 0]
+
+
+def coefficients(model: ChainModel, path: Path) -> Coefficients:
+    """a = ID(q, 0, q′) − c, b = ID(q, q′, q″) − c, c = ID(q, 0, 0) (eqs. 25, 27; A17)."""
+    zero = np.zeros_like(path.q)
+    M, B, G = dynamics.terms(model, path.q, path.dq)
+    c = G
+    a = np.einsum("nij,nj->ni", M, path.dq)
+    b = np.einsum("nij,nj->ni", M, path.ddq) + B
+    del zero
+    return Coefficients(path.s, a, b, c)
+
+
+@dataclass(frozen=True)
+class Limit:
+    """What sets one end of the ṡ0 interval: ``constraint`` (e.g. ``"tau5 <= bound"``,
+    ``"w > 0"``), at path parameter ``s`` [s] and time fraction ``where`` of the path [0, 1]."""
+
+    constraint: str
+    s: float
+    where: float
+
+    def to_dict(self) -> dict:
+        return {"constraint": self.constraint, "s": self.s, "where": self.where}
+
+
+@dataclass(frozen=True)
+class Interval:
+    """Feasible ṡ0 interval [lo, hi] (1/s) or empty (``lo``/``hi`` None) with the reason."""
+
+    feasible: bool
+    reason: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_limit: Limit | None = None
+    hi_limit: Limit | None = None
+    singular_s: float | None = None
+
+
+def _singularity(co: Coefficients) -> float | None:
+    """First s where A(s) vanishes or changes sign (eq. 28 divides by A), or None."""
+    A = co.A
+    scale = np.abs(A).max()
+    if not np.isfinite(scale) or scale == 0:
+        return float(co.s[0])
+    bad = np.abs(A) <= 1e-9 * scale
+    flips = np.flatnonzero(np.sign(A[1:]) != np.sign(A[:-1]))
+    candidates = []
+    if bad.any():
+        candidates.append(float(co.s[int(np.argmax(bad))]))
+    if flips.size:
+        i = flips[0]
+        candidates.append(float(co.s[i] - A[i] * (co.s[i + 1] - co.s[i]) / (A[i + 1] - A[i])))
+    return min(candidates) if candidates else None
+
+
+@dataclass(frozen=True)
+class Affine:
+    """w(s) = α(s)·w0 + β(s) and the torques τ5, f6 = P·w0 + Q on the grid (exact method)."""
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    P: np.ndarray  # (K, 2) for τ5, f6
+    Q: np.ndarray
+
+
+def affine_solution(co: Coefficients) -> Affine:
+    """Integrate dα/ds = −2Bα/A, dβ/ds = −2(Bβ + C)/A exactly (quadrature on the grid)."""
+    A, B, C = co.A, co.B, co.C
+    log_alpha = cumulative_simpson(-2 * B / A, x=co.s, initial=0.0)
+    alpha = np.exp(log_alpha)
+    beta = alpha * cumulative_simpson(-2 * C / (A * alpha), x=co.s, initial=0.0)
+    k = co.b[:, 1:] - co.a[:, 1:] * (B / A)[:, None]  # τ_j = k_j·w + m_j, from s̈ = −(Bw + C)/A
+    m = co.c[:, 1:] - co.a[:, 1:] * (C / A)[:, None]
+    return Affine(alpha, beta, k * alpha[:, None], k * beta[:, None] + m)
+
+
+def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Interval, Affine | None]:
+    """The exact feasible ṡ0 interval under |τ5| ≤ bound, |f6| ≤ bound, w > 0 on [s0, s_f)."""
+    sing = _singularity(co)
+    if sing is not None:
+        return Interval(False, f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s "
+                               "(eq. 28 divides by A; e.g. q′(s0) = 0 with clamped splines)",
+                        singular_s=sing), None
+    aff = affine_solution(co)
+    s = co.s
+    span = s[-1] - s[0]
+    lows: list[tuple[float, str, int]] = [(0.0, "sdot0 > 0", 0)]
+    highs: list[tuple[float, str, int]] = []
+    # w > 0 on [s0, s_f): α > 0, so w0 > −β/α (the end point s_f may reach w = 0: lands at rest).
+    wl = -aff.beta[1:] / aff.alpha[1:]
+    i = int(np.argmax(wl))
+    lows.append((float(wl[i]), "w > 0", i + 1))
+    names = ("tau5", "f6")
+    for j, bound in enumerate(bounds):
+        P, Q = aff.P[:, j], aff.Q[:, j]
+        for sign in (1.0, -1.0):  # sign·(P w0 + Q) ≤ bound
+            p, r = sign * P, bound - sign * Q
+            label = f"{'' if sign > 0 else '-'}{names[j]} <= bound"
+            pos, neg, zer = p > 0, p < 0, p == 0
+            if np.any(zer & (r < 0)):
+                k = int(np.argmax(zer & (r < 0)))
+                highs.append((-math.inf, label, k))
+            if pos.any():
+                ub = np.where(pos, r / np.where(pos, p, 1.0), np.inf)
+                k = int(np.argmin(ub))
+                highs.append((float(ub[k]), label, k))
+            if neg.any():
+                lb = np.where(neg, r / np.where(neg, p, 1.0), -np.inf)
+                k = int(np.argmax(lb))
+                lows.append((float(lb[k]), label, k))
+    lo = max(lows, key=lambda x: x[0])
+    hi = min(highs, key=lambda x: x[0]) if highs else (math.inf, "none", len(s) - 1)
+
+    def limit(x: tuple[float, str, int]) -> Limit:
+        return Limit(x[1], float(s[x[2]]), float((s[x[2]] - s[0]) / span))
+
+    if not (lo[0] < hi[0]) or not math.isfinite(hi[0]):
+        if not math.isfinite(hi[0]) and hi[0] > 0:
+            reason = "no upper bound on sdot0"
+        else:
+            reason = (f"no feasible sdot0: {lo[1]} at s = {s[lo[2]]:.4f} s needs w0 >= {lo[0]:.4g} but "
+                      f"{hi[1]} at s = {s[hi[2]]:.4f} s needs w0 <= {hi[0]:.4g} (w0 = sdot0^2)")
+        return Interval(False, reason, lo_limit=limit(lo), hi_limit=limit(hi)), aff
+    return Interval(True, "feasible", math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), limit(lo), limit(hi)), aff
+
+
+def shooting_feasible(sdot0: float, splines: tuple[CubicSpline, ...], s_span: tuple[float, float],
+                      bounds: tuple[float, float]) -> bool:
+    """Eq. (28) integrated from (s0, ṡ0) to the event s = s_f; feasible if it gets there with
+    ṡ ≥ 0 and |τ5|, |f6| within the bounds along the way (torques from eq. 25)."""
+    a, b, c = splines
+    s0, sf = s_span
+
+    def rhs(_t, x):
+        A, B, C = a(x[0])[0], b(x[0])[0], c(x[0])[0]
+        return [x[1], -(B * x[1] ** 2 + C) / A]
+
+    def reach(_t, x):
+        return x[0] - sf
+
+    def stop(_t, x):
+        return x[1]
+
+    reach.terminal, stop.terminal, stop.direction = True, True, -1
+    T = 50.0 * (sf - s0) / max(sdot0, 1e-3)
+    sol = solve_ivp(rhs, (0.0, T), [s0, sdot0], events=(reach, stop), rtol=1e-10, atol=1e-12,
+                    dense_output=True)
+    if sol.t_events[0].size == 0:
+        return False
+    tf = sol.t_events[0][0]
+    tt = np.linspace(0.0, tf, 2001)
+    sv, sd = sol.sol(tt)
+    sv = np.clip(sv, s0, sf)
+    A, B, C = a(sv), b(sv), c(sv)
+    sdd = -(B[:, 0] * sd**2 + C[:, 0]) / A[:, 0]
+    tau = A[:, 1:] * sdd[:, None] + B[:, 1:] * (sd**2)[:, None] + C[:, 1:]
+    return bool(np.all(np.abs(tau[:, 0]) <= bounds[0] * (1 + 1e-9))
+                and np.all(np.abs(tau[:, 1]) <= bounds[1] * (1 + 1e-9)))
+
+
+def shooting_interval(co: Coefficients, bounds: tuple[float, float], sdot_max: float = 20.0,
+                      scan: int = 200, tol: float = 1e-7) -> Interval:
+    """The paper's method: scan ṡ0 ∈ (0, sdot_max], then bisect both ends of the feasible set."""
+    sing = _singularity(co)
+    if sing is not None:
+        return Interval(False, f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s", singular_s=sing)
+    splines = (CubicSpline(co.s, co.a), CubicSpline(co.s, co.b), CubicSpline(co.s, co.c))
+    span = (float(co.s[0]), float(co.s[-1]))
+    grid = np.linspace(sdot_max / scan, sdot_max, scan)
+    ok = [shooting_feasible(v, splines, span, bounds) for v in grid]
+    if not any(ok):
+        return Interval(False, f"no feasible sdot0 found on (0, {sdot_max}] by shooting")
+    first = ok.index(True)
+    last = len(ok) - 1 - ok[::-1].index(True)
+
+    def bisect(bad: float, good: float) -> float:
+        while abs(good - bad) > tol:
+            mid = 0.5 * (bad + good)
+            if shooting_feasible(mid, splines, span, bounds):
+                good = mid
+            else:
+                bad = mid
+        return good
+
+    lo = bisect(0.0 if first == 0 else grid[first - 1], grid[first])
+    hi = grid[last] if last == len(grid) - 1 else bisect(grid[last + 1], grid[last])
+    return Interval(True, "feasible (shooting)", lo, hi)
+
+
+def choose_sdot0(interval: Interval, choice: str | float) -> tuple[float | None, str]:
+    """ṡ0 from ``lowest`` / ``mid`` / ``highest`` / a number inside the interval (A18)."""
+    if not interval.feasible:
+        return None, interval.reason
+    lo, hi = interval.lo, interval.hi
+    assert lo is not None and hi is not None
+    if choice == "lowest":
+        open_end = interval.lo_limit is not None and interval.lo_limit.constraint == "w > 0" \
+            and interval.lo_limit.where < 1.0
+        # w = 0 inside the path would stall the crutch: stay a hair above an open lower end.
+        return (lo + 1e-6 * (hi - lo) if open_end or lo == 0 else lo), "lowest feasible"
+    if choice == "mid":
+        return 0.5 * (lo + hi), "middle of the interval"
+    if choice == "highest":
+        return hi, "highest feasible"
+    v = float(choice)
+    if not lo <= v <= hi:
+        return None, f"requested sdot0 = {v:.4g} 1/s lies outside the feasible interval [{lo:.4g}, {hi:.4g}]"
+    return v, "user value"
+
+
+@dataclass(frozen=True)
+class Stage2Result:
+    """Stage-2 outcome. ``feasible``/``reason``; on success the time law ``t``, ``s``, ``sdot``,
+    ``sddot`` (K,), the motion ``q``, ``qd``, ``qdd`` (K, 3), efforts ``tau4`` (residual, ≈ 0),
+    ``tau5`` [N·m], ``f6`` [N], ``tip_desired`` (K, 2) the tip on the time-scaled path,
+    ``tip_nominal`` (K, 2) the path at s = t, ``tip_simulated`` (K, 2) and ``theta4_simulated``
+    (K,) from the open-loop forward simulation (eq. 29), and the phase plane on the path grid."""
+
+    feasible: bool
+    reason: str
+    interval: Interval
+    sdot0: float | None = None
+    duration: float | None = None
+    t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sdot: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sddot: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    q: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    qd: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    qdd: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    tau4: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    tau5: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    f6: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    tip_desired: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    tip_nominal: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    tip_simulated: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    theta4_simulated: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    tip_error_max: float | None = None
+    theta4_error_max: float | None = None
+    grid_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    w_lower: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    w_upper: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    w_chosen: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    P0: np.ndarray | None = None
+    Q0: np.ndarray | None = None
+
+
+def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float, count) -> tuple[np.ndarray, ...]:
+    """s(t), ṡ(t) from the exact w(s): t(s) = ∫ ds/√w (exact for w linear between grid points),
+    resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w)."""
+    w = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
+    r = np.sqrt(w)
+    t_grid = np.concatenate([[0.0], np.cumsum(2 * np.diff(co.s) / (r[1:] + r[:-1]))])
+    n = count(float(t_grid[-1]), "stage 2")
+    t = np.linspace(0.0, t_grid[-1], n)
+    s = np.clip(CubicHermiteSpline(t_grid, co.s, r)(t), co.s[0], co.s[-1])
+    wp = -2 * (co.B * w + co.C) / co.A  # dw/ds, eq. (27)
+    w_s = np.maximum(CubicHermiteSpline(co.s, w, wp)(s), 0.0)
+    return t, s, np.sqrt(w_s), float(t_grid[-1])
+
+
+def simulate(model: ChainModel, t: np.ndarray, tau: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Motion:
+    """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t)."""
+    u = CubicSpline(t, tau)
+    n = model.ndof
+
+    def rhs(tt, x):
+        q, qd = x[:n][None], x[n:][None]
+        return np.concatenate([x[n:], dynamics.forward_dynamics(model, q, qd, u(tt)[None])[0]])
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.concatenate([q0, qd0]), t_eval=t, method="DOP853",
+                    rtol=1e-9, atol=1e-11)
+    x = sol.y.T
+    if x.shape[0] != t.size:
+        x = np.vstack([x, np.full((t.size - x.shape[0], 2 * n), np.nan)])
+    qdd = np.gradient(x[:, n:], t, axis=0)
+    return Motion(t, x[:, :n], x[:, n:], qdd)
+
+
+def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:
+    """Exact (or shooting) ṡ0 interval, the chosen time law, eq. (25) efforts and eq. (29)."""
+    model = setup.model
+    grid = np.linspace(setup.plan.s0, setup.plan.sf, sc.sampling.stage2_grid)
+    path = setup.path(grid, sc)
+    co = coefficients(model, path)
+    bounds = (sc.bounds.tau5_max, sc.bounds.f6_max)
+    interval, aff = exact_interval(co, bounds)
+    if sc.options.method == "shooting" and interval.singular_s is None:
+        interval = shooting_interval(co, bounds)
+    sdot0, why = choose_sdot0(interval, sc.options.sdot0)
+    if sdot0 is None or aff is None:
+        return Stage2Result(False, why, interval, grid_s=grid)
+    w0 = sdot0**2
+    t, s, sdot, duration = time_law(co, aff, w0, sc.sampling.rate_hz, sc.sampling.count)
+    p = setup.path(s, sc)
+    pc = coefficients(model, p)
+    w = sdot**2
+    sddot = -(pc.B * w + pc.C) / pc.A  # eq. (27)
+    qd = p.dq * sdot[:, None]
+    qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
+    tau = pc.a * sddot[:, None] + pc.b * w[:, None] + pc.c  # eq. (25)
+    tip_idx = np.array([model.index("tip")])
+    tip_desired = kinematics.positions(model, p.q, tip_idx)[:, 0]
+    nominal = np.clip(t, setup.plan.s0, setup.plan.sf)
+    tip_nominal = np.stack([setup.plan.xc(nominal)[0], setup.plan.zc(nominal)[0]], axis=1)
+    tau_in = tau.copy()
+    tau_in[:, 0] = 0.0  # the passive lower-back joint
+    sim = simulate(model, t, tau_in, p.q[0], qd[0])
+    tip_sim = kinematics.positions(model, np.nan_to_num(sim.q), tip_idx)[:, 0]
+    err = np.hypot(*(tip_sim - tip_desired).T)
+    lo_w = -aff.beta / aff.alpha
+    lo_w[0] = 0.0
+    w_upper = np.full_like(grid, np.inf)
+    w_lower = np.maximum(lo_w, 0.0)
+    for j, bound in enumerate(bounds):
+        P, Q = aff.P[:, j], aff.Q[:, j]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ends = np.stack([(bound - Q) / P, (-bound - Q) / P])
+        up = np.where(P > 0, ends[0], np.where(P < 0, ends[1], np.inf))
+        dn = np.where(P > 0, ends[1], np.where(P < 0, ends[0], -np.inf))
+        w_upper = np.minimum(w_upper, aff.alpha * up + aff.beta)
+        w_lower = np.maximum(w_lower, aff.alpha * dn + aff.beta)
+    return Stage2Result(
+        True, "feasible", interval, sdot0, duration, t, s, sdot, sddot, p.q, qd, qdd,
+        tau[:, 0], tau[:, 1], tau[:, 2], tip_desired, tip_nominal, tip_sim, sim.q[:, 0],
+        float(np.nanmax(err)) if np.isfinite(err).all() else float("inf"),
+        float(np.abs(sim.q[:, 0] - p.q[:, 0]).max()),
+        grid, w_lower, w_upper, np.maximum(aff.alpha * w0 + aff.beta, 0.0),
+        aff.P[0], aff.Q[0],
+    )

@@ -1,1 +1,1 @@
-"""ExoCrutch service: REST API, browser page, viser scene, CLI (imports the engine, never the reverse)."""
+"""ExoCrutch service: REST API, page, viser scene, CLI (imports the engine, never the reverse)."""

@@ -19,6 +19,7 @@ Full model (eq. 1 order θ1l θ2l θ3l θ4 θ5 d6 θ3r θ2r θ1r; q[0:3] stance 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -64,7 +65,7 @@ class ChainModel:
         """Indices of points that carry mass."""
         return np.flatnonzero(self.mass > 0)
 
-    @property
+    @cached_property
     def rotational_inertia(self) -> np.ndarray:
         """Σ I_p A_kᵀ A_k, the constant rotational part of M (eq. 16) (n, n)."""
         n = self.ndof

@@ -25,8 +25,11 @@ PAPER = {
     "stage1_peak_fraction_of_smallest_bound": 0.01,
     "stage2_within_bounds": True,
     "region_inside": True,
-    "mobility": [{"stage": 1, "dof": 7, "actuated": 7}, {"stage": 2, "dof": 7, "actuated": 6},
-                 {"stage": 3, "dof": 6, "actuated": 6}],
+    "mobility": [
+        {"stage": 1, "dof": 7, "actuated": 7},
+        {"stage": 2, "dof": 7, "actuated": 6},
+        {"stage": 3, "dof": 6, "actuated": 6},
+    ],
 }
 
 
@@ -71,9 +74,14 @@ def analyze(sc: Scenario) -> Analysis:
         q0 = setup.path(np.array([setup.plan.s0]), sc).q[0]
         qd0, point, segment = rest, None, None
     box = (sc.bounds.tau5_max, sc.bounds.f6_max)
-    region = region_analysis(setup.model, q0, qd0, sc.friction.mu_crutch, box, point, segment,
-                             sc.options.region_velocity)
+    region = region_analysis(
+        setup.model, q0, qd0, sc.friction.mu_crutch, box, point, segment, sc.options.region_velocity
+    )
     t3 = clock()
-    timing = {"stage1": 1e3 * (t1 - t0), "stage2": 1e3 * (t2 - t1), "region": 1e3 * (t3 - t2),
-              "total": 1e3 * (t3 - t0)}
+    timing = {
+        "stage1": 1e3 * (t1 - t0),
+        "stage2": 1e3 * (t2 - t1),
+        "region": 1e3 * (t3 - t2),
+        "total": 1e3 * (t3 - t0),
+    }
     return Analysis(sc, model, s1, setup, s2, region, timing)

@@ -33,7 +33,13 @@ class Inequality:
         return self.a * tau5 + self.b * f6 + self.c
 
     def to_dict(self) -> dict:
-        return {"mode": self.mode, "a": self.a, "b": self.b, "c": self.c, "denominator": self.denominator}
+        return {
+            "mode": self.mode,
+            "a": self.a,
+            "b": self.b,
+            "c": self.c,
+            "denominator": self.denominator,
+        }
 
 
 @dataclass(frozen=True)
@@ -53,8 +59,10 @@ class RegionResult:
     degenerate: tuple[str, ...] = ()
 
 
-def separation_inequalities(model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float) -> tuple[list[Inequality], list[str]]:
-    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6). Returns (inequalities, degenerate modes)."""
+def separation_inequalities(
+    model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float
+) -> tuple[list[Inequality], list[str]]:
+    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6); also the degenerate modes."""
     q0 = np.asarray(q0, dtype=float)[None]
     qd0 = np.asarray(qd0, dtype=float)[None]
     M, B, G = (x[0] for x in dynamics.terms(model, q0, qd0))
@@ -108,13 +116,26 @@ def permissible_region(inequalities: list[Inequality], box: tuple[float, float])
     return poly
 
 
-def region_analysis(model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float, box: tuple[float, float],
-                    point: tuple[float, float] | None, segment: np.ndarray | None, velocity: str) -> RegionResult:
+def region_analysis(
+    model: ChainModel,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    mu: float,
+    box: tuple[float, float],
+    point: tuple[float, float] | None,
+    segment: np.ndarray | None,
+    velocity: str,
+) -> RegionResult:
     """Eq. (32) region, the time-scaling point and whether it guarantees lift-off."""
     ineqs, degenerate = separation_inequalities(model, q0, qd0, mu)
     poly = permissible_region(ineqs, box)
     inside = None
     if point is not None:
-        inside = bool(all(i.value(*point) <= 0 for i in ineqs)
-                      and abs(point[0]) <= box[0] and abs(point[1]) <= box[1])
-    return RegionResult(tuple(ineqs), poly, point, inside, segment, box, velocity, tuple(degenerate))
+        inside = bool(
+            all(i.value(*point) <= 0 for i in ineqs)
+            and abs(point[0]) <= box[0]
+            and abs(point[1]) <= box[1]
+        )
+    return RegionResult(
+        tuple(ineqs), poly, point, inside, segment, box, velocity, tuple(degenerate)
+    )

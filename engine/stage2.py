@@ -168,9 +168,12 @@ def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Inter
     """The exact feasible ṡ0 interval under |τ5| ≤ bound, |f6| ≤ bound, w > 0 on [s0, s_f)."""
     sing = _singularity(co)
     if sing is not None:
-        return Interval(False, f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s "
-                               "(eq. 28 divides by A; e.g. q′(s0) = 0 with clamped splines)",
-                        singular_s=sing), None
+        return Interval(
+            False,
+            f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s "
+            "(eq. 28 divides by A; e.g. q′(s0) = 0 with clamped splines)",
+            singular_s=sing,
+        ), None
     aff = affine_solution(co)
     s = co.s
     span = s[-1] - s[0]
@@ -208,14 +211,22 @@ def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Inter
         if not math.isfinite(hi[0]) and hi[0] > 0:
             reason = "no upper bound on sdot0"
         else:
-            reason = (f"no feasible sdot0: {lo[1]} at s = {s[lo[2]]:.4f} s needs w0 >= {lo[0]:.4g} but "
-                      f"{hi[1]} at s = {s[hi[2]]:.4f} s needs w0 <= {hi[0]:.4g} (w0 = sdot0^2)")
+            reason = (
+                f"no feasible sdot0: {lo[1]} at s = {s[lo[2]]:.4f} s needs w0 >= {lo[0]:.4g} but "
+                f"{hi[1]} at s = {s[hi[2]]:.4f} s needs w0 <= {hi[0]:.4g} (w0 = sdot0^2)"
+            )
         return Interval(False, reason, lo_limit=limit(lo), hi_limit=limit(hi)), aff
-    return Interval(True, "feasible", math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), limit(lo), limit(hi)), aff
+    return Interval(
+        True, "feasible", math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), limit(lo), limit(hi)
+    ), aff
 
 
-def shooting_feasible(sdot0: float, splines: tuple[CubicSpline, ...], s_span: tuple[float, float],
-                      bounds: tuple[float, float]) -> bool:
+def shooting_feasible(
+    sdot0: float,
+    splines: tuple[CubicSpline, ...],
+    s_span: tuple[float, float],
+    bounds: tuple[float, float],
+) -> bool:
     """Eq. (28) integrated from (s0, ṡ0) to the event s = s_f; feasible if it gets there with
     ṡ ≥ 0 and |τ5|, |f6| within the bounds along the way (torques from eq. 25)."""
     a, b, c = splines
@@ -233,8 +244,9 @@ def shooting_feasible(sdot0: float, splines: tuple[CubicSpline, ...], s_span: tu
 
     reach.terminal, stop.terminal, stop.direction = True, True, -1
     T = 50.0 * (sf - s0) / max(sdot0, 1e-3)
-    sol = solve_ivp(rhs, (0.0, T), [s0, sdot0], events=(reach, stop), rtol=1e-10, atol=1e-12,
-                    dense_output=True)
+    sol = solve_ivp(
+        rhs, (0.0, T), [s0, sdot0], events=(reach, stop), rtol=1e-10, atol=1e-12, dense_output=True
+    )
     if sol.t_events[0].size == 0:
         return False
     tf = sol.t_events[0][0]
@@ -244,16 +256,25 @@ def shooting_feasible(sdot0: float, splines: tuple[CubicSpline, ...], s_span: tu
     A, B, C = a(sv), b(sv), c(sv)
     sdd = -(B[:, 0] * sd**2 + C[:, 0]) / A[:, 0]
     tau = A[:, 1:] * sdd[:, None] + B[:, 1:] * (sd**2)[:, None] + C[:, 1:]
-    return bool(np.all(np.abs(tau[:, 0]) <= bounds[0] * (1 + 1e-9))
-                and np.all(np.abs(tau[:, 1]) <= bounds[1] * (1 + 1e-9)))
+    return bool(
+        np.all(np.abs(tau[:, 0]) <= bounds[0] * (1 + 1e-9))
+        and np.all(np.abs(tau[:, 1]) <= bounds[1] * (1 + 1e-9))
+    )
 
 
-def shooting_interval(co: Coefficients, bounds: tuple[float, float], sdot_max: float = 20.0,
-                      scan: int = 200, tol: float = 1e-7) -> Interval:
+def shooting_interval(
+    co: Coefficients,
+    bounds: tuple[float, float],
+    sdot_max: float = 20.0,
+    scan: int = 200,
+    tol: float = 1e-7,
+) -> Interval:
     """The paper's method: scan ṡ0 ∈ (0, sdot_max], then bisect both ends of the feasible set."""
     sing = _singularity(co)
     if sing is not None:
-        return Interval(False, f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s", singular_s=sing)
+        return Interval(
+            False, f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s", singular_s=sing
+        )
     splines = (CubicSpline(co.s, co.a), CubicSpline(co.s, co.b), CubicSpline(co.s, co.c))
     span = (float(co.s[0]), float(co.s[-1]))
     grid = np.linspace(sdot_max / scan, sdot_max, scan)
@@ -284,8 +305,11 @@ def choose_sdot0(interval: Interval, choice: str | float) -> tuple[float | None,
     lo, hi = interval.lo, interval.hi
     assert lo is not None and hi is not None
     if choice == "lowest":
-        open_end = interval.lo_limit is not None and interval.lo_limit.constraint == "w > 0" \
+        open_end = (
+            interval.lo_limit is not None
+            and interval.lo_limit.constraint == "w > 0"
             and interval.lo_limit.where < 1.0
+        )
         # w = 0 inside the path would stall the crutch: stay a hair above an open lower end.
         return (lo + 1e-6 * (hi - lo) if open_end or lo == 0 else lo), "lowest feasible"
     if choice == "mid":
@@ -294,7 +318,10 @@ def choose_sdot0(interval: Interval, choice: str | float) -> tuple[float | None,
         return hi, "highest feasible"
     v = float(choice)
     if not lo <= v <= hi:
-        return None, f"requested sdot0 = {v:.4g} 1/s lies outside the feasible interval [{lo:.4g}, {hi:.4g}]"
+        return (
+            None,
+            f"requested sdot0 = {v:.4g} 1/s is outside the feasible [{lo:.4g}, {hi:.4g}]",
+        )
     return v, "user value"
 
 
@@ -335,7 +362,9 @@ class Stage2Result:
     Q0: np.ndarray | None = None
 
 
-def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float, count) -> tuple[np.ndarray, ...]:
+def time_law(
+    co: Coefficients, aff: Affine, w0: float, rate_hz: float, count
+) -> tuple[np.ndarray, ...]:
     """s(t), ṡ(t) from the exact w(s): t(s) = ∫ ds/√w (exact for w linear between grid points),
     resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w)."""
     w = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
@@ -349,22 +378,69 @@ def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float, count) ->
     return t, s, np.sqrt(w_s), float(t_grid[-1])
 
 
-def simulate(model: ChainModel, t: np.ndarray, tau: np.ndarray, q0: np.ndarray, qd0: np.ndarray) -> Motion:
+class _OneSample:
+    """M, B, G of a ``ChainModel`` at one sample with few numpy calls (the solve_ivp hot path).
+
+    Same formulas as ``dynamics.terms``: J_x = (ℓ·cos φ) A, J_z = −(ℓ·sin φ) A (+ the d6 column),
+    J̇q̇ = Σ 2ℓ̇φ̇ n − ℓφ̇² e; ``tests/engine/test_stage2.py`` checks it against ``terms``.
+    """
+
+    def __init__(self, model: ChainModel) -> None:
+        idx = model.massive
+        self.A, self.phi0, self.p = model.A, model.phi0, model.prismatic
+        self.L, self.D = model.L[idx], model.D[idx]
+        self.m = model.mass[idx]
+        self.Irot = model.rotational_inertia
+        self.g = model.gravity
+
+    def terms(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        phi = self.A @ q + self.phi0
+        sn, cs = np.sin(phi), np.cos(phi)
+        ell = self.L + self.D * q[self.p]
+        Jx = (ell * cs) @ self.A
+        Jz = -(ell * sn) @ self.A
+        Jx[:, self.p] += self.D @ sn
+        Jz[:, self.p] += self.D @ cs
+        w = self.A @ qd
+        elld = self.D * qd[self.p]
+        bx = -(ell * sn) @ (w * w) + 2 * (elld * cs) @ w
+        bz = -(ell * cs) @ (w * w) - 2 * (elld * sn) @ w
+        mJx, mJz = Jx.T * self.m, Jz.T * self.m
+        M = mJx @ Jx + mJz @ Jz + self.Irot
+        return M, mJx @ bx + mJz @ bz, self.g * (Jz.T @ self.m)
+
+
+def simulate(
+    model: ChainModel,
+    t: np.ndarray,
+    tau: np.ndarray,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    rtol: float = 1e-6,
+) -> Motion:
     """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t)."""
     u = CubicSpline(t, tau)
     n = model.ndof
+    one = _OneSample(model)
 
     def rhs(tt, x):
-        q, qd = x[:n][None], x[n:][None]
-        return np.concatenate([x[n:], dynamics.forward_dynamics(model, q, qd, u(tt)[None])[0]])
+        M, B, G = one.terms(x[:n], x[n:])
+        return np.concatenate([x[n:], np.linalg.solve(M, u(tt) - B - G)])
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), np.concatenate([q0, qd0]), t_eval=t, method="DOP853",
-                    rtol=1e-9, atol=1e-11)
+    sol = solve_ivp(
+        rhs,
+        (t[0], t[-1]),
+        np.concatenate([q0, qd0]),
+        t_eval=t,
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol * 1e-2,
+    )
     x = sol.y.T
     if x.shape[0] != t.size:
         x = np.vstack([x, np.full((t.size - x.shape[0], 2 * n), np.nan)])
-    qdd = np.gradient(x[:, n:], t, axis=0)
-    return Motion(t, x[:, :n], x[:, n:], qdd)
+    q, qd = np.nan_to_num(x[:, :n]), np.nan_to_num(x[:, n:])
+    return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, u(t)))
 
 
 def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:
@@ -411,10 +487,31 @@ def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:
         w_upper = np.minimum(w_upper, aff.alpha * up + aff.beta)
         w_lower = np.maximum(w_lower, aff.alpha * dn + aff.beta)
     return Stage2Result(
-        True, "feasible", interval, sdot0, duration, t, s, sdot, sddot, p.q, qd, qdd,
-        tau[:, 0], tau[:, 1], tau[:, 2], tip_desired, tip_nominal, tip_sim, sim.q[:, 0],
+        True,
+        "feasible",
+        interval,
+        sdot0,
+        duration,
+        t,
+        s,
+        sdot,
+        sddot,
+        p.q,
+        qd,
+        qdd,
+        tau[:, 0],
+        tau[:, 1],
+        tau[:, 2],
+        tip_desired,
+        tip_nominal,
+        tip_sim,
+        sim.q[:, 0],
         float(np.nanmax(err)) if np.isfinite(err).all() else float("inf"),
         float(np.abs(sim.q[:, 0] - p.q[:, 0]).max()),
-        grid, w_lower, w_upper, np.maximum(aff.alpha * w0 + aff.beta, 0.0),
-        aff.P[0], aff.Q[0],
+        grid,
+        w_lower,
+        w_upper,
+        np.maximum(aff.alpha * w0 + aff.beta, 0.0),
+        aff.P[0],
+        aff.Q[0],
     )

@@ -10,7 +10,7 @@ from fastapi.responses import FileResponse
 
 
 def static_dir() -> Path:
-    """The page's folder: ``static/`` of the checkout, shipped as ``exocrutch_static`` (setup.py)."""
+    """The page folder: `static/` of the checkout, shipped as `exocrutch_static` (setup.py)."""
     spec = importlib.util.find_spec("exocrutch_static")
     if spec and spec.submodule_search_locations:
         return Path(list(spec.submodule_search_locations)[0])
@@ -31,5 +31,7 @@ def index() -> FileResponse:
 def plotly_js() -> FileResponse:
     import plotly
 
-    return FileResponse(Path(plotly.__file__).parent / "package_data" / "plotly.min.js",
-                        media_type="application/javascript")
+    return FileResponse(
+        Path(plotly.__file__).parent / "package_data" / "plotly.min.js",
+        media_type="application/javascript",
+    )

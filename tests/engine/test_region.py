@@ -1,0 +1,105 @@
+"""Contact separation at t0 (eqs. 30–32) against directly solved contact dynamics."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from engine import dynamics, kinematics
+from engine.params import Options, Scenario
+from engine.pipeline import analyze
+from engine.region import Inequality, clip_polygon, permissible_region, separation_inequalities
+
+
+@pytest.fixture(scope="module")
+def default():
+    return analyze(Scenario())
+
+
+def _contact_dynamics(model, q, qd, F, mode, mu):
+    """Solve M q̈ + B + G = F + Wᵀ Λ with W q̈ + Ẇq̇ = 0 (stick) or the normal row only and
+    λ_t = −σ μ λ_n (slip) as one linear system; returns λ_n."""
+    M, B, G = (x[0] for x in dynamics.terms(model, q, qd))
+    tip = np.array([model.index("tip")])
+    W = kinematics.jacobians(model, q, tip)[0, 0]
+    bias = kinematics.bias_accelerations(model, q, qd, tip)[0, 0]
+    if mode == "stick":
+        K = np.block([[M, -W.T], [W, np.zeros((2, 2))]])
+        x = np.linalg.solve(K, np.concatenate([F - B - G, -bias]))
+        return x[4]
+    sigma = 1.0 if mode == "slip+" else -1.0
+    dirn = W[1] - sigma * mu * W[0]
+    K = np.block([[M, -dirn[:, None]], [W[1][None], np.zeros((1, 1))]])
+    x = np.linalg.solve(K, np.concatenate([F - B - G, [-bias[1]]]))
+    return x[3]
+
+
+@pytest.mark.parametrize("velocity", ["rest", "planned"])
+def test_inequalities_are_the_normal_force(default, velocity):
+    red = default.setup.model
+    s2 = default.stage2
+    q0 = s2.q[0]
+    qd0 = np.zeros(3) if velocity == "rest" else s2.qd[0]
+    mu = 0.6
+    ineqs, _ = separation_inequalities(red, q0, qd0, mu)
+    rng = np.random.default_rng(3)
+    for ineq in ineqs:
+        for _ in range(5):
+            tau5, f6 = rng.uniform(-500, 500), rng.uniform(-500, 500)
+            ln = _contact_dynamics(red, q0, qd0, np.array([0.0, tau5, f6]), ineq.mode, mu)
+            # stick: the value is λ_n itself; slip: sign(D)·A = |D|·λ_n (eq. 31, λ_n = A/D)
+            expect = ln if ineq.denominator is None else abs(ineq.denominator) * ln
+            assert ineq.value(tau5, f6) == pytest.approx(expect, rel=1e-9, abs=1e-9)
+            assert (ineq.value(tau5, f6) <= 0) == (ln <= 0)
+
+
+def test_polygon_vertices_satisfy_every_inequality(default):
+    rg = default.region
+    assert len(rg.polygon) >= 3
+    for v in rg.polygon:
+        assert abs(v[0]) <= rg.box[0] + 1e-9 and abs(v[1]) <= rg.box[1] + 1e-9
+        for ineq in rg.inequalities:
+            assert ineq.value(*v) <= 1e-6 * (abs(ineq.a) * rg.box[0] + abs(ineq.b) * rg.box[1])
+
+
+def test_time_scaling_point_and_segment(default):
+    rg, s2 = default.region, default.stage2
+    assert rg.point == pytest.approx((s2.tau5[0], s2.f6[0]))
+    assert rg.inside is True  # the paper's fig. 12 verdict holds for the defaults
+    np.testing.assert_allclose(rg.segment[0], rg.point, rtol=1e-6, atol=1e-6)  # lowest ṡ0 chosen
+
+
+def test_clip_polygon_half_plane():
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    half = clip_polygon(square, Inequality("stick", 1.0, 0.0, -0.5))  # x ≤ 0.5
+    assert half[:, 0].max() == pytest.approx(0.5)
+    area = 0.5 * abs(
+        np.dot(half[:, 0], np.roll(half[:, 1], 1)) - np.dot(half[:, 1], np.roll(half[:, 0], 1))
+    )
+    assert area == pytest.approx(0.5)
+    empty = permissible_region([Inequality("stick", 0.0, 0.0, 1.0)], (1.0, 1.0))
+    assert len(empty) == 0
+
+
+def test_large_mu_flips_the_slip_denominator(default):
+    """Eq. (31): for large μ the denominator D of one slip mode turns negative (here past
+    μ ≈ 10); the inequality must then be multiplied by −1 (λ_n = A/D ≤ 0 ⟺ sign(D)·A ≤ 0)."""
+    red, q0, mu = default.setup.model, default.stage2.q[0], 20.0
+    ineqs, degenerate = separation_inequalities(red, q0, np.zeros(3), mu)
+    dens = [i.denominator for i in ineqs if i.denominator is not None]
+    assert not degenerate and min(dens) < 0 < max(dens)
+    for ineq in ineqs:
+        for tau5, f6 in ((100.0, -200.0), (-300.0, 150.0), (20.0, -60.0)):
+            ln = _contact_dynamics(red, q0, np.zeros(3), np.array([0.0, tau5, f6]), ineq.mode, mu)
+            assert (ineq.value(tau5, f6) <= 0) == (ln <= 0)
+
+
+def test_planned_velocity_option_changes_the_region():
+    rest = analyze(Scenario())
+    planned = analyze(Scenario(options=dataclasses.replace(Options(), region_velocity="planned")))
+    c_rest = rest.region.inequalities[0].c
+    c_planned = planned.region.inequalities[0].c
+    assert c_rest != pytest.approx(c_planned)
+    assert planned.region.velocity == "planned"

@@ -21,8 +21,9 @@ class ParameterError(ValueError):
 class ReachabilityError(ValueError):
     """A planned task-space target that the chain cannot reach.
 
-    ``target`` names the point (e.g. ``"swing ankle"``), ``time`` is the first time [s] at
-    which it is out of reach and ``excess`` the distance [m] by which it is out of reach.
+    ``target`` names the point (e.g. ``"swing ankle"``), ``time`` [s] is when it is farthest
+    out of reach and ``excess`` [m] by how much; ``detail`` adds the distances and the first
+    time it leaves the workspace.
     """
 
     def __init__(self, target: str, time: float, excess: float, detail: str = "") -> None:

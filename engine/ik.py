@@ -42,10 +42,11 @@ def two_link(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, l1: float, l2: floa
     under = (inner + margin) - ell
     for bad, what in ((over, "too far"), (under, "too close")):
         if np.any(bad > 0):
-            i = int(np.argmax(bad > 0))
-            worst = float(bad.max())
-            detail = f"{what}: distance {ell[i]:.4f} m, legs reach {inner:.4f}..{reach:.4f} m"
-            raise ReachabilityError(target, float(t[i]), max(worst, 0.0), detail)
+            k = int(np.argmax(bad))  # the worst sample: its time and its excess
+            first = float(t[int(np.argmax(bad > 0))])
+            detail = (f"{what}: distance {ell[k]:.4f} m, the legs reach {inner:.4f}..{reach:.4f} m; "
+                      f"out of reach from t = {first:.3f} s")
+            raise ReachabilityError(target, float(t[k]), float(bad[k]), detail)
     u = (ell**2 - l1**2 - l2**2) / (2 * l1 * l2)
     ud = ell * elld / (l1 * l2)
     udd = (elld**2 + ell * elldd) / (l1 * l2)

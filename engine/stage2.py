@@ -418,29 +418,37 @@ def simulate(
     qd0: np.ndarray,
     rtol: float = 1e-6,
 ) -> Motion:
-    """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t)."""
-    u = CubicSpline(t, tau)
+    """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t).
+
+    RK45 at rtol 1e-6: the tip error to the plan (~5 µm for the defaults) is the same as at
+    rtol 1e-8 with half the right-hand-side evaluations (``bench/bench_stage2.py``)."""
+    spline = CubicSpline(t, tau)
+    knots, coef = spline.x, spline.c  # (4, K−1, 3) piecewise-cubic coefficients
+    last = knots.size - 2
     n = model.ndof
     one = _OneSample(model)
 
     def rhs(tt, x):
+        i = min(max(int(np.searchsorted(knots, tt)) - 1, 0), last)
+        h = tt - knots[i]
+        u = ((coef[0, i] * h + coef[1, i]) * h + coef[2, i]) * h + coef[3, i]
         M, B, G = one.terms(x[:n], x[n:])
-        return np.concatenate([x[n:], np.linalg.solve(M, u(tt) - B - G)])
+        return np.concatenate([x[n:], np.linalg.solve(M, u - B - G)])
 
     sol = solve_ivp(
         rhs,
         (t[0], t[-1]),
         np.concatenate([q0, qd0]),
         t_eval=t,
-        method="DOP853",
+        method="RK45",
         rtol=rtol,
-        atol=rtol * 1e-2,
+        atol=rtol * 1e-3,
     )
     x = sol.y.T
     if x.shape[0] != t.size:
         x = np.vstack([x, np.full((t.size - x.shape[0], 2 * n), np.nan)])
     q, qd = np.nan_to_num(x[:, :n]), np.nan_to_num(x[:, n:])
-    return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, u(t)))
+    return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, spline(t)))
 
 
 def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:

@@ -143,6 +143,19 @@ def _singularity(co: Coefficients) -> float | None:
     return min(candidates) if candidates else None
 
 
+def _singular_reason(co: Coefficients, sing: float) -> str:
+    frac = (sing - co.s[0]) / (co.s[-1] - co.s[0])
+    why = (
+        "q′(s0) = 0 at the start, as with clamped splines (A4)"
+        if frac == 0.0
+        else "the passive joint's inertial coupling to the path, A = bᵀM(q)q′, changes sign"
+    )
+    return (
+        f"time scaling is singular at s = {sing:.4f} s ({100 * frac:.0f} % of the path): "
+        f"A(s) = 0 and eq. (28) cannot be solved for the path acceleration; {why}"
+    )
+
+
 @dataclass(frozen=True)
 class Affine:
     """w(s) = α(s)·w0 + β(s) and the torques τ5, f6 = P·w0 + Q on the grid (exact method)."""
@@ -168,12 +181,7 @@ def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Inter
     """The exact feasible ṡ0 interval under |τ5| ≤ bound, |f6| ≤ bound, w > 0 on [s0, s_f)."""
     sing = _singularity(co)
     if sing is not None:
-        return Interval(
-            False,
-            f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s "
-            "(eq. 28 divides by A; e.g. q′(s0) = 0 with clamped splines)",
-            singular_s=sing,
-        ), None
+        return Interval(False, _singular_reason(co, sing), singular_s=sing), None
     aff = affine_solution(co)
     s = co.s
     span = s[-1] - s[0]
@@ -272,9 +280,7 @@ def shooting_interval(
     """The paper's method: scan ṡ0 ∈ (0, sdot_max], then bisect both ends of the feasible set."""
     sing = _singularity(co)
     if sing is not None:
-        return Interval(
-            False, f"time scaling is singular: A(s) = 0 at s = {sing:.4f} s", singular_s=sing
-        )
+        return Interval(False, _singular_reason(co, sing), singular_s=sing)
     splines = (CubicSpline(co.s, co.a), CubicSpline(co.s, co.b), CubicSpline(co.s, co.c))
     span = (float(co.s[0]), float(co.s[-1]))
     grid = np.linspace(sdot_max / scan, sdot_max, scan)

@@ -1,0 +1,107 @@
+"""The whole pipeline: reference scenarios kept as data, and invariants over random scenarios."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from engine import dynamics, kinematics
+from engine.errors import ReachabilityError
+from engine.params import scenario_from_dict
+from engine.pipeline import analyze
+from engine.stage1 import E
+
+CASES = json.loads((Path(__file__).parents[1] / "data" / "reference_scenarios.json").read_text())[
+    "cases"
+]
+
+
+def _close(a, b, path=""):
+    if isinstance(b, dict):
+        for k in b:
+            _close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(b, list):
+        assert a is not None and len(a) == len(b), path
+        for x, y in zip(a, b, strict=True):
+            _close(x, y, path)
+    elif isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-6, abs=1e-9), path
+    else:
+        assert a == b, path
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
+def test_reference_scenarios(case):
+    summary = analyze(scenario_from_dict(case["scenario"])).to_dict()["summary"]
+    _close(summary, case["expected"])
+
+
+def _finite_json(x) -> bool:
+    if isinstance(x, float):
+        return math.isfinite(x)
+    if isinstance(x, dict):
+        return all(_finite_json(v) for v in x.values())
+    if isinstance(x, list):
+        return all(_finite_json(v) for v in x)
+    return True
+
+
+scenarios = st.fixed_dictionaries(
+    {
+        "body": st.fixed_dictionaries(
+            {
+                "M1": st.floats(2.0, 5.0),
+                "M2": st.floats(3.0, 6.0),
+                "M3": st.floats(4.0, 10.0),
+                "M4": st.floats(3.0, 9.0),
+                "L1": st.floats(0.38, 0.44),
+                "L2": st.floats(0.39, 0.45),
+                "l_af": st.floats(0.12, 0.2),
+            }
+        ),
+        "crutch": st.fixed_dictionaries({"M5": st.floats(1.0, 5.0), "M6": st.floats(1.0, 5.0)}),
+        "gait": st.fixed_dictionaries(
+            {"d": st.floats(0.2, 0.3), "td_fraction": st.floats(0.0, 0.35)}
+        ),
+        "friction": st.fixed_dictionaries({"mu_crutch": st.floats(0.1, 2.0)}),
+        "sampling": st.just({"rate_hz": 250.0, "stage2_grid": 801}),
+    }
+)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios)
+def test_pipeline_invariants(data):
+    try:
+        a = analyze(scenario_from_dict(data))
+    except ReachabilityError as exc:  # a clear, located error is an allowed outcome
+        assert exc.excess > 0 and exc.target
+        return
+    s1, s2, rg = a.stage1, a.stage2, a.region
+    m = s1.motion
+    # eq. (20): E τ + Wᵀ Λ reproduces the inverse dynamics at every sample
+    W = kinematics.jacobians(a.model, m.q, np.array([a.model.index("tip")]))[:, 0]
+    lhs = s1.actuators @ E.T + np.einsum("nci,nc->ni", W, s1.crutch_force)
+    np.testing.assert_allclose(lhs, dynamics.inverse_dynamics(a.model, m.q, m.qd, m.qdd), atol=1e-8)
+    assert np.all(s1.tau[:, [0, 3]] == 0)
+    assert s1.tip_residual.max() < 1e-9
+    if s2.feasible:
+        assert s2.interval.lo <= s2.sdot0 <= s2.interval.hi
+        assert np.abs(s2.tau4).max() < 1e-6 * (1 + np.abs(s2.tau5).max())
+        assert np.abs(s2.tau5).max() <= a.scenario.bounds.tau5_max * (1 + 1e-6)
+        assert np.abs(s2.f6).max() <= a.scenario.bounds.f6_max * (1 + 1e-6)
+        assert np.all(s2.sdot >= 0) and np.all(np.diff(s2.t) > 0)
+    else:
+        assert s2.reason
+    for v in rg.polygon:
+        for ineq in rg.inequalities:
+            assert ineq.value(*v) <= 1e-6 * (1 + abs(ineq.c))
+    d = a.to_dict()
+    assert _finite_json(d)
+    json.dumps(d)

@@ -1,0 +1,341 @@
+"""engine.export: the URDF/MJCF are the engine's mechanism, built from the parameters alone.
+
+MuJoCo (an independent multibody code) compiled from the MJCF must reproduce the engine's
+M, C + G, G and tip Jacobian (eqs. 14–18) to round-off; the URDF must carry the same masses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from engine import dynamics, kinematics
+from engine.errors import ParameterError
+from engine.export import ACTUATED_JOINTS, ACTUATOR_NAMES, links, moving_mass, to_mjcf, to_urdf
+from engine.model import full_model, reduced_model
+from engine.params import JOINT_NAMES, Body, Crutch, Scenario
+from engine.stage1 import stage1_motion
+
+mujoco = pytest.importorskip("mujoco")
+
+#: Joint axis sign about y implied by the engine's direction conventions (model.py).
+AXIS_SIGN = {
+    "theta1l": 1,
+    "theta2l": -1,
+    "theta3l": -1,
+    "theta4": 1,
+    "theta5": 1,
+    "theta3r": 1,
+    "theta2r": 1,
+    "theta1r": -1,
+}
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
+
+
+def _mj(sc: Scenario, **kw):
+    model = mujoco.MjModel.from_xml_string(to_mjcf(sc, **kw))
+    return model, mujoco.MjData(model)
+
+
+def _full_m(model, data) -> np.ndarray:
+    out = np.zeros((model.nv, model.nv))
+    try:
+        mujoco.mj_fullM(model, data, out)
+    except TypeError:  # MuJoCo 3.x signature
+        mujoco.mj_fullM(model, out, data.qM)
+    return out
+
+
+def _mj_terms(model, data, q, qd, names=JOINT_NAMES):
+    """MuJoCo's M, C + G, G and tip (x, z) Jacobian at one state, in ``names`` order."""
+    qa = [model.jnt_qposadr[model.joint(n).id] for n in names]
+    va = [model.jnt_dofadr[model.joint(n).id] for n in names]
+    data.qpos[qa], data.qvel[va] = q, 0.0
+    mujoco.mj_forward(model, data)
+    G = data.qfrc_bias[va].copy()
+    M = _full_m(model, data)[np.ix_(va, va)]
+    jac = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jac, None, model.site("crutch_tip").id)
+    tip = data.site_xpos[model.site("crutch_tip").id][[0, 2]].copy()
+    data.qvel[va] = qd
+    mujoco.mj_forward(model, data)
+    return M, data.qfrc_bias[va].copy(), G, jac[[0, 2]][:, va], tip
+
+
+def _random_state(rng: np.random.Generator, n: int = 9, prismatic: int = 5):
+    q = rng.uniform(-np.pi, np.pi, n)
+    q[prismatic] = rng.uniform(0.0, 1.5)
+    return q, rng.normal(scale=2.0, size=n)
+
+
+# ------------------------------------------------------------------------------------ URDF
+
+
+def test_urdf_joints_links_and_axes():
+    root = ET.fromstring(to_urdf(Scenario()))
+    assert root.tag == "robot"
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    moving = [n for n, j in joints.items() if j.get("type") != "fixed"]
+    assert moving == list(JOINT_NAMES)
+    for name, sign in AXIS_SIGN.items():
+        j = joints[name]
+        assert j.get("type") == "revolute"
+        axis = [float(v) for v in j.find("axis").get("xyz").split()]
+        assert axis == [0.0, float(sign), 0.0], name
+        lim = j.find("limit")
+        assert float(lim.get("lower")) == pytest.approx(-np.pi)
+        assert float(lim.get("upper")) == pytest.approx(np.pi)
+    d6 = joints["d6"]
+    assert d6.get("type") == "prismatic"
+    assert [float(v) for v in d6.find("axis").get("xyz").split()] == [0.0, 0.0, 1.0]
+    assert (float(d6.find("limit").get("lower")), float(d6.find("limit").get("upper"))) == (
+        0.0,
+        3.0,
+    )
+    assert float(d6.find("limit").get("effort")) == Scenario().bounds.f6_max
+    assert float(joints["theta5"].find("limit").get("effort")) == Scenario().bounds.tau5_max
+    tip = joints["crutch_tip_fixed"]
+    assert tip.get("type") == "fixed" and tip.find("child").get("link") == "crutch_tip"
+    link_names = {lk.get("name"): lk for lk in root.findall("link")}
+    assert link_names["crutch_tip"].find("inertial") is None
+    assert link_names["stance_foot"].find("inertial") is None  # fixed, not in the moving model
+    children = {j.find("child").get("link") for j in joints.values()}
+    assert set(link_names) - children == {"stance_foot"}  # the single root
+    ankle = joints["theta1l"]
+    assert ankle.find("parent").get("link") == "stance_foot"
+    assert [float(v) for v in ankle.find("origin").get("xyz").split()] == [
+        0.0,
+        0.0,
+        Scenario().body.L0,
+    ]
+
+
+def test_urdf_masses_and_positive_inertias():
+    sc = Scenario(
+        body=Body(
+            motor_masses=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9),
+            com_fractions=(0.3, 0.4, 0.6, 0.45, 0.55, 0.35, 0.65),
+        )
+    )
+    root = ET.fromstring(to_urdf(sc))
+    total = 0.0
+    for lk in root.findall("link"):
+        ine = lk.find("inertial")
+        if ine is None:
+            continue
+        total += float(ine.find("mass").get("value"))
+        i = ine.find("inertia")
+        ixx, iyy, izz = (float(i.get(k)) for k in ("ixx", "iyy", "izz"))
+        assert min(ixx, iyy, izz) > 0
+        assert ixx + iyy >= izz and iyy + izz >= ixx and izz + ixx >= iyy  # triangle inequality
+    fm = full_model(sc)
+    assert total == pytest.approx(fm.mass.sum(), rel=1e-14)
+    assert moving_mass(sc) == pytest.approx(fm.mass.sum(), rel=1e-14)
+    # The fixed stance foot and its ankle motor are excluded, as in the engine.
+    assert total == pytest.approx(sc.total_mass - sc.body.M0 - sc.body.motor_masses[0], rel=1e-14)
+
+
+def test_urdf_loads_in_mujoco_with_the_same_dynamics():
+    """MuJoCo's URDF importer gives the same M and C + G as the MJCF (the same tree)."""
+    sc = Scenario()
+    mu = mujoco.MjModel.from_xml_string(to_urdf(sc))
+    assert mu.nq == 9
+    mm, dm = _mj(sc)
+    du = mujoco.MjData(mu)
+    rng = np.random.default_rng(3)
+    q, qd = _random_state(rng)
+    Mu, Bu, Gu = _mj_terms_nosite(mu, du, q, qd)
+    Mm, Bm, Gm = _mj_terms_nosite(mm, dm, q, qd)
+    assert _rel(Mu, Mm) < 1e-12 and _rel(Bu, Bm) < 1e-12 and _rel(Gu, Gm) < 1e-12
+
+
+def _mj_terms_nosite(model, data, q, qd):
+    va = [model.jnt_dofadr[model.joint(n).id] for n in JOINT_NAMES]
+    qa = [model.jnt_qposadr[model.joint(n).id] for n in JOINT_NAMES]
+    data.qpos[qa], data.qvel[va] = q, 0.0
+    mujoco.mj_forward(model, data)
+    G = data.qfrc_bias[va].copy()
+    M = _full_m(model, data)[np.ix_(va, va)]
+    data.qvel[va] = qd
+    mujoco.mj_forward(model, data)
+    return M, data.qfrc_bias[va].copy(), G
+
+
+def test_midway_rod_is_not_exportable():
+    sc = Scenario(crutch=Crutch(rod_com="midway"))
+    for fn in (to_urdf, to_mjcf):
+        with pytest.raises(ParameterError) as exc:
+            fn(sc)
+        assert exc.value.field == "crutch.rod_com"
+        assert "rigid body" in str(exc.value)
+
+
+def test_link_merge_is_exact():
+    """The merged inertial equals Σ parts about the link's centre of mass (parallel axis)."""
+    for li in links(Scenario()):
+        ine = li.inertial
+        if ine is None:
+            continue
+        m = sum(p.mass for p in li.parts)
+        assert ine.mass == pytest.approx(m)
+        about_origin = sum(p.inertia + p.mass * p.z**2 for p in li.parts)
+        assert ine.iyy + ine.mass * ine.com_z**2 == pytest.approx(about_origin, rel=1e-13)
+
+
+# ------------------------------------------------------------------------------------ MJCF
+
+
+def test_mjcf_structure():
+    sc = Scenario()
+    text = to_mjcf(sc)
+    root = ET.fromstring(text)
+    assert root.find("compiler").get("angle") == "radian"
+    opt = root.find("option")
+    assert float(opt.get("timestep")) <= 1e-3
+    assert opt.get("integrator") in ("RK4", "implicitfast")
+    model, _ = _mj(sc)
+    assert [model.joint(i).name for i in range(model.njnt)] == list(JOINT_NAMES)
+    assert np.allclose(model.opt.gravity, (0, 0, -sc.options.gravity))
+    assert np.all(model.dof_damping == 0) and np.all(model.dof_armature == 0)
+    assert np.all(model.dof_frictionloss == 0) and not np.any(model.jnt_limited)
+    assert model.jnt_type[model.joint("d6").id] == mujoco.mjtJoint.mjJNT_SLIDE
+    assert model.nu == 7
+    for i, (name, joint) in enumerate(zip(ACTUATOR_NAMES, ACTUATED_JOINTS, strict=True)):
+        assert model.actuator(i).name == name
+        assert model.joint(int(model.actuator_trnid[i, 0])).name == joint
+        assert model.actuator_gear[i, 0] == 1.0 and not model.actuator_ctrllimited[i]
+    assert model.site("crutch_tip").id >= 0
+    assert model.body_mass.sum() == pytest.approx(full_model(sc).mass.sum(), rel=1e-14)
+
+
+def test_mjcf_only_tip_ground_can_collide():
+    model, _ = _mj(Scenario())
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    pairs = []
+    for i in range(model.ngeom):
+        for j in range(i + 1, model.ngeom):
+            if (model.geom_contype[i] & model.geom_conaffinity[j]) or (
+                model.geom_contype[j] & model.geom_conaffinity[i]
+            ):
+                pairs.append({names[i], names[j]})
+    assert pairs == [{"ground", "crutch_tip_contact"}]
+    assert model.npair == 0 and model.nexclude == 0
+    tip = model.geom("crutch_tip_contact").id
+    assert model.geom_friction[tip, 0] == pytest.approx(Scenario().friction.mu_crutch)
+
+
+def test_mjcf_tip_sphere_touches_ground_when_tip_on_ground():
+    """At the stage-2 start the tip is on the ground (z = 0): the sphere just touches."""
+    sc = Scenario()
+    q = stage1_motion(sc).q[-1]
+    model, data = _mj(sc)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    assert abs(data.site_xpos[model.site("crutch_tip").id][2]) < 1e-12
+    assert data.ncon == 1 and abs(data.contact.dist[0]) < 1e-12
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_mujoco_reproduces_engine_terms(seed):
+    """MuJoCo's M, C + G, G and tip Jacobian equal engine.dynamics.terms to 1e-9 relative."""
+    sc = Scenario(body=Body(com_fractions=(0.4, 0.45, 0.55, 0.5, 0.6, 0.5, 0.35)))
+    rng = np.random.default_rng(seed)
+    model, data = _mj(sc)
+    fm = full_model(sc)
+    tip = np.array([fm.index("tip")])
+    q, qd = _random_state(rng)
+    M, bias, G, W, p = _mj_terms(model, data, q, qd)
+    Me, Be, Ge = (x[0] for x in dynamics.terms(fm, q, qd))
+    assert _rel(M, Me) < 1e-9
+    assert _rel(bias, Be + Ge) < 1e-9
+    assert _rel(G, Ge) < 1e-9
+    assert _rel(W, kinematics.jacobians(fm, q, tip)[0, 0]) < 1e-9
+    assert np.allclose(p, kinematics.positions(fm, q, tip)[0, 0], atol=1e-12)
+
+
+bodies = st.builds(
+    Body,
+    L0=st.floats(0.05, 0.15),
+    L1=st.floats(0.3, 0.5),
+    L2=st.floats(0.3, 0.5),
+    L3=st.floats(0.05, 0.2),
+    L4=st.floats(0.3, 0.6),
+    M0=st.floats(0.1, 1.0),
+    M1=st.floats(1.0, 6.0),
+    M2=st.floats(1.0, 8.0),
+    M3=st.floats(2.0, 12.0),
+    M4=st.floats(2.0, 12.0),
+    motor_masses=st.lists(st.floats(0.0, 1.0), min_size=9, max_size=9).map(tuple),
+    com_fractions=st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7).map(tuple),
+)
+crutches = st.builds(
+    Crutch,
+    L5=st.floats(0.3, 0.8),
+    L6=st.floats(0.5, 1.5),
+    M5=st.floats(0.5, 6.0),
+    M6=st.floats(0.5, 6.0),
+)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(body=bodies, crutch=crutches, seed=st.integers(0, 2**32 - 1))
+def test_mujoco_reproduces_engine_terms_for_any_body(body, crutch, seed):
+    sc = Scenario(body=body, crutch=crutch)
+    rng = np.random.default_rng(seed)
+    model, data = _mj(sc)
+    fm = full_model(sc)
+    q, qd = _random_state(rng)
+    M, bias, G, _, _ = _mj_terms(model, data, q, qd)
+    Me, Be, Ge = (x[0] for x in dynamics.terms(fm, q, qd))
+    assert _rel(M, Me) < 1e-9 and _rel(bias, Be + Ge) < 1e-9 and _rel(G, Ge) < 1e-9
+
+
+def test_stage2_variant_reproduces_reduced_model():
+    """The frozen-legs MJCF equals engine.model.reduced_model at the stage-1 final pose (A22)."""
+    sc = Scenario()
+    qf = stage1_motion(sc).q[-1]
+    fm = full_model(sc)
+    base = kinematics.positions(fm, qf, np.array([fm.index("lowback")]))[0, 0]
+    pelvis = kinematics.link_angles(fm, qf)[0, 2]
+    rm = reduced_model(sc, base, pelvis)
+    model, data = _mj(sc, frozen_legs=qf[:3])
+    assert model.nq == 3 and model.nu == 2
+    assert model.body_mass.sum() == pytest.approx(rm.mass.sum(), rel=1e-14)
+    mujoco.mj_kinematics(model, data)
+    assert np.allclose(data.site_xpos[model.site("lowback").id][[0, 2]], base, atol=1e-14)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q, qd = _random_state(rng, 3, 2)
+        M, bias, G, W, _ = _mj_terms(model, data, q, qd, names=("theta4", "theta5", "d6"))
+        Me, Be, Ge = (x[0] for x in dynamics.terms(rm, q, qd))
+        assert _rel(M, Me) < 1e-9 and _rel(bias, Be + Ge) < 1e-9 and _rel(G, Ge) < 1e-9
+        assert _rel(W, kinematics.jacobians(rm, q, np.array([rm.index("tip")]))[0, 0]) < 1e-9
+
+
+def test_export_rejects_bad_options():
+    with pytest.raises(ParameterError):
+        to_mjcf(Scenario(), frozen_legs=(0.1, 0.2))
+    with pytest.raises(ParameterError):
+        to_mjcf(Scenario(), timestep=0.0)
+    with pytest.raises(ParameterError):
+        to_mjcf(dataclasses.replace(Scenario()), integrator="leapfrog")  # type: ignore[arg-type]
+
+
+def test_engine_and_export_import_no_mujoco():
+    code = (
+        "import sys, engine, engine.export, engine.pipeline; "
+        "engine.export.to_mjcf(engine.params.Scenario()); "
+        "assert 'mujoco' not in sys.modules, 'mujoco imported'"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

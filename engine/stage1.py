@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dynamics, kinematics
+from . import kinematics
 from .ik import polar, two_link
 from .model import ChainModel, full_model
 from .params import Scenario
@@ -52,7 +52,9 @@ def crutch_ik(model: ChainModel, q_upper: tuple[np.ndarray, np.ndarray, np.ndarr
     a = model.A[trunk_dir]
     trunk = (q @ a + model.phi0[trunk_dir], qd @ a, qdd @ a)
     L5 = sc.crutch.L5
-    th5 = (phi - trunk[0], phid - trunk[1], phidd - trunk[2])
+    # θ5 in [0, 2π): the hanging crutch sits near π from the trunk, so the angle stays continuous
+    # when the tip passes under the shoulder (arctan2 in ``polar`` jumps there by 2π).
+    th5 = (np.mod(phi - trunk[0], 2 * np.pi), phid - trunk[1], phidd - trunk[2])
     d6 = (ell - L5, elld, elldd)
     return th5, d6
 

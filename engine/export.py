@@ -360,6 +360,23 @@ def frozen_pose(sc: Scenario, values: dict[str, float], link: str) -> tuple[floa
     return x, z, phi
 
 
+#: MuJoCo's compiler treats a frame offset below 1e-6 m as zero ("sameframe"): an inertial
+#: 0.5 µm from its body origin would be moved onto it. A body whose centre of mass is that close
+#: to (but not on) its joint gets its MJCF frame moved by ``FRAME_SHIFT`` past the centre of
+#: mass instead, with the joint, geoms, sites and children placed back (exact, see ``_shift``).
+SAMEFRAME_TOL = 1e-6
+FRAME_SHIFT = 2e-5
+
+
+def _shift(ine: Inertial | None) -> float:
+    """Offset s [m] of the MJCF body frame along the link's z from the joint: 0, or, when
+    0 < |com_z| < 10·SAMEFRAME_TOL, com_z ± FRAME_SHIFT so that neither the joint (at −s) nor
+    the inertial (at com_z − s) is within MuJoCo's sameframe tolerance of the frame."""
+    if ine is None or ine.com_z == 0 or abs(ine.com_z) >= 10 * SAMEFRAME_TOL:
+        return 0.0
+    return ine.com_z + math.copysign(FRAME_SHIFT, ine.com_z)
+
+
 def _mjcf_body(
     li: Link,
     children: dict[str, list[Link]],
@@ -370,39 +387,45 @@ def _mjcf_body(
     mu: float,
     out: list[str],
 ) -> None:
-    rot = f' axisangle="0 1 0 {_n(angle)}"' if angle else ""
-    out.append(f'{pad}<body name={quoteattr(li.name)} pos="{_v(pos[0], 0, pos[1])}"{rot}>')
-    p = pad + "  "
-    if li.kind == "revolute":
-        out.append(f'{p}<joint name={quoteattr(li.joint)} type="hinge" axis="0 {_n(li.sign)} 0"/>')
-    elif li.kind == "prismatic":
-        out.append(f'{p}<joint name={quoteattr(li.joint)} type="slide" axis="0 0 1"/>')
+    """Write ``li`` and its subtree. ``pos`` (x, z) is ``li``'s joint in the parent frame and
+    ``angle`` its frame's rotation about y there (0 except for a frozen-base variant)."""
     ine = li.inertial
+    s = _shift(ine)
+    x, z = pos[0] + s * math.sin(angle), pos[1] + s * math.cos(angle)
+    rot = f' axisangle="0 1 0 {_n(angle)}"' if angle else ""
+    out.append(f'{pad}<body name={quoteattr(li.name)} pos="{_v(x, 0, z)}"{rot}>')
+    p = pad + "  "
+    at = f' pos="0 0 {_n(-s)}"' if s else ""
+    if li.kind == "revolute":
+        out.append(
+            f'{p}<joint name={quoteattr(li.joint)} type="hinge"{at} axis="0 {_n(li.sign)} 0"/>'
+        )
+    elif li.kind == "prismatic":
+        out.append(f'{p}<joint name={quoteattr(li.joint)} type="slide"{at} axis="0 0 1"/>')
     if ine is not None:
         out.append(
-            f'{p}<inertial pos="0 0 {_n(ine.com_z)}" mass="{_n(ine.mass)}"'
+            f'{p}<inertial pos="0 0 {_n(ine.com_z - s)}" mass="{_n(ine.mass)}"'
             f' diaginertia="{_v(ine.ixx, ine.iyy, ine.izz)}"/>'
         )
     z0, z1 = li.extent
     if z1 > z0:
         out.append(
             f'{p}<geom name={quoteattr(li.name + "_geom")} type="capsule"'
-            f' fromto="0 0 {_n(z0)} 0 0 {_n(z1)}" size="0.015"/>'
+            f' fromto="0 0 {_n(z0 - s)} 0 0 {_n(z1 - s)}" size="0.015"/>'
         )
     for ch in children.get(li.name, []):
         if ch.kind == "fixed":  # the massless crutch tip: a site (and the contact sphere)
+            zc = _n(ch.offset - s)
+            out.append(f'{p}<site name={quoteattr(ch.name)} pos="0 0 {zc}" size="0.01"/>')
             out.append(
-                f'{p}<site name={quoteattr(ch.name)} pos="0 0 {_n(ch.offset)}" size="0.01"/>'
-            )
-            out.append(
-                f'{p}<geom name="crutch_tip_contact" type="sphere" pos="0 0 {_n(ch.offset)}"'
+                f'{p}<geom name="crutch_tip_contact" type="sphere" pos="0 0 {zc}"'
                 f' size="{_n(tip_radius)}" margin="{_n(TIP_MARGIN)}"'
                 ' contype="1" conaffinity="0" condim="3"'
                 f' friction="{_v(mu, 0.005, 0.0001)}" solref="{_v(*CONTACT_SOLREF)}"'
                 f' solimp="{_v(*CONTACT_SOLIMP)}" rgba="0.9 0.2 0.2 1"/>'
             )
         else:
-            _mjcf_body(ch, children, p, (0.0, ch.offset), 0.0, tip_radius, mu, out)
+            _mjcf_body(ch, children, p, (0.0, ch.offset - s), 0.0, tip_radius, mu, out)
     out.append(f"{pad}</body>")
 
 

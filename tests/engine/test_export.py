@@ -339,3 +339,23 @@ def test_engine_and_export_import_no_mujoco():
         "assert 'mujoco' not in sys.modules, 'mujoco imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("f6", [1e-6, 1e-5, 0.0])
+def test_centre_of_mass_next_to_a_joint_is_exact(f6):
+    """MuJoCo rounds frame offsets < 1e-6 m to zero; the export moves such a body's frame
+    (found by hypothesis: rod centre of mass 0.5 µm above the tip)."""
+    sc = Scenario(
+        body=Body(com_fractions=(0.5,) * 6 + (f6,)), crutch=Crutch(L5=0.5, L6=0.5, M5=1.0, M6=1.0)
+    )
+    model, data = _mj(sc)
+    fm = full_model(sc)
+    q, qd = _random_state(np.random.default_rng(11))
+    M, bias, G, W, p = _mj_terms(model, data, q, qd)
+    Me, Be, Ge = (x[0] for x in dynamics.terms(fm, q, qd))
+    assert _rel(M, Me) < 1e-12 and _rel(bias, Be + Ge) < 1e-12 and _rel(G, Ge) < 1e-12
+    tip = np.array([fm.index("tip")])
+    assert np.allclose(p, kinematics.positions(fm, q, tip)[0, 0], atol=1e-14)
+    mujoco.mj_forward(model, data)
+    rod = kinematics.positions(fm, q, np.array([fm.index("rod_com")]))[0, 0]
+    assert np.allclose(data.body("crutch_rod").xipos[[0, 2]], rod, atol=1e-14)

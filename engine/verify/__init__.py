@@ -1,0 +1,46 @@
+"""Independent verification of the engine with MuJoCo (needs the ``mujoco`` package).
+
+The MuJoCo models are compiled from ``engine.export`` (built from the scenario's parameters
+only), never from the engine's equations. ``engine/__init__`` does not import this package,
+so the engine itself stays numpy + scipy.
+
+- ``verify_stage1``: eq. (21) with MuJoCo's M, C + G and tip Jacobian vs ``stage1_analysis``;
+  ``simulate_stage1``: forward simulation with the tip held by an equality.
+- ``verify_stage2``: open-loop replay of a stage-2 result (legs frozen, τ4 = 0).
+- ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes.
+- ``Report``, ``format_table``: results and tolerances (``report.passed``).
+
+Run ``python -m engine.verify`` for the tables of the paper's scenario.
+"""
+
+from .liftoff import (
+    LiftoffComparison,
+    LiftoffExperiment,
+    compare_liftoff,
+    liftoff_experiment,
+    region_distance,
+)
+from .report import TOL_STAGE1, TOL_TERMS, TOL_TIP, Check, Report, combine, format_table
+from .stage1 import mujoco_stage1, simulate_stage1, verify_stage1
+from .stage2 import Stage2Trajectory, simulate_stage2, verify_stage2
+
+__all__ = [
+    "TOL_STAGE1",
+    "TOL_TERMS",
+    "TOL_TIP",
+    "Check",
+    "LiftoffComparison",
+    "LiftoffExperiment",
+    "Report",
+    "Stage2Trajectory",
+    "combine",
+    "compare_liftoff",
+    "format_table",
+    "liftoff_experiment",
+    "mujoco_stage1",
+    "region_distance",
+    "simulate_stage1",
+    "simulate_stage2",
+    "verify_stage1",
+    "verify_stage2",
+]

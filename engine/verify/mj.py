@@ -1,0 +1,110 @@
+"""Thin MuJoCo helpers: load the exported model, map engine coordinates to MuJoCo's, and read
+MuJoCo's own dynamics terms. Works with the MuJoCo 3.x and 4.x Python bindings.
+
+Shapes: q, qd (N, n) in the engine's order (``names``); M (N, n, n); bias, G (N, n);
+site Jacobians (N, 2, n) with rows (x, z).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from ..export import to_mjcf
+from ..kinematics import as_samples
+from ..params import JOINT_NAMES, Scenario
+
+
+def load(sc: Scenario, **mjcf_options) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """MuJoCo model and data compiled from ``engine.export.to_mjcf(sc, **mjcf_options)``."""
+    model = mujoco.MjModel.from_xml_string(to_mjcf(sc, **mjcf_options))
+    return model, mujoco.MjData(model)
+
+
+def addresses(
+    model: mujoco.MjModel, names: Sequence[str] = JOINT_NAMES
+) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos addresses, dof addresses) of the joints ``names``, in that order (n,), (n,)."""
+    ids = [model.joint(n).id for n in names]
+    return np.array([model.jnt_qposadr[i] for i in ids]), np.array(
+        [model.jnt_dofadr[i] for i in ids]
+    )
+
+
+def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Dense M (nv, nv) from MuJoCo's sparse inertia (after ``mj_forward``/``mj_crb``)."""
+    out = np.zeros((model.nv, model.nv))
+    try:
+        mujoco.mj_fullM(model, data, out)  # MuJoCo ≥ 4: (m, d, dst)
+    except TypeError:
+        mujoco.mj_fullM(model, out, data.qM)  # MuJoCo 3.x: (m, dst, qM)
+    return out
+
+
+def set_state(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    q: np.ndarray,
+    qd: np.ndarray,
+    names: Sequence[str] = JOINT_NAMES,
+) -> None:
+    """Write engine-ordered q, q̇ (n,) into ``data`` (other coordinates 0)."""
+    qa, va = addresses(model, names)
+    data.qpos[:] = 0.0
+    data.qvel[:] = 0.0
+    data.qpos[qa] = q
+    data.qvel[va] = qd
+
+
+def dynamics_terms(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    q: np.ndarray,
+    qd: np.ndarray,
+    names: Sequence[str] = JOINT_NAMES,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's own M (mj_fullM), bias = C + G (qfrc_bias at q̇) and G (qfrc_bias at q̇ = 0) at
+    every sample, in the engine's coordinate order: (N, n, n), (N, n), (N, n)."""
+    n = len(names)
+    q = as_samples("q", q, n)
+    qd = as_samples("qd", qd, n)
+    _, va = addresses(model, names)
+    M = np.empty((len(q), n, n))
+    bias = np.empty((len(q), n))
+    G = np.empty((len(q), n))
+    for k in range(len(q)):
+        set_state(model, data, q[k], np.zeros(n), names)
+        mujoco.mj_forward(model, data)
+        G[k] = data.qfrc_bias[va]
+        M[k] = full_mass_matrix(model, data)[np.ix_(va, va)]
+        set_state(model, data, q[k], qd[k], names)
+        mujoco.mj_forward(model, data)
+        bias[k] = data.qfrc_bias[va]
+    return M, bias, G
+
+
+def site_jacobian(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    q: np.ndarray,
+    site: str,
+    names: Sequence[str] = JOINT_NAMES,
+) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo's site position (N, 2) and translational Jacobian (N, 2, n), rows (x, z)."""
+    n = len(names)
+    q = as_samples("q", q, n)
+    _, va = addresses(model, names)
+    sid = model.site(site).id
+    jacp = np.zeros((3, model.nv))
+    pos = np.empty((len(q), 2))
+    J = np.empty((len(q), 2, n))
+    for k in range(len(q)):
+        set_state(model, data, q[k], np.zeros(n), names)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, jacp, None, sid)
+        pos[k] = data.site_xpos[sid][[0, 2]]
+        J[k] = jacp[[0, 2]][:, va]
+    return pos, J

@@ -1,20 +1,24 @@
-"""Services shared by the REST API, the CLI and the viser scene: scenario resolution and a
-cached analysis. No HTTP or UI code here."""
+"""Services shared by the REST API, the CLI and the viser scene: scenario resolution, a cached
+analysis, model files and MuJoCo verification. No HTTP or UI code here."""
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
 import json
 import threading
 from collections import OrderedDict
+from collections.abc import Callable, Hashable
+from concurrent.futures import Future
 from typing import Any
 
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
 from engine.pipeline import Analysis, analyze
 
 
-def resolve_scenario(data: dict[str, Any] | None) -> Scenario:
-    """Merge a partial scenario onto the paper's defaults (raises ``ParameterError``)."""
-    return scenario_from_dict(data or {})
+def resolve_scenario(data: dict[str, Any] | None, base: Scenario | None = None) -> Scenario:
+    """Merge a partial scenario onto ``base`` (default: the paper's; raises ``ParameterError``)."""
+    return scenario_from_dict(data or {}, base)
 
 
 def canonical_key(sc: Scenario) -> str:
@@ -22,32 +26,93 @@ def canonical_key(sc: Scenario) -> str:
     return json.dumps(scenario_to_dict(sc), sort_keys=True, separators=(",", ":"))
 
 
+class CacheEntry:
+    """One cached analysis: the ``Analysis``, its result dict (the JSON contract, do not mutate)
+    and values derived from them on demand (e.g. serialised payloads), evicted together."""
+
+    __slots__ = ("analysis", "result", "_derived")
+
+    def __init__(self, analysis: Analysis, result: dict[str, Any]) -> None:
+        self.analysis = analysis
+        self.result = result
+        self._derived: dict[Hashable, Any] = {}
+
+    def derived(self, tag: Hashable, build: Callable[[], Any]) -> Any:
+        """``build()`` once per ``tag`` (a benign race may build it twice; both are equal)."""
+        try:
+            return self._derived[tag]
+        except KeyError:
+            value = self._derived[tag] = build()
+            return value
+
+
 class AnalysisCache:
-    """Thread-safe LRU cache of analyses and their result dicts, keyed by the canonical scenario."""
+    """Thread-safe LRU cache of analyses and their result dicts, keyed by the canonical scenario.
+
+    Identical scenarios requested while one is being computed wait for that computation
+    instead of starting another.
+    """
 
     def __init__(self, maxsize: int = 64) -> None:
         self.maxsize = maxsize
-        self._items: OrderedDict[str, tuple[Analysis, dict[str, Any]]] = OrderedDict()
+        self._items: OrderedDict[str, CacheEntry] = OrderedDict()
+        self._pending: dict[str, Future[CacheEntry]] = {}
         self._lock = threading.Lock()
         self.hits = 0
         self.misses = 0
 
-    def get(self, sc: Scenario) -> tuple[Analysis, dict[str, Any]]:
+    def lookup(self, sc: Scenario) -> CacheEntry | None:
+        """The cached entry of ``sc`` if there is one (counted as a hit); never computes."""
         key = canonical_key(sc)
         with self._lock:
-            if key in self._items:
+            item = self._items.get(key)
+            if item is not None:
                 self._items.move_to_end(key)
                 self.hits += 1
-                return self._items[key]
-        result = analyze(sc)
-        item = (result, result.to_dict())
+            return item
+
+    def entry(self, sc: Scenario) -> tuple[CacheEntry, bool]:
+        """The cache entry of ``sc`` and whether it was already there (or being computed).
+
+        Raises what ``analyze`` raises (``ParameterError``, ``ReachabilityError``).
+        """
+        key = canonical_key(sc)
+        with self._lock:
+            item = self._items.get(key)
+            if item is not None:
+                self._items.move_to_end(key)
+                self.hits += 1
+                return item, True
+            pending = self._pending.get(key)
+            if pending is None:
+                pending = self._pending[key] = Future()
+                owner = True
+            else:
+                self.hits += 1
+                owner = False
+        if not owner:
+            return pending.result(), True
+        try:
+            result = analyze(sc)
+            item = CacheEntry(result, result.to_dict())
+        except BaseException as exc:
+            with self._lock:
+                del self._pending[key]
+            pending.set_exception(exc)
+            raise
         with self._lock:
             self.misses += 1
             self._items[key] = item
             self._items.move_to_end(key)
             while len(self._items) > self.maxsize:
                 self._items.popitem(last=False)
-        return item
+            del self._pending[key]
+        pending.set_result(item)
+        return item, False
+
+    def get(self, sc: Scenario) -> tuple[Analysis, dict[str, Any]]:
+        item = self.entry(sc)[0]
+        return item.analysis, item.result
 
     def clear(self) -> None:
         with self._lock:
@@ -65,3 +130,64 @@ def analysis(sc: Scenario) -> Analysis:
 def analysis_dict(sc: Scenario) -> dict[str, Any]:
     """The (cached) result dict of ``sc`` (the JSON contract). Do not mutate it."""
     return CACHE.get(sc)[1]
+
+
+class Unavailable(RuntimeError):
+    """A feature whose engine module is not installed (model export, MuJoCo verification)."""
+
+
+def _engine_module(name: str, what: str) -> Any:
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name not in (name, name.rpartition(".")[0]):
+            raise  # the module exists but one of its own imports is missing: a real error
+        raise Unavailable(f"{what} is not available: {name} is not installed") from exc
+
+
+MODEL_FORMATS = ("urdf", "mjcf")
+
+
+def model_file(sc: Scenario, fmt: str) -> str:
+    """The model file of ``sc`` as text: ``fmt`` is ``"urdf"`` or ``"mjcf"`` (engine.export)."""
+    if fmt not in MODEL_FORMATS:
+        raise ValueError(f"format must be one of {', '.join(MODEL_FORMATS)}, got {fmt!r}")
+    export = _engine_module("engine.export", "model export")
+    return getattr(export, f"to_{fmt}")(sc)
+
+
+def verification(sc: Scenario) -> Any:
+    """The MuJoCo verification report of ``sc`` (``.passed``; a few seconds), assembled as
+    ``python -m engine.verify`` does: stage 1 (eq. 21 and a forward simulation), the stage-2
+    open-loop replay when stage 2 is feasible, and the lift-off region on a 21 × 21 grid."""
+    mod = _engine_module("engine.verify", "MuJoCo verification")
+    an = analysis(sc)
+    reports = [mod.verify_stage1(sc, an.stage1, simulate=True)]
+    notes: tuple[str, ...] = ()
+    if an.stage2.feasible:
+        reports.append(mod.verify_stage2(sc, an.stage2))
+    else:
+        notes = (f"stage 2 infeasible ({an.stage2.reason}): no replay",)
+    reports.append(mod.compare_liftoff(sc, an.region.inequalities, n=21).report)
+    report = mod.combine("MuJoCo verification", *reports)
+    return dataclasses.replace(report, notes=report.notes + notes) if notes else report
+
+
+def verification_table(report: Any) -> str:
+    """The engine's text table of a verification report (``engine.verify.format_table``)."""
+    return _engine_module("engine.verify", "MuJoCo verification").format_table(report)
+
+
+def verification_dict(report: Any) -> dict[str, Any]:
+    """A verification report as plain data: ``passed``, the ``checks`` (name, max_abs, scale,
+    error, tol, relative, unit, passed), the ``notes`` and the text ``table``."""
+    if hasattr(report, "to_dict"):
+        out = dict(report.to_dict())
+    else:
+        checks = [{"name": c.name, "max_abs": c.max_abs, "scale": c.scale, "error": c.error,
+                   "tol": c.tol, "relative": c.relative, "unit": c.unit, "passed": c.passed}
+                  for c in report.checks]
+        out = {"title": report.title, "checks": checks, "notes": list(report.notes)}
+    out.setdefault("passed", bool(report.passed))
+    out.setdefault("table", verification_table(report))
+    return out

@@ -1,0 +1,47 @@
+"""Service settings in one place (pydantic-settings).
+
+Every field can be set from the environment with the prefix ``EXOCRUTCH_``, e.g.
+``EXOCRUTCH_PORT=9000`` or ``EXOCRUTCH_COMPUTE_TIMEOUT_S=5``; ``create_app(settings)`` and the
+CLI take an explicit ``Settings`` instead where they need to.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from importlib import metadata
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+try:
+    VERSION = metadata.version("exocrutch")
+except metadata.PackageNotFoundError:  # a checkout that was never pip-installed
+    VERSION = "0.0.0+unknown"
+
+
+class Settings(BaseSettings):
+    """Host, ports and the limits every request is held to."""
+
+    model_config = SettingsConfigDict(env_prefix="EXOCRUTCH_", extra="ignore")
+
+    host: str = Field("127.0.0.1", description="Interface the REST server binds to.")
+    port: int = Field(8000, ge=1, le=65535, description="Port of the REST server and the page.")
+    viser_port: int = Field(8080, ge=1, le=65535, description="Port of the viser 3-D scene.")
+    compute_timeout_s: float = Field(
+        30.0, gt=0, description="Longest time [s] one analysis, dynamics or model request may "
+        "take, queueing included; past it the request gets 503 (the work still finishes and "
+        "is cached).")
+    verify_timeout_s: float = Field(
+        300.0, gt=0, description="Longest time [s] of one MuJoCo verification request.")
+    compute_workers: int = Field(
+        2, ge=1, le=64, description="Worker threads that run analyses (the machine has 2 cores).")
+    max_body_bytes: int = Field(
+        256 * 1024, ge=1024, description="Largest request body [bytes]; larger ones get 413.")
+    max_dynamics_samples: int = Field(
+        10000, ge=1, description="Most samples one /dynamics request may ask for.")
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """The settings read from the environment (once per process)."""
+    return Settings()

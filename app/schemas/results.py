@@ -1,0 +1,197 @@
+"""The result JSON contract of ``engine.results`` (``Analysis.to_dict()``) as response schemas.
+
+These models document ``POST /api/v1/analysis`` in /docs and let tests and schemathesis check
+responses; the server sends the engine's dict as it is (serialised once and cached), it does not
+run through these models. Units are SI. Arrays are JSON arrays of numbers, samples first; a
+value that is not finite (e.g. a friction ratio where the normal force vanishes) is ``null``.
+N = stage-1 samples, K = stage-2 samples, G = stage-2 path grid points.
+"""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .scenario import ScenarioOut
+
+Num = float | None
+Series = list[Num]
+Table = list[list[Num]]
+
+
+class _Out(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+
+class MobilityRow(_Out):
+    """One movement stage of Grübler's equation, eq. (2)."""
+
+    stage: int = Field(description="Movement stage 1, 2 or 3.")
+    n: int = Field(description="Links, ground included.")
+    p: int = Field(description="Joints.")
+    d: int = Field(description="Dimension of the motion space (3, planar).")
+    dof: int = Field(description="Mobility m = d(n − p − 1) + Σ f_i (eq. 2).")
+    actuated: int = Field(description="Actuated joints.")
+    class_: str = Field(alias="class", description="'fully-actuated' or 'under-actuated'.")
+
+
+class PaperValues(_Out):
+    """The paper's reported values, carried beside ours for comparison."""
+
+    mu_crutch: float = Field(description="Critical crutch friction coefficient (eq. 22) [-].")
+    mu_foot: float = Field(description="Critical foot friction coefficient (eq. 22) [-].")
+    lambda_n_positive: bool
+    stage1_peak_fraction_of_smallest_bound: float
+    stage2_within_bounds: bool
+    region_inside: bool
+    mobility: list[dict[str, int]]
+
+
+class ForcePair(_Out):
+    """Ground-on-body contact force components [N] per sample."""
+
+    tangential: Series = Field(description="λ_t, along the ground (+x) [N], (N,).")
+    normal: Series = Field(description="λ_n, up from the ground [N], (N,).")
+
+
+class FrictionRatio(_Out):
+    """|λ_t|/λ_n per sample [-]; null where the normal force does not push (λ_n ≤ 0)."""
+
+    crutch: Series
+    foot: Series
+
+
+class Stage1Out(_Out):
+    """Stage 1 (both feet and the crutch on the ground, eqs. 19–22), N samples."""
+
+    t: Series = Field(description="Time [s], (N,).")
+    q: Table = Field(description="Joint positions (N, 9), eq. (1) order; rad, d6 in m.")
+    qd: Table = Field(description="Joint velocities (N, 9); rad/s, d6 in m/s.")
+    qdd: Table = Field(description="Joint accelerations (N, 9); rad/s², d6 in m/s².")
+    tau: Table = Field(description="Generalised forces (N, 9) in eq. (1) order; N·m, d6 in N "
+                       "(0 at the passive θ1l, θ4).")
+    joint_names: list[str] = Field(description="The 9 coordinates in eq. (1) order.")
+    actuator_names: list[str] = Field(description="The 7 actuators of eq. (19).")
+    crutch_force: ForcePair = Field(description="Ground force on the crutch tip.")
+    foot_force: ForcePair = Field(description="Ground force on the stance foot.")
+    friction_ratio: FrictionRatio
+    cond: Series = Field(description="Condition number of Ẽ (eq. 21) [-], (N,).")
+    com: Table = Field(description="Centre of mass (x, z) [m], (N, 2).")
+    tip_residual_max_m: Num = Field(description="Largest crutch-tip distance from its ground "
+                                    "point [m].")
+    mu_crutch: Num = Field(description="Critical crutch friction coefficient (eq. 22) [-].")
+    mu_foot: Num = Field(description="Critical foot friction coefficient (eq. 22) [-].")
+    contact_ok: bool = Field(description="λ_n > 0 throughout at both contacts.")
+    peak: dict[str, Num] = Field(description="Peak |effort| per actuator [N·m or N].")
+    peak_ratio: dict[str, Num] = Field(description="Peak effort / its bound [-].")
+
+
+class Limit(_Out):
+    """What sets one end of the ṡ0 interval."""
+
+    constraint: str = Field(description="e.g. 'tau5 <= bound', 'w > 0'.")
+    s: Num = Field(description="Path parameter where it binds [s].")
+    where: Num = Field(description="Fraction of the path [0, 1].")
+
+
+class IntervalLimits(_Out):
+    lo: Limit | None
+    hi: Limit | None
+
+
+class Phase(_Out):
+    """The phase plane of eq. (27) on the path grid: w = ṡ² [1/s²]."""
+
+    s: Series = Field(description="Path grid [s], (G,).")
+    w_lower: Series = Field(description="Lowest feasible w (G,) (empty when infeasible).")
+    w_upper: Series = Field(description="Highest feasible w (G,) (empty when infeasible).")
+    w: Series = Field(description="The chosen w(s) (G,) (empty when infeasible).")
+
+
+class Stage2Out(_Out):
+    """Stage 2 (the crutch swing, eqs. 23–29), K samples; arrays are empty when infeasible."""
+
+    feasible: bool = Field(description="A feasible ṡ0 exists and was chosen.")
+    reason: str = Field(description="Why (not) feasible, in words.")
+    s: Series = Field(description="Path parameter s(t) [s], (K,).")
+    t: Series = Field(description="Time [s] from the start of stage 1, (K,).")
+    sdot: Series = Field(description="ṡ [-], (K,).")
+    sddot: Series = Field(description="s̈ [1/s], (K,).")
+    q: Table = Field(description="(θ4, θ5, d6) (K, 3); rad, m.")
+    qd: Table = Field(description="Velocities (K, 3); rad/s, m/s.")
+    qdd: Table = Field(description="Accelerations (K, 3); rad/s², m/s².")
+    joint_names: list[str]
+    tau4: Series = Field(description="Residual torque at the passive θ4 (≈ 0) [N·m], (K,).")
+    tau5: Series = Field(description="Shoulder torque [N·m], (K,).")
+    f6: Series = Field(description="Telescopic force [N], (K,).")
+    sdot0_interval: list[Num] | None = Field(description="Feasible [lo, hi] of ṡ0 [1/s].")
+    sdot0: Num = Field(description="Chosen ṡ0 [1/s].")
+    duration: Num = Field(description="Stage-2 duration [s].")
+    interval_limits: IntervalLimits
+    singular_s: Num = Field(description="Where A(s) of eq. (27) vanishes [s], if it does.")
+    tip_desired: Table = Field(description="Tip on the time-scaled path (x, z) [m], (K, 2).")
+    tip_nominal: Table = Field(description="Tip on the path at s = t (x, z) [m], (K, 2).")
+    tip_simulated: Table = Field(description="Tip of the forward simulation (eq. 29) [m].")
+    theta4_simulated: Series = Field(description="θ4 of the forward simulation [rad], (K,).")
+    tip_error_max_m: Num = Field(description="Largest simulated tip error [m].")
+    theta4_error_max_rad: Num = Field(description="Largest simulated θ4 error [rad].")
+    phase: Phase
+    q_legs: Series = Field(description="The frozen 9-coordinate pose of stage 2 (A22).")
+
+
+class Inequality(_Out):
+    """a·τ5 + b·f6 + c ≤ 0 lets the contact separate in ``mode`` (eq. 32)."""
+
+    mode: str
+    a: Num
+    b: Num
+    c: Num
+    denominator: Num = Field(description="D of eq. (31) (null for 'stick').")
+
+
+class RegionOut(_Out):
+    """Contact separation at the start of stage 2 (eqs. 30–32) in the (τ5 [N·m], f6 [N])
+    plane."""
+
+    inequalities: list[Inequality]
+    polygon: Table = Field(description="Vertices of the permissible region (V, 2).")
+    point: list[Num] | None = Field(description="(τ5, f6) of the time scaling at t0.")
+    inside: bool | None = Field(description="The point lies in the region.")
+    segment: Table | None = Field(description="(τ5, f6) of the ṡ0 interval ends (2, 2).")
+    box: list[Num] = Field(description="(tau5_max, f6_max).")
+    velocity: str = Field(description="'rest' or 'planned' (A18).")
+    degenerate_modes: list[str]
+
+
+class SummaryOut(_Out):
+    """The headline numbers."""
+
+    mu_crutch: Num
+    mu_foot: Num
+    lambda_n_min: Num = Field(description="Smallest crutch normal force of stage 1 [N].")
+    foot_normal_min: Num = Field(description="Smallest foot normal force of stage 1 [N].")
+    contact_ok: bool
+    no_slip_crutch: bool = Field(description="mu_crutch ≤ friction.mu_crutch.")
+    no_slip_foot: bool = Field(description="mu_foot ≤ friction.mu_foot.")
+    stage1_peak: dict[str, Num]
+    stage1_peak_ratio: dict[str, Num]
+    stage2_feasible: bool
+    stage2_reason: str
+    sdot0_interval: list[Num] | None
+    sdot0: Num
+    stage2_duration_s: Num
+    region_inside: bool | None
+    tip_error_max_m: Num
+    total_mass_kg: Num
+    timing_ms: dict[str, Num] = Field(description="Engine time per part [ms].")
+
+
+class AnalysisOut(_Out):
+    """The whole analysis of one scenario (the engine's result contract)."""
+
+    scenario: ScenarioOut
+    mobility: list[MobilityRow]
+    paper: PaperValues
+    stage1: Stage1Out
+    stage2: Stage2Out
+    region: RegionOut
+    summary: SummaryOut

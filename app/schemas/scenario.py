@@ -1,0 +1,223 @@
+"""Scenario schemas generated from the engine's parameter dataclasses.
+
+Field names, types and defaults come from ``engine.params`` (``Body``, ``Crutch``, ``Gait``,
+``Bounds``, ``Friction``, ``Options``, ``Sampling``) and each group's description is its
+docstring; the table ``FIELD_DOCS`` adds what the API edge shows a person: the unit, the range
+the engine accepts and a one-line meaning. ``tests/api/test_api_schemas.py`` checks that the
+table covers exactly the dataclass fields and that the documented ranges are the engine's.
+
+Two families: ``ScenarioIn`` (every group and field optional: a partial scenario merged onto
+the defaults; unknown names are rejected; floats must be finite) and ``ScenarioOut`` (complete,
+every field present). Physics ranges are *not* checked here; the engine checks them and its
+``ParameterError`` becomes a 422 naming the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, create_model
+
+from engine.params import Scenario
+
+
+@dataclass(frozen=True)
+class FieldDoc:
+    """Unit, meaning and accepted range of one scenario field.
+
+    ``lo``/``hi`` (with ``lo_open``/``hi_open``) are the engine's own bounds for the field taken
+    alone, where it has static ones; ``range`` overrides the generated range text.
+    """
+
+    unit: str
+    text: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    range: str | None = None
+    type: Any = None  # a tighter type than the dataclass annotation (e.g. for options.sdot0)
+
+    def range_text(self) -> str:
+        if self.range is not None:
+            return self.range
+        if self.lo == 0 and self.lo_open and self.hi is None:
+            return "> 0"
+        if self.lo is not None and self.hi is None:
+            return f"≥ {self.lo:g}"
+        if self.lo is None or self.hi is None:
+            return ""
+        left, right = "(" if self.lo_open else "[", ")" if self.hi_open else "]"
+        return f"{left}{self.lo:g}, {self.hi:g}{right}"
+
+
+def _pos(unit: str, text: str) -> FieldDoc:
+    return FieldDoc(unit, text, 0.0, None, lo_open=True)
+
+
+def _choice(text: str) -> FieldDoc:
+    return FieldDoc("-", text, range="one of the listed values")
+
+
+SDOT0 = Literal["lowest", "mid", "highest"] | float
+
+FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
+    "body": {
+        "L0": _pos("m", "Foot height: ankle joint above the sole (A12)."),
+        "L1": _pos("m", "Shank length, ankle → knee (Table 1)."),
+        "L2": _pos("m", "Thigh length, knee → hip (Table 1)."),
+        "L3": _pos("m", "Pelvis length, hip → lower-back joint (Table 1)."),
+        "L4": _pos("m", "Trunk length, lower back → crutch shoulder joint (Table 1)."),
+        "M0": _pos("kg", "Foot mass (A12)."),
+        "M1": _pos("kg", "Shank mass (Table 1)."),
+        "M2": _pos("kg", "Thigh mass (Table 1)."),
+        "M3": _pos("kg", "Pelvis mass (Table 1)."),
+        "M4": _pos("kg", "Trunk mass (Table 1)."),
+        "l_af": _pos("m", "Horizontal ankle → toe foot length of eq. (7) (A11)."),
+        "l_ab": _pos("m", "Horizontal ankle → heel foot length of eq. (7) (A11)."),
+        "motor_masses": FieldDoc(
+            "kg", "Point masses of the 9 joint motors in eq. (1) order θ1l θ2l θ3l θ4 θ5 d6 θ3r "
+            "θ2r θ1r (A13).", range="exactly 9 values, each ≥ 0"),
+        "com_fractions": FieldDoc(
+            "-", "Centre of mass of links L0…L6 as a fraction of the link length from its "
+            "proximal joint (uniform rods: 0.5).", range="exactly 7 values, each in [0, 1]"),
+    },
+    "crutch": {
+        "L5": _pos("m", "Upper crutch tube length, on the shoulder joint θ5 (Table 1)."),
+        "L6": _pos("m", "Telescopic rod length, driven by d6 (Table 1)."),
+        "M5": _pos("kg", "Upper crutch tube mass (Table 1)."),
+        "M6": _pos("kg", "Telescopic rod mass (Table 1)."),
+        "rod_com": _choice("Where the rod's mass sits (A14): 'telescopic' (rigid rod ending at "
+                           "the tip) or 'midway' (at L5 + d6/2; no model export)."),
+    },
+    "gait": {
+        "d": _pos("m", "Step length (Table 3); must be shorter than two legs (2·(L1 + L2))."),
+        "v": _pos("m/s", "Walking speed (Table 3)."),
+        "period_rule": _choice("Step period rule (A1): T_c = 2d/v (the printed 1.8 s) or the "
+                               "literal v/(2d)."),
+        "td_fraction": FieldDoc("-", "Double-support interval T_d as a fraction of T_c (A2).",
+                                0.0, 0.9),
+        "crutch_fraction": FieldDoc("-", "Crutch swing duration as a fraction of T_c.", 0.01,
+                                    2.0),
+        "k": FieldDoc("-", "Step index k of eqs. (3)–(12) (integer).", 0, 1000),
+        "L_ao": FieldDoc("m", "Horizontal position of the swing-ankle apex (Table 3).",
+                         range="[−2·d, 2·d]"),
+        "H_ao": _pos("m", "Height of the swing-ankle apex (Table 3)."),
+        "q_b": FieldDoc("rad", "Swing-ankle angle at toe-off (Table 3).", -1.2, 1.2),
+        "q_f": FieldDoc("rad", "Swing-ankle angle at heel strike (Table 3).", -1.2, 1.2),
+        "lean": FieldDoc("rad", "Trunk lean / stance-leg swing angle C of eqs. (8), (9), (11) "
+                         "(default π/2 − π/2.3).", -0.8, 0.8),
+        "crutch_lift": FieldDoc("m", "Crutch-tip apex height of eq. (12); null = L0 (A15).",
+                                range="> 0, or null"),
+        "spline_ends": _choice("Knot end conditions of the 3-knot splines (A4); 'clamped' "
+                               "makes stage-2 time scaling singular at s0."),
+        "hip_rule": _choice("Hip rule (A5): θ_sa = C − θ4 or θ4 − C."),
+        "hip_base": _choice("Hip arc about the stance ankle or the ground point (A6)."),
+        "pelvis_rule": _choice("Pelvis absolute angle 0, or the literal θ1l + θ2l + θ3l = 0 (A7)."),
+    },
+    "bounds": {
+        "tau5_max": _pos("N·m", "Stage-2 bound |τ5| ≤ tau5_max of the shoulder actuator."),
+        "f6_max": _pos("N", "Stage-2 bound |f6| ≤ f6_max of the telescopic actuator."),
+    },
+    "friction": {
+        "mu_crutch": FieldDoc("-", "Coulomb friction coefficient at the crutch tip (default: "
+                              "the paper's critical value, eq. 22).", 0.0, 5.0, lo_open=True),
+        "mu_foot": FieldDoc("-", "Coulomb friction coefficient at the stance foot (default: "
+                            "the paper's critical value, eq. 22).", 0.0, 5.0, lo_open=True),
+    },
+    "options": {
+        "sdot0": FieldDoc(
+            "1/s", "Initial path speed ṡ0 of stage 2: 'lowest' (A18, the crutch lands at "
+            "rest), 'mid', 'highest', or a number inside the feasible interval.",
+            range="'lowest' | 'mid' | 'highest' | a number > 0", type=SDOT0),
+        "method": _choice("ṡ0 interval: 'exact' (affine in ṡ0²) or the paper's 'shooting'."),
+        "region_velocity": _choice("Evaluate eqs. (30)–(31) at 'rest' (q̇ = 0, the paper) or "
+                                   "'planned' (q̇0 = q′(s0)·ṡ0) (A18)."),
+        "include_foot_weight": FieldDoc("-", "The stance-foot reaction carries the fixed stance "
+                                        "foot's own weight (A21).", range="true or false"),
+        "gravity": FieldDoc("m/s²", "Gravitational acceleration.", 0.0, 30.0),
+    },
+    "sampling": {
+        "rate_hz": FieldDoc("Hz", "Output samples per second of both stages; each stage must "
+                            "get 20…20000 samples.", 10.0, 20000.0),
+        "stage2_grid": FieldDoc("-", "Points of the path grid on which eq. (27) is integrated "
+                                "(integer).", 101, 20001),
+    },
+}
+
+_BASE = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+def _field_type(annotation: Any, doc: FieldDoc) -> Any:
+    """The pydantic type of one dataclass field: tuples become lists (JSON arrays)."""
+    if doc.type is not None:
+        return doc.type
+    if typing.get_origin(annotation) is tuple:
+        return list[typing.get_args(annotation)[0]]
+    return annotation
+
+
+def _description(doc: FieldDoc) -> str:
+    unit = "" if doc.unit == "-" else f" Unit: {doc.unit}."
+    rng = doc.range_text()
+    return doc.text + unit + (f" Range: {rng}." if rng else "")
+
+
+def _json_default(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _group_model(name: str, cls: type, partial: bool) -> type[BaseModel]:
+    hints = typing.get_type_hints(cls)
+    docs = FIELD_DOCS[name]
+    defaults = cls()
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        doc = docs[f.name]
+        tp = _field_type(hints[f.name], doc)
+        default = _json_default(getattr(defaults, f.name))
+        extra = {"x-unit": doc.unit}
+        if partial:
+            fields[f.name] = (tp, Field(default, title=f.name, description=_description(doc),
+                                        json_schema_extra=extra))
+        else:
+            fields[f.name] = (tp, Field(title=f.name, description=_description(doc),
+                                        examples=[default], json_schema_extra=extra))
+    suffix = "In" if partial else "Out"
+    doc = (cls.__doc__ or "").strip()
+    if partial:
+        doc += "\n\nEvery field is optional: missing fields keep their defaults."
+    return create_model(f"{cls.__name__}{suffix}", __config__=_BASE, __doc__=doc, **fields)
+
+
+def _scenario_model(partial: bool) -> tuple[type[BaseModel], dict[str, type[BaseModel]]]:
+    hints = typing.get_type_hints(Scenario)
+    groups = {f.name: _group_model(f.name, hints[f.name], partial)
+              for f in dataclasses.fields(Scenario)}
+    fields: dict[str, Any] = {}
+    for gname, model in groups.items():
+        desc = (hints[gname].__doc__ or "").strip().splitlines()[0]
+        if partial:
+            fields[gname] = (model, Field(default_factory=model, description=desc))
+        else:
+            fields[gname] = (model, Field(description=desc))
+    if partial:
+        doc = ("A scenario: parameter groups in SI units. Partial: any group or field left "
+               "out keeps the paper's default (GET /api/v1/scenario/default).")
+        name = "ScenarioIn"
+    else:
+        doc = "A complete scenario: every parameter group and field, SI units."
+        name = "ScenarioOut"
+    return create_model(name, __config__=_BASE, __doc__=doc, **fields), groups
+
+
+ScenarioIn, GROUPS_IN = _scenario_model(partial=True)
+ScenarioOut, GROUPS_OUT = _scenario_model(partial=False)
+
+
+def scenario_data(model: BaseModel | None) -> dict[str, Any]:
+    """The fields a client actually sent, as the nested dict ``scenario_from_dict`` merges."""
+    return {} if model is None else model.model_dump(exclude_unset=True)

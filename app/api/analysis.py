@@ -1,0 +1,84 @@
+"""POST /api/v1/analysis: the whole analysis of a (partial) scenario, cached."""
+
+from __future__ import annotations
+
+import time
+from typing import Annotated, Any
+
+import orjson
+from fastapi import APIRouter, Body, Query
+from fastapi.responses import Response
+
+from app.schemas import AnalysisOut, ScenarioIn
+
+from .deps import ComputeDep, SettingsDep, cache_headers, cached_analysis, resolve
+from .errors import responses
+
+router = APIRouter(tags=["analysis"])
+
+def _thin(value: Any, n: int, idx: list[int]) -> Any:
+    if isinstance(value, list) and len(value) == n:
+        return [value[i] for i in idx]
+    if isinstance(value, dict):
+        return {k: _thin(v, n, idx) for k, v in value.items()}
+    return value
+
+
+def _thin_group(group: dict[str, Any], n: int, step: int) -> dict[str, Any]:
+    """Every ``step``-th entry (and the last) of each list of length ``n`` in ``group``."""
+    idx = list(range(0, n, step))
+    if n and idx[-1] != n - 1:
+        idx.append(n - 1)
+    return _thin(group, n, idx)
+
+
+def decimate_result(result: dict[str, Any], step: int) -> dict[str, Any]:
+    """Every ``step``-th sample of the per-sample arrays of stage 1, stage 2 and the stage-2
+    phase plane, the last sample always kept; everything else unchanged (a new dict).
+
+    Per-sample arrays are the lists as long as the group's time (or path-grid) axis; the
+    other lists of a group (names, the 9-value frozen pose) are shorter than the 20 samples a
+    stage has at least.
+    """
+    if step <= 1:
+        return result
+    out = dict(result)
+    out["stage1"] = _thin_group(result["stage1"], len(result["stage1"]["t"]), step)
+    stage2 = dict(result["stage2"])
+    phase = stage2.pop("phase")
+    stage2 = _thin_group(stage2, len(stage2["t"]), step)
+    stage2["phase"] = _thin_group(phase, len(phase["s"]), step)
+    out["stage2"] = stage2
+    return out
+
+
+@router.post("/analysis", response_model=AnalysisOut, summary="Analyse a scenario",
+             responses=responses(413, 422, 503))
+def post_analysis(
+    settings: SettingsDep,
+    compute: ComputeDep,
+    scenario: Annotated[ScenarioIn | None, Body(
+        description="A scenario; any group or field left out keeps its default.")] = None,
+    decimate: Annotated[int, Query(
+        ge=1, le=10000, description="Keep every N-th sample of the long per-sample arrays "
+        "(stage 1, stage 2, the stage-2 phase plane), the last one included: a lighter "
+        "payload for plotting. 1 = all samples.")] = 1,
+) -> Response:
+    """Stage 1 (eqs. 19–22), stage 2 (eqs. 23–29) and the lift-off region (eqs. 30–32) of the
+    scenario, as the engine's result contract (SI units; non-finite numbers are null).
+
+    A design the physics cannot satisfy (no feasible ṡ0, lost contact, a singular time
+    scaling) is a normal answer with ``stage2.feasible = false`` and ``stage2.reason``.
+    Identical scenarios come from the cache (``X-Cache: hit``); ``Server-Timing`` reports the
+    analysis and serialisation time [ms].
+    """
+    sc = resolve(scenario)
+    t0 = time.perf_counter()
+    entry, hit = cached_analysis(compute, settings, sc)
+    t1 = time.perf_counter()
+    body = entry.derived(("json", decimate),
+                         lambda: orjson.dumps(decimate_result(entry.result, decimate)))
+    t2 = time.perf_counter()
+    return Response(body, media_type="application/json",
+                    headers=cache_headers(hit, analysis=1e3 * (t1 - t0),
+                                          serialize=1e3 * (t2 - t1)))

@@ -1,0 +1,99 @@
+"""What the routers share: settings, the compute pool with its time limit, scenario resolution,
+the orjson response class and the timing headers."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor, wait
+from typing import Annotated, Any, TypeVar
+
+import orjson
+from fastapi import Depends, Request
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel
+
+from app import services
+from app.config import Settings
+from app.schemas import scenario_data
+from engine.params import Scenario
+
+from .errors import ComputeTimeout, Loc, engine_errors
+
+T = TypeVar("T")
+
+
+class ORJSONResponse(JSONResponse):
+    """JSON via orjson (numpy arrays allowed; NaN/inf become null).
+
+    FastAPI's own ``ORJSONResponse`` is deprecated in the installed version; this is the same
+    few lines without the warning.
+    """
+
+    def render(self, content: Any) -> bytes:
+        return orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+class Compute:
+    """Worker threads for CPU-bound engine calls, each held to a time limit."""
+
+    def __init__(self, workers: int) -> None:
+        self._pool = ThreadPoolExecutor(workers, thread_name_prefix="exocrutch-compute")
+
+    def run(self, seconds: float, what: str, fn: Callable[..., T], *args: Any) -> T:
+        """``fn(*args)`` in a worker; ``ComputeTimeout`` (→ 503) past ``seconds``, queueing
+        included. Work that has started cannot be stopped: it finishes in the background (an
+        analysis is then cached); work still queued is cancelled."""
+        future = self._pool.submit(fn, *args)
+        done, _ = wait([future], timeout=seconds)
+        if not done:
+            future.cancel()
+            raise ComputeTimeout(what, seconds)
+        return future.result()
+
+    def shutdown(self) -> None:
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+def get_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def get_compute(request: Request) -> Compute:
+    return request.app.state.compute
+
+
+def get_slow_compute(request: Request) -> Compute:
+    """The separate worker for verifications (seconds each), so analyses never queue behind
+    them."""
+    return request.app.state.slow_compute
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+ComputeDep = Annotated[Compute, Depends(get_compute)]
+SlowComputeDep = Annotated[Compute, Depends(get_slow_compute)]
+
+
+def resolve(body: BaseModel | None, prefix: Loc = ("body",)) -> Scenario:
+    """The scenario of a validated request body, merged onto the defaults (422 on bad values)."""
+    with engine_errors(prefix):
+        return services.resolve_scenario(scenario_data(body))
+
+
+def cached_analysis(compute: Compute, settings: Settings, sc: Scenario,
+                    prefix: Loc = ("body",)) -> tuple[services.CacheEntry, bool]:
+    """The cache entry of ``sc`` and whether it was a hit; a miss is computed in a worker under
+    the time limit (a hit never waits for the workers)."""
+    entry = services.CACHE.lookup(sc)
+    if entry is not None:
+        return entry, True
+    with engine_errors(prefix):
+        return compute.run(settings.compute_timeout_s, "the analysis", services.CACHE.entry, sc)
+
+
+def server_timing(**parts_ms: float) -> str:
+    """A ``Server-Timing`` header value, e.g. ``analysis;dur=97.1, serialize;dur=1.7``."""
+    return ", ".join(f"{name};dur={ms:.2f}" for name, ms in parts_ms.items())
+
+
+def cache_headers(hit: bool, **parts_ms: float) -> dict[str, str]:
+    return {"X-Cache": "hit" if hit else "miss", "Server-Timing": server_timing(**parts_ms)}

@@ -1,0 +1,40 @@
+"""POST /api/v1/model: the multibody model of a scenario as URDF or MJCF text."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Body, Query
+from fastapi.responses import Response
+
+from app import services
+from app.schemas import ScenarioIn
+
+from .deps import ComputeDep, SettingsDep, resolve
+from .errors import engine_errors, responses
+
+router = APIRouter(tags=["model"])
+
+MEDIA = "application/xml"
+FILENAMES = {"urdf": "exocrutch.urdf", "mjcf": "exocrutch.xml"}
+
+
+@router.post("/model", summary="The model file (URDF or MJCF)", response_class=Response,
+             responses={200: {"content": {MEDIA: {}}, "description": "The model file text."},
+                        **responses(413, 422, 501, 503)})
+def post_model(
+    settings: SettingsDep,
+    compute: ComputeDep,
+    scenario: Annotated[ScenarioIn | None, Body(
+        description="A scenario; any group or field left out keeps its default.")] = None,
+    format: Annotated[Literal["urdf", "mjcf"], Query(
+        description="'urdf' (ROS) or 'mjcf' (MuJoCo XML).")] = "urdf",
+) -> Response:
+    """The chain of ``engine.model`` as a model file (``engine.export.to_urdf`` /
+    ``to_mjcf``): links with their masses and inertias in SI units, joints in eq. (1) order."""
+    sc = resolve(scenario)
+    with engine_errors():
+        text = compute.run(settings.compute_timeout_s, "the model export", services.model_file,
+                           sc, format)
+    return Response(text, media_type=MEDIA,
+                    headers={"Content-Disposition": f'inline; filename="{FILENAMES[format]}"'})

@@ -1,0 +1,37 @@
+"""POST /api/v1/verify: the MuJoCo verification report of a scenario (engine.verify)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body
+
+from app import services
+from app.schemas import ScenarioIn
+
+from .deps import ORJSONResponse, SettingsDep, SlowComputeDep, resolve
+from .errors import engine_errors, responses
+
+router = APIRouter(tags=["verification"])
+
+
+def _report(sc: Any) -> dict[str, Any]:
+    return services.verification_dict(services.verification(sc))
+
+
+@router.post("/verify", summary="Verify the analysis in MuJoCo",
+             responses={200: {"description": "The verification report; 'passed' is false "
+                              "when a tolerance is exceeded."}, **responses(413, 422, 501, 503)})
+def post_verify(
+    settings: SettingsDep,
+    compute: SlowComputeDep,
+    scenario: Annotated[ScenarioIn | None, Body(
+        description="A scenario; any group or field left out keeps its default.")] = None,
+) -> ORJSONResponse:
+    """Replays the analysis in MuJoCo and compares (``engine.verify``); takes seconds. The
+    report: ``passed``, one entry per compared quantity in ``checks`` (error against its
+    tolerance), ``notes`` and the text ``table``."""
+    sc = resolve(scenario)
+    with engine_errors():
+        out = compute.run(settings.verify_timeout_s, "the verification", _report, sc)
+    return ORJSONResponse(out)

@@ -1,0 +1,283 @@
+"""The ``exocrutch`` command line (console script ``exocrutch = app.cli:main``).
+
+    exocrutch serve [--host 127.0.0.1] [--port 8000] [--viser-port 8080]
+    exocrutch analyze [SCENARIO.json] [--set PATH=VALUE]... [--preset NAME]
+                      [--format json|csv|mot] [-o FILE]
+    exocrutch export-model [SCENARIO.json] --format urdf|mjcf [-o FILE]
+    exocrutch verify [SCENARIO.json] [--json]
+
+A scenario is read like a REST body (partial, merged onto the defaults or ``--preset``) and
+checked by the same schema and engine, so a bad value gets the API's message. Exit status:
+0 done, 1 verification failed or a port is busy, 2 bad input, 3 a feature is not installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import socket
+import sys
+from pathlib import Path
+from typing import Any
+
+import orjson
+from pydantic import ValidationError
+
+from app import exports, services
+from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
+from app.config import Settings
+from app.schemas import ScenarioIn, scenario_data
+from engine.params import PRESETS, Scenario
+
+EXIT_FAILED, EXIT_INPUT, EXIT_UNAVAILABLE = 1, 2, 3
+
+
+class InputError(Exception):
+    """Bad input; ``items`` are the API's error items."""
+
+    def __init__(self, items: list[dict[str, Any]]) -> None:
+        super().__init__(format_items(items))
+        self.items = items
+
+
+def _input_error(where: str, msg: str) -> InputError:
+    return InputError([item([where] if where else [], msg, "input_error")])
+
+
+def read_json(path: str) -> Any:
+    """The JSON document in ``path`` (``-`` = standard input)."""
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise _input_error("", f"cannot read {path}: {exc.strerror or exc}") from exc
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise _input_error("", f"{path}: malformed JSON: {exc.msg} (line {exc.lineno} column "
+                           f"{exc.colno})") from exc
+
+
+def parse_set(assignment: str) -> tuple[str, str, Any]:
+    """``"gait.d=0.3"`` → ``("gait", "d", 0.3)``: VALUE as JSON, else as a string."""
+    path, sep, raw = assignment.partition("=")
+    parts = path.strip().split(".")
+    if not sep or len(parts) != 2 or not all(parts):
+        raise _input_error("", f"--set {assignment!r}: expected GROUP.FIELD=VALUE, e.g. "
+                           "gait.d=0.3")
+    try:
+        value = json.loads(raw)
+    except json.JSONDecodeError:
+        value = raw
+    return parts[0], parts[1], value
+
+
+def load_scenario(path: str | None = None, sets: list[str] | None = None,
+                  preset: str | None = None) -> Scenario:
+    """The scenario of a file (partial), ``--set`` overrides and a preset base; ``InputError``
+    with the REST API's error items on bad input."""
+    data: Any = read_json(path) if path else {}
+    if not isinstance(data, dict):
+        raise _input_error("", f"{path}: a scenario must be a JSON object of parameter groups")
+    for assignment in sets or ():
+        group, name, value = parse_set(assignment)
+        target = data.setdefault(group, {})
+        if not isinstance(target, dict):
+            raise _input_error(group, "must be an object of fields")
+        target[name] = value
+    try:
+        model = ScenarioIn.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(validation_items(exc.errors(), ScenarioIn)) from exc
+    base = PRESETS[preset]() if preset else None
+    try:
+        with engine_errors(prefix=()):
+            return services.resolve_scenario(scenario_data(model), base)
+    except ApiError as exc:
+        raise InputError(exc.items) from exc
+
+
+def _analysis(sc: Scenario) -> dict[str, Any]:
+    try:
+        with engine_errors(prefix=()):
+            return services.analysis_dict(sc)
+    except ApiError as exc:
+        raise InputError(exc.items) from exc
+
+
+def _write(data: str | bytes, out: str | None) -> None:
+    raw = data.encode() if isinstance(data, str) else data
+    if out and out != "-":
+        Path(out).write_bytes(raw)
+        return
+    if isinstance(data, bytes) and sys.stdout.isatty():
+        raise _input_error("", "the output is a zip file; write it with -o FILE")
+    sys.stdout.buffer.write(raw)
+    sys.stdout.buffer.flush()
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    result = _analysis(load_scenario(args.scenario, args.set, args.preset))
+    if args.format == "csv":
+        _write(exports.csv_zip(result), args.output)
+    elif args.format == "mot":
+        _write(exports.mot_text(result), args.output)
+    else:
+        _write(orjson.dumps(result) + b"\n", args.output)
+    return 0
+
+
+def cmd_export_model(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario, args.set, args.preset)
+    try:
+        with engine_errors(prefix=()):
+            text = services.model_file(sc, args.format)
+    except ApiError as exc:
+        raise InputError(exc.items) from exc
+    _write(text, args.output)
+    return 0
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario, args.set, args.preset)
+    _analysis(sc)  # bad geometry is an input error, reported as such
+    report = services.verification(sc)
+    if args.json:
+        _write(orjson.dumps(services.verification_dict(report), option=orjson.OPT_INDENT_2)
+               + b"\n", None)
+    else:
+        print(services.verification_table(report))
+    return 0 if report.passed else EXIT_FAILED
+
+
+def port_is_free(host: str, port: int) -> bool:
+    """Whether a TCP server could listen on ``host:port`` now (a bind test)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+class _Stop(BaseException):
+    """Raised by the SIGTERM/SIGINT handler outside uvicorn's own handling."""
+
+
+def _stop(signum: int, frame: Any) -> None:
+    raise _Stop(signum)
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from app.main import create_app
+
+    try:
+        settings = Settings(host=args.host, port=args.port, viser_port=args.viser_port)
+    except ValidationError as exc:
+        raise InputError(validation_items(exc.errors())) from exc
+    host = settings.host
+    if settings.port == settings.viser_port:
+        print(f"error: --port and --viser-port are both {settings.port}; they must differ",
+              file=sys.stderr)
+        return EXIT_FAILED
+    for what, flag, port in (("REST server", "--port", settings.port),
+                             ("viser scene", "--viser-port", settings.viser_port)):
+        if not port_is_free(host, port):
+            print(f"error: port {port} on {host} (the {what}) is already in use; stop what "
+                  f"holds it or choose another with {flag}", file=sys.stderr)
+            return EXIT_FAILED
+    try:
+        from app.viewer import start_viewer
+    except ImportError as exc:
+        print(f"error: the 3-D scene cannot start: app.viewer is not available ({exc})",
+              file=sys.stderr)
+        return EXIT_UNAVAILABLE
+    # uvicorn handles SIGTERM/SIGINT while it serves (a graceful shutdown) and then re-raises
+    # the signal; these handlers turn that, or a signal before it serves, into a clean exit.
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _stop)
+    viewer = None
+    try:
+        try:
+            viewer = start_viewer(host, settings.viser_port)
+        except OSError as exc:
+            print(f"error: the viser scene cannot start on port {settings.viser_port}: {exc}",
+                  file=sys.stderr)
+            return EXIT_FAILED
+        server = uvicorn.Server(uvicorn.Config(create_app(settings), host=host,
+                                               port=settings.port, log_level="warning"))
+        print(f"ExoCrutch is running: open http://{host}:{settings.port}/", flush=True)
+        server.run()
+    except _Stop:
+        pass
+    finally:
+        if viewer is not None:
+            viewer.stop()
+    print("ExoCrutch stopped.", flush=True)
+    return 0
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", nargs="?", metavar="SCENARIO.json",
+                   help="a (partial) scenario as JSON, '-' for standard input")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override one field, e.g. --set gait.d=0.3 (VALUE is JSON, else a "
+                   "string); repeatable")
+    p.add_argument("--preset", choices=list(PRESETS),
+                   help="start from this preset instead of the paper's scenario")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    defaults = Settings()
+    parser = argparse.ArgumentParser(prog="exocrutch", description=(
+        "Exoskeleton with active robotic crutches: analysis service, CLI and model export."))
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("serve", help="run the REST API, the page and the 3-D scene")
+    p.add_argument("--host", default=defaults.host, help=f"interface (default {defaults.host})")
+    p.add_argument("--port", type=int, default=defaults.port,
+                   help=f"REST and page port (default {defaults.port})")
+    p.add_argument("--viser-port", type=int, default=defaults.viser_port,
+                   help=f"3-D scene port (default {defaults.viser_port})")
+    p.set_defaults(run=cmd_serve)
+
+    p = sub.add_parser("analyze", help="analyse a scenario; the result JSON to standard output")
+    _scenario_args(p)
+    p.add_argument("--format", choices=("json", "csv", "mot"), default="json",
+                   help="json (the REST result), csv (a zip of tables), mot (OpenSim motion)")
+    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    p.set_defaults(run=cmd_analyze)
+
+    p = sub.add_parser("export-model", help="the model file of a scenario (URDF or MJCF)")
+    _scenario_args(p)
+    p.add_argument("--format", choices=services.MODEL_FORMATS, required=True)
+    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    p.set_defaults(run=cmd_export_model)
+
+    p = sub.add_parser("verify", help="verify the analysis in MuJoCo (exit 1 if a tolerance "
+                       "is exceeded)")
+    _scenario_args(p)
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(run=cmd_verify)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except InputError as exc:
+        print(f"error: {exc}".replace("\n", "\nerror: "), file=sys.stderr)
+        return EXIT_INPUT
+    except services.Unavailable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_UNAVAILABLE
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

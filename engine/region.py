@@ -6,6 +6,11 @@ Modes: ``stick`` (eq. 30, λ_n from the full Λ) and ``slip+``/``slip-`` (eq. 31
 the user's μ). In eq. (31) λ_n = A/D, so λ_n ≤ 0 ⟺ sign(D)·A ≤ 0: the inequality is multiplied
 by sign(D) (D < 0 is the Painlevé-type case where the mode is infeasible for the other sign).
 The permissible region is the intersection of all modes, clipped to the bound box (A20).
+
+Beyond the paper, ``ContactModes`` asks which contact modes are *consistent* under Coulomb's
+law (stick: λ_n ≥ 0 and |λ_t| ≤ μλ_n; slip σ: λ_n ≥ 0 and the tip accelerating in the sliding
+direction σ). Where no mode is consistent the tip must separate, even if a mode's λ_n is
+positive: eq. (32) is sufficient, not necessary (MuJoCo finds such points; MODEL.md N13).
 """
 
 from __future__ import annotations
@@ -46,8 +51,10 @@ class Inequality:
 class RegionResult:
     """``inequalities``; ``polygon`` (V, 2) vertices of the permissible region (empty if none);
     ``point`` the time-scaling (τ5, f6) at t0 and ``inside``; ``segment`` (2, 2) the points the
-    feasible ṡ0 interval maps to (or None); ``box`` the bounds; ``margin`` the smallest slack
-    −(a·τ5 + b·f6 + c) of the point, normalised by |(a, b)| [N·m-equivalent]."""
+    feasible ṡ0 interval maps to (or None); ``box`` the bounds; ``velocity`` "rest"/"planned";
+    ``modes`` the mode-consistency analysis, ``grid_tau5``/``grid_f6`` (G,) and
+    ``grid_separates`` (G, G) [f6 index, τ5 index] where no contact mode is consistent;
+    ``point_modes`` the consistent modes at the point."""
 
     inequalities: tuple[Inequality, ...]
     polygon: np.ndarray
@@ -57,38 +64,104 @@ class RegionResult:
     box: tuple[float, float]
     velocity: str
     degenerate: tuple[str, ...] = ()
+    modes: ContactModes | None = None
+    grid_tau5: np.ndarray | None = None
+    grid_f6: np.ndarray | None = None
+    grid_separates: np.ndarray | None = None
+    point_modes: dict[str, bool] | None = None
 
 
-def separation_inequalities(
-    model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float
-) -> tuple[list[Inequality], list[str]]:
-    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6); also the degenerate modes."""
+@dataclass(frozen=True)
+class ContactModes:
+    """Contact quantities at t0 as affine maps of u = (τ5, f6): each entry (k (2,), k0).
+
+    ``stick_lt``, ``stick_ln``: Λ of eq. (30); ``slip_ln[σ]``: λ_n of eq. (31);
+    ``slip_at[σ]``: the tip's tangential acceleration W_t q̈ + Ẇ_t q̇ in that slip mode."""
+
+    mu: float
+    stick_lt: tuple[np.ndarray, float]
+    stick_ln: tuple[np.ndarray, float]
+    slip_ln: dict[float, tuple[np.ndarray, float]]
+    slip_at: dict[float, tuple[np.ndarray, float]]
+
+    @staticmethod
+    def _eval(f: tuple[np.ndarray, float], tau5, f6):
+        return f[0][0] * np.asarray(tau5) + f[0][1] * np.asarray(f6) + f[1]
+
+    def consistent(self, tau5, f6) -> dict[str, np.ndarray]:
+        """Per mode, whether it satisfies Coulomb's law at (τ5, f6) (arrays broadcast)."""
+        ln = self._eval(self.stick_ln, tau5, f6)
+        lt = self._eval(self.stick_lt, tau5, f6)
+        out = {"stick": (ln > 0) & (np.abs(lt) <= self.mu * ln)}
+        for sigma, name in ((1.0, "slip+"), (-1.0, "slip-")):
+            if sigma in self.slip_ln:
+                lns = self._eval(self.slip_ln[sigma], tau5, f6)
+                at = self._eval(self.slip_at[sigma], tau5, f6)
+                out[name] = (lns > 0) & (sigma * at >= 0)
+        return out
+
+    def separates(self, tau5, f6) -> np.ndarray:
+        """True where no contact mode is consistent: the tip must leave the ground."""
+        modes = self.consistent(tau5, f6)
+        return ~np.logical_or.reduce(list(modes.values()))
+
+
+def _contact_terms(model: ChainModel, q0: np.ndarray, qd0: np.ndarray):
     q0 = np.asarray(q0, dtype=float)[None]
     qd0 = np.asarray(qd0, dtype=float)[None]
     M, B, G = (x[0] for x in dynamics.terms(model, q0, qd0))
     tip = np.array([model.index("tip")])
     W = kinematics.jacobians(model, q0, tip)[0, 0]  # rows: tangential (x), normal (z)
     Wdqd = kinematics.bias_accelerations(model, q0, qd0, tip)[0, 0]
-    Minv = np.linalg.inv(M)
-    E = np.eye(3)[:, 1:]  # F = E·(τ5, f6)
+    return np.linalg.inv(M), B + G, W, Wdqd, np.eye(3)[:, 1:]  # F = E·(τ5, f6)
+
+
+def separation_inequalities(
+    model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float
+) -> tuple[list[Inequality], list[str]]:
+    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6); also the degenerate modes."""
+    Minv, BG, W, Wdqd, E = _contact_terms(model, q0, qd0)
     out: list[Inequality] = []
     # Eq. (30): Λ = (W M⁻¹ Wᵀ)⁻¹ (W M⁻¹ (B + G − F) − Ẇq̇); take the normal row.
     r = np.linalg.solve(W @ Minv @ W.T, np.eye(2))[1]
     ab = -r @ W @ Minv @ E
-    c = r @ (W @ Minv @ (B + G) - Wdqd)
+    c = r @ (W @ Minv @ BG - Wdqd)
     out.append(Inequality("stick", float(ab[0]), float(ab[1]), float(c)))
     degenerate = []
     Wt, Wn = W[0], W[1]
     for sigma, name in ((1.0, "slip+"), (-1.0, "slip-")):
         D = float(Wn @ Minv @ (Wn - sigma * mu * Wt))  # eq. (31) denominator
         ab = -Wn @ Minv @ E
-        c = float(Wn @ Minv @ (B + G) - Wdqd[1])
+        c = float(Wn @ Minv @ BG - Wdqd[1])
         if abs(D) < 1e-12 * float(np.abs(Wn @ Minv @ Wn)):
             degenerate.append(name)
             continue
         sg = np.sign(D)
         out.append(Inequality(name, float(sg * ab[0]), float(sg * ab[1]), float(sg * c), D))
     return out, degenerate
+
+
+def contact_modes(model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float) -> ContactModes:
+    """Affine maps (τ5, f6) → Λ (eq. 30), slip λ_n (eq. 31) and the slip tip acceleration."""
+    Minv, BG, W, Wdqd, E = _contact_terms(model, q0, qd0)
+    Kinv = np.linalg.inv(W @ Minv @ W.T)
+    lam_k = -Kinv @ W @ Minv @ E  # (2, 2): rows λ_t, λ_n; columns τ5, f6
+    lam_0 = Kinv @ (W @ Minv @ BG - Wdqd)
+    Wt, Wn = W[0], W[1]
+    slip_ln, slip_at = {}, {}
+    for sigma in (1.0, -1.0):
+        d = Wn - sigma * mu * Wt
+        D = float(Wn @ Minv @ d)
+        if abs(D) < 1e-12 * float(np.abs(Wn @ Minv @ Wn)):
+            continue
+        ln_k, ln_0 = -(Wn @ Minv @ E) / D, float(Wn @ Minv @ BG - Wdqd[1]) / D
+        # a_t = W_t M⁻¹ (E u + d λ_n − B − G) + Ẇ_t q̇
+        g = float(Wt @ Minv @ d)
+        slip_ln[sigma] = (ln_k, ln_0)
+        slip_at[sigma] = (Wt @ Minv @ E + g * ln_k, g * ln_0 - float(Wt @ Minv @ BG) + Wdqd[0])
+    return ContactModes(
+        mu, (lam_k[0], float(lam_0[0])), (lam_k[1], float(lam_0[1])), slip_ln, slip_at
+    )
 
 
 def clip_polygon(poly: np.ndarray, ineq: Inequality) -> np.ndarray:
@@ -125,17 +198,35 @@ def region_analysis(
     point: tuple[float, float] | None,
     segment: np.ndarray | None,
     velocity: str,
+    grid: int = 61,
 ) -> RegionResult:
-    """Eq. (32) region, the time-scaling point and whether it guarantees lift-off."""
+    """Eq. (32) region, the time-scaling point and whether it guarantees lift-off; also the
+    mode-consistency map on a ``grid`` × ``grid`` raster of the bound box."""
     ineqs, degenerate = separation_inequalities(model, q0, qd0, mu)
     poly = permissible_region(ineqs, box)
-    inside = None
+    modes = contact_modes(model, q0, qd0, mu)
+    gt, gf = np.linspace(-box[0], box[0], grid), np.linspace(-box[1], box[1], grid)
+    T5, F6 = np.meshgrid(gt, gf)
+    inside = point_modes = None
     if point is not None:
         inside = bool(
             all(i.value(*point) <= 0 for i in ineqs)
             and abs(point[0]) <= box[0]
             and abs(point[1]) <= box[1]
         )
+        point_modes = {k: bool(v) for k, v in modes.consistent(*point).items()}
     return RegionResult(
-        tuple(ineqs), poly, point, inside, segment, box, velocity, tuple(degenerate)
+        tuple(ineqs),
+        poly,
+        point,
+        inside,
+        segment,
+        box,
+        velocity,
+        tuple(degenerate),
+        modes,
+        gt,
+        gf,
+        modes.separates(T5, F6),
+        point_modes,
     )

@@ -111,6 +111,13 @@ def analysis_to_dict(a: Analysis) -> dict[str, Any]:
         "box": list(rg.box),
         "velocity": rg.velocity,
         "degenerate_modes": list(rg.degenerate),
+        "consistency": {  # beyond eq. (32): Coulomb mode consistency (MODEL.md N13)
+            "tau5": rg.grid_tau5,
+            "f6": rg.grid_f6,
+            "separates": rg.grid_separates.astype(int) if rg.grid_separates is not None else None,
+            "point_modes": rg.point_modes,
+            "point_separates": None if rg.point_modes is None else not any(rg.point_modes.values()),
+        },
     }
     summary = {
         "mu_crutch": s1.mu_crutch,
@@ -128,6 +135,9 @@ def analysis_to_dict(a: Analysis) -> dict[str, Any]:
         "sdot0": s2.sdot0,
         "stage2_duration_s": s2.duration,
         "region_inside": rg.inside,
+        "liftoff_by_consistency": None
+        if rg.point_modes is None
+        else not any(rg.point_modes.values()),
         "tip_error_max_m": s2.tip_error_max,
         "total_mass_kg": sc.total_mass,
         "timing_ms": a.timing_ms,

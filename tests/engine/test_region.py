@@ -103,3 +103,41 @@ def test_planned_velocity_option_changes_the_region():
     c_planned = planned.region.inequalities[0].c
     assert c_rest != pytest.approx(c_planned)
     assert planned.region.velocity == "planned"
+
+
+def test_mode_consistency_matches_contact_dynamics(default):
+    """Beyond eq. (32): the affine mode maps agree with directly solved contact dynamics, and
+    the paper's region (every mode's λ_n ≤ 0) lies inside the no-consistent-mode region."""
+    red, q0, mu = default.setup.model, default.stage2.q[0], default.scenario.friction.mu_crutch
+    modes = default.region.modes
+    rng = np.random.default_rng(5)
+    M, B, G = (x[0] for x in dynamics.terms(red, q0, np.zeros(3)))
+    tip = np.array([red.index("tip")])
+    W = kinematics.jacobians(red, q0, tip)[0, 0]
+    bias = kinematics.bias_accelerations(red, q0, np.zeros(3), tip)[0, 0]
+    for _ in range(10):
+        tau5, f6 = rng.uniform(-2000, 2000), rng.uniform(-1500, 1500)
+        F = np.array([0.0, tau5, f6])
+        K = np.block([[M, -W.T], [W, np.zeros((2, 2))]])
+        lt, ln = np.linalg.solve(K, np.concatenate([F - B - G, -bias]))[3:]
+        assert modes._eval(modes.stick_ln, tau5, f6) == pytest.approx(ln, rel=1e-9, abs=1e-9)
+        assert modes._eval(modes.stick_lt, tau5, f6) == pytest.approx(lt, rel=1e-9, abs=1e-9)
+        for sigma, name in ((1.0, "slip+"), (-1.0, "slip-")):
+            lns = _contact_dynamics(red, q0, np.zeros(3), F, name, mu)
+            qdd = np.linalg.solve(M, F - B - G + (W[1] - sigma * mu * W[0]) * lns)
+            at = W[0] @ qdd + bias[0]
+            assert modes._eval(modes.slip_ln[sigma], tau5, f6) == pytest.approx(
+                lns, rel=1e-9, abs=1e-9
+            )
+            assert modes._eval(modes.slip_at[sigma], tau5, f6) == pytest.approx(
+                at, rel=1e-9, abs=1e-9
+            )
+    rg = default.region
+    T5, F6 = np.meshgrid(rg.grid_tau5, rg.grid_f6)
+    paper = np.all([i.value(T5, F6) <= 0 for i in rg.inequalities], axis=0)
+    assert paper.sum() > 0
+    assert np.all(rg.grid_separates[paper])  # eq. (32) is sufficient
+    # MuJoCo's counterexample to necessity (τ5 = −1640 N·m, f6 = 0): a stick λ_n > 0 that would
+    # need |λ_t|/λ_n ≫ μ, so no mode is consistent and the tip separates
+    assert rg.inequalities[0].value(-1640.0, 0.0) > 0
+    assert modes.separates(-1640.0, 0.0)

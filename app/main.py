@@ -13,7 +13,7 @@ from fastapi import FastAPI
 
 from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
 from app.api.deps import Compute, ORJSONResponse
-from app.api.limits import BodyLimit
+from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
 
 API_PREFIX = "/api/v1"
@@ -56,7 +56,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.compute = compute
     app.state.slow_compute = slow_compute
     errors.install(app)
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(BodyGuard, limit=settings.max_body_bytes)
     for router in (health, scenario, analysis, dynamics, model, export, verify):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)

@@ -71,6 +71,12 @@ class AnalysisCache:
                 self.hits += 1
             return item
 
+    def pending(self, sc: Scenario) -> Future[CacheEntry] | None:
+        """The computation of ``sc`` in progress, if there is one (to wait on elsewhere)."""
+        key = canonical_key(sc)
+        with self._lock:
+            return self._pending.get(key)
+
     def entry(self, sc: Scenario) -> tuple[CacheEntry, bool]:
         """The cache entry of ``sc`` and whether it was already there (or being computed).
 

@@ -3,6 +3,7 @@ the orjson response class and the timing headers."""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, wait
 from typing import Annotated, Any, TypeVar
@@ -34,16 +35,29 @@ class ORJSONResponse(JSONResponse):
 
 
 class Compute:
-    """Worker threads for CPU-bound engine calls, each held to a time limit."""
+    """Worker threads for CPU-bound engine calls, each held to a time limit.
+
+    The threads start with the first call and stop at ``shutdown()`` (the app's lifespan end);
+    a later call starts them again, so one app serves several lifespans (e.g. test clients).
+    """
 
     def __init__(self, workers: int) -> None:
-        self._pool = ThreadPoolExecutor(workers, thread_name_prefix="exocrutch-compute")
+        self.workers = workers
+        self._pool: ThreadPoolExecutor | None = None
+        self._lock = threading.Lock()
+
+    def _executor(self) -> ThreadPoolExecutor:
+        with self._lock:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(self.workers,
+                                                thread_name_prefix="exocrutch-compute")
+            return self._pool
 
     def run(self, seconds: float, what: str, fn: Callable[..., T], *args: Any) -> T:
         """``fn(*args)`` in a worker; ``ComputeTimeout`` (→ 503) past ``seconds``, queueing
         included. Work that has started cannot be stopped: it finishes in the background (an
         analysis is then cached); work still queued is cancelled."""
-        future = self._pool.submit(fn, *args)
+        future = self._executor().submit(fn, *args)
         done, _ = wait([future], timeout=seconds)
         if not done:
             future.cancel()
@@ -51,7 +65,10 @@ class Compute:
         return future.result()
 
     def shutdown(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
 
 
 def get_settings(request: Request) -> Settings:
@@ -82,11 +99,17 @@ def resolve(body: BaseModel | None, prefix: Loc = ("body",)) -> Scenario:
 def cached_analysis(compute: Compute, settings: Settings, sc: Scenario,
                     prefix: Loc = ("body",)) -> tuple[services.CacheEntry, bool]:
     """The cache entry of ``sc`` and whether it was a hit; a miss is computed in a worker under
-    the time limit (a hit never waits for the workers)."""
+    the time limit. A hit never waits for the workers, and a request for a scenario already
+    being computed waits for that computation (as a hit) without taking a worker."""
     entry = services.CACHE.lookup(sc)
     if entry is not None:
         return entry, True
+    pending = services.CACHE.pending(sc)
     with engine_errors(prefix):
+        if pending is not None:
+            if not wait([pending], timeout=settings.compute_timeout_s)[0]:
+                raise ComputeTimeout("the analysis", settings.compute_timeout_s)
+            return pending.result(), True
         return compute.run(settings.compute_timeout_s, "the analysis", services.CACHE.entry, sc)
 
 

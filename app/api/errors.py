@@ -33,7 +33,7 @@ class ApiError(Exception):
     """An answer other than 2xx: ``status`` and the error ``items``."""
 
     def __init__(self, status: int, items: list[Item], headers: dict[str, str] | None = None):
-        super().__init__(format_items(items))
+        super().__init__(format_items(items, in_body=True))
         self.status = status
         self.items = items
         self.headers = headers
@@ -87,7 +87,8 @@ def engine_errors(prefix: Loc = ("body",)) -> Iterator[None]:
     """Turn the engine's input errors into 422 ``ApiError``s located under ``prefix``.
 
     A plain ``ValueError`` from the engine (its convention for input it cannot use, e.g. a
-    crutch length that becomes negative) is a 422 too; anything else propagates (a bug → 500).
+    crutch length that becomes negative) is a 422 too, and so is an ``OverflowError`` (a finite
+    but absurdly large value, e.g. a 1e200 m link); anything else propagates (a bug → 500).
     """
     try:
         yield
@@ -98,6 +99,10 @@ def engine_errors(prefix: Loc = ("body",)) -> Iterator[None]:
     except ValueError as exc:
         raise ApiError(422, [item(list(prefix), f"the engine cannot use this input: {exc}",
                                   "value_error")]) from exc
+    except OverflowError as exc:
+        raise ApiError(422, [item(list(prefix), "the engine cannot use this input: a value is "
+                                  f"so large that the computation overflows ({exc})",
+                                  "overflow_error")]) from exc
 
 
 _TYPE_TAGS = {"float", "int", "bool", "str", "none", "list", "dict", "tuple"}
@@ -168,11 +173,12 @@ def validation_items(errors: Sequence[dict[str, Any]], model: Any = None,
     return list(merged.values())
 
 
-def format_items(items: Sequence[Item]) -> str:
-    """One line per item, ``gait.d: must be positive, got -0.1`` (the ``body`` prefix dropped)."""
+def format_items(items: Sequence[Item], in_body: bool = False) -> str:
+    """One line per item, ``gait.d: must be positive, got -0.1``; ``in_body``: locations start
+    with the request's ``"body"``, which is dropped."""
     lines = []
     for it in items:
-        loc = [p for p in it["loc"] if p != "body"] if it["loc"][:1] == ["body"] else it["loc"]
+        loc = it["loc"][1:] if in_body and it["loc"][:1] == ["body"] else it["loc"]
         where = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in loc).lstrip(".")
         lines.append(f"{where}: {it['msg']}" if where else it["msg"])
     return "\n".join(lines)

@@ -1,6 +1,6 @@
-"""The request body size limit as ASGI middleware, answering 413 with the one error body.
-
-(FastAPI's own ``max_body_size`` answers its content-length check in plain text.)
+"""Request body checks before the app, answering with the one error body: the size limit
+(413; FastAPI's own ``max_body_size`` answers in plain text) and JSON bodies that are not
+UTF-8 (422; FastAPI would answer a bare 400).
 """
 
 from __future__ import annotations
@@ -10,9 +10,10 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from .errors import error_response, item
 
 
-class BodyLimit:
-    """Reject request bodies over ``limit`` bytes (declared or streamed) before the app sees
-    them; bodies within the limit are read here and replayed to the app."""
+class BodyGuard:
+    """Reject request bodies over ``limit`` bytes (declared or streamed) and JSON bodies that
+    are not UTF-8 before the app sees them; the others are read here and replayed to the
+    app."""
 
     def __init__(self, app: ASGIApp, limit: int) -> None:
         self.app = app
@@ -44,13 +45,32 @@ class BodyLimit:
             chunks.append(chunk)
             if not message.get("more_body", False):
                 break
+        body = b"".join(chunks)
+        if body and _is_json(scope) and not _is_utf8(body):
+            items = [item(("body",), "malformed JSON: the body is not UTF-8 text", "json_invalid")]
+            await error_response(422, items)(scope, receive, send)
+            return
         replayed = False
 
         async def replay() -> Message:
             nonlocal replayed
             if not replayed:
                 replayed = True
-                return {"type": "http.request", "body": b"".join(chunks), "more_body": False}
+                return {"type": "http.request", "body": body, "more_body": False}
             return await receive()
 
         await self.app(scope, replay, send)
+
+
+def _is_json(scope: Scope) -> bool:
+    ctype = dict(scope.get("headers") or ()).get(b"content-type", b"")
+    media = ctype.split(b";")[0].strip().lower()
+    return media == b"application/json" or media.endswith(b"+json")
+
+
+def _is_utf8(body: bytes) -> bool:
+    try:
+        body.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True

@@ -148,6 +148,19 @@ class Inequality(_Out):
     denominator: Num = Field(description="D of eq. (31) (null for 'stick').")
 
 
+class Consistency(_Out):
+    """Coulomb mode consistency beside eq. (32) (MODEL.md N13): on a G × G grid of the bound
+    box, where no contact mode (stick, slip+, slip−) is consistent the tip must lift off."""
+
+    tau5: Series | None = Field(description="Grid of τ5 [N·m], (G,).")
+    f6: Series | None = Field(description="Grid of f6 [N], (G,).")
+    separates: list[list[int]] | None = Field(
+        description="1 where no mode is consistent, (G, G) indexed [f6, τ5].")
+    point_modes: dict[str, bool] | None = Field(
+        description="Which modes are consistent at the time-scaling point.")
+    point_separates: bool | None = Field(description="No mode is consistent at the point.")
+
+
 class RegionOut(_Out):
     """Contact separation at the start of stage 2 (eqs. 30–32) in the (τ5 [N·m], f6 [N])
     plane."""
@@ -160,6 +173,7 @@ class RegionOut(_Out):
     box: list[Num] = Field(description="(tau5_max, f6_max).")
     velocity: str = Field(description="'rest' or 'planned' (A18).")
     degenerate_modes: list[str]
+    consistency: Consistency
 
 
 class SummaryOut(_Out):
@@ -180,6 +194,8 @@ class SummaryOut(_Out):
     sdot0: Num
     stage2_duration_s: Num
     region_inside: bool | None
+    liftoff_by_consistency: bool | None = Field(
+        description="The tip lifts off at t0 by mode consistency (region.consistency).")
     tip_error_max_m: Num
     total_mass_kg: Num
     timing_ms: dict[str, Num] = Field(description="Engine time per part [ms].")

@@ -1,0 +1,25 @@
+"""Helpers of the REST API tests (imported as ``api_helpers``: pytest puts this folder on
+``sys.path``)."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+#: A scenario that analyses in ~60 ms (200 Hz output; stage 2 still gets > 20 samples).
+FAST: dict[str, Any] = {"sampling": {"rate_hz": 200.0}}
+
+
+def fast(**groups: dict[str, Any]) -> dict[str, Any]:
+    """``FAST`` with the given groups merged in, e.g. ``fast(gait={"d": 0.3})``."""
+    out = copy.deepcopy(FAST)
+    for name, values in groups.items():
+        out.setdefault(name, {}).update(values)
+    return out
+
+
+def without_timing(result: dict[str, Any]) -> dict[str, Any]:
+    """The result without the engine's wall-clock timings (the only non-deterministic part)."""
+    out = dict(result)
+    out["summary"] = {k: v for k, v in result["summary"].items() if k != "timing_ms"}
+    return out

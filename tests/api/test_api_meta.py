@@ -1,0 +1,69 @@
+"""Health, scenarios, presets, the OpenAPI manual and the app factory."""
+
+from __future__ import annotations
+
+from fastapi.testclient import TestClient
+
+from app.config import VERSION, Settings
+from app.main import create_app
+from engine.params import PRESETS, Scenario, scenario_to_dict
+
+
+def test_health(client: TestClient) -> None:
+    r = client.get("/api/v1/health")
+    assert r.status_code == 200
+    assert r.json() == {"status": "ok", "version": VERSION}
+
+
+def test_default_scenario_is_complete(client: TestClient) -> None:
+    r = client.get("/api/v1/scenario/default")
+    assert r.status_code == 200
+    assert r.json() == scenario_to_dict(Scenario())
+
+
+def test_presets(client: TestClient) -> None:
+    body = client.get("/api/v1/scenario/presets").json()
+    assert body["names"] == list(PRESETS)
+    for p in body["presets"]:
+        assert p["scenario"] == scenario_to_dict(PRESETS[p["name"]]())
+        assert p["description"]
+    tight = next(p for p in body["presets"] if p["name"] == "tight-bounds")
+    assert tight["scenario"]["bounds"] == {"tau5_max": 1025.0, "f6_max": 675.0}
+
+
+def test_openapi_is_a_manual(client: TestClient) -> None:
+    spec = client.get("/openapi.json").json()
+    paths = spec["paths"]
+    for path in ("/api/v1/health", "/api/v1/scenario/default", "/api/v1/scenario/presets",
+                 "/api/v1/analysis", "/api/v1/dynamics", "/api/v1/model", "/api/v1/export",
+                 "/api/v1/verify"):
+        assert path in paths, path
+    gait = spec["components"]["schemas"]["GaitIn"]
+    assert gait.get("additionalProperties") is False
+    d = gait["properties"]["d"]
+    assert "Unit: m." in d["description"] and "Range: > 0" in d["description"]
+    assert d["default"] == 0.27
+    rate = spec["components"]["schemas"]["SamplingIn"]["properties"]["rate_hz"]
+    assert "Unit: Hz" in rate["description"] and "[10, 20000]" in rate["description"]
+    # the error body is documented on the POST endpoints
+    assert "422" in paths["/api/v1/analysis"]["post"]["responses"]
+    assert client.get("/docs").status_code == 200
+
+
+def test_page_router_is_included(client: TestClient) -> None:
+    """``app.api.ui.router`` serves the page and plotly.js (from the installed package)."""
+    r = client.get("/vendor/plotly.min.js")
+    assert r.status_code == 200 and r.headers["content-type"].startswith("application/javascript")
+    r = client.get("/")
+    assert r.status_code == 200 and "html" in r.headers["content-type"]
+
+
+def test_orjson_is_the_default_response_class() -> None:
+    from app.api.deps import ORJSONResponse
+
+    app = create_app(Settings())
+    assert app.router.default_response_class is ORJSONResponse
+    # NaN and numpy arrays serialise (as null and lists) instead of failing
+    import numpy as np
+
+    assert ORJSONResponse({"x": np.array([1.0, np.nan])}).body == b'{"x":[1.0,null]}'

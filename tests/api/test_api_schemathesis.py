@@ -1,0 +1,46 @@
+"""Schemathesis against /openapi.json over the ASGI transport (no network): generated
+requests to every documented operation get no 5xx and answers that match the schema."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+schemathesis = pytest.importorskip("schemathesis")
+
+from hypothesis import HealthCheck, settings  # noqa: E402 (after the importorskip)
+from schemathesis import checks  # noqa: E402
+
+from app.config import Settings  # noqa: E402
+from app.main import create_app  # noqa: E402
+
+APP = create_app(Settings(compute_timeout_s=120.0))
+#: /verify takes seconds per call (MuJoCo); tests/api/test_api_verify.py covers it.
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(path="/api/v1/verify")
+
+CHECKS = [checks.not_a_server_error, checks.status_code_conformance,
+          checks.content_type_conformance, checks.response_schema_conformance]
+
+
+def _light(case: Any) -> None:
+    """Keep generated analyses light: a scenario with no (or a high) sampling rate gets
+    200 Hz (each analysis then takes ~60 ms); everything else stays as generated."""
+    body = case.body
+    scenario = body.get("scenario") if isinstance(body, dict) and "q" in body else body
+    if not isinstance(scenario, dict):
+        return
+    sampling = scenario.setdefault("sampling", {})
+    if isinstance(sampling, dict):
+        rate = sampling.get("rate_hz")
+        if not isinstance(rate, (int, float)) or isinstance(rate, bool) or rate > 400:
+            sampling["rate_hz"] = 200.0
+
+
+@schema.parametrize()
+@settings(max_examples=30, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
+                                 HealthCheck.data_too_large])
+def test_api_conforms_to_its_schema(case: Any) -> None:
+    _light(case)
+    case.call_and_validate(checks=CHECKS)

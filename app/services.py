@@ -163,11 +163,14 @@ def model_file(sc: Scenario, fmt: str) -> str:
 
 
 def verification(sc: Scenario) -> Any:
-    """The MuJoCo verification report of ``sc`` (``.passed``; a few seconds), assembled as
-    ``python -m engine.verify`` does: stage 1 (eq. 21 and a forward simulation), the stage-2
+    """The MuJoCo verification report of ``sc`` (``.passed``; a few seconds) of the cached
+    analysis: ``engine.verify.verify_all`` where the package has it, else assembled as
+    ``python -m engine.verify`` did: stage 1 (eq. 21 and a forward simulation), the stage-2
     open-loop replay when stage 2 is feasible, and the lift-off region on a 21 × 21 grid."""
     mod = _engine_module("engine.verify", "MuJoCo verification")
     an = analysis(sc)
+    if callable(getattr(mod, "verify_all", None)):
+        return mod.verify_all(sc, an)
     reports = [mod.verify_stage1(sc, an.stage1, simulate=True)]
     notes: tuple[str, ...] = ()
     if an.stage2.feasible:
@@ -184,11 +187,15 @@ def verification_table(report: Any) -> str:
     return _engine_module("engine.verify", "MuJoCo verification").format_table(report)
 
 
-def verification_dict(report: Any) -> dict[str, Any]:
+def verification_dict(report: Any, data: bool = False) -> dict[str, Any]:
     """A verification report as plain data: ``passed``, the ``checks`` (name, max_abs, scale,
-    error, tol, relative, unit, passed), the ``notes`` and the text ``table``."""
+    error, tol, relative, unit, passed), the ``notes``, the text ``table`` and, if ``data``
+    (and the report has them), the compared arrays."""
     if hasattr(report, "to_dict"):
-        out = dict(report.to_dict())
+        try:
+            out = dict(report.to_dict(data=data))
+        except TypeError:  # a to_dict without the data switch
+            out = dict(report.to_dict())
     else:
         checks = [{"name": c.name, "max_abs": c.max_abs, "scale": c.scale, "error": c.error,
                    "tol": c.tol, "relative": c.relative, "unit": c.unit, "passed": c.passed}

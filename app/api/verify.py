@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Query
 
 from app import services
 from app.schemas import ScenarioIn
@@ -15,8 +15,8 @@ from .errors import engine_errors, responses
 router = APIRouter(tags=["verification"])
 
 
-def _report(sc: Any) -> dict[str, Any]:
-    return services.verification_dict(services.verification(sc))
+def _report(sc: Any, data: bool) -> dict[str, Any]:
+    return services.verification_dict(services.verification(sc), data=data)
 
 
 @router.post("/verify", summary="Verify the analysis in MuJoCo",
@@ -27,11 +27,14 @@ def post_verify(
     compute: SlowComputeDep,
     scenario: Annotated[ScenarioIn | None, Body(
         description="A scenario; any group or field left out keeps its default.")] = None,
+    data: Annotated[bool, Query(
+        description="Include the compared arrays (MuJoCo's efforts, tip path, lift-off "
+        "grid) in 'data'.")] = False,
 ) -> ORJSONResponse:
     """Replays the analysis in MuJoCo and compares (``engine.verify``); takes seconds. The
     report: ``passed``, one entry per compared quantity in ``checks`` (error against its
     tolerance), ``notes`` and the text ``table``."""
     sc = resolve(scenario)
     with engine_errors():
-        out = compute.run(settings.verify_timeout_s, "the verification", _report, sc)
+        out = compute.run(settings.verify_timeout_s, "the verification", _report, sc, data)
     return ORJSONResponse(out)

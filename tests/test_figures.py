@@ -1,0 +1,132 @@
+"""The Plotly figure builders (app.figures): valid figures for feasible and infeasible
+scenarios, units on every axis, decimation, the page payload's size and content."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import orjson
+import plotly.graph_objects as go
+import pytest
+
+from app import figures as F
+from app.services import analysis_dict, resolve_scenario
+
+
+@pytest.fixture(scope="module")
+def paper() -> dict:
+    return analysis_dict(resolve_scenario({}))
+
+
+@pytest.fixture(scope="module")
+def infeasible() -> dict:
+    r = analysis_dict(resolve_scenario({"bounds": {"tau5_max": 50, "f6_max": 50}}))
+    assert not r["stage2"]["feasible"]
+    return r
+
+
+def _axes(fig: go.Figure) -> list:
+    lay = fig.layout.to_plotly_json()
+    return [lay[k] for k in lay if k.startswith(("xaxis", "yaxis"))]
+
+
+@pytest.mark.parametrize("name", list(F.FIGURES))
+def test_every_figure_is_valid_with_units(paper, name):
+    fig = F.FIGURES[name](paper, 300)
+    assert isinstance(fig, go.Figure)
+    assert fig.layout.title.text
+    assert len(fig.data) >= 2
+    titles = [a.get("title", {}).get("text", "") for a in _axes(fig)]
+    titled = [t for t in titles if t]
+    assert titled and all("[" in t and "]" in t for t in titled), titles
+    json.loads(fig.to_json())  # serialisable
+
+
+@pytest.mark.parametrize("name", list(F.FIGURES))
+def test_infeasible_stage2_still_draws(infeasible, name):
+    fig = F.FIGURES[name](infeasible, 300)
+    assert isinstance(fig, go.Figure)
+    if name in ("fig11", "phase"):
+        notes = " ".join(a.text for a in fig.layout.annotations)
+        assert "infeasible" in notes
+
+
+def test_decimation_keeps_ends_and_bounds_points(paper):
+    full = F.normal_force_spec(paper)
+    thin = F.normal_force_spec(paper, max_points=100)
+    t = paper["stage1"]["t"]
+    assert len(full["data"][0]["x"]) == len(t)
+    x = thin["data"][0]["x"]
+    assert len(x) <= 100
+    assert x[0] == pytest.approx(t[0]) and x[-1] == pytest.approx(t[-1])
+
+
+def test_fig7_has_seven_actuators_and_toggleable_bounds(paper):
+    spec = F.torque_spec(paper, 200)
+    actuators = [tr for tr in spec["data"] if not tr.get("legendgroup")]
+    assert len(actuators) == 7
+    bounds = [tr for tr in spec["data"] if tr.get("legendgroup") in ("tb", "fb")]
+    assert bounds and all(tr["visible"] == "legendonly" for tr in bounds)
+    shown = F.torque_spec(paper, 200, show_bounds=True)
+    assert all(tr["visible"] is True for tr in shown["data"] if tr.get("legendgroup"))
+    # f6 is the d6 column of the generalised forces (eq. 19's E), drawn on its own axis.
+    f6 = next(tr for tr in spec["data"] if tr["name"].startswith("f6"))
+    col = paper["stage1"]["joint_names"].index("d6")
+    assert f6["yaxis"] == "y2"
+    assert f6["y"][0] == pytest.approx(paper["stage1"]["tau"][0][col], rel=1e-5)
+
+
+def test_fig9_marks_users_and_critical_mu(paper):
+    names = [tr["name"] for tr in F.friction_spec(paper, 200)["data"]]
+    mu = paper["scenario"]["friction"]["mu_crutch"]
+    assert any("yours" in n and f"{mu:.4g}" in n for n in names)
+    assert any(n.startswith("critical μ crutch") for n in names)
+
+
+def test_fig11_tip_paths_and_cursor(paper):
+    spec = F.stage2_spec(paper, 150)
+    names = {tr["name"] for tr in spec["data"]}
+    assert {"desired (s = t)", "time-scaled", "simulated (eq. 29)"} <= names
+    kinds = [c["kind"] for c in spec["layout"]["meta"]["cursor"]]
+    assert kinds.count("t") == 3 and "point" in kinds
+
+
+def test_fig12_region_point_and_segment(paper):
+    spec = F.region_spec(paper)
+    names = " ".join(tr["name"] for tr in spec["data"])
+    assert "lift-off region" in names and "time-scaling point (inside)" in names
+    assert "feasible-ṡ0 segment" in names
+
+
+def test_phase_plane_band_and_limits(paper):
+    spec = F.phase_spec(paper, 200)
+    band = next(tr for tr in spec["data"] if tr.get("fill") == "tonexty")
+    assert all(v is not None and np.isfinite(v) for v in band["y"])  # inf capped for display
+    texts = " ".join(a["text"] for a in spec["layout"]["annotations"])
+    lim = paper["stage2"]["interval_limits"]
+    assert lim["lo"]["constraint"] in texts and lim["hi"]["constraint"] in texts
+
+
+def test_verdicts_have_reasons(paper, infeasible):
+    for r in (paper, infeasible):
+        v = {x["id"]: x for x in F.verdicts(r)}
+        assert set(v) == {"contact", "slip_crutch", "slip_foot", "stage2", "liftoff"}
+        assert all(x["reason"] for x in v.values())
+    assert F.verdicts(infeasible)[3]["ok"] is False
+    assert "no feasible" in F.verdicts(infeasible)[3]["reason"]
+    assert F.verdicts(infeasible)[4]["ok"] is None
+
+
+def test_paper_rows_and_mobility(paper):
+    rows = F.paper_rows(paper)
+    assert rows[0]["paper"] == "0.2878"
+    assert len(F.mobility_rows(paper)) == 3
+
+
+def test_page_payload_is_small(paper):
+    body = orjson.dumps(F.page_payload(paper, 400))
+    assert len(body) < 250_000, len(body)  # vs ~1.5 MB for the full result
+    p = json.loads(body)
+    assert set(p["panels"]) == set(F.PANELS)
+    assert p["timeline"]["end"] > p["timeline"]["stage2_start"] > p["timeline"]["start"]

@@ -1,0 +1,261 @@
+"""The 3D scene of one viser client: built once with stable paths, then only updated.
+
+Everything lives under ``/exo``. Links are one batched cylinder mesh (one instance per link),
+joints one batched sphere mesh; the reaction forces are arrows (``SCALE_N_PER_M`` newtons per
+metre); the friction cones are translucent cones of half-angle atan(μ) at the crutch tip and
+the stance foot; the centre of mass is a sphere with a drop line to its ground projection.
+Poses are set inside ``client.atomic()`` and flushed at once. The scene holds no physics: it
+draws ``Frames``.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import viser
+
+from .frames import Frames, Pose
+
+SCALE_N_PER_M = 500.0  # arrow length: 1 m per 500 N
+CONE_HEIGHT = 0.22  # [m]
+#: The reaction arrows are drawn this far in front of the sagittal plane (toward the default
+#: camera, −y) so the stance-leg links do not hide the foot reaction.
+ARROW_OFFSET_Y = -0.1
+
+BLUE, ORANGE, GREY = (31, 119, 180), (255, 127, 14), (82, 96, 109)
+GREEN, DARK = (44, 160, 44), (31, 41, 51)
+
+#: (name, from point, to point, radius [m], colour): both legs with feet, pelvis, trunk, crutch.
+LINKS = (
+    ("stance sole", "heel_l", "toe_l", 0.014, BLUE),
+    ("stance foot", "ankle_l", "sole_l", 0.016, BLUE),
+    ("stance shank", "ankle_l", "knee_l", 0.028, BLUE),
+    ("stance thigh", "knee_l", "hip", 0.034, BLUE),
+    ("pelvis", "hip", "lowback", 0.045, GREY),
+    ("trunk", "lowback", "shoulder", 0.055, GREY),
+    ("crutch tube", "shoulder", "tube_end", 0.022, GREEN),
+    ("crutch rod", "rod_top", "tip", 0.013, (120, 200, 120)),
+    ("swing thigh", "hip", "knee_r", 0.034, ORANGE),
+    ("swing shank", "knee_r", "ankle_r", 0.028, ORANGE),
+    ("swing foot", "ankle_r", "sole_r", 0.016, ORANGE),
+    ("swing sole", "heel_r", "toe_r", 0.014, ORANGE),
+)
+JOINTS = ("ankle_l", "knee_l", "hip", "lowback", "shoulder", "tube_end", "knee_r", "ankle_r")
+JOINT_RADIUS = 0.036
+
+
+def _cylinder(segments: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """Unit cylinder: radius 1 about +z from z = 0 to z = 1, capped."""
+    a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    ring = np.stack([np.cos(a), np.sin(a)], axis=1)
+    v = np.vstack([np.c_[ring, np.zeros(segments)], np.c_[ring, np.ones(segments)],
+                   [[0, 0, 0], [0, 0, 1]]])
+    f = []
+    for i in range(segments):
+        j = (i + 1) % segments
+        f += [[i, j, segments + j], [i, segments + j, segments + i]]
+        f += [[2 * segments, j, i], [2 * segments + 1, segments + i, segments + j]]
+    return v.astype(np.float32), np.array(f, dtype=np.uint32)
+
+
+def _sphere(n: int = 14) -> tuple[np.ndarray, np.ndarray]:
+    """Unit UV sphere."""
+    th = np.linspace(0, np.pi, n)
+    ph = np.linspace(0, 2 * np.pi, 2 * n, endpoint=False)
+    v = [[0, 0, 1]]
+    for t in th[1:-1]:
+        v += [[np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)] for p in ph]
+    v.append([0, 0, -1])
+    m = 2 * n
+    f = [[0, 1 + i, 1 + (i + 1) % m] for i in range(m)]
+    for r in range(n - 3):
+        a0, b0 = 1 + r * m, 1 + (r + 1) * m
+        for i in range(m):
+            j = (i + 1) % m
+            f += [[a0 + i, b0 + i, b0 + j], [a0 + i, b0 + j, a0 + j]]
+    last = len(v) - 1
+    base = 1 + (n - 3) * m
+    f += [[last, base + (i + 1) % m, base + i] for i in range(m)]
+    return np.array(v, dtype=np.float32), np.array(f, dtype=np.uint32)
+
+
+def _cone(segments: int = 28) -> tuple[np.ndarray, np.ndarray]:
+    """Unit cone, apex at the origin, opening up to a radius-1 rim at z = 1 (no cap)."""
+    a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    v = np.vstack([[0, 0, 0], np.c_[np.cos(a), np.sin(a), np.ones(segments)]])
+    f = [[0, 1 + (i + 1) % segments, 1 + i] for i in range(segments)]
+    return v.astype(np.float32), np.array(f, dtype=np.uint32)
+
+
+def _xyz(p: np.ndarray) -> np.ndarray:
+    """Planar x–z points (..., 2) → scene points (..., 3) with y = 0."""
+    p = np.asarray(p, dtype=np.float32)
+    out = np.zeros(p.shape[:-1] + (3,), dtype=np.float32)
+    out[..., 0], out[..., 2] = p[..., 0], p[..., 1]
+    return out
+
+
+def _segments(path: np.ndarray) -> np.ndarray:
+    """Polyline (K, 3) → segments (K−1, 2, 3); a degenerate segment if K < 2."""
+    if len(path) < 2:
+        return np.zeros((1, 2, 3), dtype=np.float32)
+    return np.stack([path[:-1], path[1:]], axis=1).astype(np.float32)
+
+
+class ClientScene:
+    """The scene nodes of one connected viser client and their handles."""
+
+    def __init__(self, client: viser.ClientHandle) -> None:
+        self.client = client
+        self.frames: Frames | None = None
+        self.rev = 0
+        self._lock = threading.Lock()
+        self._idx_a: np.ndarray | None = None
+        sc = client.scene
+        with client.atomic():
+            client.gui.configure_theme(control_width="small", show_logo=False,
+                                       show_share_button=False, dark_mode=False)
+            sc.set_up_direction("+z")
+            sc.add_light_hemisphere("/exo/light_sky", intensity=0.6)
+            sc.add_light_directional("/exo/light_sun", intensity=1.6, wxyz=(0.88, 0.2, 0.3, 0.3),
+                                     cast_shadow=False)
+            self.ground = sc.add_grid("/exo/ground", width=3.2, height=1.2, plane="xy",
+                                      cell_size=0.1, section_size=0.5, position=(0.3, 0, 0),
+                                      cell_color=(210, 214, 220), section_color=(150, 160, 170))
+            z = np.zeros((1, 2, 3), dtype=np.float32)
+            self.steps = sc.add_line_segments("/exo/step_marks", z, (150, 160, 170),
+                                              thickness=0.004)
+            self.footprints = sc.add_line_segments("/exo/footprints", z, BLUE, thickness=0.008)
+            self.swing_path = sc.add_line_segments("/exo/swing_ankle_path", z, ORANGE,
+                                                   thickness=0.004)
+            self.tip_path = sc.add_line_segments("/exo/crutch_tip_path", z, GREEN,
+                                                 thickness=0.005)
+            v, f = _cylinder()
+            n = len(LINKS)
+            self.links = sc.add_batched_meshes_simple(
+                "/exo/links", v, f, batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
+                batched_positions=np.zeros((n, 3)), batched_scales=np.full((n, 3), 1e-3),
+                batched_colors=np.array([c for *_, c in LINKS], dtype=np.uint8),
+                lod="off", cast_shadow=False, receive_shadow=False, visible=False)
+            v, f = _sphere()
+            self.joints = sc.add_batched_meshes_simple(
+                "/exo/joints", v, f, batched_wxyzs=np.tile([1.0, 0, 0, 0], (len(JOINTS), 1)),
+                batched_positions=np.zeros((len(JOINTS), 3)),
+                batched_scales=np.full(len(JOINTS), JOINT_RADIUS, dtype=np.float32),
+                batched_colors=(40, 48, 60), lod="off", cast_shadow=False, receive_shadow=False,
+                visible=False)
+            self.com = sc.add_icosphere("/exo/com", radius=0.04, color=(250, 200, 0),
+                                        visible=False)
+            self.com_drop = sc.add_line_segments("/exo/com_drop", z, (160, 120, 0),
+                                                 thickness=0.005, visible=False)
+            self.com_ground = sc.add_cylinder("/exo/com_ground", radius=0.045, height=0.004,
+                                              color=(250, 200, 0), visible=False)
+            self.forces = sc.add_arrows("/exo/forces", np.zeros((2, 2, 3), dtype=np.float32),
+                                        np.array([[214, 39, 40], [214, 39, 40]], dtype=np.uint8),
+                                        shaft_radius=0.012, head_radius=0.03, head_length=0.06,
+                                        visible=False)
+            v, f = _cone()
+            self.cone_crutch = sc.add_mesh_simple("/exo/cone_crutch", v, f, color=GREEN,
+                                                  opacity=0.3, side="double", visible=False,
+                                                  cast_shadow=False, receive_shadow=False)
+            self.cone_foot = sc.add_mesh_simple("/exo/cone_foot", v, f, color=BLUE, opacity=0.3,
+                                                side="double", visible=False, cast_shadow=False,
+                                                receive_shadow=False)
+            self.label = sc.add_label("/exo/clock", "waiting for a scenario",
+                                      position=(-0.4, 0, 1.75),
+                                      anchor="bottom-left", font_screen_scale=1.1)
+            self.status = client.gui.add_markdown("**ExoCrutch scene** · waiting for a scenario")
+        client.flush()
+
+    # ------------------------------------------------------------------ per scenario
+
+    def show(self, frames: Frames, rev: int, t: float) -> None:
+        """Replace the scenario (rev ``rev``) and pose the model at time ``t``."""
+        with self._lock:
+            self.frames, self.rev = frames, rev
+            fr = frames
+            names = fr.names
+            self._idx_a = np.array([names.index(a) for _, a, _, _, _ in LINKS])
+            self._idx_b = np.array([names.index(b) for _, _, b, _, _ in LINKS])
+            self._radius = np.array([r for *_, r, _ in LINKS], dtype=np.float32)
+            self._idx_j = np.array([names.index(j) for j in JOINTS])
+            self._itip, self._isole = names.index("tip"), names.index("sole_l")
+            d = fr.step
+            marks = [[[k * d, -0.3, 0.001], [k * d, 0.3, 0.001]] for k in range(-2, 4)]
+            prints = []
+            for _, x0, x1 in fr.footprints:
+                c = [[x0, -0.05], [x1, -0.05], [x1, 0.05], [x0, 0.05]]
+                prints += [[[*c[i], 0.002], [*c[(i + 1) % 4], 0.002]] for i in range(4)]
+            for x in fr.crutch_marks:
+                prints += [[[x - 0.04, 0, 0.002], [x + 0.04, 0, 0.002]],
+                           [[x, -0.04, 0.002], [x, 0.04, 0.002]]]
+            pc = np.array([BLUE] * 4 + [ORANGE] * 8 + [GREEN] * (len(prints) - 12),
+                          dtype=np.uint8)
+            with self.client.atomic():
+                self.steps.points = np.array(marks, dtype=np.float32)
+                self.footprints.points = np.array(prints, dtype=np.float32)
+                self.footprints.colors = np.repeat(pc[:, None, :], 2, axis=1)
+                self.swing_path.points = _segments(_xyz(fr.swing_ankle_path[::10]))
+                self.tip_path.points = _segments(_xyz(fr.tip_path[::2]))
+                self.tip_path.visible = fr.stage2_feasible
+                h = CONE_HEIGHT
+                self.cone_crutch.scale = (fr.mu_crutch * h, fr.mu_crutch * h, h)
+                self.cone_foot.scale = (fr.mu_foot * h, fr.mu_foot * h, h)
+                self.cone_crutch.color = (214, 39, 40) if fr.slip_crutch else GREEN
+                self.cone_foot.color = (214, 39, 40) if fr.slip_foot else BLUE
+                self.cone_foot.position = tuple(_xyz(fr.points[0, self._isole]))
+                self.cone_crutch.position = tuple(_xyz(fr.points[0, self._itip]))
+                for node in (self.links, self.joints, self.com, self.com_drop, self.com_ground,
+                             self.cone_foot):
+                    node.visible = True
+                stage2 = "feasible" if fr.stage2_feasible else "infeasible"
+                self.status.content = (
+                    f"**Scenario #{rev}** · d = {fr.step:.3g} m · stage 2 {stage2}  \n"
+                    f"arrows: 1 m = {SCALE_N_PER_M:.0f} N · cones: your μ "
+                    f"(red = slips)")
+                self._pose(fr.at(t))
+            self.client.flush()
+
+    # ------------------------------------------------------------------ per frame
+
+    def set_time(self, t: float) -> None:
+        """Pose the model at playback time ``t`` [s]."""
+        with self._lock:
+            if self.frames is None:
+                return
+            with self.client.atomic():
+                self._pose(self.frames.at(t))
+            self.client.flush()
+
+    def _pose(self, p: Pose) -> None:
+        a, b = p.points[self._idx_a], p.points[self._idx_b]
+        v = b - a
+        length = np.hypot(v[:, 0], v[:, 1])
+        phi = np.arctan2(v[:, 0], v[:, 1])  # from +z toward +x: a rotation about +y
+        wxyz = np.zeros((len(LINKS), 4), dtype=np.float32)
+        wxyz[:, 0], wxyz[:, 2] = np.cos(phi / 2), np.sin(phi / 2)
+        scales = np.stack([self._radius, self._radius, np.maximum(length, 1e-4)], axis=1)
+        self.links.batched_positions = _xyz(a)
+        self.links.batched_wxyzs = wxyz
+        self.links.batched_scales = scales.astype(np.float32)
+        self.joints.batched_positions = _xyz(p.points[self._idx_j])
+        com = _xyz(p.com)
+        self.com.position = tuple(com)
+        ground = com.copy()
+        ground[2] = 0.0
+        self.com_drop.points = np.array([[com, ground]], dtype=np.float32)
+        self.com_ground.position = (float(ground[0]), 0.0, 0.002)
+        self.com_ground.wxyz = (1.0, 0.0, 0.0, 0.0)
+        in_contact = p.stage == 1
+        has_force = bool(np.isfinite(p.crutch_force).all() and np.isfinite(p.foot_force).all())
+        if has_force:
+            tip, sole = _xyz(p.points[self._itip]), _xyz(p.points[self._isole])
+            tip[1] = sole[1] = ARROW_OFFSET_Y
+            fc, ff = _xyz(p.crutch_force / SCALE_N_PER_M), _xyz(p.foot_force / SCALE_N_PER_M)
+            self.forces.points = np.array([[tip, tip + fc], [sole, sole + ff]], dtype=np.float32)
+        self.forces.visible = has_force
+        self.cone_crutch.visible = in_contact
+        stage = "stage 1 — crutch on the ground, leg swing" if p.stage == 1 else \
+            "stage 2 — crutch swing"
+        self.label.text = f"t = {p.t:.3f} s   {stage}"

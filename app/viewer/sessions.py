@@ -1,0 +1,208 @@
+"""Per-tab state of the browser app: one ``Session`` per page load (a random id the page makes).
+
+A session holds the tab's current scenario (as frames for playback), its playback time and the
+viser client paired with it (the page's iframe connects to viser with the session id in its
+websocket path, see ``app.viewer``). The page keeps a websocket open to the API while it lives;
+when it closes (tab closed or reloaded) the session is dropped. Sessions nobody holds open are
+reaped after ``IDLE_S``.
+
+``update_scenario`` is the one service behind ``POST /api/v1/ui/session/{id}/scenario``: it
+resolves the scenario, runs the cached analysis (``app.services``, the same as the REST API),
+builds the page payload (``app.figures``) and the playback frames, and shows them in the
+paired viser client. Per session the requests are serialised and a request that a newer one
+has overtaken returns ``None`` without touching the scene (latest value wins).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import orjson
+
+from app import figures
+from app.services import analysis, analysis_dict, canonical_key, resolve_scenario
+
+from .frames import Frames, build_frames
+
+IDLE_S = 120.0
+MAX_POINTS = 400
+
+
+class _LRU:
+    """A small thread-safe LRU keyed by the canonical scenario."""
+
+    def __init__(self, maxsize: int = 64) -> None:
+        self.maxsize = maxsize
+        self._d: OrderedDict[tuple, Any] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: tuple, make: Callable[[], Any]) -> tuple[Any, bool]:
+        with self._lock:
+            if key in self._d:
+                self._d.move_to_end(key)
+                return self._d[key], True
+        value = make()
+        with self._lock:
+            self._d[key] = value
+            while len(self._d) > self.maxsize:
+                self._d.popitem(last=False)
+        return value, False
+
+
+PAYLOADS = _LRU()
+FRAMES = _LRU()
+
+
+@dataclass
+class Session:
+    """State of one browser tab."""
+
+    sid: str
+    compute_lock: threading.Lock = field(default_factory=threading.Lock)
+    seq_lock: threading.Lock = field(default_factory=threading.Lock)
+    latest_seq: int = -1
+    applied_seq: int = -1
+    rev: int = 0
+    frames: Frames | None = None
+    t: float = 0.0
+    scene: Any = None  # app.viewer.scene.ClientScene of the paired viser client
+    client_id: int | None = None
+    sockets: int = 0
+    last_seen: float = field(default_factory=time.monotonic)
+    listeners: list[tuple[asyncio.AbstractEventLoop, asyncio.Queue]] = field(default_factory=list)
+
+    def notify(self, message: dict) -> None:
+        """Push ``message`` to the page websockets of this session (thread-safe)."""
+        for loop, queue in list(self.listeners):
+            with contextlib.suppress(RuntimeError):  # the loop has closed
+                loop.call_soon_threadsafe(queue.put_nowait, message)
+
+    def set_time(self, t: float) -> None:
+        """Playback time [s] from the page; poses the paired scene."""
+        self.t = float(t)
+        self.last_seen = time.monotonic()
+        scene = self.scene
+        if scene is not None:
+            scene.set_time(self.t)
+
+
+class SessionRegistry:
+    """All live sessions."""
+
+    def __init__(self) -> None:
+        self._s: dict[str, Session] = {}
+        self._lock = threading.Lock()
+
+    def get(self, sid: str, create: bool = True) -> Session | None:
+        with self._lock:
+            s = self._s.get(sid)
+            if s is None and create:
+                self._reap_locked()
+                s = self._s[sid] = Session(sid)
+            if s is not None:
+                s.last_seen = time.monotonic()
+            return s
+
+    def drop(self, sid: str) -> None:
+        with self._lock:
+            self._s.pop(sid, None)
+
+    def drop_if_orphan(self, sid: str) -> None:
+        """Drop ``sid`` if no page socket holds it (after the page's socket closed)."""
+        with self._lock:
+            s = self._s.get(sid)
+            if s is not None and s.sockets <= 0:
+                del self._s[sid]
+
+    def ids(self) -> list[str]:
+        with self._lock:
+            return list(self._s)
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._s)
+
+    def _reap_locked(self) -> None:
+        now = time.monotonic()
+        for sid, s in list(self._s.items()):
+            if s.sockets == 0 and s.scene is None and now - s.last_seen > IDLE_S:
+                del self._s[sid]
+
+    # -- pairing with viser clients (called by app.viewer)
+
+    def attach(self, sid: str, client_id: int, scene: Any) -> Session:
+        s = self.get(sid)
+        assert s is not None
+        s.scene, s.client_id = scene, client_id
+        if s.frames is not None:
+            scene.show(s.frames, s.rev, s.t)
+        s.notify({"type": "viewer", "connected": True, "client_id": client_id, "rev": s.rev})
+        return s
+
+    def detach(self, sid: str, client_id: int) -> None:
+        s = self.get(sid, create=False)
+        if s is not None and s.client_id == client_id:
+            s.scene, s.client_id = None, None
+            s.notify({"type": "viewer", "connected": False})
+
+
+SESSIONS = SessionRegistry()
+
+
+def payload_bytes(sc: Any, max_points: int = MAX_POINTS) -> tuple[bytes, dict[str, float]]:
+    """The page payload of scenario ``sc`` as JSON bytes (cached) and where the time went."""
+    timing: dict[str, float] = {}
+    t0 = time.perf_counter()
+    result = analysis_dict(sc)
+    timing["compute_ms"] = 1e3 * (time.perf_counter() - t0)
+    t1 = time.perf_counter()
+    body, hit = PAYLOADS.get((canonical_key(sc), max_points),
+                             lambda: orjson.dumps(figures.page_payload(result, max_points),
+                                                  option=orjson.OPT_SERIALIZE_NUMPY))
+    timing["payload_ms"] = 1e3 * (time.perf_counter() - t1)
+    timing["payload_cached"] = float(hit)
+    return body, timing
+
+
+def update_scenario(sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
+                    ) -> tuple[bytes, dict[str, float]] | None:
+    """Resolve, analyse and show ``data`` for session ``sid``; ``None`` if overtaken by a newer
+    request. Raises ``ParameterError``/``ReachabilityError`` (and other engine ``ValueError``s)
+    for input the engine rejects; the session keeps its last good result then."""
+    s = SESSIONS.get(sid)
+    assert s is not None
+    with s.seq_lock:
+        s.latest_seq = max(s.latest_seq, seq)
+    with s.compute_lock:  # one computation per session at a time; the overtaken ones skip it
+        if seq < s.latest_seq:
+            return None
+        t0 = time.perf_counter()
+        sc = resolve_scenario(data)
+        analysis(sc)
+        body, timing = payload_bytes(sc, max_points)
+        t1 = time.perf_counter()
+        frames, _ = FRAMES.get((canonical_key(sc),), lambda: build_frames(analysis(sc)))
+        timing["frames_ms"] = 1e3 * (time.perf_counter() - t1)
+        if seq < s.latest_seq:
+            return None
+        lo, hi = frames.span
+        if not lo <= s.t <= hi:
+            s.t = lo
+        s.frames, s.applied_seq = frames, seq
+        s.rev += 1
+        t2 = time.perf_counter()
+        if s.scene is not None:
+            s.scene.show(frames, s.rev, s.t)
+        timing["scene_ms"] = 1e3 * (time.perf_counter() - t2)
+        timing["server_ms"] = 1e3 * (time.perf_counter() - t0)
+        timing["rev"] = s.rev
+        timing["paired"] = float(s.scene is not None)
+        s.notify({"type": "scene", "rev": s.rev, "paired": s.scene is not None})
+        return body, timing

@@ -1,0 +1,144 @@
+"""The viewer side without a browser: playback frames against the engine, pairing paths, the
+exact-port rule, the per-tab sessions (latest value wins) and the page's endpoints."""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+import pytest
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+
+from app.api import ui
+from app.services import analysis, resolve_scenario
+from app.viewer import ViewerPortError, session_from_path, start_viewer
+from app.viewer.controls import GROUPS, control_paths
+from app.viewer.frames import build_frames
+from app.viewer.sessions import SESSIONS, update_scenario
+from engine.errors import ParameterError
+from engine.params import Scenario, scenario_to_dict
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return analysis(resolve_scenario({}))
+
+
+def test_frames_match_the_engine(paper):
+    fr = build_frames(paper)
+    n1 = paper.stage1.motion.t.size
+    assert fr.t.size == n1 + paper.stage2.t.size
+    assert np.all(np.diff(fr.t) >= 0)
+    # Stage 1: the centre of mass is the engine's; the crutch tip stays at its ground point.
+    np.testing.assert_allclose(fr.com[:n1], paper.stage1.com, atol=1e-12)
+    tip = fr.points[:, fr.index("tip")]
+    np.testing.assert_allclose(tip[:n1], np.broadcast_to([paper.scenario.gait.d, 0], (n1, 2)),
+                               atol=1e-9)
+    # Stage 2: the full model with (θ4, θ5, d6) re-inserted reproduces the reduced model's tip.
+    np.testing.assert_allclose(tip[n1:], paper.stage2.tip_desired, atol=1e-9)
+    assert np.isnan(fr.crutch_force[n1:]).all() and np.isfinite(fr.crutch_force[:n1]).all()
+
+
+def test_pose_interpolates_and_clamps(paper):
+    fr = build_frames(paper)
+    i = 100
+    mid = 0.5 * (fr.t[i] + fr.t[i + 1])
+    p = fr.at(mid)
+    np.testing.assert_allclose(p.points, 0.5 * (fr.points[i] + fr.points[i + 1]), atol=1e-12)
+    assert fr.at(-10).t == fr.t[0] and fr.at(1e3).t == fr.t[-1]
+    assert fr.at(fr.t[-1]).stage == 2
+
+
+def test_session_path():
+    assert session_from_path("/session/abc-123") == "abc-123"
+    assert session_from_path("/session/abc?x=1") == "abc"
+    assert session_from_path("/") is None and session_from_path(None) is None
+    assert session_from_path("/session/../etc") is None
+
+
+def test_busy_port_is_an_error_naming_it():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(ViewerPortError, match=str(port)):
+            start_viewer("127.0.0.1", port)
+
+
+def test_viewer_starts_on_the_exact_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    v = start_viewer("127.0.0.1", port)
+    try:
+        assert v.server.get_port() == port
+        # Pairing reads the client's websocket request from viser's private connection map.
+        assert isinstance(v.server._websock_server._live_connections, dict)
+    finally:
+        v.stop()
+
+
+def test_controls_cover_the_scenario():
+    fields = {f"{g}.{k}" for g, vals in scenario_to_dict(Scenario()).items() for k in vals}
+    hidden = {"body.motor_masses", "body.com_fractions"}
+    assert control_paths() == fields - hidden
+    for g in GROUPS:
+        for c in g["controls"]:
+            if c["kind"] in ("number", "int"):
+                assert c["unit"] and c["min"] < c["max"]
+
+
+def test_update_scenario_latest_wins_and_errors():
+    sid = "test-latest"
+    try:
+        body, timing = update_scenario(sid, {}, seq=1)
+        assert timing["rev"] == 1 and body.startswith(b"{")
+        s = SESSIONS.get(sid)
+        s.latest_seq = 5  # a newer request arrived meanwhile
+        assert update_scenario(sid, {"gait": {"d": 0.25}}, seq=3) is None
+        assert s.rev == 1
+        with pytest.raises(ParameterError) as exc:
+            update_scenario(sid, {"gait": {"d": -1}}, seq=6)
+        assert exc.value.field == "gait.d"
+        assert s.rev == 1 and s.frames is not None  # the last good result stays
+    finally:
+        SESSIONS.drop(sid)
+
+
+@pytest.fixture(scope="module")
+def client():
+    app = FastAPI()
+    app.include_router(ui.router)
+    return TestClient(app)
+
+
+def test_page_endpoints(client):
+    assert "ExoCrutch" in client.get("/").text
+    assert client.get("/assets/app.js").status_code == 200
+    assert client.get("/assets/nope.js").status_code == 404
+    js = client.get("/vendor/plotly.min.js")
+    assert js.status_code == 200 and len(js.content) > 1_000_000
+    cfg = client.get("/api/v1/ui/config").json()
+    assert {"controls", "defaults", "presets", "viser", "max_points"} <= set(cfg)
+    assert set(cfg["presets"]) >= {"paper", "heavier-patient", "tight-bounds"}
+
+
+def test_ui_scenario_endpoint(client):
+    sid = "test-endpoint"
+    try:
+        r = client.post(f"/api/v1/ui/session/{sid}/scenario", json={"scenario": {}, "seq": 1})
+        assert r.status_code == 200
+        assert "Server-Timing" in r.headers
+        body = r.json()
+        assert body["seq"] == 1 and body["rev"] == 1 and "panels" in body
+        r = client.post(f"/api/v1/ui/session/{sid}/scenario",
+                        json={"scenario": {"friction": {"mu_foot": 0}}, "seq": 2})
+        assert r.status_code == 422
+        d = r.json()["detail"][0]
+        assert d["loc"] == ["body", "friction", "mu_foot"] and "must lie in" in d["msg"]
+        assert client.get(f"/api/v1/ui/session/{sid}").json()["rev"] == 1
+        assert client.post(f"/api/v1/ui/session/{sid}/close").status_code == 204
+        assert client.get(f"/api/v1/ui/session/{sid}").status_code == 404
+    finally:
+        SESSIONS.drop(sid)

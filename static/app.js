@@ -1,0 +1,611 @@
+/* ExoCrutch browser app.
+ *
+ * The page holds the controls and the Plotly panels; the 3D scene is the viser client in an
+ * iframe, paired with this tab through a session id (the iframe's viser websocket path is
+ * /session/<id>). Every control change POSTs the whole scenario to
+ * /api/v1/ui/session/<id>/scenario: the server analyses it (cached), shows it in this tab's
+ * viser scene and answers the panels as Plotly JSON. Stale requests are aborted and their
+ * answers ignored (sequence numbers): the latest value wins. Playback is driven here: the page
+ * animates the time, moves the plot cursors and tells the server the time over a websocket
+ * (throttled), which poses this tab's scene.
+ */
+(() => {
+  "use strict";
+
+  const PANELS = [
+    { id: "fig7", tools: ["bounds"] },
+    { id: "fig8" },
+    { id: "fig9" },
+    { id: "fig12" },
+    { id: "fig11" },
+    { id: "phase" },
+  ];
+  const BUSY_DELAY_MS = 300;
+  const TIME_SEND_MS = 33;
+  const CAMERA = "initialCameraPosition=1.05,-2.55,1.1&initialCameraLookAt=0.15,0,0.68&initialCameraUp=0,0,1&initialCameraFov=0.75";
+
+  const sid = (crypto.randomUUID ? crypto.randomUUID() : String(Math.random()).slice(2) + Date.now()).replace(/[^A-Za-z0-9_-]/g, "");
+  const S = {
+    sid,
+    config: null,
+    values: null,        // the full scenario, SI units
+    controls: new Map(), // path -> {spec, root, set(value), err}
+    seq: 0,
+    shownSeq: -1,
+    controller: null,
+    busyTimer: null,
+    lastChanged: null,
+    data: null,
+    timeline: { start: 0, stage2_start: 0, end: 1 },
+    t: 0,
+    playing: false,
+    speed: 0.5,
+    loop: true,
+    lastFrame: null,
+    lastSent: 0,
+    sentT: null,
+    ws: null,
+    paired: false,
+    sceneRev: 0,
+    showBounds: false,
+    timings: [],
+    errors: 0,
+  };
+  // Exposed for tests and the benchmark.
+  window.exo = S;
+
+  const $ = (sel, root = document) => root.querySelector(sel);
+  const el = (tag, attrs = {}, ...kids) => {
+    const e = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs)) {
+      if (k === "class") e.className = v;
+      else if (k === "text") e.textContent = v;
+      else if (k.startsWith("on")) e.addEventListener(k.slice(2), v);
+      else if (v !== undefined && v !== null && v !== false) e.setAttribute(k, v === true ? "" : v);
+    }
+    for (const k of kids) if (k !== null && k !== undefined) e.append(k);
+    return e;
+  };
+  const clone = (x) => JSON.parse(JSON.stringify(x));
+  const getPath = (obj, path) => path.split(".").reduce((o, k) => (o == null ? o : o[k]), obj);
+  const setPath = (obj, path, v) => {
+    const ks = path.split(".");
+    const last = ks.pop();
+    ks.reduce((o, k) => (o[k] ??= {}), obj)[last] = v;
+  };
+  const fmt = (v, digits = 4) => {
+    if (v === null || v === undefined || Number.isNaN(v)) return "";
+    const x = Number(v);
+    if (!Number.isFinite(x)) return String(v);
+    return String(Number(x.toPrecision(digits)));
+  };
+
+  // ------------------------------------------------------------------ controls
+
+  function buildControls() {
+    const root = $("#controls");
+    root.innerHTML = "";
+    for (const group of S.config.controls) {
+      const det = el("details", { open: ["body", "gait", "bounds", "friction", "stage2"].includes(group.id) ? true : null, "data-group": group.id },
+        el("summary", { text: group.title }));
+      for (const spec of group.controls) det.append(buildControl(spec));
+      root.append(det);
+    }
+  }
+
+  function rangeText(spec) {
+    if (spec.kind === "number" || spec.kind === "int") return `${fmt(spec.min)} – ${fmt(spec.max)} ${spec.unit}`;
+    return "";
+  }
+
+  function buildControl(spec) {
+    const id = "c-" + spec.path.replace(/\W/g, "-");
+    const err = el("div", { class: "err", "data-err": spec.path, role: "alert" });
+    const root = el("div", { class: "ctl", "data-path": spec.path, title: spec.help || "" });
+    const top = el("div", { class: "ctl-top" }, el("label", { for: id, text: spec.label }),
+      el("span", { class: "range", text: rangeText(spec) }));
+    root.append(top);
+    let set;
+    if (spec.kind === "number" || spec.kind === "int") {
+      const scale = spec.scale || 1;
+      const slider = el("input", { type: "range", min: spec.min, max: spec.max, step: spec.step, "aria-label": spec.label + " slider" });
+      const box = el("input", { type: "number", id, step: spec.step, "data-testid": spec.path, placeholder: spec.nullable || "" });
+      const unit = el("span", { class: "unit", text: spec.unit });
+      const toSI = (shown) => {
+        if (shown === "" || shown === null) return spec.nullable ? null : NaN;
+        const x = Number(shown);
+        if (spec.kind === "int") return Number.isInteger(x) ? x : x;
+        return x / scale;
+      };
+      set = (v) => {
+        if (v === null || v === undefined) { box.value = ""; slider.value = spec.min; return; }
+        const shown = v * scale;
+        box.value = spec.kind === "int" ? String(v) : fmt(shown, 6);
+        slider.value = shown;
+      };
+      slider.addEventListener("input", () => {
+        box.value = spec.kind === "int" ? slider.value : fmt(Number(slider.value), 6);
+        change(spec.path, toSI(slider.value));
+      });
+      box.addEventListener("change", () => {
+        const raw = box.value.trim();
+        let v = toSI(raw);
+        if (raw !== "" && Number.isNaN(v)) v = raw; // let the engine name the problem
+        if (typeof v === "number" && Number.isFinite(v)) slider.value = v * scale;
+        change(spec.path, v);
+      });
+      root.append(el("div", { class: "ctl-row" }, slider, box, unit));
+    } else if (spec.kind === "choice") {
+      const sel = el("select", { id, "data-testid": spec.path });
+      for (const o of spec.options) sel.append(el("option", { value: o, text: o }));
+      sel.addEventListener("change", () => change(spec.path, sel.value));
+      set = (v) => { sel.value = v; };
+      root.append(el("div", { class: "ctl-row choice" }, sel));
+    } else if (spec.kind === "bool") {
+      const cb = el("input", { type: "checkbox", id, "data-testid": spec.path });
+      cb.addEventListener("change", () => change(spec.path, cb.checked));
+      set = (v) => { cb.checked = !!v; };
+      top.prepend(cb);
+    } else if (spec.kind === "sdot0") {
+      const sel = el("select", { id, "data-testid": spec.path });
+      for (const o of spec.options) sel.append(el("option", { value: o, text: o === "number" ? "a value…" : o + " feasible" }));
+      const box = el("input", { type: "number", step: spec.step, min: spec.min, "data-testid": spec.path + ".value", "aria-label": "ṡ0 value" });
+      const unit = el("span", { class: "unit", text: spec.unit });
+      const send = () => {
+        if (sel.value !== "number") { box.disabled = true; change(spec.path, sel.value); return; }
+        box.disabled = false;
+        if (box.value === "") {
+          const iv = S.data?.summary?.sdot0_interval;
+          box.value = iv ? fmt((iv[0] + iv[1]) / 2, 5) : "1";
+        }
+        const x = Number(box.value);
+        change(spec.path, Number.isFinite(x) ? x : box.value);
+      };
+      sel.addEventListener("change", send);
+      box.addEventListener("change", send);
+      set = (v) => {
+        if (typeof v === "number") { sel.value = "number"; box.disabled = false; box.value = fmt(v, 6); }
+        else { sel.value = v; box.disabled = true; }
+      };
+      root.append(el("div", { class: "ctl-row sdot0" }, sel, box, unit));
+    }
+    root.append(err);
+    S.controls.set(spec.path, { spec, root, set, err });
+    return root;
+  }
+
+  function setAllControls() {
+    for (const [path, c] of S.controls) {
+      c.set(getPath(S.values, path));
+      const dflt = getPath(S.config.defaults, path);
+      c.root.classList.toggle("changed", JSON.stringify(dflt) !== JSON.stringify(getPath(S.values, path)));
+    }
+  }
+
+  function change(path, value) {
+    setPath(S.values, path, value);
+    S.lastChanged = path;
+    const c = S.controls.get(path);
+    if (c) c.root.classList.toggle("changed", JSON.stringify(getPath(S.config.defaults, path)) !== JSON.stringify(value));
+    $("#preset").value = "";
+    requestAnalysis();
+  }
+
+  // ------------------------------------------------------------------ requests
+
+  function setBusy(on) {
+    clearTimeout(S.busyTimer);
+    if (on) S.busyTimer = setTimeout(() => { $("#busy").hidden = false; }, BUSY_DELAY_MS);
+    else $("#busy").hidden = true;
+  }
+
+  async function requestAnalysis() {
+    const seq = ++S.seq;
+    if (S.controller) S.controller.abort();
+    const ctrl = new AbortController();
+    S.controller = ctrl;
+    setBusy(true);
+    const mark = { seq, t0: performance.now(), wall0: performance.timeOrigin + performance.now(), path: S.lastChanged };
+    let res, text;
+    try {
+      res = await fetch(`/api/v1/ui/session/${S.sid}/scenario?max_points=${S.config.max_points}`, {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ scenario: S.values, seq }),
+        signal: ctrl.signal,
+      });
+      mark.t_head = performance.now();
+      text = await res.text();
+      mark.t_body = performance.now();
+    } catch (e) {
+      if (e.name === "AbortError") return;
+      if (seq === S.seq) { setBusy(false); banner(`Cannot reach the server: ${e.message}`); }
+      return;
+    }
+    if (seq !== S.seq) return; // a newer request is on its way: this answer is stale
+    S.controller = null;
+    if (res.status === 409) return;
+    if (!res.ok) {
+      setBusy(false);
+      let detail = [];
+      try { detail = JSON.parse(text).detail || []; } catch { detail = [{ loc: [], msg: text }]; }
+      if (!Array.isArray(detail)) detail = [{ loc: [], msg: String(detail) }];
+      showErrors(detail, res.status);
+      S.errors += 1;
+      return;
+    }
+    const data = JSON.parse(text);
+    mark.t_parsed = performance.now();
+    clearErrors();
+    await render(data);
+    mark.t_rendered = performance.now();
+    mark.wall_rendered = performance.timeOrigin + mark.t_rendered;
+    mark.server = data.timing;
+    mark.bytes = text.length;
+    mark.rev = data.rev;
+    S.timings.push(mark);
+    if (S.timings.length > 500) S.timings.shift();
+    S.shownSeq = seq;
+    if (seq === S.seq) setBusy(false);
+  }
+
+  function controlForLoc(loc) {
+    const parts = (loc || []).filter((p) => p !== "body" && p !== "scenario" && typeof p === "string");
+    for (let n = parts.length; n >= 2; n--) {
+      const path = parts.slice(n - 2, n).join(".");
+      if (S.controls.has(path)) return path;
+    }
+    return null;
+  }
+
+  function clearErrors() {
+    for (const c of S.controls.values()) { c.err.textContent = ""; c.root.classList.remove("invalid"); }
+    banner(null);
+  }
+
+  function showErrors(detail, status) {
+    clearErrors();
+    const loose = [];
+    for (const d of detail) {
+      const path = controlForLoc(d.loc) || S.lastChanged;
+      const c = path && S.controls.get(path);
+      if (c) {
+        c.err.textContent = (c.err.textContent ? c.err.textContent + "; " : "") + d.msg;
+        c.root.classList.add("invalid");
+        const det = c.root.closest("details");
+        if (det) det.open = true;
+      } else loose.push(d.msg);
+    }
+    $("#status").textContent = "invalid input — showing the last valid result";
+    if (loose.length) banner(`Error ${status}: ${loose.join("; ")}`);
+  }
+
+  function banner(text) {
+    const b = $("#banner");
+    b.hidden = !text;
+    b.textContent = text || "";
+  }
+
+  // ------------------------------------------------------------------ rendering
+
+  const PLOT_CONFIG = {
+    responsive: true, displaylogo: false,
+    modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d", "toggleSpikelines"],
+    toImageButtonOptions: { format: "png", scale: 2 },
+  };
+
+  function buildPanels() {
+    const root = $("#panels");
+    root.innerHTML = "";
+    for (const p of PANELS) {
+      const tools = el("div", { class: "panel-tools" });
+      if ((p.tools || []).includes("bounds")) {
+        const cb = el("input", { type: "checkbox", "data-testid": "show-bounds" });
+        cb.addEventListener("change", () => { S.showBounds = cb.checked; applyBounds(); });
+        tools.append(el("label", {}, cb, "show actuator bounds"));
+      }
+      tools.append(el("span", { class: "tools-label", text: "download" }));
+      tools.append(el("button", { type: "button", text: "PNG", "data-png": p.id, onclick: () => downloadFigure(p.id, "png") }));
+      tools.append(el("button", { type: "button", text: "SVG", "data-svg": p.id, onclick: () => downloadFigure(p.id, "svg") }));
+      const plot = el("div", { class: "plot", id: "plot-" + p.id, "data-testid": "panel-" + p.id });
+      const layer = el("div", { class: "cursor-layer" });
+      plot.append(layer);
+      const card = el("div", { class: "card panel", "data-panel": p.id }, plot, tools);
+      card.style.gridArea = p.id;
+      root.append(card);
+    }
+  }
+
+  function applyBounds() {
+    const gd = document.getElementById("plot-fig7");
+    if (!gd || !gd.data) return;
+    const idx = gd.data.map((tr, i) => (tr.legendgroup === "tb" || tr.legendgroup === "fb" ? i : -1)).filter((i) => i >= 0);
+    if (idx.length) Plotly.restyle(gd, { visible: S.showBounds ? true : "legendonly" }, idx);
+  }
+
+  async function render(data) {
+    S.data = data;
+    renderVerdicts(data.verdicts);
+    renderTables(data);
+    const tl = data.timeline;
+    S.timeline = tl;
+    const scrub = $("#scrub");
+    scrub.min = tl.start; scrub.max = tl.end;
+    if (S.t < tl.start || S.t > tl.end) S.t = tl.start;
+    scrub.value = S.t;
+    const jobs = [];
+    for (const p of PANELS) {
+      const spec = data.panels[p.id];
+      const gd = document.getElementById("plot-" + p.id);
+      if (!spec || !gd) continue;
+      jobs.push(Plotly.react(gd, spec.data, spec.layout, PLOT_CONFIG));
+    }
+    await Promise.all(jobs);
+    applyBounds();
+    drawCursors();
+    const s = data.summary;
+    $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;
+  }
+
+  function renderVerdicts(items) {
+    const root = $("#verdicts");
+    root.innerHTML = "";
+    for (const v of items) {
+      const cls = v.ok === true ? "ok" : v.ok === false ? "bad" : "na";
+      const mark = v.ok === true ? "✓" : v.ok === false ? "✗" : "–";
+      root.append(el("div", { class: "verdict " + cls, "data-verdict": v.id, "data-ok": String(v.ok) },
+        el("div", { class: "v-title" }, el("span", { class: "badge", text: mark }), v.title),
+        el("div", { class: "v-reason", text: v.reason })));
+    }
+  }
+
+  function renderTables(data) {
+    const pt = $("#paper-table tbody");
+    pt.innerHTML = "";
+    for (const r of data.paper) {
+      const m = r.match === true ? el("span", { class: "match-yes", text: "✓" }) : r.match === false ? el("span", { class: "match-no", text: "≠" }) : "";
+      pt.append(el("tr", {}, el("td", { text: r.quantity }), el("td", { class: "num", text: r.paper }), el("td", { class: "num", text: r.ours }), el("td", {}, m)));
+    }
+    const mt = $("#mobility-table tbody");
+    mt.innerHTML = "";
+    for (const r of data.mobility) {
+      mt.append(el("tr", {}, ...["stage", "n", "p", "dof", "actuated", "class"].map((k) => el("td", { class: "num", text: String(r[k]) }))));
+    }
+  }
+
+  // ------------------------------------------------------------------ cursors
+
+  function interp(ts, vs, t) {
+    const n = ts.length;
+    if (!n || t < ts[0] || t > ts[n - 1]) return null;
+    let lo = 0, hi = n - 1;
+    while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (ts[mid] <= t) lo = mid; else hi = mid; }
+    const h = ts[hi] - ts[lo];
+    const a = h > 0 ? (t - ts[lo]) / h : 0;
+    const v0 = vs[lo], v1 = vs[hi];
+    if (v0 === null || v1 === null) return null;
+    return v0 + a * (v1 - v0);
+  }
+
+  function axisOf(fl, name, kind) {
+    return fl[kind + "axis" + name.slice(1)];
+  }
+
+  function drawCursors() {
+    for (const p of PANELS) {
+      const gd = document.getElementById("plot-" + p.id);
+      const layer = gd && gd.querySelector(".cursor-layer");
+      if (!gd || !layer || !gd._fullLayout) continue;
+      const cur = gd._fullLayout.meta?.cursor || gd.layout?.meta?.cursor || [];
+      while (layer.children.length < cur.length) layer.append(el("div"));
+      while (layer.children.length > cur.length) layer.lastChild.remove();
+      cur.forEach((c, k) => {
+        const node = layer.children[k];
+        const xa = axisOf(gd._fullLayout, c.xaxis, "x");
+        const ya = axisOf(gd._fullLayout, c.yaxis, "y");
+        if (!xa || !ya) { node.style.display = "none"; return; }
+        let x = null, y = null;
+        if (c.kind === "t") x = S.t;
+        else if (c.kind === "line") x = interp(c.t, c.v, S.t);
+        else if (c.kind === "point") { x = interp(c.t, c.x, S.t); y = interp(c.t, c.y, S.t); }
+        const r = xa.range;
+        const inside = x !== null && x >= Math.min(r[0], r[1]) && x <= Math.max(r[0], r[1]);
+        if (!inside || (c.kind === "point" && y === null)) { node.style.display = "none"; return; }
+        const px = xa._offset + xa.l2p(x);
+        node.style.display = "";
+        if (c.kind === "point") {
+          node.className = "dot";
+          node.style.left = px + "px";
+          node.style.top = (ya._offset + ya.l2p(y)) + "px";
+        } else {
+          node.className = "vline";
+          node.style.left = px + "px";
+          node.style.top = ya._offset + "px";
+          node.style.height = ya._length + "px";
+        }
+      });
+    }
+  }
+
+  // ------------------------------------------------------------------ playback
+
+  function setTime(t, send = true) {
+    const tl = S.timeline;
+    S.t = Math.min(Math.max(t, tl.start), tl.end);
+    $("#scrub").value = S.t;
+    const stage = S.t >= tl.stage2_start && tl.stage2_feasible && S.t > tl.stage2_start ? "stage 2 (crutch swing)" : "stage 1 (leg swing)";
+    $("#clock").textContent = `t = ${S.t.toFixed(3)} s · ${stage}`;
+    drawCursors();
+    if (send) sendTime(false);
+  }
+
+  function sendTime(force) {
+    const now = performance.now();
+    if (!force && now - S.lastSent < TIME_SEND_MS) return;
+    if (S.ws && S.ws.readyState === 1 && S.sentT !== S.t) {
+      S.ws.send(JSON.stringify({ t: S.t }));
+      S.sentT = S.t;
+      S.lastSent = now;
+    }
+  }
+
+  function frame(now) {
+    if (S.playing) {
+      const dt = S.lastFrame === null ? 0 : (now - S.lastFrame) / 1000;
+      let t = S.t + dt * S.speed;
+      const tl = S.timeline;
+      if (t > tl.end) {
+        if (S.loop) t = tl.start + ((t - tl.start) % Math.max(tl.end - tl.start, 1e-6));
+        else { t = tl.end; setPlaying(false); }
+      }
+      setTime(t);
+    } else if (S.sentT !== S.t) sendTime(true);
+    S.lastFrame = now;
+    requestAnimationFrame(frame);
+  }
+
+  function setPlaying(on) {
+    S.playing = on;
+    const b = $("#play");
+    b.textContent = on ? "❚❚ Pause" : "▶ Play";
+    b.setAttribute("aria-label", on ? "Pause" : "Play");
+    if (on && S.t >= S.timeline.end) setTime(S.timeline.start);
+  }
+
+  // ------------------------------------------------------------------ viser pairing
+
+  function connectSocket() {
+    const proto = location.protocol === "https:" ? "wss" : "ws";
+    const ws = new WebSocket(`${proto}://${location.host}/api/v1/ui/session/${S.sid}/ws`);
+    S.ws = ws;
+    ws.onopen = () => { S.sentT = null; sendTime(true); };
+    ws.onmessage = (ev) => {
+      const m = JSON.parse(ev.data);
+      if (m.type === "viewer") {
+        S.paired = !!m.connected;
+        const pill = $("#scene-state");
+        pill.textContent = m.connected ? "3D scene live" : "3D scene disconnected";
+        pill.classList.toggle("ok", !!m.connected);
+        if (m.connected) { S.sentT = null; sendTime(true); }
+      } else if (m.type === "scene") S.sceneRev = m.rev;
+    };
+    ws.onclose = () => {
+      if (S.closing) return;
+      setTimeout(() => { connectSocket(); if (S.values) requestAnalysis(); }, 1000);
+    };
+  }
+
+  function startScene() {
+    const port = S.config.viser.port;
+    const frame = $("#scene");
+    if (!port) {
+      $("#scene-state").textContent = "3D scene not running (start with `exocrutch serve`)";
+      return;
+    }
+    const host = location.hostname.includes(":") ? `[${location.hostname}]` : location.hostname;
+    const wsProto = location.protocol === "https:" ? "wss" : "ws";
+    const ws = `${wsProto}://${host}:${port}/session/${S.sid}`;
+    frame.src = `${location.protocol}//${host}:${port}/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}`;
+  }
+
+  // ------------------------------------------------------------------ downloads
+
+  function saveBlob(blob, name) {
+    const a = el("a", { href: URL.createObjectURL(blob), download: name });
+    document.body.append(a);
+    a.click();
+    setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
+  }
+
+  const DOWNLOADS = {
+    json: { url: "/api/v1/export?format=json", name: "exocrutch-result.json" },
+    csv: { url: "/api/v1/export?format=csv", name: "exocrutch-timeseries.zip" },
+    mot: { url: "/api/v1/export?format=mot", name: "exocrutch-motion.mot" },
+    urdf: { url: "/api/v1/model?format=urdf", name: "exocrutch.urdf" },
+    mjcf: { url: "/api/v1/model?format=mjcf", name: "exocrutch.xml" },
+  };
+
+  function filenameFrom(res, fallback) {
+    const cd = res.headers.get("Content-Disposition") || "";
+    const m = /filename\*?=(?:UTF-8'')?"?([^";]+)"?/i.exec(cd);
+    return m ? decodeURIComponent(m[1]) : fallback;
+  }
+
+  async function download(kind) {
+    if (kind === "png" || kind === "svg") {
+      for (const p of PANELS) await downloadFigure(p.id, kind);
+      return;
+    }
+    const d = DOWNLOADS[kind];
+    const body = JSON.stringify(S.values);
+    let res = await fetch(d.url, { method: "POST", headers: { "Content-Type": "application/json" }, body });
+    if (res.status === 405) {
+      const sep = d.url.includes("?") ? "&" : "?";
+      res = await fetch(`${d.url}${sep}scenario=${encodeURIComponent(body)}`);
+    }
+    if (!res.ok) {
+      let msg = await res.text();
+      try { msg = (JSON.parse(msg).detail || []).map((x) => x.msg).join("; ") || msg; } catch { /* plain text */ }
+      banner(`Download failed (${res.status}): ${msg}`);
+      return;
+    }
+    saveBlob(await res.blob(), filenameFrom(res, d.name));
+  }
+
+  function downloadFigure(id, format) {
+    const gd = document.getElementById("plot-" + id);
+    if (!gd || !gd.data) return Promise.resolve();
+    const w = Math.max(gd.clientWidth, 800);
+    return Plotly.downloadImage(gd, { format, filename: `exocrutch-${id}`, width: w, height: gd._fullLayout.height, scale: format === "png" ? 2 : 1 });
+  }
+
+  // ------------------------------------------------------------------ start
+
+  async function init() {
+    const res = await fetch("/api/v1/ui/config");
+    S.config = await res.json();
+    S.values = clone(S.config.defaults);
+    buildControls();
+    setAllControls();
+    buildPanels();
+    const preset = $("#preset");
+    preset.append(el("option", { value: "", text: "— custom —" }));
+    for (const name of Object.keys(S.config.presets)) preset.append(el("option", { value: name, text: name }));
+    preset.value = "paper";
+    preset.addEventListener("change", () => {
+      if (!preset.value) return;
+      S.values = clone(S.config.presets[preset.value]);
+      setAllControls();
+      S.lastChanged = null;
+      requestAnalysis();
+      preset.value = preset.value;
+    });
+    $("#reset").addEventListener("click", () => {
+      S.values = clone(S.config.defaults);
+      setAllControls();
+      preset.value = "paper";
+      S.lastChanged = null;
+      requestAnalysis();
+    });
+    $("#play").addEventListener("click", () => setPlaying(!S.playing));
+    $("#scrub").addEventListener("input", (e) => setTime(Number(e.target.value)));
+    $("#speed").addEventListener("change", (e) => { S.speed = Number(e.target.value); });
+    $("#loop").addEventListener("change", (e) => { S.loop = e.target.checked; });
+    for (const b of document.querySelectorAll("[data-download]")) {
+      b.addEventListener("click", () => { $("#downloads").open = false; download(b.dataset.download); });
+    }
+    window.addEventListener("resize", () => requestAnimationFrame(drawCursors));
+    window.addEventListener("pagehide", () => {
+      S.closing = true;
+      navigator.sendBeacon(`/api/v1/ui/session/${S.sid}/close`);
+    });
+    connectSocket();
+    startScene();
+    await requestAnalysis();
+    requestAnimationFrame(frame);
+    setTime(S.timeline.start);
+    document.body.dataset.ready = "1";
+  }
+
+  init().catch((e) => { console.error(e); banner(`The app failed to start: ${e.message}`); });
+})();

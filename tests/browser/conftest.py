@@ -1,0 +1,51 @@
+"""Browser-test fixtures: the real app (``app.main.create_app`` + ``app.viewer.start_viewer``)
+on free 127.0.0.1 ports for the whole module, Debian's chromium, helpers to wait for the page.
+
+Playwright cannot download browsers here: ``browser_type_launch_args`` points pytest-playwright
+at ``/usr/bin/chromium`` (``EXOCRUTCH_CHROMIUM`` overrides).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ARTIFACTS = ROOT / "artifacts" / "browser"
+CHROMIUM = os.environ.get("EXOCRUTCH_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--disable-gpu", "--no-sandbox", "--disable-background-networking",
+                 "--disable-component-update", "--no-first-run", "--disable-sync"]
+
+
+@pytest.fixture(scope="session")
+def browser_type_launch_args(browser_type_launch_args: dict) -> dict:
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"no chromium at {CHROMIUM} (apt-get install -y chromium)")
+    return {**browser_type_launch_args, "executable_path": CHROMIUM, "args": CHROMIUM_ARGS}
+
+
+@pytest.fixture(scope="session")
+def browser_context_args(browser_context_args: dict) -> dict:
+    return {**browser_context_args, "viewport": {"width": 1366, "height": 768},
+            "accept_downloads": True}
+
+
+@pytest.fixture(scope="module")
+def live() -> Iterator:
+    """The whole app in this process: API + page (uvicorn thread) and the viser scene."""
+    from app.viewer.live import start_live
+
+    app = start_live("127.0.0.1")
+    try:
+        yield app
+    finally:
+        app.stop()
+
+
+@pytest.fixture(scope="session")
+def artifacts() -> Path:
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    return ARTIFACTS

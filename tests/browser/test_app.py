@@ -1,0 +1,286 @@
+"""The browser app in headless Chromium: page, 3D scene, panels, what-if, errors, tabs,
+playback, downloads. Serial; one live app (real create_app + real start_viewer) per module."""
+
+from __future__ import annotations
+
+import json
+import time
+import urllib.request
+import zipfile
+from io import BytesIO
+
+import pytest
+from browser_helpers import (
+    Console,
+    dismiss_scene_notices,
+    open_app,
+    pixel_diff,
+    pixel_stats,
+    wait_paired,
+)
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+PANELS = ("fig7", "fig8", "fig9", "fig11", "fig12", "phase")
+
+
+def set_number(page, path: str, value: float | str) -> int:
+    """Type ``value`` into the number box of control ``path``; returns the request's seq."""
+    box = page.get_by_test_id(path)
+    box.fill(str(value))
+    box.dispatch_event("change")
+    return page.evaluate("window.exo.seq")
+
+
+def wait_shown(page, seq: int) -> None:
+    page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=seq)
+
+
+def trace_y(page, panel: str, index: int = 0) -> list:
+    return page.evaluate("([p, i]) => Array.from(document.getElementById('plot-' + p).data[i].y)",
+                         [panel, index])
+
+
+def session(live, sid: str) -> dict | None:
+    try:
+        with urllib.request.urlopen(f"{live.url}/api/v1/ui/session/{sid}") as r:
+            return json.load(r)
+    except urllib.error.HTTPError as e:
+        if e.code == 404:
+            return None
+        raise
+
+
+def test_page_loads_without_console_errors(page, live, artifacts):
+    console = Console(page)
+    open_app(page, live)
+    page.wait_for_timeout(1500)  # let the iframe settle; late errors count too
+    assert console.errors == []
+    assert page.title().startswith("ExoCrutch")
+    # Offline: every script comes from this server, none from a CDN.
+    srcs = page.evaluate("Array.from(document.scripts).map(s => s.src).filter(Boolean)")
+    assert srcs and all(s.startswith(live.url) for s in srcs)
+    assert page.evaluate("typeof Plotly") == "object"
+
+
+def test_scene_renders_the_model(page, live, artifacts):
+    open_app(page, live)
+    dismiss_scene_notices(page)
+    page.wait_for_timeout(1000)
+    shot = page.locator("iframe#scene").screenshot(path=str(artifacts / "scene.png"))
+    stats = pixel_stats(page, shot)
+    assert stats["width"] > 400 and stats["height"] > 250
+    assert stats["variance"] > 50, stats  # a blank or single-colour canvas has ~0
+    assert stats["colours"] > 40, stats
+
+
+def test_every_panel_is_present_with_data(page, live):
+    open_app(page, live)
+    for p in PANELS:
+        info = page.evaluate(
+            """(p) => { const gd = document.getElementById('plot-' + p);
+                 const fl = gd._fullLayout;
+                 const axes = Object.keys(fl).filter(k => /^[xy]axis\\d*$/.test(k))
+                     .map(k => (fl[k].title && fl[k].title.text) || '');
+                 return {n: gd.data.length,
+                         points: Math.max(...gd.data.map(t => (t.x || []).length)),
+                         title: fl.title.text, axes,
+                         svg: gd.querySelectorAll('.main-svg').length}; }""", p)
+        assert info["n"] > 0 and info["points"] >= 2, (p, info)
+        assert info["svg"] > 0 and info["title"], (p, info)
+        titled = [a for a in info["axes"] if a]
+        assert titled and all("[" in a for a in titled), (p, info["axes"])  # units on axes
+    verdicts = page.locator("[data-verdict]")
+    assert verdicts.count() == 5
+    for i in range(5):
+        assert verdicts.nth(i).locator(".v-reason").inner_text().strip()
+    assert page.locator("#mobility-table tbody tr").count() == 3
+    assert page.locator("#paper-table tbody tr").count() >= 6
+
+
+def test_control_change_updates_plots_and_scene(page, live, artifacts):
+    open_app(page, live)
+    dismiss_scene_notices(page)
+    page.wait_for_timeout(800)
+    before = trace_y(page, "fig8", 0)
+    scene_before = page.locator("iframe#scene").screenshot()
+    rev0 = page.evaluate("window.exo.data.rev")
+    seq = set_number(page, "gait.d", 0.22)
+    wait_shown(page, seq)
+    after = trace_y(page, "fig8", 0)
+    assert after != before
+    rev = page.evaluate("window.exo.data.rev")
+    assert rev > rev0
+    wait_paired(page, rev)  # the viser client shows this scenario
+    page.wait_for_timeout(800)
+    scene_after = page.locator("iframe#scene").screenshot(path=str(artifacts / "scene-d022.png"))
+    assert pixel_diff(page, scene_before, scene_after) > 0.002
+    sid = page.evaluate("window.exo.sid")
+    assert session(live, sid)["rev"] == rev
+    # The slider path works too (a drag fires input events).
+    slider = page.locator("[data-path='body.M4'] input[type=range]")
+    slider.evaluate("(e) => { e.value = 8; e.dispatchEvent(new Event('input')); }")
+    seq = page.evaluate("window.exo.seq")
+    wait_shown(page, seq)
+    assert page.evaluate("window.exo.values.body.M4") == 8
+
+
+def test_invalid_value_shows_engine_message_and_keeps_result(page, live):
+    open_app(page, live)
+    shown = page.evaluate("window.exo.shownSeq")
+    before = trace_y(page, "fig7", 0)
+    rev = page.evaluate("window.exo.data.rev")
+    set_number(page, "gait.v", -0.2)
+    err = page.locator("[data-err='gait.v']")
+    err.wait_for(state="visible")
+    assert "must be positive" in err.inner_text()
+    assert page.locator("[data-path='gait.v']").get_attribute("class").count("invalid")
+    assert page.evaluate("window.exo.shownSeq") == shown
+    assert trace_y(page, "fig7", 0) == before
+    assert page.evaluate("window.exo.data.rev") == rev
+    assert session(live, page.evaluate("window.exo.sid"))["rev"] == rev
+    # A valid value clears the message.
+    seq = set_number(page, "gait.v", 0.3)
+    wait_shown(page, seq)
+    assert err.inner_text() == ""
+
+
+def test_rapid_changes_latest_value_wins(page, live):
+    open_app(page, live)
+    for m in (5.5, 6.0, 6.5, 7.0, 7.5):
+        page.locator("[data-path='body.M3'] input[type=range]").evaluate(
+            "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", m)
+    seq = page.evaluate("window.exo.seq")
+    wait_shown(page, seq)
+    assert page.evaluate("window.exo.data.scenario.body.M3") == 7.5
+    sid = page.evaluate("window.exo.sid")
+    deadline = time.monotonic() + 30
+    while session(live, sid)["rev"] != page.evaluate("window.exo.data.rev"):
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+
+
+def test_two_pages_are_independent(browser, live, artifacts):
+    ctx_a = browser.new_context(viewport={"width": 1366, "height": 768})
+    ctx_b = browser.new_context(viewport={"width": 1366, "height": 768})
+    try:
+        a, b = ctx_a.new_page(), ctx_b.new_page()
+        open_app(a, live)
+        open_app(b, live)
+        sid_a, sid_b = a.evaluate("window.exo.sid"), b.evaluate("window.exo.sid")
+        assert sid_a != sid_b
+        b_before = trace_y(b, "fig8", 0)
+        seq = set_number(a, "body.M4", 9)
+        wait_shown(a, seq)
+        a.wait_for_timeout(500)
+        assert trace_y(b, "fig8", 0) == b_before
+        assert b.evaluate("window.exo.values.body.M4") == 5
+        sa, sb = session(live, sid_a), session(live, sid_b)
+        assert sa["rev"] == 2 and sb["rev"] == 1
+        assert sa["client_id"] != sb["client_id"]
+        wait_paired(a, 2)
+        wait_paired(b, 1)
+        # Playback is per tab too.
+        a.get_by_role("button", name="Play").click()
+        a.wait_for_timeout(1200)
+        a.get_by_role("button", name="Pause").click()
+        ta, tb = a.evaluate("window.exo.t"), b.evaluate("window.exo.t")
+        assert ta > tb
+        deadline = time.monotonic() + 10
+        while abs(session(live, sid_a)["t"] - ta) > 1e-9:
+            assert time.monotonic() < deadline
+            time.sleep(0.1)
+        assert session(live, sid_b)["t"] == pytest.approx(tb)
+        # A closed tab frees its state.
+        a.close()
+        deadline = time.monotonic() + 20
+        while session(live, sid_a) is not None:
+            assert time.monotonic() < deadline, "closed tab's session still alive"
+            time.sleep(0.25)
+        assert session(live, sid_b) is not None
+    finally:
+        ctx_a.close()
+        ctx_b.close()
+
+
+def test_playback_moves_cursor_and_scene(page, live):
+    open_app(page, live)
+    dismiss_scene_notices(page)
+    page.select_option("#speed", "1")
+    left0 = page.evaluate("document.querySelector('#plot-fig8 .vline').style.left")
+    shot0 = page.locator("iframe#scene").screenshot()
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_timeout(700)
+    page.get_by_role("button", name="Pause").click()
+    t = page.evaluate("window.exo.t")
+    assert t > page.evaluate("window.exo.timeline.start")
+    assert page.evaluate("document.querySelector('#plot-fig8 .vline').style.left") != left0
+    page.wait_for_timeout(600)
+    shot1 = page.locator("iframe#scene").screenshot()
+    assert pixel_diff(page, shot0, shot1) > 0.001
+    # Scrub into stage 2: the stage-2 panels show their cursors.
+    t2 = page.evaluate("(window.exo.timeline.stage2_start + window.exo.timeline.end) / 2")
+    page.locator("#scrub").evaluate(
+        "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", t2)
+    assert page.locator("#plot-fig11 .dot").is_visible()
+    assert "stage 2" in page.locator("#clock").inner_text()
+
+
+def test_downloads(page, live, artifacts):
+    open_app(page, live)
+    checks = {
+        "json": lambda b: "stage1" in json.loads(b),
+        "csv": lambda b: zipfile.is_zipfile(BytesIO(b)),
+        "urdf": lambda b: b"<robot" in b,
+        "mjcf": lambda b: b"<mujoco" in b,
+    }
+    for kind, ok in checks.items():
+        page.locator("#downloads summary").click()
+        with page.expect_download() as info:
+            page.locator(f"[data-download='{kind}']").click()
+        path = artifacts / f"download-{kind}-{info.value.suggested_filename}"
+        info.value.save_as(path)
+        assert ok(path.read_bytes()), kind
+    for fmt in ("png", "svg"):
+        with page.expect_download() as info:
+            page.locator(f"[data-{fmt}='fig7']").click()
+        path = artifacts / f"fig7.{fmt}"
+        info.value.save_as(path)
+        data = path.read_bytes()
+        assert data[:4] == b"\x89PNG" if fmt == "png" else b"<svg" in data[:500]
+
+
+def test_presets_and_reset(page, live):
+    open_app(page, live)
+    page.select_option("#preset", "tight-bounds")
+    page.wait_for_function(
+        "() => window.exo.data && window.exo.data.scenario.bounds.tau5_max === 1025")
+    assert page.get_by_test_id("bounds.tau5_max").input_value() == "1025"
+    page.get_by_role("button", name="Reset to paper").click()
+    page.wait_for_function("() => window.exo.data.scenario.bounds.tau5_max === 4100")
+    page.get_by_test_id("options.sdot0").select_option("highest")
+    page.wait_for_function("() => window.exo.data.scenario.options.sdot0 === 'highest'")
+    iv = page.evaluate("window.exo.data.summary.sdot0_interval")
+    assert page.evaluate("window.exo.data.summary.sdot0") == pytest.approx(iv[1])
+
+
+@pytest.mark.parametrize("size", [(1366, 768), (1920, 1080)])
+def test_layout_screenshots(browser, live, artifacts, size):
+    ctx = browser.new_context(viewport={"width": size[0], "height": size[1]})
+    try:
+        page = ctx.new_page()
+        open_app(page, live)
+        dismiss_scene_notices(page)
+        page.wait_for_timeout(1500)
+        name = f"page-{size[0]}x{size[1]}"
+        page.screenshot(path=str(artifacts / f"{name}-viewport.png"))
+        page.screenshot(path=str(artifacts / f"{name}-full.png"), full_page=True)
+        # Panels readable: no panel narrower than 440 px, the scene at least 60 % of main.
+        widths = page.evaluate(
+            "Array.from(document.querySelectorAll('.panel')).map(p => p.clientWidth)")
+        assert min(widths) >= 440, widths
+        scene_w = page.evaluate("document.querySelector('.scene-wrap').clientWidth")
+        main_w = page.evaluate("document.querySelector('main').clientWidth")
+        assert scene_w >= 0.6 * main_w
+    finally:
+        ctx.close()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -13,6 +14,8 @@ import numpy as np
 TOL_STAGE1 = 1e-6
 TOL_TERMS = 1e-9
 TOL_TIP = 1e-3
+#: The stance-foot reaction (A21), relative to its peak magnitude.
+TOL_FOOT = 1e-6
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,20 @@ class Check:
     @property
     def passed(self) -> bool:
         return self.tol is None or bool(self.error <= self.tol)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data: name, max_abs, scale, error, tol, relative, unit, passed (non-finite
+        numbers become None)."""
+        return {
+            "name": self.name,
+            "max_abs": plain(self.max_abs),
+            "scale": plain(self.scale),
+            "error": plain(self.error),
+            "tol": plain(self.tol),
+            "relative": self.relative,
+            "unit": self.unit,
+            "passed": self.passed,
+        }
 
 
 def compare(
@@ -83,12 +100,15 @@ def distance_check(
 @dataclass(frozen=True)
 class Report:
     """Checks of one verification (``title``), free-text ``notes`` and the compared arrays in
-    ``data`` (not printed). ``passed``: every check with a tolerance is within it."""
+    ``data`` (not printed). ``passed``: every check with a tolerance is within it. ``parts``:
+    the reports a combined report was made of (``combine``, ``verify_all``), for per-part
+    tables."""
 
     title: str
     checks: tuple[Check, ...]
     notes: tuple[str, ...] = ()
     data: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    parts: tuple[Report, ...] = field(default=(), repr=False, compare=False)
 
     @property
     def passed(self) -> bool:
@@ -105,6 +125,21 @@ class Report:
                 return c
         raise KeyError(name)
 
+    def to_dict(self, *, data: bool = True) -> dict[str, Any]:
+        """JSON-friendly plain data: ``title``, ``passed``, ``checks`` (``Check.to_dict``),
+        ``notes``, ``table`` (``format_table``) and, if ``data``, ``data`` with arrays as
+        (nested) lists and non-finite numbers as None."""
+        out: dict[str, Any] = {
+            "title": self.title,
+            "passed": self.passed,
+            "checks": [c.to_dict() for c in self.checks],
+            "notes": list(self.notes),
+            "table": format_table(self),
+        }
+        if data:
+            out["data"] = plain(self.data)
+        return out
+
 
 def combine(title: str, *reports: Report) -> Report:
     """One report holding every check (names prefixed by their report's title)."""
@@ -114,7 +149,7 @@ def combine(title: str, *reports: Report) -> Report:
         for c in r.checks
     )
     notes = tuple(n for r in reports for n in r.notes)
-    return Report(title, checks, notes, {r.title: r.data for r in reports})
+    return Report(title, checks, notes, {r.title: r.data for r in reports}, tuple(reports))
 
 
 def format_table(report: Report) -> str:
@@ -141,3 +176,24 @@ def format_table(report: Report) -> str:
             lines.append("  ".join("-" * w for w in widths))
     lines += [f"note: {n}" for n in report.notes]
     return "\n".join(lines)
+
+
+def plain(x: Any) -> Any:
+    """``x`` as JSON-friendly data: arrays → (nested) lists, numpy scalars → Python numbers,
+    mappings → dicts with str keys, tuples → lists, NaN/±inf → None."""
+    if isinstance(x, np.ndarray):
+        if x.dtype.kind == "f" and not np.isfinite(x).all():
+            return [plain(v) for v in x]
+        return x.tolist()
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, Mapping):
+        return {str(k): plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [plain(v) for v in x]
+    return x

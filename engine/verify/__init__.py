@@ -6,6 +6,7 @@ so the engine itself stays numpy + scipy.
 
 - ``verify_stage1``: eq. (21) with MuJoCo's M, C + G and tip Jacobian vs ``stage1_analysis``;
   ``simulate_stage1``: forward simulation with the tip held by an equality.
+  Both include the stance-foot reaction (A21) from MuJoCo's Newton–Euler (``cfrc_int``).
 - ``verify_stage2``: open-loop replay of a stage-2 result (legs frozen, τ4 = 0).
 - ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes.
 - ``Report``, ``format_table``: results and tolerances (``report.passed``).
@@ -20,11 +21,21 @@ from .liftoff import (
     liftoff_experiment,
     region_distance,
 )
-from .report import TOL_STAGE1, TOL_TERMS, TOL_TIP, Check, Report, combine, format_table
-from .stage1 import mujoco_stage1, simulate_stage1, verify_stage1
+from .report import (
+    TOL_FOOT,
+    TOL_STAGE1,
+    TOL_TERMS,
+    TOL_TIP,
+    Check,
+    Report,
+    combine,
+    format_table,
+)
+from .stage1 import mujoco_stage1, simulate_stage1, stance_foot_reaction, verify_stage1
 from .stage2 import Stage2Trajectory, simulate_stage2, verify_stage2
 
 __all__ = [
+    "TOL_FOOT",
     "TOL_STAGE1",
     "TOL_TERMS",
     "TOL_TIP",
@@ -41,6 +52,7 @@ __all__ = [
     "region_distance",
     "simulate_stage1",
     "simulate_stage2",
+    "stance_foot_reaction",
     "verify_stage1",
     "verify_stage2",
 ]

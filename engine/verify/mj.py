@@ -108,3 +108,58 @@ def site_jacobian(
         pos[k] = data.site_xpos[sid][[0, 2]]
         J[k] = jacp[[0, 2]][:, va]
     return pos, J
+
+
+def subtree_support_force(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    body: str,
+    *,
+    point_body: str | None = None,
+    point_site: str | None = None,
+    point_force: np.ndarray | None = None,
+    names: Sequence[str] = JOINT_NAMES,
+) -> np.ndarray:
+    """Force (x, z) [N] of ``body``'s parent on the subtree of ``body`` at every sample, from
+    MuJoCo's own recursive Newton–Euler (``mj_rnePostConstraint``: ``cfrc_int``) at the
+    prescribed (q, q̇, q̈); shape (N, 2).
+
+    ``point_force`` (N, 2) (x, z), if given, is an external force on ``point_body`` at the
+    site ``point_site`` (e.g. the ground's force on the crutch tip). MuJoCo applies
+    ``xfrc_applied`` at the body's centre of mass (``xipos``), so the moment (site − xipos) × F
+    is added as its torque part. All constraints must be off (``mjDSBL_CONSTRAINT``): a
+    ground contact or an equality in the model would otherwise add its own force to the
+    balance (the tip sphere touches the ground plane throughout stage 1). The prescribed q̈ is
+    written to ``qacc`` and ``mj_inverse`` computes the kinematics and velocities without
+    touching it (``mj_forward`` would replace q̈ by the forward-dynamics answer)."""
+    if not model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT):
+        raise ValueError("subtree_support_force needs mjDSBL_CONSTRAINT set on the model")
+    n = len(names)
+    q = as_samples("q", q, n)
+    qd = as_samples("qd", qd, n)
+    qdd = as_samples("qdd", qdd, n)
+    _, va = addresses(model, names)
+    bid = model.body(body).id
+    if point_force is not None:
+        pf = np.asarray(point_force, dtype=float)
+        if pf.shape != (len(q), 2) or point_body is None or point_site is None:
+            raise ValueError("point_force needs shape (N, 2), point_body and point_site")
+        pb, ps = model.body(point_body).id, model.site(point_site).id
+    out = np.empty((len(q), 2))
+    for k in range(len(q)):
+        set_state(model, data, q[k], qd[k], names)
+        data.qacc[:] = 0.0
+        data.qacc[va] = qdd[k]
+        data.xfrc_applied[:] = 0.0
+        mujoco.mj_inverse(model, data)
+        if point_force is not None:
+            F = np.array([pf[k, 0], 0.0, pf[k, 1]])
+            data.xfrc_applied[pb, :3] = F
+            data.xfrc_applied[pb, 3:] = np.cross(data.site_xpos[ps] - data.xipos[pb], F)
+        mujoco.mj_rnePostConstraint(model, data)
+        out[k] = data.cfrc_int[bid][[3, 5]]  # (torque, force), com-based; force is world x, z
+    data.xfrc_applied[:] = 0.0
+    return out

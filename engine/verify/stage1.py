@@ -18,8 +18,8 @@ from ..model import full_model
 from ..params import JOINT_NAMES, Scenario
 from ..planning import stage1_window
 from ..stage1 import ACTUATED, ACTUATOR_NAMES, Stage1Result, stage1_analysis
-from .mj import addresses, dynamics_terms, load, set_state, site_jacobian
-from .report import TOL_STAGE1, TOL_TERMS, Check, Report, compare
+from .mj import addresses, dynamics_terms, load, set_state, site_jacobian, subtree_support_force
+from .report import TOL_FOOT, TOL_STAGE1, TOL_TERMS, Check, Report, compare
 
 #: Eq. (19): E = columns (1, 2, 4, 5, 6, 7, 8) of the 9 × 9 identity.
 E = np.eye(9)[:, list(ACTUATED)]
@@ -28,26 +28,71 @@ E = np.eye(9)[:, list(ACTUATED)]
 def mujoco_stage1(
     sc: Scenario, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """Eq. (21) with MuJoCo's terms: [τ; Λ] = [E Wᵀ]⁻¹ (M q̈ + C + G) at every sample.
+    """Eq. (21) with MuJoCo's terms: [τ; Λ] = [E Wᵀ]⁻¹ (M q̈ + C + G) at every sample, and
+    the stance-foot reaction (A21) from MuJoCo's recursive Newton–Euler with that Λ applied
+    at the tip (``stance_foot_reaction``).
 
-    Returns ``actuators`` (N, 7), ``crutch_force`` (N, 2) (λt, λn), ``M`` (N, 9, 9), ``bias``
-    (N, 9) = C + G, ``G`` (N, 9), ``W`` (N, 2, 9), ``tip`` (N, 2)."""
+    Returns ``actuators`` (N, 7), ``crutch_force`` (N, 2) (λt, λn), ``foot_force`` (N, 2)
+    (ground on the stance foot, x and z), ``M`` (N, 9, 9), ``bias`` (N, 9) = C + G, ``G``
+    (N, 9), ``W`` (N, 2, 9), ``tip`` (N, 2)."""
     model, data = load(sc)
+    # Only the multibody dynamics: the tip sphere touches the ground plane in stage 1 and
+    # would add a contact force to the Newton–Euler balance of ``stance_foot_reaction``.
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     M, bias, G = dynamics_terms(model, data, q, qd)
     tip, W = site_jacobian(model, data, q, "crutch_tip")
     n = len(q)
     Et = np.concatenate([np.broadcast_to(E, (n, 9, 7)), W.transpose(0, 2, 1)], axis=2)  # Eq. (20)
     rhs = np.einsum("nij,nj->ni", M, qdd) + bias
     sol = np.linalg.solve(Et, rhs[..., None])[..., 0]  # Eq. (21)
+    lam = sol[:, 7:]
     return {
         "actuators": sol[:, :7],
-        "crutch_force": sol[:, 7:],
+        "crutch_force": lam,
+        "foot_force": stance_foot_reaction(sc, q, qd, qdd, lam, model=model, data=data),
         "M": M,
         "bias": bias,
         "G": G,
         "W": W,
         "tip": tip,
     }
+
+
+def stance_foot_reaction(
+    sc: Scenario,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    crutch_force: np.ndarray,
+    *,
+    model: mujoco.MjModel | None = None,
+    data: mujoco.MjData | None = None,
+) -> np.ndarray:
+    """Ground force on the stance foot (x, z) [N] (N, 2) at the prescribed motion with the
+    ground's force ``crutch_force`` (N, 2) on the crutch tip, from MuJoCo (A21).
+
+    The exported stance foot is fixed and massless, so the force it passes to the moving tree
+    is ``cfrc_int`` of ``shank_l`` (MuJoCo's Newton–Euler: Σ m (p̈ − g⃗) minus the external
+    forces, here Λ at the tip); the ground carries that plus the fixed foot's own weight
+    (M0 + the stance-ankle motor) when ``options.include_foot_weight``. Constraints (the tip
+    contact, the ``tip_hold`` equality) are switched off: see ``subtree_support_force``."""
+    if model is None or data is None:
+        model, data = load(sc)
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    force = subtree_support_force(
+        model,
+        data,
+        q,
+        qd,
+        qdd,
+        "shank_l",
+        point_body="crutch_rod",
+        point_site="crutch_tip",
+        point_force=crutch_force,
+    )
+    if sc.options.include_foot_weight:
+        force[:, 1] += (sc.body.M0 + sc.body.motor_masses[0]) * sc.options.gravity
+    return force
 
 
 def verify_stage1(
@@ -63,7 +108,9 @@ def verify_stage1(
     ``stage1_analysis(engine_scenario or sc)``) and ``full_model(engine_scenario or sc)`` —
     pass a different ``engine_scenario`` to see the check catch a wrong engine. Efforts and Λ
     are compared relative to each quantity's peak magnitude (tolerance ``TOL_STAGE1``), the
-    terms relative to their peak (``TOL_TERMS``). ``simulate`` appends ``simulate_stage1``.
+    terms relative to their peak (``TOL_TERMS``), the stance-foot reaction (A21: MuJoCo's
+    Newton–Euler with MuJoCo's own Λ at the tip, ``stance_foot_reaction``) relative to the
+    peak of each component (``TOL_FOOT``). ``simulate`` appends ``simulate_stage1``.
     """
     esc = engine_scenario or sc
     result = result or stage1_analysis(esc)
@@ -89,6 +136,8 @@ def verify_stage1(
         compare(
             "lambda_n", mj["crutch_force"][:, 1], result.crutch_force[:, 1], TOL_STAGE1, unit="N"
         ),
+        compare("foot_t", mj["foot_force"][:, 0], result.foot_force[:, 0], TOL_FOOT, unit="N"),
+        compare("foot_n", mj["foot_force"][:, 1], result.foot_force[:, 1], TOL_FOOT, unit="N"),
         compare("M", mj["M"], Me, TOL_TERMS),
         compare("C+G (bias)", mj["bias"], Be + Ge, TOL_TERMS),
         compare("G", mj["G"], Ge, TOL_TERMS),
@@ -102,7 +151,11 @@ def verify_stage1(
         {
             "t": mo.t,
             "mujoco": mj,
-            "engine": {"actuators": result.actuators, "crutch_force": result.crutch_force},
+            "engine": {
+                "actuators": result.actuators,
+                "crutch_force": result.crutch_force,
+                "foot_force": result.foot_force,
+            },
         },
     )
     if simulate:
@@ -112,6 +165,7 @@ def verify_stage1(
             report.checks + sim.checks,
             report.notes + sim.notes,
             {**report.data, "simulation": sim.data},
+            (report, sim),
         )
     return report
 

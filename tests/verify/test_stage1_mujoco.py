@@ -1,5 +1,7 @@
 """Stage 1 (eqs. 19–22) against MuJoCo: eq. (21) solved with MuJoCo's own M, C + G and tip
-Jacobian must give the engine's 7 efforts and Λ to 1e-6 of each quantity's peak."""
+Jacobian must give the engine's 7 efforts and Λ to 1e-6 of each quantity's peak, and MuJoCo's
+recursive Newton–Euler (cfrc_int, with MuJoCo's Λ at the tip) the engine's stance-foot
+reaction (A21) to 1e-6."""
 
 from __future__ import annotations
 
@@ -11,14 +13,24 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from engine.errors import ParameterError, ReachabilityError
-from engine.params import Body, Crutch, Gait, Sampling, Scenario
+from engine.params import Body, Crutch, Gait, Options, Sampling, Scenario
 from engine.stage1 import ACTUATOR_NAMES, stage1_analysis
 
-pytest.importorskip("mujoco")
+mujoco = pytest.importorskip("mujoco")
 
-from engine.verify import TOL_STAGE1, format_table, simulate_stage1, verify_stage1  # noqa: E402
+from engine.export import moving_mass  # noqa: E402
+from engine.verify import (  # noqa: E402
+    TOL_FOOT,
+    TOL_STAGE1,
+    format_table,
+    simulate_stage1,
+    stance_foot_reaction,
+    verify_stage1,
+)
+from engine.verify.mj import load, set_state, subtree_support_force  # noqa: E402
 
 EFFORTS = (*ACTUATOR_NAMES, "lambda_t", "lambda_n")
+FOOT = ("foot_t", "foot_n")
 
 
 def test_default_scenario_agrees():
@@ -28,6 +40,58 @@ def test_default_scenario_agrees():
         assert report.check(name).error < TOL_STAGE1
     # In practice the two codes agree to round-off.
     assert max(report.check(n).error for n in EFFORTS) < 1e-12
+    for name in FOOT:
+        assert report.check(name).tol == TOL_FOOT
+        assert report.check(name).error < 1e-12
+
+
+def test_foot_reaction_at_rest_without_crutch_force_is_the_weight():
+    """q̇ = q̈ = 0, Λ = 0: the ground carries the whole weight (moving links from the export,
+    plus the fixed foot and its ankle motor) and no tangential force."""
+    sc = Scenario(sampling=Sampling(rate_hz=100.0))
+    q = stage1_analysis(sc).motion.q[::20]
+    z = np.zeros_like(q)
+    f = stance_foot_reaction(sc, q, z, z, np.zeros((len(q), 2)))
+    weight = (moving_mass(sc) + sc.body.M0 + sc.body.motor_masses[0]) * sc.options.gravity
+    np.testing.assert_allclose(f, np.tile([0.0, weight], (len(q), 1)), rtol=0, atol=1e-10)
+    no_foot = dataclasses.replace(sc, options=Options(include_foot_weight=False))
+    f = stance_foot_reaction(no_foot, q, z, z, np.zeros((len(q), 2)))
+    np.testing.assert_allclose(f[:, 1], moving_mass(sc) * sc.options.gravity, rtol=1e-14)
+
+
+def test_foot_reaction_needs_the_constraints_off():
+    """The reason a first attempt disagreed even with no crutch force: the tip sphere touches
+    the ground plane in stage 1, so with constraints on, mj_inverse adds a (soft) contact force
+    to the Newton–Euler balance. The helper refuses such a model."""
+    sc = Scenario(sampling=Sampling(rate_hz=100.0))
+    mo = stage1_analysis(sc).motion
+    model, data = load(sc)
+    with pytest.raises(ValueError, match="mjDSBL_CONSTRAINT"):
+        subtree_support_force(model, data, mo.q, mo.qd, mo.qdd, "shank_l")
+    # What it would have read: the contact carries part of the load, far from the weight.
+    set_state(model, data, mo.q[0], np.zeros(9))
+    data.qacc[:] = 0.0
+    mujoco.mj_inverse(model, data)
+    mujoco.mj_rnePostConstraint(model, data)
+    assert data.ncon == 1
+    assert abs(data.cfrc_int[model.body("shank_l").id][5] - moving_mass(sc) * 9.81) > 10.0
+
+
+def test_wrong_foot_reaction_is_caught():
+    sc = Scenario(sampling=Sampling(rate_hz=200.0))
+    res = stage1_analysis(sc)
+    # A foot reaction that forgets the fixed foot's weight (3.9 N of ≈ 340 N) ...
+    light = dataclasses.replace(res, foot_force=res.foot_force - [0.0, 0.4 * 9.81])
+    report = verify_stage1(sc, light)
+    assert {c.name for c in report.failures} == {"foot_n"}
+    # ... or is off by 1e-5 of its peak in x only.
+    peak = np.abs(res.foot_force[:, 0]).max()
+    nudged = dataclasses.replace(res, foot_force=res.foot_force + [1e-5 * peak, 0.0])
+    assert {c.name for c in verify_stage1(sc, nudged).failures} == {"foot_t"}
+    # An engine that leaves the foot weight out while MuJoCo's scenario includes it.
+    wrong = dataclasses.replace(sc, options=Options(include_foot_weight=False))
+    report = verify_stage1(sc, engine_scenario=wrong)
+    assert {c.name for c in report.failures} == {"foot_n"}
 
 
 def test_wrong_engine_mass_is_caught():
@@ -36,7 +100,7 @@ def test_wrong_engine_mass_is_caught():
     report = verify_stage1(sc, engine_scenario=wrong)
     assert not report.passed
     failed = {c.name for c in report.failures}
-    assert {"lambda_n", "f6", "M", "G"} <= failed
+    assert {"lambda_n", "f6", "M", "G", "foot_n"} <= failed
     assert "FAILED" in format_table(report)
 
 
@@ -49,11 +113,17 @@ def test_a_given_result_is_used():
 
 
 scenarios = st.builds(
-    lambda body, crutch, gait: Scenario(
-        body=body, crutch=crutch, gait=gait, sampling=Sampling(rate_hz=100.0)
+    lambda body, crutch, gait, foot_weight: Scenario(
+        body=body,
+        crutch=crutch,
+        gait=gait,
+        options=Options(include_foot_weight=foot_weight),
+        sampling=Sampling(rate_hz=100.0),
     ),
     body=st.builds(
         Body,
+        L0=st.floats(0.07, 0.12),
+        M0=st.floats(0.1, 2.0),
         L1=st.floats(0.36, 0.46),
         L2=st.floats(0.36, 0.46),
         L3=st.floats(0.06, 0.15),
@@ -75,18 +145,23 @@ scenarios = st.builds(
     gait=st.builds(
         Gait, d=st.floats(0.2, 0.32), td_fraction=st.floats(0.1, 0.3), H_ao=st.floats(0.12, 0.2)
     ),
+    foot_weight=st.booleans(),
 )
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios)
 def test_random_scenarios_agree(sc):
+    """Random valid bodies, crutches, gaits and foot-weight options (100 Hz sampling): the
+    efforts, Λ and the stance-foot reaction agree with MuJoCo to 1e-6 (in practice 1e-12)."""
     try:
         res = stage1_analysis(sc)
     except (ReachabilityError, ParameterError):
         assume(False)
     report = verify_stage1(sc, res)
     assert report.passed, format_table(report)
+    for name in FOOT:
+        assert report.check(name).error < 1e-10, format_table(report)
 
 
 def test_forward_simulation_tracks_the_plan_at_first():

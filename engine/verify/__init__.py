@@ -8,16 +8,22 @@ so the engine itself stays numpy + scipy.
   ``simulate_stage1``: forward simulation with the tip held by an equality.
   Both include the stance-foot reaction (A21) from MuJoCo's Newton–Euler (``cfrc_int``).
 - ``verify_stage2``: open-loop replay of a stage-2 result (legs frozen, τ4 = 0).
-- ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes.
+- ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes (eq. 32)
+  and its mode-consistency map.
 - ``Report``, ``format_table``: results and tolerances (``report.passed``).
 
 Run ``python -m engine.verify`` for the tables of the paper's scenario.
 """
 
 from .liftoff import (
+    LIFTOFF_BAND,
     LiftoffComparison,
     LiftoffExperiment,
+    bound_grid,
     compare_liftoff,
+    consistency_distance,
+    detector_resolution,
+    liftoff_band,
     liftoff_experiment,
     region_distance,
 )
@@ -35,6 +41,7 @@ from .stage1 import mujoco_stage1, simulate_stage1, stance_foot_reaction, verify
 from .stage2 import Stage2Trajectory, simulate_stage2, verify_stage2
 
 __all__ = [
+    "LIFTOFF_BAND",
     "TOL_FOOT",
     "TOL_STAGE1",
     "TOL_TERMS",
@@ -44,8 +51,12 @@ __all__ = [
     "LiftoffExperiment",
     "Report",
     "Stage2Trajectory",
+    "bound_grid",
     "combine",
     "compare_liftoff",
+    "consistency_distance",
+    "detector_resolution",
+    "liftoff_band",
     "format_table",
     "liftoff_experiment",
     "mujoco_stage1",

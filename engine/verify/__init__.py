@@ -10,7 +10,8 @@ so the engine itself stays numpy + scipy.
 - ``verify_stage2``: open-loop replay of a stage-2 result (legs frozen, τ4 = 0).
 - ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes (eq. 32)
   and its mode-consistency map.
-- ``Report``, ``format_table``: results and tolerances (``report.passed``).
+- ``verify_all``: all of the above for one scenario, one report with plot data.
+- ``Report`` (``to_dict``), ``format_table``: results and tolerances (``report.passed``).
 
 Run ``python -m engine.verify`` for the tables of the paper's scenario.
 """
@@ -39,6 +40,7 @@ from .report import (
 )
 from .stage1 import mujoco_stage1, simulate_stage1, stance_foot_reaction, verify_stage1
 from .stage2 import Stage2Trajectory, simulate_stage2, verify_stage2
+from .suite import verify_all
 
 __all__ = [
     "LIFTOFF_BAND",
@@ -64,6 +66,7 @@ __all__ = [
     "simulate_stage1",
     "simulate_stage2",
     "stance_foot_reaction",
+    "verify_all",
     "verify_stage1",
     "verify_stage2",
 ]

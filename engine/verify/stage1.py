@@ -206,17 +206,22 @@ def simulate_stage1(
     set_state(model, data, mo.q[0], mo.qd[0])
     data.eq_active[eq] = 1
     n = len(mo.t)
+    a = res.actuators
+    ctrl = np.zeros((n, model.nu))
+    ctrl[:, act_ids] = np.vstack([0.5 * (a[:-1] + a[1:]), a[-1:]])  # step midpoints
     q_sim = np.empty((n, 9))
     lam = np.empty((n, 2))
     tip = np.empty((n, 2))
     sid = model.site("crutch_tip").id
+    rows, nefc = np.zeros(0, dtype=int), -1
     for k in range(n):
-        u = res.actuators[k] if k == n - 1 else 0.5 * (res.actuators[k] + res.actuators[k + 1])
-        data.ctrl[act_ids] = u
+        data.ctrl[:] = ctrl[k]
         mujoco.mj_forward(model, data)
         q_sim[k] = data.qpos[qa]
         tip[k] = data.site_xpos[sid][[0, 2]]
-        lam[k] = _equality_force(model, data, eq)
+        if data.nefc != nefc:  # constraint rows change only if the set of constraints does
+            rows, nefc = _equality_rows(data, eq), data.nefc
+        lam[k] = data.efc_force[rows][[0, 2]] if len(rows) == 3 else np.nan
         if k < n - 1:
             mujoco.mj_step(model, data)
     drift = np.abs(q_sim - mo.q)
@@ -285,13 +290,9 @@ def simulate_stage1(
     )
 
 
-def _equality_force(model: mujoco.MjModel, data: mujoco.MjData, eq: int) -> np.ndarray:
-    """Ground-on-tip force (x, z) of the connect equality ``eq``: its 3 efc rows are the world
-    components of the force on body1 (qfrc_constraint = Jᵀ f with J the tip Jacobian)."""
-    rows = np.flatnonzero(
+def _equality_rows(data: mujoco.MjData, eq: int) -> np.ndarray:
+    """The efc rows of the connect equality ``eq``: its 3 rows are the world components of the
+    ground's force on body1, the tip (qfrc_constraint = Jᵀ f with J the tip Jacobian)."""
+    return np.flatnonzero(
         (data.efc_type == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)) & (data.efc_id == eq)
     )
-    if len(rows) != 3:
-        return np.full(2, np.nan)
-    f = data.efc_force[rows]
-    return np.array([f[0], f[2]])

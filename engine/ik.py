@@ -44,8 +44,8 @@ def two_link(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, l1: float, l2: floa
         if np.any(bad > 0):
             k = int(np.argmax(bad))  # the worst sample: its time and its excess
             first = float(t[int(np.argmax(bad > 0))])
-            detail = (f"{what}: distance {ell[k]:.4f} m, the legs reach {inner:.4f}..{reach:.4f} m; "
-                      f"out of reach from t = {first:.3f} s")
+            detail = (f"{what}: distance {ell[k]:.4f} m, the legs reach "
+                      f"{inner:.4f}..{reach:.4f} m; out of reach from t = {first:.3f} s")
             raise ReachabilityError(target, float(t[k]), float(bad[k]), detail)
     u = (ell**2 - l1**2 - l2**2) / (2 * l1 * l2)
     ud = ell * elld / (l1 * l2)

@@ -7,57 +7,118 @@ terms of eq. (15) are, for point Jacobians J_j and direction rows A_j (ω_j = A_
 
 (B from eq. (15) equals this form; ``tests/engine/test_dynamics.py`` checks it against finite
 differences of T.) Shapes: q, qd, qdd, tau (N, n); M (N, n, n); B, G (N, n).
+
+B, G and the inverse dynamics M q̈ + B + G are generalised forces Σ_j J_jᵀ f_j of the point
+forces f_j = M_j (p̈_j − g⃗) (d'Alembert). Since every point acceleration is p̈_j = X·LD_j
+(direction terms X, constant lengths LD_j = [L_j | D_j,k], see ``kinematics``), the sums over
+the massive points that the generalised force needs collapse onto constant matrices:
+
+    Σ_j M_j p̈_j LD_j = X · Γ,   Γ = Σ_j M_j LD_jᵀ LD_j   (the mass-weighted Gram matrix),
+    Σ_j M_j g LD_j = g·μ,        μ = Σ_j M_j LD_j          (the mass-weighted lengths),
+
+so no per-point array is formed (``inverse_dynamics``). Only M needs the Jacobians.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import as_samples, bias_accelerations, jacobians, positions, velocities
+from .kinematics import (
+    Trig,
+    as_samples,
+    direction_forces,
+    direction_terms,
+    direction_trig,
+    jacobians,
+    lengths,
+    positions,
+    velocities,
+)
 from .model import ChainModel
+
+
+def mass_moments(model: ChainModel) -> tuple[np.ndarray, np.ndarray]:
+    """(Γ, μ) of the massive points: Γ = Σ_j M_j LD_jᵀ LD_j (K + k, K + k) and
+    μ = Σ_j M_j LD_j (K + k,), with LD_j = [L_j | D_j,k] (``kinematics.lengths``)."""
+    idx = model.massive
+    LD = lengths(model, idx)
+    m = model.mass[idx]
+    return LD.T @ (m[:, None] * LD), LD.T @ m
+
+
+def _setup(model: ChainModel, q: np.ndarray, trig: Trig | None):
+    q = as_samples("q", q, model.ndof)
+    return q, direction_trig(model, q) if trig is None else trig
+
+
+def _dalembert(model: ChainModel, q: np.ndarray, t: Trig, terms, gravity: bool) -> np.ndarray:
+    """Σ_j J_jᵀ M_j (p̈_j − g⃗) for point accelerations with direction terms ``terms``."""
+    gram, mu = mass_moments(model)
+    Fx, Fz = terms[0] @ gram, terms[1] @ gram
+    if gravity:
+        Fz = Fz + model.gravity * mu
+    return direction_forces(model, q, (Fx, Fz), trig=t)
 
 
 def mass_matrix(model: ChainModel, q: np.ndarray) -> np.ndarray:
     """Eq. (15)–(17): M(q) (N, n, n), symmetric positive definite."""
-    idx = model.massive
-    J = jacobians(model, q, idx)
-    return np.einsum("p,npci,npcj->nij", model.mass[idx], J, J) + model.rotational_inertia
-
-
-def bias_forces(model: ChainModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """Eq. (15): B(q, q̇) (N, n), the Coriolis and centrifugal forces."""
-    idx = model.massive
-    J = jacobians(model, q, idx)
-    return np.einsum("p,npci,npc->ni", model.mass[idx], J, bias_accelerations(model, q, qd, idx))
-
-
-def gravity_forces(model: ChainModel, q: np.ndarray) -> np.ndarray:
-    """Eq. (15), (18): G(q) = ∂V/∂q (N, n)."""
-    idx = model.massive
-    J = jacobians(model, q, idx)
-    return model.gravity * np.einsum("p,npi->ni", model.mass[idx], J[:, :, 1, :])
-
-
-def terms(model: ChainModel, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(M, B, G) from one Jacobian evaluation."""
     q = as_samples("q", q, model.ndof)
     idx = model.massive
-    m = model.mass[idx]
-    J = jacobians(model, q, idx)
-    M = np.einsum("p,npci,npcj->nij", m, J, J) + model.rotational_inertia
-    B = np.einsum("p,npci,npc->ni", m, J, bias_accelerations(model, q, qd, idx))
-    G = model.gravity * np.einsum("p,npi->ni", m, J[:, :, 1, :])
-    return M, B, G
+    J = jacobians(model, q, idx) * np.sqrt(model.mass[idx])[:, None, None]  # √M_j J_j
+    J = J.reshape(q.shape[0], -1, model.ndof)  # (N, 2P, n)
+    return J.transpose(0, 2, 1) @ J + model.rotational_inertia
 
 
-def inverse_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-    """Eq. (24) solved for the generalised forces: τ = M q̈ + B + G (N, n)."""
+def bias_forces(model: ChainModel, q: np.ndarray, qd: np.ndarray, *,
+                trig: Trig | None = None) -> np.ndarray:
+    """Eq. (15): B(q, q̇) = Σ_j M_j J_jᵀ (J̇_j q̇) (N, n), the Coriolis and centrifugal forces."""
+    q, (s, c) = _setup(model, q, trig)
+    qd = as_samples("qd", qd, model.ndof)
+    terms = direction_terms(model, q, (s, c), "b", qd)
+    return _dalembert(model, q, (s, c), terms, gravity=False)
+
+
+def gravity_forces(model: ChainModel, q: np.ndarray, *, trig: Trig | None = None) -> np.ndarray:
+    """Eq. (15), (18): G(q) = ∂V/∂q = Σ_j J_jᵀ (0, M_j g) (N, n)."""
+    q, t = _setup(model, q, trig)
+    _, mu = mass_moments(model)
+    zero = np.zeros((q.shape[0], mu.size))
+    return direction_forces(model, q, (zero, zero + model.gravity * mu), trig=t)
+
+
+def terms(model: ChainModel, q: np.ndarray,
+          qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M, B, G) of eq. (15) at (q, q̇)."""
+    q, t = _setup(model, q, None)
+    return mass_matrix(model, q), bias_forces(model, q, qd, trig=t), gravity_forces(model, q,
+                                                                                   trig=t)
+
+
+def inverse_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *,
+                     trig: Trig | None = None) -> np.ndarray:
+    """Eq. (24) solved for the generalised forces: τ = M q̈ + B + G (N, n), as the virtual work
+    of the d'Alembert forces plus the rotational inertia Σ_j I_j A_jᵀ A_j q̈ (module docstring).
+    ``trig`` as in ``kinematics``."""
+    return inverse_dynamics_and_momentum(model, q, qd, qdd, trig=trig)[0]
+
+
+def inverse_dynamics_and_momentum(model: ChainModel, q: np.ndarray, qd: np.ndarray,
+                                  qdd: np.ndarray, *,
+                                  trig: Trig | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """τ = M q̈ + B + G (N, n) and the rate of linear momentum of the moving masses
+    Σ_j M_j p̈_j (N, 2) [N], from one evaluation of the acceleration direction terms X:
+    Σ_j M_j p̈_j = X·μ."""
+    q, (s, c) = _setup(model, q, trig)
+    qd = as_samples("qd", qd, model.ndof)
     qdd = as_samples("qdd", qdd, model.ndof)
-    M, B, G = terms(model, q, qd)
-    return np.einsum("nij,nj->ni", M, qdd) + B + G
+    ax, az = direction_terms(model, q, (s, c), "a", qd, qdd)
+    tau = _dalembert(model, q, (s, c), (ax, az), gravity=True) + qdd @ model.rotational_inertia
+    _, mu = mass_moments(model)
+    return tau, np.stack([ax @ mu, az @ mu], axis=1)
 
 
-def forward_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def forward_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray,
+                     tau: np.ndarray) -> np.ndarray:
     """Eq. (29): q̈ = M⁻¹(τ − B − G) (N, n)."""
     tau = as_samples("tau", tau, model.ndof)
     M, B, G = terms(model, q, qd)
@@ -65,9 +126,12 @@ def forward_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray, tau: np.n
 
 
 def kinetic_energy(model: ChainModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """Eq. (16): T = ½ q̇ᵀ M q̇ (N,) [J]."""
+    """Eq. (16): T = Σ_j ½ M_j v_j·v_j + ½ I_j ω_j² = ½ q̇ᵀ M q̇ (N,) [J]."""
     qd = as_samples("qd", qd, model.ndof)
-    return 0.5 * np.einsum("ni,nij,nj->n", qd, mass_matrix(model, q), qd)
+    idx = model.massive
+    v = velocities(model, q, qd, idx)
+    return (0.5 * np.einsum("p,npc,npc->n", model.mass[idx], v, v)
+            + 0.5 * np.einsum("ni,ij,nj->n", qd, model.rotational_inertia, qd))
 
 
 def potential_energy(model: ChainModel, q: np.ndarray) -> np.ndarray:
@@ -76,11 +140,15 @@ def potential_energy(model: ChainModel, q: np.ndarray) -> np.ndarray:
     return model.gravity * positions(model, q, idx)[..., 1] @ model.mass[idx]
 
 
-def centre_of_mass(model: ChainModel, q: np.ndarray, qd: np.ndarray | None = None):
+def centre_of_mass(model: ChainModel, q: np.ndarray, qd: np.ndarray | None = None, *,
+                   trig: Trig | None = None):
     """Moving-mass centre of mass (N, 2) [m] (and its velocity if ``qd`` is given)."""
-    idx = model.massive
-    m = model.mass[idx]
-    c = np.einsum("p,npc->nc", m, positions(model, q, idx)) / m.sum()
+    q, (s, c) = _setup(model, q, trig)
+    _, mu = mass_moments(model)
+    total = model.mass[model.massive].sum()
+    x, z = direction_terms(model, q, (s, c), "p")
+    com = np.stack([x @ mu, z @ mu], axis=1) / total + model.base
     if qd is None:
-        return c
-    return c, np.einsum("p,npc->nc", m, velocities(model, q, qd, idx)) / m.sum()
+        return com
+    vx, vz = direction_terms(model, q, (s, c), "v", as_samples("qd", qd, model.ndof))
+    return com, np.stack([vx @ mu, vz @ mu], axis=1) / total

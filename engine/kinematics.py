@@ -2,13 +2,36 @@
 
 Shapes: q, qd (N, n); positions (N, P, 2); Jacobians (N, P, 2, n); bias accelerations (N, P, 2)
 with columns (x, z). ``points`` selects rows by index (default: all points).
+
+Every point is p = p_base + Σ_k ℓ_k e(φ_k) with e(φ) = (sin φ, cos φ), φ = A q + φ0 and
+ℓ_k = L_k + D_k·d6 (see ``model``). The planar sums are written out per component, with
+n(φ) = de/dφ = (cos φ, −sin φ) and φ̇ = A q̇, φ̈ = A q̈:
+
+    p       = Σ_k ℓ_k e_k
+    ṗ       = Σ_k ℓ_k φ̇_k n_k + D_k ḋ6 e_k
+    p̈       = Σ_k ℓ_k (φ̈_k n_k − φ̇_k² e_k) + D_k (d̈6 e_k + 2 ḋ6 φ̇_k n_k)
+    ∂p/∂q_i = Σ_k ℓ_k n_k A_ki  (+ Σ_k D_k e_k for i = d6)
+
+D is non-zero only on the k directions that d6 stretches (the crutch, ``stretched``). Writing
+ℓ_k = L_k + D_k d6 splits each sum into one over the K directions with the constant L and one
+over the k stretched directions with the constant D: every point quantity is a product
+
+    [X | Y] (N, K + k) · [L | D_k]ᵀ (K + k, P),
+
+with X, Y the direction terms of that quantity (``direction_terms``). sin φ and cos φ are the
+expensive part; ``direction_trig(model, q)`` computes them once so that several calls at the same
+q can share them (the ``trig=`` argument).
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .model import ChainModel
+
+Trig = tuple[np.ndarray, np.ndarray]
 
 
 def as_samples(name: str, x: np.ndarray, n: int) -> np.ndarray:
@@ -21,62 +44,181 @@ def as_samples(name: str, x: np.ndarray, n: int) -> np.ndarray:
     return a
 
 
-def _terms(model: ChainModel, q: np.ndarray, points: np.ndarray | None):
+def direction_trig(model: ChainModel, q: np.ndarray) -> Trig:
+    """(sin φ, cos φ) of the link directions φ = A q + φ0, each (N, K)."""
+    phi = as_samples("q", q, model.ndof) @ model.A.T + model.phi0
+    return np.sin(phi), np.cos(phi)
+
+
+def stretched(model: ChainModel) -> np.ndarray:
+    """Indices of the directions whose length terms d6 changes (non-zero columns of D), (k,)."""
+    if model.prismatic < 0:
+        return np.arange(0)
+    return np.flatnonzero(model.D.any(axis=0))
+
+
+def lengths(model: ChainModel, points: np.ndarray | None = None) -> np.ndarray:
+    """[L | D_k] of the selected points (P, K + k): the constant coefficients of every point
+    quantity in the direction terms (module docstring)."""
     idx = slice(None) if points is None else points
-    L, D = model.L[idx], model.D[idx]
-    phi = q @ model.A.T + model.phi0  # (N, K)
-    e = np.stack([np.sin(phi), np.cos(phi)], axis=-1)  # e(φ), (N, K, 2)
-    nv = np.stack([np.cos(phi), -np.sin(phi)], axis=-1)  # de/dφ
-    if model.prismatic >= 0:
-        ell = L[None] + D[None] * q[:, model.prismatic, None, None]  # (N, P, K)
+    return np.hstack([model.L[idx], model.D[idx][:, stretched(model)]])
+
+
+def direction_terms(model: ChainModel, q: np.ndarray, trig: Trig, order: str,
+                    qd: np.ndarray | None = None,
+                    qdd: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """x and z direction terms [X | Y] (N, K + k) of the point positions (``order="p"``),
+    velocities ("v"), accelerations ("a") or bias accelerations ("b", q̈ = 0): the point
+    quantity is [X | Y] · LD_jᵀ (module docstring). q, qd, qdd (N, n) arrays; ``trig`` from
+    ``direction_trig(model, q)``."""
+    s, c = trig
+    k = stretched(model)
+    if order == "p":
+        X = (s, c)
+        Y = (0.0, 0.0)
     else:
-        ell = np.broadcast_to(L[None], (q.shape[0],) + L.shape)
-    return L, D, e, nv, ell
+        w = qd @ model.A.T  # φ̇ (N, K)
+        v1 = qd[:, model.prismatic, None] if k.size else 0.0  # ḋ6
+        if order == "v":
+            X = (w * c, -w * s)
+            Y = (v1 * s[:, k], v1 * c[:, k])
+        else:
+            w2 = w * w
+            a1 = qdd[:, model.prismatic, None] if (k.size and order == "a") else 0.0  # d̈6
+            if order == "a":
+                wd = qdd @ model.A.T  # φ̈
+                X = (wd * c - w2 * s, -wd * s - w2 * c)
+            else:
+                X = (-w2 * s, -w2 * c)
+            two = 2 * v1 * w[:, k]
+            Y = (a1 * s[:, k] + two * c[:, k], a1 * c[:, k] - two * s[:, k])
+    if not k.size:
+        return X[0], X[1]
+    d6 = q[:, model.prismatic, None]
+    return tuple(np.concatenate([x, d6 * x[:, k] + y], axis=1)  # type: ignore[return-value]
+                 for x, y in zip(X, Y, strict=True))
 
 
-def positions(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
+def _points(model: ChainModel, terms: tuple[np.ndarray, np.ndarray], points,
+            base: bool = False) -> np.ndarray:
+    """Σ over directions for the selected points: (N, P, 2)."""
+    LD = lengths(model, points).T  # (K + k, P)
+    x, z = terms[0] @ LD, terms[1] @ LD
+    if base:
+        x, z = x + model.base[0], z + model.base[1]
+    return np.stack([x, z], axis=-1)
+
+
+def _prepare(model: ChainModel, q: np.ndarray, trig: Trig | None, points=None):
+    """Samples, the model restricted to the selected points and the directions they use, and
+    sin/cos of those directions. A single point touches only the links between it and the base
+    (the shoulder 4 of the 9 directions, the tip 5), so its sums are that much shorter."""
+    q = as_samples("q", q, model.ndof)
+    if points is not None:
+        idx = np.atleast_1d(np.arange(len(model.point_names))[points])
+        L, D = model.L[idx], model.D[idx]
+        used = np.flatnonzero(L.any(axis=0) | D.any(axis=0)) if L.any() or D.any() else [0]
+        model = dataclasses.replace(
+            model, point_names=tuple(model.point_names[i] for i in idx), A=model.A[used],
+            phi0=model.phi0[used], L=L[:, used], D=D[:, used], mass=model.mass[idx],
+            inertia=model.inertia[idx], body_dir=np.full(idx.size, -1))
+        if trig is not None:
+            trig = (trig[0][:, used], trig[1][:, used])
+    return model, q, direction_trig(model, q) if trig is None else trig
+
+
+def positions(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *,
+              trig: Trig | None = None) -> np.ndarray:
     """p(q) = p_base + Σ_k ℓ_k e(φ_k) for the selected points, (N, P, 2)."""
-    q = as_samples("q", q, model.ndof)
-    _, _, e, _, ell = _terms(model, q, points)
-    return model.base + np.einsum("npk,nkc->npc", ell, e)
+    model, q, t = _prepare(model, q, trig, points)
+    return _points(model, direction_terms(model, q, t, "p"), None, base=True)
 
 
-def jacobians(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
-    """∂p/∂q = Σ_k (D_k e_k δ_{i,d6} + ℓ_k n_k A_ki), (N, P, 2, n). Eq. (14)'s W is the tip row."""
-    q = as_samples("q", q, model.ndof)
-    _, D, e, nv, ell = _terms(model, q, points)
-    J = np.einsum("npk,nkc,ki->npci", ell, nv, model.A)
-    if model.prismatic >= 0:
-        J[..., model.prismatic] += np.einsum("pk,nkc->npc", D, e)
-    return J
-
-
-def bias_accelerations(model: ChainModel, q: np.ndarray, qd: np.ndarray,
-                       points: np.ndarray | None = None) -> np.ndarray:
-    """J̇q̇ = Σ_k (2 ℓ̇_k φ̇_k n_k − ℓ_k φ̇_k² e_k): the point acceleration when q̈ = 0, (N, P, 2)."""
-    q = as_samples("q", q, model.ndof)
-    qd = as_samples("qd", qd, model.ndof)
-    _, D, e, nv, ell = _terms(model, q, points)
-    phid = qd @ model.A.T  # (N, K)
-    out = -np.einsum("npk,nk,nkc->npc", ell, phid**2, e)
-    if model.prismatic >= 0:
-        elld = D[None] * qd[:, model.prismatic, None, None]
-        out += 2 * np.einsum("npk,nk,nkc->npc", elld, phid, nv)
-    return out
-
-
-def velocities(model: ChainModel, q: np.ndarray, qd: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
+def velocities(model: ChainModel, q: np.ndarray, qd: np.ndarray,
+               points: np.ndarray | None = None, *, trig: Trig | None = None) -> np.ndarray:
     """ṗ = J q̇, (N, P, 2)."""
+    model, q, t = _prepare(model, q, trig, points)
     qd = as_samples("qd", qd, model.ndof)
-    return np.einsum("npci,ni->npc", jacobians(model, q, points), qd)
+    return _points(model, direction_terms(model, q, t, "v", qd), None)
 
 
 def accelerations(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                  points: np.ndarray | None = None) -> np.ndarray:
+                  points: np.ndarray | None = None, *, trig: Trig | None = None) -> np.ndarray:
     """p̈ = J q̈ + J̇ q̇, (N, P, 2)."""
+    model, q, t = _prepare(model, q, trig, points)
+    qd = as_samples("qd", qd, model.ndof)
     qdd = as_samples("qdd", qdd, model.ndof)
-    return (np.einsum("npci,ni->npc", jacobians(model, q, points), qdd)
-            + bias_accelerations(model, q, qd, points))
+    return _points(model, direction_terms(model, q, t, "a", qd, qdd), None)
+
+
+def bias_accelerations(model: ChainModel, q: np.ndarray, qd: np.ndarray,
+                       points: np.ndarray | None = None, *,
+                       trig: Trig | None = None) -> np.ndarray:
+    """J̇q̇ = Σ_k (2 ℓ̇_k φ̇_k n_k − ℓ_k φ̇_k² e_k): the point acceleration when q̈ = 0, (N, P, 2)."""
+    model, q, t = _prepare(model, q, trig, points)
+    qd = as_samples("qd", qd, model.ndof)
+    return _points(model, direction_terms(model, q, t, "b", qd), None)
+
+
+def motion_of_points(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                     points: np.ndarray | None = None, *,
+                     trig: Trig | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, velocities and accelerations (p, ṗ, p̈), each (N, P, 2), sharing sin/cos."""
+    model, q, t = _prepare(model, q, trig, points)
+    return (positions(model, q, trig=t), velocities(model, q, qd, trig=t),
+            accelerations(model, q, qd, qdd, trig=t))
+
+
+def jacobians(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *,
+              trig: Trig | None = None) -> np.ndarray:
+    """∂p/∂q = Σ_k (D_k e_k δ_{i,d6} + ℓ_k n_k A_ki), (N, P, 2, n). Eq. (14)'s W is the tip row."""
+    model, q, (s, c) = _prepare(model, q, trig, points)
+    L, D = model.L, model.D
+    k = stretched(model)
+    lk = L[None] if not k.size else L[None] + D[None] * q[:, model.prismatic, None, None]
+    N, P, K = q.shape[0], L.shape[0], L.shape[1]
+    # (N, P, 2, K) of ℓ_k n_k, then one product with A (K, n).
+    terms = np.empty((N, P, 2, K))
+    np.multiply(lk, c[:, None, :], out=terms[:, :, 0])
+    np.multiply(lk, -s[:, None, :], out=terms[:, :, 1])
+    J = (terms.reshape(-1, K) @ model.A).reshape(N, P, 2, model.ndof)
+    if k.size:
+        Dk = D[:, k].T  # (k, P)
+        J[:, :, 0, model.prismatic] += s[:, k] @ Dk
+        J[:, :, 1, model.prismatic] += c[:, k] @ Dk
+    return J
+
+
+def generalised_forces(model: ChainModel, q: np.ndarray, forces: np.ndarray,
+                       points: np.ndarray | None = None, *, trig: Trig | None = None) -> np.ndarray:
+    """Σ_p J_p(q)ᵀ f_p: the generalised force of point forces ``forces`` (N, P, 2) applied at the
+    selected points (virtual work), (N, n), without forming the Jacobians."""
+    _, q, t = _prepare(model, q, trig)
+    LD = lengths(model, points)  # (P, K + k)
+    sums = (np.ascontiguousarray(forces[..., 0]) @ LD, np.ascontiguousarray(forces[..., 1]) @ LD)
+    return direction_forces(model, q, sums, trig=t)
+
+
+def direction_forces(model: ChainModel, q: np.ndarray, sums: tuple[np.ndarray, np.ndarray], *,
+                     trig: Trig | None = None) -> np.ndarray:
+    """Generalised forces from the per-direction force sums: given F = Σ_p f_p [L_p | D_p,k]
+    (x and z, each (N, K + k)) for point forces f_p, returns Σ_p J_pᵀ f_p (N, n):
+
+        Σ_k A_kᵀ n_k · Σ_p ℓ_pk f_p  +  e_d6 Σ_{k stretched} e_k · Σ_p D_pk f_p,
+
+    with Σ_p ℓ_pk f_p = F_L + d6 F_D on the stretched directions."""
+    _, q, (s, c) = _prepare(model, q, trig)
+    K, k = model.A.shape[0], stretched(model)
+    (Lx, Dx), (Lz, Dz) = ((F[:, :K], F[:, K:]) for F in sums)
+    if k.size:
+        d6 = q[:, model.prismatic, None]
+        Lx, Lz = Lx.copy(), Lz.copy()
+        Lx[:, k] += d6 * Dx
+        Lz[:, k] += d6 * Dz
+    out = (c * Lx - s * Lz) @ model.A
+    if k.size:
+        out[:, model.prismatic] += (s[:, k] * Dx + c[:, k] * Dz).sum(axis=1)
+    return out
 
 
 def link_angles(model: ChainModel, q: np.ndarray) -> np.ndarray:

@@ -329,3 +329,42 @@ def test_full_model_properties(q, qd, qdd) -> None:
     tau = dyn.inverse_dynamics(FULL, q, qd, qdd)
     back = dyn.forward_dynamics(FULL, q, qd, tau)[0]
     assert np.allclose(back, qdd, rtol=0, atol=1e-11 * np.linalg.cond(M) * (1 + np.abs(qdd).max()))
+
+
+# ---------------------------------------------------------------------------------------------
+# The fast paths agree with the plain formulas of the module docstring
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_fast_dynamics_equal_the_plain_sums(name: str) -> None:
+    """M = Σ M_j J_jᵀJ_j + I_j A_jᵀA_j, B = Σ M_j J_jᵀ J̇_j q̇, G = Σ M_j g ∂z_j/∂q by einsum over
+    the point Jacobians; ID, the momentum rate Σ M_j p̈_j and the centre of mass likewise."""
+    model = MODELS[name]
+    q, qd, qdd = random_state(model, np.random.default_rng(11), 10)
+    idx = model.massive
+    m = model.mass[idx]
+    J = kin.jacobians(model, q, idx)
+    bias = kin.bias_accelerations(model, q, qd, idx)
+    rot = sum(model.inertia[j] * np.outer(model.A[model.body_dir[j]], model.A[model.body_dir[j]])
+              for j in np.flatnonzero(model.inertia))
+    M = np.einsum("p,npci,npcj->nij", m, J, J) + rot
+    B = np.einsum("p,npci,npc->ni", m, J, bias)
+    G = model.gravity * np.einsum("p,npi->ni", m, J[:, :, 1, :])
+    s = force_scale(model, q, qd, qdd)
+    tol = dict(rtol=0, atol=1e-13 * s)
+    Mf, Bf, Gf = dyn.terms(model, q, qd)
+    np.testing.assert_allclose(Mf, M, **tol)
+    np.testing.assert_allclose(Bf, B, **tol)
+    np.testing.assert_allclose(Gf, G, **tol)
+    tau, rate = dyn.inverse_dynamics_and_momentum(model, q, qd, qdd)
+    np.testing.assert_allclose(tau, np.einsum("nij,nj->ni", M, qdd) + B + G, **tol)
+    acc = np.einsum("npci,ni->npc", J, qdd) + bias
+    np.testing.assert_allclose(rate, np.einsum("p,npc->nc", m, acc), **tol)
+    trig = kin.direction_trig(model, q)
+    np.testing.assert_allclose(dyn.inverse_dynamics(model, q, qd, qdd, trig=trig), tau, **tol)
+    com = np.einsum("p,npc->nc", m, kin.positions(model, q, idx)) / m.sum()
+    np.testing.assert_allclose(dyn.centre_of_mass(model, q, trig=trig), com, rtol=0, atol=1e-14)
+    gram, mu = dyn.mass_moments(model)
+    LD = kin.lengths(model, idx)  # Γ = Σ M_j LD_jᵀ LD_j, μ = Σ M_j LD_j
+    np.testing.assert_allclose(gram, np.einsum("p,pk,pl->kl", m, LD, LD), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(mu, m @ LD, rtol=1e-14, atol=1e-15)

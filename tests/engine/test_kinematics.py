@@ -244,3 +244,58 @@ def test_bad_shapes_name_the_argument() -> None:
     with pytest.raises(ValueError, match=r"^qdd must have shape"):
         kin.accelerations(FULL, np.zeros(9), np.zeros(9), np.zeros((1, 1, 9)))
     assert kin.as_samples("x", [1.0, 2.0], 2).shape == (1, 2)
+
+
+# ---------------------------------------------------------------------------------------------
+# The fast paths agree with the plain formulas
+
+
+def plain_terms(model: ChainModel, q: np.ndarray):
+    """ℓ (N, P, K), e and n (N, K, 2) straight from the model docstring."""
+    phi = q @ model.A.T + model.phi0
+    e_ = np.stack([np.sin(phi), np.cos(phi)], axis=-1)
+    n_ = np.stack([np.cos(phi), -np.sin(phi)], axis=-1)
+    ell = model.L[None] + model.D[None] * (q[:, model.prismatic, None, None]
+                                           if model.prismatic >= 0 else 0.0)
+    return ell, e_, n_
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_fast_kinematics_equal_the_plain_sums(name: str) -> None:
+    """p = Σ ℓ e, J = Σ ℓ n A (+ D e), J̇q̇ = Σ (2ℓ̇φ̇ n − ℓφ̇² e) by einsum, for all points and
+    for subsets (single points use a shorter chain), with and without shared sin/cos."""
+    model = MODELS[name]
+    rng = np.random.default_rng(10)
+    q = random_q(model, rng, 12)
+    qd, qdd = rng.normal(size=q.shape), rng.normal(size=q.shape)
+    ell, e_, n_ = plain_terms(model, q)
+    p = model.base + np.einsum("npk,nkc->npc", ell, e_)
+    J = np.einsum("npk,nkc,ki->npci", ell, n_, model.A)
+    phid = qd @ model.A.T
+    bias = -np.einsum("npk,nk,nkc->npc", ell, phid**2, e_)
+    if model.prismatic >= 0:
+        J[..., model.prismatic] += np.einsum("pk,nkc->npc", model.D, e_)
+        bias += 2 * np.einsum("pk,n,nk,nkc->npc", model.D, qd[:, model.prismatic], phid, n_)
+    vel = np.einsum("npci,ni->npc", J, qd)
+    acc = np.einsum("npci,ni->npc", J, qdd) + bias
+    trig = kin.direction_trig(model, q)
+    P = len(model.point_names)
+    for pts in (None, [model.index("tip")] if "tip" in model.point_names else [P - 1],
+                [0], list(range(0, P, 3)), model.massive):
+        sel = slice(None) if pts is None else pts
+        for t in (None, trig):
+            got = {"positions": kin.positions(model, q, pts, trig=t),
+                   "jacobians": kin.jacobians(model, q, pts, trig=t),
+                   "bias": kin.bias_accelerations(model, q, qd, pts, trig=t),
+                   "velocities": kin.velocities(model, q, qd, pts, trig=t),
+                   "accelerations": kin.accelerations(model, q, qd, qdd, pts, trig=t)}
+            ref = {"positions": p[:, sel], "jacobians": J[:, sel], "bias": bias[:, sel],
+                   "velocities": vel[:, sel], "accelerations": acc[:, sel]}
+            for key, value in got.items():
+                np.testing.assert_allclose(value, ref[key], rtol=0, atol=1e-13, err_msg=key)
+            mp = kin.motion_of_points(model, q, qd, qdd, pts, trig=t)
+            for value, key in zip(mp, ("positions", "velocities", "accelerations"), strict=True):
+                np.testing.assert_allclose(value, ref[key], rtol=0, atol=1e-13, err_msg=key)
+        f = rng.normal(size=(12, P, 2))[:, sel]
+        np.testing.assert_allclose(kin.generalised_forces(model, q, f, pts),
+                                   np.einsum("npci,npc->ni", J[:, sel], f), rtol=0, atol=1e-13)

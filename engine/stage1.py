@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kinematics
+from . import dynamics, kinematics
 from .ik import polar, two_link
 from .model import ChainModel, full_model
 from .params import Scenario
@@ -21,6 +21,8 @@ ACTUATED = (1, 2, 4, 5, 6, 7, 8)
 ACTUATOR_NAMES = ("tau2l", "tau3l", "tau5", "f6", "tau3r", "tau2r", "tau1r")
 E = np.zeros((9, 7))
 E[list(ACTUATED), range(7)] = 1.0
+#: The passive joints θ1l, θ4: the rows of E that are zero.
+PASSIVE = tuple(i for i in range(9) if i not in ACTUATED)
 
 
 @dataclass(frozen=True)
@@ -33,21 +35,25 @@ class Motion:
     qdd: np.ndarray
 
 
-def _stack(*cols: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return tuple(np.stack([c[i] for c in cols], axis=1) for i in range(3))  # type: ignore[return-value]
+Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-def crutch_ik(model: ChainModel, q_upper: tuple[np.ndarray, np.ndarray, np.ndarray],
-              tip: tuple[np.ndarray, np.ndarray, np.ndarray], sc: Scenario, shoulder_index: int,
-              trunk_dir: int) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+def _stack(*cols: Triple) -> Triple:
+    """Columns (value, rate, acceleration) → the three (N, len(cols)) arrays."""
+    return tuple(np.array([c[i] for c in cols]).T.copy() for i in range(3))  # type: ignore
+
+
+def _minus(a: Triple, b: Triple) -> Triple:
+    return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+def crutch_ik(model: ChainModel, q_upper: Triple, tip: Triple, sc: Scenario, shoulder_index: int,
+              trunk_dir: int) -> tuple[Triple, Triple]:
     """θ5 and d6 (with derivatives) that put the crutch tip at ``tip`` given the shoulder motion
     of ``model`` under ``q_upper`` (q, qd, qdd with the θ5, d6 columns ignored)."""
     q, qd, qdd = q_upper
-    idx = np.array([shoulder_index])
-    S = kinematics.positions(model, q, idx)[:, 0]
-    J = kinematics.jacobians(model, q, idx)[:, 0]
-    Sd = np.einsum("nci,ni->nc", J, qd)
-    Sdd = np.einsum("nci,ni->nc", J, qdd) + kinematics.bias_accelerations(model, q, qd, idx)[:, 0]
+    S, Sd, Sdd = (x[:, 0] for x in
+                  kinematics.motion_of_points(model, q, qd, qdd, np.array([shoulder_index])))
     (ell, elld, elldd), (phi, phid, phidd) = polar(tip[0] - S, tip[1] - Sd, tip[2] - Sdd)
     a = model.A[trunk_dir]
     trunk = (q @ a + model.phi0[trunk_dir], qd @ a, qdd @ a)
@@ -59,7 +65,8 @@ def crutch_ik(model: ChainModel, q_upper: tuple[np.ndarray, np.ndarray, np.ndarr
     return th5, d6
 
 
-def stage1_motion(sc: Scenario, plan: Stage1Plan | None = None, model: ChainModel | None = None) -> Motion:
+def stage1_motion(sc: Scenario, plan: Stage1Plan | None = None,
+                  model: ChainModel | None = None) -> Motion:
     """Inverse kinematics of the stage-1 plan → q(t), q̇(t), q̈(t) at ``sampling.rate_hz``.
 
     Order of the solution: stance leg from the hip arc (eq. 10; locked knee when the arc is
@@ -72,35 +79,33 @@ def stage1_motion(sc: Scenario, plan: Stage1Plan | None = None, model: ChainMode
     n = sc.sampling.count(plan.tf - plan.t0, "stage 1")
     t = np.linspace(plan.t0, plan.tf, n)
     zero = np.zeros(n)
-    hx, hz = plan.hip(t)
-    hip = _stack(hx, hz)
+    zeros = (zero, zero, zero)
+    hip = _stack(*plan.hip(t))
     if sc.gait.hip_base == "ankle":
         th1l = plan.theta_sa(t)  # locked knee: the hip arc has radius L1 + L2 about the ankle
-        th2l = (zero, zero, zero)
+        th2l = zeros
     else:
         ankle = np.array([0.0, b.L0])
-        th1l, th2l = two_link(hip[0] - ankle, hip[1], hip[2], b.L1, b.L2, t=t, target="hip (stance leg)")
-    thigh = tuple(th1l[i] - th2l[i] for i in range(3))
+        th1l, th2l = two_link(hip[0] - ankle, hip[1], hip[2], b.L1, b.L2, t=t,
+                              target="hip (stance leg)")
+    thigh = _minus(th1l, th2l)
     if sc.gait.pelvis_rule == "absolute":
         th3l = thigh  # pelvis absolute angle θ1l − θ2l − θ3l = 0 (A7)
     else:
         th3l = tuple(-th1l[i] - th2l[i] for i in range(3))  # literal θ1l + θ2l + θ3l = 0
-    pelvis = tuple(thigh[i] - th3l[i] for i in range(3))
+    pelvis = _minus(thigh, th3l)
     th4 = plan.th4(t)
-    cols = [th1l, th2l, th3l, th4, (zero, zero, zero), (zero, zero, zero)]
-    q_up = tuple(np.stack([c[i] for c in cols] + [zero] * 3, axis=1) for i in range(3))
-    tip = tuple(np.broadcast_to(np.array(v, dtype=float), (n, 2)) for v in (plan.tip, (0, 0), (0, 0)))
-    th5, d6 = crutch_ik(model, q_up, tip, sc, model.index("shoulder"), 3)
+    q_up = _stack(th1l, th2l, th3l, th4, zeros, zeros, zeros, zeros, zeros)
+    tip_xz = np.broadcast_to(np.array(plan.tip, dtype=float), (n, 2))
+    still = np.zeros((n, 2))
+    th5, d6 = crutch_ik(model, q_up, (tip_xz, still, still), sc, model.index("shoulder"), 3)
     # Swing leg: ankle → hip vector, then the mirrored joint angles (A10).
     ankle = _stack(plan.xa(t), plan.za(t))
-    psi_shank, th2r = two_link(tuple(hip[i] - ankle[i] for i in range(3))[0],
-                               hip[1] - ankle[1], hip[2] - ankle[2], b.L1, b.L2, t=t, target="swing ankle")
-    psi_thigh = tuple(psi_shank[i] - th2r[i] for i in range(3))
-    th3r = tuple(psi_thigh[i] - pelvis[i] for i in range(3))
-    foot = plan.tha(t)
-    th1r = tuple(psi_shank[i] - foot[i] for i in range(3))
+    psi_shank, th2r = two_link(*_minus(hip, ankle), b.L1, b.L2, t=t, target="swing ankle")
+    th3r = _minus(_minus(psi_shank, th2r), pelvis)  # ψ_thigh − φ_pelvis
+    th1r = _minus(psi_shank, plan.tha(t))
     q, qd, qdd = _stack(th1l, th2l, th3l, th4, th5, d6, th3r, th2r, th1r)
-    if np.any(q[:, 5] < -sc.crutch.L5) or np.any(q[:, 5] + sc.crutch.L5 < 0):
+    if np.any(q[:, 5] + sc.crutch.L5 < 0):
         raise ValueError("crutch length became negative")
     return Motion(t, q, qd, qdd)
 
@@ -142,29 +147,33 @@ def friction_ratio(force: np.ndarray) -> np.ndarray:
     return np.where(ln > 0, lt / np.where(ln > 0, ln, 1.0), np.inf)
 
 
-def stage1_analysis(sc: Scenario, motion: Motion | None = None, model: ChainModel | None = None) -> Stage1Result:
-    """Eqs. (19)–(22): [τ; Λ] = Ẽ⁻¹(M q̈ + B + G) with Ẽ = [E Wᵀ], W = ∂r_c/∂q (eq. 14)."""
+def stage1_analysis(sc: Scenario, motion: Motion | None = None,
+                    model: ChainModel | None = None) -> Stage1Result:
+    """Eqs. (19)–(22): [τ; Λ] = Ẽ⁻¹(M q̈ + B + G) with Ẽ = [E Wᵀ], W = ∂r_c/∂q (eq. 14).
+
+    Eq. (21) is solved through the structure of Ẽ: the rows of E at the passive joints θ1l and
+    θ4 are zero, so those two rows of eq. (20) alone fix the crutch force, W_pᵀ Λ = h_p
+    (h = M q̈ + B + G, W_p the passive columns of W), and the other seven rows give the
+    actuators, τ = h_a − W_aᵀ Λ. Ẽ is invertible exactly when the 2×2 W_pᵀ is.
+    """
     model = model or full_model(sc)
     motion = motion or stage1_motion(sc, model=model)
     q, qd, qdd = motion.q, motion.qd, motion.qdd
-    n = q.shape[0]
-    idx = model.massive
-    m = model.mass[idx]
-    J = kinematics.jacobians(model, q, idx)
-    bias = kinematics.bias_accelerations(model, q, qd, idx)
-    M = np.einsum("p,npci,npcj->nij", m, J, J) + model.rotational_inertia  # Eq. (15)
-    rhs = np.einsum("nij,nj->ni", M, qdd) + np.einsum("p,npci,npc->ni", m, J, bias) \
-        + model.gravity * np.einsum("p,npi->ni", m, J[:, :, 1, :])  # M q̈ + B + G
     tip = np.array([model.index("tip")])
-    W = kinematics.jacobians(model, q, tip)[:, 0]  # (N, 2, 9)
-    Et = np.concatenate([np.broadcast_to(E, (n, 9, 7)), W.transpose(0, 2, 1)], axis=2)  # Eq. (20)
-    sol = np.linalg.solve(Et, rhs[..., None])[..., 0]  # Eq. (21)
-    act, lam = sol[:, :7], sol[:, 7:]
+    trig = kinematics.direction_trig(model, q)  # sin φ, cos φ shared by the calls below
+    # h = M q̈ + B + G (eq. 15) and Σ m p̈ (for the foot reaction, A21)
+    h, momentum_rate = dynamics.inverse_dynamics_and_momentum(model, q, qd, qdd, trig=trig)
+    W = kinematics.jacobians(model, q, tip, trig=trig)[:, 0]  # (N, 2, 9), eq. (14)
+    # Eq. (21), passive rows: W_pᵀ Λ = h_p with W_pᵀ = [[a, b], [c, d]], by Cramer's rule.
+    (a, c), (b, d) = W[:, 0, PASSIVE].T, W[:, 1, PASSIVE].T
+    h0, h3 = h[:, PASSIVE[0]], h[:, PASSIVE[1]]
+    det = a * d - b * c
+    lam = np.stack([(h0 * d - b * h3) / det, (a * h3 - c * h0) / det], axis=1)
+    act = h[:, ACTUATED] - W[:, 0, ACTUATED] * lam[:, :1] - W[:, 1, ACTUATED] * lam[:, 1:]
+    # (Eq. (21), the other rows: τ = h_a − W_aᵀ Λ.)
     tau = act @ E.T
     # A21: whole-body linear momentum, Σ m p̈ = F_foot + Λ + Σ m g⃗.
-    acc = np.einsum("npci,ni->npc", J, qdd) + bias
-    momentum_rate = np.einsum("p,npc->nc", m, acc)
-    weight = m.sum() * model.gravity
+    weight = model.mass.sum() * model.gravity
     if sc.options.include_foot_weight:
         weight += (sc.body.M0 + sc.body.motor_masses[0]) * model.gravity
     foot = momentum_rate - lam + np.array([0.0, weight])
@@ -174,17 +183,55 @@ def stage1_analysis(sc: Scenario, motion: Motion | None = None, model: ChainMode
     ratio = {k: v / smallest for k, v in peak.items()}
     ratio["tau5"] = peak["tau5"] / sc.bounds.tau5_max
     ratio["f6"] = peak["f6"] / sc.bounds.f6_max
-    tip_pos = kinematics.positions(model, q, tip)[:, 0]
-    com = np.einsum("p,npc->nc", m, kinematics.positions(model, q, idx)) / m.sum()
+    tip_pos = kinematics.positions(model, q, tip, trig=trig)[:, 0]
     return Stage1Result(
         motion=motion, tau=tau, actuators=act, crutch_force=lam, foot_force=foot,
-        cond=np.linalg.cond(Et), friction_crutch=fc, friction_foot=ff,
+        cond=extended_condition(W), friction_crutch=fc, friction_foot=ff,
         mu_crutch=float(fc.max()), mu_foot=float(ff.max()),
         lambda_n_min=float(lam[:, 1].min()), foot_normal_min=float(foot[:, 1].min()),
         contact_ok=bool(lam[:, 1].min() > 0 and foot[:, 1].min() > 0),
         peak=peak, peak_ratio=ratio,
-        tip_residual=np.hypot(*(tip_pos - np.array(sc_tip(sc))).T), com=com,
+        tip_residual=np.hypot(*(tip_pos - np.array(sc_tip(sc))).T),
+        com=dynamics.centre_of_mass(model, q, trig=trig),
     )
+
+
+def extended_condition(W: np.ndarray) -> np.ndarray:
+    """cond₂(Ẽ) of eq. (20), Ẽ = [E Wᵀ], for tip Jacobians W (N, 2, 9): (N,), inf if singular.
+
+    Without a 9×9 SVD: the eigenvalues λ = σ² of ẼᵀẼ = [[I₇, W_aᵀ], [W_a, W Wᵀ]] (W_a, W_p the
+    actuated and passive columns of W) are 1 (five times, on the actuated directions that W_a
+    does not reach) and the four roots of the 2×2 quadratic eigenproblem
+    det(λ² I − λ S + K) = 0 with S = I + W Wᵀ, K = W_p W_pᵀ: a quartic with positive real
+    roots. For a root λ with unit eigenvector v, λ(v·Sv − λ) = v·Kv ≥ 0, so every root lies in
+    [λ_min(K)/λ_max(S), λ_max(S)]; Newton's method from these two bounds converges monotonically
+    to the smallest and the largest root (a real-rooted polynomial is convex outside its roots).
+    Accuracy ~ε·cond² relative (~1e-15 for cond(Ẽ) ≈ 14).
+    """
+    wx, wz = W[:, 0], W[:, 1]  # rows of W (N, 9)
+    px, pz = wx[:, list(PASSIVE)], wz[:, list(PASSIVE)]  # rows of W_p (N, 2)
+    s11, s12, s22 = 1 + (wx * wx).sum(1), (wx * wz).sum(1), 1 + (wz * wz).sum(1)  # S
+    k11, k12, k22 = (px * px).sum(1), (px * pz).sum(1), (pz * pz).sum(1)  # K
+    # det([[λ² − s11 λ + k11, k12 − s12 λ], [k12 − s12 λ, λ² − s22 λ + k22]]) = Σ (−1)^j c_j λ^j
+    c3 = s11 + s22
+    c2 = k11 + k22 + s11 * s22 - s12**2
+    c1 = s11 * k22 + s22 * k11 - 2 * s12 * k12
+    c0 = (px[:, 0] * pz[:, 1] - px[:, 1] * pz[:, 0]) ** 2  # det(W_p)² = det K
+    s_max = 0.5 * c3 + np.hypot(0.5 * (s11 - s22), s12)
+    k_max = 0.5 * (k11 + k22) + np.hypot(0.5 * (k11 - k22), k12)
+    singular = ~(c0 > 0)
+    lo = np.divide(c0, k_max * s_max, out=np.zeros_like(c0), where=~singular)
+    lam = np.stack([lo, s_max])  # λ_min(K) = det K / λ_max(K) for the lower bound
+    for _ in range(60):
+        p = (((lam - c3) * lam + c2) * lam - c1) * lam + c0
+        dp = ((4 * lam - 3 * c3) * lam + 2 * c2) * lam - c1
+        step = np.divide(p, dp, out=np.zeros_like(p), where=dp != 0)
+        lam -= step
+        if np.abs(step).max() <= 1e-13 * np.abs(lam).max():
+            break
+    lo = np.where(singular, 0.0, np.minimum(lam[0], 1.0))
+    with np.errstate(divide="ignore"):
+        return np.sqrt(np.maximum(lam[1], 1.0) / lo)
 
 
 def sc_tip(sc: Scenario) -> tuple[float, float]:

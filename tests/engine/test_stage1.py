@@ -25,6 +25,7 @@ from engine.stage1 import (
     E,
     Motion,
     Stage1Result,
+    extended_condition,
     friction_ratio,
     stage1_analysis,
     stage1_motion,
@@ -406,3 +407,37 @@ def test_stage1_invariants_over_random_scenarios(d, td, M3, M4, L4, lean, ends, 
     np.testing.assert_array_equal(r.tau[:, [0, 3]], 0.0)
     ne = newton_euler_forces(model, r.motion, r.crutch_force)
     np.testing.assert_allclose(r.tau, ne, rtol=0, atol=1e-9 * sc.total_mass * 9.81)
+
+
+# ---------------------------------------------------------------------------------------------
+# The structured solution of eq. (21) equals the 9×9 solve written in the paper
+
+
+@pytest.mark.parametrize("name", sorted(OPTION_CASES))
+def test_eq21_structured_solve_equals_the_9x9_solve(name: str) -> None:
+    sc = scenario_from_dict(OPTION_CASES[name])
+    model, r = full_model(sc), RESULTS[name]
+    mo = r.motion
+    W = kin.jacobians(model, mo.q, [model.index("tip")])[:, 0]
+    Et = np.concatenate([np.broadcast_to(E, (len(mo.t), 9, 7)), W.transpose(0, 2, 1)], axis=2)
+    M, B, G = dyn.terms(model, mo.q, mo.qd)
+    rhs = np.einsum("nij,nj->ni", M, mo.qdd) + B + G
+    sol = np.linalg.solve(Et, rhs[..., None])[..., 0]  # eq. (21) literally
+    scale = np.abs(sol).max()
+    np.testing.assert_allclose(r.actuators, sol[:, :7], rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(r.crutch_force, sol[:, 7:], rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(r.cond, np.linalg.cond(Et), rtol=1e-12)
+
+
+def test_extended_condition_against_svd() -> None:
+    """cond₂(Ẽ) from the quartic equals the 9×9 SVD's for random W (relative error grows like
+    ε·cond², so the tolerance is scaled by it), and is inf where W_p is singular."""
+    rng = np.random.default_rng(12)
+    W = rng.normal(size=(400, 2, 9)) * rng.uniform(0.05, 20, (400, 1, 1))
+    W[0, :, [0, 3]] = 0.0  # the tip does not move with the passive joints
+    W[1, :, 3] = 2 * W[1, :, 0]  # W_p of rank 1
+    Et = np.concatenate([np.broadcast_to(E, (400, 9, 7)), W.transpose(0, 2, 1)], axis=2)
+    ref = np.linalg.cond(Et[2:])
+    got = extended_condition(W)
+    assert np.isinf(got[:2]).all()
+    assert np.all(np.abs(got[2:] / ref - 1) <= 1e-14 * ref**2 + 1e-14)

@@ -5,25 +5,31 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import json
 import threading
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from concurrent.futures import Future
 from typing import Any
 
+import orjson
+
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
 from engine.pipeline import Analysis, analyze
+
+_PAPER = Scenario()
 
 
 def resolve_scenario(data: dict[str, Any] | None, base: Scenario | None = None) -> Scenario:
     """Merge a partial scenario onto ``base`` (default: the paper's; raises ``ParameterError``)."""
-    return scenario_from_dict(data or {}, base)
+    if not data:  # scenarios are immutable: the defaults can be shared
+        return base or _PAPER
+    return scenario_from_dict(data, base)
 
 
 def canonical_key(sc: Scenario) -> str:
-    """Canonical form of a scenario: sorted JSON of every field."""
-    return json.dumps(scenario_to_dict(sc), sort_keys=True, separators=(",", ":"))
+    """Canonical form of a scenario: sorted compact JSON of every field (orjson: the same text
+    as ``json.dumps(..., sort_keys=True, separators=(",", ":"))``, ~10× faster)."""
+    return orjson.dumps(scenario_to_dict(sc), option=orjson.OPT_SORT_KEYS).decode()
 
 
 class CacheEntry:

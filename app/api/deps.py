@@ -71,15 +71,17 @@ class Compute:
             pool.shutdown(wait=False, cancel_futures=True)
 
 
-def get_settings(request: Request) -> Settings:
+# The dependencies are ``async def`` because they only read app state: a plain ``def`` would
+# cost a trip through the threadpool each (the handlers themselves stay plain ``def``).
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_compute(request: Request) -> Compute:
+async def get_compute(request: Request) -> Compute:
     return request.app.state.compute
 
 
-def get_slow_compute(request: Request) -> Compute:
+async def get_slow_compute(request: Request) -> Compute:
     """The separate worker for verifications (seconds each), so analyses never queue behind
     them."""
     return request.app.state.slow_compute

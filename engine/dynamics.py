@@ -46,6 +46,13 @@ def mass_moments(model: ChainModel) -> tuple[np.ndarray, np.ndarray]:
     return LD.T @ (m[:, None] * LD), LD.T @ m
 
 
+def direction_inertia(model: ChainModel) -> np.ndarray:
+    """Σ of the rotational inertias I_j of the bodies turning with each direction (K,), so that
+    Σ_j I_j A_jᵀ A_j = Aᵀ diag(·) A (eq. 17)."""
+    j = np.flatnonzero(model.inertia > 0)
+    return np.bincount(model.body_dir[j], weights=model.inertia[j], minlength=model.A.shape[0])
+
+
 def _setup(model: ChainModel, q: np.ndarray, trig: Trig | None):
     q = as_samples("q", q, model.ndof)
     return q, direction_trig(model, q) if trig is None else trig
@@ -112,7 +119,8 @@ def inverse_dynamics_and_momentum(model: ChainModel, q: np.ndarray, qd: np.ndarr
     qd = as_samples("qd", qd, model.ndof)
     qdd = as_samples("qdd", qdd, model.ndof)
     ax, az = direction_terms(model, q, (s, c), "a", qd, qdd)
-    tau = _dalembert(model, q, (s, c), (ax, az), gravity=True) + qdd @ model.rotational_inertia
+    tau = _dalembert(model, q, (s, c), (ax, az), gravity=True)
+    tau += ((qdd @ model.A.T) * direction_inertia(model)) @ model.A  # Σ_j I_j A_jᵀ A_j q̈
     _, mu = mass_moments(model)
     return tau, np.stack([ax @ mu, az @ mu], axis=1)
 

@@ -210,8 +210,11 @@ def extended_condition(W: np.ndarray) -> np.ndarray:
     """
     wx, wz = W[:, 0], W[:, 1]  # rows of W (N, 9)
     px, pz = wx[:, list(PASSIVE)], wz[:, list(PASSIVE)]  # rows of W_p (N, 2)
-    s11, s12, s22 = 1 + (wx * wx).sum(1), (wx * wz).sum(1), 1 + (wz * wz).sum(1)  # S
-    k11, k12, k22 = (px * px).sum(1), (px * pz).sum(1), (pz * pz).sum(1)  # K
+    def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.einsum("ni,ni->n", u, v)
+
+    s11, s12, s22 = 1 + dot(wx, wx), dot(wx, wz), 1 + dot(wz, wz)  # S
+    k11, k12, k22 = dot(px, px), dot(px, pz), dot(pz, pz)  # K
     # det([[λ² − s11 λ + k11, k12 − s12 λ], [k12 − s12 λ, λ² − s22 λ + k22]]) = Σ (−1)^j c_j λ^j
     c3 = s11 + s22
     c2 = k11 + k22 + s11 * s22 - s12**2

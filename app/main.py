@@ -10,6 +10,7 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 
 from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
 from app.api.deps import Compute, ORJSONResponse
@@ -50,8 +51,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         compute.shutdown()
         slow_compute.shutdown()
 
-    app = FastAPI(title="ExoCrutch", version=VERSION, description=DESCRIPTION,
-                  default_response_class=ORJSONResponse, lifespan=lifespan)
+    # FastAPIOffline: a FastAPI app whose /docs and /redoc load their assets from the
+    # fastapi-offline package instead of a CDN, so the manual works without internet.
+    app = FastAPIOffline(title="ExoCrutch", version=VERSION, description=DESCRIPTION,
+                         default_response_class=ORJSONResponse, lifespan=lifespan)
     app.state.settings = settings
     app.state.compute = compute
     app.state.slow_compute = slow_compute

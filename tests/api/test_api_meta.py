@@ -47,7 +47,21 @@ def test_openapi_is_a_manual(client: TestClient) -> None:
     assert "Unit: Hz" in rate["description"] and "[10, 20000]" in rate["description"]
     # the error body is documented on the POST endpoints
     assert "422" in paths["/api/v1/analysis"]["post"]["responses"]
-    assert client.get("/docs").status_code == 200
+
+
+
+def test_docs_work_offline(client: TestClient) -> None:
+    """/docs and /redoc reference only assets this server serves (no CDN)."""
+    import re
+
+    for page in ("/docs", "/redoc"):
+        html = client.get(page).text
+        assets = re.findall(r"""(?:src|href)=["']([^"']+)["']|url: ?'([^']+)'""", html)
+        urls = [a or b for a, b in assets]
+        assert urls, page
+        for url in urls:
+            assert not url.startswith(("http:", "https:", "//")), (page, url)
+            assert client.get(url).status_code == 200, (page, url)
 
 
 def test_page_router_is_included(client: TestClient) -> None:

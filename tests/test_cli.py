@@ -211,3 +211,47 @@ def test_serve_refuses_a_busy_port(free_port: Callable[[], int], busy: str) -> N
     assert f"port {ports[busy]} on 127.0.0.1" in err and "already in use" in err
     assert ("--viser-port" if busy == "viser_port" else "--port") in err
     assert "open http" not in out
+
+
+def test_verify_exits_1_when_a_tolerance_is_exceeded(monkeypatch: pytest.MonkeyPatch,
+                                                     capsys: pytest.CaptureFixture) -> None:
+    """In-process, with a report that fails (the real one passes for the paper's scenario)."""
+    from app import cli, services
+
+    class Failing:
+        passed = False
+        checks = ()
+        title = "MuJoCo verification"
+        notes = ("made to fail",)
+
+    monkeypatch.setattr(services, "verification", lambda sc: Failing())
+    monkeypatch.setattr(services, "verification_table", lambda r: "MuJoCo verification: FAILED")
+    monkeypatch.setattr(services, "analysis_dict", lambda sc: {})
+    assert cli.main(["verify"]) == 1
+    assert "FAILED" in capsys.readouterr().out
+    assert cli.main(["verify", "--json"]) == 1
+    assert json.loads(capsys.readouterr().out)["passed"] is False
+
+
+def test_settings_come_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    from app.cli import build_parser
+    from app.config import Settings
+
+    monkeypatch.setenv("EXOCRUTCH_PORT", "9123")
+    monkeypatch.setenv("EXOCRUTCH_VISER_PORT", "9124")
+    monkeypatch.setenv("EXOCRUTCH_COMPUTE_TIMEOUT_S", "7.5")
+    s = Settings()
+    assert (s.host, s.port, s.viser_port, s.compute_timeout_s) == ("127.0.0.1", 9123, 9124, 7.5)
+    args = build_parser().parse_args(["serve"])
+    assert (args.host, args.port, args.viser_port) == ("127.0.0.1", 9123, 9124)
+    monkeypatch.delenv("EXOCRUTCH_PORT")
+    monkeypatch.delenv("EXOCRUTCH_VISER_PORT")
+    assert (Settings().port, Settings().viser_port, Settings().max_body_bytes) == (
+        8000, 8080, 256 * 1024)
+
+
+def test_serve_rejects_bad_ports() -> None:
+    r = cli("serve", "--port", "0")
+    assert r.returncode == 2 and b"port" in r.stderr
+    r = cli("serve", "--port", "18000", "--viser-port", "18000")
+    assert r.returncode == 1 and b"must differ" in r.stderr

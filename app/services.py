@@ -43,12 +43,18 @@ class CacheEntry:
         self.result = result
         self._derived: dict[Hashable, Any] = {}
 
+    #: Derived values kept per entry; past that they are built on every call (a client asking
+    #: for many different decimations must not grow the cache without bound).
+    MAX_DERIVED = 8
+
     def derived(self, tag: Hashable, build: Callable[[], Any]) -> Any:
         """``build()`` once per ``tag`` (a benign race may build it twice; both are equal)."""
         try:
             return self._derived[tag]
         except KeyError:
-            value = self._derived[tag] = build()
+            value = build()
+            if len(self._derived) < self.MAX_DERIVED:
+                self._derived[tag] = value
             return value
 
 

@@ -110,3 +110,12 @@ def test_infeasible_design_is_a_normal_answer(client: TestClient, scenario: dict
         assert result["summary"]["stage2_feasible"] is False
         assert reason in result["stage2"]["reason"]
         assert result["stage2"]["t"] == [] and result["stage2"]["sdot0"] is None
+
+
+def test_derived_payloads_per_entry_are_bounded(client: TestClient, empty_cache: None) -> None:
+    for step in range(1, 20):
+        assert client.post(f"/api/v1/analysis?decimate={step}", json=fast()).status_code == 200
+    entry = services.CACHE.lookup(scenario_from_dict(fast()))
+    assert len(entry._derived) == services.CacheEntry.MAX_DERIVED
+    again = client.post("/api/v1/analysis?decimate=19", json=fast())  # built, not stored
+    assert again.status_code == 200 and len(again.json()["stage1"]["t"]) < 20

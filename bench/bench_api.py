@@ -61,8 +61,10 @@ def uncached(n: int, decimate: int) -> None:
             for k, v in timing_parts(r.headers["server-timing"]).items():
                 parts[k].append(v)
             size = len(r.content)
-    print(f"uncached, in-process (ASGI), default scenario, decimate={decimate}, n={n}, "
-          f"payload {size / 1e6:.2f} MB")
+    print(
+        f"uncached, in-process (ASGI), default scenario, decimate={decimate}, n={n}, "
+        f"payload {size / 1e6:.2f} MB"
+    )
     print(f"  request   p50 {pct(total, 50):7.1f} ms   p95 {pct(total, 95):7.1f} ms")
     for k, v in parts.items():
         print(f"  {k:9} p50 {pct(v, 50):7.1f} ms   p95 {pct(v, 95):7.1f} ms")
@@ -89,6 +91,7 @@ def _client(kind: str, port: int, path: str, n: int, start: float, out: mp.Queue
             r = conn.getresponse()
             r.read()
             return r.status, r.getheader("x-cache")
+
     while time.time() < start:
         time.sleep(0.001)
     for _ in range(n):
@@ -111,9 +114,23 @@ def cached(clients: int, requests: int, decimate: int, kind: str) -> None:
 
     port = free_port()
     server = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
-         "127.0.0.1", "--port", str(port), "--log-level", "warning", "--no-access-log"],
-        cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        [
+            sys.executable,
+            "-m",
+            "uvicorn",
+            "app.main:create_app",
+            "--factory",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+            "--no-access-log",
+        ],
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     path = f"/api/v1/analysis?decimate={decimate}"
     url = f"http://127.0.0.1:{port}{path}"
     try:
@@ -129,8 +146,10 @@ def cached(clients: int, requests: int, decimate: int, kind: str) -> None:
         size = len(r.content)
         out: mp.Queue = mp.Queue()
         start = time.time() + 1.0
-        procs = [mp.Process(target=_client, args=(kind, port, path, requests, start, out))
-                 for _ in range(clients)]
+        procs = [
+            mp.Process(target=_client, args=(kind, port, path, requests, start, out))
+            for _ in range(clients)
+        ]
         for p in procs:
             p.start()
         lat = [x for _ in procs for x in out.get(timeout=600)]
@@ -140,12 +159,18 @@ def cached(clients: int, requests: int, decimate: int, kind: str) -> None:
     finally:
         server.terminate()
         server.wait(timeout=30)
-    print(f"cached, uvicorn on loopback, {clients} {kind} client processes × {requests} "
-          f"requests, decimate={decimate}, payload {size / 1e6:.2f} MB")
-    print(f"  latency   p50 {pct(lat, 50):7.2f} ms   p95 {pct(lat, 95):7.2f} ms   "
-          f"mean {statistics.fmean(lat):.2f} ms")
-    print(f"  throughput {len(lat) / wall:7.0f} req/s  ({len(lat)} requests in {wall:.2f} s, "
-          f"{len(lat) * size / wall / 1e6:.0f} MB/s)")
+    print(
+        f"cached, uvicorn on loopback, {clients} {kind} client processes × {requests} "
+        f"requests, decimate={decimate}, payload {size / 1e6:.2f} MB"
+    )
+    print(
+        f"  latency   p50 {pct(lat, 50):7.2f} ms   p95 {pct(lat, 95):7.2f} ms   "
+        f"mean {statistics.fmean(lat):.2f} ms"
+    )
+    print(
+        f"  throughput {len(lat) / wall:7.0f} req/s  ({len(lat)} requests in {wall:.2f} s, "
+        f"{len(lat) * size / wall / 1e6:.0f} MB/s)"
+    )
 
 
 def main() -> None:
@@ -154,8 +179,12 @@ def main() -> None:
     ap.add_argument("--clients", type=int, default=2, help="client processes (cached)")
     ap.add_argument("--requests", type=int, default=500, help="requests per client (cached)")
     ap.add_argument("--decimate", type=int, default=1, help="?decimate=N of every request")
-    ap.add_argument("--client", choices=("http.client", "httpx"), default="http.client",
-                    help="HTTP client of the load processes")
+    ap.add_argument(
+        "--client",
+        choices=("http.client", "httpx"),
+        default="http.client",
+        help="HTTP client of the load processes",
+    )
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
     if args.uncached:

@@ -39,9 +39,11 @@ def measure(fn: Callable[[], object], runs: int) -> tuple[list[float], list[floa
 
 def report(name: str, wall: list[float], cpu: list[float]) -> None:
     q = statistics.quantiles(wall, n=10)
-    print(f"{name:34s} median {1e3 * statistics.median(wall):7.2f} ms   "
-          f"p10 {1e3 * q[0]:7.2f}   p90 {1e3 * q[-1]:7.2f}   min {1e3 * min(wall):7.2f}   "
-          f"cpu median {1e3 * statistics.median(cpu):7.2f} ms")
+    print(
+        f"{name:34s} median {1e3 * statistics.median(wall):7.2f} ms   "
+        f"p10 {1e3 * q[0]:7.2f}   p90 {1e3 * q[-1]:7.2f}   min {1e3 * min(wall):7.2f}   "
+        f"cpu median {1e3 * statistics.median(cpu):7.2f} ms"
+    )
 
 
 def main() -> None:
@@ -53,16 +55,21 @@ def main() -> None:
     sc = Scenario()
     result = stage1_analysis(sc)
     n = result.motion.t.size
-    print(f"stage 1 of the paper's scenario: {n} samples at {sc.sampling.rate_hz:g} Hz "
-          f"({result.motion.t[0]:.2f}..{result.motion.t[-1]:.2f} s), {runs} warm runs")
+    print(
+        f"stage 1 of the paper's scenario: {n} samples at {sc.sampling.rate_hz:g} Hz "
+        f"({result.motion.t[0]:.2f}..{result.motion.t[-1]:.2f} s), {runs} warm runs"
+    )
     report("stage1_analysis(Scenario())", *measure(lambda: stage1_analysis(sc), runs))
     if args.parts:
         model = full_model(sc)
         motion = stage1_motion(sc, model=model)
-        report("  stage1_motion (plan + IK)", *measure(lambda: stage1_motion(sc, model=model),
-                                                       runs))
-        report("  stage1_analysis(motion, model)",
-               *measure(lambda: stage1_analysis(sc, motion, model), runs))
+        report(
+            "  stage1_motion (plan + IK)", *measure(lambda: stage1_motion(sc, model=model), runs)
+        )
+        report(
+            "  stage1_analysis(motion, model)",
+            *measure(lambda: stage1_analysis(sc, motion, model), runs),
+        )
         report("  full_model", *measure(lambda: full_model(sc), runs))
 
 

@@ -39,7 +39,10 @@ def main() -> None:
     print(f"exact interval   : {exact_ms:8.3f} ms  [{exact.lo:.6f}, {exact.hi:.6f}] 1/s")
     print(f"shooting interval: {shoot_ms:8.1f} ms  [{shoot.lo:.6f}, {shoot.hi:.6f}] 1/s")
     print(f"speed-up         : {shoot_ms / exact_ms:8.0f} x")
-    print(f"agreement        : |dlo| = {abs(shoot.lo - exact.lo):.2e}, |dhi| = {abs(shoot.hi - exact.hi):.2e}")
+    print(
+        f"agreement        : |dlo| = {abs(shoot.lo - exact.lo):.2e}, "
+        f"|dhi| = {abs(shoot.hi - exact.hi):.2e}"
+    )
     coef_ms = median_ms(lambda: coefficients(a.setup.model, a.setup.path(grid, sc)), 20)
     print(f"path + coefficients on the grid: {coef_ms:.2f} ms")
     parts = {k: [] for k in a.timing_ms}

@@ -54,9 +54,15 @@ def test_reduced_model_equals_full_block(default):
 def test_single_sample_terms_match_batched(default):
     red = default.setup.model
     rng = np.random.default_rng(1)
-    q, qd = rng.normal(size=3), rng.normal(size=3)
-    for a, b in zip(_OneSample(red).terms(q, qd), dynamics.terms(red, q, qd), strict=True):
-        np.testing.assert_allclose(a, b[0], rtol=1e-12, atol=1e-12)
+    one = _OneSample(red)
+    for _ in range(5):
+        q, qd, u = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3) * 50
+        for a, b in zip(
+            one.terms(q.tolist(), qd.tolist()), dynamics.terms(red, q, qd), strict=True
+        ):
+            np.testing.assert_allclose(np.array(a), b[0], rtol=1e-12, atol=1e-12)
+        qdd = dynamics.forward_dynamics(red, q, qd, u)[0]
+        np.testing.assert_allclose(one.accel(q.tolist(), qd.tolist(), u.tolist()), qdd, rtol=1e-10)
 
 
 def test_path_tracks_the_planned_tip(default):

@@ -1,0 +1,204 @@
+"""Browser benchmark: from a control change to every panel and the 3D scene updated, in a real
+(headless) Chromium against the real app (create_app + start_viewer) in this process.
+
+    python bench/bench_browser.py [--changes 30] [--control body.M4] [--chromium /usr/bin/chromium]
+
+Each change moves one slider (an ``input`` event, as a drag does) to a new value, so every
+change is a new scenario (an analysis cache miss); a second series revisits values already
+analysed (cache hits: what the UI costs on its own). Times per change, from the event:
+
+* ``plots``: every Plotly panel re-rendered (Plotly.react resolved) in the page;
+* ``scene``: the viser iframe shows the new scenario revision (a MutationObserver inside the
+  iframe) and one animation frame later (the WebGL frame with the new poses);
+* ``total``: the later of the two.
+
+Where the time goes: ``compute`` (engine analysis, server), ``payload`` (figure specs +
+serialisation, server), ``frames`` (playback frames, server), ``viser`` (scene update calls,
+server), ``transfer`` (request + response bytes + queueing, i.e. browser-seen time to the last
+byte minus the server time), ``parse`` (JSON.parse), ``render`` (Plotly.react of all panels).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "browser"))
+
+from browser_helpers import dismiss_scene_notices, open_app  # noqa: E402
+from playwright.sync_api import sync_playwright  # noqa: E402
+
+from app.viewer.live import start_live  # noqa: E402
+
+ARGS = [
+    "--disable-gpu",
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+]
+
+OBSERVER = """() => {
+  window.__sceneAt = {};
+  const seen = () => {
+    const m = document.body.innerText.match(/Scenario #(\\d+)/);
+    if (m && !(m[1] in window.__sceneAt)) {
+      const rev = m[1];
+      window.__sceneAt[rev] = -1;
+      requestAnimationFrame(() => {
+        window.__sceneAt[rev] = performance.timeOrigin + performance.now();
+      });
+    }
+  };
+  new MutationObserver(seen).observe(document.body,
+      {subtree: true, childList: true, characterData: true});
+  seen();
+}"""
+
+CHANGE = """([path, value]) => {
+  const t0 = performance.timeOrigin + performance.now();
+  const slider = document.querySelector(`[data-path='${path}'] input[type=range]`);
+  slider.value = value;
+  if (Number(slider.value) !== value) throw new Error(`slider snapped ${value} to ${slider.value}`);
+  slider.dispatchEvent(new Event('input'));
+  return {t0, seq: window.exo.seq};
+}"""
+
+
+def pct(xs: list[float], q: float) -> float:
+    xs = sorted(xs)
+    if not xs:
+        return float("nan")
+    k = (len(xs) - 1) * q
+    lo, hi = int(k), min(int(k) + 1, len(xs) - 1)
+    return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
+
+
+def run_series(page, frame, control: str, values: list[float], label: str) -> list[dict]:
+    rows = []
+    for v in values:
+        start = page.evaluate(CHANGE, [control, v])
+        seq = start["seq"]
+        page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=seq, timeout=120_000)
+        mark = page.evaluate("(s) => window.exo.timings.find(m => m.seq === s)", seq)
+        rev = str(mark["rev"])
+        scene_at = None
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            scene_at = frame.evaluate("(r) => window.__sceneAt[r]", rev)
+            if scene_at and scene_at > 0:
+                break
+            time.sleep(0.005)
+        srv = mark["server"]
+        browser_to_body = mark["t_body"] - mark["t0"]
+        row = {
+            "series": label,
+            "value": v,
+            "plots": mark["wall_rendered"] - start["t0"],
+            "scene": (scene_at - start["t0"]) if scene_at and scene_at > 0 else float("nan"),
+            "compute": srv["compute_ms"],
+            "payload": srv["payload_ms"],
+            "frames": srv["frames_ms"],
+            "viser": srv["scene_ms"],
+            "server": srv["server_ms"],
+            "transfer": browser_to_body - srv["server_ms"],
+            "parse": mark["t_parsed"] - mark["t_body"],
+            "render": mark["t_rendered"] - mark["t_parsed"],
+            "event": mark["wall0"] - start["t0"],
+            "bytes": mark["bytes"],
+        }
+        row["total"] = max(row["plots"], row["scene"] if row["scene"] == row["scene"] else 0)
+        rows.append(row)
+        page.wait_for_timeout(50)
+    return rows
+
+
+def summarise(rows: list[dict], label: str) -> dict:
+    keys = (
+        "total",
+        "plots",
+        "scene",
+        "compute",
+        "payload",
+        "frames",
+        "viser",
+        "transfer",
+        "parse",
+        "render",
+    )
+    out = {
+        k: {"p50": pct([r[k] for r in rows], 0.5), "p95": pct([r[k] for r in rows], 0.95)}
+        for k in keys
+    }
+    out["n"] = len(rows)
+    out["bytes"] = statistics.median(r["bytes"] for r in rows)
+    print(f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB")
+    print(f"  {'':10s} {'p50 ms':>9s} {'p95 ms':>9s}")
+    for k in keys:
+        print(f"  {k:10s} {out[k]['p50']:9.1f} {out[k]['p95']:9.1f}")
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--changes", type=int, default=30)
+    ap.add_argument("--control", default="body.M4")
+    ap.add_argument("--chromium", default="/usr/bin/chromium")
+    ap.add_argument(
+        "--no-scene",
+        action="store_true",
+        help="hide the viser iframe (to see what its software WebGL costs the page)",
+    )
+    ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
+    args = ap.parse_args()
+    n = max(args.changes, 1)
+    live = start_live("127.0.0.1")
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=args.chromium, args=ARGS)
+            page = browser.new_page(viewport={"width": 1366, "height": 768})
+            open_app(page, live)
+            dismiss_scene_notices(page)
+            frame = page.frame(url=lambda u: "websocket=" in u)
+            frame.evaluate(OBSERVER)
+            if args.no_scene:
+                page.evaluate("document.querySelector('iframe#scene').style.display = 'none'")
+            base = page.evaluate(f"window.exo.values.{args.control}")
+            step = float(
+                page.locator(f"[data-path='{args.control}'] input[type=range]").get_attribute(
+                    "step"
+                )
+            )
+            fresh = [round(base + step * (i + 1), 6) for i in range(n)]
+            miss = run_series(
+                page, frame, args.control, fresh, "new scenario (analysis cache miss)"
+            )
+            hits = run_series(
+                page, frame, args.control, list(reversed(fresh)), "revisited scenario (cache hit)"
+            )
+            browser.close()
+    finally:
+        live.stop()
+    print(
+        f"Browser benchmark: control {args.control}, 1366x768, headless Chromium (software WebGL)"
+    )
+    result = {
+        "miss": summarise(miss, "new scenario (analysis cache miss)"),
+        "hit": summarise(hits, "revisited scenario (cache hit)"),
+        "rows": miss + hits,
+    }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(result, indent=1))
+    print(f"\nwrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

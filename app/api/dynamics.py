@@ -48,9 +48,11 @@ def _samples(name: str, value: Any, shape: tuple[int, ...] | None, limit: int
 
 def evaluate(sc: Scenario, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Eq. (24): (M, B, G, τ = M q̈ + B + G) of ``full_model(sc)`` at (N, 9) samples."""
-    M, B, G = dynamics.terms(full_model(sc), q, qd)
-    return M, B, G, np.einsum("nij,nj->ni", M, qdd) + B + G
+    """Eq. (24): (M, B, G, τ = M q̈ + B + G) of ``full_model(sc)`` at (N, 9) samples (an
+    overflow gives non-finite values, which the caller rejects, not warnings)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        M, B, G = dynamics.terms(full_model(sc), q, qd)
+        return M, B, G, np.einsum("nij,nj->ni", M, qdd) + B + G
 
 
 @router.post("/dynamics", response_model=DynamicsOut, summary="Mass matrix, bias and gravity",

@@ -17,18 +17,33 @@ from .errors import ParameterError
 #: C = π/2 − π/2.3, the trunk lean / stance-leg swing angle of eqs. (8), (9), (11) [rad].
 LEAN = math.pi / 2 - math.pi / 2.3
 
-JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta4", "theta5", "d6",
-               "theta3r", "theta2r", "theta1r")
+JOINT_NAMES = (
+    "theta1l",
+    "theta2l",
+    "theta3l",
+    "theta4",
+    "theta5",
+    "d6",
+    "theta3r",
+    "theta2r",
+    "theta1r",
+)
 """Generalised coordinates in the order of eq. (1); index 5 (d6) is prismatic."""
 
 
-def _positive(name: str, value: float) -> None:
+#: Upper limits that keep inputs physical (a human-scale device), by unit [m, kg, m/s, N·m or N].
+MAX_LENGTH, MAX_MASS, MAX_SPEED, MAX_EFFORT = 3.0, 500.0, 10.0, 1e7
+
+
+def _positive(name: str, value: float, hi: float | None = None) -> None:
     if not isinstance(value, (int, float)) or isinstance(value, bool):
         raise ParameterError(name, f"must be a number, got {type(value).__name__}")
     if not math.isfinite(value):
         raise ParameterError(name, f"must be finite, got {value}")
     if value <= 0:
         raise ParameterError(name, f"must be positive, got {value}")
+    if hi is not None and value > hi:
+        raise ParameterError(name, f"must be at most {hi:g}, got {value}")
 
 
 def _nonnegative(name: str, value: float) -> None:
@@ -38,8 +53,9 @@ def _nonnegative(name: str, value: float) -> None:
         raise ParameterError(name, f"must not be negative, got {value}")
 
 
-def _in_range(name: str, value: float, lo: float, hi: float, *, open_lo: bool = False,
-              open_hi: bool = False) -> None:
+def _in_range(
+    name: str, value: float, lo: float, hi: float, *, open_lo: bool = False, open_hi: bool = False
+) -> None:
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
         raise ParameterError(name, f"must be a finite number, got {value!r}")
     if (value < lo or (open_lo and value == lo)) or (value > hi or (open_hi and value == hi)):
@@ -84,17 +100,20 @@ class Body:
 
     def __post_init__(self) -> None:
         for name in ("L0", "L1", "L2", "L3", "L4", "M0", "M1", "M2", "M3", "M4", "l_af", "l_ab"):
-            _positive(f"body.{name}", getattr(self, name))
+            limit = MAX_MASS if name.startswith("M") else MAX_LENGTH
+            _positive(f"body.{name}", getattr(self, name), limit)
         object.__setattr__(self, "motor_masses", tuple(self.motor_masses))
         object.__setattr__(self, "com_fractions", tuple(self.com_fractions))
         if len(self.motor_masses) != 9:
-            raise ParameterError("body.motor_masses",
-                                 f"needs 9 values (eq. 1 order), got {len(self.motor_masses)}")
+            raise ParameterError(
+                "body.motor_masses", f"needs 9 values (eq. 1 order), got {len(self.motor_masses)}"
+            )
         for i, m in enumerate(self.motor_masses):
             _nonnegative(f"body.motor_masses[{i}]", m)
         if len(self.com_fractions) != 7:
-            raise ParameterError("body.com_fractions",
-                                 f"needs 7 values (L0..L6), got {len(self.com_fractions)}")
+            raise ParameterError(
+                "body.com_fractions", f"needs 7 values (L0..L6), got {len(self.com_fractions)}"
+            )
         for i, f in enumerate(self.com_fractions):
             _in_range(f"body.com_fractions[{i}]", f, 0.0, 1.0)
 
@@ -117,7 +136,8 @@ class Crutch:
 
     def __post_init__(self) -> None:
         for name in ("L5", "L6", "M5", "M6"):
-            _positive(f"crutch.{name}", getattr(self, name))
+            limit = MAX_MASS if name.startswith("M") else MAX_LENGTH
+            _positive(f"crutch.{name}", getattr(self, name), limit)
         _choice("crutch.rod_com", self.rod_com, ("telescopic", "midway"))
 
 
@@ -153,21 +173,22 @@ class Gait:
     pelvis_rule: Literal["absolute", "literal-sum"] = "absolute"
 
     def __post_init__(self) -> None:
-        _positive("gait.d", self.d)
-        _positive("gait.v", self.v)
+        _positive("gait.d", self.d, MAX_LENGTH)
+        _positive("gait.v", self.v, MAX_SPEED)
         _choice("gait.period_rule", self.period_rule, ("2d/v", "v/(2d)"))
         _in_range("gait.td_fraction", self.td_fraction, 0.0, 0.9)
         _in_range("gait.crutch_fraction", self.crutch_fraction, 0.01, 2.0)
         if not isinstance(self.k, int) or isinstance(self.k, bool) or not 0 <= self.k <= 1000:
-            raise ParameterError("gait.k",
-                                 f"must be an integer step index in [0, 1000], got {self.k!r}")
+            raise ParameterError(
+                "gait.k", f"must be an integer step index in [0, 1000], got {self.k!r}"
+            )
         _in_range("gait.L_ao", self.L_ao, -2 * self.d, 2 * self.d)
-        _positive("gait.H_ao", self.H_ao)
+        _positive("gait.H_ao", self.H_ao, MAX_LENGTH)
         _in_range("gait.q_b", self.q_b, -1.2, 1.2)
         _in_range("gait.q_f", self.q_f, -1.2, 1.2)
         _in_range("gait.lean", self.lean, -0.8, 0.8)
         if self.crutch_lift is not None:
-            _positive("gait.crutch_lift", self.crutch_lift)
+            _positive("gait.crutch_lift", self.crutch_lift, MAX_LENGTH)
         _choice("gait.spline_ends", self.spline_ends, ("natural", "clamped"))
         _choice("gait.hip_rule", self.hip_rule, ("C-theta4", "theta4-C"))
         _choice("gait.hip_base", self.hip_base, ("ankle", "ground"))
@@ -202,8 +223,8 @@ class Bounds:
     f6_max: float = 2700.0
 
     def __post_init__(self) -> None:
-        _positive("bounds.tau5_max", self.tau5_max)
-        _positive("bounds.f6_max", self.f6_max)
+        _positive("bounds.tau5_max", self.tau5_max, MAX_EFFORT)
+        _positive("bounds.f6_max", self.f6_max, MAX_EFFORT)
 
 
 @dataclass(frozen=True)
@@ -242,7 +263,7 @@ class Options:
         if isinstance(self.sdot0, str):
             _choice("options.sdot0", self.sdot0, ("lowest", "mid", "highest"))
         else:
-            _positive("options.sdot0", self.sdot0)
+            _positive("options.sdot0", self.sdot0, 1e3)
         _choice("options.method", self.method, ("exact", "shooting"))
         _choice("options.region_velocity", self.region_velocity, ("rest", "planned"))
         if not isinstance(self.include_foot_weight, bool):
@@ -294,12 +315,14 @@ class Scenario:
     def __post_init__(self) -> None:
         g, b = self.gait, self.body
         if g.td_fraction * g.Tc >= g.Tc:
-            raise ParameterError("gait.td_fraction",
-                                 "stage 1 must start before it ends (T_d < T_c)")
+            raise ParameterError(
+                "gait.td_fraction", "stage 1 must start before it ends (T_d < T_c)"
+            )
         leg = b.L1 + b.L2
         if g.d >= 2 * leg:
-            raise ParameterError("gait.d",
-                                 f"step {g.d} m exceeds what two legs of {leg:.3f} m can span")
+            raise ParameterError(
+                "gait.d", f"step {g.d} m exceeds what two legs of {leg:.3f} m can span"
+            )
         self.sampling.count(g.Tc - g.Td, "stage 1")
         self.sampling.count(g.T_crutch, "stage 2")
 
@@ -320,8 +343,10 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         return list(v) if isinstance(v, tuple) else v
 
     return {
-        g: {f.name: plain(getattr(getattr(scenario, g), f.name))
-            for f in dataclasses.fields(getattr(scenario, g))}
+        g: {
+            f.name: plain(getattr(getattr(scenario, g), f.name))
+            for f in dataclasses.fields(getattr(scenario, g))
+        }
         for g in _GROUPS
     }
 
@@ -344,8 +369,9 @@ def scenario_from_dict(data: dict[str, Any], base: Scenario | None = None) -> Sc
         known = {f.name for f in dataclasses.fields(current)}
         for fname in values:
             if fname not in known:
-                raise ParameterError(f"{gname}.{fname}",
-                                     f"unknown field; known: {', '.join(sorted(known))}")
+                raise ParameterError(
+                    f"{gname}.{fname}", f"unknown field; known: {', '.join(sorted(known))}"
+                )
         try:
             groups[gname] = dataclasses.replace(current, **values)
         except TypeError as exc:  # e.g. a tuple field given a scalar

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import dynamics, kinematics
+from .errors import ReachabilityError
 from .ik import polar, two_link
 from .model import ChainModel, full_model
 from .params import Scenario
@@ -47,13 +48,20 @@ def _minus(a: Triple, b: Triple) -> Triple:
     return a[0] - b[0], a[1] - b[1], a[2] - b[2]
 
 
-def crutch_ik(model: ChainModel, q_upper: Triple, tip: Triple, sc: Scenario, shoulder_index: int,
-              trunk_dir: int) -> tuple[Triple, Triple]:
+def crutch_ik(
+    model: ChainModel,
+    q_upper: Triple,
+    tip: Triple,
+    sc: Scenario,
+    shoulder_index: int,
+    trunk_dir: int,
+) -> tuple[Triple, Triple]:
     """θ5 and d6 (with derivatives) that put the crutch tip at ``tip`` given the shoulder motion
     of ``model`` under ``q_upper`` (q, qd, qdd with the θ5, d6 columns ignored)."""
     q, qd, qdd = q_upper
-    S, Sd, Sdd = (x[:, 0] for x in
-                  kinematics.motion_of_points(model, q, qd, qdd, np.array([shoulder_index])))
+    S, Sd, Sdd = (
+        x[:, 0] for x in kinematics.motion_of_points(model, q, qd, qdd, np.array([shoulder_index]))
+    )
     (ell, elld, elldd), (phi, phid, phidd) = polar(tip[0] - S, tip[1] - Sd, tip[2] - Sdd)
     a = model.A[trunk_dir]
     trunk = (q @ a + model.phi0[trunk_dir], qd @ a, qdd @ a)
@@ -65,8 +73,9 @@ def crutch_ik(model: ChainModel, q_upper: Triple, tip: Triple, sc: Scenario, sho
     return th5, d6
 
 
-def stage1_motion(sc: Scenario, plan: Stage1Plan | None = None,
-                  model: ChainModel | None = None) -> Motion:
+def stage1_motion(
+    sc: Scenario, plan: Stage1Plan | None = None, model: ChainModel | None = None
+) -> Motion:
     """Inverse kinematics of the stage-1 plan → q(t), q̇(t), q̈(t) at ``sampling.rate_hz``.
 
     Order of the solution: stance leg from the hip arc (eq. 10; locked knee when the arc is
@@ -86,8 +95,9 @@ def stage1_motion(sc: Scenario, plan: Stage1Plan | None = None,
         th2l = zeros
     else:
         ankle = np.array([0.0, b.L0])
-        th1l, th2l = two_link(hip[0] - ankle, hip[1], hip[2], b.L1, b.L2, t=t,
-                              target="hip (stance leg)")
+        th1l, th2l = two_link(
+            hip[0] - ankle, hip[1], hip[2], b.L1, b.L2, t=t, target="hip (stance leg)"
+        )
     thigh = _minus(th1l, th2l)
     if sc.gait.pelvis_rule == "absolute":
         th3l = thigh  # pelvis absolute angle θ1l − θ2l − θ3l = 0 (A7)
@@ -105,9 +115,23 @@ def stage1_motion(sc: Scenario, plan: Stage1Plan | None = None,
     th3r = _minus(_minus(psi_shank, th2r), pelvis)  # ψ_thigh − φ_pelvis
     th1r = _minus(psi_shank, plan.tha(t))
     q, qd, qdd = _stack(th1l, th2l, th3l, th4, th5, d6, th3r, th2r, th1r)
-    if np.any(q[:, 5] + sc.crutch.L5 < 0):
-        raise ValueError("crutch length became negative")
+    check_crutch_travel(sc, t, q[:, 5], "crutch tip (stage 1)")
     return Motion(t, q, qd, qdd)
+
+
+def check_crutch_travel(sc: Scenario, t: np.ndarray, d6: np.ndarray, target: str) -> None:
+    """The telescopic rod can extend 0 ≤ d6 ≤ L6 out of the tube (N14); outside that travel the
+    crutch cannot reach its tip target: a ``ReachabilityError`` at the worst sample."""
+    excess = np.maximum(-d6, d6 - sc.crutch.L6)
+    if np.any(excess > 0):
+        k = int(np.argmax(excess))
+        raise ReachabilityError(
+            target,
+            float(t[k]),
+            float(excess[k]),
+            f"the rod would need d6 = {d6[k]:.3f} m, its travel is 0..{sc.crutch.L6:.3f} m "
+            f"(crutch.L6); out of travel from t = {float(t[int(np.argmax(excess > 0))]):.3f} s",
+        )
 
 
 @dataclass(frozen=True)
@@ -147,8 +171,9 @@ def friction_ratio(force: np.ndarray) -> np.ndarray:
     return np.where(ln > 0, lt / np.where(ln > 0, ln, 1.0), np.inf)
 
 
-def stage1_analysis(sc: Scenario, motion: Motion | None = None,
-                    model: ChainModel | None = None) -> Stage1Result:
+def stage1_analysis(
+    sc: Scenario, motion: Motion | None = None, model: ChainModel | None = None
+) -> Stage1Result:
     """Eqs. (19)–(22): [τ; Λ] = Ẽ⁻¹(M q̈ + B + G) with Ẽ = [E Wᵀ], W = ∂r_c/∂q (eq. 14).
 
     Eq. (21) is solved through the structure of Ẽ: the rows of E at the passive joints θ1l and
@@ -185,12 +210,21 @@ def stage1_analysis(sc: Scenario, motion: Motion | None = None,
     ratio["f6"] = peak["f6"] / sc.bounds.f6_max
     tip_pos = kinematics.positions(model, q, tip, trig=trig)[:, 0]
     return Stage1Result(
-        motion=motion, tau=tau, actuators=act, crutch_force=lam, foot_force=foot,
-        cond=extended_condition(W), friction_crutch=fc, friction_foot=ff,
-        mu_crutch=float(fc.max()), mu_foot=float(ff.max()),
-        lambda_n_min=float(lam[:, 1].min()), foot_normal_min=float(foot[:, 1].min()),
+        motion=motion,
+        tau=tau,
+        actuators=act,
+        crutch_force=lam,
+        foot_force=foot,
+        cond=extended_condition(W),
+        friction_crutch=fc,
+        friction_foot=ff,
+        mu_crutch=float(fc.max()),
+        mu_foot=float(ff.max()),
+        lambda_n_min=float(lam[:, 1].min()),
+        foot_normal_min=float(foot[:, 1].min()),
         contact_ok=bool(lam[:, 1].min() > 0 and foot[:, 1].min() > 0),
-        peak=peak, peak_ratio=ratio,
+        peak=peak,
+        peak_ratio=ratio,
         tip_residual=np.hypot(*(tip_pos - np.array(sc_tip(sc))).T),
         com=dynamics.centre_of_mass(model, q, trig=trig),
     )
@@ -210,6 +244,7 @@ def extended_condition(W: np.ndarray) -> np.ndarray:
     """
     wx, wz = W[:, 0], W[:, 1]  # rows of W (N, 9)
     px, pz = wx[:, list(PASSIVE)], wz[:, list(PASSIVE)]  # rows of W_p (N, 2)
+
     def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
         return np.einsum("ni,ni->n", u, v)
 

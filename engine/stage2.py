@@ -23,9 +23,9 @@ from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from . import dynamics, kinematics
 from .model import ChainModel, reduced_model
-from .params import Scenario
+from .params import Sampling, Scenario
 from .planning import Stage2Plan, plan_stage2
-from .stage1 import Motion, crutch_ik
+from .stage1 import Motion, check_crutch_travel, crutch_ik
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,7 @@ class Stage2Setup:
         tip = tuple(np.stack([xc[i], zc[i]], axis=1) for i in range(3))
         th5, d6 = crutch_ik(self.model, q_up, tip, sc, self.model.index("shoulder"), 0)
         q, dq, ddq = (np.stack([th4[i], th5[i], d6[i]], axis=1) for i in range(3))
+        check_crutch_travel(sc, s, d6[0], "crutch tip (stage 2)")
         return Path(s, q, dq, ddq)
 
 
@@ -368,15 +369,15 @@ class Stage2Result:
     Q0: np.ndarray | None = None
 
 
-def time_law(
-    co: Coefficients, aff: Affine, w0: float, rate_hz: float, count
-) -> tuple[np.ndarray, ...]:
+def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[np.ndarray, ...]:
     """s(t), ṡ(t) from the exact w(s): t(s) = ∫ ds/√w (exact for w linear between grid points),
-    resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w)."""
+    resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w). The duration is an
+    outcome, not an input, so the sample count is clipped to the allowed range, never refused."""
     w = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
     r = np.sqrt(w)
     t_grid = np.concatenate([[0.0], np.cumsum(2 * np.diff(co.s) / (r[1:] + r[:-1]))])
-    n = count(float(t_grid[-1]), "stage 2")
+    n = int(round(float(t_grid[-1]) * rate_hz)) + 1
+    n = min(max(n, Sampling.MIN_SAMPLES), Sampling.MAX_SAMPLES)
     t = np.linspace(0.0, t_grid[-1], n)
     s = np.clip(CubicHermiteSpline(t_grid, co.s, r)(t), co.s[0], co.s[-1])
     wp = -2 * (co.B * w + co.C) / co.A  # dw/ds, eq. (27)
@@ -521,7 +522,7 @@ def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:
     if sdot0 is None or aff is None:
         return Stage2Result(False, why, interval, grid_s=grid)
     w0 = sdot0**2
-    t, s, sdot, duration = time_law(co, aff, w0, sc.sampling.rate_hz, sc.sampling.count)
+    t, s, sdot, duration = time_law(co, aff, w0, sc.sampling.rate_hz)
     p = setup.path(s, sc)
     pc = coefficients(model, p)
     w = sdot**2

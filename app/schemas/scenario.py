@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
-from engine.params import Scenario
+from engine.params import MAX_EFFORT, MAX_LENGTH, MAX_MASS, MAX_SPEED, Scenario
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,9 @@ class FieldDoc:
 
 
 def _pos(unit: str, text: str) -> FieldDoc:
-    return FieldDoc(unit, text, 0.0, None, lo_open=True)
+    """A positive field with the engine's upper limit for its unit (engine.params.MAX_*)."""
+    hi = {"m": MAX_LENGTH, "kg": MAX_MASS, "m/s": MAX_SPEED, "N·m": MAX_EFFORT, "N": MAX_EFFORT}
+    return FieldDoc(unit, text, 0.0, hi.get(unit), lo_open=True)
 
 
 def _choice(text: str) -> FieldDoc:
@@ -79,41 +81,58 @@ FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
         "l_af": _pos("m", "Horizontal ankle → toe foot length of eq. (7) (A11)."),
         "l_ab": _pos("m", "Horizontal ankle → heel foot length of eq. (7) (A11)."),
         "motor_masses": FieldDoc(
-            "kg", "Point masses of the 9 joint motors in eq. (1) order θ1l θ2l θ3l θ4 θ5 d6 θ3r "
-            "θ2r θ1r (A13).", range="exactly 9 values, each ≥ 0"),
+            "kg",
+            "Point masses of the 9 joint motors in eq. (1) order θ1l θ2l θ3l θ4 θ5 d6 θ3r "
+            "θ2r θ1r (A13).",
+            range="exactly 9 values, each ≥ 0",
+        ),
         "com_fractions": FieldDoc(
-            "-", "Centre of mass of links L0…L6 as a fraction of the link length from its "
-            "proximal joint (uniform rods: 0.5).", range="exactly 7 values, each in [0, 1]"),
+            "-",
+            "Centre of mass of links L0…L6 as a fraction of the link length from its "
+            "proximal joint (uniform rods: 0.5).",
+            range="exactly 7 values, each in [0, 1]",
+        ),
     },
     "crutch": {
         "L5": _pos("m", "Upper crutch tube length, on the shoulder joint θ5 (Table 1)."),
         "L6": _pos("m", "Telescopic rod length, driven by d6 (Table 1)."),
         "M5": _pos("kg", "Upper crutch tube mass (Table 1)."),
         "M6": _pos("kg", "Telescopic rod mass (Table 1)."),
-        "rod_com": _choice("Where the rod's mass sits (A14): 'telescopic' (rigid rod ending at "
-                           "the tip) or 'midway' (at L5 + d6/2; no model export)."),
+        "rod_com": _choice(
+            "Where the rod's mass sits (A14): 'telescopic' (rigid rod ending at "
+            "the tip) or 'midway' (at L5 + d6/2; no model export)."
+        ),
     },
     "gait": {
         "d": _pos("m", "Step length (Table 3); must be shorter than two legs (2·(L1 + L2))."),
         "v": _pos("m/s", "Walking speed (Table 3)."),
-        "period_rule": _choice("Step period rule (A1): T_c = 2d/v (the printed 1.8 s) or the "
-                               "literal v/(2d)."),
-        "td_fraction": FieldDoc("-", "Double-support interval T_d as a fraction of T_c (A2).",
-                                0.0, 0.9),
-        "crutch_fraction": FieldDoc("-", "Crutch swing duration as a fraction of T_c.", 0.01,
-                                    2.0),
+        "period_rule": _choice(
+            "Step period rule (A1): T_c = 2d/v (the printed 1.8 s) or the literal v/(2d)."
+        ),
+        "td_fraction": FieldDoc(
+            "-", "Double-support interval T_d as a fraction of T_c (A2).", 0.0, 0.9
+        ),
+        "crutch_fraction": FieldDoc("-", "Crutch swing duration as a fraction of T_c.", 0.01, 2.0),
         "k": FieldDoc("-", "Step index k of eqs. (3)–(12) (integer).", 0, 1000),
-        "L_ao": FieldDoc("m", "Horizontal position of the swing-ankle apex (Table 3).",
-                         range="[−2·d, 2·d]"),
+        "L_ao": FieldDoc(
+            "m", "Horizontal position of the swing-ankle apex (Table 3).", range="[−2·d, 2·d]"
+        ),
         "H_ao": _pos("m", "Height of the swing-ankle apex (Table 3)."),
         "q_b": FieldDoc("rad", "Swing-ankle angle at toe-off (Table 3).", -1.2, 1.2),
         "q_f": FieldDoc("rad", "Swing-ankle angle at heel strike (Table 3).", -1.2, 1.2),
-        "lean": FieldDoc("rad", "Trunk lean / stance-leg swing angle C of eqs. (8), (9), (11) "
-                         "(default π/2 − π/2.3).", -0.8, 0.8),
-        "crutch_lift": FieldDoc("m", "Crutch-tip apex height of eq. (12); null = L0 (A15).",
-                                range="> 0, or null"),
-        "spline_ends": _choice("Knot end conditions of the 3-knot splines (A4); 'clamped' "
-                               "makes stage-2 time scaling singular at s0."),
+        "lean": FieldDoc(
+            "rad",
+            "Trunk lean / stance-leg swing angle C of eqs. (8), (9), (11) (default π/2 − π/2.3).",
+            -0.8,
+            0.8,
+        ),
+        "crutch_lift": FieldDoc(
+            "m", "Crutch-tip apex height of eq. (12); null = L0 (A15).", range="> 0, or null"
+        ),
+        "spline_ends": _choice(
+            "Knot end conditions of the 3-knot splines (A4); 'clamped' "
+            "makes stage-2 time scaling singular at s0."
+        ),
         "hip_rule": _choice("Hip rule (A5): θ_sa = C − θ4 or θ4 − C."),
         "hip_base": _choice("Hip arc about the stance ankle or the ground point (A6)."),
         "pelvis_rule": _choice("Pelvis absolute angle 0, or the literal θ1l + θ2l + θ3l = 0 (A7)."),
@@ -123,28 +142,53 @@ FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
         "f6_max": _pos("N", "Stage-2 bound |f6| ≤ f6_max of the telescopic actuator."),
     },
     "friction": {
-        "mu_crutch": FieldDoc("-", "Coulomb friction coefficient at the crutch tip (default: "
-                              "the paper's critical value, eq. 22).", 0.0, 5.0, lo_open=True),
-        "mu_foot": FieldDoc("-", "Coulomb friction coefficient at the stance foot (default: "
-                            "the paper's critical value, eq. 22).", 0.0, 5.0, lo_open=True),
+        "mu_crutch": FieldDoc(
+            "-",
+            "Coulomb friction coefficient at the crutch tip (default: "
+            "the paper's critical value, eq. 22).",
+            0.0,
+            5.0,
+            lo_open=True,
+        ),
+        "mu_foot": FieldDoc(
+            "-",
+            "Coulomb friction coefficient at the stance foot (default: "
+            "the paper's critical value, eq. 22).",
+            0.0,
+            5.0,
+            lo_open=True,
+        ),
     },
     "options": {
         "sdot0": FieldDoc(
-            "1/s", "Initial path speed ṡ0 of stage 2: 'lowest' (A18, the crutch lands at "
+            "1/s",
+            "Initial path speed ṡ0 of stage 2: 'lowest' (A18, the crutch lands at "
             "rest), 'mid', 'highest', or a number inside the feasible interval.",
-            range="'lowest' | 'mid' | 'highest' | a number > 0", type=SDOT0),
+            range="'lowest' | 'mid' | 'highest' | a number > 0",
+            type=SDOT0,
+        ),
         "method": _choice("ṡ0 interval: 'exact' (affine in ṡ0²) or the paper's 'shooting'."),
-        "region_velocity": _choice("Evaluate eqs. (30)–(31) at 'rest' (q̇ = 0, the paper) or "
-                                   "'planned' (q̇0 = q′(s0)·ṡ0) (A18)."),
-        "include_foot_weight": FieldDoc("-", "The stance-foot reaction carries the fixed stance "
-                                        "foot's own weight (A21).", range="true or false"),
+        "region_velocity": _choice(
+            "Evaluate eqs. (30)–(31) at 'rest' (q̇ = 0, the paper) or "
+            "'planned' (q̇0 = q′(s0)·ṡ0) (A18)."
+        ),
+        "include_foot_weight": FieldDoc(
+            "-",
+            "The stance-foot reaction carries the fixed stance foot's own weight (A21).",
+            range="true or false",
+        ),
         "gravity": FieldDoc("m/s²", "Gravitational acceleration.", 0.0, 30.0),
     },
     "sampling": {
-        "rate_hz": FieldDoc("Hz", "Output samples per second of both stages; each stage must "
-                            "get 20…20000 samples.", 10.0, 20000.0),
-        "stage2_grid": FieldDoc("-", "Points of the path grid on which eq. (27) is integrated "
-                                "(integer).", 101, 20001),
+        "rate_hz": FieldDoc(
+            "Hz",
+            "Output samples per second of both stages; each stage must get 20…20000 samples.",
+            10.0,
+            20000.0,
+        ),
+        "stage2_grid": FieldDoc(
+            "-", "Points of the path grid on which eq. (27) is integrated (integer).", 101, 20001
+        ),
     },
 }
 
@@ -181,11 +225,22 @@ def _group_model(name: str, cls: type, partial: bool) -> type[BaseModel]:
         default = _json_default(getattr(defaults, f.name))
         extra = {"x-unit": doc.unit}
         if partial:
-            fields[f.name] = (tp, Field(default, title=f.name, description=_description(doc),
-                                        json_schema_extra=extra))
+            fields[f.name] = (
+                tp,
+                Field(
+                    default, title=f.name, description=_description(doc), json_schema_extra=extra
+                ),
+            )
         else:
-            fields[f.name] = (tp, Field(title=f.name, description=_description(doc),
-                                        examples=[default], json_schema_extra=extra))
+            fields[f.name] = (
+                tp,
+                Field(
+                    title=f.name,
+                    description=_description(doc),
+                    examples=[default],
+                    json_schema_extra=extra,
+                ),
+            )
     suffix = "In" if partial else "Out"
     doc = (cls.__doc__ or "").strip()
     if partial:
@@ -195,8 +250,9 @@ def _group_model(name: str, cls: type, partial: bool) -> type[BaseModel]:
 
 def _scenario_model(partial: bool) -> tuple[type[BaseModel], dict[str, type[BaseModel]]]:
     hints = typing.get_type_hints(Scenario)
-    groups = {f.name: _group_model(f.name, hints[f.name], partial)
-              for f in dataclasses.fields(Scenario)}
+    groups = {
+        f.name: _group_model(f.name, hints[f.name], partial) for f in dataclasses.fields(Scenario)
+    }
     fields: dict[str, Any] = {}
     for gname, model in groups.items():
         desc = (hints[gname].__doc__ or "").strip().splitlines()[0]
@@ -205,8 +261,10 @@ def _scenario_model(partial: bool) -> tuple[type[BaseModel], dict[str, type[Base
         else:
             fields[gname] = (model, Field(description=desc))
     if partial:
-        doc = ("A scenario: parameter groups in SI units. Partial: any group or field left "
-               "out keeps the paper's default (GET /api/v1/scenario/default).")
+        doc = (
+            "A scenario: parameter groups in SI units. Partial: any group or field left "
+            "out keeps the paper's default (GET /api/v1/scenario/default)."
+        )
         name = "ScenarioIn"
     else:
         doc = "A complete scenario: every parameter group and field, SI units."

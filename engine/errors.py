@@ -26,10 +26,13 @@ class ReachabilityError(ValueError):
     time it leaves the workspace.
     """
 
-    def __init__(self, target: str, time: float, excess: float, detail: str = "") -> None:
+    def __init__(
+        self, target: str, time: float, excess: float, detail: str = "", hint: str = ""
+    ) -> None:
         self.target = target
         self.time = float(time)
         self.excess = float(excess)
         self.detail = detail
+        self.hint = hint  # which parameters to change, e.g. "shorten the step (gait.d)"
         msg = f"{target} unreachable at t = {self.time:.3f} s by {1000 * self.excess:.1f} mm"
         super().__init__(msg + (f" ({detail})" if detail else ""))

@@ -28,8 +28,16 @@ def polar(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray) -> tuple[Triple, Tripl
     return (ell, elld, elldd), (beta, betad, betadd)
 
 
-def two_link(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, l1: float, l2: float, *, t: np.ndarray,
-             target: str) -> tuple[Triple, Triple]:
+def two_link(
+    p: np.ndarray,
+    pd: np.ndarray,
+    pdd: np.ndarray,
+    l1: float,
+    l2: float,
+    *,
+    t: np.ndarray,
+    target: str,
+) -> tuple[Triple, Triple]:
     """Two-link chain p = l1·e(φ1) + l2·e(φ2) (ankle → knee → hip) on the knee-forward branch
     θ = φ1 − φ2 ≥ 0 (A10). Returns (φ1, φ̇1, φ̈1) and (θ, θ̇, θ̈).
 
@@ -44,9 +52,15 @@ def two_link(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, l1: float, l2: floa
         if np.any(bad > 0):
             k = int(np.argmax(bad))  # the worst sample: its time and its excess
             first = float(t[int(np.argmax(bad > 0))])
-            detail = (f"{what}: distance {ell[k]:.4f} m, the legs reach "
-                      f"{inner:.4f}..{reach:.4f} m; out of reach from t = {first:.3f} s")
-            raise ReachabilityError(target, float(t[k]), float(bad[k]), detail)
+            detail = (
+                f"{what}: distance {ell[k]:.4f} m, the legs reach "
+                f"{inner:.4f}..{reach:.4f} m; out of reach from t = {first:.3f} s"
+            )
+            hint = (
+                "shorten the step (gait.d, gait.L_ao, gait.H_ao) or lengthen the legs "
+                "(body.L1, body.L2)"
+            )
+            raise ReachabilityError(target, float(t[k]), float(bad[k]), detail, hint)
     u = (ell**2 - l1**2 - l2**2) / (2 * l1 * l2)
     ud = ell * elld / (l1 * l2)
     udd = (elld**2 + ell * elldd) / (l1 * l2)

@@ -131,6 +131,7 @@ def check_crutch_travel(sc: Scenario, t: np.ndarray, d6: np.ndarray, target: str
             float(excess[k]),
             f"the rod would need d6 = {d6[k]:.3f} m, its travel is 0..{sc.crutch.L6:.3f} m "
             f"(crutch.L6); out of travel from t = {float(t[int(np.argmax(excess > 0))]):.3f} s",
+            "lengthen the crutch (crutch.L5, crutch.L6) or change the step (gait.d)",
         )
 
 

@@ -73,10 +73,10 @@ def parameter_items(exc: ParameterError, prefix: Loc = ("body",)) -> list[Item]:
 
 
 def reachability_items(exc: ReachabilityError, prefix: Loc = ("body",)) -> list[Item]:
-    msg = (f"geometry the legs cannot reach: the {exc.target} is out of reach at "
+    msg = (f"geometry the mechanism cannot reach: the {exc.target} is out of reach at "
            f"t = {exc.time:.3f} s by {1000 * exc.excess:.1f} mm"
            + (f" ({exc.detail})" if exc.detail else "")
-           + "; shorten the step (gait.d, gait.L_ao, gait.H_ao) or lengthen the legs")
+           + (f"; {exc.hint}" if exc.hint else ""))
     return [item(list(prefix), msg, "reachability_error",
                  {"target": exc.target, "time_s": exc.time, "excess_m": exc.excess,
                   "detail": exc.detail})]
@@ -238,7 +238,7 @@ def install(app: FastAPI) -> None:
 _DESCRIPTIONS = {
     413: "Request body larger than the limit (settings.max_body_bytes).",
     422: "Invalid input: a wrong type, a non-finite or out-of-range value, an unknown field, "
-         "malformed JSON, too many samples, or geometry the legs cannot reach. Each item "
+         "malformed JSON, too many samples, or geometry the mechanism cannot reach. Each item "
          "says where (loc) and why (msg).",
     501: "The feature's engine module is not installed.",
     503: "The request ran past the compute time limit (Retry-After says when to retry).",

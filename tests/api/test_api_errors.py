@@ -56,8 +56,10 @@ def only(r: Any, status: int = 422) -> dict[str, Any]:
     ([1, 2], ["body"], "model_attributes_type", "valid dictionary"),
     ({"sampling": {"rate_hz": 20000.0}}, ["body", "sampling", "rate_hz"], "parameter_error",
      "allowed 20..20000"),
-    ({"sampling": {"rate_hz": 100.0}}, ["body", "sampling", "rate_hz"], "parameter_error",
-     "stage 2"),  # too few stage-2 samples: found during the analysis, still a 422
+    ({"sampling": {"rate_hz": 5.0}}, ["body", "sampling", "rate_hz"], "parameter_error",
+     "[10.0, 20000.0]"),
+    ({"crutch": {"L6": 0.85}}, ["body"], "reachability_error",
+     "crutch tip (stage 1)"),  # found during the analysis, still a 422
     ({"gait": {"d": 2.0}}, ["body", "gait", "d"], "parameter_error", "two legs"),
 ])
 def test_bad_values_are_422_at_the_field(client: TestClient, body: Any, loc: list,

@@ -41,7 +41,7 @@ def test_openapi_is_a_manual(client: TestClient) -> None:
     gait = spec["components"]["schemas"]["GaitIn"]
     assert gait.get("additionalProperties") is False
     d = gait["properties"]["d"]
-    assert "Unit: m." in d["description"] and "Range: > 0" in d["description"]
+    assert "Unit: m." in d["description"] and "Range: (0, 3]" in d["description"]
     assert d["default"] == 0.27
     rate = spec["components"]["schemas"]["SamplingIn"]["properties"]["rate_hz"]
     assert "Unit: Hz" in rate["description"] and "[10, 20000]" in rate["description"]

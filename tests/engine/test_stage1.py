@@ -91,9 +91,11 @@ def newton_euler_forces(model: ChainModel, motion: Motion, crutch_force: np.ndar
         assert len(signs) == 1, "joint enters its distal directions with one sign"
         P = p[:, [model.index(PIVOTS[j])]]
         r = p[:, distal] - P
-        moment = (cross(r, m * a[:, distal]).sum(1)
-                  + sum(model.inertia[i] * phidd[:, model.body_dir[i]] for i in bodies)
-                  - cross(r, m * g).sum(1))
+        moment = (
+            cross(r, m * a[:, distal]).sum(1)
+            + sum(model.inertia[i] * phidd[:, model.body_dir[i]] for i in bodies)
+            - cross(r, m * g).sum(1)
+        )
         if tip in distal:
             moment = moment - cross(p[:, tip] - P[:, 0], crutch_force)
         out[:, j] = signs[0] * moment
@@ -220,8 +222,11 @@ def test_eq19_reproduces_inverse_dynamics(name: str) -> None:
     np.testing.assert_allclose(lhs, rhs, rtol=0, atol=1e-10 * np.abs(rhs).max())
     np.testing.assert_array_equal(r.tau[:, [0, 3]], 0.0)
     np.testing.assert_array_equal(r.tau[:, list(ACTUATED)], r.actuators)
-    assert [JOINT_NAMES[i].replace("theta", "tau") for i in ACTUATED][:3] == ["tau2l", "tau3l",
-                                                                              "tau5"]
+    assert [JOINT_NAMES[i].replace("theta", "tau") for i in ACTUATED][:3] == [
+        "tau2l",
+        "tau3l",
+        "tau5",
+    ]
     assert ACTUATOR_NAMES[3] == "f6"
 
 
@@ -247,8 +252,9 @@ def test_crutch_force_from_the_two_passive_joints_in_statics() -> None:
     rows, rhs = [], []
     for pivot, dirs in (("ankle_l", range(9)), ("lowback", (3, 4))):
         P = p[:, MODEL.index(pivot)]
-        distal = np.flatnonzero(np.abs(MODEL.L[:, list(dirs)]).sum(1)
-                                + np.abs(MODEL.D[:, list(dirs)]).sum(1))
+        distal = np.flatnonzero(
+            np.abs(MODEL.L[:, list(dirs)]).sum(1) + np.abs(MODEL.D[:, list(dirs)]).sum(1)
+        )
         gravity_moment = (MODEL.mass[distal] * g * (p[:, distal, 0] - P[:, None, 0])).sum(1)
         r = tip - P
         # (r × Λ)_y = r_z λ_t − r_x λ_n must cancel the weight moment Σ m g (x − P_x).
@@ -267,9 +273,11 @@ def test_foot_weight_option() -> None:
     """A21: leaving the fixed foot out lowers the foot normal force by (M0 + m_ankle)·g."""
     with_w, without = RESULTS["default"].foot_force, RESULTS["no foot weight"].foot_force
     b = SC.body
-    np.testing.assert_allclose(with_w - without,
-                               np.broadcast_to([0.0, (b.M0 + b.motor_masses[0]) * 9.81],
-                                               with_w.shape), atol=1e-10)
+    np.testing.assert_allclose(
+        with_w - without,
+        np.broadcast_to([0.0, (b.M0 + b.motor_masses[0]) * 9.81], with_w.shape),
+        atol=1e-10,
+    )
 
 
 def test_foot_force_is_whole_body_momentum_balance() -> None:
@@ -278,8 +286,9 @@ def test_foot_force_is_whole_body_momentum_balance() -> None:
     acc = kin.accelerations(MODEL, mo.q, mo.qd, mo.qdd)
     rate = np.einsum("p,npc->nc", MODEL.mass, acc)
     weight = SC.total_mass * 9.81
-    np.testing.assert_allclose(RESULT.foot_force + RESULT.crutch_force - [0.0, weight], rate,
-                               rtol=0, atol=1e-9 * weight)
+    np.testing.assert_allclose(
+        RESULT.foot_force + RESULT.crutch_force - [0.0, weight], rate, rtol=0, atol=1e-9 * weight
+    )
 
 
 def test_default_contact_is_maintained() -> None:
@@ -288,9 +297,13 @@ def test_default_contact_is_maintained() -> None:
     assert r.lambda_n_min > 0 and r.foot_normal_min > 0 and r.contact_ok
     assert r.lambda_n_min == pytest.approx(r.crutch_force[:, 1].min(), rel=0, abs=0)
     assert np.all(np.isfinite(r.cond)) and r.cond.min() >= 1.0 and r.cond.max() < 1e3
-    Et = np.concatenate([np.broadcast_to(E, (1441, 9, 7)),
-                         kin.jacobians(MODEL, r.motion.q, [MODEL.index("tip")])[:, 0]
-                         .transpose(0, 2, 1)], axis=2)
+    Et = np.concatenate(
+        [
+            np.broadcast_to(E, (1441, 9, 7)),
+            kin.jacobians(MODEL, r.motion.q, [MODEL.index("tip")])[:, 0].transpose(0, 2, 1),
+        ],
+        axis=2,
+    )
     np.testing.assert_allclose(r.cond, np.linalg.cond(Et), rtol=1e-10)
     # the crutch takes over the weight during the step (fig. 8): more load at the end
     assert r.crutch_force[-1, 1] > 2 * r.crutch_force[0, 1]
@@ -338,9 +351,15 @@ def hip_to_ankle_excess(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return t, dist - (sc.body.L1 + sc.body.L2)
 
 
-@pytest.mark.parametrize("case", [{"gait": {"d": 0.9}}, {"body": {"L1": 0.01}},
-                                  {"gait": {"hip_rule": "theta4-C"}},
-                                  {"body": {"l_af": 0.01}}])
+@pytest.mark.parametrize(
+    "case",
+    [
+        {"gait": {"d": 0.9}},
+        {"body": {"L1": 0.01}},
+        {"gait": {"hip_rule": "theta4-C"}},
+        {"body": {"l_af": 0.01}},
+    ],
+)
 def test_unreachable_swing_ankle(case: dict) -> None:
     sc = scenario_from_dict(case)
     with pytest.raises(ReachabilityError) as info:
@@ -390,17 +409,37 @@ def test_two_link_reports_the_worst_excess() -> None:
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(d=st.floats(0.18, 0.34), td=st.floats(0.0, 0.4), M3=st.floats(2.0, 15.0),
-       M4=st.floats(2.0, 15.0), L4=st.floats(0.3, 0.6), lean=st.floats(0.0, 0.2),
-       ends=st.sampled_from(["natural", "clamped"]), base=st.sampled_from(["ankle", "ground"]))
+@given(
+    d=st.floats(0.18, 0.34),
+    td=st.floats(0.0, 0.4),
+    M3=st.floats(2.0, 15.0),
+    M4=st.floats(2.0, 15.0),
+    L4=st.floats(0.3, 0.6),
+    lean=st.floats(0.0, 0.2),
+    ends=st.sampled_from(["natural", "clamped"]),
+    base=st.sampled_from(["ankle", "ground"]),
+)
 def test_stage1_invariants_over_random_scenarios(d, td, M3, M4, L4, lean, ends, base) -> None:
-    sc = scenario_from_dict({"gait": {"d": d, "td_fraction": td, "lean": lean,
-                                      "spline_ends": ends, "hip_base": base},
-                             "body": {"M3": M3, "M4": M4, "L4": L4}})
+    sc = scenario_from_dict(
+        {
+            "gait": {
+                "d": d,
+                "td_fraction": td,
+                "lean": lean,
+                "spline_ends": ends,
+                "hip_base": base,
+            },
+            "body": {"M3": M3, "M4": M4, "L4": L4},
+        }
+    )
     try:
         r = stage1_analysis(sc)
     except ReachabilityError as err:
-        assert err.excess >= 0 and err.target in ("swing ankle", "hip (stance leg)")
+        assert err.excess >= 0 and err.target in (
+            "swing ankle",
+            "hip (stance leg)",
+            "crutch tip (stage 1)",
+        )
         return
     model = full_model(sc)
     assert r.tip_residual.max() < 1e-11

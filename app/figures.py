@@ -107,7 +107,7 @@ def _axis(title: str, **extra: Any) -> dict:
     ax = {"title": {"text": title, "standoff": 4}, "gridcolor": "#e4e7eb",
           "zerolinecolor": "#9aa5b1",
           "linecolor": "#9aa5b1", "showline": True, "mirror": True, "ticks": "outside",
-          "automargin": True}
+          "automargin": False}  # fixed margins: automargin costs Plotly a second layout pass
     ax.update(extra)
     return ax
 

@@ -48,6 +48,7 @@
     paired: false,
     sceneRev: 0,
     showBounds: false,
+    panelRev: {},
     timings: [],
     errors: 0,
   };
@@ -219,7 +220,7 @@
       mark.t_body = performance.now();
     } catch (e) {
       if (e.name === "AbortError") return;
-      if (seq === S.seq) { setBusy(false); banner(`Cannot reach the server: ${e.message}`); }
+      if (seq === S.seq) { setBusy(false); finishRender(); banner(`Cannot reach the server: ${e.message}`); }
       return;
     }
     if (seq !== S.seq) return; // a newer request is on its way: this answer is stale
@@ -227,6 +228,7 @@
     if (res.status === 409) return;
     if (!res.ok) {
       setBusy(false);
+      finishRender(); // the last good result stays on screen, complete
       let detail = [];
       try { detail = JSON.parse(text).detail || []; } catch { detail = [{ loc: [], msg: text }]; }
       if (!Array.isArray(detail)) detail = [{ loc: [], msg: String(detail) }];
@@ -237,7 +239,7 @@
     const data = JSON.parse(text);
     mark.t_parsed = performance.now();
     clearErrors();
-    await render(data);
+    if (!(await render(data, seq))) return;
     mark.t_rendered = performance.now();
     mark.wall_rendered = performance.timeOrigin + mark.t_rendered;
     mark.server = data.timing;
@@ -323,7 +325,7 @@
     if (idx.length) Plotly.restyle(gd, { visible: S.showBounds ? true : "legendonly" }, idx);
   }
 
-  async function render(data) {
+  async function render(data, seq) {
     S.data = data;
     renderVerdicts(data.verdicts);
     renderTables(data);
@@ -333,18 +335,36 @@
     scrub.min = tl.start; scrub.max = tl.end;
     if (S.t < tl.start || S.t > tl.end) S.t = tl.start;
     scrub.value = S.t;
-    const jobs = [];
-    for (const p of PANELS) {
+    // One panel per task, nearest to the viewport first: the browser (and the viser iframe,
+    // which shares this renderer thread) gets to run between panels, so the scene updates
+    // without waiting for every plot. If a newer request is in flight, stop: its answer
+    // redraws everything (and if it fails, finishRender() completes this one).
+    for (const p of panelOrder()) {
+      await new Promise((r) => setTimeout(r, 0));
+      if (seq !== undefined && seq !== S.seq) return false;
       const spec = data.panels[p.id];
       const gd = document.getElementById("plot-" + p.id);
       if (!spec || !gd) continue;
-      jobs.push(Plotly.react(gd, spec.data, spec.layout, PLOT_CONFIG));
+      await Plotly.react(gd, spec.data, spec.layout, PLOT_CONFIG);
+      S.panelRev[p.id] = data.rev;
+      if (p.id === "fig7") applyBounds();
+      drawCursors();
     }
-    await Promise.all(jobs);
-    applyBounds();
-    drawCursors();
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;
+    return true;
+  }
+
+  function panelOrder() {
+    const vh = window.innerHeight;
+    return PANELS.map((p) => {
+      const r = document.getElementById("plot-" + p.id).getBoundingClientRect();
+      return { p, d: r.bottom < 0 ? -r.bottom : r.top > vh ? r.top - vh : 0 };
+    }).sort((a, b) => a.d - b.d).map((x) => x.p);
+  }
+
+  function finishRender() {
+    if (S.data && PANELS.some((p) => S.panelRev[p.id] !== S.data.rev)) render(S.data);
   }
 
   function renderVerdicts(items) {

@@ -142,3 +142,31 @@ def test_ui_scenario_endpoint(client):
         assert client.get(f"/api/v1/ui/session/{sid}").status_code == 404
     finally:
         SESSIONS.drop(sid)
+
+
+class _FakeScene:
+    def __init__(self) -> None:
+        self.shown: list[int] = []
+
+    def show(self, frames, rev, t) -> None:
+        self.shown.append(rev)
+
+    def set_time(self, t) -> None:
+        pass
+
+
+def test_pairing_survives_a_dropped_page_socket():
+    sid, scene = "test-repair", _FakeScene()
+    try:
+        SESSIONS.attach(sid, 41, scene)
+        update_scenario(sid, {}, seq=1)
+        assert scene.shown == [1]
+        SESSIONS.drop_if_orphan(sid)  # the page's socket closed for longer than the grace
+        assert SESSIONS.get(sid, create=False) is None
+        s = SESSIONS.get(sid)  # the page reconnects with the same id
+        assert s.scene is scene and s.client_id == 41
+        SESSIONS.detach(sid, 41)  # the viser client goes away
+        assert SESSIONS.get(sid, create=False).scene is None
+    finally:
+        SESSIONS.detach(sid, 41)
+        SESSIONS.drop(sid)

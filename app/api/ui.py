@@ -122,7 +122,7 @@ def _check_sid(sid: str) -> None:
 
 @router.post("/api/v1/ui/session/{sid}/scenario")
 def ui_scenario(sid: str, body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
-                max_points: int = Query(400, ge=20, le=20000)) -> Response:
+                max_points: int = Query(250, ge=20, le=20000)) -> Response:
     """Analyse the tab's scenario, show it in its viser scene, return the page payload."""
     from app.viewer.sessions import update_scenario
 

@@ -69,7 +69,7 @@ class Viewer:
     server: viser.ViserServer
     host: str
     port: int
-    scenes: dict[int, ClientScene] = field(default_factory=dict)
+    scenes: dict[int, tuple[str | None, ClientScene]] = field(default_factory=dict)
 
     def stop(self) -> None:
         global _CURRENT
@@ -89,15 +89,13 @@ class Viewer:
     def _on_connect(self, client: viser.ClientHandle) -> None:
         sid = session_from_path(self.client_path(client.client_id))
         scene = ClientScene(client)
-        self.scenes[client.client_id] = scene
+        self.scenes[client.client_id] = (sid, scene)
         if sid is not None:
             SESSIONS.attach(sid, client.client_id, scene)
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
-        scene = self.scenes.pop(client.client_id, None)
-        if scene is None:
-            return
-        for sid in SESSIONS.ids():
+        sid, _ = self.scenes.pop(client.client_id, (None, None))
+        if sid is not None:
             SESSIONS.detach(sid, client.client_id)
 
 

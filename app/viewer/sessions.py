@@ -32,7 +32,7 @@ from app.services import analysis, analysis_dict, canonical_key, resolve_scenari
 from .frames import Frames, build_frames
 
 IDLE_S = 120.0
-MAX_POINTS = 400
+MAX_POINTS = 250  # per trace: a ~500 px wide panel draws the same curves
 
 
 class _LRU:
@@ -56,8 +56,8 @@ class _LRU:
         return value, False
 
 
-PAYLOADS = _LRU()
-FRAMES = _LRU()
+PAYLOADS = _LRU(64)  # ~0.1 MB each
+FRAMES = _LRU(16)  # ~0.7 MB each
 
 
 @dataclass
@@ -98,6 +98,7 @@ class SessionRegistry:
 
     def __init__(self) -> None:
         self._s: dict[str, Session] = {}
+        self._paired: dict[str, tuple[int, Any]] = {}  # sid -> (viser client id, its scene)
         self._lock = threading.Lock()
 
     def get(self, sid: str, create: bool = True) -> Session | None:
@@ -106,6 +107,8 @@ class SessionRegistry:
             if s is None and create:
                 self._reap_locked()
                 s = self._s[sid] = Session(sid)
+                if sid in self._paired:  # the page came back (its socket had dropped)
+                    s.client_id, s.scene = self._paired[sid]
             if s is not None:
                 s.last_seen = time.monotonic()
             return s
@@ -138,6 +141,8 @@ class SessionRegistry:
     # -- pairing with viser clients (called by app.viewer)
 
     def attach(self, sid: str, client_id: int, scene: Any) -> Session:
+        with self._lock:
+            self._paired[sid] = (client_id, scene)
         s = self.get(sid)
         assert s is not None
         s.scene, s.client_id = scene, client_id
@@ -147,6 +152,9 @@ class SessionRegistry:
         return s
 
     def detach(self, sid: str, client_id: int) -> None:
+        with self._lock:
+            if self._paired.get(sid, (None,))[0] == client_id:
+                del self._paired[sid]
         s = self.get(sid, create=False)
         if s is not None and s.client_id == client_id:
             s.scene, s.client_id = None, None
@@ -186,7 +194,9 @@ def update_scenario(sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
         t0 = time.perf_counter()
         sc = resolve_scenario(data)
         analysis(sc)
+        t_analysis = time.perf_counter()
         body, timing = payload_bytes(sc, max_points)
+        timing["compute_ms"] = 1e3 * (t_analysis - t0)
         t1 = time.perf_counter()
         frames, _ = FRAMES.get((canonical_key(sc),), lambda: build_frames(analysis(sc)))
         timing["frames_ms"] = 1e3 * (time.perf_counter() - t1)

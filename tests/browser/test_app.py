@@ -231,6 +231,7 @@ def test_downloads(page, live, artifacts):
     checks = {
         "json": lambda b: "stage1" in json.loads(b),
         "csv": lambda b: zipfile.is_zipfile(BytesIO(b)),
+        "mot": lambda b: b"endheader" in b,
         "urdf": lambda b: b"<robot" in b,
         "mjcf": lambda b: b"<mujoco" in b,
     }

@@ -81,7 +81,8 @@ def pct(xs: list[float], q: float) -> float:
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
-def run_series(page, frame, control: str, values: list[float], label: str) -> list[dict]:
+def run_series(page, frame, control: str, values: list[float], label: str,
+               scene: bool = True) -> list[dict]:
     rows = []
     for v in values:
         start = page.evaluate(CHANGE, [control, v])
@@ -90,7 +91,7 @@ def run_series(page, frame, control: str, values: list[float], label: str) -> li
         mark = page.evaluate("(s) => window.exo.timings.find(m => m.seq === s)", seq)
         rev = str(mark["rev"])
         scene_at = None
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + (30 if scene else 0)
         while time.monotonic() < deadline:
             scene_at = frame.evaluate("(r) => window.__sceneAt[r]", rev)
             if scene_at and scene_at > 0:

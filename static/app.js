@@ -22,7 +22,7 @@
   ];
   const BUSY_DELAY_MS = 300;
   const TIME_SEND_MS = 33;
-  const CAMERA = "initialCameraPosition=1.05,-2.55,1.1&initialCameraLookAt=0.15,0,0.68&initialCameraUp=0,0,1&initialCameraFov=0.75";
+  const CAMERA = "initialCameraPosition=0.8,-2.15,0.98&initialCameraLookAt=0.12,0,0.66&initialCameraUp=0,0,1&initialCameraFov=0.75";
 
   const sid = (crypto.randomUUID ? crypto.randomUUID() : String(Math.random()).slice(2) + Date.now()).replace(/[^A-Za-z0-9_-]/g, "");
   const S = {

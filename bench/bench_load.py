@@ -1,0 +1,137 @@
+"""Load benchmark of POST /api/v1/analysis on the real server (prints; exits 0, never gates).
+
+Starts ``exocrutch serve`` on free 127.0.0.1 ports, then for each client count C (default
+1, 4, 16) and each kind runs C client processes for T seconds, each on one keep-alive
+``http.client`` connection, and prints throughput [req/s], p50/p95/max latency and errors:
+
+* ``cached``: the default scenario, answered from the cache (a 1.4 MB answer);
+* ``uncached``: a new cheap scenario every request (200 Hz, a 101-point stage-2 grid:
+  one full analysis, ~25 ms of CPU, a 0.3 MB answer);
+* ``mixed``: every other request of each (not run by default).
+
+The server's RSS is printed before and after every case. Clients and server share the
+machine's cores, so the numbers are those of one machine, client cost included.
+
+    .venv/bin/python bench/bench_load.py [--clients 1,4,16] [--seconds 5]
+                                         [--kinds cached,uncached[,mixed]]
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "load"))
+
+from load_helpers import (  # noqa: E402 (after the path set-up above)
+    ANALYSIS,
+    CACHED,
+    Sample,
+    Server,
+    client_loop,
+    free_port,
+    pct,
+    request,
+    uncached,
+)
+
+KINDS = ("cached", "uncached", "mixed")
+
+
+def _client(
+    port: int, kind: str, index: int, clients: int, base: int, start: float, until: float, out: Any
+) -> None:
+    """One client process: from ``start`` to ``until`` (time.monotonic, system-wide)."""
+
+    def next_body(i: int) -> tuple[str, Any]:
+        n = base + index + clients * i  # distinct over all clients and cases
+        if kind == "cached" or (kind == "mixed" and i % 2 == 0):
+            return "cached", CACHED
+        return "uncached", uncached(n)
+
+    samples: list[Sample] = []
+    while time.monotonic() < start:
+        time.sleep(0.001)
+    client_loop(port, until, next_body, samples, parse=False)
+    out.put([(s.kind, s.latency_s, s.status, s.cache, s.error) for s in samples])
+
+
+def run_case(server: Server, kind: str, clients: int, seconds: float, base: int) -> int:
+    """One case; prints its line and returns the first scenario number it left unused."""
+    rss0 = server.rss_mb()
+    q: mp.Queue = mp.Queue()
+    start = time.monotonic() + 0.5 + 0.05 * clients  # after every process has started
+    until = start + seconds
+    procs = [
+        mp.Process(target=_client, args=(server.port, kind, i, clients, base, start, until, q))
+        for i in range(clients)
+    ]
+    for p in procs:
+        p.start()
+    per_client = [q.get(timeout=seconds + 120) for _ in procs]
+    rows = [row for client in per_client for row in client]
+    wall = time.monotonic() - start
+    for p in procs:
+        p.join()
+    ok = [1e3 * lat for _, lat, status, _, err in rows if err is None and status == 200]
+    errors = [err for *_, err in rows if err is not None]
+    wrong = sum(
+        1
+        for k, _, _, cache, err in rows
+        if err is None and cache != ("hit" if k == "cached" else "miss")
+    )
+    print(
+        f"{kind:>8} {clients:3d} clients: {len(rows) / wall:7.1f} req/s  "
+        f"p50 {pct(ok, 50):8.1f} ms  p95 {pct(ok, 95):8.1f} ms  "
+        f"max {max(ok, default=float('nan')):8.1f} ms  ({len(rows)} requests, "
+        f"{len(errors)} errors{f', {wrong} unexpected X-Cache' if wrong else ''})  "
+        f"RSS {rss0:.0f} → {server.rss_mb():.0f} MB",
+        flush=True,
+    )
+    for err in sorted(set(errors))[:3]:
+        print(f"         error: {err}")
+    return base + clients * (max(map(len, per_client)) + 1)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--clients", default="1,4,16", help="client counts, comma-separated")
+    ap.add_argument("--seconds", type=float, default=5.0, help="seconds per case")
+    ap.add_argument(
+        "--kinds", default="cached,uncached", help=f"comma-separated, of {', '.join(KINDS)}"
+    )
+    args = ap.parse_args()
+    counts = [int(c) for c in args.clients.split(",")]
+    kinds = args.kinds.split(",")
+    if not set(kinds) <= set(KINDS):
+        ap.error(f"--kinds: choose from {', '.join(KINDS)}")
+    print(
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; "
+        f"{args.seconds:g} s per case, client processes on the same machine"
+    )
+    server = Server.start(free_port(), free_port())
+    try:
+        print(f"server pid {server.pid}: RSS {server.rss_mb():.0f} MB after start-up")
+        assert request(server.port, "POST", ANALYSIS, CACHED)[0] == 200  # warm, and cached
+        for i in range(8):
+            request(server.port, "POST", ANALYSIS, uncached(i))
+        print(f"RSS {server.rss_mb():.0f} MB after warm-up (the defaults + 8 analyses)")
+        base = 1000
+        for kind in kinds:
+            for clients in counts:
+                base = run_case(server, kind, clients, args.seconds, base)
+        print(f"RSS {server.rss_mb():.0f} MB at the end")
+    finally:
+        code = server.stop()
+        print(f"server stopped on SIGTERM: exit code {code}")
+
+
+if __name__ == "__main__":
+    main()

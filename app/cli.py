@@ -208,8 +208,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
             print(f"error: the viser scene cannot start on port {settings.viser_port}: {exc}",
                   file=sys.stderr)
             return EXIT_FAILED
-        server = uvicorn.Server(uvicorn.Config(create_app(settings), host=host,
-                                               port=settings.port, log_level="warning"))
+        server = uvicorn.Server(uvicorn.Config(
+            create_app(settings), host=host, port=settings.port, log_level="warning",
+            limit_concurrency=settings.max_connections,
+            timeout_graceful_shutdown=settings.shutdown_grace_s))
         print(f"ExoCrutch is running: open http://{host}:{settings.port}/", flush=True)
         server.run()
     except _Stop:

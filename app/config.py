@@ -39,6 +39,13 @@ class Settings(BaseSettings):
         256 * 1024, ge=1024, description="Largest request body [bytes]; larger ones get 413.")
     max_dynamics_samples: int = Field(
         10000, ge=1, description="Most samples one /dynamics request may ask for.")
+    body_timeout_s: float = Field(
+        10.0, gt=0, description="Longest time [s] a client may take to send a request body; "
+        "slower ones get 408.")
+    max_connections: int = Field(
+        256, ge=1, description="Most concurrent connections; past that new ones get 503.")
+    shutdown_grace_s: float = Field(
+        3.0, ge=0, description="On SIGTERM, how long [s] open requests may finish.")
 
 
 @lru_cache

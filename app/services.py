@@ -36,12 +36,13 @@ class CacheEntry:
     """One cached analysis: the ``Analysis``, its result dict (the JSON contract, do not mutate)
     and values derived from them on demand (e.g. serialised payloads), evicted together."""
 
-    __slots__ = ("analysis", "result", "_derived")
+    __slots__ = ("analysis", "result", "_derived", "cost")
 
     def __init__(self, analysis: Analysis, result: dict[str, Any]) -> None:
         self.analysis = analysis
         self.result = result
         self._derived: dict[Hashable, Any] = {}
+        self.cost = entry_cost(analysis)
 
     #: Derived values kept per entry; past that they are built on every call (a client asking
     #: for many different decimations must not grow the cache without bound).
@@ -58,15 +59,33 @@ class CacheEntry:
             return value
 
 
+#: Bytes one cached number costs: a Python float in the result dict's lists (32), the numpy
+#: array of the ``Analysis`` (8) and up to a few serialised payloads (~18 each).
+BYTES_PER_NUMBER = 64
+
+
+def entry_cost(a: Analysis) -> int:
+    """Estimated memory [bytes] of one cache entry, from its sample counts: ~60 numbers per
+    stage-1 sample, ~35 per stage-2 sample, 4 per path-grid point, the region raster."""
+    n1, n2 = a.stage1.motion.t.size, a.stage2.t.size
+    grid = a.stage2.grid_s.size
+    raster = 0 if a.region.grid_separates is None else a.region.grid_separates.size
+    return BYTES_PER_NUMBER * (60 * n1 + 35 * n2 + 4 * grid + raster)
+
+
 class AnalysisCache:
-    """Thread-safe LRU cache of analyses and their result dicts, keyed by the canonical scenario.
+    """Thread-safe LRU cache of analyses and their result dicts, keyed by the canonical scenario,
+    bounded both in entries and in estimated bytes (a few heavy scenarios — 13 kHz sampling is
+    ~80 MB each — must not exhaust a container's memory).
 
     Identical scenarios requested while one is being computed wait for that computation
     instead of starting another.
     """
 
-    def __init__(self, maxsize: int = 64) -> None:
+    def __init__(self, maxsize: int = 64, max_bytes: int = 512 * 2**20) -> None:
         self.maxsize = maxsize
+        self.max_bytes = max_bytes
+        self.bytes = 0
         self._items: OrderedDict[str, CacheEntry] = OrderedDict()
         self._pending: dict[str, Future[CacheEntry]] = {}
         self._lock = threading.Lock()
@@ -122,8 +141,10 @@ class AnalysisCache:
             self.misses += 1
             self._items[key] = item
             self._items.move_to_end(key)
-            while len(self._items) > self.maxsize:
-                self._items.popitem(last=False)
+            self.bytes += item.cost
+            while len(self._items) > 1 and (len(self._items) > self.maxsize
+                                            or self.bytes > self.max_bytes):
+                self.bytes -= self._items.popitem(last=False)[1].cost
             del self._pending[key]
         pending.set_result(item)
         return item, False
@@ -135,6 +156,7 @@ class AnalysisCache:
     def clear(self) -> None:
         with self._lock:
             self._items.clear()
+            self.bytes = 0
 
 
 CACHE = AnalysisCache()

@@ -5,6 +5,8 @@ UTF-8 (422; FastAPI would answer a bare 400).
 
 from __future__ import annotations
 
+import asyncio
+
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .errors import error_response, item
@@ -15,9 +17,10 @@ class BodyGuard:
     are not UTF-8 before the app sees them; the others are read here and replayed to the
     app."""
 
-    def __init__(self, app: ASGIApp, limit: int) -> None:
+    def __init__(self, app: ASGIApp, limit: int, timeout: float = 10.0) -> None:
         self.app = app
         self.limit = limit
+        self.timeout = timeout  # [s] to receive the whole body (slow clients get 408)
 
     async def _reject(self, scope: Scope, receive: Receive, send: Send) -> None:
         msg = f"request body too large: the limit is {self.limit} bytes"
@@ -33,18 +36,24 @@ class BodyGuard:
             return
         chunks: list[bytes] = []
         size = 0
-        while True:
-            message = await receive()
-            if message["type"] != "http.request":  # the client went away
-                return
-            chunk = message.get("body", b"")
-            size += len(chunk)
-            if size > self.limit:
-                await self._reject(scope, receive, send)
-                return
-            chunks.append(chunk)
-            if not message.get("more_body", False):
-                break
+        try:
+            async with asyncio.timeout(self.timeout):
+                while True:
+                    message = await receive()
+                    if message["type"] != "http.request":  # the client went away
+                        return
+                    chunk = message.get("body", b"")
+                    size += len(chunk)
+                    if size > self.limit:
+                        await self._reject(scope, receive, send)
+                        return
+                    chunks.append(chunk)
+                    if not message.get("more_body", False):
+                        break
+        except TimeoutError:
+            msg = f"request body not received within {self.timeout:g} s"
+            await error_response(408, [item(("body",), msg, "body_timeout")])(scope, receive, send)
+            return
         body = b"".join(chunks)
         if body and _is_json(scope) and not _is_utf8(body):
             items = [item(("body",), "malformed JSON: the body is not UTF-8 text", "json_invalid")]

@@ -253,9 +253,11 @@ def _idle(port: int, out: dict[str, str], first: bytes, name: str, wait_s: float
 
 
 def test_slow_clients_are_limited_or_harmless(server: Server, report) -> None:
-    """uvicorn (app/cli.py: defaults) closes an idle keep-alive connection after 5 s; it has no
-    limit on a slow body or on a connection that never sends its request (a finding, see the
-    report). Here: the keep-alive limit holds, and slow clients do not slow the others."""
+    """uvicorn closes an idle keep-alive connection after 5 s; a body must arrive within
+    ``body_timeout_s`` (10 s; the 7 s trickle here is inside it, ``test_a_body_too_slow_gets_408``
+    shows the cut); a connection that never sends its request head is bounded only by
+    ``max_connections`` (uvicorn has no head timeout). Here: the keep-alive limit holds, and
+    slow clients do not slow the others."""
     out: dict[str, str] = {}
     keepalive = b"GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
     threads = [
@@ -373,5 +375,24 @@ def test_compute_time_limit_cuts_off_an_expensive_request(start_server, report) 
 
     assert wait_for(cached, 20, interval=0.5)
     report(f"503 after {dt:.2f} s (limit {TIGHT_S:g} s): {detail['msg']!r}; then a cache hit")
+    srv.stop()
+    assert "Traceback" not in srv.stderr(), srv.stderr()
+
+
+def test_a_body_too_slow_gets_408(start_server, report) -> None:
+    """A client that sends half its body and stalls is answered 408 after the body time limit
+    (``EXOCRUTCH_BODY_TIMEOUT_S``), in the one error body, and the connection is freed."""
+    srv = start_server({"EXOCRUTCH_BODY_TIMEOUT_S": "1"})
+    s = raw_socket(srv.port)
+    t0 = time.monotonic()
+    s.sendall(post_head(100) + b'{"gait": ')
+    status, content = read_response(s)
+    dt = time.monotonic() - t0
+    assert status == 408, content[:300]
+    (detail,) = orjson.loads(content)["detail"]
+    assert detail["type"] == "body_timeout" and "within 1 s" in detail["msg"]
+    assert 0.9 < dt < 3.0
+    assert request(srv.port, "GET", HEALTH, timeout=5)[0] == 200
+    report(f"stalled body: 408 after {dt:.2f} s: {detail['msg']!r}")
     srv.stop()
     assert "Traceback" not in srv.stderr(), srv.stderr()

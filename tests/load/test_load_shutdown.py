@@ -105,3 +105,20 @@ def test_sigterm_with_clients_connected_exits_cleanly(start_server, report) -> N
     assert port_is_free("127.0.0.1", srv.port) and port_is_free("127.0.0.1", srv.viser_port)
     with pytest.raises(OSError):
         request(srv.port, "GET", HEALTH, timeout=2)
+
+
+def test_sigterm_with_a_stalled_upload_exits_within_the_grace(start_server, report) -> None:
+    """A half-sent body must not hold the shutdown: open requests get
+    ``EXOCRUTCH_SHUTDOWN_GRACE_S`` to finish, then the server exits 0."""
+    srv = start_server({"EXOCRUTCH_BODY_TIMEOUT_S": "60", "EXOCRUTCH_SHUTDOWN_GRACE_S": "1"})
+    s = raw_socket(srv.port)
+    s.sendall(post_head(100) + b'{"gait": ')
+    time.sleep(0.5)
+    t0 = time.monotonic()
+    srv.terminate()
+    code = srv.proc.wait(EXIT_S)
+    dt = time.monotonic() - t0
+    assert code == 0
+    assert dt < 1.0 + 5.0
+    report(f"SIGTERM with a stalled upload: exit {code} after {dt:.2f} s")
+    s.close()

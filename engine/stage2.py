@@ -197,7 +197,9 @@ def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Inter
         P, Q = aff.P[:, j], aff.Q[:, j]
         for sign in (1.0, -1.0):  # sign·(P w0 + Q) ≤ bound
             p, r = sign * P, bound - sign * Q
-            label = f"{'' if sign > 0 else '-'}{names[j]} <= bound"
+            label = (
+                f"{names[j]} <= {names[j]}_max" if sign > 0 else f"{names[j]} >= -{names[j]}_max"
+            )
             pos, neg, zer = p > 0, p < 0, p == 0
             if np.any(zer & (r < 0)):
                 k = int(np.argmax(zer & (r < 0)))
@@ -219,10 +221,17 @@ def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Inter
     if not (lo[0] < hi[0]) or not math.isfinite(hi[0]):
         if not math.isfinite(hi[0]) and hi[0] > 0:
             reason = "no upper bound on sdot0"
+        elif hi[0] < 0:
+            reason = (
+                f"no feasible sdot0: {hi[1]} is violated at s = {s[hi[2]]:.4f} s "
+                f"({100 * (s[hi[2]] - s[0]) / span:.0f} % of the path) for every "
+                "sdot0 > 0 (the actuator bound is too small for this crutch swing)"
+            )
         else:
             reason = (
-                f"no feasible sdot0: {lo[1]} at s = {s[lo[2]]:.4f} s needs w0 >= {lo[0]:.4g} but "
-                f"{hi[1]} at s = {s[hi[2]]:.4f} s needs w0 <= {hi[0]:.4g} (w0 = sdot0^2)"
+                f"no feasible sdot0: {lo[1]} at s = {s[lo[2]]:.4f} s needs sdot0 >= "
+                f"{math.sqrt(max(lo[0], 0.0)):.4g} 1/s but {hi[1]} at s = {s[hi[2]]:.4f} s "
+                f"needs sdot0 <= {math.sqrt(hi[0]):.4g} 1/s"
             )
         return Interval(False, reason, lo_limit=limit(lo), hi_limit=limit(hi)), aff
     return Interval(

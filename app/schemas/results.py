@@ -88,7 +88,7 @@ class Stage1Out(_Out):
 class Limit(_Out):
     """What sets one end of the ṡ0 interval."""
 
-    constraint: str = Field(description="e.g. 'tau5 <= bound', 'w > 0'.")
+    constraint: str = Field(description="e.g. 'tau5 <= tau5_max', 'f6 >= -f6_max', 'w > 0'.")
     s: Num = Field(description="Path parameter where it binds [s].")
     where: Num = Field(description="Fraction of the path [0, 1].")
 

@@ -182,7 +182,7 @@ def test_closed_form_inverted_pendulum_interval():
     assert iv.lo == pytest.approx(lo, rel=1e-6)
     assert iv.hi == pytest.approx(hi, rel=1e-6)
     assert iv.lo_limit.constraint == "w > 0" and iv.lo_limit.where == pytest.approx(0.5, abs=1e-3)
-    assert iv.hi_limit.constraint == "-f6 <= bound"
+    assert iv.hi_limit.constraint == "f6 >= -f6_max"
 
 
 def test_singular_coefficients_are_a_result_not_a_crash():

@@ -112,6 +112,11 @@ def run_series(page, frame, control: str, values: list[float], label: str,
             "transfer": browser_to_body - srv["server_ms"],
             "parse": mark["t_parsed"] - mark["t_body"],
             "render": mark["t_rendered"] - mark["t_parsed"],
+            "scene_client": (scene_at - srv["scene_sent_wall_ms"])
+            if scene_at and scene_at > 0
+            else float("nan"),
+            "visible": mark["t_visible"] - mark["t0"] + (mark["wall0"] - start["t0"]),
+            **{f"panel:{k}": ms for k, ms in mark["panels"].items() if k != "visible"},
             "event": mark["wall0"] - start["t0"],
             "bytes": mark["bytes"],
         }
@@ -133,6 +138,9 @@ def summarise(rows: list[dict], label: str) -> dict:
         "transfer",
         "parse",
         "render",
+        "visible",
+        "scene_client",
+        *sorted(k for k in rows[0] if k.startswith("panel:")),
     )
     out = {
         k: {"p50": pct([r[k] for r in rows], 0.5), "p95": pct([r[k] for r in rows], 0.95)}
@@ -141,9 +149,9 @@ def summarise(rows: list[dict], label: str) -> dict:
     out["n"] = len(rows)
     out["bytes"] = statistics.median(r["bytes"] for r in rows)
     print(f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB")
-    print(f"  {'':10s} {'p50 ms':>9s} {'p95 ms':>9s}")
+    print(f"  {'':13s} {'p50 ms':>9s} {'p95 ms':>9s}")
     for k in keys:
-        print(f"  {k:10s} {out[k]['p50']:9.1f} {out[k]['p95']:9.1f}")
+        print(f"  {k:13s} {out[k]['p50']:9.1f} {out[k]['p95']:9.1f}")
     return out
 
 

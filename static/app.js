@@ -241,6 +241,8 @@
     clearErrors();
     if (!(await render(data, seq))) return;
     mark.t_rendered = performance.now();
+    mark.t_visible = S.renderTimes.visible;
+    mark.panels = S.renderTimes;
     mark.wall_rendered = performance.timeOrigin + mark.t_rendered;
     mark.server = data.timing;
     mark.bytes = text.length;
@@ -339,19 +341,29 @@
     // which shares this renderer thread) gets to run between panels, so the scene updates
     // without waiting for every plot. If a newer request is in flight, stop: its answer
     // redraws everything (and if it fails, finishRender() completes this one).
-    for (const p of panelOrder()) {
-      await new Promise((r) => setTimeout(r, 0));
+    const times = { visible: null };
+    const order = panelOrder();
+    for (const [k, { p, d }] of order.entries()) {
+      if (d > 0 && times.visible === null) times.visible = performance.now();
+      // Yield to the browser before the first panel and after the on-screen ones: it paints
+      // what the user sees and lets the viser iframe (same renderer thread) apply its update.
+      if (k === 0 || (d > 0 && order[k - 1].d === 0) || window.EXO_YIELD_EVERY) {
+        await new Promise((r) => setTimeout(r, 0));
+      }
       if (seq !== undefined && seq !== S.seq) return false;
       const spec = data.panels[p.id];
       const gd = document.getElementById("plot-" + p.id);
       if (!spec || !gd) continue;
+      const t0 = performance.now();
       await Plotly.react(gd, spec.data, spec.layout, PLOT_CONFIG);
+      times[p.id] = performance.now() - t0;
       S.panelRev[p.id] = data.rev;
       if (p.id === "fig7") applyBounds();
       drawCursors();
     }
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;
+    S.renderTimes = { ...times, visible: times.visible ?? performance.now() };
     return true;
   }
 
@@ -360,7 +372,7 @@
     return PANELS.map((p) => {
       const r = document.getElementById("plot-" + p.id).getBoundingClientRect();
       return { p, d: r.bottom < 0 ? -r.bottom : r.top > vh ? r.top - vh : 0 };
-    }).sort((a, b) => a.d - b.d).map((x) => x.p);
+    }).sort((a, b) => a.d - b.d);
   }
 
   function finishRender() {
@@ -522,7 +534,13 @@
       $("#scene-state").textContent = "3D scene not running (start with `exocrutch serve`)";
       return;
     }
-    const host = location.hostname.includes(":") ? `[${location.hostname}]` : location.hostname;
+    // On a loopback address, load the scene under the *other* loopback name: a cross-site
+    // iframe gets its own renderer process, so its WebGL work and the page's plots run in
+    // parallel instead of taking turns on one thread. Any other host is used as is.
+    const swap = { "127.0.0.1": "localhost", localhost: "127.0.0.1" };
+    const name = new URLSearchParams(location.search).has("sameHostScene") ? location.hostname
+      : (swap[location.hostname] ?? location.hostname);
+    const host = name.includes(":") ? `[${name}]` : name;
     const wsProto = location.protocol === "https:" ? "wss" : "ws";
     const ws = `${wsProto}://${host}:${port}/session/${S.sid}`;
     frame.src = `${location.protocol}//${host}:${port}/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}`;

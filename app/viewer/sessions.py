@@ -211,6 +211,7 @@ def update_scenario(sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
         if s.scene is not None:
             s.scene.show(frames, s.rev, s.t)
         timing["scene_ms"] = 1e3 * (time.perf_counter() - t2)
+        timing["scene_sent_wall_ms"] = 1e3 * time.time()  # epoch ms, for end-to-end timing
         timing["server_ms"] = 1e3 * (time.perf_counter() - t0)
         timing["rev"] = s.rev
         timing["paired"] = float(s.scene is not None)

@@ -28,7 +28,6 @@ import orjson
 from fastapi import APIRouter, Body, HTTPException, Query, WebSocket, WebSocketDisconnect
 from fastapi.responses import FileResponse, JSONResponse, Response
 
-from engine.errors import ParameterError, ReachabilityError
 from engine.params import PRESETS, Scenario, scenario_to_dict
 
 
@@ -101,18 +100,8 @@ def ui_config() -> dict[str, Any]:
     }
 
 
-def _loc(field: str) -> list[str | int]:
-    out: list[str | int] = ["body"]
-    for part in field.split("."):
-        name, *idx = re.split(r"\[(\d+)\]", part)
-        if name:
-            out.append(name)
-        out.extend(int(i) for i in idx if i)
-    return out
-
-
-def _error(loc: list, msg: str, kind: str) -> JSONResponse:
-    return JSONResponse({"detail": [{"loc": loc, "msg": msg, "type": kind}]}, status_code=422)
+def _error(loc: list, msg: str, kind: str, status: int = 422) -> JSONResponse:
+    return JSONResponse({"detail": [{"loc": loc, "msg": msg, "type": kind}]}, status_code=status)
 
 
 def _check_sid(sid: str) -> None:
@@ -124,6 +113,7 @@ def _check_sid(sid: str) -> None:
 def ui_scenario(sid: str, body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
                 max_points: int = Query(250, ge=20, le=20000)) -> Response:
     """Analyse the tab's scenario, show it in its viser scene, return the page payload."""
+    from app.api.errors import ApiError, engine_errors
     from app.viewer.sessions import update_scenario
 
     _check_sid(sid)
@@ -132,17 +122,13 @@ def ui_scenario(sid: str, body: dict[str, Any] = Body(...),  # noqa: B008 (FastA
     if not isinstance(seq, int):
         return _error(["body", "seq"], "must be an integer", "type_error")
     try:
-        out = update_scenario(sid, scenario, seq, max_points)
-    except ParameterError as exc:
-        return _error(_loc(exc.field), exc.reason, "parameter_error")
-    except ReachabilityError as exc:
-        return _error(["body"], f"geometry the legs cannot reach: {exc}", "reachability_error")
-    except ValueError as exc:
-        return _error(["body"], f"the engine cannot use this input: {exc}", "value_error")
+        with engine_errors():  # the REST API's messages: loc ["body", group, field]
+            out = update_scenario(sid, scenario, seq, max_points)
+    except ApiError as exc:
+        return JSONResponse({"detail": exc.items}, status_code=exc.status)
     if out is None:
-        return JSONResponse({"detail": [{"loc": ["body", "seq"], "msg": "superseded by a newer "
-                                         "request of this tab", "type": "superseded"}]},
-                            status_code=409)
+        return _error(["body", "seq"], "superseded by a newer request of this tab",
+                      "superseded", 409)
     payload, timing = out
     head = orjson.dumps({"seq": seq, "rev": int(timing["rev"]), "timing": timing})
     server_timing = ", ".join(f"{k.removesuffix('_ms')};dur={v:.2f}" for k, v in timing.items()

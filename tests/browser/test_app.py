@@ -143,6 +143,12 @@ def test_invalid_value_shows_engine_message_and_keeps_result(page, live):
     seq = set_number(page, "gait.v", 0.3)
     wait_shown(page, seq)
     assert err.inner_text() == ""
+    # An error that names no field (unreachable geometry) shows next to the control changed.
+    set_number(page, "gait.d", 0.45)
+    err = page.locator("[data-err='gait.d']")
+    err.wait_for(state="visible")
+    assert "out of reach" in err.inner_text()
+    assert page.evaluate("window.exo.data.scenario.gait.d") == 0.27
 
 
 def test_rapid_changes_latest_value_wins(page, live):

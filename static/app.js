@@ -22,6 +22,7 @@
   ];
   const BUSY_DELAY_MS = 300;
   const TIME_SEND_MS = 33;
+  const RENDER_SLICE_MS = 80;
   const CAMERA = "initialCameraPosition=0.8,-2.15,0.98&initialCameraLookAt=0.12,0,0.66&initialCameraUp=0,0,1&initialCameraFov=0.75";
 
   const sid = (crypto.randomUUID ? crypto.randomUUID() : String(Math.random()).slice(2) + Date.now()).replace(/[^A-Za-z0-9_-]/g, "");
@@ -35,6 +36,9 @@
     controller: null,
     busyTimer: null,
     lastChanged: null,
+    dirty: false,        // a drag moved on while a request was in flight
+    pending: null,       // the newest answer waiting to be drawn
+    rendering: false,
     data: null,
     timeline: { start: 0, stage2_start: 0, end: 1 },
     t: 0,
@@ -48,12 +52,12 @@
     paired: false,
     sceneRev: 0,
     showBounds: false,
-    panelRev: {},
     timings: [],
     errors: 0,
   };
   // Exposed for tests and the benchmark.
   window.exo = S;
+  S.idle = () => !S.controller && !S.dirty && !S.pending && !S.rendering && S.shownSeq === S.seq;
 
   const $ = (sel, root = document) => root.querySelector(sel);
   const el = (tag, attrs = {}, ...kids) => {
@@ -126,7 +130,7 @@
       };
       slider.addEventListener("input", () => {
         box.value = spec.kind === "int" ? slider.value : fmt(Number(slider.value), 6);
-        change(spec.path, toSI(slider.value));
+        change(spec.path, toSI(slider.value), true);
       });
       box.addEventListener("change", () => {
         const raw = box.value.trim();
@@ -183,12 +187,21 @@
     }
   }
 
-  function change(path, value) {
+  function change(path, value, drag = false) {
     setPath(S.values, path, value);
     S.lastChanged = path;
     const c = S.controls.get(path);
     if (c) c.root.classList.toggle("changed", JSON.stringify(getPath(S.config.defaults, path)) !== JSON.stringify(value));
     $("#preset").value = "";
+    scheduleRequest(drag);
+  }
+
+  // A discrete change (a typed value, a choice, a preset) aborts the request in flight and
+  // sends at once. While a slider is dragged, the request in flight is let finish (its answer
+  // is newer than what is on screen) and only the latest value is sent after it: the values
+  // in between are never sent, and the page keeps updating during the drag.
+  function scheduleRequest(drag = false) {
+    if (drag && S.controller) { S.dirty = true; return; }
     requestAnalysis();
   }
 
@@ -201,8 +214,9 @@
   }
 
   async function requestAnalysis() {
+    S.dirty = false;
     const seq = ++S.seq;
-    if (S.controller) S.controller.abort();
+    if (S.controller) S.controller.abort(); // the older answer would be stale: drop it
     const ctrl = new AbortController();
     S.controller = ctrl;
     setBusy(true);
@@ -220,15 +234,20 @@
       mark.t_body = performance.now();
     } catch (e) {
       if (e.name === "AbortError") return;
-      if (seq === S.seq) { setBusy(false); finishRender(); banner(`Cannot reach the server: ${e.message}`); }
+      if (seq === S.seq) {
+        S.controller = null;
+        setBusy(false);
+        banner(`Cannot reach the server: ${e.message}`);
+        if (S.dirty) requestAnalysis();
+      }
       return;
     }
     if (seq !== S.seq) return; // a newer request is on its way: this answer is stale
     S.controller = null;
+    if (S.dirty) requestAnalysis(); // the drag moved on: ask for its latest value now
     if (res.status === 409) return;
     if (!res.ok) {
-      setBusy(false);
-      finishRender(); // the last good result stays on screen, complete
+      if (seq === S.seq) setBusy(false); // the last good result stays on screen
       let detail = [];
       try { detail = JSON.parse(text).detail || []; } catch { detail = [{ loc: [], msg: text }]; }
       if (!Array.isArray(detail)) detail = [{ loc: [], msg: String(detail) }];
@@ -238,19 +257,36 @@
     }
     const data = JSON.parse(text);
     mark.t_parsed = performance.now();
-    clearErrors();
-    if (!(await render(data, seq))) return;
-    mark.t_rendered = performance.now();
-    mark.t_visible = S.renderTimes.visible;
-    mark.panels = S.renderTimes;
-    mark.wall_rendered = performance.timeOrigin + mark.t_rendered;
     mark.server = data.timing;
     mark.bytes = text.length;
     mark.rev = data.rev;
-    S.timings.push(mark);
-    if (S.timings.length > 500) S.timings.shift();
-    S.shownSeq = seq;
+    clearErrors();
     if (seq === S.seq) setBusy(false);
+    S.pending = { data, seq, mark };
+    if (!S.rendering) drawLoop();
+  }
+
+  // Draws the newest answer; an answer that arrives while one is being drawn waits, and only
+  // the newest of those is drawn next (latest wins, intermediate ones are skipped).
+  async function drawLoop() {
+    S.rendering = true;
+    try {
+      while (S.pending) {
+        const { data, seq, mark } = S.pending;
+        S.pending = null;
+        mark.t_draw = performance.now();
+        if (!(await render(data))) continue; // overtaken: the newer answer is drawn instead
+        mark.t_rendered = performance.now();
+        mark.t_visible = S.renderTimes.visible;
+        mark.panels = S.renderTimes;
+        mark.wall_rendered = performance.timeOrigin + mark.t_rendered;
+        S.timings.push(mark);
+        if (S.timings.length > 500) S.timings.shift();
+        S.shownSeq = seq;
+      }
+    } finally {
+      S.rendering = false;
+    }
   }
 
   function controlForLoc(loc) {
@@ -327,7 +363,7 @@
     if (idx.length) Plotly.restyle(gd, { visible: S.showBounds ? true : "legendonly" }, idx);
   }
 
-  async function render(data, seq) {
+  async function render(data) {
     S.data = data;
     renderVerdicts(data.verdicts);
     renderTables(data);
@@ -337,27 +373,27 @@
     scrub.min = tl.start; scrub.max = tl.end;
     if (S.t < tl.start || S.t > tl.end) S.t = tl.start;
     scrub.value = S.t;
-    // One panel per task, nearest to the viewport first: the browser (and the viser iframe,
-    // which shares this renderer thread) gets to run between panels, so the scene updates
-    // without waiting for every plot. If a newer request is in flight, stop: its answer
-    // redraws everything (and if it fails, finishRender() completes this one).
+    // Nearest to the viewport first, so what the user looks at is drawn first.
     const times = { visible: null };
     const order = panelOrder();
+    let slice = performance.now();
     for (const [k, { p, d }] of order.entries()) {
       if (d > 0 && times.visible === null) times.visible = performance.now();
-      // Yield to the browser before the first panel and after the on-screen ones: it paints
-      // what the user sees and lets the viser iframe (same renderer thread) apply its update.
-      if (k === 0 || (d > 0 && order[k - 1].d === 0) || window.EXO_YIELD_EVERY) {
+      // Yield to the browser before the first panel and then whenever a time slice is used
+      // up: it paints what is on screen, handles input (a drag goes on) and lets a newer
+      // answer arrive; when one has, the panels not drawn yet are left for it (latest wins:
+      // stale data is not drawn once newer data is here).
+      if (k === 0 || performance.now() - slice > RENDER_SLICE_MS) {
         await new Promise((r) => setTimeout(r, 0));
+        slice = performance.now();
+        if (S.pending) return false;
       }
-      if (seq !== undefined && seq !== S.seq) return false;
       const spec = data.panels[p.id];
       const gd = document.getElementById("plot-" + p.id);
       if (!spec || !gd) continue;
       const t0 = performance.now();
       await Plotly.react(gd, spec.data, spec.layout, PLOT_CONFIG);
       times[p.id] = performance.now() - t0;
-      S.panelRev[p.id] = data.rev;
       if (p.id === "fig7") applyBounds();
       drawCursors();
     }
@@ -375,9 +411,6 @@
     }).sort((a, b) => a.d - b.d);
   }
 
-  function finishRender() {
-    if (S.data && PANELS.some((p) => S.panelRev[p.id] !== S.data.rev)) render(S.data);
-  }
 
   function renderVerdicts(items) {
     const root = $("#verdicts");
@@ -640,6 +673,7 @@
     connectSocket();
     startScene();
     await requestAnalysis();
+    while (S.rendering || S.pending) await new Promise((r) => setTimeout(r, 20));
     requestAnimationFrame(frame);
     setTime(S.timeline.start);
     document.body.dataset.ready = "1";

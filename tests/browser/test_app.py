@@ -151,19 +151,32 @@ def test_invalid_value_shows_engine_message_and_keeps_result(page, live):
     assert page.evaluate("window.exo.data.scenario.gait.d") == 0.27
 
 
-def test_rapid_changes_latest_value_wins(page, live):
+def test_drag_updates_while_dragging_and_latest_value_wins(page, live):
     open_app(page, live)
-    for m in (5.5, 6.0, 6.5, 7.0, 7.5):
-        page.locator("[data-path='body.M3'] input[type=range]").evaluate(
-            "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", m)
-    seq = page.evaluate("window.exo.seq")
-    wait_shown(page, seq)
-    assert page.evaluate("window.exo.data.scenario.body.M3") == 7.5
+    seq0 = page.evaluate("window.exo.seq")
+    shown0 = len(page.evaluate("window.exo.timings"))
+    # A drag: 90 input events, 16 ms apart (later if the page is busy), M3 from 6 to 15 kg.
+    page.evaluate("""() => new Promise((done) => {
+        const e = document.querySelector("[data-path='body.M3'] input[type=range]");
+        let k = 0;
+        const tick = () => {
+            k += 1; e.value = (6 + 0.1 * k).toFixed(1); e.dispatchEvent(new Event('input'));
+            if (k < 90) setTimeout(tick, 16); else done();
+        };
+        tick();
+    })""")
+    requests = page.evaluate("window.exo.seq") - seq0
+    assert 2 <= requests < 90  # values in between are never sent
+    page.wait_for_function("() => window.exo.idle()")
+    assert page.evaluate("window.exo.data.scenario.body.M3") == 15.0
+    drawn = len(page.evaluate("window.exo.timings")) - shown0
+    assert drawn >= 2, "nothing was drawn while dragging"
     sid = page.evaluate("window.exo.sid")
     deadline = time.monotonic() + 30
     while session(live, sid)["rev"] != page.evaluate("window.exo.data.rev"):
         assert time.monotonic() < deadline
         time.sleep(0.2)
+    wait_paired(page, page.evaluate("window.exo.data.rev"))  # the scene shows the last value
 
 
 def test_two_pages_are_independent(browser, live, artifacts):

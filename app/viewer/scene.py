@@ -19,8 +19,8 @@ from .frames import Frames, Pose
 
 SCALE_N_PER_M = 500.0  # arrow length: 1 m per 500 N
 CONE_HEIGHT = 0.22  # [m]
-#: The reaction arrows are drawn this far in front of the sagittal plane (toward the default
-#: camera, −y) so the stance-leg links do not hide the foot reaction.
+#: The reaction arrows and the centre of mass are drawn this far in front of the sagittal plane
+#: (toward the default camera, −y) so the links do not hide them.
 ARROW_OFFSET_Y = -0.1
 
 BLUE, ORANGE, GREY = (31, 119, 180), (255, 127, 14), (82, 96, 109)
@@ -117,8 +117,11 @@ class ClientScene:
             client.gui.configure_theme(control_width="small", show_logo=False,
                                        show_share_button=False, dark_mode=False)
             sc.set_up_direction("+z")
-            sc.add_light_hemisphere("/exo/light_sky", intensity=0.6)
-            sc.add_light_directional("/exo/light_sun", intensity=1.6, wxyz=(0.88, 0.2, 0.3, 0.3),
+            # No shadow maps: they double the draw work (and software WebGL feels it).
+            sc.configure_default_lights(enabled=True, cast_shadow=False)
+            sc.configure_environment_map(hdri=None)  # lit by the two lights below instead
+            sc.add_light_hemisphere("/exo/light_sky", intensity=1.5)
+            sc.add_light_directional("/exo/light_sun", intensity=1.8, wxyz=(0.88, 0.2, 0.3, 0.3),
                                      cast_shadow=False)
             self.ground = sc.add_grid("/exo/ground", width=3.2, height=1.2, plane="xy",
                                       cell_size=0.1, section_size=0.5, position=(0.3, 0, 0),
@@ -145,7 +148,7 @@ class ClientScene:
                 batched_scales=np.full(len(JOINTS), JOINT_RADIUS, dtype=np.float32),
                 batched_colors=(40, 48, 60), lod="off", cast_shadow=False, receive_shadow=False,
                 visible=False)
-            self.com = sc.add_icosphere("/exo/com", radius=0.04, color=(250, 200, 0),
+            self.com = sc.add_icosphere("/exo/com", radius=0.045, color=(250, 200, 0),
                                         visible=False)
             self.com_drop = sc.add_line_segments("/exo/com_drop", z, (160, 120, 0),
                                                  thickness=0.005, visible=False)
@@ -241,11 +244,12 @@ class ClientScene:
         self.links.batched_scales = scales.astype(np.float32)
         self.joints.batched_positions = _xyz(p.points[self._idx_j])
         com = _xyz(p.com)
+        com[1] = ARROW_OFFSET_Y  # in front of the links, like the arrows (it sits inside them)
         self.com.position = tuple(com)
         ground = com.copy()
         ground[2] = 0.0
         self.com_drop.points = np.array([[com, ground]], dtype=np.float32)
-        self.com_ground.position = (float(ground[0]), 0.0, 0.002)
+        self.com_ground.position = (float(ground[0]), float(ground[1]), 0.002)
         self.com_ground.wxyz = (1.0, 0.0, 0.0, 0.0)
         in_contact = p.stage == 1
         has_force = bool(np.isfinite(p.crutch_force).all() and np.isfinite(p.foot_force).all())

@@ -29,21 +29,41 @@ Spec = dict[str, Any]
 
 #: Colours shared with the 3D scene (app.viewer.scene) so a curve and its body part match.
 COLORS = {
-    "tau2l": "#1f77b4", "tau3l": "#17becf", "tau5": "#2ca02c", "f6": "#98df8a",
-    "tau3r": "#ff7f0e", "tau2r": "#d62728", "tau1r": "#9467bd",
-    "crutch": "#2ca02c", "foot": "#1f77b4", "bound": "#7f7f7f", "mu_user": "#d62728",
-    "mu_crit": "#000000", "nominal": "#7f7f7f", "desired": "#1f77b4", "simulated": "#d62728",
-    "region": "rgba(44,160,44,0.25)", "segment": "#ff7f0e", "point": "#d62728",
+    "tau2l": "#1f77b4",
+    "tau3l": "#17becf",
+    "tau5": "#2ca02c",
+    "f6": "#98df8a",
+    "tau3r": "#ff7f0e",
+    "tau2r": "#d62728",
+    "tau1r": "#9467bd",
+    "crutch": "#2ca02c",
+    "foot": "#1f77b4",
+    "bound": "#7f7f7f",
+    "mu_user": "#d62728",
+    "mu_crit": "#000000",
+    "nominal": "#7f7f7f",
+    "desired": "#1f77b4",
+    "simulated": "#d62728",
+    "region": "rgba(44,160,44,0.25)",
+    "segment": "#ff7f0e",
+    "point": "#d62728",
 }
 
 ACTUATOR_LABELS = {
-    "tau2l": "τ2l stance knee", "tau3l": "τ3l stance hip", "tau5": "τ5 crutch shoulder",
-    "f6": "f6 crutch rod", "tau3r": "τ3r swing hip", "tau2r": "τ2r swing knee",
+    "tau2l": "τ2l stance knee",
+    "tau3l": "τ3l stance hip",
+    "tau5": "τ5 crutch shoulder",
+    "f6": "f6 crutch rod",
+    "tau3r": "τ3r swing hip",
+    "tau2r": "τ2r swing knee",
     "tau1r": "τ1r swing ankle",
 }
 
-FONT = {"family": "Inter, 'Segoe UI', Roboto, Helvetica, Arial, sans-serif", "size": 12,
-        "color": "#1f2933"}
+FONT = {
+    "family": "Inter, 'Segoe UI', Roboto, Helvetica, Arial, sans-serif",
+    "size": 12,
+    "color": "#1f2933",
+}
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -86,8 +106,14 @@ def _list(a: np.ndarray, digits: int = 6) -> list:
 
 def _layout(title: str, height: int, **extra: Any) -> dict:
     lay = {
-        "title": {"text": title, "x": 0.01, "xanchor": "left", "y": 0.985, "yanchor": "top",
-                  "font": {"size": 14}},
+        "title": {
+            "text": title,
+            "x": 0.01,
+            "xanchor": "left",
+            "y": 0.985,
+            "yanchor": "top",
+            "font": {"size": 14},
+        },
         "height": height,
         "autosize": True,
         "margin": {"l": 62, "r": 16, "t": 64, "b": 46},
@@ -95,8 +121,15 @@ def _layout(title: str, height: int, **extra: Any) -> dict:
         "paper_bgcolor": "#ffffff",
         "plot_bgcolor": "#ffffff",
         "hovermode": "x unified",
-        "legend": {"orientation": "h", "x": 0, "xanchor": "left", "y": 1.0, "yanchor": "bottom",
-                   "font": {"size": 11}, "bgcolor": "rgba(255,255,255,0)"},
+        "legend": {
+            "orientation": "h",
+            "x": 0,
+            "xanchor": "left",
+            "y": 1.0,
+            "yanchor": "bottom",
+            "font": {"size": 11},
+            "bgcolor": "rgba(255,255,255,0)",
+        },
         "uirevision": "keep",
     }
     lay.update(extra)
@@ -104,20 +137,48 @@ def _layout(title: str, height: int, **extra: Any) -> dict:
 
 
 def _axis(title: str, **extra: Any) -> dict:
-    ax = {"title": {"text": title, "standoff": 4}, "gridcolor": "#e4e7eb",
-          "zerolinecolor": "#9aa5b1",
-          "linecolor": "#9aa5b1", "showline": True, "mirror": True, "ticks": "outside",
-          "automargin": False}  # fixed margins: automargin costs Plotly a second layout pass
+    ax = {
+        "title": {"text": title, "standoff": 4},
+        "gridcolor": "#e4e7eb",
+        "zerolinecolor": "#9aa5b1",
+        "linecolor": "#9aa5b1",
+        "showline": True,
+        "mirror": True,
+        "ticks": "outside",
+        "automargin": False,
+    }  # fixed margins: automargin costs Plotly a second layout pass
     ax.update(extra)
     return ax
 
 
-def _line(x: Any, y: Any, name: str, color: str, *, dash: str = "solid", width: float = 2,
-          xaxis: str = "x", yaxis: str = "y", visible: Any = True, legendgroup: str | None = None,
-          showlegend: bool = True, hover: str | None = None, mode: str = "lines") -> dict:
-    tr = {"type": "scatter", "mode": mode, "x": x, "y": y, "name": name,
-          "line": {"color": color, "dash": dash, "width": width}, "xaxis": xaxis, "yaxis": yaxis,
-          "visible": visible, "showlegend": showlegend}
+def _line(
+    x: Any,
+    y: Any,
+    name: str,
+    color: str,
+    *,
+    dash: str = "solid",
+    width: float = 2,
+    xaxis: str = "x",
+    yaxis: str = "y",
+    visible: Any = True,
+    legendgroup: str | None = None,
+    showlegend: bool = True,
+    hover: str | None = None,
+    mode: str = "lines",
+) -> dict:
+    tr = {
+        "type": "scatter",
+        "mode": mode,
+        "x": x,
+        "y": y,
+        "name": name,
+        "line": {"color": color, "dash": dash, "width": width},
+        "xaxis": xaxis,
+        "yaxis": yaxis,
+        "visible": visible,
+        "showlegend": showlegend,
+    }
     if legendgroup:
         tr["legendgroup"] = legendgroup
     if hover:
@@ -125,22 +186,61 @@ def _line(x: Any, y: Any, name: str, color: str, *, dash: str = "solid", width: 
     return tr
 
 
-def _hline(x0: float, x1: float, y: float, name: str, color: str, *, dash: str = "dash",
-           xaxis: str = "x", yaxis: str = "y", visible: Any = True, legendgroup: str | None = None,
-           showlegend: bool = True, width: float = 1.5) -> dict:
-    return _line([x0, x1], [y, y], name, color, dash=dash, xaxis=xaxis, yaxis=yaxis,
-                 visible=visible, legendgroup=legendgroup, showlegend=showlegend, width=width,
-                 hover=f"{name}: %{{y:.4g}}<extra></extra>")
+def _hline(
+    x0: float,
+    x1: float,
+    y: float,
+    name: str,
+    color: str,
+    *,
+    dash: str = "dash",
+    xaxis: str = "x",
+    yaxis: str = "y",
+    visible: Any = True,
+    legendgroup: str | None = None,
+    showlegend: bool = True,
+    width: float = 1.5,
+) -> dict:
+    return _line(
+        [x0, x1],
+        [y, y],
+        name,
+        color,
+        dash=dash,
+        xaxis=xaxis,
+        yaxis=yaxis,
+        visible=visible,
+        legendgroup=legendgroup,
+        showlegend=showlegend,
+        width=width,
+        hover=f"{name}: %{{y:.4g}}<extra></extra>",
+    )
 
 
 def _subtitle(text: str, x: float, y: float) -> dict:
-    return {"text": f"<b>{text}</b>", "x": x, "y": y, "xref": "paper", "yref": "paper",
-            "xanchor": "left", "yanchor": "bottom", "showarrow": False, "font": {"size": 12}}
+    return {
+        "text": f"<b>{text}</b>",
+        "x": x,
+        "y": y,
+        "xref": "paper",
+        "yref": "paper",
+        "xanchor": "left",
+        "yanchor": "bottom",
+        "showarrow": False,
+        "font": {"size": 12},
+    }
 
 
 def _empty_note(text: str) -> dict:
-    return {"text": text, "x": 0.5, "y": 0.5, "xref": "paper", "yref": "paper",
-            "showarrow": False, "font": {"size": 13, "color": "#b42318"}}
+    return {
+        "text": text,
+        "x": 0.5,
+        "y": 0.5,
+        "xref": "paper",
+        "yref": "paper",
+        "showarrow": False,
+        "font": {"size": 13, "color": "#b42318"},
+    }
 
 
 def _time_cursor(*axes: tuple[str, str]) -> list[dict]:
@@ -196,22 +296,55 @@ def torque_spec(r: dict, max_points: int | None = None, show_bounds: bool = Fals
         col = _actuator_column(name, joints)
         on_force = name == "f6"
         unit = "N" if on_force else "N·m"
-        data.append(_line(t, _list(tau[i, col]), ACTUATOR_LABELS.get(name, name), COLORS[name],
-                          yaxis="y2" if on_force else "y", xaxis="x2" if on_force else "x",
-                          hover=f"{name}: %{{y:.4g}} {unit}<extra></extra>"))
+        data.append(
+            _line(
+                t,
+                _list(tau[i, col]),
+                ACTUATOR_LABELS.get(name, name),
+                COLORS[name],
+                yaxis="y2" if on_force else "y",
+                xaxis="x2" if on_force else "x",
+                hover=f"{name}: %{{y:.4g}} {unit}<extra></extra>",
+            )
+        )
     if t:
         t0, t1 = t[0], t[-1]
         for sgn in (1, -1):
-            data.append(_hline(t0, t1, sgn * b["tau5_max"], "±τ5 bound", COLORS["bound"],
-                               visible=vis, legendgroup="tb", showlegend=sgn > 0))
-            data.append(_hline(t0, t1, sgn * b["f6_max"], "±f6 bound", "#bcbcbc", xaxis="x2",
-                               yaxis="y2", visible=vis, legendgroup="fb", showlegend=sgn > 0))
-    lay = _layout("Fig. 7 — Stage 1 actuator efforts", 470,
-                  xaxis=_axis("", domain=[0, 1], anchor="y", matches="x2", showticklabels=False),
-                  yaxis=_axis("torque τ [N·m]", domain=[0.42, 1.0]),
-                  xaxis2=_axis("t [s]", domain=[0, 1], anchor="y2"),
-                  yaxis2=_axis("force f6 [N]", domain=[0.0, 0.33]),
-                  meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2"))})
+            data.append(
+                _hline(
+                    t0,
+                    t1,
+                    sgn * b["tau5_max"],
+                    "±τ5 bound",
+                    COLORS["bound"],
+                    visible=vis,
+                    legendgroup="tb",
+                    showlegend=sgn > 0,
+                )
+            )
+            data.append(
+                _hline(
+                    t0,
+                    t1,
+                    sgn * b["f6_max"],
+                    "±f6 bound",
+                    "#bcbcbc",
+                    xaxis="x2",
+                    yaxis="y2",
+                    visible=vis,
+                    legendgroup="fb",
+                    showlegend=sgn > 0,
+                )
+            )
+    lay = _layout(
+        "Fig. 7 — Stage 1 actuator efforts",
+        470,
+        xaxis=_axis("", domain=[0, 1], anchor="y", matches="x2", showticklabels=False),
+        yaxis=_axis("torque τ [N·m]", domain=[0.42, 1.0]),
+        xaxis2=_axis("t [s]", domain=[0, 1], anchor="y2"),
+        yaxis2=_axis("force f6 [N]", domain=[0.0, 0.33]),
+        meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2"))},
+    )
     lay["margin"]["t"] = 92
     return {"data": data, "layout": lay}
 
@@ -230,19 +363,42 @@ def normal_force_spec(r: dict, max_points: int | None = None) -> Spec:
     cn = _arr(s1["crutch_force"]["normal"])
     fn = _arr(s1["foot_force"]["normal"])
     data = [
-        _line(t, _list(cn[i]), "crutch tip λn", COLORS["crutch"],
-              hover="crutch λn: %{y:.4g} N<extra></extra>"),
-        _line(t, _list(fn[i]), "stance foot λn", COLORS["foot"],
-              hover="foot λn: %{y:.4g} N<extra></extra>"),
+        _line(
+            t,
+            _list(cn[i]),
+            "crutch tip λn",
+            COLORS["crutch"],
+            hover="crutch λn: %{y:.4g} N<extra></extra>",
+        ),
+        _line(
+            t,
+            _list(fn[i]),
+            "stance foot λn",
+            COLORS["foot"],
+            hover="foot λn: %{y:.4g} N<extra></extra>",
+        ),
     ]
     sm = r["summary"]
-    lay = _layout("Fig. 8 — Normal ground reactions (stage 1)", 470,
-                  xaxis=_axis("t [s]"), yaxis=_axis("normal force λn [N]", rangemode="tozero"),
-                  meta={"cursor": _time_cursor(("x", "y"))},
-                  annotations=[{"text": f"min crutch λn = {_fmt(sm['lambda_n_min'], 4, 'N')}",
-                                "x": 1, "y": 0.02, "xref": "paper", "yref": "paper",
-                                "xanchor": "right", "yanchor": "bottom", "showarrow": False,
-                                "font": {"size": 11, "color": "#52606d"}}])
+    lay = _layout(
+        "Fig. 8 — Normal ground reactions (stage 1)",
+        470,
+        xaxis=_axis("t [s]"),
+        yaxis=_axis("normal force λn [N]", rangemode="tozero"),
+        meta={"cursor": _time_cursor(("x", "y"))},
+        annotations=[
+            {
+                "text": f"min crutch λn = {_fmt(sm['lambda_n_min'], 4, 'N')}",
+                "x": 1,
+                "y": 0.02,
+                "xref": "paper",
+                "yref": "paper",
+                "xanchor": "right",
+                "yanchor": "bottom",
+                "showarrow": False,
+                "font": {"size": 11, "color": "#52606d"},
+            }
+        ],
+    )
     return {"data": data, "layout": lay}
 
 
@@ -261,24 +417,57 @@ def friction_spec(r: dict, max_points: int | None = None) -> Spec:
     fr = s1["friction_ratio"]
     fric = r["scenario"]["friction"]
     data = []
-    rows = (("crutch", "crutch tip", "x", "y", fric["mu_crutch"], s1["mu_crutch"]),
-            ("foot", "stance foot", "x2", "y2", fric["mu_foot"], s1["mu_foot"]))
+    rows = (
+        ("crutch", "crutch tip", "x", "y", fric["mu_crutch"], s1["mu_crutch"]),
+        ("foot", "stance foot", "x2", "y2", fric["mu_foot"], s1["mu_foot"]),
+    )
     for key, label, xa, ya, mu_user, mu_crit in rows:
         ratio = _arr(fr[key])
-        data.append(_line(t, _list(ratio[i]), f"{label} |λt|/λn", COLORS[key], xaxis=xa, yaxis=ya,
-                          hover=f"{label}: %{{y:.4g}}<extra></extra>"))
+        data.append(
+            _line(
+                t,
+                _list(ratio[i]),
+                f"{label} |λt|/λn",
+                COLORS[key],
+                xaxis=xa,
+                yaxis=ya,
+                hover=f"{label}: %{{y:.4g}}<extra></extra>",
+            )
+        )
         if t:
-            data.append(_hline(t[0], t[-1], mu_user, f"μ {label} (yours) = {mu_user:.4g}",
-                               COLORS["mu_user"], xaxis=xa, yaxis=ya))
+            data.append(
+                _hline(
+                    t[0],
+                    t[-1],
+                    mu_user,
+                    f"μ {label} (yours) = {mu_user:.4g}",
+                    COLORS["mu_user"],
+                    xaxis=xa,
+                    yaxis=ya,
+                )
+            )
             if mu_crit is not None:
-                data.append(_hline(t[0], t[-1], mu_crit, f"critical μ {label} = {mu_crit:.4g}",
-                                   COLORS["mu_crit"], dash="dot", xaxis=xa, yaxis=ya))
-    lay = _layout("Fig. 9 — Friction ratios |λt|/λn (stage 1)", 470,
-                  xaxis=_axis("", anchor="y", matches="x2", showticklabels=False),
-                  yaxis=_axis("crutch tip [-]", domain=[0.55, 1.0], rangemode="tozero"),
-                  xaxis2=_axis("t [s]", anchor="y2"),
-                  yaxis2=_axis("stance foot [-]", domain=[0.0, 0.45], rangemode="tozero"),
-                  meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2"))})
+                data.append(
+                    _hline(
+                        t[0],
+                        t[-1],
+                        mu_crit,
+                        f"critical μ {label} = {mu_crit:.4g}",
+                        COLORS["mu_crit"],
+                        dash="dot",
+                        xaxis=xa,
+                        yaxis=ya,
+                    )
+                )
+    lay = _layout(
+        "Fig. 9 — Friction ratios |λt|/λn (stage 1)",
+        470,
+        xaxis=_axis("", anchor="y", matches="x2", showticklabels=False),
+        yaxis=_axis("crutch tip [-]", domain=[0.55, 1.0], rangemode="tozero"),
+        xaxis2=_axis("t [s]", anchor="y2"),
+        yaxis2=_axis("stance foot [-]", domain=[0.0, 0.45], rangemode="tozero"),
+        meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2"))},
+    )
     lay["margin"]["t"] = 92
     return {"data": data, "layout": lay}
 
@@ -291,8 +480,10 @@ def friction_figure(r: dict, max_points: int | None = None) -> go.Figure:
 # ----------------------------------------------------------------------------- fig. 11
 
 _GRID2 = {  # 2 × 2 subplot domains: (x domain, y domain)
-    1: ([0.0, 0.45], [0.58, 1.0]), 2: ([0.55, 1.0], [0.58, 1.0]),
-    3: ([0.0, 0.45], [0.0, 0.42]), 4: ([0.55, 1.0], [0.0, 0.42]),
+    1: ([0.0, 0.45], [0.58, 1.0]),
+    2: ([0.55, 1.0], [0.58, 1.0]),
+    3: ([0.0, 0.45], [0.0, 0.42]),
+    4: ([0.55, 1.0], [0.0, 0.42]),
 }
 
 
@@ -307,42 +498,124 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
     i, t, s2 = _stage2(r, max_points)
     b = r["scenario"]["bounds"]
     data: list[dict] = []
-    ann = [_subtitle("(a) path speed ṡ(t)", 0.0, 1.0), _subtitle("(b) crutch-tip path", 0.55, 1.0),
-           _subtitle("(c) τ5 and f6 with bounds", 0.0, 0.44),
-           _subtitle("(d) trunk angle θ4(t)", 0.55, 0.44)]
+    ann = [
+        _subtitle("(a) path speed ṡ(t)", 0.0, 1.0),
+        _subtitle("(b) crutch-tip path", 0.55, 1.0),
+        _subtitle("(c) τ5 and f6 with bounds", 0.0, 0.44),
+        _subtitle("(d) trunk angle θ4(t)", 0.55, 0.44),
+    ]
     cursor: list[dict] = []
     if s2["feasible"] and t:
         sdot = _arr(s2["sdot"])
-        data.append(_line(t, _list(sdot[i]), "ṡ", "#1f77b4",
-                          hover="ṡ: %{y:.4g} 1/s<extra></extra>"))
-        tips = (("tip_nominal", "desired (s = t)", COLORS["nominal"], "dash"),
-                ("tip_desired", "time-scaled", COLORS["desired"], "solid"),
-                ("tip_simulated", "simulated (eq. 29)", COLORS["simulated"], "dot"))
+        data.append(
+            _line(t, _list(sdot[i]), "ṡ", "#1f77b4", hover="ṡ: %{y:.4g} 1/s<extra></extra>")
+        )
+        tips = (
+            ("tip_nominal", "desired (s = t)", COLORS["nominal"], "dash"),
+            ("tip_desired", "time-scaled", COLORS["desired"], "solid"),
+            ("tip_simulated", "simulated (eq. 29)", COLORS["simulated"], "dot"),
+        )
         for key, label, color, dash in tips:
             p = _arr(s2[key])
-            data.append(_line(_list(p[i, 0]), _list(p[i, 1]), label, color, dash=dash,
-                              xaxis="x2", yaxis="y2", legendgroup="tip",
-                              hover=f"{label}: x %{{x:.4f}} m, z %{{y:.4f}} m<extra></extra>"))
+            data.append(
+                _line(
+                    _list(p[i, 0]),
+                    _list(p[i, 1]),
+                    label,
+                    color,
+                    dash=dash,
+                    xaxis="x2",
+                    yaxis="y2",
+                    legendgroup="tip",
+                    hover=f"{label}: x %{{x:.4f}} m, z %{{y:.4f}} m<extra></extra>",
+                )
+            )
         tau5, f6 = _arr(s2["tau5"]), _arr(s2["f6"])
-        data.append(_line(t, _list(tau5[i]), "τ5", COLORS["tau5"], xaxis="x3", yaxis="y3",
-                          hover="τ5: %{y:.4g} N·m<extra></extra>"))
-        data.append(_line(t, _list(f6[i]), "f6", "#8c564b", xaxis="x3", yaxis="y3",
-                          hover="f6: %{y:.4g} N<extra></extra>"))
+        data.append(
+            _line(
+                t,
+                _list(tau5[i]),
+                "τ5",
+                COLORS["tau5"],
+                xaxis="x3",
+                yaxis="y3",
+                hover="τ5: %{y:.4g} N·m<extra></extra>",
+            )
+        )
+        data.append(
+            _line(
+                t,
+                _list(f6[i]),
+                "f6",
+                "#8c564b",
+                xaxis="x3",
+                yaxis="y3",
+                hover="f6: %{y:.4g} N<extra></extra>",
+            )
+        )
         for sgn in (1, -1):
-            data.append(_hline(t[0], t[-1], sgn * b["tau5_max"], "±τ5 max", COLORS["tau5"],
-                               xaxis="x3", yaxis="y3", legendgroup="b5", showlegend=sgn > 0))
-            data.append(_hline(t[0], t[-1], sgn * b["f6_max"], "±f6 max", "#8c564b",
-                               xaxis="x3", yaxis="y3", legendgroup="b6", showlegend=sgn > 0))
+            data.append(
+                _hline(
+                    t[0],
+                    t[-1],
+                    sgn * b["tau5_max"],
+                    "±τ5 max",
+                    COLORS["tau5"],
+                    xaxis="x3",
+                    yaxis="y3",
+                    legendgroup="b5",
+                    showlegend=sgn > 0,
+                )
+            )
+            data.append(
+                _hline(
+                    t[0],
+                    t[-1],
+                    sgn * b["f6_max"],
+                    "±f6 max",
+                    "#8c564b",
+                    xaxis="x3",
+                    yaxis="y3",
+                    legendgroup="b6",
+                    showlegend=sgn > 0,
+                )
+            )
         th4 = np.degrees(_arr(s2["q"])[:, 0])
         th4s = np.degrees(_arr(s2["theta4_simulated"]))
-        data.append(_line(t, _list(th4[i]), "θ4 planned", "#1f77b4", xaxis="x4", yaxis="y4",
-                          hover="θ4 planned: %{y:.4f}°<extra></extra>"))
-        data.append(_line(t, _list(th4s[i]), "θ4 simulated", COLORS["simulated"], dash="dot",
-                          xaxis="x4", yaxis="y4", hover="θ4 simulated: %{y:.4f}°<extra></extra>"))
+        data.append(
+            _line(
+                t,
+                _list(th4[i]),
+                "θ4 planned",
+                "#1f77b4",
+                xaxis="x4",
+                yaxis="y4",
+                hover="θ4 planned: %{y:.4f}°<extra></extra>",
+            )
+        )
+        data.append(
+            _line(
+                t,
+                _list(th4s[i]),
+                "θ4 simulated",
+                COLORS["simulated"],
+                dash="dot",
+                xaxis="x4",
+                yaxis="y4",
+                hover="θ4 simulated: %{y:.4f}°<extra></extra>",
+            )
+        )
         tip = _arr(s2["tip_desired"])
         cursor = _time_cursor(("x", "y"), ("x3", "y3"), ("x4", "y4")) + [
-            {"kind": "point", "xaxis": "x2", "yaxis": "y2", "t": t, "x": _list(tip[i, 0]),
-             "y": _list(tip[i, 1])}]
+            {
+                "kind": "point",
+                "xaxis": "x2",
+                "yaxis": "y2",
+                "t": t,
+                "x": _list(tip[i, 0]),
+                "y": _list(tip[i, 1]),
+            }
+        ]
     else:
         ann.append(_empty_note(f"Stage 2 infeasible: {s2['reason']}"))
     legend_of = {"x2": "legend2", "x3": "legend3", "x4": "legend4"}
@@ -351,16 +624,36 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
             tr["legend"] = legend_of[tr["xaxis"]]
         else:
             tr["showlegend"] = False
-    box = {"bgcolor": "rgba(255,255,255,0.85)", "bordercolor": "#d9dee5", "borderwidth": 1,
-           "font": {"size": 10.5}}
-    lay = _layout("Fig. 11 — Stage 2 crutch swing (time scaling, eqs. 23–29)", 640,
-                  showlegend=True, hovermode="closest", annotations=ann, meta={"cursor": cursor},
-                  legend2={**box, "x": 0.775, "xanchor": "center", "y": 0.6, "yanchor": "bottom"},
-                  legend3={**box, "x": 0.445, "xanchor": "right", "y": 0.01, "yanchor": "bottom",
-                           "orientation": "h"},
-                  legend4={**box, "x": 0.56, "xanchor": "left", "y": 0.41, "yanchor": "top"})
-    titles = {1: ("t [s]", "ṡ [1/s]"), 2: ("tip x [m]", "tip z [m]"),
-              3: ("t [s]", "τ5 [N·m], f6 [N]"), 4: ("t [s]", "θ4 [deg]")}
+    box = {
+        "bgcolor": "rgba(255,255,255,0.85)",
+        "bordercolor": "#d9dee5",
+        "borderwidth": 1,
+        "font": {"size": 10.5},
+    }
+    lay = _layout(
+        "Fig. 11 — Stage 2 crutch swing (time scaling, eqs. 23–29)",
+        640,
+        showlegend=True,
+        hovermode="closest",
+        annotations=ann,
+        meta={"cursor": cursor},
+        legend2={**box, "x": 0.775, "xanchor": "center", "y": 0.6, "yanchor": "bottom"},
+        legend3={
+            **box,
+            "x": 0.445,
+            "xanchor": "right",
+            "y": 0.01,
+            "yanchor": "bottom",
+            "orientation": "h",
+        },
+        legend4={**box, "x": 0.56, "xanchor": "left", "y": 0.41, "yanchor": "top"},
+    )
+    titles = {
+        1: ("t [s]", "ṡ [1/s]"),
+        2: ("tip x [m]", "tip z [m]"),
+        3: ("t [s]", "τ5 [N·m], f6 [N]"),
+        4: ("t [s]", "θ4 [deg]"),
+    }
     for k, (xd, yd) in _GRID2.items():
         lay[_ax(k, "xaxis")] = _axis(titles[k][0], domain=xd, anchor=_ax(k, "y"))
         lay[_ax(k, "yaxis")] = _axis(titles[k][1], domain=yd, anchor=_ax(k, "x"))
@@ -383,34 +676,75 @@ def region_spec(r: dict, max_points: int | None = None) -> Spec:  # noqa: ARG001
     rg = r["region"]
     box = rg["box"] or [0, 0]
     bt, bf = box
-    data = [_line([-bt, bt, bt, -bt, -bt], [-bf, -bf, bf, bf, -bf], "bound box |τ5|, |f6|",
-                  COLORS["bound"], dash="dash", width=1.5,
-                  hover="bound box<extra></extra>")]
+    data = [
+        _line(
+            [-bt, bt, bt, -bt, -bt],
+            [-bf, -bf, bf, bf, -bf],
+            "bound box |τ5|, |f6|",
+            COLORS["bound"],
+            dash="dash",
+            width=1.5,
+            hover="bound box<extra></extra>",
+        )
+    ]
     poly = _arr(rg["polygon"]).reshape(-1, 2)
     if poly.size:
         closed = np.vstack([poly, poly[:1]])
-        data.append({"type": "scatter", "mode": "lines", "x": _list(closed[:, 0]),
-                     "y": _list(closed[:, 1]), "fill": "toself", "fillcolor": COLORS["region"],
-                     "line": {"color": "#2ca02c", "width": 2}, "name": "lift-off region (eq. 32)",
-                     "hovertemplate": "τ5 %{x:.4g} N·m, f6 %{y:.4g} N<extra>region</extra>"})
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines",
+                "x": _list(closed[:, 0]),
+                "y": _list(closed[:, 1]),
+                "fill": "toself",
+                "fillcolor": COLORS["region"],
+                "line": {"color": "#2ca02c", "width": 2},
+                "name": "lift-off region (eq. 32)",
+                "hovertemplate": "τ5 %{x:.4g} N·m, f6 %{y:.4g} N<extra>region</extra>",
+            }
+        )
     seg = rg.get("segment")
     if seg:
         s = _arr(seg).reshape(-1, 2)
-        data.append(_line(_list(s[:, 0]), _list(s[:, 1]), "feasible-ṡ0 segment", COLORS["segment"],
-                          width=5, mode="lines+markers",
-                          hover="τ5 %{x:.4g} N·m, f6 %{y:.4g} N<extra>ṡ0 segment</extra>"))
+        data.append(
+            _line(
+                _list(s[:, 0]),
+                _list(s[:, 1]),
+                "feasible-ṡ0 segment",
+                COLORS["segment"],
+                width=5,
+                mode="lines+markers",
+                hover="τ5 %{x:.4g} N·m, f6 %{y:.4g} N<extra>ṡ0 segment</extra>",
+            )
+        )
     if rg.get("point"):
         px, py = rg["point"]
         inside = rg.get("inside")
-        data.append({"type": "scatter", "mode": "markers", "x": [px], "y": [py],
-                     "name": f"time-scaling point ({'inside' if inside else 'outside'})",
-                     "marker": {"size": 11, "color": COLORS["point"], "symbol": "x",
-                                "line": {"width": 1, "color": "#000"}},
-                     "hovertemplate": "τ5 %{x:.4g} N·m, f6 %{y:.4g} N<extra>point</extra>"})
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "markers",
+                "x": [px],
+                "y": [py],
+                "name": f"time-scaling point ({'inside' if inside else 'outside'})",
+                "marker": {
+                    "size": 11,
+                    "color": COLORS["point"],
+                    "symbol": "x",
+                    "line": {"width": 1, "color": "#000"},
+                },
+                "hovertemplate": "τ5 %{x:.4g} N·m, f6 %{y:.4g} N<extra>point</extra>",
+            }
+        )
     ann = [] if poly.size else [_empty_note("empty permissible region")]
-    lay = _layout("Fig. 12 — Permissible (τ5, f6) region for crutch lift-off", 470,
-                  hovermode="closest", annotations=ann,
-                  xaxis=_axis("τ5 [N·m]"), yaxis=_axis("f6 [N]"))
+    lay = _layout(
+        "Fig. 12 — Permissible (τ5, f6) region for crutch lift-off",
+        470,
+        hovermode="closest",
+        annotations=ann,
+        xaxis=_axis("τ5 [N·m]"),
+        yaxis=_axis("f6 [N]"),
+    )
     return {"data": data, "layout": lay}
 
 
@@ -441,40 +775,100 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
         cap = 10.0 * ref  # the upper edge is often far away or infinite: draw it off-scale
         up_c = np.where(np.isfinite(up), np.minimum(up, cap), cap)
         sx = _list(s[i])
-        data.append(_line(sx, _list(np.minimum(lo[i], cap)), "w lower", "#9aa5b1", width=1,
-                          showlegend=False, hover="w lower: %{y:.4g} 1/s²<extra></extra>"))
-        data.append({**_line(sx, _list(up_c[i]), "feasible band (bounds on τ5, f6; w > 0)",
-                             "#9aa5b1", width=1, hover="w upper: %{y:.4g} 1/s²<extra></extra>"),
-                     "fill": "tonexty", "fillcolor": "rgba(31,119,180,0.15)"})
+        data.append(
+            _line(
+                sx,
+                _list(np.minimum(lo[i], cap)),
+                "w lower",
+                "#9aa5b1",
+                width=1,
+                showlegend=False,
+                hover="w lower: %{y:.4g} 1/s²<extra></extra>",
+            )
+        )
+        data.append(
+            {
+                **_line(
+                    sx,
+                    _list(up_c[i]),
+                    "feasible band (bounds on τ5, f6; w > 0)",
+                    "#9aa5b1",
+                    width=1,
+                    hover="w upper: %{y:.4g} 1/s²<extra></extra>",
+                ),
+                "fill": "tonexty",
+                "fillcolor": "rgba(31,119,180,0.15)",
+            }
+        )
         if w.size:
-            data.append(_line(sx, _list(w[i]), "chosen w(s) = ṡ²", "#d62728", width=2.5,
-                              hover="w: %{y:.4g} 1/s²<extra></extra>"))
+            data.append(
+                _line(
+                    sx,
+                    _list(w[i]),
+                    "chosen w(s) = ṡ²",
+                    "#d62728",
+                    width=2.5,
+                    hover="w: %{y:.4g} 1/s²<extra></extra>",
+                )
+            )
         lim = s2.get("interval_limits") or {}
         for end, label, ay in (("lo", "sets lowest ṡ0", -36), ("hi", "sets highest ṡ0", -70)):
             L = lim.get(end)
             if L:
                 wy = float(np.interp(L["s"], s, np.nan_to_num(w))) if w.size else 0.0
-                data.append({"type": "scatter", "mode": "markers", "x": [L["s"]], "y": [wy],
-                             "marker": {"size": 9, "color": "#000", "symbol": "diamond"},
-                             "showlegend": False, "name": label,
-                             "hovertemplate": f"{L['constraint']} {label}<extra></extra>"})
-                ann.append({"x": L["s"], "y": wy, "xref": "x", "yref": "y",
-                            "text": f"{L['constraint']}: {label}", "showarrow": True,
-                            "ax": -60 if L["where"] > 0.5 else 60, "ay": ay,
-                            "arrowhead": 2, "font": {"size": 11},
-                            "bgcolor": "rgba(255,255,255,0.9)", "bordercolor": "#9aa5b1"})
+                data.append(
+                    {
+                        "type": "scatter",
+                        "mode": "markers",
+                        "x": [L["s"]],
+                        "y": [wy],
+                        "marker": {"size": 9, "color": "#000", "symbol": "diamond"},
+                        "showlegend": False,
+                        "name": label,
+                        "hovertemplate": f"{L['constraint']} {label}<extra></extra>",
+                    }
+                )
+                ann.append(
+                    {
+                        "x": L["s"],
+                        "y": wy,
+                        "xref": "x",
+                        "yref": "y",
+                        "text": f"{L['constraint']}: {label}",
+                        "showarrow": True,
+                        "ax": -60 if L["where"] > 0.5 else 60,
+                        "ay": ay,
+                        "arrowhead": 2,
+                        "font": {"size": 11},
+                        "bgcolor": "rgba(255,255,255,0.9)",
+                        "bordercolor": "#9aa5b1",
+                    }
+                )
         if s2["feasible"] and s2.get("s"):
             j = _idx(len(s2["t"]), max_points)
-            cursor = [{"kind": "line", "xaxis": "x", "yaxis": "y",
-                       "t": _list(_arr(s2["t"])[j]), "v": _list(_arr(s2["s"])[j])}]
+            cursor = [
+                {
+                    "kind": "line",
+                    "xaxis": "x",
+                    "yaxis": "y",
+                    "t": _list(_arr(s2["t"])[j]),
+                    "v": _list(_arr(s2["s"])[j]),
+                }
+            ]
     if not s2["feasible"]:
         ann.append({**_empty_note(f"Stage 2 infeasible: {s2['reason']}"), "y": 0.9})
     yaxis = _axis("w = ṡ² [1/s²]", rangemode="tozero")
     if ymax:
         yaxis["range"] = [0, ymax]
-    lay = _layout("Phase plane w(s) = ṡ² — the feasible band and what bounds it", 520,
-                  hovermode="x unified", annotations=ann, meta={"cursor": cursor},
-                  xaxis=_axis("path parameter s [s]"), yaxis=yaxis)
+    lay = _layout(
+        "Phase plane w(s) = ṡ² — the feasible band and what bounds it",
+        520,
+        hovermode="x unified",
+        annotations=ann,
+        meta={"cursor": cursor},
+        xaxis=_axis("path parameter s [s]"),
+        yaxis=yaxis,
+    )
     return {"data": data, "layout": lay}
 
 
@@ -493,28 +887,49 @@ def verdicts(r: dict) -> list[dict]:
     fr = sc["friction"]
     iv = sm.get("sdot0_interval")
     out = [
-        {"id": "contact", "title": "Contact maintained (stage 1)", "ok": sm["contact_ok"],
-         "reason": f"min λn crutch {_fmt(sm['lambda_n_min'], 4, 'N')}, "
-                   f"foot {_fmt(sm['foot_normal_min'], 4, 'N')}"},
-        {"id": "slip_crutch", "title": "No slip at crutch tip", "ok": sm["no_slip_crutch"],
-         "reason": f"needs μ ≥ {_fmt(sm['mu_crutch'])}, you have μ = {_fmt(fr['mu_crutch'])}"},
-        {"id": "slip_foot", "title": "No slip at stance foot", "ok": sm["no_slip_foot"],
-         "reason": f"needs μ ≥ {_fmt(sm['mu_foot'])}, you have μ = {_fmt(fr['mu_foot'])}"},
+        {
+            "id": "contact",
+            "title": "Contact maintained (stage 1)",
+            "ok": sm["contact_ok"],
+            "reason": f"min λn crutch {_fmt(sm['lambda_n_min'], 4, 'N')}, "
+            f"foot {_fmt(sm['foot_normal_min'], 4, 'N')}",
+        },
+        {
+            "id": "slip_crutch",
+            "title": "No slip at crutch tip",
+            "ok": sm["no_slip_crutch"],
+            "reason": f"needs μ ≥ {_fmt(sm['mu_crutch'])}, you have μ = {_fmt(fr['mu_crutch'])}",
+        },
+        {
+            "id": "slip_foot",
+            "title": "No slip at stance foot",
+            "ok": sm["no_slip_foot"],
+            "reason": f"needs μ ≥ {_fmt(sm['mu_foot'])}, you have μ = {_fmt(fr['mu_foot'])}",
+        },
     ]
     if sm["stage2_feasible"]:
-        reason = (f"ṡ0 ∈ [{_fmt(iv[0])}, {_fmt(iv[1])}] 1/s; chosen {_fmt(sm['sdot0'])} 1/s, "
-                  f"swing {_fmt(sm['stage2_duration_s'], 3, 's')}") if iv else "feasible"
+        reason = (
+            (
+                f"ṡ0 ∈ [{_fmt(iv[0])}, {_fmt(iv[1])}] 1/s; chosen {_fmt(sm['sdot0'])} 1/s, "
+                f"swing {_fmt(sm['stage2_duration_s'], 3, 's')}"
+            )
+            if iv
+            else "feasible"
+        )
     else:
         reason = sm.get("stage2_reason") or "infeasible"
-    out.append({"id": "stage2", "title": "Stage 2 feasible", "ok": sm["stage2_feasible"],
-                "reason": reason})
+    out.append(
+        {"id": "stage2", "title": "Stage 2 feasible", "ok": sm["stage2_feasible"], "reason": reason}
+    )
     inside = sm.get("region_inside")
     rg = r["region"]
     if inside is None:
         why = "not evaluated (no stage-2 time law)"
     elif rg.get("point"):
-        why = (f"(τ5, f6) at t0 = ({_fmt(rg['point'][0])} N·m, {_fmt(rg['point'][1])} N) is "
-               f"{'inside' if inside else 'outside'} the region")
+        why = (
+            f"(τ5, f6) at t0 = ({_fmt(rg['point'][0])} N·m, {_fmt(rg['point'][1])} N) is "
+            f"{'inside' if inside else 'outside'} the region"
+        )
     else:
         why = "inside" if inside else "outside"
     out.append({"id": "liftoff", "title": "Lift-off guaranteed", "ok": inside, "reason": why})
@@ -536,33 +951,63 @@ def paper_rows(r: dict) -> list[dict]:
     if r["stage2"]["feasible"]:
         b = r["scenario"]["bounds"]
         tau5, f6 = _arr(r["stage2"]["tau5"]), _arr(r["stage2"]["f6"])
-        within = bool(np.nanmax(np.abs(tau5)) <= b["tau5_max"] * (1 + 1e-9)
-                      and np.nanmax(np.abs(f6)) <= b["f6_max"] * (1 + 1e-9))
+        within = bool(
+            np.nanmax(np.abs(tau5)) <= b["tau5_max"] * (1 + 1e-9)
+            and np.nanmax(np.abs(f6)) <= b["f6_max"] * (1 + 1e-9)
+        )
     rows = [
-        {"quantity": "critical μ, crutch tip (eq. 22)", "paper": p["mu_crutch"],
-         "ours": sm["mu_crutch"], "match": close(p["mu_crutch"], sm["mu_crutch"])},
-        {"quantity": "critical μ, stance foot (eq. 22)", "paper": p["mu_foot"],
-         "ours": sm["mu_foot"], "match": close(p["mu_foot"], sm["mu_foot"])},
-        {"quantity": "λn > 0 throughout stage 1 (fig. 8)", "paper": p["lambda_n_positive"],
-         "ours": s1["contact_ok"], "match": p["lambda_n_positive"] == s1["contact_ok"]},
-        {"quantity": "stage-1 peak / bound (fig. 7)",
-         "paper": f"< {p['stage1_peak_fraction_of_smallest_bound']}", "ours": peak_frac,
-         "match": None if peak_frac is None
-         else peak_frac < p["stage1_peak_fraction_of_smallest_bound"]},
-        {"quantity": "stage 2 within bounds (fig. 11c)", "paper": p["stage2_within_bounds"],
-         "ours": within, "match": None if within is None else within == p["stage2_within_bounds"]},
-        {"quantity": "lift-off point inside region (fig. 12)", "paper": p["region_inside"],
-         "ours": sm["region_inside"],
-         "match": None if sm["region_inside"] is None
-         else sm["region_inside"] == p["region_inside"]},
+        {
+            "quantity": "critical μ, crutch tip (eq. 22)",
+            "paper": p["mu_crutch"],
+            "ours": sm["mu_crutch"],
+            "match": close(p["mu_crutch"], sm["mu_crutch"]),
+        },
+        {
+            "quantity": "critical μ, stance foot (eq. 22)",
+            "paper": p["mu_foot"],
+            "ours": sm["mu_foot"],
+            "match": close(p["mu_foot"], sm["mu_foot"]),
+        },
+        {
+            "quantity": "λn > 0 throughout stage 1 (fig. 8)",
+            "paper": p["lambda_n_positive"],
+            "ours": s1["contact_ok"],
+            "match": p["lambda_n_positive"] == s1["contact_ok"],
+        },
+        {
+            "quantity": "stage-1 peak / bound (fig. 7)",
+            "paper": f"< {p['stage1_peak_fraction_of_smallest_bound']}",
+            "ours": peak_frac,
+            "match": None
+            if peak_frac is None
+            else peak_frac < p["stage1_peak_fraction_of_smallest_bound"],
+        },
+        {
+            "quantity": "stage 2 within bounds (fig. 11c)",
+            "paper": p["stage2_within_bounds"],
+            "ours": within,
+            "match": None if within is None else within == p["stage2_within_bounds"],
+        },
+        {
+            "quantity": "lift-off point inside region (fig. 12)",
+            "paper": p["region_inside"],
+            "ours": sm["region_inside"],
+            "match": None
+            if sm["region_inside"] is None
+            else sm["region_inside"] == p["region_inside"],
+        },
     ]
     ours = {m["stage"]: m for m in r["mobility"]}
     for m in p["mobility"]:
         o = ours.get(m["stage"], {})
-        rows.append({"quantity": f"mobility stage {m['stage']}: dof / actuated (eq. 2)",
-                     "paper": f"{m['dof']} / {m['actuated']}",
-                     "ours": f"{o.get('dof')} / {o.get('actuated')}",
-                     "match": o.get("dof") == m["dof"] and o.get("actuated") == m["actuated"]})
+        rows.append(
+            {
+                "quantity": f"mobility stage {m['stage']}: dof / actuated (eq. 2)",
+                "paper": f"{m['dof']} / {m['actuated']}",
+                "ours": f"{o.get('dof')} / {o.get('actuated')}",
+                "match": o.get("dof") == m["dof"] and o.get("actuated") == m["actuated"],
+            }
+        )
     for row in rows:
         row["paper"] = _fmt(row["paper"])
         row["ours"] = _fmt(row["ours"])
@@ -571,20 +1016,37 @@ def paper_rows(r: dict) -> list[dict]:
 
 def mobility_rows(r: dict) -> list[dict]:
     """Eq. (2) per movement stage: links n, joints p, mobility, actuated, class."""
-    return [{"stage": m["stage"], "n": m["n"], "p": m["p"], "dof": m["dof"],
-             "actuated": m["actuated"], "class": m["class"]} for m in r["mobility"]]
+    return [
+        {
+            "stage": m["stage"],
+            "n": m["n"],
+            "p": m["p"],
+            "dof": m["dof"],
+            "actuated": m["actuated"],
+            "class": m["class"],
+        }
+        for m in r["mobility"]
+    ]
 
 
 # ----------------------------------------------------------------------------- all panels
 
 PANELS = {
-    "fig7": torque_spec, "fig8": normal_force_spec, "fig9": friction_spec,
-    "fig11": stage2_spec, "fig12": region_spec, "phase": phase_spec,
+    "fig7": torque_spec,
+    "fig8": normal_force_spec,
+    "fig9": friction_spec,
+    "fig11": stage2_spec,
+    "fig12": region_spec,
+    "phase": phase_spec,
 }
 
 FIGURES = {
-    "fig7": torque_figure, "fig8": normal_force_figure, "fig9": friction_figure,
-    "fig11": stage2_figure, "fig12": region_figure, "phase": phase_figure,
+    "fig7": torque_figure,
+    "fig8": normal_force_figure,
+    "fig9": friction_figure,
+    "fig11": stage2_figure,
+    "fig12": region_figure,
+    "phase": phase_figure,
 }
 
 
@@ -595,8 +1057,12 @@ def timeline(r: dict) -> dict:
     start = t1[0] if t1 else 0.0
     split = t1[-1] if t1 else 0.0
     end = t2[-1] if t2 else split
-    return {"start": start, "stage2_start": split, "end": end,
-            "stage2_feasible": bool(r["stage2"]["feasible"])}
+    return {
+        "start": start,
+        "stage2_start": split,
+        "end": end,
+        "stage2_feasible": bool(r["stage2"]["feasible"]),
+    }
 
 
 def page_payload(r: dict, max_points: int = 400) -> dict:

@@ -81,8 +81,9 @@ def pct(xs: list[float], q: float) -> float:
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
-def run_series(page, frame, control: str, values: list[float], label: str,
-               scene: bool = True) -> list[dict]:
+def run_series(
+    page, frame, control: str, values: list[float], label: str, scene: bool = True
+) -> list[dict]:
     rows = []
     for v in values:
         start = page.evaluate(CHANGE, [control, v])

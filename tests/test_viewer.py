@@ -33,8 +33,9 @@ def test_frames_match_the_engine(paper):
     # Stage 1: the centre of mass is the engine's; the crutch tip stays at its ground point.
     np.testing.assert_allclose(fr.com[:n1], paper.stage1.com, atol=1e-12)
     tip = fr.points[:, fr.index("tip")]
-    np.testing.assert_allclose(tip[:n1], np.broadcast_to([paper.scenario.gait.d, 0], (n1, 2)),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        tip[:n1], np.broadcast_to([paper.scenario.gait.d, 0], (n1, 2)), atol=1e-9
+    )
     # Stage 2: the full model with (θ4, θ5, d6) re-inserted reproduces the reduced model's tip.
     np.testing.assert_allclose(tip[n1:], paper.stage2.tip_desired, atol=1e-9)
     assert np.isnan(fr.crutch_force[n1:]).all() and np.isfinite(fr.crutch_force[:n1]).all()
@@ -132,8 +133,10 @@ def test_ui_scenario_endpoint(client):
         assert "Server-Timing" in r.headers
         body = r.json()
         assert body["seq"] == 1 and body["rev"] == 1 and "panels" in body
-        r = client.post(f"/api/v1/ui/session/{sid}/scenario",
-                        json={"scenario": {"friction": {"mu_foot": 0}}, "seq": 2})
+        r = client.post(
+            f"/api/v1/ui/session/{sid}/scenario",
+            json={"scenario": {"friction": {"mu_foot": 0}}, "seq": 2},
+        )
         assert r.status_code == 422
         d = r.json()["detail"][0]
         assert d["loc"] == ["body", "friction", "mu_foot"] and "must lie in" in d["msg"]

@@ -60,24 +60,29 @@ def asset(name: str) -> FileResponse:
     return FileResponse(STATIC / name, media_type=_ASSETS[name], headers=_NO_CACHE)
 
 
-_FAVICON = (b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 16 16"><rect width="16" '
-            b'height="16" rx="3" fill="#12263f"/><path d="M5 13 8 3l3 10M4 13h3" stroke="#fff" '
-            b'stroke-width="1.6" fill="none"/></svg>')
+_FAVICON = (
+    b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 16 16"><rect width="16" '
+    b'height="16" rx="3" fill="#12263f"/><path d="M5 13 8 3l3 10M4 13h3" stroke="#fff" '
+    b'stroke-width="1.6" fill="none"/></svg>'
+)
 
 
 @router.get("/favicon.ico")
 def favicon() -> Response:
-    return Response(_FAVICON, media_type="image/svg+xml",
-                    headers={"Cache-Control": "public, max-age=86400"})
+    return Response(
+        _FAVICON, media_type="image/svg+xml", headers={"Cache-Control": "public, max-age=86400"}
+    )
 
 
 @router.get("/vendor/plotly.min.js")
 def plotly_js() -> FileResponse:
     import plotly
 
-    return FileResponse(Path(plotly.__file__).parent / "package_data" / "plotly.min.js",
-                        media_type="application/javascript",
-                        headers={"Cache-Control": "public, max-age=86400"})
+    return FileResponse(
+        Path(plotly.__file__).parent / "package_data" / "plotly.min.js",
+        media_type="application/javascript",
+        headers={"Cache-Control": "public, max-age=86400"},
+    )
 
 
 # ----------------------------------------------------------------------------- page API
@@ -110,8 +115,11 @@ def _check_sid(sid: str) -> None:
 
 
 @router.post("/api/v1/ui/session/{sid}/scenario")
-def ui_scenario(sid: str, body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
-                max_points: int = Query(250, ge=20, le=20000)) -> Response:
+def ui_scenario(
+    sid: str,
+    body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
+    max_points: int = Query(250, ge=20, le=20000),
+) -> Response:
     """Analyse the tab's scenario, show it in its viser scene, return the page payload."""
     from app.api.errors import ApiError, engine_errors
     from app.viewer.sessions import update_scenario
@@ -127,14 +135,19 @@ def ui_scenario(sid: str, body: dict[str, Any] = Body(...),  # noqa: B008 (FastA
     except ApiError as exc:
         return JSONResponse({"detail": exc.items}, status_code=exc.status)
     if out is None:
-        return _error(["body", "seq"], "superseded by a newer request of this tab",
-                      "superseded", 409)
+        return _error(
+            ["body", "seq"], "superseded by a newer request of this tab", "superseded", 409
+        )
     payload, timing = out
     head = orjson.dumps({"seq": seq, "rev": int(timing["rev"]), "timing": timing})
-    server_timing = ", ".join(f"{k.removesuffix('_ms')};dur={v:.2f}" for k, v in timing.items()
-                              if k.endswith("_ms"))
-    return Response(head[:-1] + b"," + payload[1:], media_type="application/json",
-                    headers={"Server-Timing": server_timing, **_NO_CACHE})
+    server_timing = ", ".join(
+        f"{k.removesuffix('_ms')};dur={v:.2f}" for k, v in timing.items() if k.endswith("_ms")
+    )
+    return Response(
+        head[:-1] + b"," + payload[1:],
+        media_type="application/json",
+        headers={"Server-Timing": server_timing, **_NO_CACHE},
+    )
 
 
 @router.get("/api/v1/ui/session/{sid}")
@@ -145,8 +158,14 @@ def ui_session(sid: str) -> dict[str, Any]:
     s = SESSIONS.get(sid, create=False)
     if s is None:
         raise HTTPException(404, "no such session")
-    return {"sid": sid, "rev": s.rev, "t": s.t, "paired": s.scene is not None,
-            "client_id": s.client_id, "sockets": s.sockets}
+    return {
+        "sid": sid,
+        "rev": s.rev,
+        "t": s.t,
+        "paired": s.scene is not None,
+        "client_id": s.client_id,
+        "sockets": s.sockets,
+    }
 
 
 @router.get("/api/v1/ui/sessions")
@@ -182,8 +201,9 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
     listener = (loop, queue)
     s.listeners.append(listener)
     s.sockets += 1
-    await ws.send_json({"type": "viewer", "connected": s.scene is not None,
-                        "client_id": s.client_id, "rev": s.rev})
+    await ws.send_json(
+        {"type": "viewer", "connected": s.scene is not None, "client_id": s.client_id, "rev": s.rev}
+    )
 
     async def pump() -> None:
         while True:

@@ -110,8 +110,9 @@ def start_viewer(host: str = "127.0.0.1", port: int = 8081) -> Viewer:
         got = server.get_port()
         with _quiet():
             server.stop()
-        raise ViewerPortError(errno.EADDRINUSE,
-                              f"viser port {port} on {host} is already in use (viser took {got})")
+        raise ViewerPortError(
+            errno.EADDRINUSE, f"viser port {port} on {host} is already in use (viser took {got})"
+        )
     viewer = Viewer(server, host, port)
     server.on_client_connect(viewer._on_connect)
     server.on_client_disconnect(viewer._on_disconnect)

@@ -16,11 +16,31 @@ from typing import Any
 DEG = 180.0 / math.pi
 
 
-def _num(path: str, label: str, unit: str, lo: float, hi: float, step: float, *,
-         scale: float = 1.0, integer: bool = False, help: str = "", nullable: str = "") -> dict:
-    return {"path": path, "label": label, "kind": "int" if integer else "number", "unit": unit,
-            "min": lo, "max": hi, "step": step, "scale": scale, "help": help,
-            "nullable": nullable}
+def _num(
+    path: str,
+    label: str,
+    unit: str,
+    lo: float,
+    hi: float,
+    step: float,
+    *,
+    scale: float = 1.0,
+    integer: bool = False,
+    help: str = "",
+    nullable: str = "",
+) -> dict:
+    return {
+        "path": path,
+        "label": label,
+        "kind": "int" if integer else "number",
+        "unit": unit,
+        "min": lo,
+        "max": hi,
+        "step": step,
+        "scale": scale,
+        "help": help,
+        "nullable": nullable,
+    }
 
 
 def _choice(path: str, label: str, options: list[str], help: str = "") -> dict:
@@ -32,72 +52,118 @@ def _bool(path: str, label: str, help: str = "") -> dict:
 
 
 GROUPS: list[dict[str, Any]] = [
-    {"id": "body", "title": "Body (Table 1)", "controls": [
-        _num("body.M3", "pelvis mass M3", "kg", 1, 25, 0.1),
-        _num("body.M4", "trunk mass M4", "kg", 1, 25, 0.1),
-        _num("body.M2", "thigh mass M2", "kg", 0.5, 15, 0.1),
-        _num("body.M1", "shank mass M1", "kg", 0.5, 10, 0.1),
-        _num("body.M0", "foot mass M0", "kg", 0.05, 3, 0.05),
-        _num("body.L1", "shank L1", "m", 0.2, 0.6, 0.002),
-        _num("body.L2", "thigh L2", "m", 0.2, 0.6, 0.002),
-        _num("body.L3", "pelvis L3", "m", 0.04, 0.3, 0.002),
-        _num("body.L4", "trunk L4", "m", 0.2, 0.7, 0.002),
-        _num("body.L0", "ankle height L0", "m", 0.03, 0.2, 0.002),
-        _num("body.l_af", "ankle → toe", "m", 0.05, 0.3, 0.005),
-        _num("body.l_ab", "ankle → heel", "m", 0.01, 0.15, 0.005),
-    ]},
-    {"id": "gait", "title": "Gait (Table 3)", "controls": [
-        _num("gait.d", "step length d", "m", 0.1, 0.6, 0.005),
-        _num("gait.v", "walking speed v", "m/s", 0.05, 1.0, 0.005),
-        _num("gait.td_fraction", "double support T_d / T_c", "–", 0.0, 0.9, 0.01),
-        _num("gait.crutch_fraction", "crutch swing T_crutch / T_c", "–", 0.02, 1.0, 0.01),
-        _num("gait.L_ao", "swing-ankle apex x L_ao", "m", -0.5, 0.5, 0.005),
-        _num("gait.H_ao", "swing-ankle apex height H_ao", "m", 0.02, 0.4, 0.005),
-        _num("gait.q_b", "ankle angle at toe-off q_b", "deg", -60, 60, 0.5, scale=DEG),
-        _num("gait.q_f", "ankle angle at heel strike q_f", "deg", -60, 60, 0.5, scale=DEG),
-        _num("gait.lean", "trunk lean C", "deg", -40, 40, 0.1, scale=DEG),
-        _num("gait.crutch_lift", "crutch-tip apex height", "m", 0.01, 0.4, 0.005,
-             nullable="= L0"),
-        _num("gait.k", "step index k", "–", 0, 10, 1, integer=True),
-    ]},
-    {"id": "crutch", "title": "Crutch", "controls": [
-        _num("crutch.L5", "upper tube L5", "m", 0.2, 0.9, 0.005),
-        _num("crutch.L6", "telescopic rod L6", "m", 0.3, 1.6, 0.005),
-        _num("crutch.M5", "upper tube mass M5", "kg", 0.2, 10, 0.1),
-        _num("crutch.M6", "rod mass M6", "kg", 0.2, 10, 0.1),
-    ]},
-    {"id": "bounds", "title": "Actuator bounds (stage 2)", "controls": [
-        _num("bounds.tau5_max", "|τ5| max", "N·m", 50, 8000, 25),
-        _num("bounds.f6_max", "|f6| max", "N", 50, 6000, 25),
-    ]},
-    {"id": "friction", "title": "Friction (your floor)", "controls": [
-        _num("friction.mu_crutch", "μ crutch tip", "–", 0.02, 2.0, 0.005),
-        _num("friction.mu_foot", "μ stance foot", "–", 0.02, 2.0, 0.005),
-    ]},
-    {"id": "stage2", "title": "Stage 2 time scaling", "controls": [
-        {"path": "options.sdot0", "label": "initial path speed ṡ0", "kind": "sdot0",
-         "options": ["lowest", "mid", "highest", "number"], "unit": "1/s", "min": 0.01,
-         "max": 20, "step": 0.01, "scale": 1.0,
-         "help": "lowest/mid/highest of the feasible interval, or a value in it"},
-        _choice("options.method", "interval method", ["exact", "shooting"],
-                "shooting is the paper's search (slower)"),
-        _num("options.gravity", "gravity g", "m/s²", 0, 20, 0.01),
-    ]},
-    {"id": "interpretation", "title": "Interpretation (AMBIGUITIES.md)", "controls": [
-        _choice("gait.period_rule", "step period rule (A1)", ["2d/v", "v/(2d)"]),
-        _choice("gait.spline_ends", "spline ends (A4)", ["natural", "clamped"]),
-        _choice("gait.hip_rule", "hip angle rule (A5)", ["C-theta4", "theta4-C"]),
-        _choice("gait.hip_base", "hip arc about (A6)", ["ankle", "ground"]),
-        _choice("gait.pelvis_rule", "pelvis rule (A7)", ["absolute", "literal-sum"]),
-        _choice("crutch.rod_com", "rod centre of mass (A14)", ["telescopic", "midway"]),
-        _choice("options.region_velocity", "region evaluated at (A18)", ["rest", "planned"]),
-        _bool("options.include_foot_weight", "foot weight in foot reaction (A21)"),
-    ]},
-    {"id": "sampling", "title": "Sampling", "controls": [
-        _num("sampling.rate_hz", "output rate", "Hz", 50, 5000, 50),
-        _num("sampling.stage2_grid", "stage-2 path grid", "points", 101, 8001, 100,
-             integer=True),
-    ]},
+    {
+        "id": "body",
+        "title": "Body (Table 1)",
+        "controls": [
+            _num("body.M3", "pelvis mass M3", "kg", 1, 25, 0.1),
+            _num("body.M4", "trunk mass M4", "kg", 1, 25, 0.1),
+            _num("body.M2", "thigh mass M2", "kg", 0.5, 15, 0.1),
+            _num("body.M1", "shank mass M1", "kg", 0.5, 10, 0.1),
+            _num("body.M0", "foot mass M0", "kg", 0.05, 3, 0.05),
+            _num("body.L1", "shank L1", "m", 0.2, 0.6, 0.002),
+            _num("body.L2", "thigh L2", "m", 0.2, 0.6, 0.002),
+            _num("body.L3", "pelvis L3", "m", 0.04, 0.3, 0.002),
+            _num("body.L4", "trunk L4", "m", 0.2, 0.7, 0.002),
+            _num("body.L0", "ankle height L0", "m", 0.03, 0.2, 0.002),
+            _num("body.l_af", "ankle → toe", "m", 0.05, 0.3, 0.005),
+            _num("body.l_ab", "ankle → heel", "m", 0.01, 0.15, 0.005),
+        ],
+    },
+    {
+        "id": "gait",
+        "title": "Gait (Table 3)",
+        "controls": [
+            _num("gait.d", "step length d", "m", 0.1, 0.6, 0.005),
+            _num("gait.v", "walking speed v", "m/s", 0.05, 1.0, 0.005),
+            _num("gait.td_fraction", "double support T_d / T_c", "–", 0.0, 0.9, 0.01),
+            _num("gait.crutch_fraction", "crutch swing T_crutch / T_c", "–", 0.02, 1.0, 0.01),
+            _num("gait.L_ao", "swing-ankle apex x L_ao", "m", -0.5, 0.5, 0.005),
+            _num("gait.H_ao", "swing-ankle apex height H_ao", "m", 0.02, 0.4, 0.005),
+            _num("gait.q_b", "ankle angle at toe-off q_b", "deg", -60, 60, 0.5, scale=DEG),
+            _num("gait.q_f", "ankle angle at heel strike q_f", "deg", -60, 60, 0.5, scale=DEG),
+            _num("gait.lean", "trunk lean C", "deg", -40, 40, 0.1, scale=DEG),
+            _num(
+                "gait.crutch_lift", "crutch-tip apex height", "m", 0.01, 0.4, 0.005, nullable="= L0"
+            ),
+            _num("gait.k", "step index k", "–", 0, 10, 1, integer=True),
+        ],
+    },
+    {
+        "id": "crutch",
+        "title": "Crutch",
+        "controls": [
+            _num("crutch.L5", "upper tube L5", "m", 0.2, 0.9, 0.005),
+            _num("crutch.L6", "telescopic rod L6", "m", 0.3, 1.6, 0.005),
+            _num("crutch.M5", "upper tube mass M5", "kg", 0.2, 10, 0.1),
+            _num("crutch.M6", "rod mass M6", "kg", 0.2, 10, 0.1),
+        ],
+    },
+    {
+        "id": "bounds",
+        "title": "Actuator bounds (stage 2)",
+        "controls": [
+            _num("bounds.tau5_max", "|τ5| max", "N·m", 50, 8000, 25),
+            _num("bounds.f6_max", "|f6| max", "N", 50, 6000, 25),
+        ],
+    },
+    {
+        "id": "friction",
+        "title": "Friction (your floor)",
+        "controls": [
+            _num("friction.mu_crutch", "μ crutch tip", "–", 0.02, 2.0, 0.005),
+            _num("friction.mu_foot", "μ stance foot", "–", 0.02, 2.0, 0.005),
+        ],
+    },
+    {
+        "id": "stage2",
+        "title": "Stage 2 time scaling",
+        "controls": [
+            {
+                "path": "options.sdot0",
+                "label": "initial path speed ṡ0",
+                "kind": "sdot0",
+                "options": ["lowest", "mid", "highest", "number"],
+                "unit": "1/s",
+                "min": 0.01,
+                "max": 20,
+                "step": 0.01,
+                "scale": 1.0,
+                "help": "lowest/mid/highest of the feasible interval, or a value in it",
+            },
+            _choice(
+                "options.method",
+                "interval method",
+                ["exact", "shooting"],
+                "shooting is the paper's search (slower)",
+            ),
+            _num("options.gravity", "gravity g", "m/s²", 0, 20, 0.01),
+        ],
+    },
+    {
+        "id": "interpretation",
+        "title": "Interpretation (AMBIGUITIES.md)",
+        "controls": [
+            _choice("gait.period_rule", "step period rule (A1)", ["2d/v", "v/(2d)"]),
+            _choice("gait.spline_ends", "spline ends (A4)", ["natural", "clamped"]),
+            _choice("gait.hip_rule", "hip angle rule (A5)", ["C-theta4", "theta4-C"]),
+            _choice("gait.hip_base", "hip arc about (A6)", ["ankle", "ground"]),
+            _choice("gait.pelvis_rule", "pelvis rule (A7)", ["absolute", "literal-sum"]),
+            _choice("crutch.rod_com", "rod centre of mass (A14)", ["telescopic", "midway"]),
+            _choice("options.region_velocity", "region evaluated at (A18)", ["rest", "planned"]),
+            _bool("options.include_foot_weight", "foot weight in foot reaction (A21)"),
+        ],
+    },
+    {
+        "id": "sampling",
+        "title": "Sampling",
+        "controls": [
+            _num("sampling.rate_hz", "output rate", "Hz", 50, 5000, 50),
+            _num(
+                "sampling.stage2_grid", "stage-2 path grid", "points", 101, 8001, 100, integer=True
+            ),
+        ],
+    },
 ]
 
 

@@ -73,8 +73,14 @@ class Frames:
         def lerp(x: np.ndarray) -> np.ndarray:
             return x[i] + a * (x[j] - x[i])
 
-        return Pose(t, int(self.stage[i]), lerp(self.points), lerp(self.crutch_force),
-                    lerp(self.foot_force), lerp(self.com))
+        return Pose(
+            t,
+            int(self.stage[i]),
+            lerp(self.points),
+            lerp(self.crutch_force),
+            lerp(self.foot_force),
+            lerp(self.com),
+        )
 
 
 @dataclass(frozen=True)
@@ -114,21 +120,31 @@ def build_frames(a: Analysis) -> Frames:
     footf = np.vstack([s1.foot_force, nan2])
     stage = np.concatenate([np.ones(t1.size, dtype=int), np.full(t2.size, 2, dtype=int)])
     ia, ih, it = names.index("ankle_r"), names.index("heel_r"), names.index("toe_r")
-    prints = [("stance", -b.l_ab, b.l_af),
-              ("swing start", float(pts[0, ih, 0]), float(pts[0, it, 0])),
-              ("swing end", float(pts[t1.size - 1, ih, 0]), float(pts[t1.size - 1, it, 0]))]
+    prints = [
+        ("stance", -b.l_ab, b.l_af),
+        ("swing start", float(pts[0, ih, 0]), float(pts[0, it, 0])),
+        ("swing end", float(pts[t1.size - 1, ih, 0]), float(pts[t1.size - 1, it, 0])),
+    ]
     itip = names.index("tip")
     marks = [float(pts[0, itip, 0])]
     if t2.size:
         marks.append(float(pts[-1, itip, 0]))
     return Frames(
-        t=np.concatenate([t1, t2]), stage=stage, points=pts, names=names,
-        crutch_force=crutch, foot_force=footf, com=com,
-        mu_crutch=sc.friction.mu_crutch, mu_foot=sc.friction.mu_foot,
+        t=np.concatenate([t1, t2]),
+        stage=stage,
+        points=pts,
+        names=names,
+        crutch_force=crutch,
+        foot_force=footf,
+        com=com,
+        mu_crutch=sc.friction.mu_crutch,
+        mu_foot=sc.friction.mu_foot,
         slip_crutch=bool(s1.mu_crutch > sc.friction.mu_crutch),
         slip_foot=bool(s1.mu_foot > sc.friction.mu_foot),
-        tip_path=pts[t1.size:, itip] if t2.size else np.zeros((0, 2)),
+        tip_path=pts[t1.size :, itip] if t2.size else np.zeros((0, 2)),
         swing_ankle_path=pts[: t1.size, ia],
-        footprints=tuple(prints), crutch_marks=tuple(marks), step=sc.gait.d,
+        footprints=tuple(prints),
+        crutch_marks=tuple(marks),
+        step=sc.gait.d,
         stage2_feasible=bool(t2.size),
     )

@@ -48,8 +48,9 @@ class LiveApp:
         self.viewer.stop()
 
 
-def start_live(host: str = "127.0.0.1", port: int | None = None,
-               viser_port: int | None = None, app=None) -> LiveApp:
+def start_live(
+    host: str = "127.0.0.1", port: int | None = None, viser_port: int | None = None, app=None
+) -> LiveApp:
     """Start the API (uvicorn, in a thread) and the viser viewer; wait until both listen."""
     port = port or free_port(host)
     viewer = start_viewer(host, viser_port or free_port(host))

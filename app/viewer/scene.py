@@ -49,8 +49,9 @@ def _cylinder(segments: int = 20) -> tuple[np.ndarray, np.ndarray]:
     """Unit cylinder: radius 1 about +z from z = 0 to z = 1, capped."""
     a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     ring = np.stack([np.cos(a), np.sin(a)], axis=1)
-    v = np.vstack([np.c_[ring, np.zeros(segments)], np.c_[ring, np.ones(segments)],
-                   [[0, 0, 0], [0, 0, 1]]])
+    v = np.vstack(
+        [np.c_[ring, np.zeros(segments)], np.c_[ring, np.ones(segments)], [[0, 0, 0], [0, 0, 1]]]
+    )
     f = []
     for i in range(segments):
         j = (i + 1) % segments
@@ -114,60 +115,114 @@ class ClientScene:
         self._idx_a: np.ndarray | None = None
         sc = client.scene
         with client.atomic():
-            client.gui.configure_theme(control_width="small", show_logo=False,
-                                       show_share_button=False, dark_mode=False)
+            client.gui.configure_theme(
+                control_width="small", show_logo=False, show_share_button=False, dark_mode=False
+            )
             sc.set_up_direction("+z")
             # No shadow maps: they double the draw work (and software WebGL feels it).
             sc.configure_default_lights(enabled=True, cast_shadow=False)
             sc.configure_environment_map(hdri=None)  # lit by the two lights below instead
             sc.add_light_hemisphere("/exo/light_sky", intensity=1.5)
-            sc.add_light_directional("/exo/light_sun", intensity=1.8, wxyz=(0.88, 0.2, 0.3, 0.3),
-                                     cast_shadow=False)
-            self.ground = sc.add_grid("/exo/ground", width=3.2, height=1.2, plane="xy",
-                                      cell_size=0.1, section_size=0.5, position=(0.3, 0, 0),
-                                      cell_color=(210, 214, 220), section_color=(150, 160, 170))
+            sc.add_light_directional(
+                "/exo/light_sun", intensity=1.8, wxyz=(0.88, 0.2, 0.3, 0.3), cast_shadow=False
+            )
+            self.ground = sc.add_grid(
+                "/exo/ground",
+                width=3.2,
+                height=1.2,
+                plane="xy",
+                cell_size=0.1,
+                section_size=0.5,
+                position=(0.3, 0, 0),
+                cell_color=(210, 214, 220),
+                section_color=(150, 160, 170),
+            )
             z = np.zeros((1, 2, 3), dtype=np.float32)
-            self.steps = sc.add_line_segments("/exo/step_marks", z, (150, 160, 170),
-                                              thickness=0.004)
+            self.steps = sc.add_line_segments(
+                "/exo/step_marks", z, (150, 160, 170), thickness=0.004
+            )
             self.footprints = sc.add_line_segments("/exo/footprints", z, BLUE, thickness=0.008)
-            self.swing_path = sc.add_line_segments("/exo/swing_ankle_path", z, ORANGE,
-                                                   thickness=0.004)
-            self.tip_path = sc.add_line_segments("/exo/crutch_tip_path", z, GREEN,
-                                                 thickness=0.005)
+            self.swing_path = sc.add_line_segments(
+                "/exo/swing_ankle_path", z, ORANGE, thickness=0.004
+            )
+            self.tip_path = sc.add_line_segments("/exo/crutch_tip_path", z, GREEN, thickness=0.005)
             v, f = _cylinder()
             n = len(LINKS)
             self.links = sc.add_batched_meshes_simple(
-                "/exo/links", v, f, batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
-                batched_positions=np.zeros((n, 3)), batched_scales=np.full((n, 3), 1e-3),
+                "/exo/links",
+                v,
+                f,
+                batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
+                batched_positions=np.zeros((n, 3)),
+                batched_scales=np.full((n, 3), 1e-3),
                 batched_colors=np.array([c for *_, c in LINKS], dtype=np.uint8),
-                lod="off", cast_shadow=False, receive_shadow=False, visible=False)
+                lod="off",
+                cast_shadow=False,
+                receive_shadow=False,
+                visible=False,
+            )
             v, f = _sphere()
             self.joints = sc.add_batched_meshes_simple(
-                "/exo/joints", v, f, batched_wxyzs=np.tile([1.0, 0, 0, 0], (len(JOINTS), 1)),
+                "/exo/joints",
+                v,
+                f,
+                batched_wxyzs=np.tile([1.0, 0, 0, 0], (len(JOINTS), 1)),
                 batched_positions=np.zeros((len(JOINTS), 3)),
                 batched_scales=np.full(len(JOINTS), JOINT_RADIUS, dtype=np.float32),
-                batched_colors=(40, 48, 60), lod="off", cast_shadow=False, receive_shadow=False,
-                visible=False)
-            self.com = sc.add_icosphere("/exo/com", radius=0.045, color=(250, 200, 0),
-                                        visible=False)
-            self.com_drop = sc.add_line_segments("/exo/com_drop", z, (160, 120, 0),
-                                                 thickness=0.005, visible=False)
-            self.com_ground = sc.add_cylinder("/exo/com_ground", radius=0.045, height=0.004,
-                                              color=(250, 200, 0), visible=False)
-            self.forces = sc.add_arrows("/exo/forces", np.zeros((2, 2, 3), dtype=np.float32),
-                                        np.array([[214, 39, 40], [214, 39, 40]], dtype=np.uint8),
-                                        shaft_radius=0.012, head_radius=0.03, head_length=0.06,
-                                        visible=False)
+                batched_colors=(40, 48, 60),
+                lod="off",
+                cast_shadow=False,
+                receive_shadow=False,
+                visible=False,
+            )
+            self.com = sc.add_icosphere(
+                "/exo/com", radius=0.045, color=(250, 200, 0), visible=False
+            )
+            self.com_drop = sc.add_line_segments(
+                "/exo/com_drop", z, (160, 120, 0), thickness=0.005, visible=False
+            )
+            self.com_ground = sc.add_cylinder(
+                "/exo/com_ground", radius=0.045, height=0.004, color=(250, 200, 0), visible=False
+            )
+            self.forces = sc.add_arrows(
+                "/exo/forces",
+                np.zeros((2, 2, 3), dtype=np.float32),
+                np.array([[214, 39, 40], [214, 39, 40]], dtype=np.uint8),
+                shaft_radius=0.012,
+                head_radius=0.03,
+                head_length=0.06,
+                visible=False,
+            )
             v, f = _cone()
-            self.cone_crutch = sc.add_mesh_simple("/exo/cone_crutch", v, f, color=GREEN,
-                                                  opacity=0.3, side="double", visible=False,
-                                                  cast_shadow=False, receive_shadow=False)
-            self.cone_foot = sc.add_mesh_simple("/exo/cone_foot", v, f, color=BLUE, opacity=0.3,
-                                                side="double", visible=False, cast_shadow=False,
-                                                receive_shadow=False)
-            self.label = sc.add_label("/exo/clock", "waiting for a scenario",
-                                      position=(-0.4, 0, 1.75),
-                                      anchor="bottom-left", font_screen_scale=1.1)
+            self.cone_crutch = sc.add_mesh_simple(
+                "/exo/cone_crutch",
+                v,
+                f,
+                color=GREEN,
+                opacity=0.3,
+                side="double",
+                visible=False,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            self.cone_foot = sc.add_mesh_simple(
+                "/exo/cone_foot",
+                v,
+                f,
+                color=BLUE,
+                opacity=0.3,
+                side="double",
+                visible=False,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            self.label = sc.add_label(
+                "/exo/clock",
+                "waiting for a scenario",
+                position=(-0.4, 0, 1.75),
+                anchor="bottom-left",
+                font_screen_scale=1.1,
+            )
             self.status = client.gui.add_markdown("**ExoCrutch scene** · waiting for a scenario")
         client.flush()
 
@@ -191,10 +246,11 @@ class ClientScene:
                 c = [[x0, -0.05], [x1, -0.05], [x1, 0.05], [x0, 0.05]]
                 prints += [[[*c[i], 0.002], [*c[(i + 1) % 4], 0.002]] for i in range(4)]
             for x in fr.crutch_marks:
-                prints += [[[x - 0.04, 0, 0.002], [x + 0.04, 0, 0.002]],
-                           [[x, -0.04, 0.002], [x, 0.04, 0.002]]]
-            pc = np.array([BLUE] * 4 + [ORANGE] * 8 + [GREEN] * (len(prints) - 12),
-                          dtype=np.uint8)
+                prints += [
+                    [[x - 0.04, 0, 0.002], [x + 0.04, 0, 0.002]],
+                    [[x, -0.04, 0.002], [x, 0.04, 0.002]],
+                ]
+            pc = np.array([BLUE] * 4 + [ORANGE] * 8 + [GREEN] * (len(prints) - 12), dtype=np.uint8)
             with self.client.atomic():
                 self.steps.points = np.array(marks, dtype=np.float32)
                 self.footprints.points = np.array(prints, dtype=np.float32)
@@ -209,14 +265,21 @@ class ClientScene:
                 self.cone_foot.color = (214, 39, 40) if fr.slip_foot else BLUE
                 self.cone_foot.position = tuple(_xyz(fr.points[0, self._isole]))
                 self.cone_crutch.position = tuple(_xyz(fr.points[0, self._itip]))
-                for node in (self.links, self.joints, self.com, self.com_drop, self.com_ground,
-                             self.cone_foot):
+                for node in (
+                    self.links,
+                    self.joints,
+                    self.com,
+                    self.com_drop,
+                    self.com_ground,
+                    self.cone_foot,
+                ):
                     node.visible = True
                 stage2 = "feasible" if fr.stage2_feasible else "infeasible"
                 self.status.content = (
                     f"**Scenario #{rev}** · d = {fr.step:.3g} m · stage 2 {stage2}  \n"
                     f"arrows: 1 m = {SCALE_N_PER_M:.0f} N · cones: your μ "
-                    f"(red = slips)")
+                    f"(red = slips)"
+                )
                 self._pose(fr.at(t))
             self.client.flush()
 
@@ -260,6 +323,9 @@ class ClientScene:
             self.forces.points = np.array([[tip, tip + fc], [sole, sole + ff]], dtype=np.float32)
         self.forces.visible = has_force
         self.cone_crutch.visible = in_contact
-        stage = "stage 1 — crutch on the ground, leg swing" if p.stage == 1 else \
-            "stage 2 — crutch swing"
+        stage = (
+            "stage 1 — crutch on the ground, leg swing"
+            if p.stage == 1
+            else "stage 2 — crutch swing"
+        )
         self.label.text = f"t = {p.t:.3f} s   {stage}"

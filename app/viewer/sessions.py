@@ -171,16 +171,20 @@ def payload_bytes(sc: Any, max_points: int = MAX_POINTS) -> tuple[bytes, dict[st
     result = analysis_dict(sc)
     timing["compute_ms"] = 1e3 * (time.perf_counter() - t0)
     t1 = time.perf_counter()
-    body, hit = PAYLOADS.get((canonical_key(sc), max_points),
-                             lambda: orjson.dumps(figures.page_payload(result, max_points),
-                                                  option=orjson.OPT_SERIALIZE_NUMPY))
+    body, hit = PAYLOADS.get(
+        (canonical_key(sc), max_points),
+        lambda: orjson.dumps(
+            figures.page_payload(result, max_points), option=orjson.OPT_SERIALIZE_NUMPY
+        ),
+    )
     timing["payload_ms"] = 1e3 * (time.perf_counter() - t1)
     timing["payload_cached"] = float(hit)
     return body, timing
 
 
-def update_scenario(sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
-                    ) -> tuple[bytes, dict[str, float]] | None:
+def update_scenario(
+    sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
+) -> tuple[bytes, dict[str, float]] | None:
     """Resolve, analyse and show ``data`` for session ``sid``; ``None`` if overtaken by a newer
     request. Raises ``ParameterError``/``ReachabilityError`` (and other engine ``ValueError``s)
     for input the engine rejects; the session keeps its last good result then."""

@@ -14,8 +14,10 @@ class Console:
 
     def __init__(self, page) -> None:
         self.errors: list[str] = []
-        page.on("console", lambda m: self.errors.append(f"{m.type}: {m.text}")
-                if m.type == "error" else None)
+        page.on(
+            "console",
+            lambda m: self.errors.append(f"{m.type}: {m.text}") if m.type == "error" else None,
+        )
         page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))
 
 
@@ -44,8 +46,9 @@ def dismiss_scene_notices(page) -> None:
     frame = scene_frame(page)
     notice = frame.get_by_text("Software WebGL rendering detected")
     if notice.count():
-        close = frame.locator("button.mantine-Notification-closeButton, "
-                              ".mantine-Notification-root button").first
+        close = frame.locator(
+            "button.mantine-Notification-closeButton, .mantine-Notification-root button"
+        ).first
         if close.count():
             close.click()
             notice.first.wait_for(state="detached", timeout=10_000)
@@ -72,7 +75,9 @@ def pixel_stats(page, png: bytes) -> dict:
             const mean = s / n;
             return {mean, variance: s2 / n - mean * mean, colours: colours.size,
                     width: bmp.width, height: bmp.height};
-        }""", b64)
+        }""",
+        b64,
+    )
 
 
 def pixel_diff(page, a: bytes, b: bytes) -> float:
@@ -95,4 +100,6 @@ def pixel_diff(page, a: bytes, b: bytes) -> float:
                 if (d > 30) diff++;
             }
             return diff / (da.length / 4);
-        }""", [base64.b64encode(a).decode(), base64.b64encode(b).decode()])
+        }""",
+        [base64.b64encode(a).decode(), base64.b64encode(b).decode()],
+    )

@@ -37,8 +37,9 @@ def wait_shown(page, seq: int) -> None:
 
 
 def trace_y(page, panel: str, index: int = 0) -> list:
-    return page.evaluate("([p, i]) => Array.from(document.getElementById('plot-' + p).data[i].y)",
-                         [panel, index])
+    return page.evaluate(
+        "([p, i]) => Array.from(document.getElementById('plot-' + p).data[i].y)", [panel, index]
+    )
 
 
 def session(live, sid: str) -> dict | None:
@@ -85,7 +86,9 @@ def test_every_panel_is_present_with_data(page, live):
                  return {n: gd.data.length,
                          points: Math.max(...gd.data.map(t => (t.x || []).length)),
                          title: fl.title.text, axes,
-                         svg: gd.querySelectorAll('.main-svg').length}; }""", p)
+                         svg: gd.querySelectorAll('.main-svg').length}; }""",
+            p,
+        )
         assert info["n"] > 0 and info["points"] >= 2, (p, info)
         assert info["svg"] > 0 and info["title"], (p, info)
         titled = [a for a in info["axes"] if a]
@@ -240,7 +243,8 @@ def test_playback_moves_cursor_and_scene(page, live):
     # Scrub into stage 2: the stage-2 panels show their cursors.
     t2 = page.evaluate("(window.exo.timeline.stage2_start + window.exo.timeline.end) / 2")
     page.locator("#scrub").evaluate(
-        "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", t2)
+        "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", t2
+    )
     assert page.locator("#plot-fig11 .dot").is_visible()
     assert "stage 2" in page.locator("#clock").inner_text()
 
@@ -274,7 +278,8 @@ def test_presets_and_reset(page, live):
     open_app(page, live)
     page.select_option("#preset", "tight-bounds")
     page.wait_for_function(
-        "() => window.exo.data && window.exo.data.scenario.bounds.tau5_max === 1025")
+        "() => window.exo.data && window.exo.data.scenario.bounds.tau5_max === 1025"
+    )
     assert page.get_by_test_id("bounds.tau5_max").input_value() == "1025"
     page.get_by_role("button", name="Reset to paper").click()
     page.wait_for_function("() => window.exo.data.scenario.bounds.tau5_max === 4100")
@@ -297,7 +302,8 @@ def test_layout_screenshots(browser, live, artifacts, size):
         page.screenshot(path=str(artifacts / f"{name}-full.png"), full_page=True)
         # Panels readable: no panel narrower than 440 px, the scene at least 60 % of main.
         widths = page.evaluate(
-            "Array.from(document.querySelectorAll('.panel')).map(p => p.clientWidth)")
+            "Array.from(document.querySelectorAll('.panel')).map(p => p.clientWidth)"
+        )
         assert min(widths) >= 440, widths
         scene_w = page.evaluate("document.querySelector('.scene-wrap').clientWidth")
         main_w = page.evaluate("document.querySelector('main').clientWidth")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import time
+import urllib.parse
 import urllib.request
 import zipfile
 from io import BytesIO
@@ -54,9 +55,24 @@ def session(live, sid: str) -> dict | None:
 
 def test_page_loads_without_console_errors(page, live, artifacts):
     console = Console(page)
+    outside: list[str] = []
+    ports: set[int | None] = set()
+
+    def offline(route):  # works offline: nothing may leave the machine
+        url = urllib.parse.urlsplit(route.request.url)
+        ports.add(url.port)
+        if url.hostname in ("127.0.0.1", "localhost"):
+            route.continue_()
+        else:
+            outside.append(route.request.url)
+            route.abort()
+
+    page.context.route("**/*", offline)
     open_app(page, live)
     page.wait_for_timeout(1500)  # let the iframe settle; late errors count too
     assert console.errors == []
+    assert outside == []
+    assert {live.port, live.viewer.port} <= ports  # the iframe's requests were watched too
     assert page.title().startswith("ExoCrutch")
     # Offline: every script comes from this server, none from a CDN.
     srcs = page.evaluate("Array.from(document.scripts).map(s => s.src).filter(Boolean)")

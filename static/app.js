@@ -99,6 +99,9 @@
   }
 
   function rangeText(spec) {
+    // The engine's accepted range (what the number box may hold); the slider spans a
+    // practical part of it.
+    if (spec.valid) return spec.valid;
     if (spec.kind === "number" || spec.kind === "int") return `${fmt(spec.min)} – ${fmt(spec.max)} ${spec.unit}`;
     return "";
   }
@@ -106,9 +109,12 @@
   function buildControl(spec) {
     const id = "c-" + spec.path.replace(/\W/g, "-");
     const err = el("div", { class: "err", "data-err": spec.path, role: "alert" });
-    const root = el("div", { class: "ctl", "data-path": spec.path, title: spec.help || "" });
+    const tip = [spec.doc, spec.help, spec.valid && `accepted: ${spec.valid}`,
+      (spec.kind === "number" || spec.kind === "int") && `slider: ${fmt(spec.min)} – ${fmt(spec.max)} ${spec.unit}`]
+      .filter(Boolean).join("\n");
+    const root = el("div", { class: "ctl", "data-path": spec.path, title: tip });
     const top = el("div", { class: "ctl-top" }, el("label", { for: id, text: spec.label }),
-      el("span", { class: "range", text: rangeText(spec) }));
+      el("span", { class: "range", text: rangeText(spec), title: "accepted range" }));
     root.append(top);
     let set;
     if (spec.kind === "number" || spec.kind === "int") {

@@ -173,3 +173,21 @@ def test_pairing_survives_a_dropped_page_socket():
     finally:
         SESSIONS.detach(sid, 41)
         SESSIONS.drop(sid)
+
+
+def test_controls_show_the_engines_range_and_sliders_stay_inside_it():
+    from app.schemas.scenario import FIELD_DOCS
+    from app.viewer.controls import controls
+
+    for g in controls():
+        for c in g["controls"]:
+            if c["kind"] not in ("number", "int"):
+                continue
+            assert c["valid"] and c["doc"], c["path"]
+            group, name = c["path"].split(".")
+            doc = FIELD_DOCS[group][name]
+            lo, hi = c["min"] / c["scale"], c["max"] / c["scale"]
+            if doc.lo is not None:
+                assert lo > doc.lo if doc.lo_open else lo >= doc.lo, c["path"]
+            if doc.hi is not None:
+                assert hi <= doc.hi, c["path"]

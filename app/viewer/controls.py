@@ -167,9 +167,42 @@ GROUPS: list[dict[str, Any]] = [
 ]
 
 
+def _valid(c: dict[str, Any]) -> tuple[str, str]:
+    """The engine's accepted range of control ``c`` in its display unit, and the field's
+    one-line meaning (from ``app.schemas.scenario.FIELD_DOCS``, checked against the engine)."""
+    from app.schemas.scenario import FIELD_DOCS
+
+    group, name = c["path"].split(".")
+    doc = FIELD_DOCS.get(group, {}).get(name)
+    if doc is None:
+        return "", ""
+    if c["kind"] in ("choice", "bool"):
+        return "", doc.text  # the options are the range
+    if c["kind"] == "sdot0":
+        return "> 0 1/s", doc.text
+    scale = c.get("scale", 1.0)
+    text = doc.range_text().replace(", or null", "")
+    if scale != 1.0 and doc.range is None and doc.lo is not None and doc.hi is not None:
+        left, right = "(" if doc.lo_open else "[", ")" if doc.hi_open else "]"
+        text = f"{left}{doc.lo * scale:.4g}, {doc.hi * scale:.4g}{right}"
+    unit = "" if c.get("unit") in ("–", "-") else c.get("unit", "")
+    if text and c.get("nullable"):
+        unit += f" (empty {c['nullable']})"
+    return (f"{text} {unit}".strip() if text else ""), doc.text
+
+
 def controls() -> list[dict[str, Any]]:
-    """The control groups (a fresh copy)."""
-    return [{**g, "controls": [dict(c) for c in g["controls"]]} for g in GROUPS]
+    """The control groups (a fresh copy), each control with ``valid`` (the engine's range in
+    the display unit) and ``doc`` (what the field means)."""
+    out = []
+    for g in GROUPS:
+        cs = []
+        for c in g["controls"]:
+            c = dict(c)
+            c["valid"], c["doc"] = _valid(c)
+            cs.append(c)
+        out.append({**g, "controls": cs})
+    return out
 
 
 def control_paths() -> set[str]:

@@ -406,6 +406,7 @@
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;
     S.renderTimes = { ...times, visible: times.visible ?? performance.now() };
+    window.dispatchEvent(new CustomEvent("exo:rendered", { detail: { rev: data.rev } })); // verify.js
     return true;
   }
 

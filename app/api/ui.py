@@ -40,7 +40,11 @@ def static_dir() -> Path:
 
 
 STATIC = static_dir()
-_ASSETS = {"app.js": "application/javascript", "app.css": "text/css"}
+_ASSETS = {
+    "app.js": "application/javascript",
+    "verify.js": "application/javascript",
+    "app.css": "text/css",
+}
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 _NO_CACHE = {"Cache-Control": "no-cache"}
 GRACE_S = 3.0  # a session whose page socket closed is freed this long after [s]

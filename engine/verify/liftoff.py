@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from ..params import Scenario
+from ..region import Inequality, clip_polygon
 from ..stage1 import stage1_motion
 from .mj import dynamics_terms, load, set_state, site_jacobian
 from .report import Check, Report
@@ -172,22 +173,6 @@ def liftoff_band(sc: Scenario, **kw: Any) -> float:
     return max(LIFTOFF_BAND, BAND_FACTOR * detector_resolution(sc, **kw))
 
 
-def _clip(poly: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Sutherland–Hodgman: the part of the convex ``poly`` (V, 2) with row·(x, y, 1) ≤ 0."""
-    if len(poly) == 0:
-        return poly
-    vals = poly @ row[:2] + row[2]
-    out = []
-    for i in range(len(poly)):
-        p, q = poly[i], poly[(i + 1) % len(poly)]
-        vp, vq = vals[i], vals[(i + 1) % len(poly)]
-        if vp <= 0:
-            out.append(p)
-        if (vp < 0 < vq) or (vq < 0 < vp):
-            out.append(p + (q - p) * (vp / (vp - vq)))
-    return np.array(out).reshape(-1, 2)
-
-
 def _affine_row(f: tuple[np.ndarray, float], sign: float, scale: np.ndarray) -> np.ndarray:
     """``sign``·f(u) ≤ 0 for u = scale·x as a row (a, b, c) in normalised coordinates x."""
     k, k0 = f
@@ -232,7 +217,7 @@ def _union_boundary(sets: list[np.ndarray], extent: float) -> list[tuple[np.ndar
     for H in sets:
         P = np.array([[-extent, -extent], [extent, -extent], [extent, extent], [-extent, extent]])
         for row in H:
-            P = _clip(P, row)
+            P = clip_polygon(P, Inequality("row", *map(float, row)))
         polys.append(P)
     eps = 1e-9 * extent
 

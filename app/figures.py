@@ -11,7 +11,12 @@ Each panel has two forms built from the same code:
 the full-resolution arrays are ~1.5 MB of JSON, a few hundred points per trace draw the same
 curves. ``layout.meta.cursor`` tells the page where to draw its playback cursor: a vertical line
 at the playback time (``"t"``), at a value interpolated from a time series (``"line"``), or a
-point (``"point"``) on the named axes.
+point (``"point"``) on the named axes; ``layout.meta.tight`` names the axes the page ranges
+without padding (time and path parameter).
+
+Numbers live in the data (``x``, ``y``, ``text`` of traces), never in trace names or layout
+annotations: for a new scenario of the same shape only the data change, which the page draws
+without redrawing axes and legends (``static/app.js``, ``drawPanel``).
 
 Units on every axis: s, N·m, N, 1/s, 1/s², m, deg. Nothing here computes physics: it only
 arranges numbers the engine produced.
@@ -146,7 +151,8 @@ def _axis(title: str, **extra: Any) -> dict:
         "mirror": True,
         "ticks": "outside",
         "automargin": False,
-    }  # fixed margins: automargin costs Plotly a second layout pass
+        "ticklabeloverflow": "allow",
+    }  # fixed margins and no tick-label overflow test: each costs Plotly a layout pass per draw
     ax.update(extra)
     return ax
 
@@ -186,10 +192,10 @@ def _line(
     return tr
 
 
-def _hline(
+def _hlines(
     x0: float,
     x1: float,
-    y: float,
+    ys: tuple[float, ...],
     name: str,
     color: str,
     *,
@@ -200,10 +206,18 @@ def _hline(
     legendgroup: str | None = None,
     showlegend: bool = True,
     width: float = 1.5,
+    label: str | None = None,
 ) -> dict:
-    return _line(
-        [x0, x1],
-        [y, y],
+    """Horizontal lines at the levels ``ys`` from ``x0`` to ``x1`` as one trace (gaps between);
+    ``label`` is written above the right end of the first line."""
+    xs: list = []
+    yv: list = []
+    for y in ys:
+        xs += [x0, x1, None]
+        yv += [y, y, None]
+    tr = _line(
+        xs[:-1],
+        yv[:-1],
         name,
         color,
         dash=dash,
@@ -215,6 +229,12 @@ def _hline(
         width=width,
         hover=f"{name}: %{{y:.4g}}<extra></extra>",
     )
+    if label is not None:
+        tr["mode"] = "lines+text"
+        tr["text"] = ["", label] + [""] * (len(xs) - 3)
+        tr["textposition"] = "top left"
+        tr["textfont"] = {"size": 11, "color": color}
+    return tr
 
 
 def _subtitle(text: str, x: float, y: float) -> dict:
@@ -309,33 +329,30 @@ def torque_spec(r: dict, max_points: int | None = None, show_bounds: bool = Fals
         )
     if t:
         t0, t1 = t[0], t[-1]
-        for sgn in (1, -1):
-            data.append(
-                _hline(
-                    t0,
-                    t1,
-                    sgn * b["tau5_max"],
-                    "±τ5 bound",
-                    COLORS["bound"],
-                    visible=vis,
-                    legendgroup="tb",
-                    showlegend=sgn > 0,
-                )
+        data.append(
+            _hlines(
+                t0,
+                t1,
+                (b["tau5_max"], -b["tau5_max"]),
+                "±τ5 bound",
+                COLORS["bound"],
+                visible=vis,
+                legendgroup="tb",
             )
-            data.append(
-                _hline(
-                    t0,
-                    t1,
-                    sgn * b["f6_max"],
-                    "±f6 bound",
-                    "#bcbcbc",
-                    xaxis="x2",
-                    yaxis="y2",
-                    visible=vis,
-                    legendgroup="fb",
-                    showlegend=sgn > 0,
-                )
+        )
+        data.append(
+            _hlines(
+                t0,
+                t1,
+                (b["f6_max"], -b["f6_max"]),
+                "±f6 bound",
+                "#bcbcbc",
+                xaxis="x2",
+                yaxis="y2",
+                visible=vis,
+                legendgroup="fb",
             )
+        )
     lay = _layout(
         "Fig. 7 — Stage 1 actuator efforts",
         470,
@@ -343,7 +360,7 @@ def torque_spec(r: dict, max_points: int | None = None, show_bounds: bool = Fals
         yaxis=_axis("torque τ [N·m]", domain=[0.42, 1.0]),
         xaxis2=_axis("t [s]", domain=[0, 1], anchor="y2"),
         yaxis2=_axis("force f6 [N]", domain=[0.0, 0.33]),
-        meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2"))},
+        meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2")), "tight": ["xaxis", "xaxis2"]},
     )
     lay["margin"]["t"] = 92
     return {"data": data, "layout": lay}
@@ -378,26 +395,30 @@ def normal_force_spec(r: dict, max_points: int | None = None) -> Spec:
             hover="foot λn: %{y:.4g} N<extra></extra>",
         ),
     ]
-    sm = r["summary"]
+    finite = np.isfinite(cn)
+    if finite.any():
+        k = int(np.nanargmin(np.where(finite, cn, np.inf)))
+        t_all = _arr(s1["t"])
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "markers+text",
+                "x": [float(t_all[k])],
+                "y": [float(cn[k])],
+                "text": [f"min {_fmt(float(cn[k]), 4, 'N')}"],
+                "textposition": "top right",
+                "textfont": {"size": 11, "color": COLORS["crutch"]},
+                "marker": {"size": 8, "color": COLORS["crutch"], "symbol": "triangle-up"},
+                "name": "min crutch λn",
+                "hovertemplate": "min crutch λn: %{y:.4g} N at t = %{x:.3f} s<extra></extra>",
+            }
+        )
     lay = _layout(
         "Fig. 8 — Normal ground reactions (stage 1)",
         470,
         xaxis=_axis("t [s]"),
         yaxis=_axis("normal force λn [N]", rangemode="tozero"),
-        meta={"cursor": _time_cursor(("x", "y"))},
-        annotations=[
-            {
-                "text": f"min crutch λn = {_fmt(sm['lambda_n_min'], 4, 'N')}",
-                "x": 1,
-                "y": 0.02,
-                "xref": "paper",
-                "yref": "paper",
-                "xanchor": "right",
-                "yanchor": "bottom",
-                "showarrow": False,
-                "font": {"size": 11, "color": "#52606d"},
-            }
-        ],
+        meta={"cursor": _time_cursor(("x", "y")), "tight": ["xaxis"]},
     )
     return {"data": data, "layout": lay}
 
@@ -436,27 +457,29 @@ def friction_spec(r: dict, max_points: int | None = None) -> Spec:
         )
         if t:
             data.append(
-                _hline(
+                _hlines(
                     t[0],
                     t[-1],
-                    mu_user,
-                    f"μ {label} (yours) = {mu_user:.4g}",
+                    (mu_user,),
+                    f"μ {label} (yours)",
                     COLORS["mu_user"],
                     xaxis=xa,
                     yaxis=ya,
+                    label=f"yours μ = {mu_user:.4g}",
                 )
             )
             if mu_crit is not None:
                 data.append(
-                    _hline(
+                    _hlines(
                         t[0],
                         t[-1],
-                        mu_crit,
-                        f"critical μ {label} = {mu_crit:.4g}",
+                        (mu_crit,),
+                        f"critical μ {label} (eq. 22)",
                         COLORS["mu_crit"],
                         dash="dot",
                         xaxis=xa,
                         yaxis=ya,
+                        label=f"critical μ = {mu_crit:.4g}",
                     )
                 )
     lay = _layout(
@@ -466,7 +489,7 @@ def friction_spec(r: dict, max_points: int | None = None) -> Spec:
         yaxis=_axis("crutch tip [-]", domain=[0.55, 1.0], rangemode="tozero"),
         xaxis2=_axis("t [s]", anchor="y2"),
         yaxis2=_axis("stance foot [-]", domain=[0.0, 0.45], rangemode="tozero"),
-        meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2"))},
+        meta={"cursor": _time_cursor(("x", "y"), ("x2", "y2")), "tight": ["xaxis", "xaxis2"]},
     )
     lay["margin"]["t"] = 92
     return {"data": data, "layout": lay}
@@ -553,33 +576,30 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
                 hover="f6: %{y:.4g} N<extra></extra>",
             )
         )
-        for sgn in (1, -1):
-            data.append(
-                _hline(
-                    t[0],
-                    t[-1],
-                    sgn * b["tau5_max"],
-                    "±τ5 max",
-                    COLORS["tau5"],
-                    xaxis="x3",
-                    yaxis="y3",
-                    legendgroup="b5",
-                    showlegend=sgn > 0,
-                )
+        data.append(
+            _hlines(
+                t[0],
+                t[-1],
+                (b["tau5_max"], -b["tau5_max"]),
+                "±τ5 max",
+                COLORS["tau5"],
+                xaxis="x3",
+                yaxis="y3",
+                legendgroup="b5",
             )
-            data.append(
-                _hline(
-                    t[0],
-                    t[-1],
-                    sgn * b["f6_max"],
-                    "±f6 max",
-                    "#8c564b",
-                    xaxis="x3",
-                    yaxis="y3",
-                    legendgroup="b6",
-                    showlegend=sgn > 0,
-                )
+        )
+        data.append(
+            _hlines(
+                t[0],
+                t[-1],
+                (b["f6_max"], -b["f6_max"]),
+                "±f6 max",
+                "#8c564b",
+                xaxis="x3",
+                yaxis="y3",
+                legendgroup="b6",
             )
+        )
         th4 = np.degrees(_arr(s2["q"])[:, 0])
         th4s = np.degrees(_arr(s2["theta4_simulated"]))
         data.append(
@@ -636,7 +656,7 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
         showlegend=True,
         hovermode="closest",
         annotations=ann,
-        meta={"cursor": cursor},
+        meta={"cursor": cursor, "tight": ["xaxis", "xaxis3", "xaxis4"]},
         legend2={**box, "x": 0.775, "xanchor": "center", "y": 0.6, "yanchor": "bottom"},
         legend3={
             **box,
@@ -812,36 +832,24 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                 )
             )
         lim = s2.get("interval_limits") or {}
-        for end, label, ay in (("lo", "sets lowest ṡ0", -36), ("hi", "sets highest ṡ0", -70)):
+        for end, label in (("lo", "sets lowest ṡ0"), ("hi", "sets highest ṡ0")):
             L = lim.get(end)
             if L:
                 wy = float(np.interp(L["s"], s, np.nan_to_num(w))) if w.size else 0.0
+                side = "left" if L["where"] > 0.5 else "right"
                 data.append(
                     {
                         "type": "scatter",
-                        "mode": "markers",
+                        "mode": "markers+text",
                         "x": [L["s"]],
                         "y": [wy],
+                        "text": [f"{L['constraint']}: {label}"],
+                        "textposition": f"top {side}",
+                        "textfont": {"size": 11},
                         "marker": {"size": 9, "color": "#000", "symbol": "diamond"},
                         "showlegend": False,
                         "name": label,
                         "hovertemplate": f"{L['constraint']} {label}<extra></extra>",
-                    }
-                )
-                ann.append(
-                    {
-                        "x": L["s"],
-                        "y": wy,
-                        "xref": "x",
-                        "yref": "y",
-                        "text": f"{L['constraint']}: {label}",
-                        "showarrow": True,
-                        "ax": -60 if L["where"] > 0.5 else 60,
-                        "ay": ay,
-                        "arrowhead": 2,
-                        "font": {"size": 11},
-                        "bgcolor": "rgba(255,255,255,0.9)",
-                        "bordercolor": "#9aa5b1",
                     }
                 )
         if s2["feasible"] and s2.get("s"):
@@ -865,7 +873,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
         520,
         hovermode="x unified",
         annotations=ann,
-        meta={"cursor": cursor},
+        meta={"cursor": cursor, "tight": ["xaxis"]},
         xaxis=_axis("path parameter s [s]"),
         yaxis=yaxis,
     )

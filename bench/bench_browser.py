@@ -99,6 +99,7 @@ def run_series(
                 break
             time.sleep(0.005)
         srv = mark["server"]
+        shown = page.evaluate("(r) => window.exo.sceneTimes[r]", mark["rev"]) or {}
         browser_to_body = mark["t_body"] - mark["t0"]
         row = {
             "series": label,
@@ -108,16 +109,21 @@ def run_series(
             "compute": srv["compute_ms"],
             "payload": srv["payload_ms"],
             "frames": srv["frames_ms"],
-            "viser": srv["scene_ms"],
+            "viser": shown.get("ms", float("nan")),
             "server": srv["server_ms"],
             "transfer": browser_to_body - srv["server_ms"],
             "parse": mark["t_parsed"] - mark["t_body"],
             "render": mark["t_rendered"] - mark["t_parsed"],
-            "scene_client": (scene_at - srv["scene_sent_wall_ms"])
-            if scene_at and scene_at > 0
+            "scene_client": (scene_at - shown["sent_wall"])
+            if scene_at and scene_at > 0 and shown
             else float("nan"),
             "visible": mark["t_visible"] - mark["t0"] + (mark["wall0"] - start["t0"]),
-            **{f"panel:{k}": ms for k, ms in mark["panels"].items() if k != "visible"},
+            **{
+                f"panel:{k}": ms
+                for k, ms in mark["panels"].items()
+                if k not in ("visible", "modes")
+            },
+            "fast_panels": sum(m == "fast" for m in mark["panels"]["modes"].values()),
             "event": mark["wall0"] - start["t0"],
             "bytes": mark["bytes"],
         }
@@ -148,8 +154,14 @@ def summarise(rows: list[dict], label: str) -> dict:
         for k in keys
     }
     out["n"] = len(rows)
+    fast = sum(r["fast_panels"] for r in rows)
+    total = sum(len([k for k in r if k.startswith("panel:")]) for r in rows)
+    out["fast_share"] = fast / max(total, 1)
     out["bytes"] = statistics.median(r["bytes"] for r in rows)
-    print(f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB")
+    print(
+        f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB, "
+        f"{100 * out['fast_share']:.0f} % of panel draws on the data-only path"
+    )
     print(f"  {'':13s} {'p50 ms':>9s} {'p95 ms':>9s}")
     for k in keys:
         print(f"  {k:13s} {out[k]['p50']:9.1f} {out[k]['p95']:9.1f}")
@@ -187,11 +199,17 @@ def main() -> int:
                 )
             )
             fresh = [round(base + step * (i + 1), 6) for i in range(n)]
+            scene = not args.no_scene
             miss = run_series(
-                page, frame, args.control, fresh, "new scenario (analysis cache miss)"
+                page, frame, args.control, fresh, "new scenario (analysis cache miss)", scene
             )
             hits = run_series(
-                page, frame, args.control, list(reversed(fresh)), "revisited scenario (cache hit)"
+                page,
+                frame,
+                args.control,
+                list(reversed(fresh)),
+                "revisited scenario (cache hit)",
+                scene,
             )
             browser.close()
     finally:

@@ -14,6 +14,7 @@ paper's shooting search on eq. (28) is kept as ``method="shooting"``.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
@@ -91,13 +92,13 @@ class Coefficients:
 
 
 def coefficients(model: ChainModel, path: Path) -> Coefficients:
-    """a = ID(q, 0, q′) − c, b = ID(q, q′, q″) − c, c = ID(q, 0, 0) (eqs. 25, 27; A17)."""
-    zero = np.zeros_like(path.q)
-    M, B, G = dynamics.terms(model, path.q, path.dq)
-    c = G
-    a = np.einsum("nij,nj->ni", M, path.dq)
-    b = np.einsum("nij,nj->ni", M, path.ddq) + B
-    del zero
+    """a = ID(q, 0, q′) − c, b = ID(q, q′, q″) − c, c = ID(q, 0, 0) (eqs. 25, 27; A17), sharing
+    sin/cos of the directions; ID needs no Jacobians (``dynamics.inverse_dynamics``)."""
+    q, zero = path.q, np.zeros_like(path.q)
+    trig = kinematics.direction_trig(model, q)
+    c = dynamics.inverse_dynamics(model, q, zero, zero, trig=trig)
+    a = dynamics.inverse_dynamics(model, q, zero, path.dq, trig=trig) - c
+    b = dynamics.inverse_dynamics(model, q, path.dq, path.ddq, trig=trig) - c
     return Coefficients(path.s, a, b, c)
 
 
@@ -395,85 +396,70 @@ def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[
 
 
 class _OneSample:
-    """M, B, G and q̈ of a small ``ChainModel`` at one sample in plain Python floats: the
-    solve_ivp hot path of eq. (29), where numpy's per-call overhead on 3 × 3 arrays dominates.
+    """M, B, G (eqs. 15–18) and q̈ (eq. 29) of the reduced model (A22) at one sample in plain
+    Python floats, closed form: the solve_ivp hot path, where numpy's per-call overhead on 3 × 3
+    arrays dominates.
 
-    Same formulas as ``dynamics.terms``: J_x = Σ ℓ cos φ A, J_z = −Σ ℓ sin φ A (+ the d6 column),
-    J̇q̇ = Σ 2ℓ̇φ̇ n − ℓφ̇² e; ``tests/engine/test_stage2.py`` checks it against ``terms``.
+    The model has two directions, the trunk φt = θ4 + φ0t and the crutch φc = θ4 + θ5 + φ0c,
+    and d6 lengthens the crutch only: ℓ_jc = L_jc + D_j·d6. With the mass moments
+    H_kl = Σ M_j ℓ_jk ℓ_jl, q_k = Σ M_j ℓ_jk D_j, r = Σ M_j D_j², μ_k = Σ M_j ℓ_jk, ν = Σ M_j D_j,
+    the direction inertias I_k (eq. 17) and, for δ = φc − φt, n_t·n_c = cos δ, n_t·e_c = sin δ,
+    n_c·e_c = 0, the sums of ``dynamics.terms`` (eqs. 15–18) close to
+
+        M = [[H_tt + I_t + 2H_tc cos δ + H_cc + I_c,  H_tc cos δ + H_cc + I_c,  q_t sin δ],
+             [·,  H_cc + I_c,  0],  [·,  ·,  r]],
+        B = (β_t + β_c,  β_c,  −θ̇4² q_t cos δ − φ̇c² q_c),
+        β_t = φ̇c (2ḋ6 q_t cos δ − φ̇c H_tc sin δ),  β_c = θ̇4² H_tc sin δ + 2φ̇c ḋ6 q_c,
+        G = g (−μ_t sin φt − μ_c sin φc,  −μ_c sin φc,  ν cos φc),
+
+    with, from ℓ_jc affine in d6, H_tc = H⁰_tc + q_t d6, H_cc = H⁰_cc + (2q⁰_c + r d6) d6,
+    q_c = q⁰_c + r d6 and μ_c = μ⁰_c + ν d6 (⁰: at d6 = 0). ``tests/engine/test_stage2.py``
+    checks it against ``dynamics.terms``.
     """
 
     def __init__(self, model: ChainModel) -> None:
-        idx = model.massive
-        self.n, self.p, self.g = model.ndof, model.prismatic, model.gravity
-        self.A = model.A.tolist()
+        if model.A.tolist() != [[1, 0, 0], [1, 1, 0]] or model.D[:, 0].any():
+            raise ValueError("not the reduced stage-2 model (directions trunk, crutch; A22)")
+        m, (Lt, Lc), Dc = model.mass, model.L.T, model.D[:, 1]
+        It, Ic = dynamics.direction_inertia(model).tolist()
+        self.Jt, self.Jc = float(m @ Lt**2) + It, float(m @ Lc**2) + Ic  # H_kk + I_k at d6 = 0
+        self.Htc, self.qt, self.qc, self.r = (
+            float(m @ x) for x in (Lt * Lc, Lt * Dc, Lc * Dc, Dc**2)
+        )
+        self.gmt, self.gmc, self.gnu = (model.gravity * float(m @ x) for x in (Lt, Lc, Dc))
         self.phi0 = model.phi0.tolist()
-        self.points = [
-            (
-                float(model.mass[j]),
-                [
-                    (k, float(model.L[j, k]), float(model.D[j, k]))
-                    for k in range(model.A.shape[0])
-                    if model.L[j, k] != 0 or model.D[j, k] != 0
-                ],
-            )
-            for j in idx
-        ]
-        self.Irot = model.rotational_inertia.tolist()
 
     def terms(self, q: list[float], qd: list[float]) -> tuple[list, list, list]:
-        n, p, A = self.n, self.p, self.A
-        rng = range(n)
-        phi = [
-            sum(a * x for a, x in zip(row, q, strict=True)) + o
-            for row, o in zip(A, self.phi0, strict=True)
-        ]
-        w = [sum(a * x for a, x in zip(row, qd, strict=True)) for row in A]
-        sn, cs = [math.sin(f) for f in phi], [math.cos(f) for f in phi]
-        M = [row[:] for row in self.Irot]
-        B, G = [0.0] * n, [0.0] * n
-        for m, terms in self.points:
-            jx, jz = [0.0] * n, [0.0] * n
-            bx = bz = 0.0
-            for k, L, D in terms:
-                ell = L + D * q[p] if p >= 0 else L
-                ak = A[k]
-                ex, ez = ell * cs[k], -ell * sn[k]
-                for i in rng:
-                    jx[i] += ex * ak[i]
-                    jz[i] += ez * ak[i]
-                wk = w[k]
-                bx -= ell * sn[k] * wk * wk
-                bz -= ell * cs[k] * wk * wk
-                if D:
-                    jx[p] += D * sn[k]
-                    jz[p] += D * cs[k]
-                    elld = D * qd[p]
-                    bx += 2 * elld * cs[k] * wk
-                    bz -= 2 * elld * sn[k] * wk
-            for i in rng:
-                mx, mz = m * jx[i], m * jz[i]
-                Mi = M[i]
-                for j in rng:
-                    Mi[j] += mx * jx[j] + mz * jz[j]
-                B[i] += mx * bx + mz * bz
-                G[i] += self.g * mz
-        return M, B, G
+        th4, th5, d = q
+        wt, w5, v = qd
+        wc = wt + w5
+        st, ct = math.sin(th4 + self.phi0[0]), math.cos(th4 + self.phi0[0])
+        sc, cc = math.sin(th4 + th5 + self.phi0[1]), math.cos(th4 + th5 + self.phi0[1])
+        cd, sd = cc * ct + sc * st, sc * ct - cc * st  # cos δ, sin δ
+        qt, r = self.qt, self.r
+        qc = self.qc + r * d
+        Htc = self.Htc + qt * d
+        Jc = self.Jc + (2 * self.qc + r * d) * d
+        W = Htc * cd
+        m02 = qt * sd
+        M = [[self.Jt + 2 * W + Jc, W + Jc, m02], [W + Jc, Jc, 0.0], [m02, 0.0, r]]
+        bc = wt * wt * Htc * sd + 2 * wc * v * qc
+        B = [wc * (2 * v * qt * cd - wc * Htc * sd) + bc, bc, -wt * wt * qt * cd - wc * wc * qc]
+        gc = -(self.gmc + self.gnu * d) * sc
+        return M, B, [gc - self.gmt * st, gc, self.gnu * cc]
 
     def accel(self, q: list[float], qd: list[float], u: list[float]) -> list[float]:
-        """Eq. (29): q̈ = M⁻¹(u − B − G) by Gaussian elimination with partial pivoting."""
-        M, B, G = self.terms(q, qd)
-        n = self.n
-        a = [M[i] + [u[i] - B[i] - G[i]] for i in range(n)]
-        for c in range(n):
-            r = max(range(c, n), key=lambda i: abs(a[i][c]))
-            a[c], a[r] = a[r], a[c]
-            for i in range(c + 1, n):
-                f = a[i][c] / a[c][c]
-                a[i] = [x - f * y for x, y in zip(a[i], a[c], strict=True)]
-        x = [0.0] * n
-        for i in reversed(range(n)):
-            x[i] = (a[i][n] - sum(a[i][j] * x[j] for j in range(i + 1, n))) / a[i][i]
-        return x
+        """Eq. (29): q̈ = M⁻¹(u − B − G) through the adjugate of the symmetric 3 × 3 M."""
+        ((a, b, c), (_, d, e), (_, _, f)), (B0, B1, B2), (G0, G1, G2) = self.terms(q, qd)
+        r0, r1, r2 = u[0] - B0 - G0, u[1] - B1 - G1, u[2] - B2 - G2
+        A11, A12, A13 = d * f - e * e, c * e - b * f, b * e - c * d
+        A22, A23, A33 = a * f - c * c, b * c - a * e, a * d - b * b
+        det = a * A11 + b * A12 + c * A13
+        return [
+            (A11 * r0 + A12 * r1 + A13 * r2) / det,
+            (A12 * r0 + A22 * r1 + A23 * r2) / det,
+            (A13 * r0 + A23 * r1 + A33 * r2) / det,
+        ]
 
 
 def simulate(
@@ -486,20 +472,23 @@ def simulate(
 ) -> Motion:
     """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t).
 
-    RK45 at rtol 1e-5: the tip error to the plan (~5 µm for the defaults) is the same as at
-    rtol 1e-8 with a third of the right-hand-side evaluations."""
+    RK45 at rtol 1e-5, atol 1e-8: for the defaults ~190 right-hand-side evaluations (each the
+    closed form of ``_OneSample``), the tip within 5 µm of the converged solution and 13 µm of
+    the plan (6 µm converged). DOP853, RK23 or LSODA need more evaluations for that accuracy:
+    τ(t) is a C² spline, so higher orders do not pay."""
     spline = CubicSpline(t, tau)
-    knots, coef = spline.x, spline.c  # (4, K−1, 3) piecewise-cubic coefficients
-    last = knots.size - 2
+    knots = spline.x.tolist()
+    pieces = spline.c.transpose(1, 2, 0).tolist()  # [interval][joint]: cubic coefficients
+    last = len(knots) - 2
     n = model.ndof
     one = _OneSample(model)
 
     def rhs(tt, x):
-        i = min(max(int(np.searchsorted(knots, tt)) - 1, 0), last)
+        i = min(max(bisect.bisect_left(knots, tt) - 1, 0), last)
         h = tt - knots[i]
-        u = ((coef[0, i] * h + coef[1, i]) * h + coef[2, i]) * h + coef[3, i]
+        u = [((c0 * h + c1) * h + c2) * h + c3 for c0, c1, c2, c3 in pieces[i]]
         xs = x.tolist()
-        return xs[n:] + one.accel(xs[:n], xs[n:], u.tolist())
+        return xs[n:] + one.accel(xs[:n], xs[n:], u)
 
     sol = solve_ivp(
         rhs,

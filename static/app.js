@@ -46,12 +46,15 @@
     speed: 0.5,
     loop: true,
     lastFrame: null,
+    looping: false,      // the animation loop is running
     lastSent: 0,
     sentT: null,
     ws: null,
     paired: false,
     sceneRev: 0,
+    sceneTimes: {},      // scene revision -> {ms: server time to show it, sent_wall: epoch ms}
     showBounds: false,
+    cursors: {},         // panel id -> its playback cursors (layout.meta.cursor of its spec)
     timings: [],
     errors: 0,
   };
@@ -335,7 +338,8 @@
   // ------------------------------------------------------------------ rendering
 
   const PLOT_CONFIG = {
-    responsive: true, displaylogo: false,
+    responsive: false, // widths are set here (layout.width): Plotly need not measure the page
+    displaylogo: false,
     modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d", "toggleSpikelines"],
     toImageButtonOptions: { format: "png", scale: 2 },
   };
@@ -347,7 +351,10 @@
       const tools = el("div", { class: "panel-tools" });
       if ((p.tools || []).includes("bounds")) {
         const cb = el("input", { type: "checkbox", "data-testid": "show-bounds" });
-        cb.addEventListener("change", () => { S.showBounds = cb.checked; applyBounds(); });
+        cb.addEventListener("change", () => {
+          S.showBounds = cb.checked;
+          if (S.data) drawPanel("fig7", S.data.panels.fig7);
+        });
         tools.append(el("label", {}, cb, "show actuator bounds"));
       }
       tools.append(el("span", { class: "tools-label", text: "download" }));
@@ -362,12 +369,191 @@
     }
   }
 
-  function applyBounds() {
-    const gd = document.getElementById("plot-fig7");
-    if (!gd || !gd.data) return;
-    const idx = gd.data.map((tr, i) => (tr.legendgroup === "tb" || tr.legendgroup === "fb" ? i : -1)).filter((i) => i >= 0);
-    if (idx.length) Plotly.restyle(gd, { visible: S.showBounds ? true : "legendonly" }, idx);
+  // A panel is drawn in one of two ways. Its first draw, and any change of its structure (the
+  // traces and their styles, the layout apart from axis ranges), is a Plotly.react with axis
+  // ranges chosen here. Otherwise only numbers changed (the usual case while a slider moves) and
+  // the new arrays go to Plotly.animate with neither a transition nor a redraw: Plotly then
+  // recomputes and redraws the traces only, not the axes, legends and titles (the full redraw
+  // costs several times more). The axes keep their range while the new data fit it well: inside
+  // it and spanning at least RANGE_KEEP of it; otherwise the panel is redrawn with a new range.
+  // A range the user zoomed or panned to is never replaced (a double-click gives it back).
+  const AXIS_RE = /^[xy]axis\d*$/;
+  const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
+  const RANGE_KEEP = 0.45;
+  const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width}
+  S.panelModes = {};           // id -> "full" | "fast": how each panel was drawn last (tests)
+
+  const axisName = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
+
+  function structureKey(spec) {
+    const data = spec.data.map(({ x, y, text, ...rest }) => rest);
+    const layout = {};
+    for (const [k, v] of Object.entries(spec.layout)) {
+      if (k === "meta" || k === "width") continue;
+      if (AXIS_RE.test(k)) { const { range, autorange, ...rest } = v; layout[k] = rest; } else layout[k] = v;
+    }
+    return JSON.stringify([data, layout]);
   }
+
+  // The data extent of every axis: finite values of the shown traces; 0 included on a
+  // "tozero" axis; a range the server set is taken as is; matched axes share one extent.
+  function extents(spec) {
+    const ext = {};
+    const grow = (name, vals) => {
+      let lo = Infinity, hi = -Infinity;
+      for (const v of vals || []) {
+        if (v === null) continue;
+        if (v < lo) lo = v;
+        if (v > hi) hi = v;
+      }
+      if (!(lo <= hi)) return;
+      const e = (ext[name] ??= [lo, hi]);
+      if (lo < e[0]) e[0] = lo;
+      if (hi > e[1]) e[1] = hi;
+    };
+    for (const tr of spec.data) {
+      if (tr.visible === false || tr.visible === "legendonly") continue;
+      grow(axisName(tr.xaxis, "x"), tr.x);
+      grow(axisName(tr.yaxis, "y"), tr.y);
+    }
+    const lay = spec.layout;
+    for (const name of Object.keys(ext)) {
+      const ax = lay[name] || {};
+      if (Array.isArray(ax.range)) ext[name] = ax.range.slice();
+      else if (ax.rangemode === "tozero") ext[name] = [Math.min(ext[name][0], 0), Math.max(ext[name][1], 0)];
+    }
+    for (const [name, ax] of Object.entries(lay)) {
+      if (!AXIS_RE.test(name) || !ax.matches) continue;
+      const other = axisName(ax.matches, name[0]);
+      if (ext[name] && ext[other]) {
+        const u = [Math.min(ext[name][0], ext[other][0]), Math.max(ext[name][1], ext[other][1])];
+        ext[name] = u; ext[other] = u.slice();
+      }
+    }
+    return ext;
+  }
+
+  function niceStep(x) {
+    const p = 10 ** Math.floor(Math.log10(x));
+    const f = x / p;
+    return (f <= 1 ? 1 : f <= 2 ? 2 : f <= 2.5 ? 2.5 : f <= 5 ? 5 : 10) * p;
+  }
+
+  // A range around [lo, hi], padded (unless the axis is "tight", e.g. time) and rounded out to a
+  // tenth of a nice tick step, so that small changes of the data still fit it.
+  function niceRange([lo, hi], tight, tozero) {
+    let span = hi - lo;
+    if (!(span > 0)) { const m = Math.abs(hi) || 1; lo -= 0.05 * m; hi += 0.05 * m; span = hi - lo; }
+    const pad = tight ? 0 : RANGE_PAD * span;
+    const step = niceStep(span / 10);
+    let a = Math.floor((lo - pad) / step + 1e-9) * step;
+    let b = Math.ceil((hi + pad) / step - 1e-9) * step;
+    if (tozero && lo >= 0) a = Math.max(a, 0);
+    if (tozero && hi <= 0) b = Math.min(b, 0);
+    return [a, b];
+  }
+
+  function constrained(lay, name) {
+    if (lay[name]?.scaleanchor) return true;
+    const ref = name[0] + name.slice(5);
+    return Object.entries(lay).some(([k, ax]) => AXIS_RE.test(k) && ax.scaleanchor === ref);
+  }
+
+  // Whether the new extents fit the ranges on screen (then only the traces are redrawn).
+  function fits(st, ext, lay) {
+    for (const [name, e] of Object.entries(ext)) {
+      const r = st.ranges[name];
+      if (!r) return false;
+      const lo = Math.min(r[0], r[1]), hi = Math.max(r[0], r[1]);
+      if (e[0] < lo || e[1] > hi) return false;
+      if (!constrained(lay, name) && e[1] - e[0] < RANGE_KEEP * (hi - lo)) return false;
+    }
+    return true;
+  }
+
+  function actualRanges(gd) {
+    const out = {};
+    for (const [k, ax] of Object.entries(gd._fullLayout)) if (AXIS_RE.test(k) && ax.range) out[k] = ax.range.slice();
+    return out;
+  }
+
+  function panelOf(id) {
+    let st = panelState.get(id);
+    if (st) return st;
+    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0 };
+    panelState.set(id, st);
+    return st;
+  }
+
+  function watchZoom(gd, st) {
+    // A relayout that leaves other ranges than ours on screen is the user's zoom or pan; one
+    // back to ours (Plotly's double-click reset) ends it.
+    gd.on("plotly_relayout", () => {
+      const now = actualRanges(gd);
+      st.userZoom = Object.entries(st.ours).some(([k, r]) => now[k] && (Math.abs(now[k][0] - r[0]) > 1e-9 * (Math.abs(r[0]) + 1) || Math.abs(now[k][1] - r[1]) > 1e-9 * (Math.abs(r[1]) + 1)));
+      st.ranges = now;
+      requestAnimationFrame(drawCursors);
+    });
+  }
+
+  // Draws panel `id` from `spec` (Plotly JSON from the server); resolves when it is on screen.
+  function drawPanel(id, spec) {
+    const gd = document.getElementById("plot-" + id);
+    if (!spec || !gd) return Promise.resolve();
+    const st = panelOf(id);
+    const lay = spec.layout;
+    S.cursors[id] = lay.meta?.cursor || [];
+    if (id === "fig7") {
+      for (const tr of spec.data) if (tr.legendgroup === "tb" || tr.legendgroup === "fb") tr.visible = S.showBounds ? true : "legendonly";
+    }
+    const key = structureKey(spec);
+    const ext = extents(spec);
+    if (key === st.key && (st.userZoom || fits(st, ext, lay))) {
+      S.panelModes[id] = "fast";
+      const data = spec.data.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
+      return Plotly.animate(gd, { data, traces: data.map((_, i) => i) },
+        { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" })
+        .catch(() => fullDraw(gd, id, spec, st, key, ext));
+    }
+    return fullDraw(gd, id, spec, st, key, ext);
+  }
+
+  function fullDraw(gd, id, spec, st, key, ext) {
+    S.panelModes[id] = "full";
+    const lay = spec.layout;
+    const tight = new Set(lay.meta?.tight || []);
+    st.ours = {};
+    for (const [name, e] of Object.entries(ext)) {
+      const ax = (lay[name] ??= {});
+      const r = st.userZoom && st.ranges[name] ? st.ranges[name] : niceRange(e, tight.has(name), ax.rangemode === "tozero");
+      ax.range = r;
+      ax.autorange = false;
+      st.ours[name] = r;
+    }
+    lay.width = st.width || undefined;
+    lay.autosize = !st.width;
+    const first = st.key === null;
+    return Plotly.react(gd, spec.data, lay, PLOT_CONFIG).then(() => {
+      st.key = key;
+      st.ranges = actualRanges(gd);
+      for (const k of Object.keys(st.ours)) if (!st.userZoom) st.ours[k] = st.ranges[k];
+      if (first) watchZoom(gd, st);
+    });
+  }
+
+  // The plot widths come from a ResizeObserver (no layout pass of ours per render); a drawn
+  // panel whose width changed is relaid out to it.
+  const resizer = new ResizeObserver((entries) => {
+    for (const e of entries) {
+      const gd = e.target;
+      const st = panelOf(gd.id.slice(5));
+      const w = Math.round(e.contentRect.width);
+      if (!w || w === st.width) continue;
+      st.width = w;
+      if (st.key !== null) Plotly.relayout(gd, { width: w });
+    }
+    requestAnimationFrame(drawCursors);
+  });
 
   async function render(data) {
     S.data = data;
@@ -382,6 +568,7 @@
     // Nearest to the viewport first, so what the user looks at is drawn first.
     const times = { visible: null };
     const order = panelOrder();
+    const drawn = [];
     let slice = performance.now();
     for (const [k, { p, d }] of order.entries()) {
       if (d > 0 && times.visible === null) times.visible = performance.now();
@@ -392,20 +579,17 @@
       if (k === 0 || performance.now() - slice > RENDER_SLICE_MS) {
         await new Promise((r) => setTimeout(r, 0));
         slice = performance.now();
-        if (S.pending) return false;
+        if (S.pending) { await Promise.all(drawn); return false; }
       }
-      const spec = data.panels[p.id];
-      const gd = document.getElementById("plot-" + p.id);
-      if (!spec || !gd) continue;
       const t0 = performance.now();
-      await Plotly.react(gd, spec.data, spec.layout, PLOT_CONFIG);
-      times[p.id] = performance.now() - t0;
-      if (p.id === "fig7") applyBounds();
-      drawCursors();
+      drawn.push(drawPanel(p.id, data.panels[p.id]));
+      times[p.id] = performance.now() - t0; // the synchronous part: Plotly's work
     }
+    await Promise.all(drawn);
+    drawCursors();
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;
-    S.renderTimes = { ...times, visible: times.visible ?? performance.now() };
+    S.renderTimes = { ...times, visible: times.visible ?? performance.now(), modes: { ...S.panelModes } };
     window.dispatchEvent(new CustomEvent("exo:rendered", { detail: { rev: data.rev } })); // verify.js
     return true;
   }
@@ -418,10 +602,12 @@
     }).sort((a, b) => a.d - b.d);
   }
 
-
   function renderVerdicts(items) {
     const root = $("#verdicts");
-    root.innerHTML = "";
+    const key = JSON.stringify(items);
+    if (root.dataset.key === key) return; // unchanged: no DOM work
+    root.dataset.key = key;
+    root.querySelectorAll(".verdict:not(.mujoco)").forEach((n) => n.remove());
     for (const v of items) {
       const cls = v.ok === true ? "ok" : v.ok === false ? "bad" : "na";
       const mark = v.ok === true ? "✓" : v.ok === false ? "✗" : "–";
@@ -433,6 +619,9 @@
 
   function renderTables(data) {
     const pt = $("#paper-table tbody");
+    const key = JSON.stringify([data.paper, data.mobility]);
+    if (pt.dataset.key === key) return;
+    pt.dataset.key = key;
     pt.innerHTML = "";
     for (const r of data.paper) {
       const m = r.match === true ? el("span", { class: "match-yes", text: "✓" }) : r.match === false ? el("span", { class: "match-no", text: "≠" }) : "";
@@ -468,7 +657,7 @@
       const gd = document.getElementById("plot-" + p.id);
       const layer = gd && gd.querySelector(".cursor-layer");
       if (!gd || !layer || !gd._fullLayout) continue;
-      const cur = gd._fullLayout.meta?.cursor || gd.layout?.meta?.cursor || [];
+      const cur = S.cursors[p.id] || [];
       while (layer.children.length < cur.length) layer.append(el("div"));
       while (layer.children.length > cur.length) layer.lastChild.remove();
       cur.forEach((c, k) => {
@@ -508,7 +697,7 @@
     const stage = S.t >= tl.stage2_start && tl.stage2_feasible && S.t > tl.stage2_start ? "stage 2 (crutch swing)" : "stage 1 (leg swing)";
     $("#clock").textContent = `t = ${S.t.toFixed(3)} s · ${stage}`;
     drawCursors();
-    if (send) sendTime(false);
+    if (send) { sendTime(false); wake(); }
   }
 
   function sendTime(force) {
@@ -519,6 +708,15 @@
       S.sentT = S.t;
       S.lastSent = now;
     }
+  }
+
+  // The animation loop runs only while playing or while a time is still to be sent (a throttled
+  // scrub): an idle page asks the browser for no frames at all.
+  function wake() {
+    if (S.looping) return;
+    S.looping = true;
+    S.lastFrame = null;
+    requestAnimationFrame(frame);
   }
 
   function frame(now) {
@@ -533,7 +731,8 @@
       setTime(t);
     } else if (S.sentT !== S.t) sendTime(true);
     S.lastFrame = now;
-    requestAnimationFrame(frame);
+    S.looping = S.playing || (S.sentT !== S.t && S.ws?.readyState === 1);
+    if (S.looping) requestAnimationFrame(frame);
   }
 
   function setPlaying(on) {
@@ -542,6 +741,7 @@
     b.textContent = on ? "❚❚ Pause" : "▶ Play";
     b.setAttribute("aria-label", on ? "Pause" : "Play");
     if (on && S.t >= S.timeline.end) setTime(S.timeline.start);
+    if (on) wake();
   }
 
   // ------------------------------------------------------------------ viser pairing
@@ -557,9 +757,14 @@
         S.paired = !!m.connected;
         const pill = $("#scene-state");
         pill.textContent = m.connected ? "3D scene live" : "3D scene disconnected";
+        pill.title = S.sceneDpr ? `rendered at ${S.sceneDpr}× resolution (software WebGL); ?sceneDpr=1 for full` : "";
         pill.classList.toggle("ok", !!m.connected);
         if (m.connected) { S.sentT = null; sendTime(true); }
-      } else if (m.type === "scene") S.sceneRev = m.rev;
+      } else if (m.type === "scene") {
+        S.sceneRev = m.rev;
+        S.sceneTimes[m.rev] = { ms: m.scene_ms, sent_wall: m.sent_wall_ms };
+        for (const r of Object.keys(S.sceneTimes)) if (r < m.rev - 50) delete S.sceneTimes[r];
+      }
     };
     ws.onclose = () => {
       if (S.closing) return;
@@ -583,7 +788,31 @@
     const host = name.includes(":") ? `[${name}]` : name;
     const wsProto = location.protocol === "https:" ? "wss" : "ws";
     const ws = `${wsProto}://${host}:${port}/session/${S.sid}`;
-    frame.src = `${location.protocol}//${host}:${port}/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}`;
+    const dpr = sceneDpr();
+    S.sceneDpr = dpr;
+    frame.src = `${location.protocol}//${host}:${port}/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}` +
+      (dpr ? `&fixedDpr=${dpr}` : "");
+  }
+
+  // Without a GPU (software WebGL) every scene frame is rasterised on the CPU, at a cost that
+  // grows with its pixels, and viser renders a quarter second of frames after each update: the
+  // scene then renders at SOFTWARE_DPR (half the resolution, a quarter of the pixels) so it
+  // leaves the plots their share of the processor. ?sceneDpr=<x> sets it (e.g. 1 for full).
+  const SOFTWARE_DPR = 0.5;
+  function sceneDpr() {
+    const asked = Number(new URLSearchParams(location.search).get("sceneDpr"));
+    if (asked > 0) return asked;
+    let renderer = "";
+    try {
+      const gl = document.createElement("canvas").getContext("webgl");
+      if (!gl) return SOFTWARE_DPR;
+      const info = gl.getExtension("WEBGL_debug_renderer_info");
+      renderer = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+      gl.getExtension("WEBGL_lose_context")?.loseContext();
+    } catch {
+      return null;
+    }
+    return /swiftshader|llvmpipe|softpipe|software/i.test(renderer) ? SOFTWARE_DPR : null;
   }
 
   // ------------------------------------------------------------------ downloads
@@ -672,7 +901,7 @@
     for (const b of document.querySelectorAll("[data-download]")) {
       b.addEventListener("click", () => { $("#downloads").open = false; download(b.dataset.download); });
     }
-    window.addEventListener("resize", () => requestAnimationFrame(drawCursors));
+    for (const p of PANELS) resizer.observe(document.getElementById("plot-" + p.id));
     window.addEventListener("pagehide", () => {
       S.closing = true;
       navigator.sendBeacon(`/api/v1/ui/session/${S.sid}/close`);
@@ -681,7 +910,6 @@
     startScene();
     await requestAnalysis();
     while (S.rendering || S.pending) await new Promise((r) => setTimeout(r, 20));
-    requestAnimationFrame(frame);
     setTime(S.timeline.start);
     document.body.dataset.ready = "1";
   }

@@ -78,10 +78,42 @@ def test_fig7_has_seven_actuators_and_toggleable_bounds(paper):
 
 
 def test_fig9_marks_users_and_critical_mu(paper):
-    names = [tr["name"] for tr in F.friction_spec(paper, 200)["data"]]
+    data = F.friction_spec(paper, 200)["data"]
     mu = paper["scenario"]["friction"]["mu_crutch"]
-    assert any("yours" in n and f"{mu:.4g}" in n for n in names)
-    assert any(n.startswith("critical μ crutch") for n in names)
+    crit = paper["stage1"]["mu_crutch"]
+    user = next(tr for tr in data if tr["name"] == "μ crutch tip (yours)")
+    critical = next(tr for tr in data if tr["name"].startswith("critical μ crutch"))
+    assert set(user["y"]) == {mu} and f"{mu:.4g}" in " ".join(user["text"])
+    assert set(critical["y"]) == {crit} and f"{crit:.4g}" in " ".join(critical["text"])
+    # Names carry no numbers: a new scenario changes the data only (the page's fast path).
+    other = analysis_dict(resolve_scenario({"friction": {"mu_crutch": 0.9}}))
+    assert [tr["name"] for tr in F.friction_spec(other, 200)["data"]] == [tr["name"] for tr in data]
+
+
+def test_bound_lines_are_one_trace_each(paper):
+    b = paper["scenario"]["bounds"]
+    spec = F.torque_spec(paper, 200)
+    tb = next(tr for tr in spec["data"] if tr.get("legendgroup") == "tb")
+    assert [y for y in tb["y"] if y is not None] == [b["tau5_max"]] * 2 + [-b["tau5_max"]] * 2
+    assert tb["x"][2] is None and len(tb["x"]) == len(tb["y"]) == 5
+
+
+def test_panel_structure_does_not_depend_on_the_numbers(paper):
+    """What the page compares to choose its fast path: everything but data arrays, texts and
+    axis ranges."""
+    other = analysis_dict(resolve_scenario({"body": {"M4": 5.5}}))
+
+    def structure(spec: dict) -> str:
+        data = [{k: v for k, v in tr.items() if k not in ("x", "y", "text")} for tr in spec["data"]]
+        lay = {
+            k: {a: b for a, b in v.items() if a != "range"} if k[1:5] == "axis" else v
+            for k, v in spec["layout"].items()
+            if k != "meta"
+        }
+        return json.dumps([data, lay], sort_keys=True, default=str)
+
+    for name, f in F.PANELS.items():
+        assert structure(f(paper, 200)) == structure(f(other, 200)), name
 
 
 def test_fig11_tip_paths_and_cursor(paper):
@@ -103,7 +135,7 @@ def test_phase_plane_band_and_limits(paper):
     spec = F.phase_spec(paper, 200)
     band = next(tr for tr in spec["data"] if tr.get("fill") == "tonexty")
     assert all(v is not None and np.isfinite(v) for v in band["y"])  # inf capped for display
-    texts = " ".join(a["text"] for a in spec["layout"]["annotations"])
+    texts = " ".join(" ".join(tr.get("text") or []) for tr in spec["data"])
     lim = paper["stage2"]["interval_limits"]
     assert lim["lo"]["constraint"] in texts and lim["hi"]["constraint"] in texts
 

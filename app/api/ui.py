@@ -27,6 +27,7 @@ from typing import Any
 import orjson
 from fastapi import APIRouter, Body, HTTPException, Query, WebSocket, WebSocketDisconnect
 from fastapi.responses import FileResponse, JSONResponse, Response
+from starlette.background import BackgroundTask
 
 from engine.params import PRESETS, Scenario, scenario_to_dict
 
@@ -124,9 +125,9 @@ def ui_scenario(
     body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
     max_points: int = Query(250, ge=20, le=20000),
 ) -> Response:
-    """Analyse the tab's scenario, show it in its viser scene, return the page payload."""
+    """Analyse the tab's scenario, return the page payload, then show it in its viser scene."""
     from app.api.errors import ApiError, engine_errors
-    from app.viewer.sessions import update_scenario
+    from app.viewer.sessions import prepare_scenario
 
     _check_sid(sid)
     scenario = body.get("scenario", {})
@@ -135,14 +136,14 @@ def ui_scenario(
         return _error(["body", "seq"], "must be an integer", "type_error")
     try:
         with engine_errors():  # the REST API's messages: loc ["body", group, field]
-            out = update_scenario(sid, scenario, seq, max_points)
+            out = prepare_scenario(sid, scenario, seq, max_points)
     except ApiError as exc:
         return JSONResponse({"detail": exc.items}, status_code=exc.status)
     if out is None:
         return _error(
             ["body", "seq"], "superseded by a newer request of this tab", "superseded", 409
         )
-    payload, timing = out
+    payload, timing, show = out
     head = orjson.dumps({"seq": seq, "rev": int(timing["rev"]), "timing": timing})
     server_timing = ", ".join(
         f"{k.removesuffix('_ms')};dur={v:.2f}" for k, v in timing.items() if k.endswith("_ms")
@@ -151,6 +152,7 @@ def ui_scenario(
         head[:-1] + b"," + payload[1:],
         media_type="application/json",
         headers={"Server-Timing": server_timing, **_NO_CACHE},
+        background=BackgroundTask(show),  # the scene follows once the answer is out
     )
 
 

@@ -1,11 +1,14 @@
 """The 3D scene of one viser client: built once with stable paths, then only updated.
 
-Everything lives under ``/exo``. Links are one batched cylinder mesh (one instance per link),
-joints one batched sphere mesh; the reaction forces are arrows (``SCALE_N_PER_M`` newtons per
-metre); the friction cones are translucent cones of half-angle atan(μ) at the crutch tip and
-the stance foot; the centre of mass is a sphere with a drop line to its ground projection.
-Poses are set inside ``client.atomic()`` and flushed at once. The scene holds no physics: it
-draws ``Frames``.
+Everything lives under ``/exo``, in few nodes: each node is at least one draw call per frame,
+and in software WebGL (headless, no GPU) a draw call costs milliseconds of CPU, every frame of
+the quarter second viser keeps rendering after each update. So: the links, the centre of mass's
+drop line and its ground mark are one batched cylinder mesh; the joints and the centre of mass
+one batched sphere mesh; both friction cones (half-angle atan(μ), at the crutch tip and the
+stance foot) one batched cone mesh; the step marks, footprints and the swing-ankle and crutch-
+tip paths one line-segments node; the reaction forces are arrows (``SCALE_N_PER_M`` newtons per
+metre). Poses are set inside ``client.atomic()`` and flushed at once. The scene holds no
+physics: it draws ``Frames``.
 """
 
 from __future__ import annotations
@@ -43,6 +46,10 @@ LINKS = (
 )
 JOINTS = ("ankle_l", "knee_l", "hip", "lowback", "shoulder", "tube_end", "knee_r", "ankle_r")
 JOINT_RADIUS = 0.036
+COM_RADIUS = 0.045  # [m]
+COM_COLOR, COM_DROP_COLOR = (250, 200, 0), (160, 120, 0)
+SLIP_COLOR = (214, 39, 40)
+HIDDEN = 1e-4  # scale of a batch instance that is not shown
 
 
 def _cylinder(segments: int = 20) -> tuple[np.ndarray, np.ndarray]:
@@ -113,6 +120,7 @@ class ClientScene:
         self.rev = 0
         self._lock = threading.Lock()
         self._idx_a: np.ndarray | None = None
+        self._crutch_cone_shown: bool | None = None
         sc = client.scene
         with client.atomic():
             client.gui.configure_theme(
@@ -138,51 +146,39 @@ class ClientScene:
                 section_color=(150, 160, 170),
             )
             z = np.zeros((1, 2, 3), dtype=np.float32)
-            self.steps = sc.add_line_segments(
-                "/exo/step_marks", z, (150, 160, 170), thickness=0.004
+            self.marks = sc.add_line_segments(
+                "/exo/marks", z, GREY, thickness=2.5, thickness_units="screen"
             )
-            self.footprints = sc.add_line_segments("/exo/footprints", z, BLUE, thickness=0.008)
-            self.swing_path = sc.add_line_segments(
-                "/exo/swing_ankle_path", z, ORANGE, thickness=0.004
-            )
-            self.tip_path = sc.add_line_segments("/exo/crutch_tip_path", z, GREEN, thickness=0.005)
             v, f = _cylinder()
-            n = len(LINKS)
+            n = len(LINKS) + 2  # + the centre of mass's drop line and ground mark
+            colors = [c for *_, c in LINKS] + [COM_DROP_COLOR, COM_COLOR]
             self.links = sc.add_batched_meshes_simple(
                 "/exo/links",
                 v,
                 f,
                 batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
                 batched_positions=np.zeros((n, 3)),
-                batched_scales=np.full((n, 3), 1e-3),
-                batched_colors=np.array([c for *_, c in LINKS], dtype=np.uint8),
+                batched_scales=np.full((n, 3), HIDDEN),
+                batched_colors=np.array(colors, dtype=np.uint8),
                 lod="off",
                 cast_shadow=False,
                 receive_shadow=False,
                 visible=False,
             )
             v, f = _sphere()
+            n = len(JOINTS) + 1  # + the centre of mass
             self.joints = sc.add_batched_meshes_simple(
                 "/exo/joints",
                 v,
                 f,
-                batched_wxyzs=np.tile([1.0, 0, 0, 0], (len(JOINTS), 1)),
-                batched_positions=np.zeros((len(JOINTS), 3)),
-                batched_scales=np.full(len(JOINTS), JOINT_RADIUS, dtype=np.float32),
-                batched_colors=(40, 48, 60),
+                batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
+                batched_positions=np.zeros((n, 3)),
+                batched_scales=np.array([JOINT_RADIUS] * len(JOINTS) + [COM_RADIUS], np.float32),
+                batched_colors=np.array([(40, 48, 60)] * len(JOINTS) + [COM_COLOR], np.uint8),
                 lod="off",
                 cast_shadow=False,
                 receive_shadow=False,
                 visible=False,
-            )
-            self.com = sc.add_icosphere(
-                "/exo/com", radius=0.045, color=(250, 200, 0), visible=False
-            )
-            self.com_drop = sc.add_line_segments(
-                "/exo/com_drop", z, (160, 120, 0), thickness=0.005, visible=False
-            )
-            self.com_ground = sc.add_cylinder(
-                "/exo/com_ground", radius=0.045, height=0.004, color=(250, 200, 0), visible=False
             )
             self.forces = sc.add_arrows(
                 "/exo/forces",
@@ -194,27 +190,20 @@ class ClientScene:
                 visible=False,
             )
             v, f = _cone()
-            self.cone_crutch = sc.add_mesh_simple(
-                "/exo/cone_crutch",
+            self.cones = sc.add_batched_meshes_simple(  # [crutch tip, stance foot]
+                "/exo/cones",
                 v,
                 f,
-                color=GREEN,
+                batched_wxyzs=np.tile([1.0, 0, 0, 0], (2, 1)),
+                batched_positions=np.zeros((2, 3)),
+                batched_scales=np.full((2, 3), HIDDEN),
+                batched_colors=np.array([GREEN, BLUE], dtype=np.uint8),
                 opacity=0.3,
                 side="double",
-                visible=False,
+                lod="off",
                 cast_shadow=False,
                 receive_shadow=False,
-            )
-            self.cone_foot = sc.add_mesh_simple(
-                "/exo/cone_foot",
-                v,
-                f,
-                color=BLUE,
-                opacity=0.3,
-                side="double",
                 visible=False,
-                cast_shadow=False,
-                receive_shadow=False,
             )
             self.label = sc.add_label(
                 "/exo/clock",
@@ -250,30 +239,33 @@ class ClientScene:
                     [[x - 0.04, 0, 0.002], [x + 0.04, 0, 0.002]],
                     [[x, -0.04, 0.002], [x, 0.04, 0.002]],
                 ]
-            pc = np.array([BLUE] * 4 + [ORANGE] * 8 + [GREEN] * (len(prints) - 12), dtype=np.uint8)
+            pc = [BLUE] * 4 + [ORANGE] * 8 + [GREEN] * (len(prints) - 12)
+            paths = [(_segments(_xyz(fr.swing_ankle_path[::10])), ORANGE)]
+            if fr.stage2_feasible:
+                paths.append((_segments(_xyz(fr.tip_path[::2])), GREEN))
+            points = np.concatenate(
+                [np.array(marks, np.float32), np.array(prints, np.float32)] + [p for p, _ in paths]
+            )
+            colors = np.array(
+                [(150, 160, 170)] * len(marks) + pc + [c for p, c in paths for _ in range(len(p))],
+                dtype=np.uint8,
+            )
+            h = CONE_HEIGHT
+            self._cone_scale = np.array(
+                [[fr.mu_crutch * h, fr.mu_crutch * h, h], [fr.mu_foot * h, fr.mu_foot * h, h]],
+                dtype=np.float32,
+            )
             with self.client.atomic():
-                self.steps.points = np.array(marks, dtype=np.float32)
-                self.footprints.points = np.array(prints, dtype=np.float32)
-                self.footprints.colors = np.repeat(pc[:, None, :], 2, axis=1)
-                self.swing_path.points = _segments(_xyz(fr.swing_ankle_path[::10]))
-                self.tip_path.points = _segments(_xyz(fr.tip_path[::2]))
-                self.tip_path.visible = fr.stage2_feasible
-                h = CONE_HEIGHT
-                self.cone_crutch.scale = (fr.mu_crutch * h, fr.mu_crutch * h, h)
-                self.cone_foot.scale = (fr.mu_foot * h, fr.mu_foot * h, h)
-                self.cone_crutch.color = (214, 39, 40) if fr.slip_crutch else GREEN
-                self.cone_foot.color = (214, 39, 40) if fr.slip_foot else BLUE
-                self.cone_foot.position = tuple(_xyz(fr.points[0, self._isole]))
-                self.cone_crutch.position = tuple(_xyz(fr.points[0, self._itip]))
-                for node in (
-                    self.links,
-                    self.joints,
-                    self.com,
-                    self.com_drop,
-                    self.com_ground,
-                    self.cone_foot,
-                ):
+                self.marks.points = points
+                self.marks.colors = np.repeat(colors[:, None, :], 2, axis=1)
+                self.cones.batched_colors = np.array(
+                    [SLIP_COLOR if fr.slip_crutch else GREEN, SLIP_COLOR if fr.slip_foot else BLUE],
+                    dtype=np.uint8,
+                )
+                self.cones.batched_positions = _xyz(fr.points[0, [self._itip, self._isole]])
+                for node in (self.links, self.joints, self.cones):
                     node.visible = True
+                self._crutch_cone_shown = None  # new μ: _pose sends the cone scales
                 stage2 = "feasible" if fr.stage2_feasible else "infeasible"
                 self.status.content = (
                     f"**Scenario #{rev}** · d = {fr.step:.3g} m · stage 2 {stage2}  \n"
@@ -299,21 +291,24 @@ class ClientScene:
         v = b - a
         length = np.hypot(v[:, 0], v[:, 1])
         phi = np.arctan2(v[:, 0], v[:, 1])  # from +z toward +x: a rotation about +y
-        wxyz = np.zeros((len(LINKS), 4), dtype=np.float32)
-        wxyz[:, 0], wxyz[:, 2] = np.cos(phi / 2), np.sin(phi / 2)
-        scales = np.stack([self._radius, self._radius, np.maximum(length, 1e-4)], axis=1)
-        self.links.batched_positions = _xyz(a)
-        self.links.batched_wxyzs = wxyz
-        self.links.batched_scales = scales.astype(np.float32)
-        self.joints.batched_positions = _xyz(p.points[self._idx_j])
+        n = len(LINKS)
+        wxyz = np.zeros((n + 2, 4), dtype=np.float32)
+        wxyz[:n, 0], wxyz[:n, 2] = np.cos(phi / 2), np.sin(phi / 2)
+        wxyz[n:, 0] = 1.0  # the drop line and the ground mark stand along +z
         com = _xyz(p.com)
         com[1] = ARROW_OFFSET_Y  # in front of the links, like the arrows (it sits inside them)
-        self.com.position = tuple(com)
         ground = com.copy()
         ground[2] = 0.0
-        self.com_drop.points = np.array([[com, ground]], dtype=np.float32)
-        self.com_ground.position = (float(ground[0]), float(ground[1]), 0.002)
-        self.com_ground.wxyz = (1.0, 0.0, 0.0, 0.0)
+        pos = np.concatenate([_xyz(a), [ground, ground]])
+        scales = np.empty((n + 2, 3), dtype=np.float32)
+        scales[:n, 0] = scales[:n, 1] = self._radius
+        scales[:n, 2] = np.maximum(length, 1e-4)
+        scales[n] = (0.005, 0.005, max(float(com[2]), 1e-4))
+        scales[n + 1] = (COM_RADIUS, COM_RADIUS, 0.004)
+        self.links.batched_positions = pos.astype(np.float32)
+        self.links.batched_wxyzs = wxyz
+        self.links.batched_scales = scales
+        self.joints.batched_positions = np.concatenate([_xyz(p.points[self._idx_j]), [com]])
         in_contact = p.stage == 1
         has_force = bool(np.isfinite(p.crutch_force).all() and np.isfinite(p.foot_force).all())
         if has_force:
@@ -322,7 +317,12 @@ class ClientScene:
             fc, ff = _xyz(p.crutch_force / SCALE_N_PER_M), _xyz(p.foot_force / SCALE_N_PER_M)
             self.forces.points = np.array([[tip, tip + fc], [sole, sole + ff]], dtype=np.float32)
         self.forces.visible = has_force
-        self.cone_crutch.visible = in_contact
+        if in_contact != self._crutch_cone_shown:  # the crutch cone goes with the contact
+            cs = self._cone_scale.copy()
+            if not in_contact:
+                cs[0] = HIDDEN
+            self.cones.batched_scales = cs
+            self._crutch_cone_shown = in_contact
         stage = (
             "stage 1 — crutch on the ground, leg swing"
             if p.stage == 1

@@ -10,7 +10,10 @@ reaped after ``IDLE_S``.
 resolves the scenario, runs the cached analysis (``app.services``, the same as the REST API),
 builds the page payload (``app.figures``) and the playback frames, and shows them in the
 paired viser client. Per session the requests are serialised and a request that a newer one
-has overtaken returns ``None`` without touching the scene (latest value wins).
+has overtaken returns ``None`` without touching the scene (latest value wins). The endpoint
+uses its two halves, ``prepare_scenario`` then the returned ``show``, and shows the scene after
+the answer is sent: the page starts drawing its plots while the scene updates, instead of
+waiting for the scene's messages to go out first.
 """
 
 from __future__ import annotations
@@ -66,6 +69,7 @@ class Session:
 
     sid: str
     compute_lock: threading.Lock = field(default_factory=threading.Lock)
+    scene_lock: threading.Lock = field(default_factory=threading.Lock)
     seq_lock: threading.Lock = field(default_factory=threading.Lock)
     latest_seq: int = -1
     applied_seq: int = -1
@@ -182,12 +186,14 @@ def payload_bytes(sc: Any, max_points: int = MAX_POINTS) -> tuple[bytes, dict[st
     return body, timing
 
 
-def update_scenario(
+def prepare_scenario(
     sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
-) -> tuple[bytes, dict[str, float]] | None:
-    """Resolve, analyse and show ``data`` for session ``sid``; ``None`` if overtaken by a newer
-    request. Raises ``ParameterError``/``ReachabilityError`` (and other engine ``ValueError``s)
-    for input the engine rejects; the session keeps its last good result then."""
+) -> tuple[bytes, dict[str, float], Callable[[], None]] | None:
+    """Resolve and analyse ``data`` for session ``sid`` and make it the session's scenario:
+    the page payload, where the time went and a ``show()`` that puts it in the paired scene;
+    ``None`` if overtaken by a newer request. Raises ``ParameterError``/``ReachabilityError``
+    (and other engine ``ValueError``s) for input the engine rejects; the session keeps its last
+    good result then."""
     s = SESSIONS.get(sid)
     assert s is not None
     with s.seq_lock:
@@ -211,13 +217,41 @@ def update_scenario(
             s.t = lo
         s.frames, s.applied_seq = frames, seq
         s.rev += 1
-        t2 = time.perf_counter()
-        if s.scene is not None:
-            s.scene.show(frames, s.rev, s.t)
-        timing["scene_ms"] = 1e3 * (time.perf_counter() - t2)
-        timing["scene_sent_wall_ms"] = 1e3 * time.time()  # epoch ms, for end-to-end timing
+        rev = s.rev
         timing["server_ms"] = 1e3 * (time.perf_counter() - t0)
-        timing["rev"] = s.rev
+        timing["rev"] = rev
         timing["paired"] = float(s.scene is not None)
-        s.notify({"type": "scene", "rev": s.rev, "paired": s.scene is not None})
-        return body, timing
+
+    def show() -> None:
+        """Show revision ``rev`` in the paired scene unless a newer one came meanwhile; tell
+        the page (its websocket) with the scene's timing."""
+        with s.scene_lock:
+            if s.rev != rev:
+                return
+            t2 = time.perf_counter()
+            scene = s.scene
+            if scene is not None:
+                scene.show(frames, rev, s.t)
+            s.notify(
+                {
+                    "type": "scene",
+                    "rev": rev,
+                    "paired": scene is not None,
+                    "scene_ms": 1e3 * (time.perf_counter() - t2),
+                    "sent_wall_ms": 1e3 * time.time(),  # epoch ms, for end-to-end timing
+                }
+            )
+
+    return body, timing, show
+
+
+def update_scenario(
+    sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
+) -> tuple[bytes, dict[str, float]] | None:
+    """``prepare_scenario`` and show it in the scene at once: the payload and its timing."""
+    out = prepare_scenario(sid, data, seq, max_points)
+    if out is None:
+        return None
+    body, timing, show = out
+    show()
+    return body, timing

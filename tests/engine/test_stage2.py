@@ -63,6 +63,8 @@ def test_single_sample_terms_match_batched(default):
             np.testing.assert_allclose(np.array(a), b[0], rtol=1e-12, atol=1e-12)
         qdd = dynamics.forward_dynamics(red, q, qd, u)[0]
         np.testing.assert_allclose(one.accel(q.tolist(), qd.tolist(), u.tolist()), qdd, rtol=1e-10)
+    with pytest.raises(ValueError, match="reduced"):
+        _OneSample(default.model)  # the closed form is the reduced model's only
 
 
 def test_path_tracks_the_planned_tip(default):

@@ -201,7 +201,12 @@ def test_websockets_dropped_mid_stream_do_not_disturb_others(server: Server, rep
             {"scenario": uncached(), "seq": 1},
         )
         assert status == 200
-        assert json.loads(page_b.recv(timeout=10)) == {"type": "scene", "rev": 1, "paired": True}
+        note = json.loads(page_b.recv(timeout=10))
+        assert {k: note[k] for k in ("type", "rev", "paired")} == {
+            "type": "scene",
+            "rev": 1,
+            "paired": True,
+        }
         assert isinstance(scene_b.recv(timeout=10), bytes)  # scene messages (msgpack)
         page_b.send(json.dumps({"t": 0.125}))
         assert wait_for(lambda: session_state(server.port, "load-b")["t"] == 0.125, 5)

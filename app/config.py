@@ -46,6 +46,10 @@ class Settings(BaseSettings):
         256, ge=1, description="Most concurrent connections; past that new ones get 503.")
     shutdown_grace_s: float = Field(
         3.0, ge=0, description="On SIGTERM, how long [s] open requests may finish.")
+    gc_idle_s: float = Field(
+        0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
+        "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "
+        "collection.")
 
 
 @lru_cache

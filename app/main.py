@@ -16,6 +16,7 @@ from app.api import analysis, dynamics, errors, export, health, model, scenario,
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
+from app.gc_policy import IdleCollector, TouchMiddleware
 
 API_PREFIX = "/api/v1"
 
@@ -44,10 +45,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     compute = Compute(settings.compute_workers)
     slow_compute = Compute(1)
+    collector = IdleCollector(settings.gc_idle_s) if settings.gc_idle_s > 0 else None
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        if collector is not None:
+            collector.start()
         yield
+        if collector is not None:
+            collector.stop()
         compute.shutdown()
         slow_compute.shutdown()
 
@@ -60,6 +66,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.slow_compute = slow_compute
     errors.install(app)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
+    if collector is not None:
+        app.add_middleware(TouchMiddleware, collector=collector)
+    app.state.gc = collector
     for router in (health, scenario, analysis, dynamics, model, export, verify):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)

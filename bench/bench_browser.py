@@ -14,8 +14,12 @@ analysed (cache hits: what the UI costs on its own). Times per change, from the 
 
 Where the time goes: ``compute`` (engine analysis, server), ``payload`` (figure specs +
 serialisation, server), ``frames`` (playback frames, server), ``viser`` (scene update calls,
-server), ``transfer`` (request + response bytes + queueing, i.e. browser-seen time to the last
-byte minus the server time), ``parse`` (JSON.parse), ``render`` (Plotly.react of all panels).
+server, after the answer is sent), ``transfer`` (request + response bytes + queueing, i.e.
+browser-seen time to the last byte minus the server time), ``parse`` (JSON.parse), ``render``
+(all panels drawn), ``scene_client`` (scene messages sent → the viser frame showing them);
+``panel:<id>`` is the synchronous part of each panel's draw. The header line says how many panel
+draws took the page's data-only path (``Plotly.animate`` of the new arrays, axes kept) rather
+than a full ``Plotly.react``. ``--no-scene`` hides the viser iframe: what the page costs alone.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "browser"))
 
-from browser_helpers import dismiss_scene_notices, open_app  # noqa: E402
+from browser_helpers import dismiss_scene_notices, wait_paired  # noqa: E402
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 from app.viewer.live import start_live  # noqa: E402
@@ -178,6 +182,9 @@ def main() -> int:
         action="store_true",
         help="hide the viser iframe (to see what its software WebGL costs the page)",
     )
+    ap.add_argument(
+        "--scene-dpr", type=float, default=None, help="the page's ?sceneDpr= (default: its own)"
+    )
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
     args = ap.parse_args()
     n = max(args.changes, 1)
@@ -186,7 +193,10 @@ def main() -> int:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=args.chromium, args=ARGS)
             page = browser.new_page(viewport={"width": 1366, "height": 768})
-            open_app(page, live)
+            page.set_default_timeout(90_000)
+            page.goto(live.url + "/" + (f"?sceneDpr={args.scene_dpr}" if args.scene_dpr else ""))
+            page.wait_for_selector("body[data-ready='1']")
+            wait_paired(page)
             dismiss_scene_notices(page)
             frame = page.frame(url=lambda u: "websocket=" in u)
             frame.evaluate(OBSERVER)

@@ -379,9 +379,11 @@
   // A range the user zoomed or panned to is never replaced (a double-click gives it back).
   const AXIS_RE = /^[xy]axis\d*$/;
   const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
+  const GROW_PAD = 0.25;   // more, on a side the data outgrew
   const RANGE_KEEP = 0.45;
   const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width}
   S.panelModes = {};           // id -> "full" | "fast": how each panel was drawn last (tests)
+  S.panelZoomed = (id) => !!panelState.get(id)?.userZoom;
 
   const axisName = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
 
@@ -440,14 +442,16 @@
   }
 
   // A range around [lo, hi], padded (unless the axis is "tight", e.g. time) and rounded out to a
-  // tenth of a nice tick step, so that small changes of the data still fit it.
-  function niceRange([lo, hi], tight, tozero) {
+  // tenth of a nice tick step, so that small changes of the data still fit it. A side the data
+  // outgrew since `prev` gets GROW_PAD more room: data that moved one way tends to go on.
+  function niceRange([lo, hi], tight, tozero, prev) {
     let span = hi - lo;
     if (!(span > 0)) { const m = Math.abs(hi) || 1; lo -= 0.05 * m; hi += 0.05 * m; span = hi - lo; }
     const pad = tight ? 0 : RANGE_PAD * span;
+    const grow = (out) => (out ? GROW_PAD * span : 0);
     const step = niceStep(span / 10);
-    let a = Math.floor((lo - pad) / step + 1e-9) * step;
-    let b = Math.ceil((hi + pad) / step - 1e-9) * step;
+    let a = Math.floor((lo - pad - grow(prev && lo < Math.min(...prev))) / step + 1e-9) * step;
+    let b = Math.ceil((hi + pad + grow(prev && hi > Math.max(...prev))) / step - 1e-9) * step;
     if (tozero && lo >= 0) a = Math.max(a, 0);
     if (tozero && hi <= 0) b = Math.min(b, 0);
     return [a, b];
@@ -525,7 +529,8 @@
     st.ours = {};
     for (const [name, e] of Object.entries(ext)) {
       const ax = (lay[name] ??= {});
-      const r = st.userZoom && st.ranges[name] ? st.ranges[name] : niceRange(e, tight.has(name), ax.rangemode === "tozero");
+      const r = st.userZoom && st.ranges[name] ? st.ranges[name]
+        : niceRange(e, tight.has(name), ax.rangemode === "tozero", st.ranges[name]);
       ax.range = r;
       ax.autorange = false;
       st.ours[name] = r;

@@ -326,3 +326,94 @@ def test_layout_screenshots(browser, live, artifacts, size):
         assert scene_w >= 0.6 * main_w
     finally:
         ctx.close()
+
+
+def _plot_state(page, panel: str) -> dict:
+    return page.evaluate(
+        """(p) => {
+             const gd = document.getElementById('plot-' + p), fl = gd._fullLayout, ranges = {};
+             for (const k of Object.keys(fl)) {
+               if (/^[xy]axis\\d*$/.test(k)) ranges[k] = fl[k].range.slice();
+             }
+             const lines = [...gd.querySelectorAll('.scatterlayer .trace path.js-line')];
+             return {ranges, y: gd.data.map(t => Array.from(t.y || [])),
+                     text: gd.data.map(t => t.text ? Array.from(t.text) : null),
+                     paths: lines.map(e => e.getAttribute('d'))}; }""",
+        panel,
+    )
+
+
+def test_data_only_updates_draw_the_new_numbers(page, live):
+    """A change of numbers only takes the data-only path (no axes/legend redraw), and what is
+    drawn then is exactly the server's new data: arrays, texts and the SVG lines."""
+    open_app(page, live)
+    slider = page.locator("[data-path='body.M4'] input[type=range]")
+    step = float(slider.get_attribute("step"))
+    base = page.evaluate("window.exo.values.body.M4")
+    slider.evaluate("(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", base + step)
+    wait_shown(page, page.evaluate("window.exo.seq"))
+    before = {p: _plot_state(page, p) for p in PANELS}
+    slider.evaluate(
+        "(e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }", base + 2 * step
+    )
+    wait_shown(page, page.evaluate("window.exo.seq"))
+    page.wait_for_function("() => window.exo.idle()")
+    modes = page.evaluate("window.exo.panelModes")
+    assert sum(m == "fast" for m in modes.values()) >= 4, modes
+    spec = page.evaluate("window.exo.data.panels")
+    for p in PANELS:
+        now = _plot_state(page, p)
+        assert now["y"] == [tr["y"] for tr in spec[p]["data"]][: len(now["y"])], p
+        assert now["text"] == [tr.get("text") for tr in spec[p]["data"]][: len(now["text"])], p
+        if modes[p] == "fast":
+            assert now["ranges"] == before[p]["ranges"], p  # axes kept
+        if p in ("fig7", "fig8", "fig11"):
+            assert now["paths"] != before[p]["paths"], p  # the lines moved on screen
+    # The ranges hold the data they show.
+    fig8 = spec["fig8"]["data"][0]["y"]
+    lo, hi = sorted(_plot_state(page, "fig8")["ranges"]["yaxis"])
+    assert lo <= min(fig8) and max(fig8) <= hi
+
+
+def test_user_zoom_is_kept_across_changes(page, live):
+    open_app(page, live)
+    page.evaluate(
+        "() => Plotly.relayout('plot-fig8', {'xaxis.range': [0.6, 0.9], 'yaxis.range': [10, 60]})"
+    )
+    seq = set_number(page, "body.M3", 6.5)
+    wait_shown(page, seq)
+    page.wait_for_function("() => window.exo.idle()")
+    ranges = _plot_state(page, "fig8")["ranges"]
+    assert ranges["xaxis"] == pytest.approx([0.6, 0.9])
+    assert ranges["yaxis"] == pytest.approx([10, 60])
+    # A double-click gives the ranges back to the page: the next change fits them to the data.
+    page.locator("#plot-fig8 .nsewdrag").first.dblclick()
+    page.wait_for_function("() => !window.exo.panelZoomed('fig8')")
+    seq = set_number(page, "body.M3", 9)
+    wait_shown(page, seq)
+    page.wait_for_function("() => window.exo.idle()")
+    lo, hi = sorted(_plot_state(page, "fig8")["ranges"]["yaxis"])
+    ys = [v for tr in page.evaluate("window.exo.data.panels.fig8.data") for v in tr["y"]]
+    assert lo <= min(ys) and max(ys) <= hi and hi - lo > 100
+
+
+def test_scene_renders_at_half_resolution_without_gpu(page, live):
+    """Headless chromium renders WebGL in software: the page asks viser for a fixed DPR of 0.5
+    (?sceneDpr= overrides it)."""
+    open_app(page, live)
+    src = page.locator("iframe#scene").get_attribute("src")
+    assert "fixedDpr=0.5" in src
+    canvas = scene_canvas_size(page)
+    assert canvas["width"] <= 0.55 * canvas["css_width"]
+    page.goto(live.url + "/?sceneDpr=1")
+    page.wait_for_selector("body[data-ready='1']")
+    assert "fixedDpr=1" in page.locator("iframe#scene").get_attribute("src")
+
+
+def scene_canvas_size(page) -> dict:
+    frame = page.frame(url=lambda u: "websocket=" in u)
+    return frame.evaluate(
+        """() => {
+           const c = [...document.querySelectorAll('canvas')].sort((a, b) => b.width - a.width)[0];
+             return {width: c.width, css_width: c.clientWidth}; }"""
+    )

@@ -1,0 +1,80 @@
+"""Garbage-collection pauses in the analysis service: the time of new analyses (cache misses
+through ``app.services.analysis``, as the page and the REST API run them) with CPython's
+automatic full collection and with ``app.gc_policy.IdleCollector``.
+
+    python bench/bench_gc.py [--n 80]
+
+Prints p50 / p95 / max per policy and the full-collection pauses seen (gc.callbacks).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from app.gc_policy import IdleCollector  # noqa: E402
+from app.services import CACHE, analysis, resolve_scenario  # noqa: E402
+
+
+def run(n: int, offset: float) -> tuple[list[float], list[float]]:
+    pauses: list[float] = []
+    t_start = [0.0]
+
+    def watch(phase: str, info: dict) -> None:
+        if info["generation"] != 2:
+            return
+        if phase == "start":
+            t_start[0] = time.perf_counter()
+        else:
+            pauses.append(1e3 * (time.perf_counter() - t_start[0]))
+
+    gc.callbacks.append(watch)
+    times = []
+    try:
+        for i in range(n):
+            sc = resolve_scenario({"body": {"M4": round(offset + 0.05 * i, 6)}})
+            t0 = time.perf_counter()
+            analysis(sc)
+            times.append(1e3 * (time.perf_counter() - t0))
+            time.sleep(0.01)  # a client's think time shorter than the idle threshold
+    finally:
+        gc.callbacks.remove(watch)
+    return times, pauses
+
+
+def pct(xs: list[float], q: float) -> float:
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, round(q * (len(xs) - 1)))]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=80)
+    args = ap.parse_args()
+    analysis(resolve_scenario({}))  # warm
+    for label, offset, policy in (("automatic", 5.0, None), ("idle", 9.0, IdleCollector())):
+        CACHE.clear()
+        gc.collect()
+        if policy:
+            policy.start()
+        try:
+            times, pauses = run(args.n, offset)
+        finally:
+            if policy:
+                policy.stop()
+        print(
+            f"{label:9s}: analysis p50 {statistics.median(times):6.1f} ms  p95 "
+            f"{pct(times, 0.95):6.1f} ms  max {max(times):6.1f} ms; full collections during "
+            f"requests: {len(pauses)} ({', '.join(f'{p:.0f}' for p in pauses)} ms)"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

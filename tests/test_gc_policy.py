@@ -1,0 +1,74 @@
+"""app.gc_policy: full collections move out of requests into idle time."""
+
+from __future__ import annotations
+
+import gc
+import time
+
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from app.gc_policy import IdleCollector
+from app.main import create_app
+
+
+def _full_collections() -> int:
+    return gc.get_stats()[2]["collections"]
+
+
+def test_no_automatic_full_collection_while_started_and_thresholds_restored():
+    before = gc.get_threshold()
+    c = IdleCollector(idle_s=60, max_s=60)
+    c.start()
+    try:
+        assert gc.get_threshold()[:2] == before[:2] and gc.get_threshold()[2] > 10**6
+        n = _full_collections()
+        junk = [[[i] for i in range(50)] for _ in range(20000)]  # ~1M tracked containers
+        del junk
+        assert _full_collections() == n  # generation 2 never ran by itself
+    finally:
+        c.stop()
+    assert gc.get_threshold() == before
+
+
+def test_collects_once_idle_and_only_after_activity():
+    c = IdleCollector(idle_s=0.1, max_s=60, poll_s=0.02)
+    c.start()
+    try:
+        time.sleep(0.3)
+        assert c.collections == 0  # nothing happened: nothing to collect
+        c.touch()
+        deadline = time.monotonic() + 5
+        while c.collections == 0 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert c.collections == 1
+        time.sleep(0.3)
+        assert c.collections == 1
+    finally:
+        c.stop()
+
+
+def test_collects_under_unbroken_load_after_max_s():
+    c = IdleCollector(idle_s=10, max_s=0.2, poll_s=0.02)
+    c.start()
+    try:
+        deadline = time.monotonic() + 5
+        while c.collections == 0 and time.monotonic() < deadline:
+            c.touch()  # never idle
+            time.sleep(0.01)
+        assert c.collections >= 1
+    finally:
+        c.stop()
+
+
+def test_app_runs_it_and_requests_mark_activity():
+    app = create_app(Settings(gc_idle_s=0.05))
+    with TestClient(app) as client:
+        assert gc.get_threshold()[2] > 10**6
+        assert client.get("/api/v1/health").status_code == 200
+        deadline = time.monotonic() + 5
+        while app.state.gc.collections == 0 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert app.state.gc.collections >= 1
+    assert gc.get_threshold()[2] < 10**6
+    assert create_app(Settings(gc_idle_s=0)).state.gc is None

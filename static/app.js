@@ -298,11 +298,15 @@
     }
   }
 
+  // The control an error's loc names: ["body", group, field] or, for one element of a list
+  // field, ["body", group, field, index] (the leading "body" is the request body).
   function controlForLoc(loc) {
-    const parts = (loc || []).filter((p) => p !== "body" && p !== "scenario" && typeof p === "string");
-    for (let n = parts.length; n >= 2; n--) {
-      const path = parts.slice(n - 2, n).join(".");
-      if (S.controls.has(path)) return path;
+    const parts = (loc || []).map(String);
+    for (let len = 3; len >= 2; len--) {
+      for (let i = parts.length - len; i >= 0; i--) {
+        const path = parts.slice(i, i + len).join(".");
+        if (S.controls.has(path)) return path;
+      }
     }
     return null;
   }

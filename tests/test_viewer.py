@@ -17,7 +17,7 @@ from app.viewer.controls import GROUPS, control_paths
 from app.viewer.frames import build_frames
 from app.viewer.sessions import SESSIONS, update_scenario
 from engine.errors import ParameterError
-from engine.params import Scenario, scenario_to_dict
+from engine.params import Scenario, scenario_from_dict, scenario_to_dict
 
 
 @pytest.fixture(scope="module")
@@ -82,8 +82,14 @@ def test_viewer_starts_on_the_exact_port():
 
 def test_controls_cover_the_scenario():
     fields = {f"{g}.{k}" for g, vals in scenario_to_dict(Scenario()).items() for k in vals}
-    hidden = {"body.motor_masses", "body.com_fractions"}
-    assert control_paths() == fields - hidden
+    assert control_paths() == fields
+    paths = [c["path"] for g in GROUPS for c in g["controls"]]
+    assert [p for p in paths if p.startswith("body.motor_masses.")] == [
+        f"body.motor_masses.{i}" for i in range(len(Scenario().body.motor_masses))
+    ]
+    assert [p for p in paths if p.startswith("body.com_fractions.")] == [
+        f"body.com_fractions.{i}" for i in range(len(Scenario().body.com_fractions))
+    ]
     for g in GROUPS:
         for c in g["controls"]:
             if c["kind"] in ("number", "int"):
@@ -184,9 +190,15 @@ def test_controls_show_the_engines_range_and_sliders_stay_inside_it():
             if c["kind"] not in ("number", "int"):
                 continue
             assert c["valid"] and c["doc"], c["path"]
-            group, name = c["path"].split(".")
+            group, name, *element = c["path"].split(".")
             doc = FIELD_DOCS[group][name]
             lo, hi = c["min"] / c["scale"], c["max"] / c["scale"]
+            if element:  # a list element: the engine takes both slider ends
+                for v in (lo, hi):
+                    d = scenario_to_dict(Scenario())
+                    d[group][name][int(element[0])] = v
+                    scenario_from_dict(d)
+                continue
             if doc.lo is not None:
                 assert lo > doc.lo if doc.lo_open else lo >= doc.lo, c["path"]
             if doc.hi is not None:

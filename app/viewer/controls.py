@@ -4,8 +4,9 @@ Each control names its scenario field (``group.field``, SI units as in ``engine.
 display unit and the factor from SI to that unit (angles are shown in degrees: the conversion
 happens here, at the UI edge), and a slider range. The slider range is a convenience; the
 number box accepts any value and the engine's validation is the only judge (its message is
-shown next to the control). The two 9-/7-element tuples ``body.motor_masses`` and
-``body.com_fractions`` are not exposed (they keep the scenario's values).
+shown next to the control). The 9-/7-element tuples ``body.motor_masses`` and
+``body.com_fractions`` get one control per element, ``body.motor_masses.3`` etc. (the page's
+paths index into the list).
 """
 
 from __future__ import annotations
@@ -14,6 +15,29 @@ import math
 from typing import Any
 
 DEG = 180.0 / math.pi
+
+#: The joint of each ``body.motor_masses`` element (eq. 1 order) and the link of each
+#: ``body.com_fractions`` element, with where its fraction is measured from.
+MOTOR_JOINTS = (
+    "θ1l stance ankle",
+    "θ2l stance knee",
+    "θ3l stance hip",
+    "θ4 lower back",
+    "θ5 crutch shoulder",
+    "d6 crutch rod",
+    "θ3r swing hip",
+    "θ2r swing knee",
+    "θ1r swing ankle",
+)
+COM_LINKS = (
+    "foot L0 (from the ankle)",
+    "shank L1",
+    "thigh L2",
+    "pelvis L3",
+    "trunk L4",
+    "crutch tube L5 (from the shoulder)",
+    "rod L6 (from the tip)",
+)
 
 
 def _num(
@@ -68,6 +92,22 @@ GROUPS: list[dict[str, Any]] = [
             _num("body.L0", "ankle height L0", "m", 0.03, 0.2, 0.002),
             _num("body.l_af", "ankle → toe", "m", 0.05, 0.3, 0.005),
             _num("body.l_ab", "ankle → heel", "m", 0.01, 0.15, 0.005),
+        ],
+    },
+    {
+        "id": "motors",
+        "title": "Joint motor masses (eq. 1, A13)",
+        "controls": [
+            _num(f"body.motor_masses.{i}", f"motor {joint}", "kg", 0, 3, 0.05)
+            for i, joint in enumerate(MOTOR_JOINTS)
+        ],
+    },
+    {
+        "id": "coms",
+        "title": "Centres of mass (fraction of link length)",
+        "controls": [
+            _num(f"body.com_fractions.{i}", label, "–", 0, 1, 0.01)
+            for i, label in enumerate(COM_LINKS)
         ],
     },
     {
@@ -172,10 +212,13 @@ def _valid(c: dict[str, Any]) -> tuple[str, str]:
     one-line meaning (from ``app.schemas.scenario.FIELD_DOCS``, checked against the engine)."""
     from app.schemas.scenario import FIELD_DOCS
 
-    group, name = c["path"].split(".")
+    group, name, *element = c["path"].split(".")
     doc = FIELD_DOCS.get(group, {}).get(name)
     if doc is None:
         return "", ""
+    if element:  # one element of a list field: its own range
+        per = doc.range.split("each ")[-1] if doc.range else ""
+        return f"{per} {doc.unit if doc.unit != '-' else ''}".strip(), doc.text
     if c["kind"] in ("choice", "bool"):
         return "", doc.text  # the options are the range
     if c["kind"] == "sdot0":
@@ -206,5 +249,5 @@ def controls() -> list[dict[str, Any]]:
 
 
 def control_paths() -> set[str]:
-    """Every ``group.field`` the page edits."""
-    return {c["path"] for g in GROUPS for c in g["controls"]}
+    """Every ``group.field`` the page edits (a list field once, for all its elements)."""
+    return {".".join(c["path"].split(".")[:2]) for g in GROUPS for c in g["controls"]}

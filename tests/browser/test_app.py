@@ -417,3 +417,27 @@ def scene_canvas_size(page) -> dict:
            const c = [...document.querySelectorAll('canvas')].sort((a, b) => b.width - a.width)[0];
              return {width: c.width, css_width: c.clientWidth}; }"""
     )
+
+
+def test_list_fields_have_a_control_per_element(page, live):
+    """body.motor_masses (9, eq. 1 order) and body.com_fractions (7): one control each, sent
+    as the scenario's lists; an element's error shows next to that element."""
+    open_app(page, live)
+    assert page.locator("[data-path^='body.motor_masses.'] input[type=number]").count() == 9
+    assert page.locator("[data-path^='body.com_fractions.'] input[type=number]").count() == 7
+    page.locator("details[data-group='motors'] summary").click()
+    page.locator("details[data-group='coms'] summary").click()
+    before = trace_y(page, "fig7", 0)
+    seq = set_number(page, "body.motor_masses.4", 1.5)
+    wait_shown(page, seq)
+    masses = page.evaluate("window.exo.data.scenario.body.motor_masses")
+    assert masses[4] == 1.5 and masses[:4] == [0.2] * 4 and len(masses) == 9
+    assert trace_y(page, "fig7", 0) != before
+    seq = set_number(page, "body.com_fractions.6", 0.8)
+    wait_shown(page, seq)
+    assert page.evaluate("window.exo.data.scenario.body.com_fractions")[6] == 0.8
+    set_number(page, "body.motor_masses.2", -1)
+    err = page.locator("[data-err='body.motor_masses.2']")
+    err.wait_for(state="visible")
+    assert "negative" in err.inner_text()
+    assert page.evaluate("window.exo.data.scenario.body.motor_masses")[4] == 1.5  # kept

@@ -386,7 +386,7 @@
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
   const RANGE_KEEP = 0.45;
   const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width}
-  S.panelModes = {};           // id -> "full" | "fast": how each panel was drawn last (tests)
+  S.panelModes = {};           // id -> "full" | "fast" | "same" (unchanged, not redrawn)
   S.panelZoomed = (id) => !!panelState.get(id)?.userZoom;
 
   const axisName = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
@@ -488,7 +488,7 @@
   function panelOf(id) {
     let st = panelState.get(id);
     if (st) return st;
-    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0 };
+    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0, digest: null };
     panelState.set(id, st);
     return st;
   }
@@ -590,8 +590,11 @@
         slice = performance.now();
         if (S.pending) { await Promise.all(drawn); return false; }
       }
+      const st = panelOf(p.id);
+      const digest = data.digests?.[p.id];
+      if (digest && digest === st.digest) { S.panelModes[p.id] = "same"; times[p.id] = 0; continue; }
       const t0 = performance.now();
-      drawn.push(drawPanel(p.id, data.panels[p.id]));
+      drawn.push(drawPanel(p.id, data.panels[p.id]).then(() => { st.digest = digest; }));
       times[p.id] = performance.now() - t0; // the synchronous part: Plotly's work
     }
     await Promise.all(drawn);

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import hashlib
 import threading
 import time
 from collections import OrderedDict
@@ -168,6 +169,18 @@ class SessionRegistry:
 SESSIONS = SessionRegistry()
 
 
+def _payload(result: dict, max_points: int) -> bytes:
+    """The page payload as JSON, with a digest of each panel's spec: the page skips redrawing a
+    panel whose digest it already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as
+    they are)."""
+    payload = figures.page_payload(result, max_points)
+    payload["digests"] = {
+        k: hashlib.blake2b(orjson.dumps(spec), digest_size=8).hexdigest()
+        for k, spec in payload["panels"].items()
+    }
+    return orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
 def payload_bytes(sc: Any, max_points: int = MAX_POINTS) -> tuple[bytes, dict[str, float]]:
     """The page payload of scenario ``sc`` as JSON bytes (cached) and where the time went."""
     timing: dict[str, float] = {}
@@ -175,12 +188,7 @@ def payload_bytes(sc: Any, max_points: int = MAX_POINTS) -> tuple[bytes, dict[st
     result = analysis_dict(sc)
     timing["compute_ms"] = 1e3 * (time.perf_counter() - t0)
     t1 = time.perf_counter()
-    body, hit = PAYLOADS.get(
-        (canonical_key(sc), max_points),
-        lambda: orjson.dumps(
-            figures.page_payload(result, max_points), option=orjson.OPT_SERIALIZE_NUMPY
-        ),
-    )
+    body, hit = PAYLOADS.get((canonical_key(sc), max_points), lambda: _payload(result, max_points))
     timing["payload_ms"] = 1e3 * (time.perf_counter() - t1)
     timing["payload_cached"] = float(hit)
     return body, timing

@@ -441,3 +441,16 @@ def test_list_fields_have_a_control_per_element(page, live):
     err.wait_for(state="visible")
     assert "negative" in err.inner_text()
     assert page.evaluate("window.exo.data.scenario.body.motor_masses")[4] == 1.5  # kept
+
+
+def test_unchanged_panels_are_not_redrawn(page, live):
+    """μ enters only the friction check: a change of μ redraws fig. 9 alone (each panel's
+    digest tells the page which ones changed)."""
+    open_app(page, live)
+    seq = set_number(page, "friction.mu_crutch", 0.7)
+    wait_shown(page, seq)
+    page.wait_for_function("() => window.exo.idle()")
+    modes = page.evaluate("window.exo.panelModes")
+    assert modes["fig9"] in ("fast", "full")
+    assert all(modes[p] == "same" for p in PANELS if p != "fig9"), modes
+    assert 0.7 in trace_y(page, "fig9", 1)  # the user's μ line moved

@@ -22,10 +22,34 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 #: A generation-2 threshold no server reaches: automatic full collections off.
 _NEVER = 2**30
 
+# The thresholds are the process's: the first collector to start saves and changes them, the
+# last to stop restores them (several apps may run in one process, e.g. in tests).
+_LOCK = threading.Lock()
+_active = 0
+_saved: tuple[int, int, int] | None = None
+
+
+def _acquire() -> None:
+    global _active, _saved
+    with _LOCK:
+        if _active == 0:
+            _saved = gc.get_threshold()
+            gc.set_threshold(_saved[0], _saved[1], _NEVER)
+        _active += 1
+
+
+def _release() -> None:
+    global _active
+    with _LOCK:
+        _active -= 1
+        if _active == 0 and _saved is not None:
+            gc.set_threshold(*_saved)
+
 
 class IdleCollector:
     """Runs ``gc.collect()`` after ``idle_s`` without requests (at most every ``max_s`` under
-    load); ``touch()`` marks activity. ``start()``/``stop()`` own the process's thresholds."""
+    load); ``touch()`` marks activity. Automatic full collections are off from the first
+    ``start()`` to the last ``stop()`` in the process."""
 
     def __init__(self, idle_s: float = 0.5, max_s: float = 30.0, poll_s: float = 0.25) -> None:
         self.idle_s, self.max_s, self.poll_s = idle_s, max_s, poll_s
@@ -35,7 +59,6 @@ class IdleCollector:
         self._since = time.monotonic()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._saved: tuple[int, int, int] | None = None
 
     def touch(self) -> None:
         self._last = time.monotonic()
@@ -44,8 +67,7 @@ class IdleCollector:
     def start(self) -> None:
         if self._thread is not None:
             return
-        self._saved = gc.get_threshold()
-        gc.set_threshold(self._saved[0], self._saved[1], _NEVER)
+        _acquire()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="exocrutch-gc", daemon=True)
         self._thread.start()
@@ -56,8 +78,7 @@ class IdleCollector:
         self._stop.set()
         self._thread.join(timeout=5)
         self._thread = None
-        if self._saved is not None:
-            gc.set_threshold(*self._saved)
+        _release()
 
     def _run(self) -> None:
         while not self._stop.wait(self.poll_s):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import threading
 import time
 
 from fastapi.testclient import TestClient
@@ -12,20 +13,26 @@ from app.gc_policy import IdleCollector
 from app.main import create_app
 
 
-def _full_collections() -> int:
-    return gc.get_stats()[2]["collections"]
-
-
 def test_no_automatic_full_collection_while_started_and_thresholds_restored():
     before = gc.get_threshold()
     c = IdleCollector(idle_s=60, max_s=60)
     c.start()
     try:
         assert gc.get_threshold()[:2] == before[:2] and gc.get_threshold()[2] > 10**6
-        n = _full_collections()
-        junk = [[[i] for i in range(50)] for _ in range(20000)]  # ~1M tracked containers
-        del junk
-        assert _full_collections() == n  # generation 2 never ran by itself
+        here = threading.get_ident()
+        full_here: list[int] = []
+
+        def watch(phase: str, info: dict) -> None:
+            if phase == "start" and info["generation"] == 2 and threading.get_ident() == here:
+                full_here.append(1)
+
+        gc.callbacks.append(watch)
+        try:
+            junk = [[[i] for i in range(50)] for _ in range(20000)]  # ~1M tracked containers
+            del junk
+        finally:
+            gc.callbacks.remove(watch)
+        assert not full_here  # generation 2 never ran by itself in this thread
     finally:
         c.stop()
     assert gc.get_threshold() == before
@@ -61,7 +68,19 @@ def test_collects_under_unbroken_load_after_max_s():
         c.stop()
 
 
+def test_nested_collectors_restore_the_thresholds_once_the_last_stops():
+    before = gc.get_threshold()
+    a, b = IdleCollector(idle_s=60), IdleCollector(idle_s=60)
+    a.start()
+    b.start()
+    a.stop()
+    assert gc.get_threshold()[2] > 10**6  # b still runs
+    b.stop()
+    assert gc.get_threshold() == before
+
+
 def test_app_runs_it_and_requests_mark_activity():
+    before = gc.get_threshold()
     app = create_app(Settings(gc_idle_s=0.05))
     with TestClient(app) as client:
         assert gc.get_threshold()[2] > 10**6
@@ -70,5 +89,5 @@ def test_app_runs_it_and_requests_mark_activity():
         while app.state.gc.collections == 0 and time.monotonic() < deadline:
             time.sleep(0.02)
         assert app.state.gc.collections >= 1
-    assert gc.get_threshold()[2] < 10**6
+    assert gc.get_threshold() == before
     assert create_app(Settings(gc_idle_s=0)).state.gc is None

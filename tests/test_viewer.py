@@ -15,7 +15,7 @@ from app.services import analysis, resolve_scenario
 from app.viewer import ViewerPortError, session_from_path, start_viewer
 from app.viewer.controls import GROUPS, control_paths
 from app.viewer.frames import build_frames
-from app.viewer.sessions import SESSIONS, update_scenario
+from app.viewer.sessions import SESSIONS, prepare_scenario
 from engine.errors import ParameterError
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
 
@@ -94,6 +94,16 @@ def test_controls_cover_the_scenario():
         for c in g["controls"]:
             if c["kind"] in ("number", "int"):
                 assert c["unit"] and c["min"] < c["max"]
+
+
+def update_scenario(sid: str, data: dict, seq: int) -> tuple[bytes, dict] | None:
+    """What the endpoint does: prepare, answer, then show."""
+    out = prepare_scenario(sid, data, seq)
+    if out is None:
+        return None
+    body, timing, show = out
+    show()
+    return body, timing
 
 
 def test_update_scenario_latest_wins_and_errors():
@@ -203,3 +213,20 @@ def test_controls_show_the_engines_range_and_sliders_stay_inside_it():
                 assert lo > doc.lo if doc.lo_open else lo >= doc.lo, c["path"]
             if doc.hi is not None:
                 assert hi <= doc.hi, c["path"]
+
+
+def test_a_late_show_of_an_older_revision_is_skipped():
+    """The endpoint shows the scene after answering; if a newer request was prepared in
+    between, the older show() does nothing and the scene gets only the newer revision."""
+    sid, scene = "test-late-show", _FakeScene()
+    try:
+        SESSIONS.attach(sid, 43, scene)
+        *_, show1 = prepare_scenario(sid, {}, seq=1)
+        *_, show2 = prepare_scenario(sid, {"gait": {"d": 0.25}}, seq=2)
+        show1()
+        assert scene.shown == []
+        show2()
+        assert scene.shown == [2]
+    finally:
+        SESSIONS.detach(sid, 43)
+        SESSIONS.drop(sid)

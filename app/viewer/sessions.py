@@ -6,14 +6,14 @@ websocket path, see ``app.viewer``). The page keeps a websocket open to the API 
 when it closes (tab closed or reloaded) the session is dropped. Sessions nobody holds open are
 reaped after ``IDLE_S``.
 
-``update_scenario`` is the one service behind ``POST /api/v1/ui/session/{id}/scenario``: it
+``prepare_scenario`` is the service behind ``POST /api/v1/ui/session/{id}/scenario``: it
 resolves the scenario, runs the cached analysis (``app.services``, the same as the REST API),
-builds the page payload (``app.figures``) and the playback frames, and shows them in the
-paired viser client. Per session the requests are serialised and a request that a newer one
-has overtaken returns ``None`` without touching the scene (latest value wins). The endpoint
-uses its two halves, ``prepare_scenario`` then the returned ``show``, and shows the scene after
-the answer is sent: the page starts drawing its plots while the scene updates, instead of
-waiting for the scene's messages to go out first.
+builds the page payload (``app.figures``) and the playback frames, and returns them with a
+``show()`` that puts them in the paired viser client. Per session the requests are serialised
+and a request that a newer one has overtaken returns ``None`` without touching the scene
+(latest value wins). The endpoint calls ``show()`` after the answer is sent: the page starts
+drawing its plots while the scene updates, instead of waiting for the scene's messages to go
+out first.
 """
 
 from __future__ import annotations
@@ -252,14 +252,3 @@ def prepare_scenario(
 
     return body, timing, show
 
-
-def update_scenario(
-    sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
-) -> tuple[bytes, dict[str, float]] | None:
-    """``prepare_scenario`` and show it in the scene at once: the payload and its timing."""
-    out = prepare_scenario(sid, data, seq, max_points)
-    if out is None:
-        return None
-    body, timing, show = out
-    show()
-    return body, timing

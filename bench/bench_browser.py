@@ -35,19 +35,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "browser"))
 
-from browser_helpers import dismiss_scene_notices, wait_paired  # noqa: E402
+from browser_helpers import (  # noqa: E402
+    CHROMIUM,
+    CHROMIUM_ARGS,
+    dismiss_scene_notices,
+    wait_paired,
+)
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 from app.viewer.live import start_live  # noqa: E402
-
-ARGS = [
-    "--disable-gpu",
-    "--no-sandbox",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--no-first-run",
-    "--disable-sync",
-]
 
 OBSERVER = """() => {
   window.__sceneAt = {};
@@ -176,7 +172,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--changes", type=int, default=30)
     ap.add_argument("--control", default="body.M4")
-    ap.add_argument("--chromium", default="/usr/bin/chromium")
+    ap.add_argument("--chromium", default=CHROMIUM)
     ap.add_argument(
         "--no-scene",
         action="store_true",
@@ -191,7 +187,7 @@ def main() -> int:
     live = start_live("127.0.0.1")
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=args.chromium, args=ARGS)
+            browser = p.chromium.launch(executable_path=args.chromium, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1366, "height": 768})
             page.set_default_timeout(90_000)
             page.goto(live.url + "/" + (f"?sceneDpr={args.scene_dpr}" if args.scene_dpr else ""))

@@ -385,7 +385,7 @@
   const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
   const RANGE_KEEP = 0.45;
-  const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width}
+  const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width, digest}
   S.panelModes = {};           // id -> "full" | "fast" | "same" (unchanged, not redrawn)
   S.panelZoomed = (id) => !!panelState.get(id)?.userZoom;
 
@@ -496,9 +496,10 @@
   function watchZoom(gd, st) {
     // A relayout that leaves other ranges than ours on screen is the user's zoom or pan; one
     // back to ours (Plotly's double-click reset) ends it.
+    const differs = (a, b) => a.some((v, i) => Math.abs(v - b[i]) > 1e-9 * (Math.abs(b[i]) + 1));
     gd.on("plotly_relayout", () => {
       const now = actualRanges(gd);
-      st.userZoom = Object.entries(st.ours).some(([k, r]) => now[k] && (Math.abs(now[k][0] - r[0]) > 1e-9 * (Math.abs(r[0]) + 1) || Math.abs(now[k][1] - r[1]) > 1e-9 * (Math.abs(r[1]) + 1)));
+      st.userZoom = Object.entries(st.ours).some(([k, r]) => now[k] && differs(now[k], r));
       st.ranges = now;
       requestAnimationFrame(drawCursors);
     });
@@ -545,7 +546,7 @@
     return Plotly.react(gd, spec.data, lay, PLOT_CONFIG).then(() => {
       st.key = key;
       st.ranges = actualRanges(gd);
-      for (const k of Object.keys(st.ours)) if (!st.userZoom) st.ours[k] = st.ranges[k];
+      if (!st.userZoom) for (const k of Object.keys(st.ours)) st.ours[k] = st.ranges[k];
       if (first) watchZoom(gd, st);
     });
   }

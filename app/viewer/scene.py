@@ -96,6 +96,32 @@ def _cone(segments: int = 28) -> tuple[np.ndarray, np.ndarray]:
     return v.astype(np.float32), np.array(f, dtype=np.uint32)
 
 
+def _batch(
+    sc: viser.SceneApi,
+    name: str,
+    mesh: tuple[np.ndarray, np.ndarray],
+    scales: np.ndarray,
+    colors: list,
+    **extra: object,
+) -> viser.BatchedMeshHandle:
+    """One batched mesh, one instance per entry of ``scales``/``colors``, hidden until the first
+    scenario poses it; no shadows, no level-of-detail switching."""
+    n = len(colors)
+    return sc.add_batched_meshes_simple(
+        name,
+        *mesh,
+        batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
+        batched_positions=np.zeros((n, 3)),
+        batched_scales=scales,
+        batched_colors=np.array(colors, dtype=np.uint8),
+        lod="off",
+        cast_shadow=False,
+        receive_shadow=False,
+        visible=False,
+        **extra,
+    )
+
+
 def _xyz(p: np.ndarray) -> np.ndarray:
     """Planar x–z points (..., 2) → scene points (..., 3) with y = 0."""
     p = np.asarray(p, dtype=np.float32)
@@ -149,36 +175,20 @@ class ClientScene:
             self.marks = sc.add_line_segments(
                 "/exo/marks", z, GREY, thickness=2.5, thickness_units="screen"
             )
-            v, f = _cylinder()
             n = len(LINKS) + 2  # + the centre of mass's drop line and ground mark
-            colors = [c for *_, c in LINKS] + [COM_DROP_COLOR, COM_COLOR]
-            self.links = sc.add_batched_meshes_simple(
+            self.links = _batch(
+                sc,
                 "/exo/links",
-                v,
-                f,
-                batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
-                batched_positions=np.zeros((n, 3)),
-                batched_scales=np.full((n, 3), HIDDEN),
-                batched_colors=np.array(colors, dtype=np.uint8),
-                lod="off",
-                cast_shadow=False,
-                receive_shadow=False,
-                visible=False,
+                _cylinder(),
+                np.full((n, 3), HIDDEN),
+                [c for *_, c in LINKS] + [COM_DROP_COLOR, COM_COLOR],
             )
-            v, f = _sphere()
-            n = len(JOINTS) + 1  # + the centre of mass
-            self.joints = sc.add_batched_meshes_simple(
+            self.joints = _batch(  # + the centre of mass
+                sc,
                 "/exo/joints",
-                v,
-                f,
-                batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
-                batched_positions=np.zeros((n, 3)),
-                batched_scales=np.array([JOINT_RADIUS] * len(JOINTS) + [COM_RADIUS], np.float32),
-                batched_colors=np.array([(40, 48, 60)] * len(JOINTS) + [COM_COLOR], np.uint8),
-                lod="off",
-                cast_shadow=False,
-                receive_shadow=False,
-                visible=False,
+                _sphere(),
+                np.array([JOINT_RADIUS] * len(JOINTS) + [COM_RADIUS], np.float32),
+                [(40, 48, 60)] * len(JOINTS) + [COM_COLOR],
             )
             self.forces = sc.add_arrows(
                 "/exo/forces",
@@ -189,21 +199,14 @@ class ClientScene:
                 head_length=0.06,
                 visible=False,
             )
-            v, f = _cone()
-            self.cones = sc.add_batched_meshes_simple(  # [crutch tip, stance foot]
+            self.cones = _batch(  # [crutch tip, stance foot]
+                sc,
                 "/exo/cones",
-                v,
-                f,
-                batched_wxyzs=np.tile([1.0, 0, 0, 0], (2, 1)),
-                batched_positions=np.zeros((2, 3)),
-                batched_scales=np.full((2, 3), HIDDEN),
-                batched_colors=np.array([GREEN, BLUE], dtype=np.uint8),
+                _cone(),
+                np.full((2, 3), HIDDEN),
+                [GREEN, BLUE],
                 opacity=0.3,
                 side="double",
-                lod="off",
-                cast_shadow=False,
-                receive_shadow=False,
-                visible=False,
             )
             self.label = sc.add_label(
                 "/exo/clock",

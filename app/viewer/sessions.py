@@ -174,9 +174,13 @@ def _payload(result: dict, max_points: int) -> bytes:
     panel whose digest it already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as
     they are)."""
     payload = figures.page_payload(result, max_points)
-    payload["digests"] = {
-        k: hashlib.blake2b(orjson.dumps(spec), digest_size=8).hexdigest()
+    panels = {
+        k: orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
         for k, spec in payload["panels"].items()
+    }  # each panel serialised once: hashed, then spliced into the payload as is
+    payload["panels"] = {k: orjson.Fragment(b) for k, b in panels.items()}
+    payload["digests"] = {
+        k: hashlib.blake2b(b, digest_size=8).hexdigest() for k, b in panels.items()
     }
     return orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY)
 

@@ -5,8 +5,20 @@ library needed)."""
 from __future__ import annotations
 
 import base64
+import os
 
 TIMEOUT_MS = 90_000
+#: Debian's chromium (Playwright cannot download browsers here) and its flags: --disable-gpu
+#: keeps WebGL in software without an idle viser tab eating half a core.
+CHROMIUM = os.environ.get("EXOCRUTCH_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--disable-gpu",
+    "--no-sandbox",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+]
 
 
 class Console:

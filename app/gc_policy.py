@@ -9,6 +9,12 @@ collection off (generations 0 and 1, which free short-lived cycles, keep their t
 runs it itself once requests have stopped for ``idle_s``, or after ``max_s`` at the latest
 under unbroken load. Result dicts hold no reference cycles, so evicted entries are freed by
 reference counting either way; the deferred collection only sweeps rare long-lived cycles.
+
+A full collection of a filled cache still costs ~200 ms of CPU, holding the GIL: a user who
+pauses half a second and moves a slider again would wait for it. So after each collection the
+survivors are frozen (``gc.freeze()``: moved to a generation no collection traverses, still
+freed by reference counting) and the next idle collection only visits what was allocated since;
+every ``full_s`` the frozen objects are thawed and collected once too (cycles among them).
 """
 
 from __future__ import annotations
@@ -44,16 +50,22 @@ def _release() -> None:
         _active -= 1
         if _active == 0 and _saved is not None:
             gc.set_threshold(*_saved)
+            gc.unfreeze()
 
 
 class IdleCollector:
-    """Runs ``gc.collect()`` after ``idle_s`` without requests (at most every ``max_s`` under
-    load); ``touch()`` marks activity. Automatic full collections are off from the first
-    ``start()`` to the last ``stop()`` in the process."""
+    """Runs ``gc.collect()`` after ``idle_s`` [s] without requests (at most every ``max_s``
+    under load) and freezes the survivors, thawing them for the collection every ``full_s``;
+    ``touch()`` marks activity. Automatic full collections are off (and frozen objects stay
+    frozen) from the first ``start()`` to the last ``stop()`` in the process."""
 
-    def __init__(self, idle_s: float = 0.5, max_s: float = 30.0, poll_s: float = 0.25) -> None:
-        self.idle_s, self.max_s, self.poll_s = idle_s, max_s, poll_s
+    def __init__(
+        self, idle_s: float = 0.5, max_s: float = 30.0, poll_s: float = 0.25, full_s: float = 300.0
+    ) -> None:
+        self.idle_s, self.max_s, self.poll_s, self.full_s = idle_s, max_s, poll_s, full_s
         self.collections = 0
+        self.full_collections = 0
+        self._full_at = time.monotonic()
         self._last = time.monotonic()
         self._dirty = False
         self._since = time.monotonic()
@@ -87,7 +99,12 @@ class IdleCollector:
             overdue = now - self._since >= self.max_s
             if self._dirty and (idle or overdue):
                 self._dirty = False
+                if now - self._full_at >= self.full_s:
+                    gc.unfreeze()
+                    self._full_at = now
+                    self.full_collections += 1
                 gc.collect()
+                gc.freeze()
                 self.collections += 1
                 self._since = time.monotonic()
 

@@ -770,7 +770,7 @@
         S.paired = !!m.connected;
         const pill = $("#scene-state");
         pill.textContent = m.connected ? "3D scene live" : "3D scene disconnected";
-        pill.title = S.sceneDpr ? `rendered at ${S.sceneDpr}× resolution (software WebGL); ?sceneDpr=1 for full` : "";
+        pill.title = S.sceneDpr ? `rendered at ${S.sceneDpr}× resolution; ?sceneDpr=1 for full` : "";
         pill.classList.toggle("ok", !!m.connected);
         if (m.connected) { S.sentT = null; sendTime(true); }
       } else if (m.type === "scene") {
@@ -801,31 +801,36 @@
     const host = name.includes(":") ? `[${name}]` : name;
     const wsProto = location.protocol === "https:" ? "wss" : "ws";
     const ws = `${wsProto}://${host}:${port}/session/${S.sid}`;
-    const dpr = sceneDpr();
+    const q = new URLSearchParams(location.search);
+    const software = softwareWebGL();
+    const dpr = Number(q.get("sceneDpr")) || (software ? SOFTWARE_DPR : null);
+    const lite = software && q.get("sceneLite") !== "0";
     S.sceneDpr = dpr;
-    frame.src = `${location.protocol}//${host}:${port}/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}` +
-      (dpr ? `&fixedDpr=${dpr}` : "");
+    // The client page comes from this server (/scene/, app.viewer.client), its websocket goes
+    // to the viser port; without a GPU it is the lite client (one or two frames per update,
+    // no multisampling; ?sceneLite=0 for the stock one).
+    const origin = `${location.protocol}//${host}${location.port ? ":" + location.port : ""}`;
+    frame.src = `${origin}/scene/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}` +
+      (lite ? "&lite=1" : "") + (dpr ? `&fixedDpr=${dpr}` : "");
   }
 
   // Without a GPU (software WebGL) every scene frame is rasterised on the CPU, at a cost that
-  // grows with its pixels, and viser renders a quarter second of frames after each update: the
-  // scene then renders at SOFTWARE_DPR (half the resolution, a quarter of the pixels) so it
-  // leaves the plots their share of the processor. ?sceneDpr=<x> sets it (e.g. 1 for full).
+  // grows with its pixels: the scene then renders at SOFTWARE_DPR (half the resolution, a
+  // quarter of the pixels) so it leaves the plots their share of the processor.
+  // ?sceneDpr=<x> sets it (e.g. 1 for full).
   const SOFTWARE_DPR = 0.5;
-  function sceneDpr() {
-    const asked = Number(new URLSearchParams(location.search).get("sceneDpr"));
-    if (asked > 0) return asked;
+  function softwareWebGL() {
     let renderer = "";
     try {
       const gl = document.createElement("canvas").getContext("webgl");
-      if (!gl) return SOFTWARE_DPR;
+      if (!gl) return true;
       const info = gl.getExtension("WEBGL_debug_renderer_info");
       renderer = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
       gl.getExtension("WEBGL_lose_context")?.loseContext();
     } catch {
-      return null;
+      return false;
     }
-    return /swiftshader|llvmpipe|softpipe|software/i.test(renderer) ? SOFTWARE_DPR : null;
+    return /swiftshader|llvmpipe|softpipe|software/i.test(renderer);
   }
 
   // ------------------------------------------------------------------ downloads

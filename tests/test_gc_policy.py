@@ -5,6 +5,7 @@ from __future__ import annotations
 import gc
 import threading
 import time
+import weakref
 
 from fastapi.testclient import TestClient
 
@@ -91,3 +92,45 @@ def test_app_runs_it_and_requests_mark_activity():
         assert app.state.gc.collections >= 1
     assert gc.get_threshold() == before
     assert create_app(Settings(gc_idle_s=0)).state.gc is None
+
+
+class _Node:
+    """A reference cycle (``self.me = self``) whose collection a weakref reveals."""
+
+    def __init__(self) -> None:
+        self.me = self
+
+
+def _wait(pred, timeout: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not pred() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return pred()
+
+
+def test_survivors_are_frozen_new_cycles_collected_frozen_ones_at_the_full_collection():
+    c = IdleCollector(idle_s=0.05, max_s=60, poll_s=0.01, full_s=3600)
+    c.start()
+    try:
+        keep = [[i] for i in range(100_000)]  # long-lived, like the cache's result dicts
+        old = _Node()
+        old_ref = weakref.ref(old)
+        c.touch()
+        assert _wait(lambda: c.collections >= 1)
+        assert gc.get_freeze_count() >= len(keep)  # the next collections skip them
+        del old  # a cycle that was frozen while alive: left for the full collection
+        new = _Node()
+        new_ref = weakref.ref(new)
+        del new
+        n = c.collections
+        c.touch()
+        assert _wait(lambda: c.collections > n)
+        assert new_ref() is None  # allocated after the freeze: collected when idle
+        assert old_ref() is not None and c.full_collections == 0
+        c.full_s = 0.0  # the periodic full collection thaws and collects everything
+        c.touch()
+        assert _wait(lambda: c.full_collections >= 1 and old_ref() is None)
+        del keep
+    finally:
+        c.stop()
+    assert gc.get_freeze_count() == 0  # the last stop thaws

@@ -15,6 +15,7 @@ from app.services import analysis, resolve_scenario
 from app.viewer import ViewerPortError, session_from_path, start_viewer
 from app.viewer.controls import GROUPS, control_paths
 from app.viewer.frames import build_frames
+from app.viewer.scene import PATH_TOL, simplify
 from app.viewer.sessions import SESSIONS, prepare_scenario
 from engine.errors import ParameterError
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
@@ -49,6 +50,27 @@ def test_pose_interpolates_and_clamps(paper):
     np.testing.assert_allclose(p.points, 0.5 * (fr.points[i] + fr.points[i + 1]), atol=1e-12)
     assert fr.at(-10).t == fr.t[0] and fr.at(1e3).t == fr.t[-1]
     assert fr.at(fr.t[-1]).stage == 2
+
+
+def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    u = np.einsum("pkd,kd->pk", points[:, None] - a, ab) / np.einsum("kd,kd->k", ab, ab)
+    near = a + np.clip(u, 0, 1)[..., None] * ab
+    return np.linalg.norm(points[:, None] - near, axis=-1).min(axis=1)
+
+
+def test_drawn_paths_stay_within_the_tolerance_of_the_computed_ones(paper):
+    fr = build_frames(paper)
+    for path in (fr.tip_path, fr.swing_ankle_path):
+        drawn = simplify(path)
+        assert np.array_equal(drawn[[0, -1]], path[[0, -1]])
+        assert len(drawn) < len(path) / 4  # far fewer line instances to draw
+        assert _distance_to_polyline(path, drawn).max() <= PATH_TOL * (1 + 1e-9)
+    line = np.linspace([0.0, 0.0], [1.0, 2.0], 50)
+    assert len(simplify(line)) == 2  # a straight line is its two ends
+    zigzag = np.array([[0, 0], [1, 1], [2, 0], [3, 1.0]])
+    np.testing.assert_array_equal(simplify(zigzag, tol=0.1), zigzag)  # corners are kept
 
 
 def test_session_path():

@@ -3,6 +3,8 @@
 
 * ``GET /``, ``/assets/app.js``, ``/assets/app.css``: the page (``static/``);
   ``GET /vendor/plotly.min.js``: plotly.js from the installed plotly package (no CDN).
+* ``GET /scene/``: the viser client page the iframe loads (``?lite=1``: its variant for
+  software WebGL, ``app.viewer.client``); its websocket goes to the viser port.
 * ``GET /api/v1/ui/config``: controls (unit, range), the paper's scenario, the presets and the
   viser port the page embeds.
 * ``POST /api/v1/ui/session/{sid}/scenario``: body ``{"scenario": {group: {field: value}},
@@ -25,7 +27,15 @@ from pathlib import Path
 from typing import Any
 
 import orjson
-from fastapi import APIRouter, Body, HTTPException, Query, WebSocket, WebSocketDisconnect
+from fastapi import (
+    APIRouter,
+    Body,
+    HTTPException,
+    Query,
+    Request,
+    WebSocket,
+    WebSocketDisconnect,
+)
 from fastapi.responses import FileResponse, JSONResponse, Response
 from starlette.background import BackgroundTask
 
@@ -70,6 +80,18 @@ _FAVICON = (
     b'height="16" rx="3" fill="#12263f"/><path d="M5 13 8 3l3 10M4 13h3" stroke="#fff" '
     b'stroke-width="1.6" fill="none"/></svg>'
 )
+
+
+@router.get("/scene/")
+def scene_client(request: Request, lite: bool = False) -> Response:
+    """The viser client page (``lite``: the software-WebGL variant); revalidated by ETag."""
+    from app.viewer.client import client_page
+
+    page = client_page(lite)
+    headers = {"Cache-Control": "no-cache", "ETag": page.etag, "X-Scene-Client": page.variant}
+    if request.headers.get("if-none-match") == page.etag:
+        return Response(status_code=304, headers=headers)
+    return Response(page.html, media_type="text/html", headers=headers)
 
 
 @router.get("/favicon.ico")

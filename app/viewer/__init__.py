@@ -1,8 +1,9 @@
 """The viser 3D scene of the browser app.
 
 ``start_viewer(host, port)`` starts one viser server; the page at ``/`` embeds its client in an
-iframe. Pairing a viser client with a browser tab: the page makes a session id and loads the
-iframe as ``http://<host>:<port>/?websocket=ws://<host>:<port>/session/<id>``. The viser client
+iframe (the client page is served by the app at ``/scene/``, see ``app.viewer.client``).
+Pairing a viser client with a browser tab: the page makes a session id and loads the iframe as
+``http://<host>:<app port>/scene/?websocket=ws://<host>:<port>/session/<id>``. The viser client
 opens its websocket on the URL given by its ``websocket`` query parameter (viser's
 ``App.tsx``), and viser's server accepts a websocket on any path; on connect we read the path
 of that client's websocket request (viser keeps the connection in
@@ -23,6 +24,7 @@ from dataclasses import dataclass, field
 
 import viser
 
+from .client import client_page
 from .scene import ClientScene
 from .sessions import SESSIONS
 
@@ -114,6 +116,8 @@ def start_viewer(host: str = "127.0.0.1", port: int = 8081) -> Viewer:
             errno.EADDRINUSE, f"viser port {port} on {host} is already in use (viser took {got})"
         )
     viewer = Viewer(server, host, port)
+    # The lite client page takes ~0.7 s to build; build it before the first tab asks for it.
+    threading.Thread(target=client_page, args=(True,), name="exocrutch-client", daemon=True).start()
     server.on_client_connect(viewer._on_connect)
     server.on_client_disconnect(viewer._on_disconnect)
     with _CURRENT_LOCK:

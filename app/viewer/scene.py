@@ -1,14 +1,14 @@
 """The 3D scene of one viser client: built once with stable paths, then only updated.
 
 Everything lives under ``/exo``, in few nodes: each node is at least one draw call per frame,
-and in software WebGL (headless, no GPU) a draw call costs milliseconds of CPU, every frame of
-the quarter second viser keeps rendering after each update. So: the links, the centre of mass's
-drop line and its ground mark are one batched cylinder mesh; the joints and the centre of mass
-one batched sphere mesh; both friction cones (half-angle atan(μ), at the crutch tip and the
-stance foot) one batched cone mesh; the step marks, footprints and the swing-ankle and crutch-
-tip paths one line-segments node; the reaction forces are arrows (``SCALE_N_PER_M`` newtons per
-metre). Poses are set inside ``client.atomic()`` and flushed at once. The scene holds no
-physics: it draws ``Frames``.
+and in software WebGL (headless, no GPU) a draw call costs milliseconds of CPU in every frame
+viser renders after an update. So: the links, the centre of mass's drop line and
+its ground mark are one batched cylinder mesh; the joints and the centre of mass one batched
+sphere mesh; both friction cones (half-angle atan(μ), at the crutch tip and the stance foot) one
+batched cone mesh; the step marks, footprints and the swing-ankle and crutch-tip paths
+(simplified to ``PATH_TOL``) one line-segments node; the reaction forces are arrows
+(``SCALE_N_PER_M`` newtons per metre). Poses are set inside ``client.atomic()`` and flushed at
+once. The scene holds no physics: it draws ``Frames``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,10 @@ from .frames import Frames, Pose
 
 SCALE_N_PER_M = 500.0  # arrow length: 1 m per 500 N
 CONE_HEIGHT = 0.22  # [m]
+#: The drawn swing-ankle and crutch-tip paths stay this close to the computed ones [m]: each
+#: line segment is one instance of viser's line shader, and software WebGL pays ~50 µs of CPU
+#: per instance per frame (257 segments at every 2nd–10th sample cost ~13 ms a frame).
+PATH_TOL = 0.001
 #: The reaction arrows and the centre of mass are drawn this far in front of the sagittal plane
 #: (toward the default camera, −y) so the links do not hide them.
 ARROW_OFFSET_Y = -0.1
@@ -128,6 +132,34 @@ def _xyz(p: np.ndarray) -> np.ndarray:
     out = np.zeros(p.shape[:-1] + (3,), dtype=np.float32)
     out[..., 0], out[..., 2] = p[..., 0], p[..., 1]
     return out
+
+
+def simplify(path: np.ndarray, tol: float = PATH_TOL) -> np.ndarray:
+    """The vertices of polyline ``path`` (K, d) that keep every dropped vertex within ``tol``
+    [m] of the simplified line (Ramer–Douglas–Peucker); end points always kept."""
+    path = np.asarray(path, dtype=float)
+    if len(path) < 3:
+        return path
+    keep = np.zeros(len(path), dtype=bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(path) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        a, chord = path[i], path[j] - path[i]
+        rel = path[i + 1 : j] - a
+        n = np.linalg.norm(chord)
+        if n > 0:  # distance to the chord's segment (projection clipped to it)
+            u = np.clip(rel @ chord / n**2, 0.0, 1.0)
+            dist = np.linalg.norm(rel - u[:, None] * chord, axis=1)
+        else:
+            dist = np.linalg.norm(rel, axis=1)
+        k = int(np.argmax(dist))
+        if dist[k] > tol:
+            keep[i + 1 + k] = True
+            stack += [(i, i + 1 + k), (i + 1 + k, j)]
+    return path[keep]
 
 
 def _segments(path: np.ndarray) -> np.ndarray:
@@ -243,9 +275,9 @@ class ClientScene:
                     [[x, -0.04, 0.002], [x, 0.04, 0.002]],
                 ]
             pc = [BLUE] * 4 + [ORANGE] * 8 + [GREEN] * (len(prints) - 12)
-            paths = [(_segments(_xyz(fr.swing_ankle_path[::10])), ORANGE)]
+            paths = [(_segments(_xyz(simplify(fr.swing_ankle_path))), ORANGE)]
             if fr.stage2_feasible:
-                paths.append((_segments(_xyz(fr.tip_path[::2])), GREEN))
+                paths.append((_segments(_xyz(simplify(fr.tip_path))), GREEN))
             points = np.concatenate(
                 [np.array(marks, np.float32), np.array(prints, np.float32)] + [p for p, _ in paths]
             )

@@ -72,7 +72,10 @@ def test_page_loads_without_console_errors(page, live, artifacts):
     page.wait_for_timeout(1500)  # let the iframe settle; late errors count too
     assert console.errors == []
     assert outside == []
-    assert {live.port, live.viewer.port} <= ports  # the iframe's requests were watched too
+    assert ports == {live.port}  # the page and the scene's client page come from the app
+    src = urllib.parse.urlsplit(page.locator("iframe#scene").get_attribute("src"))
+    assert src.port == live.port and src.path == "/scene/"  # its websocket: the viser port
+    assert f":{live.viewer.port}/session/" in urllib.parse.unquote(src.query)
     assert page.title().startswith("ExoCrutch")
     # Offline: every script comes from this server, none from a CDN.
     srcs = page.evaluate("Array.from(document.scripts).map(s => s.src).filter(Boolean)")
@@ -398,16 +401,20 @@ def test_user_zoom_is_kept_across_changes(page, live):
 
 
 def test_scene_renders_at_half_resolution_without_gpu(page, live):
-    """Headless chromium renders WebGL in software: the page asks viser for a fixed DPR of 0.5
-    (?sceneDpr= overrides it)."""
+    """Headless chromium renders WebGL in software: the page loads the lite viser client at a
+    fixed DPR of 0.5 (?sceneDpr= and ?sceneLite=0 override them)."""
+    responses = []
+    page.on("response", lambda r: "/scene/" in r.url and responses.append(r))
     open_app(page, live)
     src = page.locator("iframe#scene").get_attribute("src")
-    assert "fixedDpr=0.5" in src
+    assert "fixedDpr=0.5" in src and "lite=1" in src
+    assert [r.headers["x-scene-client"] for r in responses] == ["lite"]
     canvas = scene_canvas_size(page)
     assert canvas["width"] <= 0.55 * canvas["css_width"]
-    page.goto(live.url + "/?sceneDpr=1")
+    page.goto(live.url + "/?sceneDpr=1&sceneLite=0")
     page.wait_for_selector("body[data-ready='1']")
-    assert "fixedDpr=1" in page.locator("iframe#scene").get_attribute("src")
+    src = page.locator("iframe#scene").get_attribute("src")
+    assert "fixedDpr=1" in src and "lite=1" not in src
 
 
 def scene_canvas_size(page) -> dict:

@@ -1,0 +1,162 @@
+"""The viser client page, served by the app at ``/scene/``, with a variant for software WebGL.
+
+viser 1.1 ships its browser client as one ``client/build/index.html``: a loader script whose
+``data-p`` attribute is the zstd-compressed CSS + JavaScript, written five characters per four
+bytes in base 88 (``data-ss``/``data-cs``: the CSS and JavaScript lengths). Served unchanged it
+is the stock client. The *lite* variant (``?lite``; the page asks for it when WebGL is
+rasterised on the CPU) changes two values in the JavaScript:
+
+* the **settle window** (``RENDER_SETTLE_MS`` = 250 ms in viser's ``App.tsx``): after every
+  scene message the client keeps rendering frames for that long. In software WebGL a frame of
+  our scene costs ~50–80 ms of CPU, so each update burned ~5 frames (~330 ms of CPU on a
+  2-core machine) while the next analysis and the page's plots waited for the processor.
+  ``LITE_SETTLE_MS`` leaves one or two frames per update; the 1-s heartbeat render is kept.
+* **no multisampling** (``antialias: false`` in the renderer's options): ~35 % less CPU per
+  software frame; at the page's half resolution the edges look alike.
+
+Each value is found by its code pattern, exactly once, or the stock client is served instead
+(``variant == "stock"``, with the reason; ``tests/test_scene_client.py`` fails if the installed
+viser no longer matches). The loader, and with it the zstd decoder the client uses for its
+messages, stays viser's own.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import viser
+import zstandard
+
+log = logging.getLogger(__name__)
+
+#: Frames keep coming this long after each scene message in the lite client [ms].
+LITE_SETTLE_MS = 40
+
+STOCK_PAGE = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
+
+# The 88 printable ASCII characters other than space " & ' < > ` (the loader's ``A``).
+_ALPHABET = "".join(c for c in map(chr, range(33, 127)) if c not in "\"&'<>`")
+_DIGIT = {c: i for i, c in enumerate(_ALPHABET)}
+_LOADER = re.compile(r'<script data-p="([^"]*)" data-ss="(\d+)" data-cs="(\d+)">')
+# SceneContextSetter's scheduler (App.tsx): `requestRender = () => {ref.current =
+# performance.now() + RENDER_SETTLE_MS; invalidate()}`, minified; group 1 is the constant's name.
+_SCHEDULER = re.compile(
+    r"requestRender=\(\)=>\{[\w$]+\.current=performance\.now\(\)\+([\w$]+),[\w$]+\(\)\}"
+)
+# The <Canvas gl={{...}}> options of the viewer (App.tsx).
+_GL_OPTIONS = "gl:{preserveDrawingBuffer:!0,reversedDepthBuffer:!0}"
+
+
+class ClientPatchError(ValueError):
+    """The installed viser client does not have the code the lite variant changes."""
+
+
+def decode88(text: str) -> bytes:
+    """viser's loader encoding: 5 characters → 4 bytes (big-endian, base 88); a tail of
+    r characters holds r − 1 bytes."""
+    full = len(text) // 5 * 5
+    out = bytearray()
+    for i in range(0, full, 5):
+        v = 0
+        for c in text[i : i + 5]:
+            v = v * 88 + _DIGIT[c]
+        out += v.to_bytes(4, "big")
+    if len(text) > full:
+        v = 0
+        for c in text[full:]:
+            v = v * 88 + _DIGIT[c]
+        out += v.to_bytes(len(text) - full - 1, "big")
+    return bytes(out)
+
+
+def encode88(data: bytes) -> str:
+    """Inverse of ``decode88``."""
+
+    def digits(v: int, n: int) -> str:
+        cs = []
+        for _ in range(n):
+            v, d = divmod(v, 88)
+            cs.append(_ALPHABET[d])
+        return "".join(reversed(cs))
+
+    full = len(data) // 4 * 4
+    parts = [digits(int.from_bytes(data[i : i + 4], "big"), 5) for i in range(0, full, 4)]
+    if len(data) > full:
+        parts.append(digits(int.from_bytes(data[full:], "big"), len(data) - full + 1))
+    return "".join(parts)
+
+
+def unpack(page: str) -> tuple[bytes, str]:
+    """The CSS (bytes) and JavaScript (text) packed in a viser client page."""
+    m = _LOADER.search(page)
+    if m is None:
+        raise ClientPatchError("no packed loader script in the viser client page")
+    css_len, js_len = int(m.group(2)), int(m.group(3))
+    raw = zstandard.ZstdDecompressor().decompress(
+        decode88(m.group(1)), max_output_size=css_len + js_len
+    )
+    if len(raw) != css_len + js_len:
+        raise ClientPatchError("the packed client is not data-ss + data-cs bytes long")
+    return raw[:css_len], raw[css_len:].decode()
+
+
+def pack(page: str, css: bytes, js: str) -> str:
+    """``page`` with its packed CSS + JavaScript replaced."""
+    code = js.encode()
+    blob = encode88(zstandard.ZstdCompressor(level=9).compress(css + code))
+    m = _LOADER.search(page)
+    if m is None:
+        raise ClientPatchError("no packed loader script in the viser client page")
+    tag = f'<script data-p="{blob}" data-ss="{len(css)}" data-cs="{len(code)}">'
+    return page[: m.start()] + tag + page[m.end() :]
+
+
+def lite_js(js: str, settle_ms: float = LITE_SETTLE_MS) -> str:
+    """The client's JavaScript with the settle window ``settle_ms`` and no multisampling."""
+    found = _SCHEDULER.findall(js)
+    if len(found) != 1:
+        raise ClientPatchError(f"render scheduler found {len(found)} times (expected once)")
+    decl = re.compile(rf"(?<![\w$.]){re.escape(found[0])}=250(?![\w.])")
+    if len(decl.findall(js)) != 1:
+        raise ClientPatchError(f"settle window {found[0]}=250 not declared exactly once")
+    js = decl.sub(f"{found[0]}={settle_ms:g}", js)
+    if js.count(_GL_OPTIONS) != 1:
+        raise ClientPatchError("the viewer's WebGL options not found exactly once")
+    return js.replace(_GL_OPTIONS, _GL_OPTIONS[:-1] + ",antialias:!1}")
+
+
+@dataclass(frozen=True)
+class ClientPage:
+    """A viser client page: ``html``, its ``etag``, and ``variant`` ("stock" or "lite")."""
+
+    html: bytes
+    variant: str
+    etag: str
+    reason: str = ""
+
+
+def build_page(stock: str, lite: bool) -> ClientPage:
+    """``stock`` (a viser client page) as served: unchanged, or its lite variant; the stock
+    page, with the reason, if the lite changes do not apply to it."""
+    html, variant, reason = stock, "stock", ""
+    if lite:
+        try:
+            css, js = unpack(stock)
+            html, variant = pack(stock, css, lite_js(js)), "lite"
+        except (ClientPatchError, zstandard.ZstdError) as exc:
+            reason = f"viser {viser.__version__}: {exc}"
+            log.warning("serving the stock viser client for software WebGL (%s)", reason)
+    data = html.encode()
+    etag = '"' + hashlib.blake2b(data, digest_size=12).hexdigest() + '"'
+    return ClientPage(data, variant, etag, reason)
+
+
+@lru_cache(maxsize=2)
+def client_page(lite: bool) -> ClientPage:
+    """The installed viser's client page (``lite``: its software-WebGL variant), built once."""
+    return build_page(STOCK_PAGE.read_text(), lite)

@@ -72,6 +72,9 @@ CHANGE = """([path, value]) => {
 }"""
 
 
+PAUSE_MS = 50
+
+
 def pct(xs: list[float], q: float) -> float:
     xs = sorted(xs)
     if not xs:
@@ -129,7 +132,7 @@ def run_series(
         }
         row["total"] = max(row["plots"], row["scene"] if row["scene"] == row["scene"] else 0)
         rows.append(row)
-        page.wait_for_timeout(50)
+        page.wait_for_timeout(PAUSE_MS)
     return rows
 
 
@@ -181,16 +184,24 @@ def main() -> int:
     ap.add_argument(
         "--scene-dpr", type=float, default=None, help="the page's ?sceneDpr= (default: its own)"
     )
+    ap.add_argument(
+        "--pause-ms", type=float, default=50, help="pause after each change is shown [ms]"
+    )
+    ap.add_argument("--query", default="", help="extra query string for the page, e.g. nocv")
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
     args = ap.parse_args()
     n = max(args.changes, 1)
+    global PAUSE_MS
+    PAUSE_MS = args.pause_ms
     live = start_live("127.0.0.1")
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=args.chromium, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1366, "height": 768})
             page.set_default_timeout(90_000)
-            page.goto(live.url + "/" + (f"?sceneDpr={args.scene_dpr}" if args.scene_dpr else ""))
+            q = [f"sceneDpr={args.scene_dpr}"] if args.scene_dpr else []
+            q += [args.query] if args.query else []
+            page.goto(live.url + "/" + ("?" + "&".join(q) if q else ""))
             page.wait_for_selector("body[data-ready='1']")
             wait_paired(page)
             dismiss_scene_notices(page)

@@ -374,19 +374,21 @@
   }
 
   // A panel is drawn in one of two ways. Its first draw, and any change of its structure (the
-  // traces and their styles, the layout apart from axis ranges), is a Plotly.react with axis
-  // ranges chosen here. Otherwise only numbers changed (the usual case while a slider moves) and
-  // the new arrays go to Plotly.animate with neither a transition nor a redraw: Plotly then
-  // recomputes and redraws the traces only, not the axes, legends and titles (the full redraw
-  // costs several times more). The axes keep their range while the new data fit it well: inside
-  // it and spanning at least RANGE_KEEP of it; otherwise the panel is redrawn with a new range.
-  // A range the user zoomed or panned to is never replaced (a double-click gives it back).
+  // traces and their styles, the layout apart from axis ranges and annotation texts), is a
+  // Plotly.react with axis ranges chosen here. Otherwise only numbers changed (the usual case
+  // while a slider moves) and the new arrays go to Plotly.animate with neither a transition nor
+  // a redraw: Plotly then recomputes and redraws the traces only, not the axes, legends and
+  // titles (the full redraw costs several times more). The axes keep their range while the new
+  // data fit it well: inside it and spanning at least RANGE_KEEP of it; otherwise new ranges go
+  // with the data (mode "range": the ticks of the axes are redrawn too). A changed annotation
+  // text is relaid out on its own. A range the user zoomed or panned to is never replaced (a
+  // double-click gives it back).
   const AXIS_RE = /^[xy]axis\d*$/;
   const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
   const RANGE_KEEP = 0.45;
   const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width, digest}
-  S.panelModes = {};           // id -> "full" | "fast" | "same" (unchanged, not redrawn)
+  S.panelModes = {};           // id -> "full" | "fast" | "range" | "same" (unchanged, not redrawn)
   S.panelZoomed = (id) => !!panelState.get(id)?.userZoom;
 
   const axisName = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
@@ -396,7 +398,9 @@
     const layout = {};
     for (const [k, v] of Object.entries(spec.layout)) {
       if (k === "meta" || k === "width") continue;
-      if (AXIS_RE.test(k)) { const { range, autorange, ...rest } = v; layout[k] = rest; } else layout[k] = v;
+      if (AXIS_RE.test(k)) { const { range, autorange, ...rest } = v; layout[k] = rest; }
+      else if (k === "annotations") layout[k] = v.map(({ text, ...rest }) => rest);
+      else layout[k] = v;
     }
     return JSON.stringify([data, layout]);
   }
@@ -517,29 +521,53 @@
     }
     const key = structureKey(spec);
     const ext = extents(spec);
-    if (key === st.key && (st.userZoom || fits(st, ext, lay))) {
-      S.panelModes[id] = "fast";
-      const data = spec.data.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
-      return Plotly.animate(gd, { data, traces: data.map((_, i) => i) },
-        { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" })
-        .catch(() => fullDraw(gd, id, spec, st, key, ext));
+    if (key !== st.key) return fullDraw(gd, id, spec, st, key, ext);
+    const data = spec.data.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
+    const frame = { data, traces: data.map((_, i) => i) };
+    const rerange = !st.userZoom && !fits(st, ext, lay);
+    if (rerange) { // new axis ranges go with the data: only those axes' ticks are redrawn
+      st.ours = chooseRanges(spec, st, ext);
+      frame.layout = Object.fromEntries(Object.entries(st.ours).map(([k, r]) => [k, { range: r }]));
     }
-    return fullDraw(gd, id, spec, st, key, ext);
+    S.panelModes[id] = rerange ? "range" : "fast";
+    return Plotly.animate(gd, frame, DATA_ONLY)
+      .then(() => {
+        if (rerange) st.ranges = actualRanges(gd);
+        return relabel(gd, lay.annotations || []);
+      })
+      .catch(() => fullDraw(gd, id, spec, st, key, ext));
+  }
+
+  // No transition, no redraw of axes, legends and titles: the traces are recomputed and drawn.
+  const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" };
+
+  // Annotation texts carry numbers (e.g. why stage 2 is infeasible); a changed one is relaid
+  // out on its own (Plotly redraws the annotations only), not the whole panel.
+  function relabel(gd, notes) {
+    const now = gd.layout.annotations || [];
+    const edits = {};
+    notes.forEach((a, i) => { if (now[i] && now[i].text !== a.text) edits[`annotations[${i}].text`] = a.text; });
+    return Object.keys(edits).length ? Plotly.relayout(gd, edits) : undefined;
+  }
+
+  // The ranges the page gives a panel's axes: nice ranges around the data (growth-aware), or
+  // the user's while zoomed.
+  function chooseRanges(spec, st, ext) {
+    const lay = spec.layout;
+    const tight = new Set(lay.meta?.tight || []);
+    const out = {};
+    for (const [name, e] of Object.entries(ext)) {
+      out[name] = st.userZoom && st.ranges[name] ? st.ranges[name]
+        : niceRange(e, tight.has(name), lay[name]?.rangemode === "tozero", st.ranges[name]);
+    }
+    return out;
   }
 
   function fullDraw(gd, id, spec, st, key, ext) {
     S.panelModes[id] = "full";
     const lay = spec.layout;
-    const tight = new Set(lay.meta?.tight || []);
-    st.ours = {};
-    for (const [name, e] of Object.entries(ext)) {
-      const ax = (lay[name] ??= {});
-      const r = st.userZoom && st.ranges[name] ? st.ranges[name]
-        : niceRange(e, tight.has(name), ax.rangemode === "tozero", st.ranges[name]);
-      ax.range = r;
-      ax.autorange = false;
-      st.ours[name] = r;
-    }
+    st.ours = chooseRanges(spec, st, ext);
+    for (const [name, r] of Object.entries(st.ours)) Object.assign((lay[name] ??= {}), { range: r, autorange: false });
     lay.width = st.width || undefined;
     lay.autosize = !st.width;
     const first = st.key === null;

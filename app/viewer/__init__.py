@@ -116,7 +116,7 @@ def start_viewer(host: str = "127.0.0.1", port: int = 8081) -> Viewer:
             errno.EADDRINUSE, f"viser port {port} on {host} is already in use (viser took {got})"
         )
     viewer = Viewer(server, host, port)
-    # The lite client page takes ~0.7 s to build; build it before the first tab asks for it.
+    # The lite client page takes ~0.3 s to build: before the first tab asks for it.
     threading.Thread(target=client_page, args=(True,), name="exocrutch-client", daemon=True).start()
     server.on_client_connect(viewer._on_connect)
     server.on_client_disconnect(viewer._on_disconnect)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
 import viser
 import zstandard
 
@@ -41,7 +42,9 @@ STOCK_PAGE = Path(viser.__file__).resolve().parent / "client" / "build" / "index
 
 # The 88 printable ASCII characters other than space " & ' < > ` (the loader's ``A``).
 _ALPHABET = "".join(c for c in map(chr, range(33, 127)) if c not in "\"&'<>`")
-_DIGIT = {c: i for i, c in enumerate(_ALPHABET)}
+_ALPHABET_BYTES = np.frombuffer(_ALPHABET.encode(), np.uint8)
+_DIGIT = np.zeros(128, np.uint64)
+_DIGIT[_ALPHABET_BYTES] = np.arange(88)
 _LOADER = re.compile(r'<script data-p="([^"]*)" data-ss="(\d+)" data-cs="(\d+)">')
 # SceneContextSetter's scheduler (App.tsx): `requestRender = () => {ref.current =
 # performance.now() + RENDER_SETTLE_MS; invalidate()}`, minified; group 1 is the constant's name.
@@ -59,36 +62,36 @@ class ClientPatchError(ValueError):
 def decode88(text: str) -> bytes:
     """viser's loader encoding: 5 characters → 4 bytes (big-endian, base 88); a tail of
     r characters holds r − 1 bytes."""
+    digits = _DIGIT[np.frombuffer(text.encode("ascii"), np.uint8)]
     full = len(text) // 5 * 5
-    out = bytearray()
-    for i in range(0, full, 5):
-        v = 0
-        for c in text[i : i + 5]:
-            v = v * 88 + _DIGIT[c]
-        out += v.to_bytes(4, "big")
+    v = np.zeros(full // 5, np.uint64)
+    for col in digits[:full].reshape(-1, 5).T:
+        v = v * 88 + col
+    out = v.astype(">u4").tobytes()
     if len(text) > full:
-        v = 0
-        for c in text[full:]:
-            v = v * 88 + _DIGIT[c]
-        out += v.to_bytes(len(text) - full - 1, "big")
-    return bytes(out)
+        t = 0
+        for d in digits[full:]:
+            t = t * 88 + int(d)
+        out += t.to_bytes(len(text) - full - 1, "big")
+    return out
 
 
 def encode88(data: bytes) -> str:
     """Inverse of ``decode88``."""
-
-    def digits(v: int, n: int) -> str:
-        cs = []
-        for _ in range(n):
-            v, d = divmod(v, 88)
-            cs.append(_ALPHABET[d])
-        return "".join(reversed(cs))
-
     full = len(data) // 4 * 4
-    parts = [digits(int.from_bytes(data[i : i + 4], "big"), 5) for i in range(0, full, 4)]
+    v = np.frombuffer(data[:full], ">u4").astype(np.uint64)
+    cols = []
+    for _ in range(5):
+        v, d = np.divmod(v, 88)
+        cols.append(d)
+    text = _ALPHABET_BYTES[np.stack(cols[::-1], axis=1).astype(np.uint8)].tobytes().decode()
     if len(data) > full:
-        parts.append(digits(int.from_bytes(data[full:], "big"), len(data) - full + 1))
-    return "".join(parts)
+        t, tail = int.from_bytes(data[full:], "big"), []
+        for _ in range(len(data) - full + 1):
+            t, d = divmod(t, 88)
+            tail.append(_ALPHABET[d])
+        text += "".join(reversed(tail))
+    return text
 
 
 def unpack(page: str) -> tuple[bytes, str]:

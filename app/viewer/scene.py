@@ -56,7 +56,7 @@ SLIP_COLOR = (214, 39, 40)
 HIDDEN = 1e-4  # scale of a batch instance that is not shown
 
 
-def _cylinder(segments: int = 20) -> tuple[np.ndarray, np.ndarray]:
+def _cylinder(segments: int = 14) -> tuple[np.ndarray, np.ndarray]:
     """Unit cylinder: radius 1 about +z from z = 0 to z = 1, capped."""
     a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     ring = np.stack([np.cos(a), np.sin(a)], axis=1)
@@ -71,7 +71,7 @@ def _cylinder(segments: int = 20) -> tuple[np.ndarray, np.ndarray]:
     return v.astype(np.float32), np.array(f, dtype=np.uint32)
 
 
-def _sphere(n: int = 14) -> tuple[np.ndarray, np.ndarray]:
+def _sphere(n: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Unit UV sphere."""
     th = np.linspace(0, np.pi, n)
     ph = np.linspace(0, 2 * np.pi, 2 * n, endpoint=False)
@@ -92,7 +92,7 @@ def _sphere(n: int = 14) -> tuple[np.ndarray, np.ndarray]:
     return np.array(v, dtype=np.float32), np.array(f, dtype=np.uint32)
 
 
-def _cone(segments: int = 28) -> tuple[np.ndarray, np.ndarray]:
+def _cone(segments: int = 20) -> tuple[np.ndarray, np.ndarray]:
     """Unit cone, apex at the origin, opening up to a radius-1 rim at z = 1 (no cap)."""
     a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     v = np.vstack([[0, 0, 0], np.c_[np.cos(a), np.sin(a), np.ones(segments)]])

@@ -378,6 +378,50 @@ def test_data_only_updates_draw_the_new_numbers(page, live):
     assert lo <= min(fig8) and max(fig8) <= hi
 
 
+def _shown(page, path: str, value: float) -> dict:
+    wait_shown(page, set_number(page, path, value))
+    page.wait_for_function("() => window.exo.idle()")
+    return page.evaluate("window.exo.panelModes")
+
+
+def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page, live):
+    """Data that outgrow an axis get new ranges with the data (mode "range": ticks redrawn,
+    no full redraw); a note whose numbers change (why stage 2 is infeasible) is relaid out on
+    its own. What is drawn is the server's: ranges hold the data, ticks span the new range,
+    the note reads the new text."""
+    open_app(page, live)
+    before = _plot_state(page, "fig8")
+    modes = _shown(page, "body.M4", 14.0)  # 5 → 14 kg: the normal forces outgrow its axis
+    after = _plot_state(page, "fig8")
+    ys = [v for tr in page.evaluate("window.exo.data.panels.fig8.data") for v in tr["y"]]
+    lo, hi = sorted(after["ranges"]["yaxis"])
+    assert max(ys) > max(before["ranges"]["yaxis"])  # the old range no longer held them
+    assert modes["fig8"] == "range", modes
+    assert lo <= min(ys) and max(ys) <= hi
+    ticks = page.evaluate(
+        "[...document.querySelectorAll('#plot-fig8 .ytick text')]"
+        ".map(t => Number(t.textContent.replace('\u2212', '-')))"
+    )
+    assert max(ticks) > max(before["ranges"]["yaxis"]) and max(ticks) <= hi  # ticks redrawn
+
+    def notes(panel: str) -> tuple[list, list]:
+        spec = page.evaluate(f"window.exo.data.panels.{panel}.layout.annotations || []")
+        drawn = page.evaluate(
+            f"[...document.querySelectorAll('#plot-{panel} .annotation-text')]"
+            ".map(t => t.textContent)"
+        )
+        return [a["text"] for a in spec if "infeasible" in a["text"]], drawn
+
+    _shown(page, "body.M4", 8.7)  # stage 2 infeasible: fig. 11 and the phase plane say why
+    first = notes("fig11")[0]
+    modes = _shown(page, "body.M4", 9.0)  # infeasible for other numbers
+    for panel in ("fig11", "phase"):
+        wanted, drawn = notes(panel)
+        assert modes[panel] in ("fast", "range"), modes
+        assert len(wanted) == 1 and wanted[0] in drawn, (wanted, drawn)
+    assert notes("fig11")[0] != first
+
+
 def test_user_zoom_is_kept_across_changes(page, live):
     open_app(page, live)
     page.evaluate(

@@ -37,6 +37,7 @@
     busyTimer: null,
     lastChanged: null,
     dirty: false,        // a drag moved on while a request was in flight
+    waiting: new Map(),  // seq -> the request sent over the websocket, until answered
     pending: null,       // the newest answer waiting to be drawn
     rendering: false,
     data: null,
@@ -230,17 +231,9 @@
     S.controller = ctrl;
     setBusy(true);
     const mark = { seq, t0: performance.now(), wall0: performance.timeOrigin + performance.now(), path: S.lastChanged };
-    let res, text;
+    let ans;
     try {
-      res = await fetch(`/api/v1/ui/session/${S.sid}/scenario?max_points=${S.config.max_points}`, {
-        method: "POST",
-        headers: { "Content-Type": "application/json" },
-        body: JSON.stringify({ scenario: S.values, seq }),
-        signal: ctrl.signal,
-      });
-      mark.t_head = performance.now();
-      text = await res.text();
-      mark.t_body = performance.now();
+      ans = await ask({ scenario: S.values, seq }, ctrl.signal, mark);
     } catch (e) {
       if (e.name === "AbortError") return;
       if (seq === S.seq) {
@@ -254,25 +247,55 @@
     if (seq !== S.seq) return; // a newer request is on its way: this answer is stale
     S.controller = null;
     if (S.dirty) requestAnalysis(); // the drag moved on: ask for its latest value now
-    if (res.status === 409) return;
-    if (!res.ok) {
-      if (seq === S.seq) setBusy(false); // the last good result stays on screen
-      let detail = [];
-      try { detail = JSON.parse(text).detail || []; } catch { detail = [{ loc: [], msg: text }]; }
+    if (ans.status === 409) return;
+    if (ans.status !== 200) {
+      setBusy(false); // the last good result stays on screen
+      let detail = ans.data?.detail ?? [{ loc: [], msg: String(ans.data) }];
       if (!Array.isArray(detail)) detail = [{ loc: [], msg: String(detail) }];
-      showErrors(detail, res.status);
+      showErrors(detail, ans.status);
       S.errors += 1;
       return;
     }
-    const data = JSON.parse(text);
-    mark.t_parsed = performance.now();
+    const data = ans.data;
     mark.server = data.timing;
-    mark.bytes = text.length;
+    mark.bytes = ans.bytes;
     mark.rev = data.rev;
     clearErrors();
-    if (seq === S.seq) setBusy(false);
+    setBusy(false);
     S.pending = { data, seq, mark };
     if (!S.rendering) drawLoop();
+  }
+
+  // One request, answered {status, data (the parsed JSON body), bytes}: over the page's
+  // websocket while it is open (a few milliseconds less per change than a fetch), else as a
+  // POST. An abort drops the answer (the server skips work a newer request overtook).
+  function ask(body, signal, mark) {
+    const ws = S.ws;
+    if (!ws || ws.readyState !== WebSocket.OPEN) return post(body, signal, mark);
+    return new Promise((resolve, reject) => {
+      const seq = body.seq;
+      S.waiting.set(seq, { resolve, reject, mark });
+      signal.addEventListener("abort", () => {
+        S.waiting.delete(seq);
+        reject(new DOMException("aborted", "AbortError"));
+      });
+      ws.send(JSON.stringify({ type: "scenario", max_points: S.config.max_points, ...body }));
+    });
+  }
+
+  async function post(body, signal, mark) {
+    const res = await fetch(`/api/v1/ui/session/${S.sid}/scenario?max_points=${S.config.max_points}`, {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify(body),
+      signal,
+    });
+    const text = await res.text();
+    mark.t_body = performance.now();
+    let data;
+    try { data = JSON.parse(text); } catch { data = { detail: [{ loc: [], msg: text }] }; }
+    mark.t_parsed = performance.now();
+    return { status: res.status, data, bytes: text.length };
   }
 
   // Draws the newest answer; an answer that arrives while one is being drawn waits, and only
@@ -793,8 +816,15 @@
     S.ws = ws;
     ws.onopen = () => { S.sentT = null; sendTime(true); };
     ws.onmessage = (ev) => {
+      const t_body = performance.now();
       const m = JSON.parse(ev.data);
-      if (m.type === "viewer") {
+      if (m.type === "answer") {
+        const w = S.waiting.get(m.seq);
+        if (!w) return; // aborted
+        S.waiting.delete(m.seq);
+        Object.assign(w.mark, { t_body, t_parsed: performance.now() });
+        w.resolve({ status: m.status, data: m.body, bytes: ev.data.length });
+      } else if (m.type === "viewer") {
         S.paired = !!m.connected;
         const pill = $("#scene-state");
         pill.textContent = m.connected ? "3D scene live" : "3D scene disconnected";
@@ -808,6 +838,8 @@
       }
     };
     ws.onclose = () => {
+      for (const w of S.waiting.values()) w.reject(new Error("the connection closed"));
+      S.waiting.clear();
       if (S.closing) return;
       setTimeout(() => { connectSocket(); if (S.values) requestAnalysis(); }, 1000);
     };

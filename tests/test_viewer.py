@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
+from starlette.websockets import WebSocketDisconnect
 
 from app.api import ui
+from app.config import Settings
+from app.main import create_app
 from app.services import analysis, resolve_scenario
 from app.viewer import ViewerPortError, session_from_path, start_viewer
 from app.viewer.controls import GROUPS, control_paths
@@ -252,3 +255,46 @@ def test_a_late_show_of_an_older_revision_is_skipped():
     finally:
         SESSIONS.detach(sid, 43)
         SESSIONS.drop(sid)
+
+
+def test_scenario_requests_over_the_page_socket_answer_like_the_post():
+    """The page's socket takes scenario requests: the answer carries the POST's status and
+    JSON body (payload or error details), and the scene follows."""
+    sid, other = "test-socket", "test-socket-post"
+    app = create_app(Settings(max_body_bytes=20_000))
+    try:
+        with TestClient(app) as client, client.websocket_connect(
+            f"/api/v1/ui/session/{sid}/ws"
+        ) as ws:
+            assert ws.receive_json()["type"] == "viewer"
+            scenario = {"body": {"M4": 6.0}}
+            ws.send_json({"type": "scenario", "scenario": scenario, "seq": 1, "max_points": 120})
+            m = ws.receive_json()
+            assert m["type"] == "answer" and m["seq"] == 1 and m["status"] == 200
+            post = client.post(
+                f"/api/v1/ui/session/{other}/scenario?max_points=120",
+                json={"scenario": scenario, "seq": 1},
+            ).json()
+            assert m["body"]["panels"] == post["panels"] and m["body"]["rev"] == 1
+            news = ws.receive_json()  # the scene follows (no viser client paired here)
+            assert news["type"] == "scene" and news["rev"] == 1 and news["paired"] is False
+            bad = {"friction": {"mu_foot": 0}}
+            ws.send_json({"type": "scenario", "scenario": bad, "seq": 2})
+            err = ws.receive_json()
+            want = client.post(
+                f"/api/v1/ui/session/{other}/scenario", json={"scenario": bad, "seq": 2}
+            )
+            assert err["status"] == want.status_code == 422 and err["body"] == want.json()
+            ws.send_json({"type": "scenario", "scenario": {}, "seq": "3"})
+            assert ws.receive_json()["body"]["detail"][0]["loc"] == ["body", "seq"]
+            ws.send_json({"type": "scenario", "scenario": {}, "seq": 4, "max_points": 5})
+            assert ws.receive_json()["body"]["detail"][0]["loc"] == ["max_points"]
+            assert client.get(f"/api/v1/ui/session/{sid}").json()["rev"] == 1  # kept
+            ws.send_text("x" * 20_001)  # over the body limit: the socket is closed
+            with pytest.raises(WebSocketDisconnect) as closed:
+                ws.receive_json()
+            assert closed.value.code == 1009
+    finally:
+        SESSIONS.drop(sid)
+        SESSIONS.drop(other)
+

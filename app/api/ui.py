@@ -14,7 +14,10 @@
   An input the engine rejects is a 422 ``{"detail": [{"loc": [...], "msg": ...}]}``; a request
   overtaken by a newer one of the same tab answers 409 without touching the scene.
 * ``WS /api/v1/ui/session/{sid}/ws``: the page's playback time in (``{"t": ...}``), pairing and
-  scene news out; closing it (tab closed) frees the session.
+  scene news out; closing it (tab closed) frees the session. The page also sends its scenario
+  requests here while the socket is open (``{"type": "scenario", "scenario", "seq",
+  "max_points"}``; a few ms less per change than a POST): the answer is
+  ``{"type": "answer", "seq", "status", "body"}`` with the POST's status and JSON body.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import asyncio
 import contextlib
 import importlib.util
 import re
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -36,9 +40,11 @@ from fastapi import (
     WebSocket,
     WebSocketDisconnect,
 )
-from fastapi.responses import FileResponse, JSONResponse, Response
+from fastapi.responses import FileResponse, Response
 from starlette.background import BackgroundTask
+from starlette.concurrency import run_in_threadpool
 
+from app.config import get_settings
 from engine.params import PRESETS, Scenario, scenario_to_dict
 
 
@@ -59,6 +65,8 @@ _ASSETS = {
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 _NO_CACHE = {"Cache-Control": "no-cache"}
 GRACE_S = 3.0  # a session whose page socket closed is freed this long after [s]
+# Samples per trace of the page payload: default, and the bounds a request may ask for.
+MAX_POINTS_DEFAULT, MIN_POINTS, MAX_POINTS_LIMIT = 250, 20, 20000
 
 router = APIRouter(include_in_schema=False)
 
@@ -132,8 +140,9 @@ def ui_config() -> dict[str, Any]:
     }
 
 
-def _error(loc: list, msg: str, kind: str, status: int = 422) -> JSONResponse:
-    return JSONResponse({"detail": [{"loc": loc, "msg": msg, "type": kind}]}, status_code=status)
+def _detail(loc: list, msg: str, kind: str) -> bytes:
+    """The error body every endpoint answers: ``{"detail": [{"loc", "msg", "type"}]}``."""
+    return orjson.dumps({"detail": [{"loc": loc, "msg": msg, "type": kind}]})
 
 
 def _check_sid(sid: str) -> None:
@@ -141,40 +150,55 @@ def _check_sid(sid: str) -> None:
         raise HTTPException(404, "unknown session id format")
 
 
-@router.post("/api/v1/ui/session/{sid}/scenario")
-def ui_scenario(
-    sid: str,
-    body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
-    max_points: int = Query(250, ge=20, le=20000),
-) -> Response:
-    """Analyse the tab's scenario, return the page payload, then show it in its viser scene."""
+def _answer(
+    sid: str, body: Any, max_points: int
+) -> tuple[int, bytes, str, Callable[[], None] | None]:
+    """The answer to the page's ``body`` (``{"scenario": ..., "seq": n}``) for session ``sid``:
+    status, JSON bytes (the payload, or ``{"detail": [...]}``), Server-Timing and the
+    ``show()`` that puts it in the scene (``None`` unless 200)."""
     from app.api.errors import ApiError, engine_errors
     from app.viewer.sessions import prepare_scenario
 
-    _check_sid(sid)
-    scenario = body.get("scenario", {})
+    def error(loc: list, msg: str, kind: str, status: int = 422) -> tuple:
+        return status, _detail(loc, msg, kind), "", None
+
+    if not isinstance(body, dict):
+        return error(["body"], "must be an object", "type_error")
     seq = body.get("seq", 0)
     if not isinstance(seq, int):
-        return _error(["body", "seq"], "must be an integer", "type_error")
+        return error(["body", "seq"], "must be an integer", "type_error")
     try:
         with engine_errors():  # the REST API's messages: loc ["body", group, field]
-            out = prepare_scenario(sid, scenario, seq, max_points)
+            out = prepare_scenario(sid, body.get("scenario", {}), seq, max_points)
     except ApiError as exc:
-        return JSONResponse({"detail": exc.items}, status_code=exc.status)
+        return exc.status, orjson.dumps({"detail": exc.items}), "", None
     if out is None:
-        return _error(
-            ["body", "seq"], "superseded by a newer request of this tab", "superseded", 409
-        )
+        return error(["body", "seq"], "superseded by a newer request of this tab", "superseded",
+                     409)
     payload, timing, show = out
     head = orjson.dumps({"seq": seq, "rev": int(timing["rev"]), "timing": timing})
     server_timing = ", ".join(
         f"{k.removesuffix('_ms')};dur={v:.2f}" for k, v in timing.items() if k.endswith("_ms")
     )
+    return 200, head[:-1] + b"," + payload[1:], server_timing, show
+
+
+@router.post("/api/v1/ui/session/{sid}/scenario")
+def ui_scenario(
+    sid: str,
+    body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
+    max_points: int = Query(MAX_POINTS_DEFAULT, ge=MIN_POINTS, le=MAX_POINTS_LIMIT),
+) -> Response:
+    """Analyse the tab's scenario, return the page payload, then show it in its viser scene."""
+    _check_sid(sid)
+    status, content, server_timing, show = _answer(sid, body, max_points)
+    headers = {**_NO_CACHE, **({"Server-Timing": server_timing} if server_timing else {})}
     return Response(
-        head[:-1] + b"," + payload[1:],
+        content,
+        status_code=status,
         media_type="application/json",
-        headers={"Server-Timing": server_timing, **_NO_CACHE},
-        background=BackgroundTask(show),  # the scene follows once the answer is out
+        headers=headers,
+        background=BackgroundTask(show) if show else None,  # the scene follows the answer
     )
 
 
@@ -215,7 +239,8 @@ def ui_close(sid: str) -> Response:
 
 @router.websocket("/api/v1/ui/session/{sid}/ws")
 async def ui_socket(ws: WebSocket, sid: str) -> None:
-    """Playback time from the page; pairing/scene news to it. Closing frees the session."""
+    """Playback time and scenario requests from the page; their answers, pairing and scene
+    news to it. Closing frees the session."""
     from app.viewer.sessions import SESSIONS
 
     if not _SID.match(sid):
@@ -235,21 +260,55 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
 
     async def pump() -> None:
         while True:
-            await ws.send_json(await queue.get())
+            m = await queue.get()
+            await (ws.send_text(m.decode()) if isinstance(m, bytes) else ws.send_json(m))
+
+    state = ws.scope["app"].state  # the app's settings and idle collector (create_app)
+    limit = (getattr(state, "settings", None) or get_settings()).max_body_bytes
+    collector = getattr(state, "gc", None)
+
+    async def answer(msg: dict) -> None:
+        """A scenario request over the socket: the same answer as the POST, then the scene."""
+        if collector is not None:
+            collector.touch()
+        mp = msg.get("max_points", MAX_POINTS_DEFAULT)
+        if isinstance(mp, int) and MIN_POINTS <= mp <= MAX_POINTS_LIMIT:
+            status, content, _, show = await run_in_threadpool(_answer, sid, msg, mp)
+        else:
+            bounds = f"must be an integer in [{MIN_POINTS}, {MAX_POINTS_LIMIT}]"
+            status, content, show = 422, _detail(["max_points"], bounds, "value_error"), None
+        seq = orjson.dumps(msg.get("seq"))
+        reply = b'{"type":"answer","seq":%b,"status":%d,"body":%b}' % (seq, status, content)
+        queue.put_nowait(reply)
+        if show is not None:
+            await run_in_threadpool(show)
+        if collector is not None:
+            collector.touch()
 
     sender = asyncio.create_task(pump())
+    tasks: set[asyncio.Task] = set()
     try:
         while True:
-            msg = await ws.receive_json()
-            t = msg.get("t") if isinstance(msg, dict) else None
-            if isinstance(t, (int, float)):
+            raw = await ws.receive_text()
+            if len(raw) > limit:
+                await ws.close(code=1009)  # message too big
+                break
+            msg = orjson.loads(raw)
+            if not isinstance(msg, dict):
+                continue
+            if msg.get("type") == "scenario":
+                task = asyncio.create_task(answer(msg))
+                tasks.add(task)
+                task.add_done_callback(tasks.discard)
+            elif isinstance(t := msg.get("t"), (int, float)):
                 s.set_time(float(t))
     except (WebSocketDisconnect, RuntimeError, ValueError):
         pass
     finally:
-        sender.cancel()
+        for task in (*tasks, sender):
+            task.cancel()
         with contextlib.suppress(asyncio.CancelledError, Exception):
-            await sender
+            await asyncio.gather(*tasks, sender, return_exceptions=True)
         with contextlib.suppress(ValueError):
             s.listeners.remove(listener)
         s.sockets -= 1

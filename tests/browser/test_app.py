@@ -388,8 +388,10 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
     """Data that outgrow an axis get new ranges with the data (mode "range": ticks redrawn,
     no full redraw); a note whose numbers change (why stage 2 is infeasible) is relaid out on
     its own. What is drawn is the server's: ranges hold the data, ticks span the new range,
-    the note reads the new text."""
+    the note reads the new text. The requests go over the page's socket, not as POSTs."""
     open_app(page, live)
+    posts: list[str] = []
+    page.on("request", lambda r: "/scenario" in r.url and posts.append(r.url))
     before = _plot_state(page, "fig8")
     modes = _shown(page, "body.M4", 14.0)  # 5 → 14 kg: the normal forces outgrow its axis
     after = _plot_state(page, "fig8")
@@ -420,6 +422,7 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
         assert modes[panel] in ("fast", "range"), modes
         assert len(wanted) == 1 and wanted[0] in drawn, (wanted, drawn)
     assert notes("fig11")[0] != first
+    assert posts == []
 
 
 def test_user_zoom_is_kept_across_changes(page, live):

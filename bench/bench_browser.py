@@ -14,12 +14,15 @@ analysed (cache hits: what the UI costs on its own). Times per change, from the 
 
 Where the time goes: ``compute`` (engine analysis, server), ``payload`` (figure specs +
 serialisation, server), ``frames`` (playback frames, server), ``viser`` (scene update calls,
-server, after the answer is sent), ``transfer`` (request + response bytes + queueing, i.e.
-browser-seen time to the last byte minus the server time), ``parse`` (JSON.parse), ``render``
+server, after the answer is sent), ``transfer`` (request + answer over the page's websocket +
+queueing, i.e. browser-seen time to the answer minus the server time), ``parse`` (JSON.parse;
+~0 over the websocket, where it is part of receiving), ``render``
 (all panels drawn), ``scene_client`` (scene messages sent → the viser frame showing them);
 ``panel:<id>`` is the synchronous part of each panel's draw. The header line says how many panel
 draws took the page's data-only path (``Plotly.animate`` of the new arrays, axes kept) rather
-than a full ``Plotly.react``. ``--no-scene`` hides the viser iframe: what the page costs alone.
+than a full ``Plotly.react`` or new axis ranges. ``--no-scene`` hides the viser iframe: what
+the page costs alone; ``--pause-ms`` sets the pause after each change (50), ``--query`` adds to
+the page's query string (e.g. ``sceneLite=0`` for viser's stock client).
 """
 
 from __future__ import annotations

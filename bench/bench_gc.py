@@ -4,7 +4,9 @@ automatic full collection and with ``app.gc_policy.IdleCollector``.
 
     python bench/bench_gc.py [--n 80]
 
-Prints p50 / p95 / max per policy and the full-collection pauses seen (gc.callbacks).
+Prints p50 / p95 / max per policy and the full-collection pauses seen (gc.callbacks), then
+what one idle collection costs with the cache filled: traversing everything, and after the
+survivors were frozen (what ``IdleCollector`` does after each collection).
 """
 
 from __future__ import annotations
@@ -73,6 +75,21 @@ def main() -> int:
             f"{pct(times, 0.95):6.1f} ms  max {max(times):6.1f} ms; full collections during "
             f"requests: {len(pauses)} ({', '.join(f'{p:.0f}' for p in pauses)} ms)"
         )
+    t0 = time.perf_counter()
+    gc.collect()
+    full = 1e3 * (time.perf_counter() - t0)
+    gc.freeze()
+    try:
+        analysis(resolve_scenario({"body": {"M4": 4.0}}))  # one more request's worth
+        t0 = time.perf_counter()
+        gc.collect()
+        thawed = 1e3 * (time.perf_counter() - t0)
+    finally:
+        gc.unfreeze()
+    print(
+        f"idle collection, cache filled ({CACHE.misses} analyses): {full:.0f} ms traversing all,"
+        f" {thawed:.1f} ms after freezing the survivors"
+    )
     return 0
 
 

@@ -555,7 +555,10 @@
     S.panelModes[id] = rerange ? "range" : "fast";
     return Plotly.animate(gd, frame, DATA_ONLY)
       .then(() => {
-        if (rerange) st.ranges = actualRanges(gd);
+        if (rerange) { // what Plotly made of them (e.g. an equal-aspect axis pair)
+          st.ranges = actualRanges(gd);
+          for (const k of Object.keys(st.ours)) st.ours[k] = st.ranges[k];
+        }
         return relabel(gd, lay.annotations || []);
       })
       .catch(() => fullDraw(gd, id, spec, st, key, ext));

@@ -423,6 +423,7 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
         assert len(wanted) == 1 and wanted[0] in drawn, (wanted, drawn)
     assert notes("fig11")[0] != first
     assert posts == []
+    assert not page.evaluate(f"{list(PANELS)}.some(window.exo.panelZoomed)")  # ours, not a zoom
 
 
 def test_user_zoom_is_kept_across_changes(page, live):

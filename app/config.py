@@ -18,6 +18,10 @@ try:
 except metadata.PackageNotFoundError:  # a checkout that was never pip-installed
     VERSION = "0.0.0+unknown"
 
+#: Samples per trace of the page payload (``app.viewer.sessions``; a ~500 px wide panel draws
+#: the same curves), and the bounds a page request may ask for.
+MAX_POINTS, MIN_POINTS, MAX_POINTS_LIMIT = 250, 20, 20000
+
 
 class Settings(BaseSettings):
     """Host, ports and the limits every request is held to."""

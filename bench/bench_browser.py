@@ -75,9 +75,6 @@ CHANGE = """([path, value]) => {
 }"""
 
 
-PAUSE_MS = 50
-
-
 def pct(xs: list[float], q: float) -> float:
     xs = sorted(xs)
     if not xs:
@@ -88,7 +85,13 @@ def pct(xs: list[float], q: float) -> float:
 
 
 def run_series(
-    page, frame, control: str, values: list[float], label: str, scene: bool = True
+    page,
+    frame,
+    control: str,
+    values: list[float],
+    label: str,
+    scene: bool = True,
+    pause_ms: float = 50,
 ) -> list[dict]:
     rows = []
     for v in values:
@@ -135,7 +138,7 @@ def run_series(
         }
         row["total"] = max(row["plots"], row["scene"] if row["scene"] == row["scene"] else 0)
         rows.append(row)
-        page.wait_for_timeout(PAUSE_MS)
+        page.wait_for_timeout(pause_ms)
     return rows
 
 
@@ -194,8 +197,6 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
     args = ap.parse_args()
     n = max(args.changes, 1)
-    global PAUSE_MS
-    PAUSE_MS = args.pause_ms
     live = start_live("127.0.0.1")
     try:
         with sync_playwright() as p:
@@ -221,7 +222,13 @@ def main() -> int:
             fresh = [round(base + step * (i + 1), 6) for i in range(n)]
             scene = not args.no_scene
             miss = run_series(
-                page, frame, args.control, fresh, "new scenario (analysis cache miss)", scene
+                page,
+                frame,
+                args.control,
+                fresh,
+                "new scenario (analysis cache miss)",
+                scene,
+                args.pause_ms,
             )
             hits = run_series(
                 page,
@@ -230,6 +237,7 @@ def main() -> int:
                 list(reversed(fresh)),
                 "revisited scenario (cache hit)",
                 scene,
+                args.pause_ms,
             )
             browser.close()
     finally:

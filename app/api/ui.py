@@ -44,7 +44,7 @@ from fastapi.responses import FileResponse, Response
 from starlette.background import BackgroundTask
 from starlette.concurrency import run_in_threadpool
 
-from app.config import get_settings
+from app.config import MAX_POINTS, MAX_POINTS_LIMIT, MIN_POINTS, get_settings
 from engine.params import PRESETS, Scenario, scenario_to_dict
 
 
@@ -65,8 +65,6 @@ _ASSETS = {
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 _NO_CACHE = {"Cache-Control": "no-cache"}
 GRACE_S = 3.0  # a session whose page socket closed is freed this long after [s]
-# Samples per trace of the page payload: default, and the bounds a request may ask for.
-MAX_POINTS_DEFAULT, MIN_POINTS, MAX_POINTS_LIMIT = 250, 20, 20000
 
 router = APIRouter(include_in_schema=False)
 
@@ -128,7 +126,6 @@ def ui_config() -> dict[str, Any]:
     """Controls, defaults, presets and where the viser scene is served."""
     from app.viewer import current_viewer
     from app.viewer.controls import controls
-    from app.viewer.sessions import MAX_POINTS
 
     viewer = current_viewer()
     return {
@@ -187,7 +184,7 @@ def _answer(
 def ui_scenario(
     sid: str,
     body: dict[str, Any] = Body(...),  # noqa: B008 (FastAPI idiom)
-    max_points: int = Query(MAX_POINTS_DEFAULT, ge=MIN_POINTS, le=MAX_POINTS_LIMIT),
+    max_points: int = Query(MAX_POINTS, ge=MIN_POINTS, le=MAX_POINTS_LIMIT),
 ) -> Response:
     """Analyse the tab's scenario, return the page payload, then show it in its viser scene."""
     _check_sid(sid)
@@ -271,7 +268,7 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
         """A scenario request over the socket: the same answer as the POST, then the scene."""
         if collector is not None:
             collector.touch()
-        mp = msg.get("max_points", MAX_POINTS_DEFAULT)
+        mp = msg.get("max_points", MAX_POINTS)
         if isinstance(mp, int) and MIN_POINTS <= mp <= MAX_POINTS_LIMIT:
             status, content, _, show = await run_in_threadpool(_answer, sid, msg, mp)
         else:

@@ -6,14 +6,14 @@ websocket path, see ``app.viewer``). The page keeps a websocket open to the API 
 when it closes (tab closed or reloaded) the session is dropped. Sessions nobody holds open are
 reaped after ``IDLE_S``.
 
-``prepare_scenario`` is the service behind ``POST /api/v1/ui/session/{id}/scenario``: it
-resolves the scenario, runs the cached analysis (``app.services``, the same as the REST API),
-builds the page payload (``app.figures``) and the playback frames, and returns them with a
-``show()`` that puts them in the paired viser client. Per session the requests are serialised
-and a request that a newer one has overtaken returns ``None`` without touching the scene
-(latest value wins). The endpoint calls ``show()`` after the answer is sent: the page starts
-drawing its plots while the scene updates, instead of waiting for the scene's messages to go
-out first.
+``prepare_scenario`` is the service behind ``POST /api/v1/ui/session/{id}/scenario`` and the
+scenario requests on the page's socket: it resolves the scenario, runs the cached analysis
+(``app.services``, the same as the REST API), builds the page payload (``app.figures``) and the
+playback frames, and returns them with a ``show()`` that puts them in the paired viser client.
+Per session the requests are serialised and a request that a newer one has overtaken returns
+``None`` without touching the scene (latest value wins). Both call ``show()`` after the answer
+is sent: the page starts drawing its plots while the scene updates, instead of waiting for the
+scene's messages to go out first.
 """
 
 from __future__ import annotations
@@ -31,12 +31,12 @@ from typing import Any
 import orjson
 
 from app import figures
+from app.config import MAX_POINTS
 from app.services import analysis, analysis_dict, canonical_key, resolve_scenario
 
 from .frames import Frames, build_frames
 
 IDLE_S = 120.0
-MAX_POINTS = 250  # per trace: a ~500 px wide panel draws the same curves
 
 
 class _LRU:

@@ -7,7 +7,7 @@ Each change moves one slider (an ``input`` event, as a drag does) to a new value
 change is a new scenario (an analysis cache miss); a second series revisits values already
 analysed (cache hits: what the UI costs on its own). Times per change, from the event:
 
-* ``plots``: every Plotly panel re-rendered (Plotly.react resolved) in the page;
+* ``plots``: every panel redrawn and painted in the page (the task after the next frame's paint);
 * ``scene``: the viser iframe shows the new scenario revision (a MutationObserver inside the
   iframe) and one animation frame later (the WebGL frame with the new poses);
 * ``total``: the later of the two.
@@ -18,11 +18,13 @@ server, after the answer is sent), ``transfer`` (request + answer over the page'
 queueing, i.e. browser-seen time to the answer minus the server time), ``parse`` (JSON.parse;
 ~0 over the websocket, where it is part of receiving), ``render``
 (all panels drawn), ``scene_client`` (scene messages sent → the viser frame showing them);
-``panel:<id>`` is the synchronous part of each panel's draw. The header line says how many panel
-draws took the page's data-only path (``Plotly.animate`` of the new arrays, axes kept) rather
-than a full ``Plotly.react`` or new axis ranges. ``--no-scene`` hides the viser iframe: what
-the page costs alone; ``--pause-ms`` sets the pause after each change (50), ``--query`` adds to
-the page's query string (e.g. ``sceneLite=0`` for viser's stock client).
+``panel:<id>`` is the synchronous part of each panel's draw. The header line says how the panels
+were drawn: ``paths`` (the page moved the drawn SVG itself, static/paths.js), ``fast``
+(``Plotly.animate`` of the new arrays, axes kept), ``range`` (the same with new axis ranges),
+``full`` (``Plotly.react``), ``same`` (unchanged, not redrawn). ``--no-scene`` hides the viser
+iframe: what the page costs alone; ``--pause-ms`` sets the pause after each change (50),
+``--query`` adds to the page's query string (e.g. ``sceneLite=0`` for viser's stock client,
+``paths=0`` for Plotly drawing every update).
 """
 
 from __future__ import annotations
@@ -98,6 +100,9 @@ def run_series(
         start = page.evaluate(CHANGE, [control, v])
         seq = start["seq"]
         page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=seq, timeout=120_000)
+        page.wait_for_function(
+            "(s) => window.exo.timings.find(m => m.seq === s).wall_painted", arg=seq
+        )
         mark = page.evaluate("(s) => window.exo.timings.find(m => m.seq === s)", seq)
         rev = str(mark["rev"])
         scene_at = None
@@ -113,7 +118,7 @@ def run_series(
         row = {
             "series": label,
             "value": v,
-            "plots": mark["wall_rendered"] - start["t0"],
+            "plots": mark["wall_painted"] - start["t0"],
             "scene": (scene_at - start["t0"]) if scene_at and scene_at > 0 else float("nan"),
             "compute": srv["compute_ms"],
             "payload": srv["payload_ms"],
@@ -132,7 +137,7 @@ def run_series(
                 for k, ms in mark["panels"].items()
                 if k not in ("visible", "modes")
             },
-            "fast_panels": sum(m == "fast" for m in mark["panels"]["modes"].values()),
+            "modes": mark["panels"]["modes"],
             "event": mark["wall0"] - start["t0"],
             "bytes": mark["bytes"],
         }
@@ -163,13 +168,12 @@ def summarise(rows: list[dict], label: str) -> dict:
         for k in keys
     }
     out["n"] = len(rows)
-    fast = sum(r["fast_panels"] for r in rows)
-    total = sum(len([k for k in r if k.startswith("panel:")]) for r in rows)
-    out["fast_share"] = fast / max(total, 1)
+    modes = [m for r in rows for m in r["modes"].values()]
+    out["modes"] = {m: modes.count(m) / max(len(modes), 1) for m in sorted(set(modes))}
     out["bytes"] = statistics.median(r["bytes"] for r in rows)
     print(
-        f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB, "
-        f"{100 * out['fast_share']:.0f} % of panel draws on the data-only path"
+        f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB, panel draws: "
+        + ", ".join(f"{100 * v:.0f} % {k}" for k, v in out["modes"].items())
     )
     print(f"  {'':13s} {'p50 ms':>9s} {'p95 ms':>9s}")
     for k in keys:

@@ -312,6 +312,8 @@
         mark.t_visible = S.renderTimes.visible;
         mark.panels = S.renderTimes;
         mark.wall_rendered = performance.timeOrigin + mark.t_rendered;
+        // On screen: after the next frame's style, layout and paint (a task queued in its rAF).
+        requestAnimationFrame(() => setTimeout(() => { mark.wall_painted = performance.timeOrigin + performance.now(); }));
         S.timings.push(mark);
         if (S.timings.length > 500) S.timings.shift();
         S.shownSeq = seq;
@@ -388,6 +390,7 @@
       tools.append(el("button", { type: "button", text: "PNG", "data-png": p.id, onclick: () => downloadFigure(p.id, "png") }));
       tools.append(el("button", { type: "button", text: "SVG", "data-svg": p.id, onclick: () => downloadFigure(p.id, "svg") }));
       const plot = el("div", { class: "plot", id: "plot-" + p.id, "data-testid": "panel-" + p.id });
+      for (const type of ["pointerenter", "pointermove"]) plot.addEventListener(type, () => catchUp(p.id), { passive: true });
       const layer = el("div", { class: "cursor-layer" });
       plot.append(layer);
       const card = el("div", { class: "card panel", "data-panel": p.id }, plot, tools);
@@ -411,7 +414,8 @@
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
   const RANGE_KEEP = 0.45;
   const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width, digest}
-  S.panelModes = {};           // id -> "full" | "fast" | "range" | "same" (unchanged, not redrawn)
+  S.panelModes = {};           // id -> "full" | "range" | "fast" | "paths" | "same" (unchanged, not redrawn)
+  S.panelRefusals = {};        // id -> why paths.js left the panel's last data-only update to Plotly
   S.panelZoomed = (id) => !!panelState.get(id)?.userZoom;
 
   const axisName = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
@@ -515,7 +519,7 @@
   function panelOf(id) {
     let st = panelState.get(id);
     if (st) return st;
-    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0, digest: null };
+    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0, digest: null, n: 0, behind: false, syncing: null };
     panelState.set(id, st);
     return st;
   }
@@ -552,7 +556,16 @@
       st.ours = chooseRanges(spec, st, ext);
       frame.layout = Object.fromEntries(Object.entries(st.ours).map(([k, r]) => [k, { range: r }]));
     }
+    st.n = data.length;
+    if (!rerange && OWN_PATHS && !st.syncing && window.exoPaths.move(gd, data)) { // paths.js: the page moves the drawn SVG
+      S.panelModes[id] = "paths";
+      delete S.panelRefusals[id];
+      st.behind = true;
+      return Promise.resolve(relabel(gd, lay.annotations || []));
+    }
     S.panelModes[id] = rerange ? "range" : "fast";
+    if (!rerange) S.panelRefusals[id] = st.syncing ? "catching up" : window.exoPaths.why();
+    st.behind = false;
     return Plotly.animate(gd, frame, DATA_ONLY)
       .then(() => {
         if (rerange) { // what Plotly made of them (e.g. an equal-aspect axis pair)
@@ -564,8 +577,41 @@
       .catch(() => fullDraw(gd, id, spec, st, key, ext));
   }
 
+  const OWN_PATHS = new URLSearchParams(location.search).get("paths") !== "0"; // ?paths=0: always Plotly
+
   // No transition, no redraw of axes, legends and titles: the traces are recomputed and drawn.
   const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" };
+
+  // A panel the page drew into itself (paths.js) shows the new numbers, but Plotly's own state
+  // behind it (what its hover labels read) still holds the previous ones: Plotly redraws it
+  // (same numbers, nothing visible changes) when the pointer enters or moves over the panel,
+  // i.e. before a hover, zoom or legend click (a hover label can lag one pointer move), before a
+  // relayout to a new width, and once the page has been idle for S.catchUpMs.
+  S.catchUpMs = 1500;
+  function catchUp(id) {
+    const st = panelOf(id);
+    if (!st.behind) return st.syncing || Promise.resolve();
+    const gd = document.getElementById("plot-" + id);
+    const data = gd.data.slice(0, st.n).map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
+    st.behind = false;
+    st.syncing = Plotly.animate(gd, { data, traces: data.map((_, i) => i) }, DATA_ONLY)
+      .catch(() => {}).then(() => { st.syncing = null; });
+    return st.syncing;
+  }
+
+  S.catchUp = catchUp; // for tests
+  S.panelBehind = (id) => !!panelState.get(id)?.behind;
+
+  let catchUpTimer = null;
+  function scheduleCatchUp() {
+    clearTimeout(catchUpTimer);
+    catchUpTimer = setTimeout(async () => {
+      for (const p of PANELS) {
+        if (!S.idle()) { scheduleCatchUp(); return; }
+        await catchUp(p.id);
+      }
+    }, S.catchUpMs);
+  }
 
   // Annotation texts carry numbers (e.g. why stage 2 is infeasible); a changed one is relaid
   // out on its own (Plotly redraws the annotations only), not the whole panel.
@@ -591,6 +637,7 @@
 
   function fullDraw(gd, id, spec, st, key, ext) {
     S.panelModes[id] = "full";
+    st.behind = false;
     const lay = spec.layout;
     st.ours = chooseRanges(spec, st, ext);
     for (const [name, r] of Object.entries(st.ours)) Object.assign((lay[name] ??= {}), { range: r, autorange: false });
@@ -614,12 +661,15 @@
       const w = Math.round(e.contentRect.width);
       if (!w || w === st.width) continue;
       st.width = w;
-      if (st.key !== null) Plotly.relayout(gd, { width: w });
+      if (st.key !== null) catchUp(gd.id.slice(5)).then(() => Plotly.relayout(gd, { width: w }));
     }
     requestAnimationFrame(drawCursors);
   });
 
   async function render(data) {
+    // Nearest to the viewport first, so what the user looks at is drawn first; measured before
+    // the DOM changes below (reading positions after them would force a layout pass).
+    const order = panelOrder();
     S.data = data;
     renderVerdicts(data.verdicts);
     renderTables(data);
@@ -629,9 +679,7 @@
     scrub.min = tl.start; scrub.max = tl.end;
     if (S.t < tl.start || S.t > tl.end) S.t = tl.start;
     scrub.value = S.t;
-    // Nearest to the viewport first, so what the user looks at is drawn first.
     const times = { visible: null };
-    const order = panelOrder();
     const drawn = [];
     let slice = performance.now();
     for (const [k, { p, d }] of order.entries()) {
@@ -653,6 +701,7 @@
       times[p.id] = performance.now() - t0; // the synchronous part: Plotly's work
     }
     await Promise.all(drawn);
+    if (Object.values(S.panelModes).includes("paths")) scheduleCatchUp();
     drawCursors();
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;

@@ -59,6 +59,7 @@ def static_dir() -> Path:
 STATIC = static_dir()
 _ASSETS = {
     "app.js": "application/javascript",
+    "paths.js": "application/javascript",
     "verify.js": "application/javascript",
     "app.css": "text/css",
 }

@@ -1,11 +1,14 @@
 """Helpers of the browser tests and the browser benchmark: wait for the page and its paired
 3D scene, collect console errors, measure screenshots in the browser itself (no image
-library needed)."""
+library needed), compare what two draws of a Plotly panel put on screen."""
 
 from __future__ import annotations
 
 import base64
 import os
+import re
+
+import numpy as np
 
 TIMEOUT_MS = 90_000
 #: Debian's chromium (Playwright cannot download browsers here) and its flags: --disable-gpu
@@ -115,3 +118,73 @@ def pixel_diff(page, a: bytes, b: bytes) -> float:
         }""",
         [base64.b64encode(a).decode(), base64.b64encode(b).decode()],
     )
+
+
+_DRAWN = """(id) => {
+  const gd = document.getElementById(id);
+  const all = (g, sel, f) => [...g.querySelectorAll(sel)].map(f);
+  return {width: gd._fullLayout.width, height: gd._fullLayout.height,
+          traces: all(gd, '.scatterlayer g.trace', (g) => ({
+            index: g.__data__[0].trace.index,
+            lines: all(g, ':scope > g.lines > path.js-line', (e) => e.getAttribute('d')),
+            fills: all(g, ':scope > g.fills path.js-fill', (e) => e.getAttribute('d')),
+            points: all(g, ':scope > g.points > path.point', (e) => e.getAttribute('transform')),
+            labels: all(g, ':scope > g.text > g.textpoint > text', (e) => [
+              Number(e.getAttribute('x')), Number(e.getAttribute('y')), e.textContent]),
+          }))};
+}"""
+
+
+def drawn(page, plot_id: str) -> dict:
+    """What the SVG of Plotly plot ``plot_id`` shows: per drawn trace its line and fill paths,
+    marker positions and labels (x, y, text)."""
+    return page.evaluate(_DRAWN, plot_id)
+
+
+def _polyline(d: str) -> np.ndarray:
+    v = np.array([float(t) for t in re.findall(r"-?\d+(?:\.\d+)?(?:e-?\d+)?", d)])
+    return v.reshape(-1, 2)
+
+
+def _distance(p: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance of each point of ``p`` (k, 2) to the polyline ``line`` (m, 2) [px]."""
+    if len(line) == 1:
+        return np.linalg.norm(p - line[0], axis=1)
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    t = np.einsum("kmj,mj->km", p[:, None] - a, ab) / np.maximum((ab * ab).sum(1), 1e-12)
+    near = a + np.clip(t, 0, 1)[..., None] * ab
+    return np.linalg.norm(p[:, None] - near, axis=2).min(1)
+
+
+def path_gap(a: str, b: str, width: float, height: float) -> float:
+    """Largest distance [px] from a vertex of either SVG path (M/L/Z polylines) to the other,
+    over the vertices inside the plot (Plotly clips what lies far outside it)."""
+    pa, pb = _polyline(a), _polyline(b)
+    gap = 0.0
+    for p, q in ((pa, pb), (pb, pa)):
+        inside = p[(p[:, 0] > -5) & (p[:, 0] < width + 5) & (p[:, 1] > -5) & (p[:, 1] < height + 5)]
+        if len(inside):
+            gap = max(gap, float(_distance(inside, q).max()))
+    return gap
+
+
+def assert_drawn_alike(mine: dict, plotly: dict, tol_px: float = 1.0) -> float:
+    """The same traces drawn at the same places: paths within ``tol_px`` of each other (Plotly
+    drops points of a line that are within ~0.75 px of its neighbours' chord), markers and
+    labels at the same coordinates with the same texts. Returns the largest path gap [px]."""
+    worst = 0.0
+    assert [t["index"] for t in mine["traces"]] == [t["index"] for t in plotly["traces"]]
+    for m, p in zip(mine["traces"], plotly["traces"], strict=True):
+        for kind in ("lines", "fills"):
+            assert len(m[kind]) == len(p[kind]), (m["index"], kind)
+            for a, b in zip(m[kind], p[kind], strict=True):
+                worst = max(worst, path_gap(a, b, plotly["width"], plotly["height"]))
+        assert len(m["points"]) == len(p["points"]), m["index"]
+        for a, b in zip(m["points"], p["points"], strict=True):
+            assert np.allclose(_polyline(a), _polyline(b), atol=0.011), (m["index"], a, b)
+        assert [t[2] for t in m["labels"]] == [t[2] for t in p["labels"]], m["index"]
+        for a, b in zip(m["labels"], p["labels"], strict=True):
+            assert np.allclose(a[:2], b[:2], atol=0.011), (m["index"], a, b)
+    assert worst <= tol_px, worst
+    return worst

@@ -362,13 +362,13 @@ def test_data_only_updates_draw_the_new_numbers(page, live):
     wait_shown(page, page.evaluate("window.exo.seq"))
     page.wait_for_function("() => window.exo.idle()")
     modes = page.evaluate("window.exo.panelModes")
-    assert sum(m == "fast" for m in modes.values()) >= 4, modes
+    assert sum(m in ("fast", "paths") for m in modes.values()) >= 4, modes
     spec = page.evaluate("window.exo.data.panels")
     for p in PANELS:
         now = _plot_state(page, p)
         assert now["y"] == [tr["y"] for tr in spec[p]["data"]][: len(now["y"])], p
         assert now["text"] == [tr.get("text") for tr in spec[p]["data"]][: len(now["text"])], p
-        if modes[p] == "fast":
+        if modes[p] in ("fast", "paths"):
             assert now["ranges"] == before[p]["ranges"], p  # axes kept
         if p in ("fig7", "fig8", "fig11"):
             assert now["paths"] != before[p]["paths"], p  # the lines moved on screen
@@ -419,7 +419,7 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
     modes = _shown(page, "body.M4", 9.0)  # infeasible for other numbers
     for panel in ("fig11", "phase"):
         wanted, drawn = notes(panel)
-        assert modes[panel] in ("fast", "range"), modes
+        assert modes[panel] in ("fast", "paths", "range"), modes
         assert len(wanted) == 1 and wanted[0] in drawn, (wanted, drawn)
     assert notes("fig11")[0] != first
     assert posts == []
@@ -506,6 +506,6 @@ def test_unchanged_panels_are_not_redrawn(page, live):
     wait_shown(page, seq)
     page.wait_for_function("() => window.exo.idle()")
     modes = page.evaluate("window.exo.panelModes")
-    assert modes["fig9"] in ("fast", "full")
+    assert modes["fig9"] in ("paths", "fast", "full")
     assert all(modes[p] == "same" for p in PANELS if p != "fig9"), modes
     assert 0.7 in trace_y(page, "fig9", 1)  # the user's μ line moved

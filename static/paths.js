@@ -1,0 +1,147 @@
+/* ExoCrutch: new numbers drawn into a Plotly panel's SVG by the page.
+ *
+ * While a slider moves only the numbers of a panel change. Plotly.animate (data only, no
+ * transition) still recomputes the defaults of every axis and trace and their calc data before
+ * it redraws the traces: 10-30 ms of CPU per panel here, ~100 ms per update for the six panels
+ * (measured with the CDP profiler), most of the page's part of an update. When the axes keep
+ * their ranges the new numbers only move what is drawn: the line and fill paths, the marker
+ * and text positions. `move(gd, data)` does that with the axes' own data → pixel maps
+ * (`l2p`) and stores the arrays in `gd.data` (what Plotly plots from next time: downloads,
+ * relayouts). Plotly's own state for hover labels (its calc data) is then behind; the caller
+ * has Plotly redraw the panel once the page is idle, or before the user points at it.
+ *
+ * It draws only what it can reproduce: scatter traces on linear axes, lines of linear shape
+ * without connected gaps, "toself" and "tonexty" fills of one segment, markers and text labels
+ * at the points. When anything else is drawn, or the shape of what is drawn would change (a gap
+ * opens, a label appears or goes, a label is not plain text), nothing is touched and it returns
+ * false: the caller gives the panel to Plotly.
+ */
+(() => {
+  "use strict";
+
+  const PX_LIMIT = 1e5; // pixels: beyond, Plotly clips the path; we leave it to Plotly
+  const FILLS = new Set(["none", "toself", "tonexty"]);
+  const r2 = (v) => Math.round(v * 100) / 100; // as Plotly writes coordinates
+
+  const axis = (fl, ref, kind) => fl[kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "")];
+  const textAt = (tr, j) => String((Array.isArray(tr.text) ? tr.text[j] : tr.text) ?? "");
+  const plain = (s) => !/[<>&\n]/.test(s);
+
+  // Pixel positions of a trace's points (null where there is no point), or null when one is
+  // out of reach.
+  function pixels(xa, ya, tr) {
+    const xs = tr.x || [], ys = tr.y || [];
+    const n = Math.min(xs.length, ys.length);
+    const out = new Array(n);
+    for (let j = 0; j < n; j++) {
+      const x = xs[j], y = ys[j];
+      if (x === null || y === null || !Number.isFinite(x) || !Number.isFinite(y)) { out[j] = null; continue; }
+      const px = r2(xa.l2p(x)), py = r2(ya.l2p(y));
+      if (!(Math.abs(px) < PX_LIMIT && Math.abs(py) < PX_LIMIT)) return null;
+      out[j] = [px, py];
+    }
+    return out;
+  }
+
+  function segments(pts) {
+    const segs = [];
+    let cur = null;
+    for (const p of pts) {
+      if (p === null) { cur = null; continue; }
+      if (!cur) segs.push((cur = []));
+      cur.push(p);
+    }
+    return segs;
+  }
+
+  const path = (seg) => "M" + seg.map((p) => p[0] + "," + p[1]).join("L");
+
+  let why = ""; // why the last move() left its panel to Plotly (for tests and debugging)
+  const no = (reason) => { why = reason; return null; };
+  const refuse = (reason) => { why = reason; return false; };
+
+  // What moves for one drawn trace: [element, attribute, value] edits, or null if the trace is
+  // not one this file can redraw.
+  function plan(fl, g, ft, old, tr) {
+    if (ft.type !== "scatter" || !FILLS.has(ft.fill || "none") || ft.connectgaps || ft.texttemplate) return no("kind of trace");
+    if (ft.error_x?.visible || ft.error_y?.visible) return no("error bars");
+    const xa = axis(fl, ft.xaxis, "x"), ya = axis(fl, ft.yaxis, "y");
+    if (!xa || !ya || xa.type !== "linear" || ya.type !== "linear") return no("axis type");
+    const pts = pixels(xa, ya, tr), was = pixels(xa, ya, old);
+    if (!pts || !was) return no(`points out of reach (${ft.name})`);
+    const mode = ft.mode || "";
+    const edits = [];
+    const segs = segments(pts);
+    const lines = g.querySelectorAll(":scope > g.lines > path.js-line");
+    if (mode.includes("lines")) {
+      if ((ft.line?.shape || "linear") !== "linear" || lines.length !== segs.length || segs.some((s) => s.length < 2)) return no(`line segments (${ft.name})`);
+      segs.forEach((s, k) => edits.push([lines[k], "d", path(s)]));
+    } else if (lines.length) return no("lines");
+    const drawn = pts.filter((p) => p !== null);
+    const marks = g.querySelectorAll(":scope > g.points > path.point");
+    if (mode.includes("markers")) {
+      if (marks.length !== drawn.length) return no(`markers (${ft.name})`);
+      drawn.forEach((p, k) => edits.push([marks[k], "transform", `translate(${p[0]},${p[1]})`]));
+    } else if (marks.length) return no("markers");
+    // A label is a <text> in a g.textpoint; Plotly may or may not keep an empty g.textpoint for a
+    // point without one: the labelled points and the <text>s are matched in order.
+    const labels = [...g.querySelectorAll(":scope > g.text > g.textpoint > text")];
+    if (mode.includes("text")) {
+      const at = (ps, t) => ps.flatMap((p, j) => (p === null || !textAt(t, j) ? [] : [j]));
+      const now = at(pts, tr), before = at(was, old);
+      if (labels.length !== now.length || now.length !== before.length) return no(`labels: ${before.length} → ${now.length} (${ft.name})`);
+      for (let k = 0; k < now.length; k++) {
+        const node = labels[k], text = textAt(tr, now[k]), changed = text !== textAt(old, before[k]);
+        if (changed && (!plain(text) || node.children.length)) return no(`label not plain text (${ft.name})`);
+        edits.push([node, "x", pts[now[k]][0]], [node, "y", pts[now[k]][1]]);
+        if (changed) edits.push([node, "text", text]);
+      }
+    } else if (labels.length) return no("labels");
+    return { edits, segs };
+  }
+
+  // Moves the drawn traces of panel `gd` to `data` (one {x, y[, text]} per trace of gd.data, in
+  // order); true when done, false (nothing changed) when Plotly has to draw it.
+  function move(gd, data) {
+    const fl = gd._fullLayout;
+    why = "";
+    if (!fl || !gd.data || data.length > gd.data.length) return refuse("not drawn yet");
+    const edits = [], shown = new Set();
+    for (const layer of gd.querySelectorAll(".scatterlayer")) {
+      const groups = [...layer.children].filter((g) => g.classList.contains("trace"));
+      const fulls = groups.map((g) => g.__data__?.[0]?.trace);
+      if (fulls.some((ft) => !ft)) return refuse("drawn trace unknown");
+      for (const ft of fulls) shown.add(ft.index);
+      const plans = fulls.map((ft, k) => (ft.index < data.length
+        ? plan(fl, groups[k], ft, gd.data[ft.index], data[ft.index]) : { edits: [], keep: true }));
+      for (let k = 0; k < groups.length; k++) {
+        const p = plans[k];
+        if (!p) return false; // why: set by plan()
+        if (p.keep) { // a trace the page added (verify.js): left as drawn, and no fill to it
+          if (fulls[k + 1]?.fill === "tonexty" || fulls[k].fill !== "none") return refuse("fill next to an added trace");
+          continue;
+        }
+        edits.push(...p.edits);
+        const fills = groups[k].querySelectorAll(":scope > g.fills path.js-fill");
+        const own = fulls[k].fill === "toself", next = fulls[k + 1]?.fill === "tonexty";
+        if (fills.length !== (own ? 1 : 0) + (next ? 1 : 0) || (own && next)) return refuse(`fills ${fills.length} (${fulls[k].name}: own ${own}, next ${next})`);
+        if (own || next) {
+          const a = p.segs, b = next ? plans[k + 1]?.segs : null;
+          if (a.length !== 1 || (next && (!b || b.length !== 1))) return refuse("fill segments");
+          const d = next ? path(a[0]) + "L" + path(b[0].slice().reverse()).slice(1) + "Z" : path(a[0]) + "Z";
+          edits.push([fills[0], "d", d]);
+        }
+      }
+    }
+    const lost = (gd._fullData || []).find((ft) => ft.index < data.length && ft.visible === true && !shown.has(ft.index));
+    if (lost) return refuse(`trace not drawn (${lost.name})`);
+    for (const [node, attr, value] of edits) {
+      if (attr === "text") { node.textContent = value; node.setAttribute("data-unformatted", value); }
+      else node.setAttribute(attr, value);
+    }
+    data.forEach((d, i) => Object.assign(gd.data[i], d));
+    return true;
+  }
+
+  window.exoPaths = { move, why: () => why };
+})();

@@ -1,0 +1,212 @@
+"""static/paths.js in headless Chromium: new numbers the page draws into a Plotly panel itself
+are drawn where Plotly draws them; what it cannot reproduce it leaves to Plotly untouched; and
+Plotly's own state catches up before the user hovers, zooms or the panel is relaid out."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from browser_helpers import assert_drawn_alike, drawn, open_app
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+PANELS = ("fig7", "fig8", "fig9", "fig11", "fig12", "phase")
+DATA_ONLY = (
+    "{transition: {duration: 0}, frame: {duration: 0, redraw: false}, mode: 'immediate'}"
+)
+
+# Two subplots; lines, a gap, a "tonexty" band, a "toself" polygon, markers with labels (one
+# empty), a trace hidden in the legend. Fixed ranges, as the page gives its panels.
+FIGURE = {
+    "data": [
+        {"mode": "lines", "x": [0, 1, 2, 3, 4, 5], "y": [1, 2, 1, 3, 2, 4]},
+        {"mode": "lines", "x": [0, 1, 2, 3, 4, 5], "y": [2, 3, 3, 4, 4, 5], "fill": "tonexty"},
+        {"mode": "lines", "x": [1, 2, 2, 1, 1], "y": [6, 6, 7, 7, 6], "fill": "toself"},
+        {"mode": "markers+text", "x": [1, 3, 4], "y": [8, 8.5, 8], "text": ["a", "", "c"],
+         "textposition": "top center"},
+        {"mode": "lines", "x": [0, 1, 2, None, 3, 4], "y": [1, 2, 3, None, 2, 1],
+         "xaxis": "x2", "yaxis": "y2"},
+        {"mode": "lines", "x": [0, 5], "y": [0, 0], "visible": "legendonly"},
+    ],
+    "layout": {
+        "width": 600, "height": 400, "showlegend": False,
+        "xaxis": {"range": [0, 5], "domain": [0, 0.45]}, "yaxis": {"range": [0, 10]},
+        "xaxis2": {"range": [0, 5], "domain": [0.55, 1], "anchor": "y2"},
+        "yaxis2": {"range": [0, 4], "anchor": "x2"},
+    },
+}
+# The same structure, other numbers (and one changed label; the band's traces get 8 points).
+MOVED = [
+    {"x": [0, 0.5, 1, 2, 3, 4, 4.5, 5], "y": [1.5, 2, 2.5, 1.2, 2.8, 2.2, 3, 3.5]},
+    {"x": [0, 0.5, 1, 2, 3, 4, 4.5, 5], "y": [2.5, 3, 3.5, 3.1, 4.2, 4.4, 4, 5.5]},
+    {"x": [1.5, 3, 3, 1.5, 1.5], "y": [5.5, 5.5, 7.5, 7.5, 5.5]},
+    {"x": [1.2, 2.5, 4.5], "y": [7.5, 9, 8.2], "text": ["a", "", "c = 2"]},
+    {"x": [0.5, 1, 2.5, None, 3.5, 4.5], "y": [0.5, 2.5, 3.5, None, 1, 2]},
+    {"x": [0, 5], "y": [1, 1]},
+]
+
+
+def _plot(page, figure: dict) -> None:
+    page.evaluate(
+        """(fig) => {
+             let gd = document.getElementById('synthetic');
+             if (!gd) {
+               gd = document.createElement('div'); gd.id = 'synthetic';
+               document.body.prepend(gd);
+             }
+             return Plotly.newPlot(gd, fig.data.map((t) => ({type: 'scatter', ...t})), fig.layout);
+           }""",
+        figure,
+    )
+
+
+def _move(page, data: list) -> bool:
+    return page.evaluate(
+        "(d) => window.exoPaths.move(document.getElementById('synthetic'), d)", data
+    )
+
+
+def _plotly_draws(page, plot_id: str, data: list) -> None:
+    page.evaluate(
+        f"([id, d]) => Plotly.animate(id, {{data: d, traces: d.map((_, i) => i)}}, {DATA_ONLY})",
+        [plot_id, data],
+    )
+
+
+def _gd_data(page, plot_id: str) -> list:
+    return page.evaluate(
+        "(id) => document.getElementById(id).data.map(t => ({x: t.x, y: t.y, text: t.text}))",
+        plot_id,
+    )
+
+
+def test_moved_elements_are_where_plotly_draws_them(page, live):
+    """Lines with a gap, a band filled to the next trace, a filled polygon, markers with labels
+    (one changing its text), a second subplot: moved by the page, then drawn by Plotly from
+    the same numbers: the same picture (paths within 1 px, markers and labels exactly)."""
+    open_app(page, live)
+    _plot(page, FIGURE)
+    before = drawn(page, "synthetic")
+    assert _move(page, MOVED), page.evaluate("window.exoPaths.why()")
+    mine = drawn(page, "synthetic")
+    assert mine != before
+    assert [t["labels"][-1][2] for t in mine["traces"] if t["labels"]] == ["c = 2"]
+    data = _gd_data(page, "synthetic")  # what Plotly plots from next
+    for got, want in zip(data, MOVED, strict=True):
+        assert got["x"] == want["x"] and got["y"] == want["y"]
+    assert data[3]["text"] == ["a", "", "c = 2"]
+    _plotly_draws(page, "synthetic", MOVED)
+    assert_drawn_alike(mine, drawn(page, "synthetic"))
+
+
+def _with(index: int, **change) -> list:
+    data = [dict(t) for t in MOVED]
+    data[index] = {**data[index], **change}
+    return data
+
+
+@pytest.mark.parametrize(
+    ("data", "layout", "reason"),
+    [
+        (_with(4, y=[0.5, None, 3.5, None, 1, 2]), {}, "line segments"),  # a new gap
+        (_with(3, text=["a", "b", "c"]), {}, "labels: 2 → 3"),  # a label appears
+        (_with(3, text=["a", "", "<b>c</b>"]), {}, "label not plain text"),
+        (_with(3, y=[7.5, None, 8.2]), {}, "markers"),  # a marker goes
+        (MOVED, {"yaxis": {"type": "log", "range": [-1, 1]}}, "axis type"),
+        (_with(0, x=[0, 0.5, 1, 2, 3, 4, 4.5, 1e16]), {}, "out of reach"),  # ~1e15 px away
+    ],
+)
+def test_what_it_cannot_redraw_is_left_to_plotly_untouched(page, live, data, layout, reason):
+    open_app(page, live)
+    _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], **layout}})
+    before, before_data = drawn(page, "synthetic"), _gd_data(page, "synthetic")
+    assert not _move(page, data)
+    assert reason in page.evaluate("window.exoPaths.why()")
+    assert drawn(page, "synthetic") == before
+    assert _gd_data(page, "synthetic") == before_data
+
+
+def test_other_trace_types_are_left_to_plotly(page, live):
+    open_app(page, live)
+    fig = json.loads(json.dumps(FIGURE))
+    fig["data"].append({"type": "bar", "x": [1, 2], "y": [1, 2]})
+    _plot(page, fig)
+    before = drawn(page, "synthetic")
+    assert not _move(page, [*MOVED, {"x": [1, 2], "y": [2, 1]}])
+    assert "trace not drawn" in page.evaluate("window.exoPaths.why()")
+    assert drawn(page, "synthetic") == before
+
+
+def _change(page, value: float) -> dict:
+    seq = page.evaluate(
+        """(v) => { const s = document.querySelector("[data-path='body.M4'] input[type=range]");
+                    s.value = v; s.dispatchEvent(new Event('input')); return window.exo.seq; }""",
+        value,
+    )
+    page.wait_for_function("(s) => window.exo.shownSeq >= s && window.exo.idle()", arg=seq)
+    return page.evaluate("window.exo.panelModes")
+
+
+def test_the_app_panels_drawn_by_the_page_match_plotly(page, live):
+    """Slider steps of the patient's trunk mass: the panels whose axes stay are drawn by the
+    page (mode "paths") and look as Plotly draws the same numbers, in all six panels."""
+    open_app(page, live)
+    page.evaluate("window.exo.catchUpMs = 1e9")  # Plotly redraws only when asked here
+    seen = set()
+    for value in (5.2, 5.4, 5.6):
+        modes = _change(page, value)
+        assert sum(m == "paths" for m in modes.values()) >= 4, (
+            modes, page.evaluate("window.exo.panelRefusals"))
+        for panel in PANELS:
+            if modes[panel] != "paths":
+                continue
+            seen.add(panel)
+            mine = drawn(page, "plot-" + panel)
+            assert page.evaluate("(p) => window.exo.panelBehind(p)", panel)
+            page.evaluate("(p) => window.exo.catchUp(p)", panel)
+            assert not page.evaluate("(p) => window.exo.panelBehind(p)", panel)
+            assert_drawn_alike(mine, drawn(page, "plot-" + panel))
+    assert seen == set(PANELS)
+
+
+def _calc_y(page, panel: str, index: int = 0) -> list:
+    """Plotly's own numbers for trace ``index`` (its calc data: what hover labels read)."""
+    return page.evaluate(
+        """([p, i]) => document.getElementById('plot-' + p).calcdata
+             .find(cd => cd[0].trace.index === i).map(pt => pt.y)""",
+        [panel, index],
+    )
+
+
+def test_plotly_catches_up_before_hover_relayout_and_when_idle(page, live):
+    open_app(page, live)
+    page.evaluate("window.exo.catchUpMs = 1e9")
+    old = page.evaluate("document.getElementById('plot-fig8').data[0].y.slice()")
+    modes = _change(page, 5.3)
+    assert modes["fig8"] == modes["fig7"] == "paths", modes
+    new = page.evaluate("document.getElementById('plot-fig8').data[0].y.slice()")
+    assert new != old
+    assert _calc_y(page, "fig8") == pytest.approx(old)  # behind: the previous numbers
+    # The pointer over the panel (before any hover label or zoom): Plotly has the new ones.
+    page.locator("#plot-fig8").hover()  # scrolled into view, the pointer to its centre
+    page.wait_for_function("() => !window.exo.panelBehind('fig8')")
+    assert _calc_y(page, "fig8") == pytest.approx(new)
+    # A new width relays fig. 7 out from the new numbers, not the ones Plotly last had.
+    page.mouse.move(0, 0)
+    assert page.evaluate("window.exo.panelBehind('fig7')")
+    want = page.evaluate("document.getElementById('plot-fig7').data[0].y.slice()")
+    width = page.evaluate("document.getElementById('plot-fig7')._fullLayout.width")
+    page.set_viewport_size({"width": 1500, "height": 768})
+    page.wait_for_function(
+        "(w) => document.getElementById('plot-fig7')._fullLayout.width !== w", arg=width
+    )
+    assert _calc_y(page, "fig7") == pytest.approx(want)
+    # Idle: every panel catches up by itself.
+    page.evaluate("window.exo.catchUpMs = 200")
+    _change(page, 5.5)
+    page.wait_for_function(f"() => !{list(PANELS)}.some(window.exo.panelBehind)")
+    for panel in PANELS:
+        want = page.evaluate(f"document.getElementById('plot-{panel}').data[0].y")
+        got = [v for v in _calc_y(page, panel) if v is not None]
+        assert got == pytest.approx([v for v in want if v is not None])

@@ -84,13 +84,20 @@ def _idx(n: int, max_points: int | None) -> np.ndarray:
 
 
 def _arr(x: Any) -> np.ndarray:
-    """A result-dict list as a float array (None → NaN)."""
+    """A result-dict list (or array) as a float array (None → NaN)."""
     if x is None:
         return np.zeros(0)
+    if isinstance(x, np.ndarray) and x.dtype.kind in "fiub":
+        return x.astype(float, copy=False)
     a = np.array(x, dtype=object)
     if a.size and a.dtype == object:
         a = np.where(a == None, np.nan, a)  # noqa: E711 (element-wise None test)
     return a.astype(float)
+
+
+def _has(x: Any) -> bool:
+    """A result-dict value holding samples: a non-empty list or array (not None)."""
+    return x is not None and len(x) > 0
 
 
 def _list(a: np.ndarray, digits: int = 6) -> list:
@@ -724,7 +731,7 @@ def region_spec(r: dict, max_points: int | None = None) -> Spec:  # noqa: ARG001
             }
         )
     seg = rg.get("segment")
-    if seg:
+    if _has(seg):
         s = _arr(seg).reshape(-1, 2)
         data.append(
             _line(
@@ -788,7 +795,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
     ann: list[dict] = []
     cursor: list[dict] = []
     ymax = None
-    if s.size and ph.get("w_lower"):
+    if s.size and _has(ph.get("w_lower")):
         lo, up, w = _arr(ph["w_lower"]), _arr(ph["w_upper"]), _arr(ph["w"])
         ref = np.nanmax(np.concatenate([w[np.isfinite(w)], lo[np.isfinite(lo)], [1e-9]]))
         ymax = float(2.0 * ref)
@@ -852,7 +859,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                         "hovertemplate": f"{L['constraint']} {label}<extra></extra>",
                     }
                 )
-        if s2["feasible"] and s2.get("s"):
+        if s2["feasible"] and _has(s2.get("s")):
             j = _idx(len(s2["t"]), max_points)
             cursor = [
                 {
@@ -1062,9 +1069,9 @@ def timeline(r: dict) -> dict:
     """Playback span: stage 1 from its first sample, stage 2 (if feasible) to its last [s]."""
     t1 = r["stage1"]["t"]
     t2 = r["stage2"]["t"] if r["stage2"]["feasible"] else []
-    start = t1[0] if t1 else 0.0
-    split = t1[-1] if t1 else 0.0
-    end = t2[-1] if t2 else split
+    start = float(t1[0]) if _has(t1) else 0.0
+    split = float(t1[-1]) if _has(t1) else 0.0
+    end = float(t2[-1]) if _has(t2) else split
     return {
         "start": start,
         "stage2_start": split,

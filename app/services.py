@@ -34,15 +34,34 @@ def canonical_key(sc: Scenario) -> str:
 
 class CacheEntry:
     """One cached analysis: the ``Analysis``, its result dict (the JSON contract, do not mutate)
-    and values derived from them on demand (e.g. serialised payloads), evicted together."""
+    and values derived from them on demand (e.g. serialised payloads), evicted together.
 
-    __slots__ = ("analysis", "result", "_derived", "cost")
+    The result dict is built on first use: its lists cost a Python float per sample (~10 ms
+    for the paper's scenario), which the page does not need (its payload is built from
+    ``arrays``, the same dict with numpy arrays)."""
 
-    def __init__(self, analysis: Analysis, result: dict[str, Any]) -> None:
+    __slots__ = ("analysis", "_result", "_arrays", "_derived", "cost")
+
+    def __init__(self, analysis: Analysis) -> None:
         self.analysis = analysis
-        self.result = result
+        self._result: dict[str, Any] | None = None
+        self._arrays: dict[str, Any] | None = None
         self._derived: dict[Hashable, Any] = {}
         self.cost = entry_cost(analysis)
+
+    @property
+    def result(self) -> dict[str, Any]:
+        """``Analysis.to_dict()`` (a benign race may build it twice; both are equal)."""
+        if self._result is None:
+            self._result = self.analysis.to_dict()
+        return self._result
+
+    @property
+    def arrays(self) -> dict[str, Any]:
+        """``Analysis.to_dict(arrays=True)``: the result dict with numpy arrays for its lists."""
+        if self._arrays is None:
+            self._arrays = self.analysis.to_dict(arrays=True)
+        return self._arrays
 
     #: Derived values kept per entry; past that they are built on every call (a client asking
     #: for many different decimations must not grow the cache without bound).
@@ -130,8 +149,7 @@ class AnalysisCache:
         if not owner:
             return pending.result(), True
         try:
-            result = analyze(sc)
-            item = CacheEntry(result, result.to_dict())
+            item = CacheEntry(analyze(sc))
         except BaseException as exc:
             with self._lock:
                 del self._pending[key]
@@ -149,10 +167,6 @@ class AnalysisCache:
         pending.set_result(item)
         return item, False
 
-    def get(self, sc: Scenario) -> tuple[Analysis, dict[str, Any]]:
-        item = self.entry(sc)[0]
-        return item.analysis, item.result
-
     def clear(self) -> None:
         with self._lock:
             self._items.clear()
@@ -164,12 +178,12 @@ CACHE = AnalysisCache()
 
 def analysis(sc: Scenario) -> Analysis:
     """The (cached) analysis object of ``sc``."""
-    return CACHE.get(sc)[0]
+    return CACHE.entry(sc)[0].analysis
 
 
 def analysis_dict(sc: Scenario) -> dict[str, Any]:
     """The (cached) result dict of ``sc`` (the JSON contract). Do not mutate it."""
-    return CACHE.get(sc)[1]
+    return CACHE.entry(sc)[0].result
 
 
 class Unavailable(RuntimeError):

@@ -45,11 +45,12 @@ class Analysis:
     region: RegionResult
     timing_ms: dict[str, float]
 
-    def to_dict(self) -> dict:
-        """The result JSON contract (plain lists and floats; non-finite values become None)."""
+    def to_dict(self, arrays: bool = False) -> dict:
+        """The result JSON contract (plain lists and floats; non-finite values become None);
+        ``arrays``: the same with numpy arrays for the lists (NaN for None)."""
         from .results import analysis_to_dict
 
-        return analysis_to_dict(self)
+        return analysis_to_dict(self, arrays)
 
 
 def analyze(sc: Scenario) -> Analysis:

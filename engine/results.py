@@ -2,6 +2,9 @@
 
 Names follow the service contract: ``scenario``, ``mobility``, ``paper``, ``stage1``, ``stage2``,
 ``region``, ``summary``. Arrays become lists, NaN/inf become None. Units: SI (s, m, rad, N, N·m).
+``arrays=True`` gives the same structure with the arrays kept as numpy arrays (NaN where the
+lists have None): for consumers that compute with them (the page's figures), without the cost of
+a Python float per sample.
 """
 
 from __future__ import annotations
@@ -19,11 +22,12 @@ if TYPE_CHECKING:
     from .pipeline import Analysis
 
 
-def _plain(x: Any) -> Any:
+def _plain(x: Any, arrays: bool = False) -> Any:
     if isinstance(x, np.ndarray):
-        if x.dtype.kind == "f" and not np.isfinite(x).all():
-            return [_plain(v) for v in x]
-        return x.tolist()
+        finite = x.dtype.kind != "f" or np.isfinite(x).all()
+        if arrays:  # C-contiguous (orjson serialises only those)
+            return np.ascontiguousarray(x) if finite else np.where(np.isfinite(x), x, np.nan)
+        return x.tolist() if finite else [_plain(v) for v in x]
     if isinstance(x, (float, np.floating)):
         v = float(x)
         return v if math.isfinite(v) else None
@@ -32,9 +36,9 @@ def _plain(x: Any) -> Any:
     if isinstance(x, (np.bool_,)):
         return bool(x)
     if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
+        return {k: _plain(v, arrays) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
+        return [_plain(v, arrays) for v in x]
     return x
 
 
@@ -42,8 +46,8 @@ def _forces(f: np.ndarray) -> dict[str, Any]:
     return {"tangential": f[:, 0], "normal": f[:, 1]}
 
 
-def analysis_to_dict(a: Analysis) -> dict[str, Any]:
-    """The full result; see the module docstring for names and units."""
+def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
+    """The full result; see the module docstring for names, units and ``arrays``."""
     from .pipeline import PAPER
 
     sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
@@ -151,5 +155,6 @@ def analysis_to_dict(a: Analysis) -> dict[str, Any]:
             "stage2": stage2,
             "region": region,
             "summary": summary,
-        }
+        },
+        arrays,
     )

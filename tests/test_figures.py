@@ -11,7 +11,7 @@ import plotly.graph_objects as go
 import pytest
 
 from app import figures as F
-from app.services import analysis_dict, resolve_scenario
+from app.services import CACHE, analysis_dict, resolve_scenario
 
 
 @pytest.fixture(scope="module")
@@ -162,3 +162,16 @@ def test_page_payload_is_small(paper):
     p = json.loads(body)
     assert set(p["panels"]) == set(F.PANELS)
     assert p["timeline"]["end"] > p["timeline"]["stage2_start"] > p["timeline"]["start"]
+
+
+@pytest.mark.parametrize(
+    "data", [{}, {"bounds": {"tau5_max": 50, "f6_max": 50}}, {"body": {"M4": 9.0}}]
+)
+def test_page_payload_from_the_array_view_is_the_same(data):
+    """The page's payload is built from the result dict with numpy arrays (no Python float per
+    sample): byte for byte what the list dict gives."""
+    entry = CACHE.entry(resolve_scenario(data))[0]
+    opt = orjson.OPT_SERIALIZE_NUMPY
+    assert orjson.dumps(F.page_payload(entry.arrays, 250), option=opt) == orjson.dumps(
+        F.page_payload(entry.result, 250), option=opt
+    )

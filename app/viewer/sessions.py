@@ -32,7 +32,7 @@ import orjson
 
 from app import figures
 from app.config import MAX_POINTS
-from app.services import analysis, analysis_dict, canonical_key, resolve_scenario
+from app.services import CACHE, analysis, canonical_key, resolve_scenario
 
 from .frames import Frames, build_frames
 
@@ -189,10 +189,12 @@ def payload_bytes(sc: Any, max_points: int = MAX_POINTS) -> tuple[bytes, dict[st
     """The page payload of scenario ``sc`` as JSON bytes (cached) and where the time went."""
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
-    result = analysis_dict(sc)
+    entry = CACHE.entry(sc)[0]
     timing["compute_ms"] = 1e3 * (time.perf_counter() - t0)
     t1 = time.perf_counter()
-    body, hit = PAYLOADS.get((canonical_key(sc), max_points), lambda: _payload(result, max_points))
+    body, hit = PAYLOADS.get(
+        (canonical_key(sc), max_points), lambda: _payload(entry.arrays, max_points)
+    )
     timing["payload_ms"] = 1e3 * (time.perf_counter() - t1)
     timing["payload_cached"] = float(hit)
     return body, timing

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import orjson
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -105,3 +106,6 @@ def test_pipeline_invariants(data):
     d = a.to_dict()
     assert _finite_json(d)
     json.dumps(d)
+    # The array view is the same contract: as JSON, the same document.
+    arrays = orjson.dumps(a.to_dict(arrays=True), option=orjson.OPT_SERIALIZE_NUMPY)
+    assert orjson.loads(arrays) == orjson.loads(orjson.dumps(d))

@@ -26,7 +26,7 @@ from pydantic import ValidationError
 
 from app import exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
-from app.config import Settings
+from app.config import Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
 from engine.params import PRESETS, Scenario
 
@@ -211,6 +211,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         server = uvicorn.Server(uvicorn.Config(
             create_app(settings), host=host, port=settings.port, log_level="warning",
             limit_concurrency=settings.max_connections,
+            ws_per_message_deflate=ws_deflate(settings, host),
             timeout_graceful_shutdown=settings.shutdown_grace_s))
         print(f"ExoCrutch is running: open http://{host}:{settings.port}/", flush=True)
         server.run()

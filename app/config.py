@@ -50,10 +50,23 @@ class Settings(BaseSettings):
         256, ge=1, description="Most concurrent connections; past that new ones get 503.")
     shutdown_grace_s: float = Field(
         3.0, ge=0, description="On SIGTERM, how long [s] open requests may finish.")
+    ws_deflate: bool | None = Field(
+        None, description="Compress websocket messages (permessage-deflate). Default: off when "
+        "the server binds a loopback address, where it only costs CPU (~4 ms per 110 kB page "
+        "answer to compress, then to inflate in the browser), on otherwise.")
     gc_idle_s: float = Field(
         0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
         "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "
         "collection.")
+
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def ws_deflate(settings: Settings, host: str) -> bool:
+    """Whether a server on ``host`` compresses its websocket messages (``Settings.ws_deflate``,
+    by default only off the loopback interface)."""
+    return settings.ws_deflate if settings.ws_deflate is not None else host not in LOOPBACK
 
 
 @lru_cache

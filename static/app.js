@@ -684,11 +684,12 @@
     let slice = performance.now();
     for (const [k, { p, d }] of order.entries()) {
       if (d > 0 && times.visible === null) times.visible = performance.now();
-      // Yield to the browser before the first panel and then whenever a time slice is used
-      // up: it paints what is on screen, handles input (a drag goes on) and lets a newer
-      // answer arrive; when one has, the panels not drawn yet are left for it (latest wins:
-      // stale data is not drawn once newer data is here).
-      if (k === 0 || performance.now() - slice > RENDER_SLICE_MS) {
+      // Yield to the browser whenever a time slice is used up (full redraws take tens of ms
+      // each, the page's own path updates about one): it paints what is on screen, handles
+      // input (a drag goes on) and lets a newer answer arrive; when one has, the panels not
+      // drawn yet are left for it (latest wins: stale data is not drawn once newer data is
+      // here). Without a full redraw everything goes to screen in one frame.
+      if (performance.now() - slice > RENDER_SLICE_MS) {
         await new Promise((r) => setTimeout(r, 0));
         slice = performance.now();
         if (S.pending) { await Promise.all(drawn); return false; }

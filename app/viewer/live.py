@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import uvicorn
 
+from app.config import get_settings, ws_deflate
+
 from . import Viewer, start_viewer
 
 
@@ -55,7 +57,11 @@ def start_live(
     port = port or free_port(host)
     viewer = start_viewer(host, viser_port or free_port(host))
     try:
-        config = uvicorn.Config(app or make_app(), host=host, port=port, log_level="warning")
+        deflate = ws_deflate(get_settings(), host)
+        config = uvicorn.Config(
+            app or make_app(), host=host, port=port, log_level="warning",
+            ws_per_message_deflate=deflate,
+        )
         server = uvicorn.Server(config)
         thread = threading.Thread(target=server.run, name="exocrutch-api", daemon=True)
         thread.start()

@@ -399,16 +399,17 @@
     }
   }
 
-  // A panel is drawn in one of two ways. Its first draw, and any change of its structure (the
+  // A panel is drawn in one of three ways. Its first draw, and any change of its structure (the
   // traces and their styles, the layout apart from axis ranges and annotation texts), is a
   // Plotly.react with axis ranges chosen here. Otherwise only numbers changed (the usual case
-  // while a slider moves) and the new arrays go to Plotly.animate with neither a transition nor
-  // a redraw: Plotly then recomputes and redraws the traces only, not the axes, legends and
-  // titles (the full redraw costs several times more). The axes keep their range while the new
-  // data fit it well: inside it and spanning at least RANGE_KEEP of it; otherwise new ranges go
-  // with the data (mode "range": the ticks of the axes are redrawn too). A changed annotation
-  // text is relaid out on its own. A range the user zoomed or panned to is never replaced (a
-  // double-click gives it back).
+  // while a slider moves): while every axis keeps its range the page moves the drawn lines,
+  // fills, markers and labels itself (mode "paths", static/paths.js), or, where it cannot,
+  // Plotly.animate redraws the traces with neither a transition nor a redraw of axes, legends
+  // and titles (mode "fast"; the full redraw costs several times more). An axis keeps its range
+  // while the new data fit it well: inside it and spanning at least RANGE_KEEP of it; the axes
+  // that no longer fit get new ranges with the data (mode "range": their ticks are redrawn
+  // too). A changed annotation text is relaid out on its own. A range the user zoomed or panned
+  // to is never replaced (a double-click gives it back).
   const AXIS_RE = /^[xy]axis\d*$/;
   const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
@@ -416,6 +417,7 @@
   const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width, digest}
   S.panelModes = {};           // id -> "full" | "range" | "fast" | "paths" | "same" (unchanged, not redrawn)
   S.panelRefusals = {};        // id -> why paths.js left the panel's last data-only update to Plotly
+  S.panelRanged = {};          // id -> the axes its last "range" update gave new ranges
   S.panelZoomed = (id) => !!panelState.get(id)?.userZoom;
 
   const axisName = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
@@ -498,16 +500,14 @@
     return Object.entries(lay).some(([k, ax]) => AXIS_RE.test(k) && ax.scaleanchor === ref);
   }
 
-  // Whether the new extents fit the ranges on screen (then only the traces are redrawn).
-  function fits(st, ext, lay) {
-    for (const [name, e] of Object.entries(ext)) {
+  // The axes whose range on screen the new extents no longer fit (the others keep theirs).
+  function misfits(st, ext, lay) {
+    return Object.entries(ext).filter(([name, e]) => {
       const r = st.ranges[name];
-      if (!r) return false;
+      if (!r) return true;
       const lo = Math.min(r[0], r[1]), hi = Math.max(r[0], r[1]);
-      if (e[0] < lo || e[1] > hi) return false;
-      if (!constrained(lay, name) && e[1] - e[0] < RANGE_KEEP * (hi - lo)) return false;
-    }
-    return true;
+      return e[0] < lo || e[1] > hi || (!constrained(lay, name) && e[1] - e[0] < RANGE_KEEP * (hi - lo));
+    }).map(([name]) => name);
   }
 
   function actualRanges(gd) {
@@ -519,7 +519,7 @@
   function panelOf(id) {
     let st = panelState.get(id);
     if (st) return st;
-    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0, digest: null, n: 0, behind: false, syncing: null };
+    st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0, digest: null, n: 0, behind: false, syncing: null, relaying: false };
     panelState.set(id, st);
     return st;
   }
@@ -529,6 +529,7 @@
     // back to ours (Plotly's double-click reset) ends it.
     const differs = (a, b) => a.some((v, i) => Math.abs(v - b[i]) > 1e-9 * (Math.abs(b[i]) + 1));
     gd.on("plotly_relayout", () => {
+      if (st.relaying) return; // the page's own new ranges (drawPanel)
       const now = actualRanges(gd);
       st.userZoom = Object.entries(st.ours).some(([k, r]) => now[k] && differs(now[k], r));
       st.ranges = now;
@@ -550,31 +551,45 @@
     const ext = extents(spec);
     if (key !== st.key) return fullDraw(gd, id, spec, st, key, ext);
     const data = spec.data.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
-    const frame = { data, traces: data.map((_, i) => i) };
-    const rerange = !st.userZoom && !fits(st, ext, lay);
-    if (rerange) { // new axis ranges go with the data: only those axes' ticks are redrawn
-      st.ours = chooseRanges(spec, st, ext);
-      frame.layout = Object.fromEntries(Object.entries(st.ours).map(([k, r]) => [k, { range: r }]));
-    }
     st.n = data.length;
-    if (!rerange && OWN_PATHS && !st.syncing && window.exoPaths.move(gd, data)) { // paths.js: the page moves the drawn SVG
-      S.panelModes[id] = "paths";
+    const notes = () => relabel(gd, lay.annotations || []);
+    const outgrown = st.userZoom ? [] : misfits(st, ext, lay);
+    let ranges = null;
+    if (outgrown.length) { // the outgrown axes get new ranges: their ticks are redrawn
+      const fresh = chooseRanges(spec, st, ext);
+      ranges = {};
+      for (const k of outgrown) { st.ours[k] = fresh[k]; ranges[k + ".range"] = fresh[k]; }
+      S.panelRanged[id] = outgrown;
+    }
+    const own = () => { // paths.js: the page moves the drawn SVG itself
+      if (!OWN_PATHS || st.syncing) { S.panelRefusals[id] = OWN_PATHS ? "catching up" : "?paths=0"; return false; }
+      if (!window.exoPaths.move(gd, data)) { S.panelRefusals[id] = window.exoPaths.why(); return false; }
       delete S.panelRefusals[id];
       st.behind = true;
-      return Promise.resolve(relabel(gd, lay.annotations || []));
+      return true;
+    };
+    const plotly = () => { // Plotly recomputes and redraws the traces (no transition)
+      st.behind = false;
+      return Plotly.animate(gd, { data, traces: data.map((_, i) => i) }, DATA_ONLY);
+    };
+    if (!ranges) {
+      if (own()) { S.panelModes[id] = "paths"; return Promise.resolve(notes()); }
+      S.panelModes[id] = "fast";
+      return plotly().then(notes).catch(() => fullDraw(gd, id, spec, st, key, ext));
     }
-    S.panelModes[id] = rerange ? "range" : "fast";
-    if (!rerange) S.panelRefusals[id] = st.syncing ? "catching up" : window.exoPaths.why();
-    st.behind = false;
-    return Plotly.animate(gd, frame, DATA_ONLY)
+    // New ranges: Plotly relays the outgrown axes out (ticks, grid; it redraws the traces from
+    // its own, possibly older numbers), then, before the browser paints (Plotly draws
+    // synchronously here), the page moves the traces to the new numbers, or Plotly does.
+    S.panelModes[id] = "range";
+    st.relaying = true; // not the user's zoom (watchZoom)
+    return Plotly.relayout(gd, ranges)
       .then(() => {
-        if (rerange) { // what Plotly made of them (e.g. an equal-aspect axis pair)
-          st.ranges = actualRanges(gd);
-          for (const k of Object.keys(st.ours)) st.ours[k] = st.ranges[k];
-        }
-        return relabel(gd, lay.annotations || []);
+        st.relaying = false;
+        st.ranges = actualRanges(gd); // what Plotly made of them (e.g. an equal-aspect pair)
+        for (const k of Object.keys(st.ours)) st.ours[k] = st.ranges[k];
+        return own() ? notes() : plotly().then(notes);
       })
-      .catch(() => fullDraw(gd, id, spec, st, key, ext));
+      .catch(() => { st.relaying = false; return fullDraw(gd, id, spec, st, key, ext); });
   }
 
   const OWN_PATHS = new URLSearchParams(location.search).get("paths") !== "0"; // ?paths=0: always Plotly

@@ -62,13 +62,13 @@
 
   // What moves for one drawn trace: [element, attribute, value] edits, or null if the trace is
   // not one this file can redraw.
-  function plan(fl, g, ft, old, tr) {
+  function plan(fl, g, ft, tr) {
     if (ft.type !== "scatter" || !FILLS.has(ft.fill || "none") || ft.connectgaps || ft.texttemplate) return no("kind of trace");
     if (ft.error_x?.visible || ft.error_y?.visible) return no("error bars");
     const xa = axis(fl, ft.xaxis, "x"), ya = axis(fl, ft.yaxis, "y");
     if (!xa || !ya || xa.type !== "linear" || ya.type !== "linear") return no("axis type");
-    const pts = pixels(xa, ya, tr), was = pixels(xa, ya, old);
-    if (!pts || !was) return no(`points out of reach (${ft.name})`);
+    const pts = pixels(xa, ya, tr);
+    if (!pts) return no(`points out of reach (${ft.name})`);
     const mode = ft.mode || "";
     const edits = [];
     const segs = segments(pts);
@@ -84,14 +84,14 @@
       drawn.forEach((p, k) => edits.push([marks[k], "transform", `translate(${p[0]},${p[1]})`]));
     } else if (marks.length) return no("markers");
     // A label is a <text> in a g.textpoint; Plotly may or may not keep an empty g.textpoint for a
-    // point without one: the labelled points and the <text>s are matched in order.
+    // point without one: the labelled points and the <text>s on screen are matched in order.
     const labels = [...g.querySelectorAll(":scope > g.text > g.textpoint > text")];
     if (mode.includes("text")) {
-      const at = (ps, t) => ps.flatMap((p, j) => (p === null || !textAt(t, j) ? [] : [j]));
-      const now = at(pts, tr), before = at(was, old);
-      if (labels.length !== now.length || now.length !== before.length) return no(`labels: ${before.length} → ${now.length} (${ft.name})`);
+      const now = pts.flatMap((p, j) => (p === null || !textAt(tr, j) ? [] : [j]));
+      if (labels.length !== now.length) return no(`labels: ${labels.length} → ${now.length} (${ft.name})`);
       for (let k = 0; k < now.length; k++) {
-        const node = labels[k], text = textAt(tr, now[k]), changed = text !== textAt(old, before[k]);
+        const node = labels[k], text = textAt(tr, now[k]);
+        const changed = text !== (node.getAttribute("data-unformatted") ?? node.textContent);
         if (changed && (!plain(text) || node.children.length)) return no(`label not plain text (${ft.name})`);
         edits.push([node, "x", pts[now[k]][0]], [node, "y", pts[now[k]][1]]);
         if (changed) edits.push([node, "text", text]);
@@ -113,7 +113,7 @@
       if (fulls.some((ft) => !ft)) return refuse("drawn trace unknown");
       for (const ft of fulls) shown.add(ft.index);
       const plans = fulls.map((ft, k) => (ft.index < data.length
-        ? plan(fl, groups[k], ft, gd.data[ft.index], data[ft.index]) : { edits: [], keep: true }));
+        ? plan(fl, groups[k], ft, data[ft.index]) : { edits: [], keep: true }));
       for (let k = 0; k < groups.length; k++) {
         const p = plans[k];
         if (!p) return false; // why: set by plan()

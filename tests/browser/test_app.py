@@ -399,6 +399,8 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
     lo, hi = sorted(after["ranges"]["yaxis"])
     assert max(ys) > max(before["ranges"]["yaxis"])  # the old range no longer held them
     assert modes["fig8"] == "range", modes
+    assert page.evaluate("window.exo.panelRanged.fig8") == ["yaxis"]  # time still fits
+    assert after["ranges"]["xaxis"] == before["ranges"]["xaxis"]
     assert lo <= min(ys) and max(ys) <= hi
     ticks = page.evaluate(
         "[...document.querySelectorAll('#plot-fig8 .ytick text')]"

@@ -148,26 +148,48 @@ def _change(page, value: float) -> dict:
     return page.evaluate("window.exo.panelModes")
 
 
+def _assert_new_y_range_holds_the_data(page, panel: str) -> None:
+    """After a "range" update that re-ranged the y axis (not one the server ranges itself, as
+    the phase plane's), the range on screen holds the shown traces' data."""
+    lo, hi, ys = page.evaluate(
+        """(p) => {
+             const gd = document.getElementById('plot-' + p), spec = window.exo.data.panels[p];
+             if (!window.exo.panelRanged[p].includes('yaxis') || (spec.layout.yaxis || {}).range)
+               return [0, 0, []];
+             const ys = spec.data
+               .filter(t => t.visible !== 'legendonly' && (t.yaxis || 'y') === 'y')
+               .flatMap(t => t.y).filter(v => v !== null);
+             return [...gd._fullLayout.yaxis.range.slice().sort((a, b) => a - b), ys];
+           }""",
+        panel,
+    )
+    assert all(lo <= y <= hi for y in ys), (panel, lo, hi)
+
+
 def test_the_app_panels_drawn_by_the_page_match_plotly(page, live):
     """Slider steps of the patient's trunk mass: the panels whose axes stay are drawn by the
-    page (mode "paths") and look as Plotly draws the same numbers, in all six panels."""
+    page (mode "paths"), and so are the traces of panels whose outgrown axes Plotly gave new
+    ranges (mode "range"); they look as Plotly draws the same numbers, in all six panels."""
     open_app(page, live)
     page.evaluate("window.exo.catchUpMs = 1e9")  # Plotly redraws only when asked here
-    seen = set()
-    for value in (5.2, 5.4, 5.6):
+    seen, ranged = set(), set()
+    for value in (5.2, 5.4, 5.6, 7.0, 8.0):
         modes = _change(page, value)
-        assert sum(m == "paths" for m in modes.values()) >= 4, (
+        assert sum(m in ("paths", "range") for m in modes.values()) >= 5, (
             modes, page.evaluate("window.exo.panelRefusals"))
         for panel in PANELS:
-            if modes[panel] != "paths":
+            if modes[panel] not in ("paths", "range"):
                 continue
             seen.add(panel)
+            if modes[panel] == "range":
+                ranged.add(panel)
+                _assert_new_y_range_holds_the_data(page, panel)
             mine = drawn(page, "plot-" + panel)
             assert page.evaluate("(p) => window.exo.panelBehind(p)", panel)
             page.evaluate("(p) => window.exo.catchUp(p)", panel)
             assert not page.evaluate("(p) => window.exo.panelBehind(p)", panel)
             assert_drawn_alike(mine, drawn(page, "plot-" + panel))
-    assert seen == set(PANELS)
+    assert seen == set(PANELS) and ranged, ranged
 
 
 def _calc_y(page, panel: str, index: int = 0) -> list:

@@ -414,7 +414,7 @@
   const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
   const RANGE_KEEP = 0.45;
-  const panelState = new Map(); // id -> {key, ranges, ours, userZoom, width, digest}
+  const panelState = new Map(); // id -> its state (panelOf)
   S.panelModes = {};           // id -> "full" | "range" | "fast" | "paths" | "same" (unchanged, not redrawn)
   S.panelRefusals = {};        // id -> why paths.js left the panel's last data-only update to Plotly
   S.panelRanged = {};          // id -> the axes its last "range" update gave new ranges
@@ -519,6 +519,9 @@
   function panelOf(id) {
     let st = panelState.get(id);
     if (st) return st;
+    // key: structure drawn; ranges: on screen; ours: the page's choice; n: the spec's traces
+    // (later ones are the page's overlays, verify.js); behind: Plotly's state lags what
+    // paths.js drew; syncing: its catch-up; relaying: the page's own relayout in progress.
     st = { key: null, ranges: {}, ours: {}, userZoom: false, width: 0, digest: null, n: 0, behind: false, syncing: null, relaying: false };
     panelState.set(id, st);
     return st;
@@ -697,7 +700,7 @@
     const times = { visible: null };
     const drawn = [];
     let slice = performance.now();
-    for (const [k, { p, d }] of order.entries()) {
+    for (const { p, d } of order) {
       if (d > 0 && times.visible === null) times.visible = performance.now();
       // Yield to the browser whenever a time slice is used up (full redraws take tens of ms
       // each, the page's own path updates about one): it paints what is on screen, handles
@@ -714,10 +717,10 @@
       if (digest && digest === st.digest) { S.panelModes[p.id] = "same"; times[p.id] = 0; continue; }
       const t0 = performance.now();
       drawn.push(drawPanel(p.id, data.panels[p.id]).then(() => { st.digest = digest; }));
-      times[p.id] = performance.now() - t0; // the synchronous part: Plotly's work
+      times[p.id] = performance.now() - t0; // the synchronous part of the draw
     }
     await Promise.all(drawn);
-    if (Object.values(S.panelModes).includes("paths")) scheduleCatchUp();
+    if (PANELS.some((p) => S.panelBehind(p.id))) scheduleCatchUp();
     drawCursors();
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;

@@ -3,18 +3,21 @@
  * While a slider moves only the numbers of a panel change. Plotly.animate (data only, no
  * transition) still recomputes the defaults of every axis and trace and their calc data before
  * it redraws the traces: 10-30 ms of CPU per panel here, ~100 ms per update for the six panels
- * (measured with the CDP profiler), most of the page's part of an update. When the axes keep
- * their ranges the new numbers only move what is drawn: the line and fill paths, the marker
- * and text positions. `move(gd, data)` does that with the axes' own data → pixel maps
- * (`l2p`) and stores the arrays in `gd.data` (what Plotly plots from next time: downloads,
- * relayouts). Plotly's own state for hover labels (its calc data) is then behind; the caller
- * has Plotly redraw the panel once the page is idle, or before the user points at it.
+ * (measured with the CDP profiler), most of the page's part of an update. With the axes laid
+ * out, new numbers only move what is drawn: the line and fill paths, the marker and text
+ * positions. `move(gd, data)` does that with the axes' own data → pixel maps (`l2p`, for the
+ * ranges now on screen) and stores the arrays in `gd.data` (what Plotly plots from next time:
+ * downloads, relayouts). Plotly's own state for hover labels (its calc data) is then behind;
+ * the caller has Plotly redraw the panel once the page is idle, or before the user points at
+ * it (static/app.js, catchUp). Each drawn trace group is matched to its trace by the datum d3
+ * bound to it (`__data__[0].trace`, Plotly's calc data); `tests/browser/test_paths.py`
+ * compares what this file draws with what Plotly draws from the same numbers.
  *
  * It draws only what it can reproduce: scatter traces on linear axes, lines of linear shape
  * without connected gaps, "toself" and "tonexty" fills of one segment, markers and text labels
  * at the points. When anything else is drawn, or the shape of what is drawn would change (a gap
- * opens, a label appears or goes, a label is not plain text), nothing is touched and it returns
- * false: the caller gives the panel to Plotly.
+ * opens, a marker or label appears or goes, a new label is not plain text), nothing is touched
+ * and it returns false (`why()` says why): the caller gives the panel to Plotly.
  */
 (() => {
   "use strict";

@@ -47,6 +47,14 @@ MOVED = [
 ]
 
 
+def _open_bare(page, live) -> None:
+    """A page with only plotly.js and paths.js, from the app (no panels, no scene)."""
+    page.goto(f"{live.url}/api/v1/health")  # same origin as the scripts
+    for src in ("/vendor/plotly.min.js", "/assets/paths.js"):
+        page.add_script_tag(url=live.url + src)
+    page.wait_for_function("() => window.Plotly && window.exoPaths")
+
+
 def _plot(page, figure: dict) -> None:
     page.evaluate(
         """(fig) => {
@@ -85,7 +93,7 @@ def test_moved_elements_are_where_plotly_draws_them(page, live):
     """Lines with a gap, a band filled to the next trace, a filled polygon, markers with labels
     (one changing its text), a second subplot: moved by the page, then drawn by Plotly from
     the same numbers: the same picture (paths within 1 px, markers and labels exactly)."""
-    open_app(page, live)
+    _open_bare(page, live)
     _plot(page, FIGURE)
     before = drawn(page, "synthetic")
     assert _move(page, MOVED), page.evaluate("window.exoPaths.why()")
@@ -118,7 +126,7 @@ def _with(index: int, **change) -> list:
     ],
 )
 def test_what_it_cannot_redraw_is_left_to_plotly_untouched(page, live, data, layout, reason):
-    open_app(page, live)
+    _open_bare(page, live)
     _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], **layout}})
     before, before_data = drawn(page, "synthetic"), _gd_data(page, "synthetic")
     assert not _move(page, data)
@@ -128,7 +136,7 @@ def test_what_it_cannot_redraw_is_left_to_plotly_untouched(page, live, data, lay
 
 
 def test_other_trace_types_are_left_to_plotly(page, live):
-    open_app(page, live)
+    _open_bare(page, live)
     fig = json.loads(json.dumps(FIGURE))
     fig["data"].append({"type": "bar", "x": [1, 2], "y": [1, 2]})
     _plot(page, fig)

@@ -20,7 +20,8 @@ queueing, i.e. browser-seen time to the answer minus the server time), ``parse``
 (all panels drawn), ``scene_client`` (scene messages sent → the viser frame showing them);
 ``panel:<id>`` is the synchronous part of each panel's draw. The header line says how the panels
 were drawn: ``paths`` (the page moved the drawn SVG itself, static/paths.js), ``fast``
-(``Plotly.animate`` of the new arrays, axes kept), ``range`` (the same with new axis ranges),
+(``Plotly.animate`` of the new arrays, axes kept), ``range`` (``Plotly.relayout`` of the
+outgrown axes' ranges, then the traces moved by the page or redrawn by Plotly),
 ``full`` (``Plotly.react``), ``same`` (unchanged, not redrawn). ``--no-scene`` hides the viser
 iframe: what the page costs alone; ``--pause-ms`` sets the pause after each change (50),
 ``--query`` adds to the page's query string (e.g. ``sceneLite=0`` for viser's stock client,

@@ -553,7 +553,7 @@
     const key = structureKey(spec);
     const ext = extents(spec);
     if (key !== st.key) return fullDraw(gd, id, spec, st, key, ext);
-    const data = spec.data.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
+    const data = numbers(spec.data);
     st.n = data.length;
     const notes = () => relabel(gd, lay.annotations || []);
     const outgrown = st.userZoom ? [] : misfits(st, ext, lay);
@@ -573,7 +573,7 @@
     };
     const plotly = () => { // Plotly recomputes and redraws the traces (no transition)
       st.behind = false;
-      return Plotly.animate(gd, { data, traces: data.map((_, i) => i) }, DATA_ONLY);
+      return redrawData(gd, data);
     };
     if (!ranges) {
       if (own()) { S.panelModes[id] = "paths"; return Promise.resolve(notes()); }
@@ -599,6 +599,9 @@
 
   // No transition, no redraw of axes, legends and titles: the traces are recomputed and drawn.
   const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" };
+  const redrawData = (gd, data) => Plotly.animate(gd, { data, traces: data.map((_, i) => i) }, DATA_ONLY);
+  // The numbers of traces: what changes between scenarios of the same structure.
+  const numbers = (traces) => traces.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
 
   // A panel the page drew into itself (paths.js) shows the new numbers, but Plotly's own state
   // behind it (what its hover labels read) still holds the previous ones: Plotly redraws it
@@ -610,9 +613,9 @@
     const st = panelOf(id);
     if (!st.behind) return st.syncing || Promise.resolve();
     const gd = document.getElementById("plot-" + id);
-    const data = gd.data.slice(0, st.n).map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
+    const data = numbers(gd.data.slice(0, st.n));
     st.behind = false;
-    st.syncing = Plotly.animate(gd, { data, traces: data.map((_, i) => i) }, DATA_ONLY)
+    st.syncing = redrawData(gd, data)
       .catch(() => {}).then(() => { st.syncing = null; });
     return st.syncing;
   }

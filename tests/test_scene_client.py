@@ -39,15 +39,27 @@ def test_the_stock_page_unpacks_and_packs_back_to_the_same_code():
     assert again != stock and unpack(again) == (css, js)  # recompressed, same contents
 
 
-def test_the_lite_variant_changes_the_settle_window_and_multisampling_only():
+def test_the_lite_variant_makes_its_three_changes_only():
     css, js = unpack(STOCK_PAGE.read_text())
     lite = lite_js(js)
     name = re.search(r"performance\.now\(\)\+([\w$]+),[\w$]+\(\)\}", lite).group(1)
     assert re.search(rf"(?<![\w$.]){re.escape(name)}={LITE_SETTLE_MS:g}\b", lite)
     assert "antialias:!1}" in lite and "antialias:!1}" not in js
-    # Nothing else differs: the two edits undone give the stock code back.
-    undone = lite.replace(f"{name}={LITE_SETTLE_MS:g},", f"{name}=250,", 1)
+    # Scene messages: applied on arrival in a visible tab too, and a frame asked for unless the
+    # batch held GUI updates only.
+    stock_arrival = re.search(r"([\w$]+)&&document\.hidden\?\(([\w$]+)\(\),([\w$]+)"
+                              r"\.requestRender\(\)\):([\w$]+)\?\2\(\):\3\.requestRender\(\)", js)
+    ready, drain, ctx, gui_only = stock_arrival.groups()
+    arrival = f"{ready}?({drain}(),{gui_only}||{ctx}.requestRender()):{ctx}.requestRender()"
+    assert lite.count(arrival) == 1 and "document.hidden?(" not in lite
+    # Nothing else differs: the three edits undone give the stock code back.
+    undone = lite.replace(arrival, stock_arrival.group(0), 1)
+    undone = undone.replace(f"{name}={LITE_SETTLE_MS:g},", f"{name}=250,", 1)
     assert undone.replace(",antialias:!1}", "}", 1) == js
+
+
+def test_the_lite_client_renders_one_frame_per_scene_update():
+    assert LITE_SETTLE_MS == 0
 
 
 def test_client_page_variants_of_the_installed_viser():

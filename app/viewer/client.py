@@ -4,13 +4,20 @@ viser 1.1 ships its browser client as one ``client/build/index.html``: a loader 
 ``data-p`` attribute is the zstd-compressed CSS + JavaScript, written five characters per four
 bytes in base 88 (``data-ss``/``data-cs``: the CSS and JavaScript lengths). Served unchanged it
 is the stock client. The *lite* variant (``?lite``; the page asks for it when WebGL is
-rasterised on the CPU) changes two values in the JavaScript:
+rasterised on the CPU) makes three changes to the JavaScript:
 
+* **scene messages are applied on arrival.** viser queues a batch of scene messages and applies
+  it in a hook at the start of the next frame (``drainMessageQueue``); the React commit
+  that carries the new props into three.js comes after that frame, so the frame shows the old
+  scene and a second one the new. In software WebGL a frame costs ~20 ms of the iframe's thread
+  plus ~30 ms of the GPU process (SwiftShader, and the read-back the software compositor
+  needs), whatever is in it. The lite client applies a batch when it arrives, as the stock one
+  does for a hidden tab, so React commits before the frame and one frame shows the update.
 * the **settle window** (``RENDER_SETTLE_MS`` = 250 ms in viser's ``App.tsx``): after every
-  scene message the client keeps rendering frames for that long. In software WebGL a frame of
-  our scene costs ~50–80 ms of CPU, so each update burned ~5 frames (~330 ms of CPU on a
-  2-core machine) while the next analysis and the page's plots waited for the processor.
-  ``LITE_SETTLE_MS`` leaves one or two frames per update; the 1-s heartbeat render is kept.
+  scene message the stock client keeps rendering frames for that long (~5 more frames per
+  update here). With messages applied on arrival the first frame is already current, so the
+  lite client renders just that one (``LITE_SETTLE_MS``). Camera motion asks for its own frames
+  (the camera controls invalidate on every ``update``), and the 1-s heartbeat render is kept.
 * **no multisampling** (``antialias: false`` in the renderer's options): ~35 % less CPU per
   software frame; at the page's half resolution the edges look alike.
 
@@ -35,8 +42,8 @@ import zstandard
 
 log = logging.getLogger(__name__)
 
-#: Frames keep coming this long after each scene message in the lite client [ms].
-LITE_SETTLE_MS = 40
+#: Frames keep coming this long after each scene message in the lite client [ms]: 0, one frame.
+LITE_SETTLE_MS = 0
 
 STOCK_PAGE = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
 
@@ -50,6 +57,12 @@ _LOADER = re.compile(r'<script data-p="([^"]*)" data-ss="(\d+)" data-cs="(\d+)">
 # performance.now() + RENDER_SETTLE_MS; invalidate()}`, minified; group 1 is the constant's name.
 _SCHEDULER = re.compile(
     r"requestRender=\(\)=>\{[\w$]+\.current=performance\.now\(\)\+([\w$]+),[\w$]+\(\)\}"
+)
+# The websocket message handler's last statement (minified): a batch is applied at once only
+# for a hidden tab (group 1: "drain is possible", 2: the drain, 3: the context, 4: "GUI only").
+_ARRIVAL = re.compile(
+    r"([\w$]+)&&document\.hidden\?\(([\w$]+)\(\),([\w$]+)\.requestRender\(\)\):"
+    r"([\w$]+)\?\2\(\):\3\.requestRender\(\)"
 )
 # The <Canvas gl={{...}}> options of the viewer (App.tsx).
 _GL_OPTIONS = "gl:{preserveDrawingBuffer:!0,reversedDepthBuffer:!0}"
@@ -120,7 +133,15 @@ def pack(page: str, css: bytes, js: str) -> str:
 
 
 def lite_js(js: str, settle_ms: float = LITE_SETTLE_MS) -> str:
-    """The client's JavaScript with the settle window ``settle_ms`` and no multisampling."""
+    """The client's JavaScript with scene messages applied on arrival, the settle window
+    ``settle_ms`` and no multisampling."""
+    found = _ARRIVAL.findall(js)
+    if len(found) != 1:
+        raise ClientPatchError(f"message handler found {len(found)} times (expected once)")
+    # Apply the batch now whenever the queue may be drained; ask for a frame unless it held
+    # GUI updates only (those need no WebGL frame, as in the stock handler).
+    js = _ARRIVAL.sub(lambda m: f"{m[1]}?({m[2]}(),{m[4]}||{m[3]}.requestRender()):"
+                      f"{m[3]}.requestRender()", js)
     found = _SCHEDULER.findall(js)
     if len(found) != 1:
         raise ClientPatchError(f"render scheduler found {len(found)} times (expected once)")

@@ -511,3 +511,67 @@ def test_unchanged_panels_are_not_redrawn(page, live):
     assert modes["fig9"] in ("paths", "fast", "full")
     assert all(modes[p] == "same" for p in PANELS if p != "fig9"), modes
     assert 0.7 in trace_y(page, "fig9", 1)  # the user's μ line moved
+
+
+# Records, in the viser iframe, every WebGL frame (three.js clears before it draws) with what
+# it is about to draw of the step marks (a checksum of their line-segment buffer), and when the
+# marks' new props reach viser's scene-tree store (the message batch applied).
+_FRAME_LOG = """() => {
+  const marks = () => {
+    let line = null;
+    window.__viserMutable.nodeRefFromName['/exo/marks'].traverse((o) => {
+      if (o.isLineSegments2) line = o;
+    });
+    const a = line.geometry.attributes.instanceStart.data.array;
+    let s = 0;
+    for (let i = 0; i < a.length; i++) s += a[i] * (1 + (i % 7));
+    return s;
+  };
+  window.__frames = [];
+  window.__applied = [];
+  for (const P of [WebGL2RenderingContext.prototype, WebGLRenderingContext.prototype]) {
+    const clear = P.clear;
+    P.clear = function (...a) {
+      window.__frames.push([performance.now(), marks()]);
+      return clear.apply(this, a);
+    };
+  }
+  window.__viserSceneTree.subscribe(() => window.__applied.push(performance.now()));
+  window.__marks = marks;
+}"""
+
+
+@pytest.mark.parametrize("lite", [True, False], ids=["lite", "stock"])
+def test_the_lite_scene_client_draws_an_update_in_its_next_frame(page, live, lite):
+    """The lite client applies a scene update on arrival, so the next WebGL frame draws it (and
+    one frame per update is all it renders); viser's stock client applies it in a frame that
+    still draws the old scene, and draws the new one a frame later."""
+    page.set_default_timeout(90_000)
+    page.goto(live.url + ("/" if lite else "/?sceneLite=0"))
+    page.wait_for_selector("body[data-ready='1']")
+    wait_paired(page)
+    frame = page.frame(url=lambda u: "websocket=" in u)
+    frame.evaluate(_FRAME_LOG)
+    firsts, counts = [], []
+    for i, d in enumerate((0.24, 0.25, 0.26)):
+        time.sleep(1.2)  # let the previous update's frames (and a heartbeat) pass
+        before = frame.evaluate("() => window.__marks()")
+        frame.evaluate("() => { window.__frames.length = 0; window.__applied.length = 0; }")
+        seq = set_number(page, "gait.d", d)
+        wait_shown(page, seq)
+        wait_paired(page, page.evaluate("window.exo.data.rev"))
+        page.wait_for_timeout(300)
+        applied, frames, after = frame.evaluate(
+            "() => [window.__applied, window.__frames, window.__marks()]"
+        )
+        assert applied and after != before, f"change {i}: the marks did not change"
+        drawn = [m for t, m in frames if t >= applied[0]]
+        assert drawn, f"change {i}: no frame after the update was applied"
+        firsts.append(drawn[0] == after)
+        counts.append(len([t for t, _ in frames if applied[0] <= t <= applied[0] + 250]))
+    if lite:
+        assert all(firsts), firsts
+        assert sorted(counts)[1] == 1, counts  # a 1-s heartbeat frame may fall in one window
+    else:
+        assert not any(firsts), firsts
+        assert min(counts) >= 2, counts

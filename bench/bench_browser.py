@@ -34,7 +34,6 @@ import argparse
 import json
 import statistics
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,6 +67,9 @@ OBSERVER = """() => {
   seen();
 }"""
 
+#: How often the benchmark's waits check the page [ms] (a timer inside the page).
+POLL_MS = 10
+
 CHANGE = """([path, value]) => {
   const t0 = performance.timeOrigin + performance.now();
   const slider = document.querySelector(`[data-path='${path}'] input[type=range]`);
@@ -100,19 +102,24 @@ def run_series(
     for v in values:
         start = page.evaluate(CHANGE, [control, v])
         seq = start["seq"]
-        page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=seq, timeout=120_000)
+        # Waits poll on a timer inside the page (not on animation frames, and not over the
+        # DevTools connection), so that waiting adds no frames or round trips of its own.
         page.wait_for_function(
-            "(s) => window.exo.timings.find(m => m.seq === s).wall_painted", arg=seq
+            "(s) => window.exo.shownSeq >= s", arg=seq, polling=POLL_MS, timeout=120_000
+        )
+        page.wait_for_function(
+            "(s) => window.exo.timings.find(m => m.seq === s).wall_painted",
+            arg=seq,
+            polling=POLL_MS,
         )
         mark = page.evaluate("(s) => window.exo.timings.find(m => m.seq === s)", seq)
         rev = str(mark["rev"])
         scene_at = None
-        deadline = time.monotonic() + (30 if scene else 0)
-        while time.monotonic() < deadline:
+        if scene:
+            frame.wait_for_function(
+                "(r) => window.__sceneAt[r] > 0", arg=rev, polling=POLL_MS, timeout=30_000
+            )
             scene_at = frame.evaluate("(r) => window.__sceneAt[r]", rev)
-            if scene_at and scene_at > 0:
-                break
-            time.sleep(0.005)
         srv = mark["server"]
         shown = page.evaluate("(r) => window.exo.sceneTimes[r]", mark["rev"]) or {}
         browser_to_body = mark["t_body"] - mark["t0"]

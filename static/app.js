@@ -634,12 +634,16 @@
     }, S.catchUpMs);
   }
 
-  // Annotation texts carry numbers (e.g. why stage 2 is infeasible); a changed one is relaid
-  // out on its own (Plotly redraws the annotations only), not the whole panel.
+  // Annotation texts carry numbers (e.g. why stage 2 is infeasible): a changed one the page
+  // can draw itself (paths.js, note) is, the others are relaid out on their own (Plotly redraws
+  // the annotations, after recomputing the figure), not the whole panel.
   function relabel(gd, notes) {
     const now = gd.layout.annotations || [];
     const edits = {};
-    notes.forEach((a, i) => { if (now[i] && now[i].text !== a.text) edits[`annotations[${i}].text`] = a.text; });
+    notes.forEach((a, i) => {
+      if (!now[i] || now[i].text === a.text) return;
+      if (!(OWN_PATHS && window.exoPaths.note(gd, i, a.text))) edits[`annotations[${i}].text`] = a.text;
+    });
     return Object.keys(edits).length ? Plotly.relayout(gd, edits) : undefined;
   }
 

@@ -18,6 +18,13 @@
  * at the points. When anything else is drawn, or the shape of what is drawn would change (a gap
  * opens, a marker or label appears or goes, a new label is not plain text), nothing is touched
  * and it returns false (`why()` says why): the caller gives the panel to Plotly.
+ *
+ * `note(gd, i, text)` gives annotation i a new text the same way. Plotly.relayout of an
+ * annotation text recomputes the whole figure (its edit type is "calc": 30-45 ms for fig. 11
+ * here), though only the text moves: Plotly centres the text of an annotation on its anchor
+ * point (text-anchor "middle"), so for a centred one the new text goes where Plotly would put
+ * it. It does that for a one-line plain-text annotation that Plotly anchors at its centre,
+ * without an arrow, background or border (whose boxes would keep the old text's size).
  */
 (() => {
   "use strict";
@@ -28,7 +35,9 @@
 
   const axis = (fl, ref, kind) => fl[kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "")];
   const textAt = (tr, j) => String((Array.isArray(tr.text) ? tr.text[j] : tr.text) ?? "");
-  const plain = (s) => !/[<>&\n]/.test(s);
+  // Text Plotly draws as it is: no tag (<…>, as its text parser finds them), "&" or line
+  // break; a "<" or ">" that opens or closes no tag is text ("f6 <= f6_max").
+  const plain = (s) => !/<[^<>]*>|&|\n/.test(s);
 
   // Pixel positions of a trace's points (null where there is no point), or null when one is
   // out of reach.
@@ -146,5 +155,27 @@
     return true;
   }
 
-  window.exoPaths = { move, why: () => why };
+  const CLEAR = "rgba(0,0,0,0)";
+
+  // Annotation `i` of panel `gd` with the text `text`: true when drawn, false (nothing changed)
+  // when Plotly has to draw it. "Centred" is read off the drawing: the text's middle is at the
+  // annotation's anchor point.
+  function note(gd, i, text) {
+    why = "";
+    const fl = gd._fullLayout, fa = fl?.annotations?.[i], a = gd.layout?.annotations?.[i];
+    const node = gd.querySelector(`g.annotation[data-index="${i}"] text.annotation-text`);
+    if (!fa || !a || !node) return refuse("annotation not drawn");
+    if (!plain(text) || !plain(fa.text) || /\$/.test(text) || node.children.length) return refuse("annotation not plain text");
+    if (fa.showarrow || fa.bgcolor !== CLEAR || fa.bordercolor !== CLEAR || fa.textangle || fa.xref !== "paper") return refuse("annotation not bare");
+    const box = node.parentNode.getAttribute("transform")?.match(/^translate\(([-\d.e]+)[ ,]/);
+    const middle = box ? Number(box[1]) + Number(node.getAttribute("x")) : NaN;
+    const anchor = fl._size.l + fa.x * fl._size.w + (fa.xshift || 0);
+    if (node.getAttribute("text-anchor") !== "middle" || !(Math.abs(middle - anchor) <= 1)) return refuse("annotation not centred");
+    node.textContent = text;
+    node.setAttribute("data-unformatted", text);
+    a.text = fa.text = text;
+    return true;
+  }
+
+  window.exoPaths = { move, note, why: () => why };
 })();

@@ -386,9 +386,9 @@ def _shown(page, path: str, value: float) -> dict:
 
 def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page, live):
     """Data that outgrow an axis get new ranges with the data (mode "range": ticks redrawn,
-    no full redraw); a note whose numbers change (why stage 2 is infeasible) is relaid out on
-    its own. What is drawn is the server's: ranges hold the data, ticks span the new range,
-    the note reads the new text. The requests go over the page's socket, not as POSTs."""
+    no full redraw); a note whose numbers change (why stage 2 is infeasible) is redrawn by the
+    page (no relayout). What is drawn is the server's: ranges hold the data, ticks span the new
+    range, the note reads the new text. The requests go over the page's socket, not as POSTs."""
     open_app(page, live)
     posts: list[str] = []
     page.on("request", lambda r: "/scenario" in r.url and posts.append(r.url))
@@ -418,12 +418,23 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
 
     _shown(page, "body.M4", 8.7)  # stage 2 infeasible: fig. 11 and the phase plane say why
     first = notes("fig11")[0]
+    page.evaluate(
+        """() => { window.__relayouts = 0;
+                   for (const p of ['fig11', 'phase'])
+                     document.getElementById('plot-' + p).on('plotly_relayout',
+                                                              () => window.__relayouts++); }"""
+    )
     modes = _shown(page, "body.M4", 9.0)  # infeasible for other numbers
     for panel in ("fig11", "phase"):
         wanted, drawn = notes(panel)
         assert modes[panel] in ("fast", "paths", "range"), modes
         assert len(wanted) == 1 and wanted[0] in drawn, (wanted, drawn)
+        layout = page.evaluate(
+            f"document.getElementById('plot-{panel}').layout.annotations.map(a => a.text)"
+        )
+        assert wanted[0] in layout  # what downloads and later redraws use
     assert notes("fig11")[0] != first
+    assert page.evaluate("window.__relayouts") == 0  # the page drew the new notes itself
     assert posts == []
     assert not page.evaluate(f"{list(PANELS)}.some(window.exo.panelZoomed)")  # ours, not a zoom
 

@@ -146,6 +146,67 @@ def test_other_trace_types_are_left_to_plotly(page, live):
     assert drawn(page, "synthetic") == before
 
 
+# A centred note (as the page's "stage 2 infeasible" ones) and a left-anchored title.
+NOTES = [
+    {"text": "<b>(a) title</b>", "x": 0, "y": 1, "xref": "paper", "yref": "paper",
+     "xanchor": "left", "yanchor": "bottom", "showarrow": False},
+    {"text": "Stage 2 infeasible: needs 1.312 1/s", "x": 0.5, "y": 0.5, "xref": "paper",
+     "yref": "paper", "showarrow": False, "font": {"size": 13, "color": "#b42318"}},
+]
+
+_NOTE_DRAWN = """(i) => {
+  const t = document.querySelector(`#synthetic g.annotation[data-index="${i}"] text`);
+  const b = t.getBoundingClientRect();
+  return {text: t.textContent, middle: (b.left + b.right) / 2, y: b.top, html: t.outerHTML};
+}"""
+
+
+def _note(page, i: int, text: str) -> bool:
+    return page.evaluate(
+        "([i, t]) => window.exoPaths.note(document.getElementById('synthetic'), i, t)", [i, text]
+    )
+
+
+def test_a_new_note_text_is_where_plotly_draws_it(page, live):
+    """A centred plain-text annotation gets its new text from the page, where Plotly puts it
+    (its relayout of an annotation text recomputes the whole figure)."""
+    _open_bare(page, live)
+    _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], "annotations": NOTES}})
+    new = "Stage 2 infeasible: sdot0 >= 1.299 1/s but f6 <= f6_max needs sdot0 <= 1.2 1/s"
+    assert _note(page, 1, new), page.evaluate("window.exoPaths.why()")
+    mine = page.evaluate(_NOTE_DRAWN, 1)
+    assert page.evaluate("document.getElementById('synthetic').layout.annotations[1].text") == new
+    page.evaluate(
+        "(t) => Plotly.relayout('synthetic', {'annotations[1].text': t})", new
+    )
+    plotly = page.evaluate(_NOTE_DRAWN, 1)
+    assert mine["text"] == plotly["text"] == new
+    assert abs(mine["middle"] - plotly["middle"]) <= 1 and mine["y"] == plotly["y"]
+
+
+@pytest.mark.parametrize(
+    ("index", "text", "change", "reason"),
+    [
+        (0, "<b>(a) other</b>", {}, "not plain text"),
+        (1, "needs <b>1.3</b> 1/s", {}, "not plain text"),
+        (0, "(a) other", {"annotations[0].text": "(a) title"}, "not centred"),  # left-anchored
+        (1, "needs 1.3 1/s", {"annotations[1].bgcolor": "#eee"}, "not bare"),
+        (1, "needs 1.3 1/s", {"annotations[1].showarrow": True}, "not bare"),
+        (1, "needs 1.3 1/s", {"annotations[1].xanchor": "left"}, "not centred"),
+    ],
+)
+def test_a_note_it_cannot_redraw_is_left_to_plotly_untouched(page, live, index, text, change,
+                                                             reason):
+    _open_bare(page, live)
+    _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], "annotations": NOTES}})
+    if change:
+        page.evaluate("(c) => Plotly.relayout('synthetic', c)", change)
+    before = page.evaluate(_NOTE_DRAWN, index)
+    assert not _note(page, index, text)
+    assert reason in page.evaluate("window.exoPaths.why()")
+    assert page.evaluate(_NOTE_DRAWN, index) == before
+
+
 def _change(page, value: float) -> dict:
     seq = page.evaluate(
         """(v) => { const s = document.querySelector("[data-path='body.M4'] input[type=range]");

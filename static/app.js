@@ -945,8 +945,8 @@
     const lite = software && q.get("sceneLite") !== "0";
     S.sceneDpr = dpr;
     // The client page comes from this server (/scene/, app.viewer.client), its websocket goes
-    // to the viser port; without a GPU it is the lite client (one or two frames per update,
-    // no multisampling; ?sceneLite=0 for the stock one).
+    // to the viser port; without a GPU it is the lite client (scene messages applied on
+    // arrival, one frame per update, no multisampling; ?sceneLite=0 for the stock one).
     const origin = `${location.protocol}//${host}${location.port ? ":" + location.port : ""}`;
     frame.src = `${origin}/scene/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}` +
       (lite ? "&lite=1" : "") + (dpr ? `&fixedDpr=${dpr}` : "");

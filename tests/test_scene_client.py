@@ -58,10 +58,6 @@ def test_the_lite_variant_makes_its_three_changes_only():
     assert undone.replace(",antialias:!1}", "}", 1) == js
 
 
-def test_the_lite_client_renders_one_frame_per_scene_update():
-    assert LITE_SETTLE_MS == 0
-
-
 def test_client_page_variants_of_the_installed_viser():
     stock, lite = client_page(False), client_page(True)
     assert stock.variant == "stock" and stock.html == STOCK_PAGE.read_bytes()

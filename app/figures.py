@@ -25,6 +25,7 @@ arranges numbers the engine produced.
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -256,6 +257,34 @@ def _subtitle(text: str, x: float, y: float) -> dict:
         "showarrow": False,
         "font": {"size": 12},
     }
+
+
+#: A note longer than this many characters is broken into two lines: a full-width panel of the
+#: page at 1366 px holds ~130 characters of the notes' 13-px text.
+NOTE_CHARS = 100
+
+
+def _plotly_text(text: str) -> str:
+    """Engine text as the figures show it: ≤, ≥ and ṡ0 for ``<=``, ``>=`` and ``sdot0``."""
+    return text.replace("<=", "≤").replace(">=", "≥").replace("sdot0", "ṡ0")
+
+
+def _two_lines(text: str, chars: int = NOTE_CHARS) -> str:
+    """``text`` broken into two lines when longer than ``chars`` characters: before a " but " or
+    after a ": " in its middle half if there is one, else at the space nearest its middle."""
+    n = len(text)
+    spaces = [i for i, ch in enumerate(text) if ch == " "]
+    if n <= chars or not spaces:
+        return text
+    clauses = [m.start() for m in re.finditer(r" (?=but )|(?<=:) ", text)]
+    middle = [i for i in clauses if n / 4 <= i <= 3 * n / 4]
+    i = min(middle or spaces, key=lambda j: abs(2 * j - n))
+    return text[:i] + "<br>" + text[i + 1 :]
+
+
+def _infeasible_note(reason: str) -> dict:
+    """The note of a panel that stage 2 leaves empty: why it is infeasible."""
+    return _empty_note(_two_lines(_plotly_text(f"Stage 2 infeasible: {reason}")))
 
 
 def _empty_note(text: str) -> dict:
@@ -644,7 +673,8 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
             }
         ]
     else:
-        ann.append(_empty_note(f"Stage 2 infeasible: {s2['reason']}"))
+        # In the lower row, clear of the x-axis title of (a), which Plotly draws even empty.
+        ann.append({**_infeasible_note(s2["reason"]), "y": 0.21})
     legend_of = {"x2": "legend2", "x3": "legend3", "x4": "legend4"}
     for tr in data:
         if tr.get("xaxis") in legend_of:
@@ -850,13 +880,14 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                         "mode": "markers+text",
                         "x": [L["s"]],
                         "y": [wy],
-                        "text": [f"{L['constraint']}: {label}"],
+                        "text": [_plotly_text(f"{L['constraint']}: {label}")],
                         "textposition": f"top {side}",
                         "textfont": {"size": 11},
                         "marker": {"size": 9, "color": "#000", "symbol": "diamond"},
                         "showlegend": False,
                         "name": label,
-                        "hovertemplate": f"{L['constraint']} {label}<extra></extra>",
+                        "hovertemplate": _plotly_text(f"{L['constraint']} {label}")
+                        + "<extra></extra>",
                     }
                 )
         if s2["feasible"] and _has(s2.get("s")):
@@ -871,7 +902,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                 }
             ]
     if not s2["feasible"]:
-        ann.append({**_empty_note(f"Stage 2 infeasible: {s2['reason']}"), "y": 0.9})
+        ann.append({**_infeasible_note(s2["reason"]), "y": 0.9})
     yaxis = _axis("w = ṡ² [1/s²]", rangemode="tozero")
     if ymax:
         yaxis["range"] = [0, ymax]

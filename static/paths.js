@@ -23,8 +23,9 @@
  * annotation text recomputes the whole figure (its edit type is "calc": 30-45 ms for fig. 11
  * here), though only the text moves: Plotly centres the text of an annotation on its anchor
  * point (text-anchor "middle"), so for a centred one the new text goes where Plotly would put
- * it. It does that for a one-line plain-text annotation that Plotly anchors at its centre,
- * without an arrow, background or border (whose boxes would keep the old text's size).
+ * it. It does that for a plain-text annotation (lines split at "<br>", as many as before) that
+ * Plotly anchors at its centre, without an arrow, background or border (whose boxes would keep
+ * the old text's size).
  */
 (() => {
   "use strict";
@@ -35,8 +36,8 @@
 
   const axis = (fl, ref, kind) => fl[kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "")];
   const textAt = (tr, j) => String((Array.isArray(tr.text) ? tr.text[j] : tr.text) ?? "");
-  // Text Plotly draws as it is: no tag (<…>, as its text parser finds them), "&" or line
-  // break; a "<" or ">" that opens or closes no tag is text ("f6 <= f6_max").
+  // Text Plotly draws as it is: no "<…>" (what its text parser takes for a tag), "&" or line
+  // break; a "<" or ">" that is not part of one is text ("f6 <= f6_max").
   const plain = (s) => !/<[^<>]*>|&|\n/.test(s);
 
   // Pixel positions of a trace's points (null where there is no point), or null when one is
@@ -158,20 +159,27 @@
   const CLEAR = "rgba(0,0,0,0)";
 
   // Annotation `i` of panel `gd` with the text `text`: true when drawn, false (nothing changed)
-  // when Plotly has to draw it. "Centred" is read off the drawing: the text's middle is at the
-  // annotation's anchor point.
+  // when Plotly has to draw it. Lines are split at "<br>" (Plotly draws one tspan.line each,
+  // all centred on the same x); the number of lines must stay. "Centred" is read off the
+  // drawing: the text's middle is at the annotation's anchor point.
   function note(gd, i, text) {
     why = "";
     const fl = gd._fullLayout, fa = fl?.annotations?.[i], a = gd.layout?.annotations?.[i];
     const node = gd.querySelector(`g.annotation[data-index="${i}"] text.annotation-text`);
     if (!fa || !a || !node) return refuse("annotation not drawn");
-    if (!plain(text) || !plain(fa.text) || /\$/.test(text) || node.children.length) return refuse("annotation not plain text");
+    const lines = text.split("<br>"), was = String(fa.text).split("<br>");
+    if (![...lines, ...was].every(plain) || /\$/.test(text)) return refuse("annotation not plain text");
+    const spans = [...node.children];
+    const drawn = lines.length === 1 ? !spans.length
+      : spans.length === lines.length && spans.every((t) => t.matches("tspan.line") && !t.children.length);
+    if (!drawn || was.length !== lines.length) return refuse(`annotation lines: ${was.length} → ${lines.length}`);
     if (fa.showarrow || fa.bgcolor !== CLEAR || fa.bordercolor !== CLEAR || fa.textangle || fa.xref !== "paper") return refuse("annotation not bare");
     const box = node.parentNode.getAttribute("transform")?.match(/^translate\(([-\d.e]+)[ ,]/);
     const middle = box ? Number(box[1]) + Number(node.getAttribute("x")) : NaN;
     const anchor = fl._size.l + fa.x * fl._size.w + (fa.xshift || 0);
     if (node.getAttribute("text-anchor") !== "middle" || !(Math.abs(middle - anchor) <= 1)) return refuse("annotation not centred");
-    node.textContent = text;
+    if (spans.length) lines.forEach((line, k) => { spans[k].textContent = line; });
+    else node.textContent = text;
     node.setAttribute("data-unformatted", text);
     a.text = fa.text = text;
     return true;

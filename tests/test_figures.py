@@ -52,6 +52,39 @@ def test_infeasible_stage2_still_draws(infeasible, name):
         assert "infeasible" in notes
 
 
+def test_infeasible_notes_read_as_plotly_draws_them(infeasible):
+    """Why stage 2 is infeasible, in fig. 11 and the phase plane: ≤, ≥ and ṡ0 for the engine's
+    <=, >= and sdot0, and two lines when longer than NOTE_CHARS characters, each within the
+    ~130 characters of 13-px text a full-width panel holds at 1366 px (one line did not)."""
+    reason = infeasible["stage2"]["reason"]
+    assert "<=" in reason or ">=" in reason  # the engine's ASCII text
+    for name in ("fig11", "phase"):
+        (note,) = [a for a in F.FIGURES[name](infeasible, 300).layout.annotations
+                   if "infeasible" in a.text]
+        lines = note.text.split("<br>")
+        assert len(lines) == (2 if len(note.text) > F.NOTE_CHARS else 1), lines
+        assert all(len(line) <= 120 for line in lines), lines
+        text = " ".join(lines)
+        assert "<=" not in text and ">=" not in text and "sdot0" not in text
+        assert text == F._plotly_text(f"Stage 2 infeasible: {reason}")
+
+
+@pytest.mark.parametrize(
+    ("text", "lines"),
+    [
+        ("short", ["short"]),
+        ("a: " + "x " * 30 + "but " + "y " * 30, ["a: " + "x " * 30, "but " + "y " * 29 + "y"]),
+        ("word " * 40, None),  # no clause: at the space nearest the middle
+    ],
+)
+def test_long_notes_break_into_two_lines(text, lines):
+    got = F._two_lines(text.strip() if lines is None else text).split("<br>")
+    if lines is None:
+        assert len(got) == 2 and abs(len(got[0]) - len(got[1])) <= 5
+    else:
+        assert [g.rstrip() for g in got] == [line.rstrip() for line in lines]
+
+
 def test_decimation_keeps_ends_and_bounds_points(paper):
     full = F.normal_force_spec(paper)
     thin = F.normal_force_spec(paper, max_points=100)
@@ -137,7 +170,8 @@ def test_phase_plane_band_and_limits(paper):
     assert all(v is not None and np.isfinite(v) for v in band["y"])  # inf capped for display
     texts = " ".join(" ".join(tr.get("text") or []) for tr in spec["data"])
     lim = paper["stage2"]["interval_limits"]
-    assert lim["lo"]["constraint"] in texts and lim["hi"]["constraint"] in texts
+    for end in ("lo", "hi"):  # as Plotly draws them: ≤, ≥
+        assert F._plotly_text(lim[end]["constraint"]) in texts
 
 
 def test_verdicts_have_reasons(paper, infeasible):

@@ -410,9 +410,9 @@ def test_outgrown_axes_and_changed_notes_are_redrawn_without_a_full_redraw(page,
 
     def notes(panel: str) -> tuple[list, list]:
         spec = page.evaluate(f"window.exo.data.panels.{panel}.layout.annotations || []")
-        drawn = page.evaluate(
-            f"[...document.querySelectorAll('#plot-{panel} .annotation-text')]"
-            ".map(t => t.textContent)"
+        drawn = page.evaluate(  # a line per tspan when Plotly broke the text at <br>
+            f"[...document.querySelectorAll('#plot-{panel} .annotation-text')].map(t =>"
+            " (t.children.length ? [...t.children] : [t]).map(l => l.textContent).join('<br>'))"
         )
         return [a["text"] for a in spec if "infeasible" in a["text"]], drawn
 

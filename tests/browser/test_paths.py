@@ -156,8 +156,11 @@ NOTES = [
 
 _NOTE_DRAWN = """(i) => {
   const t = document.querySelector(`#synthetic g.annotation[data-index="${i}"] text`);
-  const b = t.getBoundingClientRect();
-  return {text: t.textContent, middle: (b.left + b.right) / 2, y: b.top, html: t.outerHTML};
+  const lines = t.children.length ? [...t.children] : [t];
+  return lines.map((l) => {
+    const b = l.getBoundingClientRect();
+    return {text: l.textContent, middle: (b.left + b.right) / 2, y: b.top};
+  });
 }"""
 
 
@@ -167,12 +170,22 @@ def _note(page, i: int, text: str) -> bool:
     )
 
 
-def test_a_new_note_text_is_where_plotly_draws_it(page, live):
-    """A centred plain-text annotation gets its new text from the page, where Plotly puts it
-    (its relayout of an annotation text recomputes the whole figure)."""
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        (None, "Stage 2 infeasible: ṡ0 ≥ 1.299 1/s but f6 <= f6_max needs ṡ0 ≤ 1.2 1/s, longer"),
+        ("Stage 2 infeasible: w > 0 needs ṡ0 ≥ 1.3 1/s<br>but f6 ≤ f6_max needs ṡ0 ≤ 1.2 1/s",
+         "Stage 2 infeasible: w > 0 needs ṡ0 ≥ 1.35 1/s<br>but τ5 ≤ τ5_max needs ṡ0 ≤ 1.1 1/s"),
+    ],
+    ids=["one line", "two lines"],
+)
+def test_a_new_note_text_is_where_plotly_draws_it(page, live, old, new):
+    """A centred plain-text annotation (one line, or lines split at <br>) gets its new text from
+    the page, where Plotly puts it (its relayout of an annotation text recomputes the whole
+    figure)."""
     _open_bare(page, live)
-    _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], "annotations": NOTES}})
-    new = "Stage 2 infeasible: sdot0 >= 1.299 1/s but f6 <= f6_max needs sdot0 <= 1.2 1/s"
+    notes = [NOTES[0], {**NOTES[1], "text": old or NOTES[1]["text"]}]
+    _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], "annotations": notes}})
     assert _note(page, 1, new), page.evaluate("window.exoPaths.why()")
     mine = page.evaluate(_NOTE_DRAWN, 1)
     assert page.evaluate("document.getElementById('synthetic').layout.annotations[1].text") == new
@@ -180,8 +193,9 @@ def test_a_new_note_text_is_where_plotly_draws_it(page, live):
         "(t) => Plotly.relayout('synthetic', {'annotations[1].text': t})", new
     )
     plotly = page.evaluate(_NOTE_DRAWN, 1)
-    assert mine["text"] == plotly["text"] == new
-    assert abs(mine["middle"] - plotly["middle"]) <= 1 and mine["y"] == plotly["y"]
+    assert [m["text"] for m in mine] == [p["text"] for p in plotly] == new.split("<br>")
+    for m, p in zip(mine, plotly, strict=True):
+        assert abs(m["middle"] - p["middle"]) <= 1 and m["y"] == p["y"]
 
 
 @pytest.mark.parametrize(
@@ -193,6 +207,7 @@ def test_a_new_note_text_is_where_plotly_draws_it(page, live):
         (1, "needs 1.3 1/s", {"annotations[1].bgcolor": "#eee"}, "not bare"),
         (1, "needs 1.3 1/s", {"annotations[1].showarrow": True}, "not bare"),
         (1, "needs 1.3 1/s", {"annotations[1].xanchor": "left"}, "not centred"),
+        (1, "needs 1.3 1/s<br>but 1.2", {}, "annotation lines: 1 → 2"),
     ],
 )
 def test_a_note_it_cannot_redraw_is_left_to_plotly_untouched(page, live, index, text, change,

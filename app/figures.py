@@ -273,8 +273,8 @@ def _two_lines(text: str, chars: int = NOTE_CHARS) -> str:
     """``text`` broken into two lines when longer than ``chars`` characters: before a " but " or
     after a ": " in its middle half if there is one, else at the space nearest its middle."""
     n = len(text)
-    spaces = [i for i, ch in enumerate(text) if ch == " "]
-    if n <= chars or not spaces:
+    spaces = [i for i, ch in enumerate(text) if ch == " "] if n > chars else []
+    if not spaces:
         return text
     clauses = [m.start() for m in re.finditer(r" (?=but )|(?<=:) ", text)]
     middle = [i for i in clauses if n / 4 <= i <= 3 * n / 4]

@@ -408,8 +408,9 @@
   // and titles (mode "fast"; the full redraw costs several times more). An axis keeps its range
   // while the new data fit it well: inside it and spanning at least RANGE_KEEP of it; the axes
   // that no longer fit get new ranges with the data (mode "range": their ticks are redrawn
-  // too). A changed annotation text is relaid out on its own. A range the user zoomed or panned
-  // to is never replaced (a double-click gives it back).
+  // too). A changed annotation text is written by the page where it can (paths.js, note), else
+  // relaid out on its own. A range the user zoomed or panned to is never replaced (a
+  // double-click gives it back).
   const AXIS_RE = /^[xy]axis\d*$/;
   const RANGE_PAD = 0.05;  // of the data span on each side of a padded axis
   const GROW_PAD = 0.25;   // more, on a side the data outgrew
@@ -634,9 +635,9 @@
     }, S.catchUpMs);
   }
 
-  // Annotation texts carry numbers (e.g. why stage 2 is infeasible): a changed one the page
-  // can draw itself (paths.js, note) is, the others are relaid out on their own (Plotly redraws
-  // the annotations, after recomputing the figure), not the whole panel.
+  // Annotation texts carry numbers (e.g. why stage 2 is infeasible). The page writes a changed
+  // one itself where it can (paths.js, note); the others are relaid out on their own (Plotly
+  // recomputes the figure and redraws the annotations), not the whole panel redrawn.
   function relabel(gd, notes) {
     const now = gd.layout.annotations || [];
     const edits = {};

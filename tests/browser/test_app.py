@@ -552,22 +552,30 @@ _FRAME_LOG = """() => {
 }"""
 
 
+#: viser's client renders a frame every second whatever happens (its heartbeat) [ms]; a frame
+#: within HEARTBEAT_SLACK of that beat is taken for one.
+HEARTBEAT_MS, HEARTBEAT_SLACK = 1000.0, 60.0
+
+
 @pytest.mark.parametrize("lite", [True, False], ids=["lite", "stock"])
 def test_the_lite_scene_client_draws_an_update_in_its_next_frame(page, live, lite):
-    """The lite client applies a scene update on arrival, so the next WebGL frame draws it (and
-    one frame per update is all it renders); viser's stock client applies it in a frame that
-    still draws the old scene, and draws the new one a frame later."""
+    """The lite client applies a scene update on arrival, so the next WebGL frame draws it, and
+    that frame is all it renders for the update; viser's stock client applies it in a frame
+    that still draws the old scene, and draws the new one a frame later (and more after it).
+    Frames of viser's 1-s heartbeat are told apart by their phase, read off the frames drawn
+    while nothing changed."""
     page.set_default_timeout(90_000)
     page.goto(live.url + ("/" if lite else "/?sceneLite=0"))
     page.wait_for_selector("body[data-ready='1']")
     wait_paired(page)
     frame = page.frame(url=lambda u: "websocket=" in u)
     frame.evaluate(_FRAME_LOG)
-    firsts, counts = [], []
+    quiet_from = frame.evaluate("() => performance.now()")
+    firsts, extras = [], []
     for i, d in enumerate((0.24, 0.25, 0.26)):
-        time.sleep(1.2)  # let the previous update's frames (and a heartbeat) pass
+        time.sleep(1.5)  # quiet for longer than a heartbeat: at least one beat to read the phase
         before = frame.evaluate("() => window.__marks()")
-        frame.evaluate("() => { window.__frames.length = 0; window.__applied.length = 0; }")
+        frame.evaluate("() => { window.__applied.length = 0; }")
         seq = set_number(page, "gait.d", d)
         wait_shown(page, seq)
         wait_paired(page, page.evaluate("window.exo.data.rev"))
@@ -576,13 +584,24 @@ def test_the_lite_scene_client_draws_an_update_in_its_next_frame(page, live, lit
             "() => [window.__applied, window.__frames, window.__marks()]"
         )
         assert applied and after != before, f"change {i}: the marks did not change"
-        drawn = [m for t, m in frames if t >= applied[0]]
+        t0 = applied[0]
+        beats = [t for t, _ in frames if quiet_from <= t < t0]
+        assert beats, f"change {i}: no heartbeat frame while quiet"
+
+        def heartbeat(t: float, beat: float = beats[-1]) -> bool:
+            phase = (t - beat) % HEARTBEAT_MS
+            return min(phase, HEARTBEAT_MS - phase) <= HEARTBEAT_SLACK
+
+        drawn = [(t, m) for t, m in frames if t >= t0]
         assert drawn, f"change {i}: no frame after the update was applied"
-        firsts.append(drawn[0] == after)
-        counts.append(len([t for t, _ in frames if applied[0] <= t <= applied[0] + 250]))
+        firsts.append(drawn[0][1] == after)
+        extras.append(len([t for t, _ in drawn[1:] if t <= t0 + 250 and not heartbeat(t)]))
+        quiet_from = t0 + 400  # past the update's frames (the stock client's last 250 ms)
     if lite:
         assert all(firsts), firsts
-        assert sorted(counts)[1] == 1, counts  # a 1-s heartbeat frame may fall in one window
+        assert extras == [0, 0, 0], extras
     else:
         assert not any(firsts), firsts
-        assert min(counts) >= 2, counts
+        # Frames keep coming for 250 ms after a batch arrives; a batch applied late (the iframe
+        # busy) leaves fewer of them after its first frame.
+        assert max(extras) >= 1, extras

@@ -46,7 +46,7 @@ from app.config import Settings
 pytestmark = [pytest.mark.load, pytest.mark.slow]
 
 LIMIT = Settings().max_body_bytes  # the server reads the same EXOCRUTCH_* environment
-TIGHT_S = 0.1  # the compute time limit of the dedicated server [s]
+TIGHT_S = 0.01  # the compute time limit of the dedicated server [s]
 GOOD_P95_S = 5.0  # well-behaved clients next to the faulty ones (the load test's p95 is ~1 s)
 
 
@@ -359,8 +359,9 @@ def test_heaviest_scenario_fits_the_default_time_limit(server: Server, report) -
 
 
 def test_compute_time_limit_cuts_off_an_expensive_request(start_server, report) -> None:
-    """The heaviest scenario takes 0.3–1 s, far below the default 30 s limit, so a server
-    with EXOCRUTCH_COMPUTE_TIMEOUT_S=0.1 shows the limit's answer."""
+    """The heaviest scenario's analysis takes 0.09–0.15 s, far below the default 30 s limit, so
+    a server with EXOCRUTCH_COMPUTE_TIMEOUT_S=0.01 shows the limit's answer (0.1 s was too close:
+    a warm analysis took 92 ms, and a CI run got 200)."""
     srv = start_server({"EXOCRUTCH_COMPUTE_TIMEOUT_S": str(TIGHT_S)})
     t0 = time.monotonic()
     status, headers, content = request(srv.port, "POST", ANALYSIS, EXPENSIVE, timeout=30)

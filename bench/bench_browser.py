@@ -1,11 +1,22 @@
 """Browser benchmark: from a control change to every panel and the 3D scene updated, in a real
 (headless) Chromium against the real app (create_app + start_viewer) in this process.
 
-    python bench/bench_browser.py [--changes 30] [--control body.M4] [--chromium /usr/bin/chromium]
+    python bench/bench_browser.py [--changes 30] [--control body.M4] [--driver page|devtools]
 
 Each change moves one slider (an ``input`` event, as a drag does) to a new value, so every
 change is a new scenario (an analysis cache miss); a second series revisits values already
-analysed (cache hits: what the UI costs on its own). Times per change, from the event:
+analysed (cache hits: what the UI costs on its own). The next change comes 50 ms after the
+last one is shown (``--pause-ms``).
+
+``--driver page`` (default) measures what a user's browser does: the page makes the changes
+itself while no DevTools client is connected, and posts its timing marks to a small report
+server here when done. Playwright sets the page up and disconnects. With ``--driver
+devtools`` Playwright makes each change and waits for it, as the browser tests do. Then every
+websocket message is also copied into DevTools events for Playwright's driver, which runs on
+the same two cores: the driver alone uses ~28 ms of CPU per change (``/proc``), and a
+40-change run costs the machine 5–8 s more CPU in all than with ``--driver page``.
+
+Times per change, from the event:
 
 * ``plots``: every panel redrawn and painted in the page (the task after the next frame's paint);
 * ``scene``: the viser iframe shows the new scenario revision (a MutationObserver inside the
@@ -32,8 +43,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import socket
 import statistics
+import subprocess
 import sys
+import tempfile
+import threading
+import time
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,7 +75,9 @@ OBSERVER = """() => {
       const rev = m[1];
       window.__sceneAt[rev] = -1;
       requestAnimationFrame(() => {
-        window.__sceneAt[rev] = performance.timeOrigin + performance.now();
+        const at = performance.timeOrigin + performance.now();
+        window.__sceneAt[rev] = at;
+        parent.postMessage({exoBenchScene: rev, at}, "*"); // for the in-page driver
       });
     }
   };
@@ -89,6 +108,37 @@ def pct(xs: list[float], q: float) -> float:
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
+def row(
+    label: str, value: float, start: dict, mark: dict, scene_at: float | None, shown: dict
+) -> dict:
+    """One change's times [ms] from the page's timing mark of it (``window.exo.timings``)."""
+    srv = mark["server"]
+    seen = scene_at is not None and scene_at > 0
+    browser_to_body = mark["t_body"] - mark["t0"]
+    out = {
+        "series": label,
+        "value": value,
+        "plots": mark["wall_painted"] - start["t0"],
+        "scene": (scene_at - start["t0"]) if seen else float("nan"),
+        "compute": srv["compute_ms"],
+        "payload": srv["payload_ms"],
+        "frames": srv["frames_ms"],
+        "viser": shown.get("ms", float("nan")),
+        "server": srv["server_ms"],
+        "transfer": browser_to_body - srv["server_ms"],
+        "parse": mark["t_parsed"] - mark["t_body"],
+        "render": mark["t_rendered"] - mark["t_parsed"],
+        "scene_client": (scene_at - shown["sent_wall"]) if seen and shown else float("nan"),
+        "visible": mark["t_visible"] - mark["t0"] + (mark["wall0"] - start["t0"]),
+        **{f"panel:{k}": ms for k, ms in mark["panels"].items() if k not in ("visible", "modes")},
+        "modes": mark["panels"]["modes"],
+        "event": mark["wall0"] - start["t0"],
+        "bytes": mark["bytes"],
+    }
+    out["total"] = max(out["plots"], out["scene"] if seen else 0)
+    return out
+
+
 def run_series(
     page,
     frame,
@@ -98,6 +148,7 @@ def run_series(
     scene: bool = True,
     pause_ms: float = 50,
 ) -> list[dict]:
+    """``--driver devtools``: each change made and waited for over the DevTools connection."""
     rows = []
     for v in values:
         start = page.evaluate(CHANGE, [control, v])
@@ -120,39 +171,79 @@ def run_series(
                 "(r) => window.__sceneAt[r] > 0", arg=rev, polling=POLL_MS, timeout=30_000
             )
             scene_at = frame.evaluate("(r) => window.__sceneAt[r]", rev)
-        srv = mark["server"]
         shown = page.evaluate("(r) => window.exo.sceneTimes[r]", mark["rev"]) or {}
-        browser_to_body = mark["t_body"] - mark["t0"]
-        row = {
-            "series": label,
-            "value": v,
-            "plots": mark["wall_painted"] - start["t0"],
-            "scene": (scene_at - start["t0"]) if scene_at and scene_at > 0 else float("nan"),
-            "compute": srv["compute_ms"],
-            "payload": srv["payload_ms"],
-            "frames": srv["frames_ms"],
-            "viser": shown.get("ms", float("nan")),
-            "server": srv["server_ms"],
-            "transfer": browser_to_body - srv["server_ms"],
-            "parse": mark["t_parsed"] - mark["t_body"],
-            "render": mark["t_rendered"] - mark["t_parsed"],
-            "scene_client": (scene_at - shown["sent_wall"])
-            if scene_at and scene_at > 0 and shown
-            else float("nan"),
-            "visible": mark["t_visible"] - mark["t0"] + (mark["wall0"] - start["t0"]),
-            **{
-                f"panel:{k}": ms
-                for k, ms in mark["panels"].items()
-                if k not in ("visible", "modes")
-            },
-            "modes": mark["panels"]["modes"],
-            "event": mark["wall0"] - start["t0"],
-            "bytes": mark["bytes"],
-        }
-        row["total"] = max(row["plots"], row["scene"] if row["scene"] == row["scene"] else 0)
-        rows.append(row)
+        rows.append(row(label, v, start, mark, scene_at, shown))
         page.wait_for_timeout(pause_ms)
     return rows
+
+
+# ``--driver page``: the page makes the changes itself, with the same waits, and posts the
+# marks to the benchmark's report server when done; the scene's frame times come from the
+# viser iframe by postMessage.
+PAGE_DRIVER = """([path, series, pauseMs, pollMs, scene, reportUrl]) => {
+  const sceneAt = {};
+  window.addEventListener("message", (e) => {
+    if (e.data && e.data.exoBenchScene) sceneAt[e.data.exoBenchScene] = e.data.at;
+  });
+  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+  const until = async (f) => { for (;;) { if (f()) return; await sleep(pollMs); } };
+  const markOf = (s) => window.exo.timings.find((m) => m.seq === s);
+  const out = [];
+  (async () => {
+    for (const [label, values] of series) {
+      for (const value of values) {
+        const t0 = performance.timeOrigin + performance.now();
+        const slider = document.querySelector(`[data-path='${path}'] input[type=range]`);
+        slider.value = value;
+        if (Number(slider.value) !== value) throw new Error(`slider snapped ${value}`);
+        slider.dispatchEvent(new Event("input"));
+        const seq = window.exo.seq;
+        await until(() => window.exo.shownSeq >= seq);
+        await until(() => markOf(seq).wall_painted);
+        const mark = markOf(seq);
+        if (scene) await until(() => sceneAt[String(mark.rev)] > 0);
+        out.push({label, value, start: {t0, seq}, mark: JSON.parse(JSON.stringify(mark)),
+                  scene_at: scene ? sceneAt[String(mark.rev)] : null,
+                  shown: window.exo.sceneTimes[mark.rev] || {}});
+        await sleep(pauseMs);
+      }
+    }
+    return {rows: out};
+  })().catch((e) => ({error: String(e)})).then((r) =>
+    fetch(reportUrl, {method: "POST", mode: "no-cors", body: JSON.stringify(r)}));
+}"""
+
+
+class Reports(ThreadingHTTPServer):
+    """Receives the in-page driver's result (one POST) on 127.0.0.1."""
+
+    def __init__(self) -> None:
+        self.body: bytes | None = None
+        self.arrived = threading.Event()
+        outer = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def do_POST(self) -> None:  # noqa: N802 (http.server's name)
+                outer.body = self.rfile.read(int(self.headers["Content-Length"]))
+                self.send_response(204)
+                self.end_headers()
+                outer.arrived.set()
+
+            def log_message(self, *args) -> None:
+                pass
+
+        super().__init__(("127.0.0.1", 0), Handler)
+        threading.Thread(target=self.serve_forever, daemon=True).start()
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.server_address[1]}/"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def summarise(rows: list[dict], label: str) -> dict:
@@ -189,11 +280,91 @@ def summarise(rows: list[dict], label: str) -> dict:
     return out
 
 
+def open_page(p, live, args, stack: list):
+    """The app in a 1366×768 page: a browser Playwright launches (``devtools``), or one started
+    here with a DevTools port that Playwright connects to and can leave (``page``)."""
+    q = [f"sceneDpr={args.scene_dpr}"] if args.scene_dpr else []
+    q += [args.query] if args.query else []
+    url = live.url + "/" + ("?" + "&".join(q) if q else "")
+    if args.driver == "devtools":
+        browser = p.chromium.launch(executable_path=args.chromium, args=CHROMIUM_ARGS)
+        stack.append(browser.close)
+        page = browser.new_page(viewport={"width": 1366, "height": 768})
+    else:
+        port = free_port()
+        profile = tempfile.TemporaryDirectory()
+        proc = subprocess.Popen(
+            [
+                args.chromium,
+                "--headless",
+                f"--remote-debugging-port={port}",
+                f"--user-data-dir={profile.name}",
+                "--window-size=1366,768",
+                *CHROMIUM_ARGS,
+                "about:blank",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        stack.extend([profile.cleanup, proc.wait, proc.terminate])
+        for _ in range(200):
+            try:
+                browser = p.chromium.connect_over_cdp(f"http://127.0.0.1:{port}")
+                break
+            except Exception:  # the DevTools port is not open yet
+                time.sleep(0.05)
+        else:
+            raise RuntimeError(f"{args.chromium} opened no DevTools port")
+        page = browser.contexts[0].pages[0]
+        target = page.context.new_cdp_session(page).send("Target.getTargetInfo")["targetInfo"]
+        cdp = browser.new_browser_cdp_session()
+        wid = cdp.send("Browser.getWindowForTarget", {"targetId": target["targetId"]})["windowId"]
+        w, h = page.evaluate("[innerWidth, innerHeight]")
+        cdp.send(
+            "Browser.setWindowBounds",
+            {"windowId": wid, "bounds": {"width": 1366 + 1366 - w, "height": 768 + 768 - h}},
+        )
+    page.set_default_timeout(90_000)
+    page.goto(url)
+    page.wait_for_selector("body[data-ready='1']")
+    wait_paired(page)
+    dismiss_scene_notices(page)
+    size = page.evaluate("[innerWidth, innerHeight]")
+    if size != [1366, 768]:
+        raise RuntimeError(f"viewport {size}, not 1366x768")
+    return browser, page
+
+
+def run_in_page(page, browser, args, series: list, scene: bool, stack: list) -> list[dict]:
+    """``--driver page``: all series made by the page itself while no DevTools client is
+    connected (``browser.close()`` of a connected browser only disconnects)."""
+    reports = Reports()
+    stack.append(reports.shutdown)
+    page.evaluate(PAGE_DRIVER, [args.control, series, args.pause_ms, POLL_MS, scene, reports.url])
+    browser.close()
+    if not reports.arrived.wait(60 + 10 * sum(len(v) for _, v in series)):
+        raise RuntimeError("the in-page driver reported nothing")
+    got = json.loads(reports.body or b"{}")
+    if "error" in got:
+        raise RuntimeError(f"the in-page driver failed: {got['error']}")
+    return [
+        row(r["label"], r["value"], r["start"], r["mark"], r["scene_at"], r["shown"])
+        for r in got["rows"]
+    ]
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--changes", type=int, default=30)
     ap.add_argument("--control", default="body.M4")
     ap.add_argument("--chromium", default=CHROMIUM)
+    ap.add_argument(
+        "--driver",
+        choices=("page", "devtools"),
+        default="page",
+        help="page: the page makes the changes with DevTools disconnected (as a user's "
+        "browser); devtools: each change made and waited for over DevTools",
+    )
     ap.add_argument(
         "--no-scene",
         action="store_true",
@@ -209,58 +380,52 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
     args = ap.parse_args()
     n = max(args.changes, 1)
+    labels = ("new scenario (analysis cache miss)", "revisited scenario (cache hit)")
+    scene = not args.no_scene
     live = start_live("127.0.0.1")
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=args.chromium, args=CHROMIUM_ARGS)
-            page = browser.new_page(viewport={"width": 1366, "height": 768})
-            page.set_default_timeout(90_000)
-            q = [f"sceneDpr={args.scene_dpr}"] if args.scene_dpr else []
-            q += [args.query] if args.query else []
-            page.goto(live.url + "/" + ("?" + "&".join(q) if q else ""))
-            page.wait_for_selector("body[data-ready='1']")
-            wait_paired(page)
-            dismiss_scene_notices(page)
-            frame = page.frame(url=lambda u: "websocket=" in u)
-            frame.evaluate(OBSERVER)
-            if args.no_scene:
-                page.evaluate("document.querySelector('iframe#scene').style.display = 'none'")
-            base = page.evaluate(f"window.exo.values.{args.control}")
-            step = float(
-                page.locator(f"[data-path='{args.control}'] input[type=range]").get_attribute(
-                    "step"
+            stack: list = []  # clean-ups, last first
+            try:
+                browser, page = open_page(p, live, args, stack)
+                frame = page.frame(url=lambda u: "websocket=" in u)
+                frame.evaluate(OBSERVER)
+                if args.no_scene:
+                    page.evaluate("document.querySelector('iframe#scene').style.display = 'none'")
+                base = page.evaluate(f"window.exo.values.{args.control}")
+                step = float(
+                    page.locator(f"[data-path='{args.control}'] input[type=range]").get_attribute(
+                        "step"
+                    )
                 )
-            )
-            fresh = [round(base + step * (i + 1), 6) for i in range(n)]
-            scene = not args.no_scene
-            miss = run_series(
-                page,
-                frame,
-                args.control,
-                fresh,
-                "new scenario (analysis cache miss)",
-                scene,
-                args.pause_ms,
-            )
-            hits = run_series(
-                page,
-                frame,
-                args.control,
-                list(reversed(fresh)),
-                "revisited scenario (cache hit)",
-                scene,
-                args.pause_ms,
-            )
-            browser.close()
+                fresh = [round(base + step * (i + 1), 6) for i in range(n)]
+                series = [(labels[0], fresh), (labels[1], list(reversed(fresh)))]
+                if args.driver == "devtools":
+                    rows = [
+                        r
+                        for label, values in series
+                        for r in run_series(
+                            page, frame, args.control, values, label, scene, args.pause_ms
+                        )
+                    ]
+                else:
+                    rows = run_in_page(page, browser, args, series, scene, stack)
+            finally:
+                while stack:
+                    stack.pop()()
     finally:
         live.stop()
     print(
-        f"Browser benchmark: control {args.control}, 1366x768, headless Chromium (software WebGL)"
+        f"Browser benchmark: control {args.control}, 1366x768, headless Chromium (software "
+        f"WebGL), driver {args.driver}"
     )
+    miss = [r for r in rows if r["series"] == labels[0]]
+    hits = [r for r in rows if r["series"] == labels[1]]
     result = {
-        "miss": summarise(miss, "new scenario (analysis cache miss)"),
-        "hit": summarise(hits, "revisited scenario (cache hit)"),
-        "rows": miss + hits,
+        "driver": args.driver,
+        "miss": summarise(miss, labels[0]),
+        "hit": summarise(hits, labels[1]),
+        "rows": rows,
     }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(result, indent=1))

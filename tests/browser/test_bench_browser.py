@@ -1,0 +1,56 @@
+"""The browser benchmark runs from a clean checkout with both drivers and measures every change
+(its times are not asserted on: tests never judge wall time)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from browser_helpers import CHROMIUM
+
+ROOT = Path(__file__).resolve().parents[2]
+CHANGES = 3
+
+
+@pytest.mark.parametrize("driver", ["page", "devtools"])
+def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> None:
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"no chromium at {CHROMIUM}")
+    out = tmp_path / "bench.json"
+    run = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "bench" / "bench_browser.py"),
+            "--changes",
+            str(CHANGES),
+            "--driver",
+            driver,
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert f"driver {driver}" in run.stdout
+    got = json.loads(out.read_text())
+    assert got["driver"] == driver
+    rows = got["rows"]
+    assert [r["series"].split()[0] for r in rows] == ["new"] * CHANGES + ["revisited"] * CHANGES
+    values = [r["value"] for r in rows]
+    assert values[CHANGES:] == values[:CHANGES][::-1] and len(set(values)) == CHANGES
+    for r in rows:
+        # Each change reached the plots and the scene, after its answer was drawn.
+        assert math.isfinite(r["scene"]) and r["scene"] > 0, r
+        assert r["total"] == max(r["plots"], r["scene"])
+        assert r["plots"] >= r["render"] > 0 and r["scene_client"] > 0
+        assert set(r["modes"]) == {"fig7", "fig8", "fig9", "fig11", "fig12", "phase"}
+    # New scenarios were computed, revisited ones came from the cache.
+    assert all(r["compute"] > 1.0 for r in rows[:CHANGES])
+    assert got["miss"]["n"] == got["hit"]["n"] == CHANGES

@@ -292,7 +292,8 @@ def open_page(p, live, args, stack: list):
         page = browser.new_page(viewport={"width": 1366, "height": 768})
     else:
         port = free_port()
-        profile = tempfile.TemporaryDirectory()
+        # Chromium's helper processes may still write to the profile as it is removed.
+        profile = tempfile.TemporaryDirectory(ignore_cleanup_errors=True)
         proc = subprocess.Popen(
             [
                 args.chromium,

@@ -24,10 +24,10 @@ Times per change, from the event:
 * ``total``: the later of the two.
 
 Where the time goes: ``compute`` (engine analysis, server), ``payload`` (figure specs +
-serialisation, server), ``frames`` (playback frames, server), ``viser`` (scene update calls,
-server, after the answer is sent), ``transfer`` (request + answer over the page's websocket +
-queueing, i.e. browser-seen time to the answer minus the server time), ``parse`` (JSON.parse;
-~0 over the websocket, where it is part of receiving), ``render``
+serialisation, server), ``frames`` (playback frames, server) and ``viser`` (scene update
+calls, server), both after the answer is sent, ``transfer`` (request + answer over the
+page's websocket + queueing, i.e. browser-seen time to the answer minus the server time),
+``parse`` (JSON.parse; ~0 over the websocket, where it is part of receiving), ``render``
 (all panels drawn), ``scene_client`` (scene messages sent → the viser frame showing them);
 ``panel:<id>`` is the synchronous part of each panel's draw. The header line says how the panels
 were drawn: ``paths`` (the page moved the drawn SVG itself, static/paths.js), ``fast``
@@ -122,7 +122,7 @@ def row(
         "scene": (scene_at - start["t0"]) if seen else float("nan"),
         "compute": srv["compute_ms"],
         "payload": srv["payload_ms"],
-        "frames": srv["frames_ms"],
+        "frames": shown.get("frames_ms", float("nan")),
         "viser": shown.get("ms", float("nan")),
         "server": srv["server_ms"],
         "transfer": browser_to_body - srv["server_ms"],

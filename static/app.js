@@ -53,7 +53,7 @@
     ws: null,
     paired: false,
     sceneRev: 0,
-    sceneTimes: {},      // scene revision -> {ms: server time to show it, sent_wall: epoch ms}
+    sceneTimes: {},      // scene revision -> {ms: server time to show it, frames_ms: to build its frames, sent_wall: epoch ms}
     showBounds: false,
     cursors: {},         // panel id -> its playback cursors (layout.meta.cursor of its spec)
     timings: [],
@@ -912,7 +912,7 @@
         if (m.connected) { S.sentT = null; sendTime(true); }
       } else if (m.type === "scene") {
         S.sceneRev = m.rev;
-        S.sceneTimes[m.rev] = { ms: m.scene_ms, sent_wall: m.sent_wall_ms };
+        S.sceneTimes[m.rev] = { ms: m.scene_ms, frames_ms: m.frames_ms, sent_wall: m.sent_wall_ms };
         for (const r of Object.keys(S.sceneTimes)) if (r < m.rev - 50) delete S.sceneTimes[r];
       }
     };

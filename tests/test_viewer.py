@@ -257,6 +257,35 @@ def test_a_late_show_of_an_older_revision_is_skipped():
         SESSIONS.drop(sid)
 
 
+def test_the_answer_comes_before_the_frames_and_a_scene_paired_between_gets_the_old_ones():
+    """``prepare_scenario`` answers without building the playback frames; ``show()`` builds
+    them. A viser client that pairs in between is shown the frames the session has, under
+    their own revision, and then the new ones."""
+    sid, other, scene = "test-frames-later", "test-frames-later-2", _FakeScene()
+    try:
+        update_scenario(sid, {}, seq=1)
+        s = SESSIONS.get(sid)
+        first = s.frames
+        assert first is not None and s.frames_rev == 1
+        body, timing, show = prepare_scenario(sid, {"gait": {"d": 0.25}}, seq=2)
+        assert timing["rev"] == 2 and "frames_ms" not in timing
+        assert s.frames is first and s.frames_rev == 1
+        SESSIONS.attach(sid, 44, scene)
+        assert scene.shown == [1]
+        show()
+        assert scene.shown == [1, 2] and s.frames_rev == 2 and s.frames is not first
+        assert s.frames.step == pytest.approx(0.25)
+        # A session with no frames yet shows nothing on pairing.
+        prepare_scenario(other, {}, seq=1)
+        SESSIONS.attach(other, 45, fresh := _FakeScene())
+        assert fresh.shown == []
+    finally:
+        SESSIONS.detach(sid, 44)
+        SESSIONS.detach(other, 45)
+        SESSIONS.drop(sid)
+        SESSIONS.drop(other)
+
+
 def test_scenario_requests_over_the_page_socket_answer_like_the_post():
     """The page's socket takes scenario requests: the answer carries the POST's status and
     JSON body (payload or error details), and the scene follows."""

@@ -8,12 +8,12 @@ reaped after ``IDLE_S``.
 
 ``prepare_scenario`` is the service behind ``POST /api/v1/ui/session/{id}/scenario`` and the
 scenario requests on the page's socket: it resolves the scenario, runs the cached analysis
-(``app.services``, the same as the REST API), builds the page payload (``app.figures``) and the
-playback frames, and returns them with a ``show()`` that puts them in the paired viser client.
-Per session the requests are serialised and a request that a newer one has overtaken returns
-``None`` without touching the scene (latest value wins). Both call ``show()`` after the answer
-is sent: the page starts drawing its plots while the scene updates, instead of waiting for the
-scene's messages to go out first.
+(``app.services``, the same as the REST API), builds the page payload (``app.figures``) and
+returns it with a ``show()`` that builds the playback frames and puts them in the paired viser
+client. Per session the requests are serialised and a request that a newer one has overtaken
+returns ``None`` without touching the scene (latest value wins). Both call ``show()`` after the
+answer is sent: the page starts drawing its plots while the frames are built and the scene
+updates, instead of waiting for them first.
 """
 
 from __future__ import annotations
@@ -73,9 +73,9 @@ class Session:
     scene_lock: threading.Lock = field(default_factory=threading.Lock)
     seq_lock: threading.Lock = field(default_factory=threading.Lock)
     latest_seq: int = -1
-    applied_seq: int = -1
     rev: int = 0
-    frames: Frames | None = None
+    frames: Frames | None = None  # the playback frames of revision ``frames_rev``
+    frames_rev: int = 0
     t: float = 0.0
     scene: Any = None  # app.viewer.scene.ClientScene of the paired viser client
     client_id: int | None = None
@@ -152,7 +152,7 @@ class SessionRegistry:
         assert s is not None
         s.scene, s.client_id = scene, client_id
         if s.frames is not None:
-            scene.show(s.frames, s.rev, s.t)
+            scene.show(s.frames, s.frames_rev, s.t)
         s.notify({"type": "viewer", "connected": True, "client_id": client_id, "rev": s.rev})
         return s
 
@@ -221,15 +221,8 @@ def prepare_scenario(
         t_analysis = time.perf_counter()
         body, timing = payload_bytes(sc, max_points)
         timing["compute_ms"] = 1e3 * (t_analysis - t0)
-        t1 = time.perf_counter()
-        frames, _ = FRAMES.get((canonical_key(sc),), lambda: build_frames(analysis(sc)))
-        timing["frames_ms"] = 1e3 * (time.perf_counter() - t1)
         if seq < s.latest_seq:
             return None
-        lo, hi = frames.span
-        if not lo <= s.t <= hi:
-            s.t = lo
-        s.frames, s.applied_seq = frames, seq
         s.rev += 1
         rev = s.rev
         timing["server_ms"] = 1e3 * (time.perf_counter() - t0)
@@ -237,11 +230,20 @@ def prepare_scenario(
         timing["paired"] = float(s.scene is not None)
 
     def show() -> None:
-        """Show revision ``rev`` in the paired scene unless a newer one came meanwhile; tell
-        the page (its websocket) with the scene's timing."""
+        """Build the playback frames and show revision ``rev`` in the paired scene, unless a
+        newer one came meanwhile; tell the page (its websocket) with the scene's timing."""
+        if s.rev != rev:
+            return
+        t1 = time.perf_counter()
+        frames, _ = FRAMES.get((canonical_key(sc),), lambda: build_frames(analysis(sc)))
+        frames_ms = 1e3 * (time.perf_counter() - t1)
         with s.scene_lock:
             if s.rev != rev:
                 return
+            lo, hi = frames.span
+            if not lo <= s.t <= hi:
+                s.t = lo
+            s.frames, s.frames_rev = frames, rev
             t2 = time.perf_counter()
             scene = s.scene
             if scene is not None:
@@ -251,6 +253,7 @@ def prepare_scenario(
                     "type": "scene",
                     "rev": rev,
                     "paired": scene is not None,
+                    "frames_ms": frames_ms,
                     "scene_ms": 1e3 * (time.perf_counter() - t2),
                     "sent_wall_ms": 1e3 * time.time(),  # epoch ms, for end-to-end timing
                 }

@@ -552,9 +552,28 @@ _FRAME_LOG = """() => {
 }"""
 
 
-#: viser's client renders a frame every second whatever happens (its heartbeat) [ms]; a frame
-#: within HEARTBEAT_SLACK of that beat is taken for one.
-HEARTBEAT_MS, HEARTBEAT_SLACK = 1000.0, 60.0
+#: viser's client asks for a frame every second whatever happens (its heartbeat, a
+#: ``setInterval``) [ms]; the first frame within HEARTBEAT_FRAME_MS after a beat fired is its
+#: frame (one was seen 84 ms after its beat).
+HEARTBEAT_MS, HEARTBEAT_FRAME_MS = 1000, 200.0
+
+# Records when the heartbeat fires, in every frame of the page (an init script: it wraps
+# setInterval before viser's client sets the heartbeat up). The beat's own time is read, not
+# guessed from its phase: a beat fires late while the iframe's thread is busy.
+_BEAT_LOG = f"""(() => {{
+  window.__beats = [];
+  const every = window.setInterval;
+  window.setInterval = function (fn, ms, ...rest) {{
+    if (ms === {HEARTBEAT_MS} && typeof fn === "function") {{
+      const beat = fn;
+      fn = function (...a) {{
+        window.__beats.push(performance.now());
+        return beat.apply(this, a);
+      }};
+    }}
+    return every.call(this, fn, ms, ...rest);
+  }};
+}})();"""
 
 
 @pytest.mark.parametrize("lite", [True, False], ids=["lite", "stock"])
@@ -562,41 +581,41 @@ def test_the_lite_scene_client_draws_an_update_in_its_next_frame(page, live, lit
     """The lite client applies a scene update on arrival, so the next WebGL frame draws it, and
     that frame is all it renders for the update; viser's stock client applies it in a frame
     that still draws the old scene, and draws the new one a frame later (and more after it).
-    Frames of viser's 1-s heartbeat are told apart by their phase, read off the frames drawn
-    while nothing changed."""
+    Frames of viser's 1-s heartbeat are told apart by when the heartbeat fired."""
     page.set_default_timeout(90_000)
+    page.add_init_script(_BEAT_LOG)
     page.goto(live.url + ("/" if lite else "/?sceneLite=0"))
     page.wait_for_selector("body[data-ready='1']")
     wait_paired(page)
     frame = page.frame(url=lambda u: "websocket=" in u)
     frame.evaluate(_FRAME_LOG)
-    quiet_from = frame.evaluate("() => performance.now()")
     firsts, extras = [], []
     for i, d in enumerate((0.24, 0.25, 0.26)):
-        time.sleep(1.5)  # quiet for longer than a heartbeat: at least one beat to read the phase
+        time.sleep(1.5)  # the last update's frames are over, and a heartbeat has fired
         before = frame.evaluate("() => window.__marks()")
         frame.evaluate("() => { window.__applied.length = 0; }")
         seq = set_number(page, "gait.d", d)
         wait_shown(page, seq)
         wait_paired(page, page.evaluate("window.exo.data.rev"))
         page.wait_for_timeout(300)
-        applied, frames, after = frame.evaluate(
-            "() => [window.__applied, window.__frames, window.__marks()]"
+        applied, frames, after, beats = frame.evaluate(
+            "() => [window.__applied, window.__frames, window.__marks(), window.__beats]"
         )
         assert applied and after != before, f"change {i}: the marks did not change"
         t0 = applied[0]
-        beats = [t for t, _ in frames if quiet_from <= t < t0]
-        assert beats, f"change {i}: no heartbeat frame while quiet"
+        assert any(b < t0 for b in beats), f"change {i}: the heartbeat was not seen"
 
-        def heartbeat(t: float, beat: float = beats[-1]) -> bool:
-            phase = (t - beat) % HEARTBEAT_MS
-            return min(phase, HEARTBEAT_MS - phase) <= HEARTBEAT_SLACK
-
+        times = [t for t, _ in frames]
+        beat_frames = {
+            nxt
+            for b in beats
+            if (nxt := next((t for t in times if t >= b), None)) is not None
+            and nxt - b <= HEARTBEAT_FRAME_MS
+        }
         drawn = [(t, m) for t, m in frames if t >= t0]
         assert drawn, f"change {i}: no frame after the update was applied"
         firsts.append(drawn[0][1] == after)
-        extras.append(len([t for t, _ in drawn[1:] if t <= t0 + 250 and not heartbeat(t)]))
-        quiet_from = t0 + 400  # past the update's frames (the stock client's last 250 ms)
+        extras.append(len([t for t, _ in drawn[1:] if t <= t0 + 250 and t not in beat_frames]))
     if lite:
         assert all(firsts), firsts
         assert extras == [0, 0, 0], extras

@@ -11,10 +11,11 @@ last one is shown (``--pause-ms``).
 ``--driver page`` (default) measures what a user's browser does: the page makes the changes
 itself while no DevTools client is connected, and posts its timing marks to a small report
 server here when done. Playwright sets the page up and disconnects. With ``--driver
-devtools`` Playwright makes each change and waits for it, as the browser tests do. Then every
-websocket message is also copied into DevTools events for Playwright's driver, which runs on
-the same two cores: the driver alone uses ~28 ms of CPU per change (``/proc``), and a
-40-change run costs the machine 5–8 s more CPU in all than with ``--driver page``.
+devtools`` Playwright makes each change with one call that returns once it is shown, as the
+browser tests do. Then every websocket message is also copied into DevTools events for
+Playwright's driver, which runs on the same two cores: the driver used ~28 ms of CPU per change
+(``/proc``), and a 40-change run cost the machine 5–8 s more CPU in all than with ``--driver
+page`` (measured when the devtools driver still waited with three calls per change).
 
 Times per change, from the event:
 
@@ -43,7 +44,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import socket
 import statistics
 import subprocess
 import sys
@@ -65,7 +65,7 @@ from browser_helpers import (  # noqa: E402
 )
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-from app.viewer.live import start_live  # noqa: E402
+from app.viewer.live import free_port, start_live  # noqa: E402
 
 OBSERVER = """() => {
   window.__sceneAt = {};
@@ -77,7 +77,7 @@ OBSERVER = """() => {
       requestAnimationFrame(() => {
         const at = performance.timeOrigin + performance.now();
         window.__sceneAt[rev] = at;
-        parent.postMessage({exoBenchScene: rev, at}, "*"); // for the in-page driver
+        parent.postMessage({exoBenchScene: rev, at}, "*"); // to the page's DRIVER
       });
     }
   };
@@ -89,13 +89,46 @@ OBSERVER = """() => {
 #: How often the benchmark's waits check the page [ms] (a timer inside the page).
 POLL_MS = 10
 
-CHANGE = """([path, value]) => {
-  const t0 = performance.timeOrigin + performance.now();
-  const slider = document.querySelector(`[data-path='${path}'] input[type=range]`);
-  slider.value = value;
-  if (Number(slider.value) !== value) throw new Error(`slider snapped ${value} to ${slider.value}`);
-  slider.dispatchEvent(new Event('input'));
-  return {t0, seq: window.exo.seq};
+# The changes, made inside the page (``window.__bench``): ``step`` moves the slider to a value
+# (an ``input`` event, as a drag does) and waits, on a timer inside the page (not on animation
+# frames), until the page has painted the answer and the viser iframe has drawn its scene
+# (its frame times arrive by postMessage from OBSERVER); ``run`` makes all series and posts
+# their marks to the benchmark's report server.
+DRIVER = """([pollMs]) => {
+  const sceneAt = {};
+  window.addEventListener("message", (e) => {
+    if (e.data && e.data.exoBenchScene) sceneAt[e.data.exoBenchScene] = e.data.at;
+  });
+  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+  const until = async (f) => { for (;;) { if (f()) return; await sleep(pollMs); } };
+  const markOf = (s) => window.exo.timings.find((m) => m.seq === s);
+  const step = async (path, value, label, scene) => {
+    const t0 = performance.timeOrigin + performance.now();
+    const slider = document.querySelector(`[data-path='${path}'] input[type=range]`);
+    slider.value = value;
+    if (Number(slider.value) !== value) throw new Error(`slider snapped ${value}`);
+    slider.dispatchEvent(new Event("input"));
+    const seq = window.exo.seq;
+    await until(() => window.exo.shownSeq >= seq);
+    await until(() => markOf(seq).wall_painted);
+    const mark = markOf(seq);
+    if (scene) await until(() => sceneAt[String(mark.rev)] > 0);
+    return {label, value, start: {t0, seq}, mark: JSON.parse(JSON.stringify(mark)),
+            scene_at: scene ? sceneAt[String(mark.rev)] : null,
+            shown: window.exo.sceneTimes[mark.rev] || {}};
+  };
+  const run = (path, series, pauseMs, scene, reportUrl) => (async () => {
+    const rows = [];
+    for (const [label, values] of series) {
+      for (const value of values) {
+        rows.push(await step(path, value, label, scene));
+        await sleep(pauseMs);
+      }
+    }
+    return {rows};
+  })().catch((e) => ({error: String(e)})).then((r) =>
+    fetch(reportUrl, {method: "POST", mode: "no-cors", body: JSON.stringify(r)}));
+  window.__bench = {step, run};
 }"""
 
 
@@ -108,16 +141,15 @@ def pct(xs: list[float], q: float) -> float:
     return xs[lo] + (xs[hi] - xs[lo]) * (k - lo)
 
 
-def row(
-    label: str, value: float, start: dict, mark: dict, scene_at: float | None, shown: dict
-) -> dict:
-    """One change's times [ms] from the page's timing mark of it (``window.exo.timings``)."""
+def row(r: dict) -> dict:
+    """One change's times [ms] from what ``step`` recorded of it (the page's timing mark)."""
+    start, mark, scene_at, shown = r["start"], r["mark"], r["scene_at"], r["shown"]
     srv = mark["server"]
     seen = scene_at is not None and scene_at > 0
     browser_to_body = mark["t_body"] - mark["t0"]
     out = {
-        "series": label,
-        "value": value,
+        "series": r["label"],
+        "value": r["value"],
         "plots": mark["wall_painted"] - start["t0"],
         "scene": (scene_at - start["t0"]) if seen else float("nan"),
         "compute": srv["compute_ms"],
@@ -139,79 +171,16 @@ def row(
     return out
 
 
-def run_series(
-    page,
-    frame,
-    control: str,
-    values: list[float],
-    label: str,
-    scene: bool = True,
-    pause_ms: float = 50,
-) -> list[dict]:
+def run_series(page, control: str, series: list, scene: bool, pause_ms: float) -> list[dict]:
     """``--driver devtools``: each change made and waited for over the DevTools connection."""
     rows = []
-    for v in values:
-        start = page.evaluate(CHANGE, [control, v])
-        seq = start["seq"]
-        # Waits poll on a timer inside the page (not on animation frames, and not over the
-        # DevTools connection), so that waiting adds no frames or round trips of its own.
-        page.wait_for_function(
-            "(s) => window.exo.shownSeq >= s", arg=seq, polling=POLL_MS, timeout=120_000
-        )
-        page.wait_for_function(
-            "(s) => window.exo.timings.find(m => m.seq === s).wall_painted",
-            arg=seq,
-            polling=POLL_MS,
-        )
-        mark = page.evaluate("(s) => window.exo.timings.find(m => m.seq === s)", seq)
-        rev = str(mark["rev"])
-        scene_at = None
-        if scene:
-            frame.wait_for_function(
-                "(r) => window.__sceneAt[r] > 0", arg=rev, polling=POLL_MS, timeout=30_000
+    for label, values in series:
+        for v in values:
+            rows.append(
+                row(page.evaluate("(a) => window.__bench.step(...a)", [control, v, label, scene]))
             )
-            scene_at = frame.evaluate("(r) => window.__sceneAt[r]", rev)
-        shown = page.evaluate("(r) => window.exo.sceneTimes[r]", mark["rev"]) or {}
-        rows.append(row(label, v, start, mark, scene_at, shown))
-        page.wait_for_timeout(pause_ms)
+            page.wait_for_timeout(pause_ms)
     return rows
-
-
-# ``--driver page``: the page makes the changes itself, with the same waits, and posts the
-# marks to the benchmark's report server when done; the scene's frame times come from the
-# viser iframe by postMessage.
-PAGE_DRIVER = """([path, series, pauseMs, pollMs, scene, reportUrl]) => {
-  const sceneAt = {};
-  window.addEventListener("message", (e) => {
-    if (e.data && e.data.exoBenchScene) sceneAt[e.data.exoBenchScene] = e.data.at;
-  });
-  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-  const until = async (f) => { for (;;) { if (f()) return; await sleep(pollMs); } };
-  const markOf = (s) => window.exo.timings.find((m) => m.seq === s);
-  const out = [];
-  (async () => {
-    for (const [label, values] of series) {
-      for (const value of values) {
-        const t0 = performance.timeOrigin + performance.now();
-        const slider = document.querySelector(`[data-path='${path}'] input[type=range]`);
-        slider.value = value;
-        if (Number(slider.value) !== value) throw new Error(`slider snapped ${value}`);
-        slider.dispatchEvent(new Event("input"));
-        const seq = window.exo.seq;
-        await until(() => window.exo.shownSeq >= seq);
-        await until(() => markOf(seq).wall_painted);
-        const mark = markOf(seq);
-        if (scene) await until(() => sceneAt[String(mark.rev)] > 0);
-        out.push({label, value, start: {t0, seq}, mark: JSON.parse(JSON.stringify(mark)),
-                  scene_at: scene ? sceneAt[String(mark.rev)] : null,
-                  shown: window.exo.sceneTimes[mark.rev] || {}});
-        await sleep(pauseMs);
-      }
-    }
-    return {rows: out};
-  })().catch((e) => ({error: String(e)})).then((r) =>
-    fetch(reportUrl, {method: "POST", mode: "no-cors", body: JSON.stringify(r)}));
-}"""
 
 
 class Reports(ThreadingHTTPServer):
@@ -238,12 +207,6 @@ class Reports(ThreadingHTTPServer):
     @property
     def url(self) -> str:
         return f"http://127.0.0.1:{self.server_address[1]}/"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def summarise(rows: list[dict], label: str) -> dict:
@@ -341,17 +304,17 @@ def run_in_page(page, browser, args, series: list, scene: bool, stack: list) -> 
     connected (``browser.close()`` of a connected browser only disconnects)."""
     reports = Reports()
     stack.append(reports.shutdown)
-    page.evaluate(PAGE_DRIVER, [args.control, series, args.pause_ms, POLL_MS, scene, reports.url])
+    page.evaluate(
+        "(a) => { window.__bench.run(...a); }",
+        [args.control, series, args.pause_ms, scene, reports.url],
+    )
     browser.close()
     if not reports.arrived.wait(60 + 10 * sum(len(v) for _, v in series)):
         raise RuntimeError("the in-page driver reported nothing")
     got = json.loads(reports.body or b"{}")
     if "error" in got:
         raise RuntimeError(f"the in-page driver failed: {got['error']}")
-    return [
-        row(r["label"], r["value"], r["start"], r["mark"], r["scene_at"], r["shown"])
-        for r in got["rows"]
-    ]
+    return [row(r) for r in got["rows"]]
 
 
 def main() -> int:
@@ -401,14 +364,9 @@ def main() -> int:
                 )
                 fresh = [round(base + step * (i + 1), 6) for i in range(n)]
                 series = [(labels[0], fresh), (labels[1], list(reversed(fresh)))]
+                page.evaluate(DRIVER, [POLL_MS])
                 if args.driver == "devtools":
-                    rows = [
-                        r
-                        for label, values in series
-                        for r in run_series(
-                            page, frame, args.control, values, label, scene, args.pause_ms
-                        )
-                    ]
+                    rows = run_series(page, args.control, series, scene, args.pause_ms)
                 else:
                     rows = run_in_page(page, browser, args, series, scene, stack)
             finally:

@@ -10,6 +10,7 @@ from fastapi.testclient import TestClient
 
 from app.main import create_app
 from app.viewer.client import (
+    _ARRIVAL,
     LITE_SETTLE_MS,
     STOCK_PAGE,
     ClientPatchError,
@@ -47,8 +48,7 @@ def test_the_lite_variant_makes_its_three_changes_only():
     assert "antialias:!1}" in lite and "antialias:!1}" not in js
     # Scene messages: applied on arrival in a visible tab too, and a frame asked for unless the
     # batch held GUI updates only.
-    stock_arrival = re.search(r"([\w$]+)&&document\.hidden\?\(([\w$]+)\(\),([\w$]+)"
-                              r"\.requestRender\(\)\):([\w$]+)\?\2\(\):\3\.requestRender\(\)", js)
+    stock_arrival = _ARRIVAL.search(js)
     ready, drain, ctx, gui_only = stock_arrival.groups()
     arrival = f"{ready}?({drain}(),{gui_only}||{ctx}.requestRender()):{ctx}.requestRender()"
     assert lite.count(arrival) == 1 and "document.hidden?(" not in lite

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import cumulative_simpson, solve_ivp
+from scipy.integrate import cumulative_simpson, odeint, solve_ivp
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from . import dynamics, kinematics
@@ -397,8 +397,8 @@ def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[
 
 class _OneSample:
     """M, B, G (eqs. 15–18) and q̈ (eq. 29) of the reduced model (A22) at one sample in plain
-    Python floats, closed form: the solve_ivp hot path, where numpy's per-call overhead on 3 × 3
-    arrays dominates.
+    Python floats, closed form: the integrator's hot path (eq. 29), where numpy's per-call
+    overhead on 3 × 3 arrays dominates.
 
     The model has two directions, the trunk φt = θ4 + φ0t and the crutch φc = θ4 + θ5 + φ0c,
     and d6 lengthens the crutch only: ℓ_jc = L_jc + D_j·d6. With the mass moments
@@ -468,14 +468,15 @@ def simulate(
     tau: np.ndarray,
     q0: np.ndarray,
     qd0: np.ndarray,
-    rtol: float = 1e-5,
+    rtol: float = 1e-6,
 ) -> Motion:
     """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t).
 
-    RK45 at rtol 1e-5, atol 1e-8: for the defaults ~190 right-hand-side evaluations (each the
-    closed form of ``_OneSample``), the tip within 5 µm of the converged solution and 13 µm of
-    the plan (6 µm converged). DOP853, RK23 or LSODA need more evaluations for that accuracy:
-    τ(t) is a C² spline, so higher orders do not pay."""
+    LSODA (``odeint``: its stepping and output interpolation are compiled) at rtol 1e-6,
+    atol 1e-9: for the defaults ~380 right-hand-side evaluations (each the closed form of
+    ``_OneSample``) in ~1.5 ms, the tip within 2 µm of the converged solution over M4 5–8.5 kg.
+    scipy's RK45 (``solve_ivp``, stepping in Python) took 5 ms for 5 µm at rtol 1e-5. If LSODA
+    fails (a diverging motion), RK45 gives the motion up to where it stops and NaN after it."""
     spline = CubicSpline(t, tau)
     knots = spline.x.tolist()
     pieces = spline.c.transpose(1, 2, 0).tolist()  # [interval][joint]: cubic coefficients
@@ -483,25 +484,21 @@ def simulate(
     n = model.ndof
     one = _OneSample(model)
 
-    def rhs(tt, x):
+    def rhs(x, tt):
         i = min(max(bisect.bisect_left(knots, tt) - 1, 0), last)
         h = tt - knots[i]
         u = [((c0 * h + c1) * h + c2) * h + c3 for c0, c1, c2, c3 in pieces[i]]
         xs = x.tolist()
         return xs[n:] + one.accel(xs[:n], xs[n:], u)
 
-    sol = solve_ivp(
-        rhs,
-        (t[0], t[-1]),
-        np.concatenate([q0, qd0]),
-        t_eval=t,
-        method="RK45",
-        rtol=rtol,
-        atol=rtol * 1e-3,
-    )
-    x = sol.y.T
-    if x.shape[0] != t.size:
-        x = np.vstack([x, np.full((t.size - x.shape[0], 2 * n), np.nan)])
+    x0 = np.concatenate([q0, qd0])
+    x, info = odeint(rhs, x0, t, rtol=rtol, atol=rtol * 1e-3, full_output=True)
+    if info["message"] != "Integration successful.":
+        sol = solve_ivp(
+            lambda tt, xx: rhs(xx, tt), (t[0], t[-1]), x0, t_eval=t, rtol=rtol, atol=rtol * 1e-3
+        )
+        x = np.full((t.size, 2 * n), np.nan)
+        x[: sol.y.shape[1]] = sol.y.T
     q, qd = np.nan_to_num(x[:, :n]), np.nan_to_num(x[:, n:])
     return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, spline(t)))
 

@@ -38,11 +38,19 @@ outgrown axes' ranges, then the traces moved by the page or redrawn by Plotly),
 iframe: what the page costs alone; ``--pause-ms`` sets the pause after each change (50),
 ``--query`` adds to the page's query string (e.g. ``sceneLite=0`` for viser's stock client,
 ``paths=0`` for Plotly drawing every update).
+
+``machine`` says how this machine behaved around the run, since its spread decides the p95:
+the engine analysis alone of ``--probe`` new scenarios, each after the same pause, before the
+browser starts and after it closes (p50, p95, max [ms]), and the share of CPU time the
+hypervisor took (``steal``, ``/proc/stat``) over the whole run. On a quiet machine its p95 is
+within ~1.5× its p50; in a noisy period one analysis in twenty takes 3–10× its p50 with the
+browser closed, and every step of a change (compute, transfer, render, scene) is as exposed.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import subprocess
@@ -66,6 +74,8 @@ from browser_helpers import (  # noqa: E402
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 from app.viewer.live import free_port, start_live  # noqa: E402
+from engine.params import Scenario  # noqa: E402
+from engine.pipeline import analyze  # noqa: E402
 
 OBSERVER = """() => {
   window.__sceneAt = {};
@@ -209,6 +219,37 @@ class Reports(ThreadingHTTPServer):
         return f"http://127.0.0.1:{self.server_address[1]}/"
 
 
+def host_probe(n: int, pause_ms: float, offset: float) -> dict:
+    """The engine analysis alone [ms] of ``n`` new scenarios (trunk masses 6–9 kg + ``offset``,
+    no cache), each ``pause_ms`` after the last, as the benchmark's changes are."""
+    base = Scenario()
+    times = []
+    for k in range(n):
+        body = dataclasses.replace(base.body, M4=6.0 + 3.0 * k / max(n, 1) + offset)
+        sc = dataclasses.replace(base, body=body)
+        time.sleep(pause_ms / 1e3)
+        t0 = time.perf_counter()
+        analyze(sc)
+        times.append(1e3 * (time.perf_counter() - t0))
+    return {"p50": pct(times, 0.5), "p95": pct(times, 0.95), "max": max(times), "n": n}
+
+
+def cpu_ticks() -> list[int] | None:
+    """The machine's CPU time counters (``/proc/stat``: user … steal), or None off Linux."""
+    try:
+        return [int(v) for v in Path("/proc/stat").read_text().split("\n")[0].split()[1:9]]
+    except OSError:
+        return None
+
+
+def steal_share(before: list[int] | None, after: list[int] | None) -> float:
+    """The hypervisor's share of the CPU time between two ``cpu_ticks`` [%], NaN if unknown."""
+    if before is None or after is None:
+        return float("nan")
+    d = [b - a for a, b in zip(before, after, strict=True)]
+    return 100.0 * d[7] / max(sum(d), 1)
+
+
 def summarise(rows: list[dict], label: str) -> dict:
     keys = (
         "total",
@@ -341,11 +382,17 @@ def main() -> int:
         "--pause-ms", type=float, default=50, help="pause after each change is shown [ms]"
     )
     ap.add_argument("--query", default="", help="extra query string for the page, e.g. nocv")
+    ap.add_argument(
+        "--probe", type=int, default=30, help="analyses in each machine probe (0: none)"
+    )
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
     args = ap.parse_args()
     n = max(args.changes, 1)
     labels = ("new scenario (analysis cache miss)", "revisited scenario (cache hit)")
     scene = not args.no_scene
+    analyze(Scenario())  # imports and first-call costs out of the probe
+    ticks0 = cpu_ticks()
+    probes = [host_probe(args.probe, args.pause_ms, 0.0013)] if args.probe else []
     live = start_live("127.0.0.1")
     try:
         with sync_playwright() as p:
@@ -374,6 +421,9 @@ def main() -> int:
                     stack.pop()()
     finally:
         live.stop()
+    if args.probe:
+        probes.append(host_probe(args.probe, args.pause_ms, 0.0029))
+    machine = {"probes": probes, "steal_pct": steal_share(ticks0, cpu_ticks())}
     print(
         f"Browser benchmark: control {args.control}, 1366x768, headless Chromium (software "
         f"WebGL), driver {args.driver}"
@@ -384,8 +434,15 @@ def main() -> int:
         "driver": args.driver,
         "miss": summarise(miss, labels[0]),
         "hit": summarise(hits, labels[1]),
+        "machine": machine,
         "rows": rows,
     }
+    print(
+        f"\nmachine: the analysis alone ({args.probe} new scenarios, {args.pause_ms:g} ms apart, "
+        "browser closed) before / after the run, p50/p95/max ms: "
+        + " / ".join(f"{p['p50']:.1f}/{p['p95']:.1f}/{p['max']:.1f}" for p in probes)
+        + f"; steal {machine['steal_pct']:.1f} % of the CPU time"
+    )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(result, indent=1))
     print(f"\nwrote {args.out}")

@@ -31,6 +31,8 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
             driver,
             "--out",
             str(out),
+            "--probe",
+            "3",
         ],
         capture_output=True,
         text=True,
@@ -54,3 +56,7 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
     # New scenarios were computed, revisited ones came from the cache.
     assert all(r["compute"] > 1.0 for r in rows[:CHANGES])
     assert got["miss"]["n"] == got["hit"]["n"] == CHANGES
+    # The machine probes ran the analysis before and after the browser.
+    probes = got["machine"]["probes"]
+    assert len(probes) == 2 and all(p["n"] == 3 and 0 < p["p50"] <= p["max"] for p in probes)
+    assert "machine: the analysis alone" in run.stdout

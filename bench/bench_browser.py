@@ -98,12 +98,16 @@ OBSERVER = """() => {
 
 #: How often the benchmark's waits check the page [ms] (a timer inside the page).
 POLL_MS = 10
+#: The in-page driver's wait before its first change [ms].
+SETTLE_MS = 1000
 
 # The changes, made inside the page (``window.__bench``): ``step`` moves the slider to a value
 # (an ``input`` event, as a drag does) and waits, on a timer inside the page (not on animation
 # frames), until the page has painted the answer and the viser iframe has drawn its scene
 # (its frame times arrive by postMessage from OBSERVER); ``run`` makes all series and posts
-# their marks to the benchmark's report server.
+# their marks to the benchmark's report server, starting SETTLE_MS after it is called: Playwright
+# disconnects meanwhile, and its clean-up would otherwise share the two cores with the first
+# changes.
 DRIVER = """([pollMs]) => {
   const sceneAt = {};
   window.addEventListener("message", (e) => {
@@ -127,7 +131,8 @@ DRIVER = """([pollMs]) => {
             scene_at: scene ? sceneAt[String(mark.rev)] : null,
             shown: window.exo.sceneTimes[mark.rev] || {}};
   };
-  const run = (path, series, pauseMs, scene, reportUrl) => (async () => {
+  const run = (path, series, pauseMs, scene, reportUrl, settleMs) => (async () => {
+    await sleep(settleMs);
     const rows = [];
     for (const [label, values] of series) {
       for (const value of values) {
@@ -347,7 +352,7 @@ def run_in_page(page, browser, args, series: list, scene: bool, stack: list) -> 
     stack.append(reports.shutdown)
     page.evaluate(
         "(a) => { window.__bench.run(...a); }",
-        [args.control, series, args.pause_ms, scene, reports.url],
+        [args.control, series, args.pause_ms, scene, reports.url, SETTLE_MS],
     )
     browser.close()
     if not reports.arrived.wait(60 + 10 * sum(len(v) for _, v in series)):

@@ -2,6 +2,7 @@
 (headless) Chromium against the real app (create_app + start_viewer) in this process.
 
     python bench/bench_browser.py [--changes 30] [--control body.M4] [--driver page|devtools]
+                                  [--repeat 1]
 
 Each change moves one slider (an ``input`` event, as a drag does) to a new value, so every
 change is a new scenario (an analysis cache miss); a second series revisits values already
@@ -45,6 +46,8 @@ browser starts and after it closes (p50, p95, max [ms]), and the share of CPU ti
 hypervisor took (``steal``, ``/proc/stat``) over the whole run. On a quiet machine its p95 is
 within ~1.5× its p50; in a noisy period one analysis in twenty takes 3–10× its p50 with the
 browser closed, and every step of a change (compute, transfer, render, scene) is as exposed.
+A p95 of 40 changes is their third-largest, so one run's p95 moves with such stalls;
+``--repeat N`` makes N whole runs, each in its own process and browser, and pools their changes.
 """
 
 from __future__ import annotations
@@ -276,6 +279,7 @@ def summarise(rows: list[dict], label: str) -> dict:
         for k in keys
     }
     out["n"] = len(rows)
+    out["label"] = label
     modes = [m for r in rows for m in r["modes"].values()]
     out["modes"] = {m: modes.count(m) / max(len(modes), 1) for m in sorted(set(modes))}
     out["bytes"] = statistics.median(r["bytes"] for r in rows)
@@ -363,6 +367,60 @@ def run_in_page(page, browser, args, series: list, scene: bool, stack: list) -> 
     return [row(r) for r in got["rows"]]
 
 
+def repeat(args: argparse.Namespace) -> int:
+    """``--repeat``: the run made ``args.repeat`` times, each in its own process (a new server,
+    cache and browser), then every change of a series pooled across the runs."""
+    skip = ("repeat", "out", "no_scene")
+    opts = [
+        f"--{k.replace('_', '-')}={v}"
+        for k, v in vars(args).items()
+        if k not in skip and v not in (None, "")
+    ]
+    opts += ["--no-scene"] * args.no_scene
+    runs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(args.repeat):
+            out = Path(tmp) / f"run{k}.json"
+            subprocess.run(
+                [sys.executable, __file__, *opts, f"--out={out}"],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+            runs.append(json.loads(out.read_text()))
+            got = runs[-1]
+            probes = " / ".join(
+                f"{p['p50']:.0f}/{p['p95']:.0f}/{p['max']:.0f}" for p in got["machine"]["probes"]
+            )
+            print(
+                f"run {k + 1}: new p50/p95 {got['miss']['total']['p50']:.1f}/"
+                f"{got['miss']['total']['p95']:.1f} ms, revisited "
+                f"{got['hit']['total']['p50']:.1f}/{got['hit']['total']['p95']:.1f} ms; machine "
+                f"probe p50/p95/max {probes} ms, steal {got['machine']['steal_pct']:.1f} %",
+                flush=True,
+            )
+    pooled = {}
+    for key in ("miss", "hit"):
+        label = runs[0][key]["label"]
+        rows = [r for got in runs for r in got["rows"] if r["series"] == label]
+        per_run = [got[key]["total"]["p95"] for got in runs]
+        pooled[key] = {
+            "label": label,
+            "n": len(rows),
+            **{f"p{q}": pct([r["total"] for r in rows], q / 100) for q in (50, 90, 95, 99)},
+            "runs_p95": per_run,
+        }
+        print(
+            f"{label}, {len(rows)} changes in {len(runs)} runs: total p50 "
+            f"{pooled[key]['p50']:.1f}, p90 {pooled[key]['p90']:.1f}, p95 "
+            f"{pooled[key]['p95']:.1f}, p99 {pooled[key]['p99']:.1f} ms; the runs' p95 "
+            f"{min(per_run):.0f}–{max(per_run):.0f} ms"
+        )
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps({"pooled": pooled, "runs": runs}, indent=1))
+    print(f"\nwrote {args.out}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--changes", type=int, default=30)
@@ -390,8 +448,17 @@ def main() -> int:
     ap.add_argument(
         "--probe", type=int, default=30, help="analyses in each machine probe (0: none)"
     )
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="whole runs, each in a new process and browser; also the p50/p95 of all their "
+        "changes pooled",
+    )
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_browser.json"))
     args = ap.parse_args()
+    if args.repeat > 1:
+        return repeat(args)
     n = max(args.changes, 1)
     labels = ("new scenario (analysis cache miss)", "revisited scenario (cache hit)")
     scene = not args.no_scene

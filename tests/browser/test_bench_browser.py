@@ -60,3 +60,29 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
     probes = got["machine"]["probes"]
     assert len(probes) == 2 and all(p["n"] == 3 and 0 < p["p50"] <= p["max"] for p in probes)
     assert "machine: the analysis alone" in run.stdout
+
+
+def test_bench_browser_repeats_and_pools(tmp_path: Path) -> None:
+    """``--repeat``: whole runs in their own processes, every change pooled per series."""
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"no chromium at {CHROMIUM}")
+    out = tmp_path / "pooled.json"
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "bench_browser.py"), "--changes", "2",
+         "--probe", "1", "--repeat", "2", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(out.read_text())
+    assert len(got["runs"]) == 2
+    for key in ("miss", "hit"):
+        pooled = got["pooled"][key]
+        rows = [r for g in got["runs"] for r in g["rows"] if r["series"] == pooled["label"]]
+        totals = [r["total"] for r in rows]
+        assert pooled["n"] == len(totals) == 4
+        assert min(totals) <= pooled["p50"] <= pooled["p95"] <= max(totals)
+        assert pooled["runs_p95"] == [g[key]["total"]["p95"] for g in got["runs"]]
+    assert run.stdout.count("run ") >= 2 and "4 changes in 2 runs" in run.stdout

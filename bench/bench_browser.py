@@ -26,19 +26,19 @@ Times per change, from the event:
 * ``total``: the later of the two.
 
 Where the time goes: ``compute`` (engine analysis, server), ``payload`` (figure specs +
-serialisation, server), ``frames`` (playback frames, server) and ``viser`` (scene update
-calls, server), both after the answer is sent, ``transfer`` (request + answer over the
-page's websocket + queueing, i.e. browser-seen time to the answer minus the server time),
-``parse`` (JSON.parse; ~0 over the websocket, where it is part of receiving), ``render``
-(all panels drawn), ``scene_client`` (scene messages sent → the viser frame showing them);
-``panel:<id>`` is the synchronous part of each panel's draw. The header line says how the panels
-were drawn: ``paths`` (the page moved the drawn SVG itself, static/paths.js), ``fast``
-(``Plotly.animate`` of the new arrays, axes kept), ``range`` (``Plotly.relayout`` of the
-outgrown axes' ranges, then the traces moved by the page or redrawn by Plotly),
-``full`` (``Plotly.react``), ``same`` (unchanged, not redrawn). ``--no-scene`` hides the viser
-iframe: what the page costs alone; ``--pause-ms`` sets the pause after each change (50),
-``--query`` adds to the page's query string (e.g. ``sceneLite=0`` for viser's stock client,
-``paths=0`` for Plotly drawing every update).
+serialisation, server), ``frames`` (playback frames, server) and ``viser`` (scene update calls,
+server), both after the answer is sent, ``transfer`` (request + answer over the page's websocket
++ queueing, i.e. browser-seen time to the answer minus the server time), ``parse`` (JSON.parse;
+~0 over the websocket, where it is part of receiving), ``render`` (all panels drawn),
+``scene_client`` (the scene update beginning to go out → the viser frame showing it, including
+``viser``); ``panel:<id>`` is the synchronous part of each panel's draw. The header line says
+how the panels were drawn: ``paths`` (the page moved the drawn SVG itself, static/paths.js),
+``fast`` (``Plotly.animate`` of the new arrays, axes kept), ``range`` (``Plotly.relayout`` of
+the outgrown axes' ranges, then the traces moved by the page or redrawn by Plotly), ``full``
+(``Plotly.react``), ``same`` (unchanged, not redrawn). ``--no-scene`` hides the viser iframe:
+what the page costs alone; ``--pause-ms`` sets the pause after each change (50), ``--query``
+adds to the page's query string (e.g. ``sceneLite=0`` for viser's stock client, ``paths=0`` for
+Plotly drawing every update).
 
 ``machine`` says how this machine behaved around the run, since its spread decides the p95:
 the engine analysis alone of ``--probe`` new scenarios, each after the same pause, before the
@@ -464,7 +464,7 @@ def main() -> int:
     scene = not args.no_scene
     analyze(Scenario())  # imports and first-call costs out of the probe
     ticks0 = cpu_ticks()
-    probes = [host_probe(args.probe, args.pause_ms, 0.0013)] if args.probe else []
+    probes = [host_probe(args.probe, args.pause_ms, 0.0013)] if args.probe > 0 else []
     live = start_live("127.0.0.1")
     try:
         with sync_playwright() as p:
@@ -493,7 +493,7 @@ def main() -> int:
                     stack.pop()()
     finally:
         live.stop()
-    if args.probe:
+    if probes:
         probes.append(host_probe(args.probe, args.pause_ms, 0.0029))
     machine = {"probes": probes, "steal_pct": steal_share(ticks0, cpu_ticks())}
     print(
@@ -509,11 +509,11 @@ def main() -> int:
         "machine": machine,
         "rows": rows,
     }
+    shown = " / ".join(f"{p['p50']:.1f}/{p['p95']:.1f}/{p['max']:.1f}" for p in probes)
     print(
         f"\nmachine: the analysis alone ({args.probe} new scenarios, {args.pause_ms:g} ms apart, "
-        "browser closed) before / after the run, p50/p95/max ms: "
-        + " / ".join(f"{p['p50']:.1f}/{p['p95']:.1f}/{p['max']:.1f}" for p in probes)
-        + f"; steal {machine['steal_pct']:.1f} % of the CPU time"
+        f"browser closed) before / after the run, p50/p95/max ms: {shown or 'not probed'}; "
+        f"steal {machine['steal_pct']:.1f} % of the CPU time"
     )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(result, indent=1))

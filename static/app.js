@@ -53,7 +53,7 @@
     ws: null,
     paired: false,
     sceneRev: 0,
-    sceneTimes: {},      // scene revision -> {ms: server time to show it, frames_ms: to build its frames, sent_wall: epoch ms}
+    sceneTimes: {},      // scene revision -> {ms: server time to show it, frames_ms: to build its frames, sent_wall: epoch ms when it began to go out}
     showBounds: false,
     cursors: {},         // panel id -> its playback cursors (layout.meta.cursor of its spec)
     timings: [],

@@ -244,7 +244,7 @@ def prepare_scenario(
             if not lo <= s.t <= hi:
                 s.t = lo
             s.frames, s.frames_rev = frames, rev
-            t2 = time.perf_counter()
+            t2, wall = time.perf_counter(), time.time()
             scene = s.scene
             if scene is not None:
                 scene.show(frames, rev, s.t)
@@ -255,7 +255,9 @@ def prepare_scenario(
                     "paired": scene is not None,
                     "frames_ms": frames_ms,
                     "scene_ms": 1e3 * (time.perf_counter() - t2),
-                    "sent_wall_ms": 1e3 * time.time(),  # epoch ms, for end-to-end timing
+                    # epoch ms when the update began to go out (viser's thread may send it and
+                    # the scene draw it before this thread runs again), for end-to-end timing
+                    "sent_wall_ms": 1e3 * wall,
                 }
             )
 

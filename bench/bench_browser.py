@@ -242,6 +242,19 @@ def host_probe(n: int, pause_ms: float, offset: float) -> dict:
     return {"p50": pct(times, 0.5), "p95": pct(times, 0.95), "max": max(times), "n": n}
 
 
+def probe_text(probes: list[dict], digits: int) -> str:
+    """The probes as "p50/p95/max" [ms], before / after."""
+    return " / ".join("/".join(f"{p[k]:.{digits}f}" for k in ("p50", "p95", "max")) for p in probes)
+
+
+def write(out: str, result: dict) -> int:
+    """The benchmark's JSON to ``out``; the exit status."""
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text(json.dumps(result, indent=1))
+    print(f"\nwrote {out}")
+    return 0
+
+
 def cpu_ticks() -> list[int] | None:
     """The machine's CPU time counters (``/proc/stat``: user … steal), or None off Linux."""
     try:
@@ -388,9 +401,7 @@ def repeat(args: argparse.Namespace) -> int:
             )
             runs.append(json.loads(out.read_text()))
             got = runs[-1]
-            probes = " / ".join(
-                f"{p['p50']:.0f}/{p['p95']:.0f}/{p['max']:.0f}" for p in got["machine"]["probes"]
-            )
+            probes = probe_text(got["machine"]["probes"], 0)
             print(
                 f"run {k + 1}: new p50/p95 {got['miss']['total']['p50']:.1f}/"
                 f"{got['miss']['total']['p95']:.1f} ms, revisited "
@@ -415,10 +426,7 @@ def repeat(args: argparse.Namespace) -> int:
             f"{pooled[key]['p95']:.1f}, p99 {pooled[key]['p99']:.1f} ms; the runs' p95 "
             f"{min(per_run):.0f}–{max(per_run):.0f} ms"
         )
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps({"pooled": pooled, "runs": runs}, indent=1))
-    print(f"\nwrote {args.out}")
-    return 0
+    return write(args.out, {"pooled": pooled, "runs": runs})
 
 
 def main() -> int:
@@ -509,16 +517,13 @@ def main() -> int:
         "machine": machine,
         "rows": rows,
     }
-    shown = " / ".join(f"{p['p50']:.1f}/{p['p95']:.1f}/{p['max']:.1f}" for p in probes)
+    shown = probe_text(probes, 1)
     print(
         f"\nmachine: the analysis alone ({args.probe} new scenarios, {args.pause_ms:g} ms apart, "
         f"browser closed) before / after the run, p50/p95/max ms: {shown or 'not probed'}; "
         f"steal {machine['steal_pct']:.1f} % of the CPU time"
     )
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(result, indent=1))
-    print(f"\nwrote {args.out}")
-    return 0
+    return write(args.out, result)
 
 
 if __name__ == "__main__":

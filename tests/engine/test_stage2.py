@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy.integrate import odeint, solve_ivp
 
 from engine import dynamics, kinematics
 from engine.model import ChainModel, full_model
@@ -146,27 +147,24 @@ def test_simulation_converges_and_its_fallback_agrees(default, monkeypatch):
     """Eq. (29) under the computed efforts: the default tolerance is within 2 µm of a converged
     integration at the tip; when LSODA reports a failure RK45 gives the same motion, and the
     samples after an RK45 stop are NaN."""
-    import engine.stage2 as stage2
-
     s2, model = default.stage2, default.setup.model
     tip = np.array([model.index("tip")])
     ref = _replay(s2, model, rtol=1e-11)
     err = np.hypot(*(s2.tip_simulated - kinematics.positions(model, ref.q, tip)[:, 0]).T)
     assert err.max() < 2e-6
-    real = stage2.odeint
     monkeypatch.setattr(
-        stage2, "odeint", lambda *a, **k: (real(*a, **k)[0] * 0, {"message": "Excess work done"})
+        "engine.stage2.odeint",
+        lambda *a, **k: (odeint(*a, **k)[0] * 0, {"message": "Excess work done"}),
     )
     fallback = _replay(s2, model)
     np.testing.assert_allclose(fallback.q, ref.q, atol=2e-5)
-    real_ivp = stage2.solve_ivp
 
     def stops_early(*a, **k):
-        sol = real_ivp(*a, **k)
+        sol = solve_ivp(*a, **k)
         sol.y = sol.y[:, :10]
         return sol
 
-    monkeypatch.setattr(stage2, "solve_ivp", stops_early)
+    monkeypatch.setattr("engine.stage2.solve_ivp", stops_early)
     cut = _replay(s2, model)
     np.testing.assert_allclose(cut.q[:10], fallback.q[:10])
     assert np.isnan(cut.q[10:]).all() and np.isfinite(cut.qdd).all()

@@ -54,6 +54,9 @@ class Settings(BaseSettings):
         None, description="Compress websocket messages (permessage-deflate). Default: off when "
         "the server binds a loopback address, where it only costs CPU (~4 ms per 110 kB page "
         "answer to compress, then to inflate in the browser), on otherwise.")
+    database_url: str | None = Field(
+        None, description="SQLAlchemy URL of the store (jobs, saved scenarios). Default: the "
+        "SQLite file exocrutch.sqlite3 under the user's data directory, created on first use.")
     gc_idle_s: float = Field(
         0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
         "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "

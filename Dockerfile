@@ -37,13 +37,12 @@ RUN printf '%s\n' \
     && useradd --system --create-home --home-dir /home/exocrutch --uid 10001 exocrutch
 WORKDIR /home/exocrutch
 
-# Dependencies first, in their own layer, so that a change to the code does not fetch them again.
-COPY pyproject.toml /src/
+# Dependencies first, in their own layer, so that a change to the code does not fetch them again:
+# exactly the versions of requirements.lock (scripts/update-lock.sh refreshes it).
+COPY requirements.lock /src/
 RUN --mount=type=secret,id=pip_cert --mount=type=secret,id=pip_conf \
     . /usr/local/bin/pip-secrets.sh \
-    && python3 -c 'import tomllib; print("\n".join(tomllib.load(open("/src/pyproject.toml", "rb"))["project"]["dependencies"]))' > /tmp/requirements.txt \
-    && pip install -r /tmp/requirements.txt \
-    && rm /tmp/requirements.txt
+    && pip install -r /src/requirements.lock
 
 COPY . /src
 RUN --mount=type=secret,id=pip_cert --mount=type=secret,id=pip_conf \

@@ -2,41 +2,25 @@
 # Install everything the test suite needs and run all of it: lint, unit, API, browser and
 # container tests. Written for a fresh Debian 12 machine where it runs as root with Python 3.11;
 # the system steps are skipped when their results are already there, so reruns are fast.
+# Python packages come from requirements-test.lock (exact versions).
 #
 #   bash scripts/test.sh [pytest arguments]
+#   EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh ...   without podman (and its tests)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+source scripts/lib.sh
 
-# Debian packages: chromium for the browser tests (Playwright drives /usr/bin/chromium; it cannot
-# download a browser of its own here); podman, runc and debootstrap for the container test,
-# which makes its own base image (tests/container/build_base.sh). Rootful podman with vfs
-# storage needs neither buildah, fuse-overlayfs, slirp4netns nor uidmap.
-apt_packages=(chromium podman runc debootstrap ca-certificates)
-python3 -c 'import ensurepip, venv' 2>/dev/null || apt_packages+=(python3-venv)
-
-missing=()
-for pkg in "${apt_packages[@]}"; do
-    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' \
-        || missing+=("$pkg")
-done
-if ((${#missing[@]})); then
-    echo "== apt-get install ${missing[*]}"
-    export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
-
-python3 -c 'import sys; sys.exit(sys.version_info < (3, 11) and f"need Python 3.11+: {sys.version}")'
-[ -x .venv/bin/python ] || python3 -m venv .venv
-echo "== pip install -e '.[test]'"
-.venv/bin/python -m pip install -q -e '.[test]'
+ensure_apt_packages $(test_apt_packages)
+ensure_venv requirements-test.lock
 
 echo "== ruff check ."
 .venv/bin/ruff check .
 
 echo "== pytest"
+marks=()
+[[ "${EXOCRUTCH_CONTAINER_TESTS:-1}" == 0 ]] && marks=(-m "not container")
 status=0
-.venv/bin/python -m pytest -q "$@" || status=$?
+.venv/bin/python -m pytest -q "${marks[@]}" "$@" || status=$?
 if ((status == 5)); then
     echo "pytest collected no tests: that is a failure" >&2
     status=1

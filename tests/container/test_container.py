@@ -8,82 +8,28 @@ CA bundle and index settings as build secrets, never as image layers.
 """
 
 import json
-import os
 import shutil
-import subprocess
-import sys
 import time
-import urllib.error
-import urllib.request
 import uuid
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
+from container_helpers import (
+    BASE_IMAGE,
+    ROOT,
+    STARTUP_TIMEOUT_S,
+    build_base,
+    container_logs,
+    host_ca_bundle,
+    host_pip_conf,
+    http,
+    podman,
+    run_logged,
+)
 
 pytestmark = [pytest.mark.container, pytest.mark.slow, pytest.mark.timeout(1800)]
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[1]
-BASE_IMAGE = "localhost/exocrutch-base:bookworm"
 IMAGE = "localhost/exocrutch:test"
-STARTUP_TIMEOUT_S = 180.0
-# pip settings worth forwarding into the build; local paths (find-links, constraint, file://
-# indexes) do not exist inside it, and the CA bundle goes in as its own secret.
-PIP_KEYS = ("index-url", "extra-index-url", "trusted-host", "timeout", "retries", "proxy")
-
-
-PODMAN_ENV = {
-    **os.environ,
-    "CONTAINERS_CONF": str(HERE / "containers.conf"),
-    "CONTAINERS_STORAGE_CONF": str(HERE / "storage.conf"),
-}
-
-
-def podman(*args: str, timeout_s: float = 120) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        ["podman", *args], env=PODMAN_ENV, capture_output=True, text=True, timeout=timeout_s
-    )
-
-
-def run_logged(cmd: list[str], log: Path, timeout_s: float) -> float:
-    """Run ``cmd`` with its output in ``log``; return the seconds it took, fail with the tail."""
-    start = time.monotonic()
-    with log.open("w") as out:
-        proc = subprocess.run(
-            cmd, env=PODMAN_ENV, stdout=out, stderr=subprocess.STDOUT, timeout=timeout_s
-        )
-    took = time.monotonic() - start
-    if proc.returncode != 0:
-        tail = "\n".join(log.read_text(errors="replace").splitlines()[-40:])
-        pytest.fail(f"{' '.join(cmd)} exited {proc.returncode} after {took:.0f} s:\n{tail}")
-    return took
-
-
-def host_ca_bundle() -> Path | None:
-    for name in ("PIP_CERT", "REQUESTS_CA_BUNDLE", "SSL_CERT_FILE"):
-        if os.environ.get(name) and Path(os.environ[name]).is_file():
-            return Path(os.environ[name])
-    default = Path("/etc/ssl/certs/ca-certificates.crt")
-    return default if default.is_file() else None
-
-
-def host_pip_conf() -> str:
-    """The host's pip settings that make sense inside the build, as a pip.conf ('' if none)."""
-    listed = subprocess.run(
-        [sys.executable, "-m", "pip", "config", "list"], capture_output=True, text=True
-    ).stdout
-    settings: dict[str, str] = {}
-    for line in listed.splitlines():  # e.g. global.index-url='https://…' or :env:.timeout='60'
-        key, _, value = line.partition("=")
-        key = key.rpartition(".")[2].removeprefix("default-")
-        if key in PIP_KEYS:
-            kept = [v for v in value.strip("'\"").split() if not v.startswith("file:")]
-            if kept:
-                settings[key] = " ".join(kept)
-    if not settings:
-        return ""
-    return "[global]\n" + "".join(f"{k} = {v}\n" for k, v in settings.items())
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +38,7 @@ def image(tmp_path_factory: pytest.TempPathFactory) -> str:
         pytest.skip("podman is not installed (scripts/test.sh installs it)")
     logs = tmp_path_factory.mktemp("container")
 
-    base_s = run_logged(["bash", str(HERE / "build_base.sh"), BASE_IMAGE], logs / "base.log", 900)
+    base_s = build_base(logs / "base.log")
 
     build = ["podman", "build", "--format", "docker", "--network", "host", "--tag", IMAGE]
     build += ["--build-arg", f"BASE_IMAGE={BASE_IMAGE}"]
@@ -106,23 +52,6 @@ def image(tmp_path_factory: pytest.TempPathFactory) -> str:
     podman("image", "prune", "--force")
     print(f"\nbase image: {base_s:.0f} s, image build: {build_s:.0f} s (logs in {logs})")
     return IMAGE
-
-
-def http(method: str, url: str, body: bytes | None = None, timeout_s: float = 10.0):
-    """Return (status, content type, body) of one request; HTTP errors are answers too."""
-    request = urllib.request.Request(url, data=body, method=method)
-    if body is not None:
-        request.add_header("Content-Type", "application/json")
-    try:
-        with urllib.request.urlopen(request, timeout=timeout_s) as response:
-            return response.status, response.headers.get_content_type(), response.read()
-    except urllib.error.HTTPError as error:
-        return error.code, error.headers.get_content_type(), error.read()
-
-
-def container_logs(name: str) -> str:
-    proc = podman("logs", name)
-    return "\n".join((proc.stdout + proc.stderr).splitlines()[-40:])
 
 
 @pytest.fixture(scope="module")

@@ -227,10 +227,16 @@ def test_point_selection_and_batching_agree() -> None:
     idx = np.array([FULL.index("tip"), FULL.index("hip"), FULL.index("rod_com")])
     assert kin.positions(FULL, q).shape == (5, len(FULL.point_names), 2)
     assert kin.jacobians(FULL, q).shape == (5, len(FULL.point_names), 2, 9)
-    np.testing.assert_array_equal(kin.positions(FULL, q, idx), kin.positions(FULL, q)[:, idx])
-    np.testing.assert_array_equal(kin.jacobians(FULL, q, idx), kin.jacobians(FULL, q)[:, idx])
-    np.testing.assert_array_equal(kin.bias_accelerations(FULL, q, qd, idx),
-                                  kin.bias_accelerations(FULL, q, qd)[:, idx])
+    # The selected points go through their own einsum, whose summation order numpy may change
+    # between releases: equal to a few ulps of the magnitudes summed (positions ~1 m,
+    # Jacobian entries ~1 m, bias accelerations ~|qd|^2 m), not bit for bit.
+    eps = np.finfo(float).eps
+    pairs = [(kin.positions(FULL, q, idx), kin.positions(FULL, q)[:, idx], 1.0),
+             (kin.jacobians(FULL, q, idx), kin.jacobians(FULL, q)[:, idx], 1.0),
+             (kin.bias_accelerations(FULL, q, qd, idx), kin.bias_accelerations(FULL, q, qd)[:, idx],
+              float(np.max(np.sum(qd**2, axis=1))))]
+    for picked, whole, scale in pairs:
+        np.testing.assert_allclose(picked, whole, rtol=0, atol=16 * 9 * eps * scale)
     for i in range(5):  # one sample (n,) gives the same row as the batch
         np.testing.assert_allclose(kin.jacobians(FULL, q[i])[0], kin.jacobians(FULL, q)[i],
                                    rtol=0, atol=1e-15)

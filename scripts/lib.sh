@@ -1,0 +1,43 @@
+# Shared by scripts/run.sh and scripts/test.sh (sourced, not run).
+#
+# System packages a bare Debian 12 needs, derived rather than guessed: the test in
+# tests/container/test_bare_debian.py runs both README commands in a debootstrap minbase
+# container and checks with ldd that every shared library the venv's binaries load is present.
+#   chromium     the browser tests (Playwright drives /usr/bin/chromium; it cannot download one)
+#   libatomic1   Playwright's bundled node links libatomic.so.1 (ldd), which chromium does not
+#                bring with --no-install-recommends
+#   podman runc debootstrap   the container tests (rootful podman with vfs storage)
+
+runtime_apt_packages() {
+    python3 -c 'import ensurepip, venv' 2>/dev/null || echo python3-venv
+}
+
+test_apt_packages() {
+    runtime_apt_packages
+    echo chromium libatomic1 ca-certificates
+    [[ "${EXOCRUTCH_CONTAINER_TESTS:-1}" == 0 ]] || echo podman runc debootstrap
+}
+
+# Install the Debian packages given that are missing (as root); nothing when all are there.
+ensure_apt_packages() {
+    local missing=() pkg
+    for pkg in "$@"; do
+        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' \
+            || missing+=("$pkg")
+    done
+    ((${#missing[@]})) || return 0
+    echo "== apt-get install ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+# Make .venv and install exactly the versions of the lock file $1, then ExoCrutch itself
+# (editable, --no-deps: the lock already holds every dependency).
+ensure_venv() {
+    python3 -c 'import sys; sys.exit(sys.version_info < (3, 11) and f"need Python 3.11+: {sys.version}")'
+    [ -x .venv/bin/python ] || python3 -m venv .venv
+    echo "== pip install -r $1"
+    .venv/bin/python -m pip install -q -r "$1"
+    .venv/bin/python -m pip install -q --no-deps -e .
+}

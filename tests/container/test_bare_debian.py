@@ -54,10 +54,10 @@ def debian(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Path
     name = f"exocrutch-bare-{uuid.uuid4().hex[:8]}"
     run = ["run", "--detach", "--name", name, "--network", "host",
            "-v", f"{ROOT}:/src:ro", "-e", "DEBIAN_FRONTEND=noninteractive"]
-    for cache, inside in ((Path.home() / ".cache/pip", "/root/.cache/pip"),
+    for cache, mount in ((Path.home() / ".cache/pip", "/root/.cache/pip"),
                           (Path("/var/cache/apt/archives"), "/var/cache/apt/archives")):
         if cache.is_dir():
-            run += ["-v", f"{cache}:{inside}"]
+            run += ["-v", f"{cache}:{mount}"]
     if (ca := host_ca_bundle()) is not None:
         run += ["-v", f"{ca}:{CA}:ro", "-e", f"PIP_CERT={CA}"]
     if conf := host_pip_conf():

@@ -3,7 +3,6 @@ analysis, model files and MuJoCo verification. No HTTP or UI code here."""
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import threading
 from collections import OrderedDict
@@ -212,22 +211,8 @@ def model_file(sc: Scenario, fmt: str) -> str:
 
 def verification(sc: Scenario) -> Any:
     """The MuJoCo verification report of ``sc`` (``.passed``; a few seconds) of the cached
-    analysis: ``engine.verify.verify_all`` where the package has it, else assembled as
-    ``python -m engine.verify`` did: stage 1 (eq. 21 and a forward simulation), the stage-2
-    open-loop replay when stage 2 is feasible, and the lift-off region on a 21 × 21 grid."""
-    mod = _engine_module("engine.verify", "MuJoCo verification")
-    an = analysis(sc)
-    if callable(getattr(mod, "verify_all", None)):
-        return mod.verify_all(sc, an)
-    reports = [mod.verify_stage1(sc, an.stage1, simulate=True)]
-    notes: tuple[str, ...] = ()
-    if an.stage2.feasible:
-        reports.append(mod.verify_stage2(sc, an.stage2))
-    else:
-        notes = (f"stage 2 infeasible ({an.stage2.reason}): no replay",)
-    reports.append(mod.compare_liftoff(sc, an.region.inequalities, n=21).report)
-    report = mod.combine("MuJoCo verification", *reports)
-    return dataclasses.replace(report, notes=report.notes + notes) if notes else report
+    analysis (``engine.verify.verify_all``)."""
+    return _engine_module("engine.verify", "MuJoCo verification").verify_all(sc, analysis(sc))
 
 
 def verification_table(report: Any) -> str:
@@ -237,18 +222,6 @@ def verification_table(report: Any) -> str:
 
 def verification_dict(report: Any, data: bool = False) -> dict[str, Any]:
     """A verification report as plain data: ``passed``, the ``checks`` (name, max_abs, scale,
-    error, tol, relative, unit, passed), the ``notes``, the text ``table`` and, if ``data``
-    (and the report has them), the compared arrays."""
-    if hasattr(report, "to_dict"):
-        try:
-            out = dict(report.to_dict(data=data))
-        except TypeError:  # a to_dict without the data switch
-            out = dict(report.to_dict())
-    else:
-        checks = [{"name": c.name, "max_abs": c.max_abs, "scale": c.scale, "error": c.error,
-                   "tol": c.tol, "relative": c.relative, "unit": c.unit, "passed": c.passed}
-                  for c in report.checks]
-        out = {"title": report.title, "checks": checks, "notes": list(report.notes)}
-    out.setdefault("passed", bool(report.passed))
-    out.setdefault("table", verification_table(report))
-    return out
+    error, tol, relative, unit, passed), the ``notes``, the text ``table`` and, if ``data``,
+    the compared arrays (``engine.verify.Report.to_dict``)."""
+    return report.to_dict(data=data)

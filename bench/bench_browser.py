@@ -76,7 +76,7 @@ from browser_helpers import (  # noqa: E402
 )
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-from app.viewer.live import free_port, start_live  # noqa: E402
+from app.live import free_port, start_live  # noqa: E402
 from engine.params import Scenario  # noqa: E402
 from engine.pipeline import analyze  # noqa: E402
 

@@ -218,14 +218,10 @@ def test_verify_exits_1_when_a_tolerance_is_exceeded(monkeypatch: pytest.MonkeyP
     """In-process, with a report that fails (the real one passes for the paper's scenario)."""
     from app import cli, services
 
-    class Failing:
-        passed = False
-        checks = ()
-        title = "MuJoCo verification"
-        notes = ("made to fail",)
+    from engine.verify.report import Check, Report
 
-    monkeypatch.setattr(services, "verification", lambda sc: Failing())
-    monkeypatch.setattr(services, "verification_table", lambda r: "MuJoCo verification: FAILED")
+    failing = Report("MuJoCo verification", (Check("made to fail", 1.0, 1.0, tol=1e-6),))
+    monkeypatch.setattr(services, "verification", lambda sc: failing)
     monkeypatch.setattr(services, "analysis_dict", lambda sc: {})
     assert cli.main(["verify"]) == 1
     assert "FAILED" in capsys.readouterr().out

@@ -344,7 +344,7 @@ def test_websocket_compression_is_off_on_loopback_only(monkeypatch, env):
     live app there does not agree to it; off the loopback interface, or when the settings say
     so, it does."""
     from app.config import get_settings, ws_deflate
-    from app.viewer.live import start_live
+    from app.live import start_live
 
     assert not ws_deflate(Settings(), "127.0.0.1") and not ws_deflate(Settings(), "localhost")
     assert ws_deflate(Settings(), "0.0.0.0")

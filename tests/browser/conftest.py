@@ -36,7 +36,7 @@ def browser_context_args(browser_context_args: dict) -> dict:
 @pytest.fixture(scope="module")
 def live() -> Iterator:
     """The whole app in this process: API + page (uvicorn thread) and the viser scene."""
-    from app.viewer.live import start_live
+    from app.live import start_live
 
     app = start_live("127.0.0.1")
     try:

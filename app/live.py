@@ -1,6 +1,7 @@
 """Run the whole app (API + page + viser scene) in background threads of this process, on
 given or free ports, for the browser tests and the browser benchmark. ``exocrutch serve`` is
-the production entry point; this mirrors it without blocking."""
+the production entry point; this mirrors it without blocking. It composes ``app.main`` and
+``app.viewer``, so it sits beside them, not inside the viewer."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ from dataclasses import dataclass
 import uvicorn
 
 from app.config import get_settings, ws_deflate
-
-from . import Viewer, start_viewer
+from app.main import create_app
+from app.viewer import Viewer, start_viewer
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -21,13 +22,6 @@ def free_port(host: str = "127.0.0.1") -> int:
     with socket.socket() as s:
         s.bind((host, 0))
         return s.getsockname()[1]
-
-
-def make_app():
-    """The real application (``app.main.create_app``)."""
-    from app.main import create_app
-
-    return create_app()
 
 
 @dataclass
@@ -59,7 +53,7 @@ def start_live(
     try:
         deflate = ws_deflate(get_settings(), host)
         config = uvicorn.Config(
-            app or make_app(), host=host, port=port, log_level="warning",
+            app or create_app(), host=host, port=port, log_level="warning",
             ws_per_message_deflate=deflate,
         )
         server = uvicorn.Server(config)

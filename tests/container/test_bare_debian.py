@@ -14,6 +14,7 @@ clean clone of this repository (its committed state). Inside it, as root:
 The host's pip and apt download caches are mounted to save downloads; they change no version.
 """
 
+import re
 import shutil
 import subprocess
 import time
@@ -112,20 +113,29 @@ def test_run_command_serves_the_page_then_test_command_passes(debian, free_port)
                    f"-p no:cacheprovider {' '.join(SMOKE)}", logs / "test.log", timeout_s=1500)
     test_s = time.monotonic() - start
     assert tests.returncode == 0, f"scripts/test.sh exited {tests.returncode}:\n{tests.stdout}"
-    summary = tests.stdout.strip().splitlines()[-1]
-    assert " passed" in summary and "skipped" not in summary, tests.stdout  # the browser ran
+    log = (logs / "test.log").read_text()
+    summary = re.findall(r"^=*\s*(\d+ passed.*)$", log, flags=re.M)
+    assert summary and "skipped" not in summary[-1], tests.stdout  # the browser test ran
     print(f"\nbare Debian: run.sh until healthy {run_s:.0f} s, test.sh smoke {test_s:.0f} s")
 
 
 def test_every_shared_library_is_found(debian) -> None:
+    """No system library is missing. Libraries a wheel bundles (libmujoco for MuJoCo's plugins,
+    the ``*.libs`` folders of numpy and scipy) are loaded by their package at import, not from
+    the system, so a name found inside the venv does not count as missing."""
     name, logs = debian
     # After the test above has installed everything; alone, install the test lock first.
     script = (f"cd {CHECKOUT} && {{ [ -x /usr/bin/chromium ] && [ -x .venv/bin/playwright ] || "
               "EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh --co -q tests/test_lock.py; } "
               ">/dev/null && { find .venv -name '*.so*' -type f; "
-              "find .venv -path '*playwright/driver/node' -type f; echo /usr/bin/chromium; "
+              "find .venv -path '*playwright/driver/node' -type f; "
               "ls /usr/lib/chromium/chromium; } | sort -u | xargs -n1 ldd 2>/dev/null "
-              "| grep 'not found' | sort -u; true")
+              "| awk '/not found/ {print \"missing\", $1}' | sort -u; "
+              "find .venv -type f -name '*.so*' -printf 'bundled %f\\n'")
     proc = inside(name, script, logs / "ldd.log", timeout_s=1500)
     assert proc.returncode == 0, proc.stdout
-    assert proc.stdout.strip() == "", f"libraries missing on a bare Debian:\n{proc.stdout}"
+    lines = (logs / "ldd.log").read_text().splitlines()
+    bundled = {w[1] for w in map(str.split, lines) if w[:1] == ["bundled"]}
+    missing = {w[1] for w in map(str.split, lines) if w[:1] == ["missing"]} - bundled
+    assert not missing, f"libraries missing on a bare Debian: {sorted(missing)}"
+    assert len(bundled) > 10  # the check saw the venv

@@ -30,6 +30,13 @@
 (() => {
   "use strict";
 
+  // The plotly.js release whose internals (_fullLayout, _fullData, l2p, the calc data d3 binds
+  // to trace groups) this file was checked against by tests/browser/test_paths.py. Any other
+  // release gets every panel drawn by Plotly itself; tests/test_plotly_pin.py fails when the
+  // served plotly.min.js is another release, so an upgrade is checked before it lands.
+  const PLOTLY_VALIDATED = "4.1.1";
+  const validated = () => window.Plotly?.version === PLOTLY_VALIDATED;
+
   const PX_LIMIT = 1e5; // pixels: beyond, Plotly clips the path; we leave it to Plotly
   const FILLS = new Set(["none", "toself", "tonexty"]);
   const r2 = (v) => Math.round(v * 100) / 100; // as Plotly writes coordinates
@@ -116,8 +123,9 @@
   // Moves the drawn traces of panel `gd` to `data` (one {x, y[, text]} per trace of gd.data, in
   // order); true when done, false (nothing changed) when Plotly has to draw it.
   function move(gd, data) {
-    const fl = gd._fullLayout;
     why = "";
+    if (!validated()) return refuse(`plotly.js ${window.Plotly?.version} is not ${PLOTLY_VALIDATED}`);
+    const fl = gd._fullLayout;
     if (!fl || !gd.data || data.length > gd.data.length) return refuse("not drawn yet");
     const edits = [], shown = new Set();
     for (const layer of gd.querySelectorAll(".scatterlayer")) {
@@ -164,6 +172,7 @@
   // drawing: the text's middle is at the annotation's anchor point.
   function note(gd, i, text) {
     why = "";
+    if (!validated()) return refuse(`plotly.js ${window.Plotly?.version} is not ${PLOTLY_VALIDATED}`);
     const fl = gd._fullLayout, fa = fl?.annotations?.[i], a = gd.layout?.annotations?.[i];
     const node = gd.querySelector(`g.annotation[data-index="${i}"] text.annotation-text`);
     if (!fa || !a || !node) return refuse("annotation not drawn");
@@ -185,5 +194,5 @@
     return true;
   }
 
-  window.exoPaths = { move, note, why: () => why };
+  window.exoPaths = { move, note, why: () => why, PLOTLY_VALIDATED };
 })();

@@ -217,7 +217,6 @@ def test_verify_exits_1_when_a_tolerance_is_exceeded(monkeypatch: pytest.MonkeyP
                                                      capsys: pytest.CaptureFixture) -> None:
     """In-process, with a report that fails (the real one passes for the paper's scenario)."""
     from app import cli, services
-
     from engine.verify.report import Check, Report
 
     failing = Report("MuJoCo verification", (Check("made to fail", 1.0, 1.0, tol=1e-6),))

@@ -316,3 +316,16 @@ def test_plotly_catches_up_before_hover_relayout_and_when_idle(page, live):
         want = page.evaluate(f"document.getElementById('plot-{panel}').data[0].y")
         got = [v for v in _calc_y(page, panel) if v is not None]
         assert got == pytest.approx([v for v in want if v is not None])
+
+
+def test_another_plotly_release_is_left_to_plotly(page, live):
+    """paths.js reads plotly.js internals: on any release but the validated one it draws
+    nothing itself and says why (the panel is then Plotly's)."""
+    _open_bare(page, live)
+    _plot(page, FIGURE)
+    before = drawn(page, "synthetic")
+    assert page.evaluate("Plotly.version") == page.evaluate("window.exoPaths.PLOTLY_VALIDATED")
+    page.evaluate("Plotly.version = '9.9.9'")
+    assert not _move(page, MOVED)
+    assert "9.9.9" in page.evaluate("window.exoPaths.why()")
+    assert drawn(page, "synthetic") == before

@@ -71,7 +71,7 @@ def debian(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Path
         assert clone.returncode == 0, clone.stdout
         yield name, logs
     finally:
-        podman("rm", "--force", "--time", "5", name)
+        podman("rm", "--force", "--time", "5", name, timeout_s=900)  # vfs: a full copy to delete
 
 
 def inside(name: str, script: str, log: Path,

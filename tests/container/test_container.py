@@ -88,7 +88,7 @@ def server(image: str, free_port) -> Iterator[tuple[str, str]]:
             time.sleep(1)
         yield name, base
     finally:
-        podman("rm", "--force", "--time", "5", name)
+        podman("rm", "--force", "--time", "5", name, timeout_s=900)  # vfs: a full copy to delete
 
 
 def test_image_healthcheck_passes(server: tuple[str, str]) -> None:

@@ -1,0 +1,303 @@
+"""Feedback control of both stages (beyond the paper, which plans open loop; MODEL.md § Control).
+
+* Stage 1 (7 actuators, crutch tip held on the ground): computed torque in the null space of
+  the tip constraint. A desired acceleration ``a = q̈_ref + K_d ė + K_p e`` (e = q_ref − q) is
+  projected onto the accelerations the constraint allows, W q̈ = −Ẇq̇ (eq. 14), in the metric
+  of M (Gauss's principle: the acceleration nearest to ``a`` in kinetic-energy norm),
+
+      q̈_c = a − M⁻¹Wᵀ (W M⁻¹ Wᵀ)⁻¹ (W a + Ẇq̇),
+
+  and eq. (21) is solved with q̈_c: [τ; Λ] = Ẽ⁻¹ (M q̈_c + B + G). Since q̈_c satisfies the
+  constraint, the constrained forward dynamics under that τ reproduce q̈_c exactly (Ẽ is
+  invertible), so the joint errors obey ë + K_d ė + K_p e = 0 on the constraint manifold for
+  the nominal model (Mistry & Righetti 2012, operational-space control of constrained systems).
+* Stage 2 (τ5, f6 for θ4, θ5, d6; θ4 passive): time-varying LQR about the time-scaled
+  trajectory, posed as Drake's ``FiniteHorizonLinearQuadraticRegulator``: eq. (29) linearised
+  along (x0(t), u0(t)), ẋ ≈ A(t) δx + B(t) δu, cost ∫ δxᵀQδx + δuᵀRδu dt + δx(t_f)ᵀQ_f δx(t_f),
+  the Riccati equation −Ṡ = Q + AᵀS + SA − S B R⁻¹ Bᵀ S, S(t_f) = Q_f, integrated backwards
+  with ``scipy.integrate.solve_ivp``, and u = sat(u0(t) − K(t)(x − x0(t))), K = R⁻¹BᵀS.
+
+Gains and weights are frozen-dataclass parameters (SI). Shapes: q, qd (n,) per call in the
+controllers (they run once per control period); the linearisation is batched over samples.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
+
+from . import dynamics
+from .errors import ParameterError
+from .kinematics import lengths, stretched
+from .model import ChainModel
+from .stage1 import ACTUATED, PASSIVE, Motion
+
+
+def _nonneg(name: str, value: float) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ParameterError(name, f"must be a finite number, got {value!r}")
+    if value < 0:
+        raise ParameterError(name, f"must not be negative, got {value}")
+
+
+def _pos(name: str, value: float) -> None:
+    _nonneg(name, value)
+    if value == 0:
+        raise ParameterError(name, "must be positive")
+
+
+@dataclass(frozen=True)
+class Stage1Gains:
+    """Stage-1 computed-torque gains: every joint error obeys ë + 2ζω ė + ω² e = 0 (nominal
+    model). ``omega`` [rad/s] (0 = no feedback: the feedforward of eq. 21 evaluated at the
+    measured state), ``zeta`` [-]. The plan is open-loop unstable with rates up to ≈ 35 1/s
+    (MODEL.md), so ω must exceed that; a 5 ms delay limits it from above (ω·delay ≪ 1)."""
+
+    omega: float = 40.0
+    zeta: float = 1.0
+
+    def __post_init__(self) -> None:
+        _nonneg("control.stage1.omega", self.omega)
+        _nonneg("control.stage1.zeta", self.zeta)
+
+    @property
+    def kp(self) -> float:
+        return self.omega**2
+
+    @property
+    def kd(self) -> float:
+        return 2 * self.zeta * self.omega
+
+
+@dataclass(frozen=True)
+class Stage2Weights:
+    """Stage-2 LQR weights by Bryson's rule: Q = diag(1/x_tol²), R = diag(1/u_scale²).
+
+    ``angle_tol`` [rad] (θ4, θ5), ``length_tol`` [m] (d6), ``rate_tol`` [rad/s],
+    ``speed_tol`` [m/s], ``tau5_scale`` [N·m], ``f6_scale`` [N]; ``terminal`` Q_f = terminal·Q;
+    ``gain`` scales K (0 = open loop on the feedforward u0(t))."""
+
+    angle_tol: float = 0.01
+    length_tol: float = 0.005
+    rate_tol: float = 0.2
+    speed_tol: float = 0.1
+    tau5_scale: float = 100.0
+    f6_scale: float = 100.0
+    terminal: float = 1.0
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("angle_tol", "length_tol", "rate_tol", "speed_tol", "tau5_scale",
+                     "f6_scale"):
+            _pos(f"control.stage2.{name}", getattr(self, name))
+        _nonneg("control.stage2.terminal", self.terminal)
+        _nonneg("control.stage2.gain", self.gain)
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Q (6, 6), R (2, 2), Q_f (6, 6)) for x = (θ4, θ5, d6, θ̇4, θ̇5, ḋ6), u = (τ5, f6)."""
+        a, ln, r, v = self.angle_tol, self.length_tol, self.rate_tol, self.speed_tol
+        Q = np.diag(1.0 / np.array([a, a, ln, r, r, v]) ** 2)
+        R = np.diag(1.0 / np.array([self.tau5_scale, self.f6_scale]) ** 2)
+        return Q, R, self.terminal * Q
+
+
+@dataclass(frozen=True)
+class ControlSettings:
+    """``rate_hz``: the controller's update rate (the physics steps several times per period);
+    ``stage1`` gains, ``stage2`` weights."""
+
+    rate_hz: float = 1000.0
+    stage1: Stage1Gains = Stage1Gains()
+    stage2: Stage2Weights = Stage2Weights()
+
+    def __post_init__(self) -> None:
+        _pos("control.rate_hz", self.rate_hz)
+        if not 100.0 <= self.rate_hz <= 10000.0:
+            raise ParameterError("control.rate_hz", f"must lie in [100, 10000], got {self.rate_hz}")
+
+
+class ChainTerms:
+    """M, h = B + G (eqs. 15–18), the tip Jacobian W (eq. 14) and Ẇq̇ of a ``ChainModel`` at one
+    sample, for a controller's hot path (``engine.dynamics`` is batched; for one sample its
+    numpy overhead is ~1 ms, this ~50 µs).
+
+    Every point is p_j = p_base + LD_j·E(q) with the basis E = (e(φ_k) for the K directions,
+    d6·e(φ_k) for the k stretched ones) and constant LD_j (``kinematics.lengths``). With the
+    basis Jacobians J_m = ∂E_m/∂q (2, n) and bias accelerations b_m = J̇_m q̇,
+    M = Σ Γ_mm′ J_mᵀ J_m′ + Σ I_j A_jᵀA_j, B = Σ Γ_mm′ J_mᵀ b_m′, G = g Σ μ_m ∂E_m,z/∂q
+    (Γ, μ from ``dynamics.mass_moments``); W = Σ LD_tip,m J_m, Ẇq̇ = Σ LD_tip,m b_m.
+    ``tests/engine/test_control.py`` checks it against ``dynamics.terms``."""
+
+    def __init__(self, model: ChainModel, point: str = "tip") -> None:
+        self.A, self.phi0 = model.A, model.phi0
+        self.k = stretched(model)
+        self.p = model.prismatic
+        self.gram, self.mu = dynamics.mass_moments(model)
+        self.g = model.gravity
+        self.rot = model.rotational_inertia
+        self.ld = lengths(model, np.array([model.index(point)]))[0]
+        self.n = model.ndof
+
+    def __call__(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M (n, n), h = B + G (n,), W (2, n), Ẇq̇ (2,)) at q, q̇ (n,)."""
+        phi = self.A @ q + self.phi0
+        s, c = np.sin(phi), np.cos(phi)
+        w = self.A @ qd
+        K, k, n = len(phi), self.k, self.n
+        m = K + len(k)
+        J = np.empty((m, 2, n))
+        J[:K, 0] = c[:, None] * self.A  # ∂e/∂q = n(φ) A, n = (cos φ, −sin φ)
+        J[:K, 1] = -s[:, None] * self.A
+        b = np.empty((m, 2))
+        b[:K, 0], b[:K, 1] = -w * w * s, -w * w * c  # −φ̇² e
+        if len(k):
+            d6, v6 = q[self.p], qd[self.p]
+            J[K:] = d6 * J[k]
+            J[K:, 0, self.p] += s[k]  # ∂(d6 e)/∂d6 = e
+            J[K:, 1, self.p] += c[k]
+            wk = w[k]
+            b[K:, 0] = 2 * v6 * wk * c[k] - d6 * wk * wk * s[k]  # 2ḋ6φ̇ n − d6φ̇² e
+            b[K:, 1] = -2 * v6 * wk * s[k] - d6 * wk * wk * c[k]
+        Jf = J.reshape(2 * m, n)
+        GJ = (self.gram @ J.reshape(m, 2 * n)).reshape(2 * m, n)
+        M = Jf.T @ GJ + self.rot
+        h = Jf.T @ (self.gram @ b).reshape(2 * m) + self.g * (self.mu @ J[:, 1])
+        W = np.tensordot(self.ld, J, axes=1)
+        return M, h, W, self.ld @ b
+
+
+def constrained_effort(
+    M: np.ndarray, h: np.ndarray, W: np.ndarray, Wdqd: np.ndarray, a: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Actuator efforts (7,), tip force Λ (2,) and the realised acceleration q̈_c (9,) for a
+    desired acceleration ``a`` (9,): q̈_c = the M-metric projection of ``a`` onto W q̈ = −Ẇq̇,
+    then eq. (21) through its passive rows (as ``stage1.stage1_analysis``)."""
+    MiWt = np.linalg.solve(M, W.T)  # (9, 2)
+    qdd = a - MiWt @ np.linalg.solve(W @ MiWt, W @ a + Wdqd)
+    rhs = M @ qdd + h  # Eq. (20): Ẽ [τ; Λ] = M q̈ + B + G
+    lam = np.linalg.solve(W[:, PASSIVE].T, rhs[list(PASSIVE)])  # Eq. (21), rows θ1l, θ4
+    tau = rhs[list(ACTUATED)] - W[:, ACTUATED].T @ lam
+    return tau, lam, qdd
+
+
+class Stage1Controller:
+    """Computed torque in the tip constraint's null space (module doc) about ``ref`` (the plan
+    sampled at the control ticks, t (K,), q, qd, qdd (K, 9)); efforts saturated at ``bound``
+    (7,). ``__call__(k, q, qd)`` at tick k returns the 7 efforts (eq. 19 order)."""
+
+    def __init__(
+        self, model: ChainModel, ref: Motion, gains: Stage1Gains, bound: np.ndarray
+    ) -> None:
+        self.terms = ChainTerms(model)
+        self.ref, self.gains, self.bound = ref, gains, np.asarray(bound, dtype=float)
+        # The effort is held over [t_k, t_k+1): the reference acceleration at its midpoint.
+        self.qdd_mid = np.vstack([0.5 * (ref.qdd[:-1] + ref.qdd[1:]), ref.qdd[-1:]])
+
+    def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        g = self.gains
+        a = self.qdd_mid[k] + g.kd * (self.ref.qd[k] - qd) + g.kp * (self.ref.q[k] - q)
+        tau, _, _ = constrained_effort(*self.terms(q, qd), a)
+        return np.clip(tau, -self.bound, self.bound)
+
+
+# --------------------------------------------------------------------------- stage 2: TVLQR
+
+#: Central-difference steps of the linearisation [rad, m, rad/s, m/s; N·m, N]: truncation
+#: error O(h²) ≈ 1e-12 relative, round-off ε/h ≈ 1e-10.
+FD_STEP_X, FD_STEP_U = 1e-6, 1e-3
+
+
+def reduced_dynamics(model: ChainModel, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Eq. (29) of the reduced model as ẋ = f(x, u): x = (q, q̇) (N, 6), u = (τ5, f6) (N, 2),
+    τ4 = 0 (θ4 passive); (N, 6)."""
+    tau = np.concatenate([np.zeros((len(u), 1)), u], axis=1)
+    return np.concatenate([x[:, 3:], dynamics.forward_dynamics(model, x[:, :3], x[:, 3:], tau)],
+                          axis=1)
+
+
+def linearise(model: ChainModel, x0: np.ndarray, u0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A = ∂f/∂x (K, 6, 6), B = ∂f/∂u (K, 6, 2) of ``reduced_dynamics`` along (x0 (K, 6),
+    u0 (K, 2)) by central differences, all 16 perturbations of every sample in one batch."""
+    K = len(x0)
+    dx = np.concatenate([np.eye(6) * FD_STEP_X, np.zeros((6, 2))], axis=1)
+    du = np.concatenate([np.zeros((2, 6)), np.eye(2) * FD_STEP_U], axis=1)
+    steps = np.concatenate([dx, du])  # (8, 8)
+    z = np.concatenate([x0, u0], axis=1)  # (K, 8)
+    zz = (z[:, None, None, :] + np.array([1.0, -1.0])[None, :, None, None] * steps[None, None])
+    zz = zz.reshape(-1, 8)
+    f = reduced_dynamics(model, zz[:, :6], zz[:, 6:]).reshape(K, 2, 8, 6)
+    h = np.concatenate([np.full(6, FD_STEP_X), np.full(2, FD_STEP_U)])
+    jac = ((f[:, 0] - f[:, 1]) / (2 * h[None, :, None])).transpose(0, 2, 1)  # (K, 6, 8)
+    return jac[:, :, :6], jac[:, :, 6:]
+
+
+def riccati(
+    t: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Qf: np.ndarray,
+    rtol: float = 1e-8,
+) -> np.ndarray:
+    """S(t) (K, 6, 6) of −Ṡ = Q + AᵀS + SA − S B R⁻¹ Bᵀ S, S(t_f) = Q_f, integrated backwards
+    from t_f by ``solve_ivp`` (DOP853) with A(t), B(t) cubic splines through the samples
+    (K, 6, 6), (K, 6, 2) at ``t`` (K,). S is symmetrised at each evaluation."""
+    As, Bs = CubicSpline(t, A, axis=0), CubicSpline(t, B, axis=0)
+    Ri = np.linalg.inv(R)
+    n = Q.shape[0]
+
+    def rhs(tt: float, y: np.ndarray) -> np.ndarray:
+        S = y.reshape(n, n)
+        S = 0.5 * (S + S.T)
+        a, b = As(tt), Bs(tt)
+        SB = S @ b
+        return -(Q + a.T @ S + S @ a - SB @ Ri @ SB.T).ravel()
+
+    scale = max(float(np.abs(Qf).max()), float(np.abs(Q).max()) * (t[-1] - t[0]))
+    sol = solve_ivp(rhs, (t[-1], t[0]), Qf.ravel(), method="DOP853", t_eval=t[::-1],
+                    rtol=rtol, atol=rtol * scale)
+    if not sol.success:
+        raise RuntimeError(f"Riccati integration failed: {sol.message}")
+    S = sol.y.T[::-1].reshape(-1, n, n)
+    return 0.5 * (S + S.transpose(0, 2, 1))
+
+
+@dataclass(frozen=True)
+class TVLQR:
+    """Stage-2 time-varying LQR on the control ticks: ``t`` (K,) [s from the stage start],
+    nominal ``x0`` (K, 6), ``u0`` (K, 2) (the midpoint of each held interval), ``K`` (K, 2, 6),
+    ``S`` (K, 6, 6), the linearisation ``A``, ``B``, weights ``Q``, ``R``, ``Qf`` and the input
+    ``bound`` (2,). ``__call__(k, x)`` = sat(u0_k − K_k (x − x0_k))."""
+
+    t: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+    K: np.ndarray
+    S: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    Qf: np.ndarray
+    bound: np.ndarray
+
+    def __call__(self, k: int, x: np.ndarray) -> np.ndarray:
+        return np.clip(self.u0[k] - self.K[k] @ (x - self.x0[k]), -self.bound, self.bound)
+
+
+def tvlqr(
+    model: ChainModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray,
+    weights: Stage2Weights, bound: np.ndarray,
+) -> TVLQR:
+    """TVLQR about the time-scaled stage-2 trajectory t (K,), q, qd (K, 3), u = (τ5, f6) (K, 2)
+    (module doc). The linearisation is taken at the samples, the gains scaled by
+    ``weights.gain``; u0 is the held interval's midpoint value (as the open-loop replay)."""
+    x0 = np.concatenate([q, qd], axis=1)
+    A, B = linearise(model, x0, u)
+    Q, R, Qf = weights.matrices()
+    S = riccati(t, A, B, Q, R, Qf)
+    K = weights.gain * np.einsum("ij,kmj,kmn->kin", np.linalg.inv(R), B, S)  # R⁻¹BᵀS
+    u_mid = np.vstack([0.5 * (u[:-1] + u[1:]), u[-1:]])
+    return TVLQR(t, x0, u_mid, K, S, A, B, Q, R, Qf, np.asarray(bound, dtype=float))

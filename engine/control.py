@@ -57,7 +57,7 @@ class Stage1Gains:
     measured state), ``zeta`` [-]. The plan is open-loop unstable with rates up to ≈ 35 1/s
     (MODEL.md), so ω must exceed that; a 5 ms delay limits it from above (ω·delay ≪ 1)."""
 
-    omega: float = 40.0
+    omega: float = 12.0
     zeta: float = 1.0
 
     def __post_init__(self) -> None:
@@ -81,13 +81,13 @@ class Stage2Weights:
     ``speed_tol`` [m/s], ``tau5_scale`` [N·m], ``f6_scale`` [N]; ``terminal`` Q_f = terminal·Q;
     ``gain`` scales K (0 = open loop on the feedforward u0(t))."""
 
-    angle_tol: float = 0.01
-    length_tol: float = 0.005
-    rate_tol: float = 0.2
-    speed_tol: float = 0.1
-    tau5_scale: float = 100.0
-    f6_scale: float = 100.0
-    terminal: float = 1.0
+    angle_tol: float = 0.05
+    length_tol: float = 0.025
+    rate_tol: float = 1.0
+    speed_tol: float = 0.5
+    tau5_scale: float = 10.0
+    f6_scale: float = 10.0
+    terminal: float = 300.0
     gain: float = 1.0
 
     def __post_init__(self) -> None:
@@ -168,7 +168,7 @@ class ChainTerms:
         GJ = (self.gram @ J.reshape(m, 2 * n)).reshape(2 * m, n)
         M = Jf.T @ GJ + self.rot
         h = Jf.T @ (self.gram @ b).reshape(2 * m) + self.g * (self.mu @ J[:, 1])
-        W = np.tensordot(self.ld, J, axes=1)
+        W = (self.ld @ J.reshape(m, 2 * n)).reshape(2, n)
         return M, h, W, self.ld @ b
 
 
@@ -179,17 +179,29 @@ def constrained_effort(
     desired acceleration ``a`` (9,): q̈_c = the M-metric projection of ``a`` onto W q̈ = −Ẇq̇,
     then eq. (21) through its passive rows (as ``stage1.stage1_analysis``)."""
     MiWt = np.linalg.solve(M, W.T)  # (9, 2)
-    qdd = a - MiWt @ np.linalg.solve(W @ MiWt, W @ a + Wdqd)
+    qdd = a - MiWt @ _solve2(W @ MiWt, W @ a + Wdqd)
     rhs = M @ qdd + h  # Eq. (20): Ẽ [τ; Λ] = M q̈ + B + G
-    lam = np.linalg.solve(W[:, PASSIVE].T, rhs[list(PASSIVE)])  # Eq. (21), rows θ1l, θ4
-    tau = rhs[list(ACTUATED)] - W[:, ACTUATED].T @ lam
+    lam = _solve2(W[:, _PASSIVE].T, rhs[_PASSIVE])  # Eq. (21), rows θ1l, θ4
+    tau = rhs[_ACTUATED] - W[:, _ACTUATED].T @ lam
     return tau, lam, qdd
+
+
+_PASSIVE, _ACTUATED = list(PASSIVE), list(ACTUATED)
+
+
+def _solve2(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x of the 2 × 2 system A x = b by Cramer's rule (no LAPACK call overhead)."""
+    (a, c), (d, e) = A.tolist()
+    det = a * e - c * d
+    return np.array([(b[0] * e - c * b[1]) / det, (a * b[1] - d * b[0]) / det])
 
 
 class Stage1Controller:
     """Computed torque in the tip constraint's null space (module doc) about ``ref`` (the plan
     sampled at the control ticks, t (K,), q, qd, qdd (K, 9)); efforts saturated at ``bound``
-    (7,). ``__call__(k, q, qd)`` at tick k returns the 7 efforts (eq. 19 order)."""
+    (7,). ``__call__(k, q, qd, j)`` at tick k, for a measurement q, q̇ (9,) taken at tick
+    j ≤ k (a delayed, time-stamped sensor), returns the 7 efforts (eq. 19 order): the errors are
+    taken against the reference at j, the feedforward at k."""
 
     def __init__(
         self, model: ChainModel, ref: Motion, gains: Stage1Gains, bound: np.ndarray
@@ -199,9 +211,9 @@ class Stage1Controller:
         # The effort is held over [t_k, t_k+1): the reference acceleration at its midpoint.
         self.qdd_mid = np.vstack([0.5 * (ref.qdd[:-1] + ref.qdd[1:]), ref.qdd[-1:]])
 
-    def __call__(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        g = self.gains
-        a = self.qdd_mid[k] + g.kd * (self.ref.qd[k] - qd) + g.kp * (self.ref.q[k] - q)
+    def __call__(self, k: int, q: np.ndarray, qd: np.ndarray, j: int | None = None) -> np.ndarray:
+        g, j = self.gains, k if j is None else j
+        a = self.qdd_mid[k] + g.kd * (self.ref.qd[j] - qd) + g.kp * (self.ref.q[j] - q)
         tau, _, _ = constrained_effort(*self.terms(q, qd), a)
         return np.clip(tau, -self.bound, self.bound)
 
@@ -243,7 +255,8 @@ def riccati(
 ) -> np.ndarray:
     """S(t) (K, 6, 6) of −Ṡ = Q + AᵀS + SA − S B R⁻¹ Bᵀ S, S(t_f) = Q_f, integrated backwards
     from t_f by ``solve_ivp`` (DOP853) with A(t), B(t) cubic splines through the samples
-    (K, 6, 6), (K, 6, 2) at ``t`` (K,). S is symmetrised at each evaluation."""
+    (K, 6, 6), (K, 6, 2) at ``t`` (K,). S is symmetrised at each evaluation; a small first
+    step keeps the explicit method's trial steps from overflowing near a large Q_f."""
     As, Bs = CubicSpline(t, A, axis=0), CubicSpline(t, B, axis=0)
     Ri = np.linalg.inv(R)
     n = Q.shape[0]
@@ -257,7 +270,7 @@ def riccati(
 
     scale = max(float(np.abs(Qf).max()), float(np.abs(Q).max()) * (t[-1] - t[0]))
     sol = solve_ivp(rhs, (t[-1], t[0]), Qf.ravel(), method="DOP853", t_eval=t[::-1],
-                    rtol=rtol, atol=rtol * scale)
+                    rtol=rtol, atol=rtol * scale, first_step=1e-3 * (t[-1] - t[0]))
     if not sol.success:
         raise RuntimeError(f"Riccati integration failed: {sol.message}")
     S = sol.y.T[::-1].reshape(-1, n, n)
@@ -269,7 +282,8 @@ class TVLQR:
     """Stage-2 time-varying LQR on the control ticks: ``t`` (K,) [s from the stage start],
     nominal ``x0`` (K, 6), ``u0`` (K, 2) (the midpoint of each held interval), ``K`` (K, 2, 6),
     ``S`` (K, 6, 6), the linearisation ``A``, ``B``, weights ``Q``, ``R``, ``Qf`` and the input
-    ``bound`` (2,). ``__call__(k, x)`` = sat(u0_k − K_k (x − x0_k))."""
+    ``bound`` (2,). ``__call__(k, x, j)`` = sat(u0_k − K_k (x − x0_j)) for a state x (6,)
+    measured at tick j ≤ k (default k)."""
 
     t: np.ndarray
     x0: np.ndarray
@@ -283,8 +297,9 @@ class TVLQR:
     Qf: np.ndarray
     bound: np.ndarray
 
-    def __call__(self, k: int, x: np.ndarray) -> np.ndarray:
-        return np.clip(self.u0[k] - self.K[k] @ (x - self.x0[k]), -self.bound, self.bound)
+    def __call__(self, k: int, x: np.ndarray, j: int | None = None) -> np.ndarray:
+        dx = x - self.x0[k if j is None else j]
+        return np.clip(self.u0[k] - self.K[k] @ dx, -self.bound, self.bound)
 
 
 def tvlqr(

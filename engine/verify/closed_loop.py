@@ -1,0 +1,454 @@
+"""Closed- and open-loop rollouts of both stages in MuJoCo on a perturbed plant.
+
+The plant is the MJCF of ``engine.export`` built from a *perturbed* scenario (masses, lengths,
+centre-of-mass fractions), with Coulomb joint friction (``dof_frictionloss``), while the
+controllers of ``engine.control`` use the nominal model. Scope: the paper's (legs welded):
+
+* stage 1: the stance foot is the fixed root; the crutch tip touches the ground through the
+  exported sphere–plane contact (friction ``friction.mu_crutch``, implicitfast, ≤ 0.1 ms steps);
+  slip and lift-off are measured from the tip's motion;
+* stage 2: legs and pelvis welded at the planned stage-1 final pose (A22), contacts off; the tip
+  must stay above the ground and land at the planned point.
+
+Feet contacts (the whole-body stage-2 model) would be a further ``Scope``; only
+``"legs_welded"`` exists now. The controller runs once per control period (``rate_hz``) on a
+measurement delayed by ``delay`` and corrupted by Gaussian noise; the physics takes
+``mj_step(..., nstep)`` steps between updates (a Python call per 0.1 ms step would cost
+~30 µs each). Each stage is its own rollout from its planned initial state (plus the sampled
+error): the paper's plan jumps in velocity at the stage transition (MODEL.md, N-C3).
+Shapes: ticks K; q (K, n); tip (K, 2); efforts (K − 1, m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any, Literal
+
+import mujoco
+import numpy as np
+
+from .. import dynamics, kinematics
+from ..control import ControlSettings, Stage1Controller, tvlqr
+from ..errors import ParameterError
+from ..export import ACTUATOR_NAMES, STAGE2_JOINTS
+from ..model import ChainModel, full_model, reduced_model
+from ..params import JOINT_NAMES, Scenario
+from ..pipeline import analyze
+from ..stage1 import Stage1Result, crutch_ik, sc_tip
+from ..stage2 import Stage2Result
+from .mj import addresses, load
+
+Scope = Literal["legs_welded"]
+#: Largest physics step [s] (the export's timestep; the contact's time constant is 0.5 ms).
+MAX_STEP = 1e-4
+#: Trunk direction in ``full_model`` (shank_l, thigh_l, pelvis, trunk, …).
+TRUNK = 3
+
+
+def _frac(name: str, value: float, hi: float = 0.9) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise ParameterError(name, f"must be a finite number, got {value!r}")
+    if not 0 <= value <= hi:
+        raise ParameterError(name, f"must lie in [0, {hi}], got {value}")
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """What differs between the plant and the controller's nominal model (SI).
+
+    ``mass_error``, ``length_error``, ``com_error``: each link mass (M0–M6 and the 9 motors),
+    each length (L0–L6) and each centre-of-mass fraction is multiplied by 1 + U(−e, e) (the
+    fractions clipped to [0, 1]). ``friction_error``: every joint gets Coulomb friction
+    U(0, e)·(its peak |M q̈ + B + G| along the stage-1 plan), the same in both stages.
+    ``noise``: σ of the measured q [rad, m]; ``rate_noise`` = σ of q̇ per unit of ``noise``
+    [1/s]. ``delay`` [s] of the measurement (rounded to control periods). ``initial_error``:
+    σ of every coordinate at each stage's start [rad, m]; ``trunk_offset``: a fixed initial
+    θ4 error [rad] (stage 1: θ5, d6 re-solved so the tip stays on the ground). ``push``: an
+    impulse [N·s] along +x on the trunk's centre of mass at ``push_time`` (absolute gait
+    clock [s], None = the middle of stage 1), spread over ``push_duration`` [s]."""
+
+    mass_error: float = 0.0
+    length_error: float = 0.0
+    com_error: float = 0.0
+    friction_error: float = 0.0
+    noise: float = 0.0
+    rate_noise: float = 10.0
+    delay: float = 0.005
+    initial_error: float = 0.0
+    trunk_offset: float = 0.0
+    push: float = 0.0
+    push_time: float | None = None
+    push_duration: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("mass_error", "length_error", "com_error"):
+            _frac(f"perturbation.{name}", getattr(self, name))
+        _frac("perturbation.friction_error", self.friction_error, 1.0)
+        _frac("perturbation.noise", self.noise, 0.1)
+        _frac("perturbation.rate_noise", self.rate_noise, 1000.0)
+        _frac("perturbation.delay", self.delay, 0.1)
+        _frac("perturbation.initial_error", self.initial_error, 0.5)
+        if not isinstance(self.trunk_offset, (int, float)) or abs(self.trunk_offset) > 0.5:
+            raise ParameterError("perturbation.trunk_offset", "must be a number in [-0.5, 0.5]")
+        if not isinstance(self.push, (int, float)) or not abs(self.push) <= 1000:
+            raise ParameterError("perturbation.push", "must be a number in [-1000, 1000] N·s")
+        if self.push_time is not None:
+            _frac("perturbation.push_time", self.push_time, 1e4)
+        _frac("perturbation.push_duration", self.push_duration, 1.0)
+        if self.push_duration == 0:
+            raise ParameterError("perturbation.push_duration", "must be positive")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Criteria:
+    """Success thresholds. Stage 1: the tip slides at most ``slip_tol`` [m] and rises at most
+    ``lift_tol`` [m] (no slip, no lift). Stage 2: the tip lands within ``landing_tol`` [m] of
+    the planned point and never dips below the ground by more than ``clearance_tol`` [m]. Both:
+    the trunk angle stays within ``trunk_tol`` [rad] of its plan. A rollout whose joint error
+    exceeds ``abort_error`` [rad, m] is stopped (it has diverged). Saturated inputs are not a
+    failure: their share of time is reported."""
+
+    slip_tol: float = 0.005
+    lift_tol: float = 0.002
+    landing_tol: float = 0.02
+    clearance_tol: float = 0.002
+    trunk_tol: float = 0.1
+    abort_error: float = 1.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _frac(f"criteria.{f.name}", getattr(self, f.name), 10.0)
+
+
+@dataclass(frozen=True)
+class Nominal:
+    """The plan at the control rate and the controllers' data, from the nominal scenario:
+    ``feasible`` and ``reasons`` (why not), ``stage1`` (eq. 21 at the ticks), ``stage2`` (the
+    time-scaled trajectory), ``lqr`` (None when stage 2 is infeasible), the 7 stage-1 bounds,
+    the joint-friction scale (9,) and the frozen legs (3,)."""
+
+    scenario: Scenario
+    control: ControlSettings
+    feasible: bool
+    reasons: tuple[str, ...]
+    stage1: Stage1Result
+    stage2: Stage2Result
+    lqr: Any
+    bound1: np.ndarray
+    friction_scale: np.ndarray
+    legs: np.ndarray
+
+    @property
+    def period(self) -> float:
+        t = self.stage1.motion.t
+        return float(t[1] - t[0])
+
+
+def feasibility(sc: Scenario, s1: Stage1Result, s2: Stage2Result) -> tuple[str, ...]:
+    """Why the nominal plan cannot be executed (empty if it can): lost contact, friction the
+    user does not have (eq. 22), an infeasible time scaling."""
+    out = []
+    if not s1.contact_ok:
+        out.append(f"stage 1 loses contact (min crutch λn {s1.lambda_n_min:.3g} N, "
+                   f"min foot normal force {s1.foot_normal_min:.3g} N)")
+    if s1.mu_crutch > sc.friction.mu_crutch:
+        out.append(f"stage 1: the crutch tip needs μ ≥ {s1.mu_crutch:.4g} (eq. 22) but "
+                   f"friction.mu_crutch = {sc.friction.mu_crutch:.4g}")
+    if s1.mu_foot > sc.friction.mu_foot:
+        out.append(f"stage 1: the stance foot needs μ ≥ {s1.mu_foot:.4g} (eq. 22) but "
+                   f"friction.mu_foot = {sc.friction.mu_foot:.4g}")
+    if not s2.feasible:
+        out.append(f"stage 2 is infeasible: {s2.reason}")
+    return tuple(out)
+
+
+@lru_cache(maxsize=4)
+def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded") -> Nominal:
+    """The nominal plan sampled at ``control.rate_hz`` and the stage-2 TVLQR (cached per
+    process: every Monte-Carlo sample of one request shares it)."""
+    if getattr(sc.options, "stage2_contacts", "legs_welded") != "legs_welded" or (
+        scope != "legs_welded"
+    ):
+        raise ParameterError("options.stage2_contacts",
+                             "the robustness plant supports the legs-welded scope only")
+    sc = dataclasses.replace(
+        sc, sampling=dataclasses.replace(sc.sampling, rate_hz=control.rate_hz))
+    an = analyze(sc)
+    s1, s2 = an.stage1, an.stage2
+    b = sc.bounds
+    bound1 = np.array([b.f6_max if n == "f6" else b.tau5_max for n in ACTUATOR_NAMES])
+    mo = s1.motion
+    scale = np.abs(dynamics.inverse_dynamics(an.model, mo.q, mo.qd, mo.qdd)).max(axis=0)
+    lqr = None
+    if s2.feasible:
+        u = np.stack([s2.tau5, s2.f6], axis=1)
+        lqr = tvlqr(an.setup.model, s2.t, s2.q, s2.qd, u, control.stage2,
+                    np.array([b.tau5_max, b.f6_max]))
+    return Nominal(sc, control, not feasibility(sc, s1, s2), feasibility(sc, s1, s2), s1, s2,
+                   lqr, bound1, scale, mo.q[-1, :3].copy())
+
+
+@dataclass(frozen=True)
+class Plant:
+    """One sampled plant: the perturbed ``scenario``, joint friction (9,) [N·m, N], initial
+    errors of stage 1 (9,) and stage 2 (3,), the noise stream's seed, and the sampled
+    ``factors`` (for the record)."""
+
+    scenario: Scenario
+    friction: np.ndarray
+    initial1: np.ndarray
+    initial2: np.ndarray
+    noise_seed: int
+    factors: dict[str, list[float]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.factors, "joint_friction": self.friction.tolist(),
+                "initial_error_stage1": self.initial1.tolist(),
+                "initial_error_stage2": self.initial2.tolist(), "noise_seed": self.noise_seed}
+
+
+_MASSES = ("M0", "M1", "M2", "M3", "M4")
+_LENGTHS = ("L0", "L1", "L2", "L3", "L4")
+
+
+def sample_plant(nom: Nominal, pert: Perturbation, rng: np.random.Generator | None) -> Plant:
+    """Draw a plant (``rng`` None: the nominal plant, only ``trunk_offset`` applied)."""
+    sc, b, c = nom.scenario, nom.scenario.body, nom.scenario.crutch
+
+    def factors(n: int, e: float) -> np.ndarray:
+        return np.ones(n) if rng is None else 1 + rng.uniform(-e, e, n)
+
+    fm = factors(5 + 2 + 9, pert.mass_error)
+    fl = factors(5 + 2, pert.length_error)
+    fc = factors(7, pert.com_error)
+    ff = np.zeros(9) if rng is None else rng.uniform(0, pert.friction_error, 9)
+    sig = 0.0 if rng is None else pert.initial_error
+    e1 = np.zeros(9) if rng is None else rng.normal(0, 1, 9) * sig
+    e2 = np.zeros(3) if rng is None else rng.normal(0, 1, 3) * sig
+    seed = 0 if rng is None else int(rng.integers(2**31))
+    e1[3] += pert.trunk_offset
+    e2[0] += pert.trunk_offset
+    body = dataclasses.replace(
+        b,
+        **{n: getattr(b, n) * f for n, f in zip(_MASSES, fm[:5], strict=True)},
+        **{n: getattr(b, n) * f for n, f in zip(_LENGTHS, fl[:5], strict=True)},
+        motor_masses=tuple(np.array(b.motor_masses) * fm[7:]),
+        com_fractions=tuple(np.clip(np.array(b.com_fractions) * fc, 0.0, 1.0)),
+    )
+    crutch = dataclasses.replace(c, M5=c.M5 * fm[5], M6=c.M6 * fm[6], L5=c.L5 * fl[5],
+                                 L6=c.L6 * fl[6])
+    plant_sc = dataclasses.replace(sc, body=body, crutch=crutch)
+    rec = {"mass_factors": fm.tolist(), "length_factors": fl.tolist(), "com_factors": fc.tolist()}
+    return Plant(plant_sc, ff * nom.friction_scale, e1, e2, seed, rec)
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """One stage's rollout: ticks ``t`` (K,), joints ``q`` (K, n), the ``tip`` (K, 2), the
+    applied efforts ``u`` (K − 1, m), ``metrics`` (floats), ``failed`` (criteria names) and
+    ``success``. After an abort (diverged), q and tip are NaN."""
+
+    stage: int
+    closed: bool
+    t: np.ndarray
+    q: np.ndarray
+    tip: np.ndarray
+    u: np.ndarray
+    metrics: dict[str, float]
+    failed: tuple[str, ...]
+
+    @property
+    def success(self) -> bool:
+        return not self.failed
+
+
+def _push_force(nom: Nominal, pert: Perturbation, t: np.ndarray) -> np.ndarray:
+    """Force [N] along +x on the trunk over each tick interval (K − 1,), delivering ``push``."""
+    f = np.zeros(len(t) - 1)
+    if pert.push == 0:
+        return f
+    plan = nom.stage1.motion.t
+    when = 0.5 * (plan[0] + plan[-1]) if pert.push_time is None else pert.push_time
+    on = (t[:-1] >= when - 1e-12) & (t[:-1] < when + pert.push_duration - 1e-12)
+    if on.any():
+        f[on] = pert.push / (on.sum() * (t[1] - t[0]))
+    return f
+
+
+def _simulate(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...],
+              actuators: tuple[str, ...], q0: np.ndarray, qd0: np.ndarray, t: np.ndarray,
+              law: Any, push: np.ndarray, pert: Perturbation, nom: Nominal, seed: int,
+              ref_q: np.ndarray, abort: float) -> tuple[np.ndarray, np.ndarray]:
+    """The control loop: at each tick the law sees the delayed, noisy state and its output is
+    held for ``nstep`` physics steps. Returns q (K, n) (NaN after an abort) and u (K − 1, m)."""
+    qa, va = addresses(model, joints)
+    act = [model.actuator(n).id for n in actuators]
+    trunk = model.body("trunk").id
+    dt = float(t[1] - t[0])
+    nstep = max(1, math.ceil(dt / MAX_STEP - 1e-9))
+    model.opt.timestep = dt / nstep
+    data.qpos[:] = 0.0
+    data.qvel[:] = 0.0
+    data.qpos[qa], data.qvel[va] = q0, qd0
+    mujoco.mj_forward(model, data)
+    K, n = len(t), len(joints)
+    q = np.full((K, n), np.nan)
+    qd = np.full((K, n), np.nan)
+    u = np.zeros((K - 1, len(act)))
+    lag = int(round(pert.delay / dt))
+    rng = np.random.default_rng(seed)
+    noise = rng.normal(0.0, 1.0, (K, 2, n)) * pert.noise
+    noise[:, 1] *= pert.rate_noise
+    bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    for k in range(K):
+        q[k], qd[k] = data.qpos[qa], data.qvel[va]
+        if k == K - 1:
+            break
+        if (data.warning[bad].number or not np.all(np.isfinite(q[k]))
+                or np.abs(q[k] - ref_q[k]).max() > abort):
+            q[k:], qd[k:] = np.nan, np.nan
+            break
+        j = max(k - lag, 0)
+        u[k] = law(k, q[j] + noise[k, 0], qd[j] + noise[k, 1], j)
+        data.ctrl[act] = u[k]
+        data.xfrc_applied[trunk, 0] = push[k]
+        mujoco.mj_step(model, data, nstep=nstep)
+    return q, u
+
+
+def _effort_metrics(u: np.ndarray, bound: np.ndarray, names: tuple[str, ...]) -> dict:
+    ratio = np.abs(u).max(axis=0) / bound
+    sat = np.any(np.abs(u) >= bound * (1 - 1e-12), axis=1)
+    out = {f"peak_ratio_{n}": float(r) for n, r in zip(names, ratio, strict=True)}
+    out["torque_margin"] = float(1 - ratio.max())
+    out["saturated_fraction"] = float(sat.mean()) if len(sat) else 0.0
+    return out
+
+
+def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria,
+                   closed: bool) -> Rollout:
+    """Stage 1 on the plant: closed loop (``Stage1Controller``) or open loop (the planned eq. 21
+    efforts at each interval's midpoint). The initial state is the plan's plus the plant's
+    error with θ5, d6 (and their rates) re-solved so the plant's tip sits on its ground point
+    at rest (``crutch_ik`` on the plant's own geometry)."""
+    sc, mo = plant.scenario, nom.stage1.motion
+    pm = full_model(sc)
+    q0 = mo.q[0] + plant.initial1
+    z = np.zeros((1, 9))
+    tip = np.array([sc_tip(sc)])
+    th5, d6 = crutch_ik(pm, (q0[None], z, z), (tip, tip * 0, tip * 0), sc, pm.index("shoulder"),
+                        TRUNK)
+    q0[4], q0[5] = th5[0][0], d6[0][0]
+    W = kinematics.jacobians(pm, q0[None], np.array([pm.index("tip")]))[0, 0]
+    qd0 = mo.qd[0].copy()
+    qd0[[4, 5]] = 0.0
+    qd0[[4, 5]] = np.linalg.solve(W[:, [4, 5]], -W @ qd0)  # the tip at rest
+    model, data = load(sc, integrator="implicitfast")
+    _, va = addresses(model)
+    model.dof_frictionloss[va] = plant.friction
+    if closed:
+        law = Stage1Controller(full_model(nom.scenario), mo, nom.control.stage1, nom.bound1)
+    else:
+        a = nom.stage1.actuators
+        ff = 0.5 * (a[:-1] + a[1:])
+
+        def law(k: int, _q: np.ndarray, _qd: np.ndarray, _j: int) -> np.ndarray:
+            return ff[k]
+
+    q, u = _simulate(model, data, JOINT_NAMES, ACTUATOR_NAMES, q0, qd0, mo.t, law,
+                     _push_force(nom, pert, mo.t), pert, nom, plant.noise_seed, mo.q,
+                     criteria.abort_error)
+    tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
+    tips[np.isnan(q[:, 0])] = np.nan
+    trunk = np.abs((q - mo.q) @ pm.A[TRUNK])
+    slip = np.abs(tips[:, 0] - tips[0, 0])
+    m = {
+        "tip_error_max_m": _nanmax(np.hypot(*(tips - tip[0]).T)),
+        "slip_max_m": _nanmax(slip),
+        "lift_max_m": _nanmax(tips[:, 1] - tips[0, 1]),
+        "trunk_error_max_rad": _nanmax(trunk),
+        "trunk_error_final_rad": float(trunk[-1]),
+        **_effort_metrics(u, nom.bound1, ACTUATOR_NAMES),
+    }
+    failed = []
+    if np.isnan(q[-1, 0]):
+        failed.append("diverged")
+    if not m["slip_max_m"] <= criteria.slip_tol:
+        failed.append("slip")
+    if not m["lift_max_m"] <= criteria.lift_tol:
+        failed.append("lift")
+    if not m["trunk_error_max_rad"] <= criteria.trunk_tol:
+        failed.append("trunk")
+    return Rollout(1, closed, mo.t, q, tips, u, m, tuple(failed))
+
+
+def rollout_stage2(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria,
+                   closed: bool) -> Rollout:
+    """Stage 2 on the plant (legs welded at the planned stage-1 final pose, contacts off):
+    closed loop (TVLQR) or open loop (u0(t)); from the planned (q(s0), q′(s0)ṡ0) plus the
+    plant's error."""
+    s2, lqr = nom.stage2, nom.lqr
+    if lqr is None:
+        raise ValueError("stage 2 is infeasible: no trajectory to track")
+    sc = plant.scenario
+    model, data = load(sc, frozen_legs=nom.legs, integrator="RK4")
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    _, va = addresses(model, STAGE2_JOINTS)
+    model.dof_frictionloss[va] = plant.friction[3:6]
+    t0 = float(nom.stage1.motion.t[-1])
+    if closed:
+        def law(k: int, q: np.ndarray, qd: np.ndarray, j: int) -> np.ndarray:
+            return lqr(k, np.concatenate([q, qd]), j)
+    else:
+        def law(k: int, _q: np.ndarray, _qd: np.ndarray, _j: int) -> np.ndarray:
+            return lqr.u0[k]
+
+    pm = _reduced(sc, nom)
+    q0 = s2.q[0] + plant.initial2
+    z = np.zeros((1, 3))
+    tip0 = s2.tip_desired[:1]
+    th5, d6 = crutch_ik(pm, (q0[None], z, z), (tip0, tip0 * 0, tip0 * 0), sc,
+                        pm.index("shoulder"), 0)
+    q0[1], q0[2] = th5[0][0], d6[0][0]  # the tip leaves from its planned ground point
+    q, u = _simulate(model, data, STAGE2_JOINTS, ("tau5", "f6"), q0, s2.qd[0], s2.t, law,
+                     _push_force(nom, pert, s2.t + t0), pert, nom, plant.noise_seed + 1, s2.q,
+                     criteria.abort_error)
+    tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
+    tips[np.isnan(q[:, 0])] = np.nan
+    err = np.hypot(*(tips - s2.tip_desired).T)
+    trunk = np.abs(q[:, 0] - s2.q[:, 0])
+    m = {
+        "tip_error_max_m": _nanmax(err),
+        "landing_error_m": float(err[-1]),
+        "clearance_min_m": float(np.nanmin(tips[:, 1])) if np.isfinite(tips).any() else math.nan,
+        "trunk_error_max_rad": _nanmax(trunk),
+        **_effort_metrics(u, lqr.bound, ("tau5", "f6")),
+    }
+    failed = []
+    if np.isnan(q[-1, 0]):
+        failed.append("diverged")
+    if not m["landing_error_m"] <= criteria.landing_tol:
+        failed.append("landing")
+    if not m["clearance_min_m"] >= -criteria.clearance_tol:
+        failed.append("clearance")
+    if not m["trunk_error_max_rad"] <= criteria.trunk_tol:
+        failed.append("trunk")
+    return Rollout(2, closed, s2.t + t0, q, tips, u, m, tuple(failed))
+
+
+def _reduced(sc: Scenario, nom: Nominal) -> ChainModel:
+    """The plant's stage-2 model (the perturbed scenario's geometry, legs at ``nom.legs``, A22)."""
+    fm = full_model(sc)
+    q = np.concatenate([nom.legs, np.zeros(6)])[None]
+    base = kinematics.positions(fm, q, np.array([fm.index("lowback")]))[0, 0]
+    return reduced_model(sc, base, float(kinematics.link_angles(fm, q)[0, 2]))
+
+
+def _nanmax(x: np.ndarray) -> float:
+    return float(np.nanmax(x)) if np.isfinite(x).any() else math.nan

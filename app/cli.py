@@ -5,6 +5,7 @@
                       [--format json|csv|mot] [-o FILE]
     exocrutch export-model [SCENARIO.json] --format urdf|mjcf [-o FILE]
     exocrutch verify [SCENARIO.json] [--json]
+    exocrutch robustness [SCENARIO.json] --samples N --mass-error E ... (app.cli_robustness)
 
 A scenario is read like a REST body (partial, merged onto the defaults or ``--preset``) and
 checked by the same schema and engine, so a bad value gets the API's message. Exit status:
@@ -24,7 +25,7 @@ from typing import Any
 import orjson
 from pydantic import ValidationError
 
-from app import exports, services
+from app import cli_robustness, exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
 from app.config import Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
@@ -266,6 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=cmd_verify)
+    cli_robustness.register(sub, _scenario_args)
     return parser
 
 

@@ -1,0 +1,100 @@
+"""``exocrutch robustness``: Monte Carlo of open- and closed-loop rollouts in MuJoCo (issue 19).
+
+    exocrutch robustness [SCENARIO.json] [--preset NAME] [--set PATH=VALUE]... --samples N
+        --mass-error E [--length-error E] [--com-error E] [--friction-error E] [--noise SIGMA]
+        [--delay S] [--push N_S] --seed S [--workers K] [--scheduler ADDRESS] --format json
+        [-o FILE]
+
+Registered by ``app.cli.build_parser`` with one line (``register(sub, scenario_args)``). The
+result is ``app.robustness.run_robustness``'s JSON; a progress bar goes to standard error on a
+terminal. Exit status 0, or 1 when the nominal plan is infeasible (said in the result).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import orjson
+from tqdm import tqdm
+
+from engine.errors import ParameterError
+from engine.params import scenario_to_dict
+from engine.verify.closed_loop import Perturbation
+
+from .api.errors import item, parameter_items
+from .robustness import dask_map, local_map, run_robustness
+
+_P = Perturbation()
+
+
+def register(sub: argparse._SubParsersAction, scenario_args: Callable) -> None:
+    """Add the ``robustness`` subcommand to ``sub``; ``scenario_args`` adds SCENARIO.json,
+    --set and --preset as for the other commands."""
+    p = sub.add_parser(
+        "robustness", help="Monte Carlo of open- vs closed-loop rollouts in MuJoCo",
+        description="Sample perturbed plants (each factor 1 + U(-E, E)), roll both stages out "
+        "open and closed loop in MuJoCo, report success rates, tip errors, torque margins and "
+        "the largest push recovered. Fractions are relative; SI units otherwise.")
+    scenario_args(p)
+    p.add_argument("--samples", type=int, default=20, help="sampled plants (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    for flag, what in (("mass", "link and motor masses"), ("length", "link lengths"),
+                       ("com", "centre-of-mass fractions")):
+        p.add_argument(f"--{flag}-error", type=float, default=0.0, metavar="E",
+                       help=f"relative error of the {what} (default 0)")
+    p.add_argument("--friction-error", type=float, default=_P.friction_error, metavar="E",
+                   help="joint Coulomb friction up to E x each joint's peak planned effort "
+                   "(default 0)")
+    p.add_argument("--noise", type=float, default=_P.noise, metavar="SIGMA",
+                   help=f"sensor noise sigma on q [rad, m]; on qd {_P.rate_noise:g} x SIGMA "
+                   "[1/s] (default 0)")
+    p.add_argument("--delay", type=float, default=_P.delay, metavar="S",
+                   help=f"measurement delay [s] (default {_P.delay:g})")
+    p.add_argument("--push", type=float, default=_P.push, metavar="N_S",
+                   help="impulse on the trunk along +x [N s] mid stage 1 (default 0)")
+    p.add_argument("--workers", type=int, default=1, metavar="K",
+                   help="local worker processes (default 1)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the samples on this dask scheduler instead of locally")
+    p.add_argument("--format", choices=("json",), default="json", help="json (the result)")
+    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    p.set_defaults(run=cmd_robustness)
+
+
+def cmd_robustness(args: argparse.Namespace) -> int:
+    from .cli import InputError, load_scenario
+
+    sc = load_scenario(args.scenario, args.set, args.preset)
+    request = {
+        "scenario": scenario_to_dict(sc),
+        "samples": args.samples,
+        "seed": args.seed,
+        "perturbation": {"mass_error": args.mass_error, "length_error": args.length_error,
+                         "com_error": args.com_error, "friction_error": args.friction_error,
+                         "noise": args.noise, "delay": args.delay, "push": args.push},
+    }
+    if args.workers < 1:
+        raise InputError([item(["workers"], "must be at least 1", "input_error")])
+    mapper = dask_map(args.scheduler) if args.scheduler else local_map(args.workers)
+    bar = tqdm(total=args.samples + 1, unit="run", disable=not sys.stderr.isatty(),
+               file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        bar.update(done - bar.n)
+
+    try:
+        result = run_robustness(request, mapper, progress)
+    except ParameterError as exc:
+        raise InputError(parameter_items(exc, ())) from exc
+    finally:
+        bar.close()
+    raw = orjson.dumps(result, option=orjson.OPT_SERIALIZE_NUMPY) + b"\n"
+    if args.output and args.output != "-":
+        Path(args.output).write_bytes(raw)
+    else:
+        sys.stdout.buffer.write(raw)
+        sys.stdout.buffer.flush()
+    return 0 if result["nominal"]["feasible"] else 1

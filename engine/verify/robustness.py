@@ -1,0 +1,259 @@
+"""Robustness analysis: Monte Carlo over sampled plants, open loop and closed loop side by side
+on the same samples, and the largest push recovered (bisection on the nominal plant).
+
+The caller supplies ``map`` (``map(fn, tasks)`` → results in order, e.g. ``builtins.map`` or
+``Executor.map``): the engine imports no executor. Each task is a picklable
+``(scenario, settings, index)``; sample i draws its plant from
+``numpy.random.default_rng([seed, i])``, so a seed gives identical runs in any executor.
+
+Result (``robustness(...)``, plain JSON): ``samples``, ``seed``, ``perturbation`` (the
+settings), ``nominal`` (``feasible``, ``reasons``: checked first; an infeasible plan gives no
+runs), ``open_loop`` / ``closed_loop`` (``success_rate``, ``tip_error_max_m`` {p50, p95, max},
+``trunk_error_max_rad``, ``saturated_fraction``, ``torque_margin_min``, ``failures`` per
+criterion), ``largest_push_n_s`` (closed and open loop), ``runs`` (per sample: the sampled
+``perturbation`` values and per loop ``success``, ``tip_error_max_m``, …), ``control``,
+``criteria``.
+"""
+
+from __future__ import annotations
+
+import builtins
+import dataclasses
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..control import ControlSettings, Stage1Gains, Stage2Weights
+from ..errors import ParameterError
+from ..params import Scenario
+from .closed_loop import (
+    Criteria,
+    Nominal,
+    Perturbation,
+    nominal,
+    rollout_stage1,
+    rollout_stage2,
+    sample_plant,
+)
+
+Map = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
+Progress = Callable[[int, int], None]
+MAX_SAMPLES = 100000
+
+
+@dataclass(frozen=True)
+class RobustnessSettings:
+    """``samples`` plants drawn with ``seed``; ``perturbation``, ``control``, ``criteria``;
+    ``push_search``: bisect the largest push recovered (at ``perturbation.push_time``) up to
+    ``push_max`` [N·s] to a relative ``push_tol``."""
+
+    samples: int = 20
+    seed: int = 0
+    perturbation: Perturbation = field(default_factory=Perturbation)
+    control: ControlSettings = field(default_factory=ControlSettings)
+    criteria: Criteria = field(default_factory=Criteria)
+    push_search: bool = True
+    push_max: float = 200.0
+    push_tol: float = 0.05
+
+    def __post_init__(self) -> None:
+        if (not isinstance(self.samples, int) or isinstance(self.samples, bool)
+                or not 1 <= self.samples <= MAX_SAMPLES):
+            raise ParameterError("samples", f"must be an integer in [1, {MAX_SAMPLES}]")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ParameterError("seed", "must be a non-negative integer")
+        if not isinstance(self.push_max, (int, float)) or not 0 < self.push_max <= 1000:
+            raise ParameterError("push_max", "must lie in (0, 1000] N·s")
+        if not isinstance(self.push_tol, (int, float)) or not 0.001 <= self.push_tol <= 0.5:
+            raise ParameterError("push_tol", "must lie in [0.001, 0.5]")
+
+
+def settings_from_dict(data: dict[str, Any]) -> RobustnessSettings:
+    """Settings from plain JSON (partial; unknown keys raise ``ParameterError`` naming them)."""
+
+    def build(cls: type, values: Any, where: str) -> Any:
+        if not isinstance(values, dict):
+            raise ParameterError(where, "must be an object")
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        kw = {}
+        for k, v in values.items():
+            if k not in known:
+                raise ParameterError(f"{where}.{k}" if where else k,
+                                     f"unknown field; known: {', '.join(sorted(known))}")
+            sub = _NESTED.get((cls, k))
+            kw[k] = build(sub, v, f"{where}.{k}" if where else k) if sub else v
+        try:
+            return cls(**kw)
+        except TypeError as exc:
+            raise ParameterError(where or "settings", str(exc)) from exc
+
+    return build(RobustnessSettings, data, "")
+
+
+_NESTED = {
+    (RobustnessSettings, "perturbation"): Perturbation,
+    (RobustnessSettings, "control"): ControlSettings,
+    (RobustnessSettings, "criteria"): Criteria,
+    (ControlSettings, "stage1"): Stage1Gains,
+    (ControlSettings, "stage2"): Stage2Weights,
+}
+
+
+def _loop(nom: Nominal, plant: Any, pert: Perturbation, cr: Criteria, closed: bool) -> dict:
+    """Both stages on one plant: the run's record for one loop."""
+    r1 = rollout_stage1(nom, plant, pert, cr, closed)
+    r2 = rollout_stage2(nom, plant, pert, cr, closed)
+    m1, m2 = r1.metrics, r2.metrics
+    diverged = "diverged" in r1.failed + r2.failed
+    return {
+        "success": r1.success and r2.success,
+        "failed": [f"stage1.{f}" for f in r1.failed] + [f"stage2.{f}" for f in r2.failed],
+        # A diverged rollout was stopped: its errors are unbounded (None), not the prefix's.
+        "tip_error_max_m": None if diverged else max(m1["tip_error_max_m"],
+                                                     m2["tip_error_max_m"]),
+        "trunk_error_max_rad": None if diverged else max(m1["trunk_error_max_rad"],
+                                                         m2["trunk_error_max_rad"]),
+        "saturated_fraction": _weighted(r1, r2),
+        "torque_margin": min(m1["torque_margin"], m2["torque_margin"]),
+        "stage1": _plain(m1),
+        "stage2": _plain(m2),
+    }
+
+
+def _weighted(r1: Any, r2: Any) -> float:
+    """Share of control ticks (both stages) with an input at its bound."""
+    n1, n2 = len(r1.u), len(r2.u)
+    m1, m2 = r1.metrics["saturated_fraction"], r2.metrics["saturated_fraction"]
+    return (m1 * n1 + m2 * n2) / (n1 + n2)
+
+
+def _plain(m: dict[str, float]) -> dict[str, float | None]:
+    return {k: (v if math.isfinite(v) else None) for k, v in m.items()}
+
+
+def run_sample(task: tuple[Scenario, RobustnessSettings, int]) -> dict[str, Any]:
+    """One Monte-Carlo sample (a picklable task for any ``map``): draw the plant from
+    ``default_rng([seed, index])``, roll both stages out open and closed loop."""
+    sc, st, index = task
+    nom = nominal(sc, st.control)
+    plant = sample_plant(nom, st.perturbation, np.random.default_rng([st.seed, index]))
+    cr = st.criteria
+    return {
+        "index": index,
+        "perturbation": plant.to_dict(),
+        "open_loop": _loop(nom, plant, st.perturbation, cr, False),
+        "closed_loop": _loop(nom, plant, st.perturbation, cr, True),
+    }
+
+
+def _stage_of_push(nom: Nominal, pert: Perturbation) -> int:
+    t1 = nom.stage1.motion.t
+    when = 0.5 * (t1[0] + t1[-1]) if pert.push_time is None else pert.push_time
+    return 1 if when < t1[-1] else 2
+
+
+def recovers(nom: Nominal, pert: Perturbation, cr: Criteria, push: float, closed: bool) -> bool:
+    """Whether the nominal plant (no parameter error, noise or random initial error; the
+    settings' delay) meets the criteria of the pushed stage under an impulse ``push`` [N·s]."""
+    p = dataclasses.replace(pert, push=push, noise=0.0, initial_error=0.0, trunk_offset=0.0)
+    plant = sample_plant(nom, p, None)
+    roll = rollout_stage1 if _stage_of_push(nom, p) == 1 else rollout_stage2
+    return roll(nom, plant, p, cr, closed).success
+
+
+def largest_push(nom: Nominal, st: RobustnessSettings, closed: bool) -> float:
+    """The largest impulse [N·s] (in [0, push_max], along +x at ``push_time``) the nominal plant
+    recovers from, by bisection to ``push_tol`` relative (0 if it fails without a push).
+    Bisection assumes recovery is monotone in the impulse."""
+    pert, cr = st.perturbation, st.criteria
+    if not recovers(nom, pert, cr, 0.0, closed):
+        return 0.0
+    if recovers(nom, pert, cr, st.push_max, closed):
+        return st.push_max
+    good, bad = 0.0, st.push_max
+    while bad - good > st.push_tol * max(good, 1e-3 * st.push_max):
+        mid = 0.5 * (good + bad)
+        good, bad = (mid, bad) if recovers(nom, pert, cr, mid, closed) else (good, mid)
+    return good
+
+
+def _spread(x: list[float]) -> dict[str, float | None]:
+    """p50, p95, max of ``x`` (inf counts as the largest value; an infinite result is None)."""
+    a = np.asarray(x, dtype=float)
+    vals = {"p50": np.percentile(a, 50, method="higher"),
+            "p95": np.percentile(a, 95, method="higher"), "max": a.max()}
+    return {k: float(v) if math.isfinite(v) else None for k, v in vals.items()}
+
+
+def summary(runs: list[dict[str, Any]], loop: str) -> dict[str, Any]:
+    """Success rate and distributions of one loop over the runs. A diverged run's errors count
+    as infinite (a percentile reaching it is None) rather than being dropped."""
+    rs = [r[loop] for r in runs]
+    fails: dict[str, int] = {}
+    for r in rs:
+        for f in r["failed"]:
+            fails[f] = fails.get(f, 0) + 1
+
+    def worst(key: str) -> list[float]:
+        return [math.inf if r[key] is None else r[key] for r in rs]
+
+    tip = worst("tip_error_max_m")
+    trunk = worst("trunk_error_max_rad")
+    out = {
+        "success_rate": sum(r["success"] for r in rs) / len(rs),
+        "tip_error_max_m": _spread(tip),
+        "trunk_error_max_rad": _spread(trunk),
+        "saturated_fraction": _spread([r["saturated_fraction"] for r in rs]),
+        "torque_margin_min": min(r["torque_margin"] for r in rs),
+        "diverged": sum(any(f.endswith("diverged") for f in r["failed"]) for r in rs),
+        "failures": fails,
+    }
+    return out
+
+
+def robustness(
+    sc: Scenario,
+    settings: RobustnessSettings,
+    map: Map = builtins.map,  # noqa: A002 - the caller's executor, named as the builtin
+    progress: Progress | None = None,
+) -> dict[str, Any]:
+    """The robustness analysis of ``sc`` (module doc); ``progress(done, total)`` after each
+    sample (the push bisection counts as the last step)."""
+    st = settings
+    nom = nominal(sc, st.control)
+    total = st.samples + (1 if st.push_search else 0)
+    out: dict[str, Any] = {
+        "samples": st.samples,
+        "seed": st.seed,
+        "perturbation": st.perturbation.to_dict(),
+        "nominal": {"feasible": nom.feasible, "reasons": list(nom.reasons)},
+        "control": dataclasses.asdict(st.control),
+        "criteria": dataclasses.asdict(st.criteria),
+    }
+    if not nom.feasible:
+        out["nominal"]["message"] = (
+            "the nominal plan is not feasible, so robustness is not meaningful: "
+            + "; ".join(nom.reasons))
+        out.update(open_loop=None, closed_loop=None, largest_push_n_s=None, runs=[])
+        return out
+    runs = []
+    for i, run in enumerate(map(run_sample, [(sc, st, i) for i in range(st.samples)])):
+        runs.append(run)
+        if progress is not None:
+            progress(i + 1, total)
+    out["open_loop"] = summary(runs, "open_loop")
+    out["closed_loop"] = summary(runs, "closed_loop")
+    out["largest_push_n_s"] = None
+    if st.push_search:
+        out["largest_push_n_s"] = {
+            "closed_loop": largest_push(nom, st, True),
+            "open_loop": largest_push(nom, st, False),
+            "stage": _stage_of_push(nom, st.perturbation),
+        }
+        if progress is not None:
+            progress(total, total)
+    out["runs"] = runs
+    return out

@@ -33,7 +33,7 @@ import numpy as np
 from .. import dynamics, kinematics
 from ..control import ControlSettings, Stage1Controller, tvlqr
 from ..errors import ParameterError
-from ..export import ACTUATOR_NAMES, STAGE2_JOINTS
+from ..export import ACTUATOR_NAMES, STAGE2_JOINTS, TIP_RADIUS
 from ..model import ChainModel, full_model, reduced_model
 from ..params import JOINT_NAMES, Scenario
 from ..pipeline import analyze
@@ -44,8 +44,8 @@ from .mj import addresses, load
 Scope = Literal["legs_welded"]
 #: Largest physics step [s] (the export's timestep; the contact's time constant is 0.5 ms).
 MAX_STEP = 1e-4
-#: Trunk direction in ``full_model`` (shank_l, thigh_l, pelvis, trunk, …).
-TRUNK = 3
+#: Trunk and crutch directions in ``full_model`` (shank_l, thigh_l, pelvis, trunk, crutch, …).
+TRUNK, CRUTCH = 3, 4
 
 
 def _frac(name: str, value: float, hi: float = 0.9) -> None:
@@ -367,11 +367,15 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
     tips[np.isnan(q[:, 0])] = np.nan
     trunk = np.abs((q - mo.q) @ pm.A[TRUNK])
-    slip = np.abs(tips[:, 0] - tips[0, 0])
+    # The exported tip is a sphere of radius r that rolls as the crutch turns: its centre moves
+    # by r·Δφ_crutch without sliding. Slip is the contact point's travel, x − r·Δφ.
+    phi = q @ pm.A[CRUTCH]
+    slip = tips[:, 0] - tips[0, 0] - TIP_RADIUS * (phi - phi[0])
+    lift = tips[:, 1] - tips[0, 1]
     m = {
-        "tip_error_max_m": _nanmax(np.hypot(*(tips - tip[0]).T)),
-        "slip_max_m": _nanmax(slip),
-        "lift_max_m": _nanmax(tips[:, 1] - tips[0, 1]),
+        "tip_error_max_m": _nanmax(np.hypot(slip, lift)),
+        "slip_max_m": _nanmax(np.abs(slip)),
+        "lift_max_m": _nanmax(lift),
         "trunk_error_max_rad": _nanmax(trunk),
         "trunk_error_final_rad": float(trunk[-1]),
         **_effort_metrics(u, nom.bound1, ACTUATOR_NAMES),

@@ -1,0 +1,188 @@
+"""engine.control: the single-sample terms, the constrained computed torque, the stage-2
+linearisation and the finite-horizon Riccati solution against independent computations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+from scipy.linalg import expm, solve_continuous_are, solve_discrete_are
+
+from engine import dynamics, kinematics
+from engine.control import (
+    ChainTerms,
+    ControlSettings,
+    Stage1Gains,
+    Stage2Weights,
+    constrained_effort,
+    linearise,
+    reduced_dynamics,
+    riccati,
+    tvlqr,
+)
+from engine.errors import ParameterError
+from engine.params import Friction, Scenario
+from engine.pipeline import analyze
+from engine.stage1 import ACTUATED, E
+
+FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6))
+
+
+@pytest.fixture(scope="module")
+def an():
+    return analyze(FEASIBLE)
+
+
+@pytest.mark.parametrize("which", ["full", "reduced"])
+def test_chain_terms_equal_batched_dynamics(an, which):
+    model = an.model if which == "full" else an.setup.model
+    rng = np.random.default_rng(3)
+    base = an.stage1.motion.q[500] if which == "full" else an.stage2.q[50]
+    tip = np.array([model.index("tip")])
+    terms = ChainTerms(model)
+    for _ in range(5):
+        q = base + 0.2 * rng.standard_normal(model.ndof)
+        qd = rng.standard_normal(model.ndof)
+        M, h, W, Wd = terms(q, qd)
+        Me, Be, Ge = dynamics.terms(model, q, qd)
+        scale = np.abs(Me).max()
+        np.testing.assert_allclose(M, Me[0], atol=1e-12 * scale)
+        np.testing.assert_allclose(h, Be[0] + Ge[0], atol=1e-12 * np.abs(Be + Ge).max())
+        np.testing.assert_allclose(W, kinematics.jacobians(model, q, tip)[0, 0], atol=1e-14)
+        np.testing.assert_allclose(Wd, kinematics.bias_accelerations(model, q, qd, tip)[0, 0],
+                                   atol=1e-12 * (1 + np.abs(Wd).max()))
+
+
+def test_constrained_effort_reproduces_eq21_and_respects_the_constraint(an):
+    """With the planned q̈ (which satisfies the tip constraint) the projection changes nothing
+    and the efforts are eq. (21)'s; with any other q̈ the realised acceleration satisfies
+    W q̈ = −Ẇq̇ and, with Λ, the equations of motion M q̈ + h = E τ + WᵀΛ."""
+    mo, s1 = an.stage1.motion, an.stage1
+    terms = ChainTerms(an.model)
+    for k in (0, 400, 1000, len(mo.t) - 1):
+        M, h, W, Wd = terms(mo.q[k], mo.qd[k])
+        tau, lam, qdd = constrained_effort(M, h, W, Wd, mo.qdd[k])
+        peak = np.abs(s1.actuators).max()
+        np.testing.assert_allclose(qdd, mo.qdd[k], atol=1e-9 * np.abs(mo.qdd).max())
+        np.testing.assert_allclose(tau, s1.actuators[k], atol=1e-9 * peak)
+        np.testing.assert_allclose(lam, s1.crutch_force[k], atol=1e-9 * peak)
+        a = mo.qdd[k] + np.random.default_rng(k).standard_normal(9)
+        tau, lam, qdd = constrained_effort(M, h, W, Wd, a)
+        np.testing.assert_allclose(W @ qdd, -Wd, atol=1e-10 * (1 + np.abs(Wd).max()))
+        residual = M @ qdd + h - E @ tau - W.T @ lam
+        assert np.abs(residual).max() < 1e-9 * np.abs(h).max()
+        # Gauss's principle: the projection is M-orthogonal to the allowed directions.
+        null = np.linalg.svd(W)[2][2:].T
+        assert np.abs(null.T @ M @ (a - qdd)).max() < 1e-9 * np.abs(M @ a).max()
+        assert tau.shape == (len(ACTUATED),)
+
+
+def test_linearisation_predicts_the_nonlinear_step(an):
+    """A δx + B δu matches f(x0 + δx, u0 + δu) − f(x0, u0) to second order in δ."""
+    s2 = an.stage2
+    x0 = np.concatenate([s2.q, s2.qd], axis=1)[::20]
+    u0 = np.stack([s2.tau5, s2.f6], axis=1)[::20]
+    A, B = linearise(an.setup.model, x0, u0)
+    rng = np.random.default_rng(0)
+    dx = rng.standard_normal(x0.shape)
+    du = rng.standard_normal(u0.shape) * 10.0
+    f0 = reduced_dynamics(an.setup.model, x0, u0)
+    errs = []
+    for eps in (1e-3, 1e-4):
+        f1 = reduced_dynamics(an.setup.model, x0 + eps * dx, u0 + eps * du)
+        lin = np.einsum("kij,kj->ki", A, eps * dx) + np.einsum("kij,kj->ki", B, eps * du)
+        errs.append(np.abs(f1 - f0 - lin).max())
+    assert errs[1] < 0.02 * errs[0]  # quadratic: 10× smaller δ, 100× smaller error
+    assert np.all(np.abs(B[:, :3]) == 0) and np.abs(B[:, 3:]).max() > 0  # u enters q̈ only
+
+
+@pytest.fixture(scope="module")
+def lqr(an):
+    s2 = an.stage2
+    u = np.stack([s2.tau5, s2.f6], axis=1)
+    return tvlqr(an.setup.model, s2.t, s2.q, s2.qd, u, Stage2Weights(), np.array([4100, 2700.0]))
+
+
+def test_riccati_residual_vanishes_along_the_trajectory(lqr):
+    """Ṡ + Q + AᵀS + SA − SBR⁻¹BᵀS ≈ 0 (written here independently of ``riccati``) along the
+    whole horizon, Ṡ by central differences of S solved on a grid of three uniform pieces that
+    get finer toward t_f, where S leaves Q_f = 300 Q fast. The residual left is the central
+    difference's O(h²) error; a sign error in any term would leave that term's size."""
+    As, Bs = CubicSpline(lqr.t, lqr.A, axis=0), CubicSpline(lqr.t, lqr.B, axis=0)
+    tf = lqr.t[-1]
+    edges = (lqr.t[0], tf - 0.03, tf - 0.003, tf)
+    pieces = [np.linspace(a, b, 4001) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    t = np.concatenate([pieces[0], pieces[1][1:], pieces[2][1:]])
+    A, B = As(t), Bs(t)
+    S = riccati(t, A, B, lqr.Q, lqr.R, lqr.Qf, rtol=1e-11)
+    np.testing.assert_allclose(S[-1], lqr.Qf, rtol=1e-12)
+    joints = {4000, 8000}  # where the spacing changes: no central difference there
+    k = np.array([i for i in range(1, t.size - 1) if i not in joints])
+    Sd = (S[k + 1] - S[k - 1]) / (t[k + 1] - t[k - 1])[:, None, None]
+    a, b, s = A[k], B[k], S[k]
+    at_s = a.transpose(0, 2, 1) @ s
+    quad = s @ b @ np.linalg.inv(lqr.R) @ b.transpose(0, 2, 1) @ s
+    res = Sd + lqr.Q + at_s + at_s.transpose(0, 2, 1) - quad
+    size = np.abs(lqr.Q).max() + np.abs(at_s).max(axis=(1, 2)) + np.abs(quad).max(axis=(1, 2))
+    assert (np.abs(res).max(axis=(1, 2)) / size).max() < 1e-3  # measured 3.8e-4
+    assert np.abs(lqr.S[0] - lqr.Qf).max() > 0.1 * np.abs(lqr.Qf).max()  # S did evolve
+
+
+def test_gains_match_a_discrete_time_lqr_on_a_fine_grid(lqr):
+    """The backward recursion of the discrete LQR with step dt (A_d = expm(A dt), B_d ≈ B dt,
+    Q_d = Q dt, R_d = R dt) converges to K(t) = R⁻¹BᵀS(t) as dt → 0, with error O(dt)."""
+    As, Bs = CubicSpline(lqr.t, lqr.A, axis=0), CubicSpline(lqr.t, lqr.B, axis=0)
+    T0, T1 = lqr.t[0], lqr.t[-1]
+    errs = []
+    for n in (2000, 8000):
+        t = np.linspace(T0, T1, n + 1)
+        dt = t[1] - t[0]
+        A, B = As(t[:-1]), Bs(t[:-1])
+        P = lqr.Qf.copy()
+        K = np.empty((n, 2, 6))
+        for k in range(n - 1, -1, -1):
+            Ad, Bd = expm(A[k] * dt), B[k] * dt
+            K[k] = np.linalg.solve(lqr.R * dt + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+            P = lqr.Q * dt + Ad.T @ P @ (Ad - Bd @ K[k])
+        idx = np.searchsorted(t, lqr.t[:-1])
+        errs.append(np.abs(K[np.minimum(idx, n - 1)] - lqr.K[:-1]).max() / np.abs(lqr.K).max())
+    assert errs[1] < 0.05
+    assert errs[1] < 0.5 * errs[0]  # converging with the step
+
+
+def test_time_invariant_limits_are_the_algebraic_riccati_solutions():
+    """For constant (A, B) over a long horizon, S(0) → the continuous ARE's solution, and the
+    discrete ARE of the sampled system (solve_discrete_are) agrees to O(dt)."""
+    A = np.array([[0.0, 1.0], [3.0, -0.2]])  # an inverted pendulum, unstable
+    B = np.array([[0.0], [1.0]])
+    Q, R = np.diag([10.0, 1.0]), np.array([[0.1]])
+    t = np.linspace(0.0, 10.0, 201)
+    A6 = np.broadcast_to(A, (t.size, 2, 2)).copy()
+    B6 = np.broadcast_to(B, (t.size, 2, 1)).copy()
+    S = riccati(t, A6, B6, Q, R, np.zeros((2, 2)))
+    Sc = solve_continuous_are(A, B, Q, R)
+    np.testing.assert_allclose(S[0], Sc, rtol=1e-6)
+    dt = 1e-3
+    Sd = solve_discrete_are(expm(A * dt), B * dt, Q * dt, R * dt)
+    np.testing.assert_allclose(Sd, Sc, rtol=20 * dt)
+
+
+def test_zero_gain_is_the_feedforward(lqr, an):
+    s2 = an.stage2
+    u = np.stack([s2.tau5, s2.f6], axis=1)
+    off = tvlqr(an.setup.model, s2.t, s2.q, s2.qd, u, Stage2Weights(gain=0.0),
+                np.array([4100, 2700.0]))
+    x = off.x0[10] + 0.1
+    np.testing.assert_array_equal(off(10, x), off.u0[10])
+    assert np.abs(lqr(10, x) - lqr.u0[10]).max() > 1.0
+
+
+@pytest.mark.parametrize("make, field", [
+    (lambda: Stage1Gains(omega=-1.0), "control.stage1.omega"),
+    (lambda: Stage2Weights(tau5_scale=0.0), "control.stage2.tau5_scale"),
+    (lambda: ControlSettings(rate_hz=50.0), "control.rate_hz"),
+])
+def test_settings_are_validated_by_name(make, field):
+    with pytest.raises(ParameterError) as exc:
+        make()
+    assert exc.value.field == field

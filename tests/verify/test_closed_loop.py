@@ -1,0 +1,155 @@
+"""Closed loop in MuJoCo: tracking without perturbation, recovery from a 5° trunk error and a
+push where open loop diverges (and fails again with the gains zeroed), determinism per seed,
+the robustness result's contract."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from engine.control import ControlSettings, Stage1Gains, Stage2Weights
+from engine.params import Friction, Scenario
+
+pytest.importorskip("mujoco")
+
+from engine.verify.closed_loop import (  # noqa: E402
+    Criteria,
+    Perturbation,
+    nominal,
+    rollout_stage1,
+    rollout_stage2,
+    sample_plant,
+)
+from engine.verify.robustness import RobustnessSettings, robustness, run_sample  # noqa: E402
+
+#: The paper's defaults need μ 1.31 at the crutch in stage 1; with these it is feasible.
+FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6))
+NO_FEEDBACK = ControlSettings(stage1=Stage1Gains(omega=0.0), stage2=Stage2Weights(gain=0.0))
+CR = Criteria()
+FIVE_DEG = math.radians(5.0)
+
+
+@pytest.fixture(scope="module")
+def nom():
+    return nominal(FEASIBLE, ControlSettings())
+
+
+def _run(nom, pert: Perturbation, stage: int, closed: bool = True):
+    roll = rollout_stage1 if stage == 1 else rollout_stage2
+    return roll(nom, sample_plant(nom, pert, None), pert, CR, closed)
+
+
+def test_nominal_plan_is_feasible(nom):
+    assert nom.feasible, nom.reasons
+
+
+def test_zero_perturbation_stage2_tracks_the_plan_to_the_discretisation_error(nom):
+    """No error, no delay: the TVLQR loop follows the time-scaled trajectory; what is left is
+    the zero-order hold of the control, O(period²): twice the rate, a quarter of the error."""
+    pert = Perturbation(delay=0.0)
+    errs = []
+    for rate in (1000.0, 2000.0):
+        n = nom if rate == 1000.0 else nominal(FEASIBLE, ControlSettings(rate_hz=rate))
+        r = _run(n, pert, 2)
+        assert r.success, r.failed
+        errs.append(r.metrics["tip_error_max_m"])
+        assert np.abs(r.q - n.stage2.q).max() < 1e-4
+    assert errs[0] < 1e-4  # m
+    assert errs[1] < 0.4 * errs[0]
+
+
+def test_zero_perturbation_stage1_holds_the_tip_and_the_plan(nom):
+    """Stage 1 on the real tip contact: the contact point does not slide (the 5 mm sphere
+    rolls by r·Δφ ≈ 0.29 mm, which the plan's point tip does not; the joints absorb that, so
+    they stay within ≈ r·Δφ / 0.5 m of the plan)."""
+    r = _run(nom, Perturbation(delay=0.0), 1)
+    assert r.success, r.failed
+    assert r.metrics["slip_max_m"] < 1e-5
+    assert r.metrics["lift_max_m"] < 1e-6
+    assert np.abs(r.q - nom.stage1.motion.q).max() < 1e-3
+    assert r.metrics["trunk_error_max_rad"] < 5e-4
+
+
+@pytest.mark.slow
+def test_five_degree_trunk_error_stage1_converges_closed_loop_only(nom):
+    pert = Perturbation(trunk_offset=FIVE_DEG)
+    closed = _run(nom, pert, 1)
+    assert closed.success, closed.failed
+    assert closed.metrics["trunk_error_final_rad"] < 0.05 * FIVE_DEG
+    opened = _run(nom, pert, 1, closed=False)
+    assert "diverged" in opened.failed
+    off = _run(nominal(FEASIBLE, NO_FEEDBACK), pert, 1)
+    assert not off.success
+    assert not off.metrics["trunk_error_final_rad"] < 0.5 * FIVE_DEG  # NaN (diverged) or large
+
+
+def test_five_degree_trunk_error_stage2_lands_closed_loop_only(nom):
+    pert = Perturbation(trunk_offset=FIVE_DEG)
+    closed = _run(nom, pert, 2)
+    assert closed.success, closed.failed
+    assert closed.metrics["landing_error_m"] < 0.1 * CR.landing_tol
+    for off in (_run(nom, pert, 2, closed=False),
+                _run(nominal(FEASIBLE, NO_FEEDBACK), pert, 2)):
+        assert not off.success
+        assert off.metrics["trunk_error_max_rad"] > CR.trunk_tol
+
+
+@pytest.mark.slow
+def test_push_in_stage1_is_recovered_closed_loop_only(nom):
+    pert = Perturbation(push=20.0)  # N·s along +x on the trunk, mid stage 1
+    closed = _run(nom, pert, 1)
+    assert closed.success, closed.failed
+    assert closed.metrics["trunk_error_max_rad"] > 0.01  # the push did move the trunk
+    assert closed.metrics["trunk_error_final_rad"] < 0.002
+    assert not _run(nominal(FEASIBLE, NO_FEEDBACK), pert, 1).success
+
+
+SETTINGS = RobustnessSettings(
+    samples=2, seed=7, push_search=False,
+    perturbation=Perturbation(mass_error=0.1, length_error=0.01, com_error=0.05,
+                              friction_error=0.01, noise=1e-4, initial_error=0.002))
+
+
+@pytest.mark.slow
+def test_runs_are_deterministic_per_seed_and_differ_between_seeds():
+    a = run_sample((FEASIBLE, SETTINGS, 1))
+    assert run_sample((FEASIBLE, SETTINGS, 1)) == a
+    other = RobustnessSettings(**{**SETTINGS.__dict__, "seed": 8})
+    b = run_sample((FEASIBLE, other, 1))
+    assert b["perturbation"]["mass_factors"] != a["perturbation"]["mass_factors"]
+    assert b["closed_loop"]["stage1"] != a["closed_loop"]["stage1"]
+    assert run_sample((FEASIBLE, SETTINGS, 0))["perturbation"] != a["perturbation"]
+
+
+def test_robustness_contract_through_the_callers_map():
+    calls = []
+
+    def recording_map(fn, tasks):
+        tasks = list(tasks)
+        calls.append(len(tasks))
+        return map(fn, tasks)
+
+    progress = []
+    one = RobustnessSettings(**{**SETTINGS.__dict__, "samples": 1})
+    out = robustness(FEASIBLE, one, recording_map, lambda d, n: progress.append((d, n)))
+    assert calls == [1] and progress == [(1, 1)]
+    json.dumps(out, allow_nan=False)
+    assert out["samples"] == 1 and out["seed"] == 7 and out["nominal"]["feasible"]
+    assert out["perturbation"]["mass_error"] == 0.1
+    for loop in ("open_loop", "closed_loop"):
+        assert set(out[loop]["tip_error_max_m"]) == {"p50", "p95", "max"}
+        run = out["runs"][0][loop]
+        assert out[loop]["success_rate"] == float(run["success"])
+        assert out[loop]["tip_error_max_m"]["max"] == run["tip_error_max_m"]
+    assert not out["runs"][0]["open_loop"]["success"]  # stage 1 open loop diverges
+
+
+def test_infeasible_plan_is_said_up_front():
+    """The paper's defaults need μ_crutch 1.31 in stage 1 (eq. 22) against 0.2878."""
+    out = robustness(Scenario(), RobustnessSettings(samples=3))
+    assert out["nominal"]["feasible"] is False
+    assert "1.312" in out["nominal"]["message"] and "mu_crutch" in out["nominal"]["message"]
+    assert out["runs"] == [] and out["closed_loop"] is None

@@ -267,7 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=cmd_verify)
-    cli_robustness.register(sub, _scenario_args)
+    cli_robustness.register(sub, sys.modules[__name__])
     return parser
 
 

@@ -2,43 +2,44 @@
 
     exocrutch robustness [SCENARIO.json] [--preset NAME] [--set PATH=VALUE]... --samples N
         --mass-error E [--length-error E] [--com-error E] [--friction-error E] [--noise SIGMA]
-        [--delay S] [--push N_S] --seed S [--workers K] [--scheduler ADDRESS] --format json
-        [-o FILE]
+        [--delay S] [--push N_S] --seed S [--no-push-search] [--workers K]
+        [--scheduler ADDRESS] --format json [-o FILE]
 
-Registered by ``app.cli.build_parser`` with one line (``register(sub, scenario_args)``). The
-result is ``app.robustness.run_robustness``'s JSON; a progress bar goes to standard error on a
-terminal. Exit status 0, or 1 when the nominal plan is infeasible (said in the result).
+Registered by ``app.cli.build_parser`` with one line (``register(sub, cli)``, ``cli`` the
+running ``app.cli`` module, which may be ``__main__``: its ``load_scenario``, ``InputError`` and
+scenario arguments are used). The result is ``app.robustness.run_robustness``'s JSON; a
+progress bar goes to standard error on a terminal. Exit status 0, 1 when the nominal plan is
+infeasible (said in the result), 2 on bad input. MuJoCo is imported only when it runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 
 import orjson
 from tqdm import tqdm
 
 from engine.errors import ParameterError
 from engine.params import scenario_to_dict
-from engine.verify.closed_loop import Perturbation
+from engine.perturbation import Perturbation
 
 from .api.errors import item, parameter_items
-from .robustness import dask_map, local_map, run_robustness
 
 _P = Perturbation()
 
 
-def register(sub: argparse._SubParsersAction, scenario_args: Callable) -> None:
-    """Add the ``robustness`` subcommand to ``sub``; ``scenario_args`` adds SCENARIO.json,
-    --set and --preset as for the other commands."""
+def register(sub: argparse._SubParsersAction, cli: ModuleType) -> None:
+    """Add the ``robustness`` subcommand to ``sub`` (SCENARIO.json, --set and --preset as for
+    the other commands of ``cli``)."""
     p = sub.add_parser(
         "robustness", help="Monte Carlo of open- vs closed-loop rollouts in MuJoCo",
         description="Sample perturbed plants (each factor 1 + U(-E, E)), roll both stages out "
         "open and closed loop in MuJoCo, report success rates, tip errors, torque margins and "
         "the largest push recovered. Fractions are relative; SI units otherwise.")
-    scenario_args(p)
+    cli._scenario_args(p)
     p.add_argument("--samples", type=int, default=20, help="sampled plants (default 20)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     for flag, what in (("mass", "link and motor masses"), ("length", "link lengths"),
@@ -55,23 +56,27 @@ def register(sub: argparse._SubParsersAction, scenario_args: Callable) -> None:
                    help=f"measurement delay [s] (default {_P.delay:g})")
     p.add_argument("--push", type=float, default=_P.push, metavar="N_S",
                    help="impulse on the trunk along +x [N s] mid stage 1 (default 0)")
+    p.add_argument("--no-push-search", action="store_true",
+                   help="skip the bisection for the largest push recovered")
     p.add_argument("--workers", type=int, default=1, metavar="K",
                    help="local worker processes (default 1)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the samples on this dask scheduler instead of locally")
     p.add_argument("--format", choices=("json",), default="json", help="json (the result)")
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
-    p.set_defaults(run=cmd_robustness)
+    p.set_defaults(run=lambda args: cmd_robustness(args, cli))
 
 
-def cmd_robustness(args: argparse.Namespace) -> int:
-    from .cli import InputError, load_scenario
+def cmd_robustness(args: argparse.Namespace, cli: ModuleType) -> int:
+    from .robustness import dask_map, local_map, run_robustness
 
-    sc = load_scenario(args.scenario, args.set, args.preset)
+    InputError = cli.InputError  # noqa: N806 - the class of the running cli module
+    sc = cli.load_scenario(args.scenario, args.set, args.preset)
     request = {
         "scenario": scenario_to_dict(sc),
         "samples": args.samples,
         "seed": args.seed,
+        "push_search": not args.no_push_search,
         "perturbation": {"mass_error": args.mass_error, "length_error": args.length_error,
                          "com_error": args.com_error, "friction_error": args.friction_error,
                          "noise": args.noise, "delay": args.delay, "push": args.push},
@@ -79,8 +84,8 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise InputError([item(["workers"], "must be at least 1", "input_error")])
     mapper = dask_map(args.scheduler) if args.scheduler else local_map(args.workers)
-    bar = tqdm(total=args.samples + 1, unit="run", disable=not sys.stderr.isatty(),
-               file=sys.stderr)
+    bar = tqdm(total=args.samples + (0 if args.no_push_search else 1), unit="run",
+               disable=not sys.stderr.isatty(), file=sys.stderr)
 
     def progress(done: int, total: int) -> None:
         bar.update(done - bar.n)

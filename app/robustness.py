@@ -17,7 +17,8 @@ from typing import Any
 
 from engine.errors import ParameterError
 from engine.params import PRESETS
-from engine.verify.robustness import Map, Progress, robustness, settings_from_dict
+from engine.perturbation import settings_from_dict
+from engine.verify.robustness import Map, Progress, robustness
 
 from .services import resolve_scenario
 

@@ -23,7 +23,6 @@ controllers (they run once per control period); the linearisation is batched ove
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,20 +33,8 @@ from . import dynamics
 from .errors import ParameterError
 from .kinematics import lengths, stretched
 from .model import ChainModel
+from .params import _nonnegative, _positive
 from .stage1 import ACTUATED, PASSIVE, Motion
-
-
-def _nonneg(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-        raise ParameterError(name, f"must be a finite number, got {value!r}")
-    if value < 0:
-        raise ParameterError(name, f"must not be negative, got {value}")
-
-
-def _pos(name: str, value: float) -> None:
-    _nonneg(name, value)
-    if value == 0:
-        raise ParameterError(name, "must be positive")
 
 
 @dataclass(frozen=True)
@@ -61,8 +48,8 @@ class Stage1Gains:
     zeta: float = 1.0
 
     def __post_init__(self) -> None:
-        _nonneg("control.stage1.omega", self.omega)
-        _nonneg("control.stage1.zeta", self.zeta)
+        _nonnegative("control.stage1.omega", self.omega)
+        _nonnegative("control.stage1.zeta", self.zeta)
 
     @property
     def kp(self) -> float:
@@ -93,9 +80,9 @@ class Stage2Weights:
     def __post_init__(self) -> None:
         for name in ("angle_tol", "length_tol", "rate_tol", "speed_tol", "tau5_scale",
                      "f6_scale"):
-            _pos(f"control.stage2.{name}", getattr(self, name))
-        _nonneg("control.stage2.terminal", self.terminal)
-        _nonneg("control.stage2.gain", self.gain)
+            _positive(f"control.stage2.{name}", getattr(self, name))
+        _nonnegative("control.stage2.terminal", self.terminal)
+        _nonnegative("control.stage2.gain", self.gain)
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Q (6, 6), R (2, 2), Q_f (6, 6)) for x = (θ4, θ5, d6, θ̇4, θ̇5, ḋ6), u = (τ5, f6)."""
@@ -115,7 +102,7 @@ class ControlSettings:
     stage2: Stage2Weights = Stage2Weights()
 
     def __post_init__(self) -> None:
-        _pos("control.rate_hz", self.rate_hz)
+        _positive("control.rate_hz", self.rate_hz)
         if not 100.0 <= self.rate_hz <= 10000.0:
             raise ParameterError("control.rate_hz", f"must lie in [100, 10000], got {self.rate_hz}")
 

@@ -36,6 +36,7 @@ from ..errors import ParameterError
 from ..export import ACTUATOR_NAMES, STAGE2_JOINTS, TIP_RADIUS
 from ..model import ChainModel, full_model, reduced_model
 from ..params import JOINT_NAMES, Scenario
+from ..perturbation import Criteria, Perturbation
 from ..pipeline import analyze
 from ..stage1 import Stage1Result, crutch_ik, sc_tip
 from ..stage2 import Stage2Result
@@ -46,84 +47,6 @@ Scope = Literal["legs_welded"]
 MAX_STEP = 1e-4
 #: Trunk and crutch directions in ``full_model`` (shank_l, thigh_l, pelvis, trunk, crutch, …).
 TRUNK, CRUTCH = 3, 4
-
-
-def _frac(name: str, value: float, hi: float = 0.9) -> None:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-        raise ParameterError(name, f"must be a finite number, got {value!r}")
-    if not 0 <= value <= hi:
-        raise ParameterError(name, f"must lie in [0, {hi}], got {value}")
-
-
-@dataclass(frozen=True)
-class Perturbation:
-    """What differs between the plant and the controller's nominal model (SI).
-
-    ``mass_error``, ``length_error``, ``com_error``: each link mass (M0–M6 and the 9 motors),
-    each length (L0–L6) and each centre-of-mass fraction is multiplied by 1 + U(−e, e) (the
-    fractions clipped to [0, 1]). ``friction_error``: every joint gets Coulomb friction
-    U(0, e)·(its peak |M q̈ + B + G| along the stage-1 plan), the same in both stages.
-    ``noise``: σ of the measured q [rad, m]; ``rate_noise`` = σ of q̇ per unit of ``noise``
-    [1/s]. ``delay`` [s] of the measurement (rounded to control periods). ``initial_error``:
-    σ of every coordinate at each stage's start [rad, m]; ``trunk_offset``: a fixed initial
-    θ4 error [rad] (stage 1: θ5, d6 re-solved so the tip stays on the ground). ``push``: an
-    impulse [N·s] along +x on the trunk's centre of mass at ``push_time`` (absolute gait
-    clock [s], None = the middle of stage 1), spread over ``push_duration`` [s]."""
-
-    mass_error: float = 0.0
-    length_error: float = 0.0
-    com_error: float = 0.0
-    friction_error: float = 0.0
-    noise: float = 0.0
-    rate_noise: float = 10.0
-    delay: float = 0.005
-    initial_error: float = 0.0
-    trunk_offset: float = 0.0
-    push: float = 0.0
-    push_time: float | None = None
-    push_duration: float = 0.01
-
-    def __post_init__(self) -> None:
-        for name in ("mass_error", "length_error", "com_error"):
-            _frac(f"perturbation.{name}", getattr(self, name))
-        _frac("perturbation.friction_error", self.friction_error, 1.0)
-        _frac("perturbation.noise", self.noise, 0.1)
-        _frac("perturbation.rate_noise", self.rate_noise, 1000.0)
-        _frac("perturbation.delay", self.delay, 0.1)
-        _frac("perturbation.initial_error", self.initial_error, 0.5)
-        if not isinstance(self.trunk_offset, (int, float)) or abs(self.trunk_offset) > 0.5:
-            raise ParameterError("perturbation.trunk_offset", "must be a number in [-0.5, 0.5]")
-        if not isinstance(self.push, (int, float)) or not abs(self.push) <= 1000:
-            raise ParameterError("perturbation.push", "must be a number in [-1000, 1000] N·s")
-        if self.push_time is not None:
-            _frac("perturbation.push_time", self.push_time, 1e4)
-        _frac("perturbation.push_duration", self.push_duration, 1.0)
-        if self.push_duration == 0:
-            raise ParameterError("perturbation.push_duration", "must be positive")
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-
-@dataclass(frozen=True)
-class Criteria:
-    """Success thresholds. Stage 1: the tip slides at most ``slip_tol`` [m] and rises at most
-    ``lift_tol`` [m] (no slip, no lift). Stage 2: the tip lands within ``landing_tol`` [m] of
-    the planned point and never dips below the ground by more than ``clearance_tol`` [m]. Both:
-    the trunk angle stays within ``trunk_tol`` [rad] of its plan. A rollout whose joint error
-    exceeds ``abort_error`` [rad, m] is stopped (it has diverged). Saturated inputs are not a
-    failure: their share of time is reported."""
-
-    slip_tol: float = 0.005
-    lift_tol: float = 0.002
-    landing_tol: float = 0.02
-    clearance_tol: float = 0.002
-    trunk_tol: float = 0.1
-    abort_error: float = 1.0
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _frac(f"criteria.{f.name}", getattr(self, f.name), 10.0)
 
 
 @dataclass(frozen=True)

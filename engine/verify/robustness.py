@@ -21,18 +21,14 @@ import builtins
 import dataclasses
 import math
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..control import ControlSettings, Stage1Gains, Stage2Weights
-from ..errors import ParameterError
 from ..params import Scenario
+from ..perturbation import Criteria, Perturbation, RobustnessSettings
 from .closed_loop import (
-    Criteria,
     Nominal,
-    Perturbation,
     nominal,
     rollout_stage1,
     rollout_stage2,
@@ -41,67 +37,6 @@ from .closed_loop import (
 
 Map = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
 Progress = Callable[[int, int], None]
-MAX_SAMPLES = 100000
-
-
-@dataclass(frozen=True)
-class RobustnessSettings:
-    """``samples`` plants drawn with ``seed``; ``perturbation``, ``control``, ``criteria``;
-    ``push_search``: bisect the largest push recovered (at ``perturbation.push_time``) up to
-    ``push_max`` [N·s] to a relative ``push_tol``."""
-
-    samples: int = 20
-    seed: int = 0
-    perturbation: Perturbation = field(default_factory=Perturbation)
-    control: ControlSettings = field(default_factory=ControlSettings)
-    criteria: Criteria = field(default_factory=Criteria)
-    push_search: bool = True
-    push_max: float = 200.0
-    push_tol: float = 0.05
-
-    def __post_init__(self) -> None:
-        if (not isinstance(self.samples, int) or isinstance(self.samples, bool)
-                or not 1 <= self.samples <= MAX_SAMPLES):
-            raise ParameterError("samples", f"must be an integer in [1, {MAX_SAMPLES}]")
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
-            raise ParameterError("seed", "must be a non-negative integer")
-        if not isinstance(self.push_max, (int, float)) or not 0 < self.push_max <= 1000:
-            raise ParameterError("push_max", "must lie in (0, 1000] N·s")
-        if not isinstance(self.push_tol, (int, float)) or not 0.001 <= self.push_tol <= 0.5:
-            raise ParameterError("push_tol", "must lie in [0.001, 0.5]")
-
-
-def settings_from_dict(data: dict[str, Any]) -> RobustnessSettings:
-    """Settings from plain JSON (partial; unknown keys raise ``ParameterError`` naming them)."""
-
-    def build(cls: type, values: Any, where: str) -> Any:
-        if not isinstance(values, dict):
-            raise ParameterError(where, "must be an object")
-        known = {f.name: f for f in dataclasses.fields(cls)}
-        kw = {}
-        for k, v in values.items():
-            if k not in known:
-                raise ParameterError(f"{where}.{k}" if where else k,
-                                     f"unknown field; known: {', '.join(sorted(known))}")
-            sub = _NESTED.get((cls, k))
-            kw[k] = build(sub, v, f"{where}.{k}" if where else k) if sub else v
-        try:
-            return cls(**kw)
-        except TypeError as exc:
-            raise ParameterError(where or "settings", str(exc)) from exc
-
-    return build(RobustnessSettings, data, "")
-
-
-_NESTED = {
-    (RobustnessSettings, "perturbation"): Perturbation,
-    (RobustnessSettings, "control"): ControlSettings,
-    (RobustnessSettings, "criteria"): Criteria,
-    (ControlSettings, "stage1"): Stage1Gains,
-    (ControlSettings, "stage2"): Stage2Weights,
-}
-
-
 def _loop(nom: Nominal, plant: Any, pert: Perturbation, cr: Criteria, closed: bool) -> dict:
     """Both stages on one plant: the run's record for one loop."""
     r1 = rollout_stage1(nom, plant, pert, cr, closed)

@@ -129,21 +129,22 @@ def test_riccati_residual_vanishes_along_the_trajectory(lqr):
 
 
 def test_gains_match_a_discrete_time_lqr_on_a_fine_grid(lqr):
-    """The backward recursion of the discrete LQR with step dt (A_d = expm(A dt), B_d ≈ B dt,
+    """The backward recursion of the discrete LQR with step dt (A_d ≈ expm(A dt), B_d ≈ B dt,
     Q_d = Q dt, R_d = R dt) converges to K(t) = R⁻¹BᵀS(t) as dt → 0, with error O(dt)."""
     As, Bs = CubicSpline(lqr.t, lqr.A, axis=0), CubicSpline(lqr.t, lqr.B, axis=0)
     T0, T1 = lqr.t[0], lqr.t[-1]
     errs = []
-    for n in (2000, 8000):
+    for n in (1000, 4000):
         t = np.linspace(T0, T1, n + 1)
         dt = t[1] - t[0]
-        A, B = As(t[:-1]), Bs(t[:-1])
+        X = As(t[:-1]) * dt
+        Ad = np.eye(6) + X + X @ X / 2 + X @ X @ X / 6  # expm(A dt) to O(|A dt|⁴) (n, 6, 6)
+        Bd = Bs(t[:-1]) * dt  # (n, 6, 2)
         P = lqr.Qf.copy()
         K = np.empty((n, 2, 6))
         for k in range(n - 1, -1, -1):
-            Ad, Bd = expm(A[k] * dt), B[k] * dt
-            K[k] = np.linalg.solve(lqr.R * dt + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
-            P = lqr.Q * dt + Ad.T @ P @ (Ad - Bd @ K[k])
+            K[k] = np.linalg.solve(lqr.R * dt + Bd[k].T @ P @ Bd[k], Bd[k].T @ P @ Ad[k])
+            P = lqr.Q * dt + Ad[k].T @ P @ (Ad[k] - Bd[k] @ K[k])
         idx = np.searchsorted(t, lqr.t[:-1])
         errs.append(np.abs(K[np.minimum(idx, n - 1)] - lqr.K[:-1]).max() / np.abs(lqr.K).max())
     assert errs[1] < 0.05

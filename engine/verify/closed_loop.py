@@ -5,7 +5,7 @@ centre-of-mass fractions), with Coulomb joint friction (``dof_frictionloss``), w
 controllers of ``engine.control`` use the nominal model. Scope: the paper's (legs welded):
 
 * stage 1: the stance foot is the fixed root; the crutch tip touches the ground through the
-  exported sphere–plane contact (friction ``friction.mu_crutch``, implicitfast, ≤ 0.1 ms steps);
+  exported sphere–plane contact (friction ``friction.mu_crutch``, implicitfast, ≤ 0.2 ms steps);
   slip and lift-off are measured from the tip's motion;
 * stage 2: legs and pelvis welded at the planned stage-1 final pose (A22), contacts off; the tip
   must stay above the ground and land at the planned point.
@@ -43,8 +43,10 @@ from ..stage2 import Stage2Result
 from .mj import addresses, load
 
 Scope = Literal["legs_welded"]
-#: Largest physics step [s] (the export's timestep; the contact's time constant is 0.5 ms).
-MAX_STEP = 1e-4
+#: Largest physics step [s]: the tip contact's time constant (0.5 ms) is 2.5 steps (MuJoCo asks
+#: for ≥ 2). Against 0.1 ms (the export's default) the stage-1 metrics agree to 3 digits
+#: (zero perturbation, 5° trunk error, a sampled plant) at half the cost.
+MAX_STEP = 2e-4
 #: Trunk and crutch directions in ``full_model`` (shank_l, thigh_l, pelvis, trunk, crutch, …).
 TRUNK, CRUTCH = 3, 4
 

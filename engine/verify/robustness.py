@@ -10,9 +10,11 @@ Result (``robustness(...)``, plain JSON): ``samples``, ``seed``, ``perturbation`
 settings), ``nominal`` (``feasible``, ``reasons``: checked first; an infeasible plan gives no
 runs), ``open_loop`` / ``closed_loop`` (``success_rate``, ``tip_error_max_m`` {p50, p95, max},
 ``trunk_error_max_rad``, ``saturated_fraction``, ``torque_margin_min``, ``failures`` per
-criterion), ``largest_push_n_s`` (closed and open loop), ``runs`` (per sample: the sampled
-``perturbation`` values and per loop ``success``, ``tip_error_max_m``, …), ``control``,
-``criteria``.
+criterion, ``envelopes``: p5/p50/p95 fan-chart data of the stage-1 trunk angle and the stage-2
+tip path and θ4(t) beside the plan), ``worst_run`` (the closed-loop run with the largest tip
+error: its efforts against the bounds), ``largest_push_n_s`` (closed and open loop),
+``runs`` (per sample: the sampled ``perturbation`` values and per loop ``success``,
+``tip_error_max_m``, …), ``control``, ``criteria``.
 """
 
 from __future__ import annotations
@@ -25,10 +27,14 @@ from typing import Any
 
 import numpy as np
 
+from ..export import ACTUATOR_NAMES
+from ..model import full_model
 from ..params import Scenario
 from ..perturbation import Criteria, Perturbation, RobustnessSettings
 from .closed_loop import (
+    TRUNK,
     Nominal,
+    Rollout,
     nominal,
     rollout_stage1,
     rollout_stage2,
@@ -37,10 +43,25 @@ from .closed_loop import (
 
 Map = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
 Progress = Callable[[int, int], None]
-def _loop(nom: Nominal, plant: Any, pert: Perturbation, cr: Criteria, closed: bool) -> dict:
-    """Both stages on one plant: the run's record for one loop."""
-    r1 = rollout_stage1(nom, plant, pert, cr, closed)
-    r2 = rollout_stage2(nom, plant, pert, cr, closed)
+#: Stage-1 traces are kept every ``DECIMATE``-th control tick (100 Hz at 1 kHz) for the charts.
+DECIMATE = 10
+
+
+def _rollouts(nom: Nominal, plant: Any, pert: Perturbation, cr: Criteria,
+              closed: bool) -> tuple[Rollout, Rollout]:
+    return (rollout_stage1(nom, plant, pert, cr, closed),
+            rollout_stage2(nom, plant, pert, cr, closed))
+
+
+def _traces(nom: Nominal, r1: Rollout, r2: Rollout) -> dict[str, np.ndarray]:
+    """What the fan charts need of one rollout: the trunk angle of stage 1 (decimated), the tip
+    path and θ4 of stage 2 (NaN after an abort)."""
+    A = full_model(nom.scenario).A[TRUNK]
+    return {"trunk1": (r1.q @ A)[::DECIMATE], "tip2": r2.tip, "theta4_2": r2.q[:, 0]}
+
+
+def _loop(r1: Rollout, r2: Rollout) -> dict:
+    """The run's record for one loop (both stages on one plant)."""
     m1, m2 = r1.metrics, r2.metrics
     diverged = "diverged" in r1.failed + r2.failed
     return {
@@ -71,17 +92,21 @@ def _plain(m: dict[str, float]) -> dict[str, float | None]:
 
 def run_sample(task: tuple[Scenario, RobustnessSettings, int]) -> dict[str, Any]:
     """One Monte-Carlo sample (a picklable task for any ``map``): draw the plant from
-    ``default_rng([seed, index])``, roll both stages out open and closed loop."""
+    ``default_rng([seed, index])``, roll both stages out open and closed loop. ``traces``
+    (arrays, for ``envelopes``) is removed by ``robustness`` before the runs are reported."""
     sc, st, index = task
     nom = nominal(sc, st.control)
-    plant = sample_plant(nom, st.perturbation, np.random.default_rng([st.seed, index]))
-    cr = st.criteria
-    return {
-        "index": index,
-        "perturbation": plant.to_dict(),
-        "open_loop": _loop(nom, plant, st.perturbation, cr, False),
-        "closed_loop": _loop(nom, plant, st.perturbation, cr, True),
-    }
+    plant = _plant(nom, st, index)
+    out: dict[str, Any] = {"index": index, "perturbation": plant.to_dict(), "traces": {}}
+    for loop, closed in (("open_loop", False), ("closed_loop", True)):
+        r1, r2 = _rollouts(nom, plant, st.perturbation, st.criteria, closed)
+        out[loop] = _loop(r1, r2)
+        out["traces"][loop] = _traces(nom, r1, r2)
+    return out
+
+
+def _plant(nom: Nominal, st: RobustnessSettings, index: int) -> Any:
+    return sample_plant(nom, st.perturbation, np.random.default_rng([st.seed, index]))
 
 
 def _stage_of_push(nom: Nominal, pert: Perturbation) -> int:
@@ -149,6 +174,55 @@ def summary(runs: list[dict[str, Any]], loop: str) -> dict[str, Any]:
     return out
 
 
+def _band(x: np.ndarray) -> dict[str, list[float | None]]:
+    """Percentile envelopes p5, p50, p95 over runs (axis 0) of ``x`` (R, K), ignoring NaN (a
+    diverged run after its abort); None where no run is left."""
+    out = {}
+    ok = np.isfinite(x).any(axis=0)
+    for p in (5, 50, 95):
+        v = np.full(x.shape[1], np.nan)
+        if ok.any():
+            v[ok] = np.nanpercentile(x[:, ok], p, axis=0)
+        out[f"p{p}"] = [float(a) if math.isfinite(a) else None for a in v]
+    return out
+
+
+def envelopes(nom: Nominal, traces: list[dict[str, np.ndarray]]) -> dict[str, Any]:
+    """Fan-chart data of one loop: stage-1 trunk angle (every ``DECIMATE``-th tick) and stage-2
+    tip x, z and θ4 over time (absolute gait clock), percentiles over runs, with the plan."""
+    mo, s2 = nom.stage1.motion, nom.stage2
+    A = full_model(nom.scenario).A[TRUNK]
+    t2 = s2.t + mo.t[-1]
+    tip = np.stack([tr["tip2"] for tr in traces])
+    return {
+        "stage1": {"t": mo.t[::DECIMATE].tolist(),
+                   "trunk_rad": _band(np.stack([tr["trunk1"] for tr in traces])),
+                   "trunk_plan_rad": (mo.q @ A)[::DECIMATE].tolist()},
+        "stage2": {"t": t2.tolist(), "tip_x_m": _band(tip[..., 0]), "tip_z_m": _band(tip[..., 1]),
+                   "theta4_rad": _band(np.stack([tr["theta4_2"] for tr in traces])),
+                   "tip_plan_m": s2.tip_desired.tolist(), "theta4_plan_rad": s2.q[:, 0].tolist()},
+    }
+
+
+def worst_run(nom: Nominal, st: RobustnessSettings, runs: list[dict[str, Any]],
+              loop: str = "closed_loop") -> dict[str, Any]:
+    """The run of ``loop`` with the largest tip error (a diverged one first), rolled out again
+    (deterministic per seed) for its efforts against the bounds: stage 1 every ``DECIMATE``-th
+    tick (7 actuators), stage 2 (τ5, f6)."""
+    key = [math.inf if r[loop]["tip_error_max_m"] is None else r[loop]["tip_error_max_m"]
+           for r in runs]
+    i = int(np.argmax(key))
+    r1, r2 = _rollouts(nom, _plant(nom, st, runs[i]["index"]), st.perturbation, st.criteria,
+                       loop == "closed_loop")
+    return {
+        "index": runs[i]["index"], "loop": loop,
+        "stage1": {"t": r1.t[:-1][::DECIMATE].tolist(), "names": list(ACTUATOR_NAMES),
+                   "effort": r1.u[::DECIMATE].tolist(), "bound": nom.bound1.tolist()},
+        "stage2": {"t": r2.t[:-1].tolist(), "names": ["tau5", "f6"], "effort": r2.u.tolist(),
+                   "bound": nom.lqr.bound.tolist()},
+    }
+
+
 def robustness(
     sc: Scenario,
     settings: RobustnessSettings,
@@ -172,15 +246,19 @@ def robustness(
         out["nominal"]["message"] = (
             "the nominal plan is not feasible, so robustness is not meaningful: "
             + "; ".join(nom.reasons))
-        out.update(open_loop=None, closed_loop=None, largest_push_n_s=None, runs=[])
+        out.update(open_loop=None, closed_loop=None, largest_push_n_s=None, worst_run=None,
+                   runs=[])
         return out
-    runs = []
+    runs, traces = [], []
     for i, run in enumerate(map(run_sample, [(sc, st, i) for i in range(st.samples)])):
+        traces.append(run.pop("traces"))
         runs.append(run)
         if progress is not None:
             progress(i + 1, total)
-    out["open_loop"] = summary(runs, "open_loop")
-    out["closed_loop"] = summary(runs, "closed_loop")
+    for loop in ("open_loop", "closed_loop"):
+        out[loop] = summary(runs, loop)
+        out[loop]["envelopes"] = envelopes(nom, [tr[loop] for tr in traces])
+    out["worst_run"] = worst_run(nom, st, runs)
     out["largest_push_n_s"] = None
     if st.push_search:
         out["largest_push_n_s"] = {

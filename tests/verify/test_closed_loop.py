@@ -116,7 +116,12 @@ SETTINGS = RobustnessSettings(
 @pytest.mark.slow
 def test_runs_are_deterministic_per_seed_and_differ_between_seeds():
     a = run_sample((FEASIBLE, SETTINGS, 1))
-    assert run_sample((FEASIBLE, SETTINGS, 1)) == a
+    again = run_sample((FEASIBLE, SETTINGS, 1))
+    ta, tb = a.pop("traces"), again.pop("traces")
+    assert again == a
+    for loop in ta:
+        for k in ta[loop]:
+            np.testing.assert_array_equal(ta[loop][k], tb[loop][k])
     other = RobustnessSettings(**{**SETTINGS.__dict__, "seed": 8})
     b = run_sample((FEASIBLE, other, 1))
     assert b["perturbation"]["mass_factors"] != a["perturbation"]["mass_factors"]
@@ -145,6 +150,16 @@ def test_robustness_contract_through_the_callers_map():
         assert out[loop]["success_rate"] == float(run["success"])
         assert out[loop]["tip_error_max_m"]["max"] == run["tip_error_max_m"]
     assert not out["runs"][0]["open_loop"]["success"]  # stage 1 open loop diverges
+    env = out["closed_loop"]["envelopes"]
+    assert len(env["stage2"]["t"]) == len(env["stage2"]["tip_x_m"]["p50"])
+    assert len(env["stage1"]["t"]) == len(env["stage1"]["trunk_rad"]["p95"])
+    # One run: every percentile is that run; the closed loop stays near its plan.
+    z = np.array(env["stage2"]["tip_z_m"]["p50"])
+    plan = np.array(env["stage2"]["tip_plan_m"])[:, 1]
+    assert np.abs(z - plan).max() < CR.landing_tol
+    worst = out["worst_run"]
+    assert worst["index"] == 0 and len(worst["stage1"]["effort"][0]) == 7
+    assert np.abs(worst["stage2"]["effort"]).max() <= max(worst["stage2"]["bound"])
 
 
 def test_infeasible_plan_is_said_up_front():

@@ -1,0 +1,39 @@
+"""app.robustness.run_robustness: the request the job endpoint will pass (issue 19)."""
+
+from __future__ import annotations
+
+import pytest
+
+from app.robustness import local_map, run_robustness
+from engine.errors import ParameterError
+
+
+@pytest.mark.parametrize("request_, field", [
+    ({"perturbation": {"bogus": 1}}, "perturbation.bogus"),
+    ({"control": {"stage1": {"omega": -1}}}, "control.stage1.omega"),
+    ({"criteria": {"slip_tol": "x"}}, "criteria.slip_tol"),
+    ({"samples": 0}, "samples"),
+    ({"preset": "nope"}, "preset"),
+    ({"scenario": {"gait": {"d": -1}}}, "gait.d"),
+    ({"bogus": 1}, "bogus"),
+])
+def test_bad_requests_name_the_field(request_, field):
+    with pytest.raises(ParameterError) as exc:
+        run_robustness(request_)
+    assert exc.value.field == field
+
+
+def test_preset_and_scenario_reach_the_analysis():
+    """The paper's defaults are infeasible (μ 1.31 needed at the crutch): said up front; with
+    the crutch friction raised only the foot's remains."""
+    out = run_robustness({"samples": 5, "seed": 2, "preset": "heavier-patient"})
+    assert out["nominal"]["feasible"] is False and out["samples"] == 5 and out["seed"] == 2
+    out = run_robustness({"scenario": {"friction": {"mu_crutch": 4.0}}})
+    assert [r for r in out["nominal"]["reasons"] if "crutch" in r] == []
+    assert any("stance foot" in r for r in out["nominal"]["reasons"])
+
+
+def test_local_map_keeps_order():
+    m = local_map(2)
+    assert list(m(abs, [-3, 2, -1])) == [3, 2, 1]
+    assert local_map(1) is map

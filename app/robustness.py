@@ -28,7 +28,7 @@ SCENARIO_KEYS = ("scenario", "preset")
 
 def run_robustness(
     request: dict[str, Any],
-    map: Map = builtins.map,  # noqa: A002 - an executor's map, named as the builtin
+    map: Map = builtins.map,  # an executor's map, named as the builtin
     progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Resolve the scenario and settings of ``request`` (``ParameterError`` naming the field on

@@ -11,6 +11,8 @@ so the engine itself stays numpy + scipy.
 - ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes (eq. 32)
   and its mode-consistency map.
 - ``verify_all``: all of the above for one scenario, one report with plot data.
+- ``closed_loop``, ``robustness`` (import them by module): the perturbed plant, open- and
+  closed-loop rollouts of both stages with ``engine.control``, the Monte-Carlo analysis.
 - ``Report`` (``to_dict``), ``format_table``: results and tolerances (``report.passed``).
 
 Run ``python -m engine.verify`` for the tables of the paper's scenario.

@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from .. import dynamics, kinematics
-from ..control import ControlSettings, Stage1Controller, tvlqr
+from ..control import TVLQR, ControlSettings, Stage1Controller, tvlqr
 from ..errors import ParameterError
 from ..export import ACTUATOR_NAMES, STAGE2_JOINTS, TIP_RADIUS
 from ..model import ChainModel, full_model, reduced_model
@@ -64,7 +64,7 @@ class Nominal:
     reasons: tuple[str, ...]
     stage1: Stage1Result
     stage2: Stage2Result
-    lqr: Any
+    lqr: TVLQR | None
     bound1: np.ndarray
     friction_scale: np.ndarray
     legs: np.ndarray
@@ -115,8 +115,8 @@ def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded"
         u = np.stack([s2.tau5, s2.f6], axis=1)
         lqr = tvlqr(an.setup.model, s2.t, s2.q, s2.qd, u, control.stage2,
                     np.array([b.tau5_max, b.f6_max]))
-    return Nominal(sc, control, not feasibility(sc, s1, s2), feasibility(sc, s1, s2), s1, s2,
-                   lqr, bound1, scale, mo.q[-1, :3].copy())
+    why = feasibility(sc, s1, s2)
+    return Nominal(sc, control, not why, why, s1, s2, lqr, bound1, scale, mo.q[-1, :3].copy())
 
 
 @dataclass(frozen=True)
@@ -208,7 +208,7 @@ def _push_force(nom: Nominal, pert: Perturbation, t: np.ndarray) -> np.ndarray:
 
 def _simulate(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...],
               actuators: tuple[str, ...], q0: np.ndarray, qd0: np.ndarray, t: np.ndarray,
-              law: Any, push: np.ndarray, pert: Perturbation, nom: Nominal, seed: int,
+              law: Any, push: np.ndarray, pert: Perturbation, seed: int,
               ref_q: np.ndarray, abort: float) -> tuple[np.ndarray, np.ndarray]:
     """The control loop: at each tick the law sees the delayed, noisy state and its output is
     held for ``nstep`` physics steps. Returns q (K, n) (NaN after an abort) and u (K − 1, m)."""
@@ -287,7 +287,7 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
             return ff[k]
 
     q, u = _simulate(model, data, JOINT_NAMES, ACTUATOR_NAMES, q0, qd0, mo.t, law,
-                     _push_force(nom, pert, mo.t), pert, nom, plant.noise_seed, mo.q,
+                     _push_force(nom, pert, mo.t), pert, plant.noise_seed, mo.q,
                      criteria.abort_error)
     tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
     tips[np.isnan(q[:, 0])] = np.nan
@@ -346,7 +346,7 @@ def rollout_stage2(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
                         pm.index("shoulder"), 0)
     q0[1], q0[2] = th5[0][0], d6[0][0]  # the tip leaves from its planned ground point
     q, u = _simulate(model, data, STAGE2_JOINTS, ("tau5", "f6"), q0, s2.qd[0], s2.t, law,
-                     _push_force(nom, pert, s2.t + t0), pert, nom, plant.noise_seed + 1, s2.q,
+                     _push_force(nom, pert, s2.t + t0), pert, plant.noise_seed + 1, s2.q,
                      criteria.abort_error)
     tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
     tips[np.isnan(q[:, 0])] = np.nan

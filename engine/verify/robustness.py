@@ -226,7 +226,7 @@ def worst_run(nom: Nominal, st: RobustnessSettings, runs: list[dict[str, Any]],
 def robustness(
     sc: Scenario,
     settings: RobustnessSettings,
-    map: Map = builtins.map,  # noqa: A002 - the caller's executor, named as the builtin
+    map: Map = builtins.map,  # the caller's executor, named as the builtin
     progress: Progress | None = None,
 ) -> dict[str, Any]:
     """The robustness analysis of ``sc`` (module doc); ``progress(done, total)`` after each

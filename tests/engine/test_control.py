@@ -3,6 +3,9 @@ linearisation and the finite-horizon Riccati solution against independent comput
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
@@ -187,3 +190,12 @@ def test_settings_are_validated_by_name(make, field):
     with pytest.raises(ParameterError) as exc:
         make()
     assert exc.value.field == field
+
+
+def test_control_and_settings_import_no_mujoco_nor_an_executor():
+    """The controllers and the robustness settings are engine code (numpy + scipy); the CLI
+    loads MuJoCo only when ``robustness`` runs."""
+    code = ("import sys, engine.control, engine.perturbation, app.cli; "
+            "bad = {'mujoco', 'concurrent.futures.process', 'distributed'} & set(sys.modules); "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -1,8 +1,9 @@
 """Robustness analysis: Monte Carlo over sampled plants, open loop and closed loop side by side
 on the same samples, and the largest push recovered (bisection on the nominal plant).
 
-The caller supplies ``map`` (``map(fn, tasks)`` → results in order, e.g. ``builtins.map`` or
-``Executor.map``): the engine imports no executor. Each task is a picklable
+The caller supplies ``map`` (``map(fn, tasks)`` → an iterable of the results, e.g.
+``builtins.map`` or ``Executor.map``; any order, runs are sorted by their index): the engine
+imports no executor. Each task is a picklable
 ``(scenario, settings, index)``; sample i draws its plant from
 ``numpy.random.default_rng([seed, i])``, so a seed gives identical runs in any executor.
 
@@ -249,12 +250,14 @@ def robustness(
         out.update(open_loop=None, closed_loop=None, largest_push_n_s=None, worst_run=None,
                    runs=[])
         return out
-    runs, traces = [], []
+    done = []
     for i, run in enumerate(map(run_sample, [(sc, st, i) for i in range(st.samples)])):
-        traces.append(run.pop("traces"))
-        runs.append(run)
+        done.append(run)
         if progress is not None:
             progress(i + 1, total)
+    done.sort(key=lambda r: r["index"])  # a map may deliver out of order (e.g. as completed)
+    traces = [r.pop("traces") for r in done]
+    runs = done
     for loop in ("open_loop", "closed_loop"):
         out[loop] = summary(runs, loop)
         out[loop]["envelopes"] = envelopes(nom, [tr[loop] for tr in traces])

@@ -132,33 +132,33 @@ def test_runs_are_deterministic_per_seed_and_differ_between_seeds():
 def test_robustness_contract_through_the_callers_map():
     calls = []
 
-    def recording_map(fn, tasks):
+    def recording_map(fn, tasks):  # delivers in reverse, as an as-completed map may
         tasks = list(tasks)
         calls.append(len(tasks))
-        return map(fn, tasks)
+        return reversed([fn(t) for t in tasks])
 
     progress = []
-    one = RobustnessSettings(**{**SETTINGS.__dict__, "samples": 1})
-    out = robustness(FEASIBLE, one, recording_map, lambda d, n: progress.append((d, n)))
-    assert calls == [1] and progress == [(1, 1)]
+    out = robustness(FEASIBLE, SETTINGS, recording_map, lambda d, n: progress.append((d, n)))
+    assert calls == [2] and progress == [(1, 2), (2, 2)]
     json.dumps(out, allow_nan=False)
-    assert out["samples"] == 1 and out["seed"] == 7 and out["nominal"]["feasible"]
+    assert out["samples"] == 2 and out["seed"] == 7 and out["nominal"]["feasible"]
     assert out["perturbation"]["mass_error"] == 0.1
+    assert [r["index"] for r in out["runs"]] == [0, 1]
     for loop in ("open_loop", "closed_loop"):
         assert set(out[loop]["tip_error_max_m"]) == {"p50", "p95", "max"}
-        run = out["runs"][0][loop]
-        assert out[loop]["success_rate"] == float(run["success"])
-        assert out[loop]["tip_error_max_m"]["max"] == run["tip_error_max_m"]
-    assert not out["runs"][0]["open_loop"]["success"]  # stage 1 open loop diverges
+        runs = [r[loop] for r in out["runs"]]
+        assert out[loop]["success_rate"] == sum(r["success"] for r in runs) / 2
+    assert not any(r["open_loop"]["success"] for r in out["runs"])  # stage 1 diverges
+    tips = [r["closed_loop"]["tip_error_max_m"] for r in out["runs"]]
+    assert out["closed_loop"]["tip_error_max_m"]["max"] == max(tips)
     env = out["closed_loop"]["envelopes"]
     assert len(env["stage2"]["t"]) == len(env["stage2"]["tip_x_m"]["p50"])
     assert len(env["stage1"]["t"]) == len(env["stage1"]["trunk_rad"]["p95"])
-    # One run: every percentile is that run; the closed loop stays near its plan.
     z = np.array(env["stage2"]["tip_z_m"]["p50"])
     plan = np.array(env["stage2"]["tip_plan_m"])[:, 1]
-    assert np.abs(z - plan).max() < CR.landing_tol
+    assert np.abs(z - plan).max() < CR.landing_tol  # the closed loop stays near its plan
     worst = out["worst_run"]
-    assert worst["index"] == 0 and len(worst["stage1"]["effort"][0]) == 7
+    assert worst["index"] == int(np.argmax(tips)) and len(worst["stage1"]["effort"][0]) == 7
     assert np.abs(worst["stage2"]["effort"]).max() <= max(worst["stage2"]["bound"])
 
 

@@ -37,3 +37,13 @@ def test_local_map_keeps_order():
     m = local_map(2)
     assert list(m(abs, [-3, 2, -1])) == [3, 2, 1]
     assert local_map(1) is map
+
+
+@pytest.mark.slow
+def test_dask_map_keeps_order_on_a_scheduler():
+    distributed = pytest.importorskip("distributed")
+    from app.robustness import dask_map
+
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        assert list(dask_map(cluster.scheduler_address)(abs, [-3, 2, -1])) == [3, 2, 1]

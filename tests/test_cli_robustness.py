@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from app.cli import main
+
 ROOT = Path(__file__).resolve().parents[1]
 FEASIBLE = ["--set", "friction.mu_crutch=2.5", "--set", "friction.mu_foot=0.6"]
 
@@ -18,33 +20,40 @@ def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
                           capture_output=True, timeout=timeout)
 
 
-def test_help_documents_the_defaults() -> None:
-    r = cli("--help")
-    assert r.returncode == 0
-    for text in (b"--samples", b"--mass-error", b"--delay", b"default 0.005", b"--scheduler",
-                 b"--workers", b"--push"):
-        assert text in r.stdout
+def test_help_documents_the_defaults(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["robustness", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for text in ("--samples", "--mass-error", "--delay", "default 0.005", "--scheduler",
+                 "--workers", "--push"):
+        assert text in out
+
+
+def test_bad_input_as_main_module_exits_2() -> None:
+    """``python -m app.cli`` runs the cli module as ``__main__``: its own InputError is caught."""
+    r = cli(*FEASIBLE, "--samples", "0")
+    assert r.returncode == 2
+    assert b"samples" in r.stderr and b"Traceback" not in r.stderr
 
 
 def test_infeasible_plan_exits_1_and_says_why(tmp_path: Path) -> None:
     out = tmp_path / "r.json"
-    r = cli("--samples", "2", "-o", str(out))
-    assert r.returncode == 1, r.stderr
+    assert main(["robustness", "--samples", "2", "-o", str(out)]) == 1
     result = json.loads(out.read_text())
     assert result["nominal"]["feasible"] is False and result["runs"] == []
     assert "mu_crutch" in result["nominal"]["message"]
 
 
 @pytest.mark.parametrize("args, where", [
-    (["--samples", "0"], b"samples"),
-    (["--mass-error", "2"], b"perturbation.mass_error"),
-    (["--workers", "0"], b"workers"),
-    (["--set", "gait.d=-1"], b"gait.d"),
+    (["--samples", "0"], "samples"),
+    (["--mass-error", "2"], "perturbation.mass_error"),
+    (["--workers", "0"], "workers"),
+    (["--set", "gait.d=-1"], "gait.d"),
 ])
-def test_bad_input_exits_2_naming_the_field(args: list[str], where: bytes) -> None:
-    r = cli(*FEASIBLE, *args)
-    assert r.returncode == 2
-    assert where in r.stderr and b"Traceback" not in r.stderr
+def test_bad_input_exits_2_naming_the_field(args: list[str], where: str, capsys) -> None:
+    assert main(["robustness", *FEASIBLE, *args]) == 2
+    assert where in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
+from scipy.linalg.lapack import dposv
 
 from . import dynamics
 from .errors import ParameterError
@@ -165,7 +166,9 @@ def constrained_effort(
     """Actuator efforts (7,), tip force Λ (2,) and the realised acceleration q̈_c (9,) for a
     desired acceleration ``a`` (9,): q̈_c = the M-metric projection of ``a`` onto W q̈ = −Ẇq̇,
     then eq. (21) through its passive rows (as ``stage1.stage1_analysis``)."""
-    MiWt = np.linalg.solve(M, W.T)  # (9, 2)
+    _, MiWt, info = dposv(M, W.T)  # (9, 2), Cholesky (M is SPD); np.linalg.solve costs 4×
+    if info:
+        raise np.linalg.LinAlgError(f"the mass matrix is not positive definite (dposv {info})")
     qdd = a - MiWt @ _solve2(W @ MiWt, W @ a + Wdqd)
     rhs = M @ qdd + h  # Eq. (20): Ẽ [τ; Λ] = M q̈ + B + G
     lam = _solve2(W[:, _PASSIVE].T, rhs[_PASSIVE])  # Eq. (21), rows θ1l, θ4
@@ -202,7 +205,7 @@ class Stage1Controller:
         g, j = self.gains, k if j is None else j
         a = self.qdd_mid[k] + g.kd * (self.ref.qd[j] - qd) + g.kp * (self.ref.q[j] - q)
         tau, _, _ = constrained_effort(*self.terms(q, qd), a)
-        return np.clip(tau, -self.bound, self.bound)
+        return np.minimum(np.maximum(tau, -self.bound), self.bound)
 
 
 # --------------------------------------------------------------------------- stage 2: TVLQR

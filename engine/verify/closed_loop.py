@@ -235,8 +235,7 @@ def _simulate(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...
         q[k], qd[k] = data.qpos[qa], data.qvel[va]
         if k == K - 1:
             break
-        if (data.warning[bad].number or not np.all(np.isfinite(q[k]))
-                or np.abs(q[k] - ref_q[k]).max() > abort):
+        if data.warning[bad].number or not np.abs(q[k] - ref_q[k]).max() <= abort:  # or NaN
             q[k:], qd[k:] = np.nan, np.nan
             break
         j = max(k - lag, 0)

@@ -111,7 +111,7 @@ class ControlSettings:
 class ChainTerms:
     """M, h = B + G (eqs. 15–18), the tip Jacobian W (eq. 14) and Ẇq̇ of a ``ChainModel`` at one
     sample, for a controller's hot path (``engine.dynamics`` is batched; for one sample its
-    numpy overhead is ~1 ms, this ~50 µs).
+    numpy overhead is ~1 ms, this ~70 µs on an idle core).
 
     Every point is p_j = p_base + LD_j·E(q) with the basis E = (e(φ_k) for the K directions,
     d6·e(φ_k) for the k stretched ones) and constant LD_j (``kinematics.lengths``). With the

@@ -45,5 +45,5 @@ def test_dask_map_keeps_order_on_a_scheduler():
     from app.robustness import dask_map
 
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         assert list(dask_map(cluster.scheduler_address)(abs, [-3, 2, -1])) == [3, 2, 1]

@@ -23,6 +23,7 @@ controllers (they run once per control period); the linearisation is batched ove
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -194,9 +195,10 @@ class Stage1Controller:
     taken against the reference at j, the feedforward at k."""
 
     def __init__(
-        self, model: ChainModel, ref: Motion, gains: Stage1Gains, bound: np.ndarray
+        self, model: ChainModel, ref: Motion, gains: Stage1Gains, bound: np.ndarray,
+        terms: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, ...]] | None = None,
     ) -> None:
-        self.terms = ChainTerms(model)
+        self.terms = terms or ChainTerms(model)  # any evaluator of the nominal (M, h, W, Ẇq̇)
         self.ref, self.gains, self.bound = ref, gains, np.asarray(bound, dtype=float)
         # The effort is held over [t_k, t_k+1): the reference acceleration at its midpoint.
         self.qdd_mid = np.vstack([0.5 * (ref.qdd[:-1] + ref.qdd[1:]), ref.qdd[-1:]])

@@ -40,7 +40,7 @@ from ..perturbation import Criteria, Perturbation
 from ..pipeline import analyze
 from ..stage1 import Stage1Result, crutch_ik, sc_tip
 from ..stage2 import Stage2Result
-from .mj import addresses, load
+from .mj import addresses, full_mass_matrix, load
 
 Scope = Literal["legs_welded"]
 #: Largest physics step [s]: the tip contact's time constant (0.5 ms) is 2.5 steps (MuJoCo asks
@@ -117,6 +117,39 @@ def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded"
                     np.array([b.tau5_max, b.f6_max]))
     why = feasibility(sc, s1, s2)
     return Nominal(sc, control, not why, why, s1, s2, lqr, bound1, scale, mo.q[-1, :3].copy())
+
+
+class NominalTerms:
+    """The nominal model's (M, h = C + G, W, Ẇq̇) at one state from MuJoCo (the nominal
+    scenario's MJCF, constraints off): the same terms as ``control.ChainTerms`` (tested to
+    1e-13) in fewer Python calls, for the stage-1 controller's hot path."""
+
+    def __init__(self, sc: Scenario) -> None:
+        self.model, self.data = load(sc)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+        qa, va = addresses(self.model)
+        if list(qa) != list(range(9)) or list(va) != list(range(9)):
+            raise ValueError("the exported model's coordinates are not in eq. (1) order")
+        self.site = self.model.site("crutch_tip").id
+        self.body = int(self.model.site_bodyid[self.site])
+        nv = self.model.nv
+        self.jac, self.jdot = np.zeros((3, nv)), np.zeros((3, nv))
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, ...]:
+        m, d = self.model, self.data
+        d.qpos[:], d.qvel[:] = q, qd
+        mujoco.mj_fwdPosition(m, d)
+        mujoco.mj_fwdVelocity(m, d)
+        mujoco.mj_jacSite(m, d, self.jac, None, self.site)
+        mujoco.mj_jacDot(m, d, self.jdot, None, d.site_xpos[self.site], self.body)
+        return (full_mass_matrix(m, d), d.qfrc_bias.copy(), self.jac[::2].copy(),
+                self.jdot[::2] @ qd)
+
+
+@lru_cache(maxsize=4)
+def nominal_terms(sc: Scenario) -> NominalTerms:
+    """One evaluator per process and nominal scenario (rollouts run one after another)."""
+    return NominalTerms(sc)
 
 
 @dataclass(frozen=True)
@@ -277,7 +310,8 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     _, va = addresses(model)
     model.dof_frictionloss[va] = plant.friction
     if closed:
-        law = Stage1Controller(full_model(nom.scenario), mo, nom.control.stage1, nom.bound1)
+        law = Stage1Controller(full_model(nom.scenario), mo, nom.control.stage1, nom.bound1,
+                               nominal_terms(nom.scenario))
     else:
         a = nom.stage1.actuators
         ff = 0.5 * (a[:-1] + a[1:])

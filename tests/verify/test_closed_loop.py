@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from engine.control import ControlSettings, Stage1Gains, Stage2Weights
+from engine.control import ChainTerms, ControlSettings, Stage1Gains, Stage2Weights
+from engine.model import full_model
 from engine.params import Friction, Scenario
 
 pytest.importorskip("mujoco")
@@ -19,6 +20,7 @@ from engine.verify.closed_loop import (  # noqa: E402
     Criteria,
     Perturbation,
     nominal,
+    nominal_terms,
     rollout_stage1,
     rollout_stage2,
     sample_plant,
@@ -44,6 +46,18 @@ def _run(nom, pert: Perturbation, stage: int, closed: bool = True):
 
 def test_nominal_plan_is_feasible(nom):
     assert nom.feasible, nom.reasons
+
+
+def test_controller_terms_from_mujoco_equal_the_engines(nom):
+    """The stage-1 controller evaluates its nominal model with MuJoCo (fewer Python calls);
+    it must be the engine's model: M, C + G, W and Ẇq̇ of ``control.ChainTerms``."""
+    nt, ct = nominal_terms(nom.scenario), ChainTerms(full_model(nom.scenario))
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = nom.stage1.motion.q[300] + 0.3 * rng.standard_normal(9)
+        qd = 2 * rng.standard_normal(9)
+        for a, b in zip(nt(q, qd), ct(q, qd), strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * (1 + np.abs(b).max()))
 
 
 def test_zero_perturbation_stage2_tracks_the_plan_to_the_discretisation_error(nom):

@@ -1,14 +1,19 @@
 """The ``exocrutch`` command line (console script ``exocrutch = app.cli:main``).
 
+    exocrutch --version
     exocrutch serve [--host 127.0.0.1] [--port 8000] [--viser-port 8080]
     exocrutch analyze [SCENARIO.json] [--set PATH=VALUE]... [--preset NAME]
                       [--format json|csv|mot] [-o FILE]
-    exocrutch export-model [SCENARIO.json] --format urdf|mjcf [-o FILE]
+    exocrutch export-model [SCENARIO.json] --format urdf|mjcf|osim [-o FILE]
     exocrutch verify [SCENARIO.json] [--json]
 
 A scenario is read like a REST body (partial, merged onto the defaults or ``--preset``) and
-checked by the same schema and engine, so a bad value gets the API's message. Exit status:
-0 done, 1 verification failed or a port is busy, 2 bad input, 3 a feature is not installed.
+checked by the same schema and engine, so a bad value gets the API's message. Exit status
+(``EXIT_CODES``, shown in ``--help``): 0 done, 1 verification failed or a port is busy, 2 bad
+input or usage, 3 a feature is not installed.
+
+A subcommand is one ``Command`` in ``COMMANDS``: its name, help, a function adding its
+arguments, ``run(args) -> exit status`` and the examples ``--help`` shows.
 """
 
 from __future__ import annotations
@@ -18,6 +23,9 @@ import json
 import signal
 import socket
 import sys
+import textwrap
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +34,11 @@ from pydantic import ValidationError
 
 from app import exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
-from app.config import Settings, ws_deflate
+from app.config import VERSION, Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
 from engine.params import PRESETS, Scenario
 
-EXIT_FAILED, EXIT_INPUT, EXIT_UNAVAILABLE = 1, 2, 3
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_UNAVAILABLE = 0, 1, 2, 3
 
 
 class InputError(Exception):
@@ -181,9 +189,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         raise InputError(validation_items(exc.errors())) from exc
     host = settings.host
     if settings.port == settings.viser_port:
-        print(f"error: --port and --viser-port are both {settings.port}; they must differ",
-              file=sys.stderr)
-        return EXIT_FAILED
+        raise _input_error("", f"--port and --viser-port are both {settings.port}; they must "
+                           "differ")
     for what, flag, port in (("REST server", "--port", settings.port),
                              ("viser scene", "--viser-port", settings.viser_port)):
         if not port_is_free(host, port):
@@ -234,44 +241,127 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
                    help="start from this preset instead of the paper's scenario")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _output_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+
+
+def port_number(text: str) -> int:
+    """An argparse type: a TCP port 1…65535 (argparse then names the flag)."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} is not a port (1…65535)")
+    return port
+
+
+def _serve_args(p: argparse.ArgumentParser) -> None:
     defaults = Settings()
-    parser = argparse.ArgumentParser(prog="exocrutch", description=(
-        "Exoskeleton with active robotic crutches: analysis service, CLI and model export."))
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    p = sub.add_parser("serve", help="run the REST API, the page and the 3-D scene")
     p.add_argument("--host", default=defaults.host, help=f"interface (default {defaults.host})")
-    p.add_argument("--port", type=int, default=defaults.port,
+    p.add_argument("--port", type=port_number, default=defaults.port,
                    help=f"REST and page port (default {defaults.port})")
-    p.add_argument("--viser-port", type=int, default=defaults.viser_port,
+    p.add_argument("--viser-port", type=port_number, default=defaults.viser_port,
                    help=f"3-D scene port (default {defaults.viser_port})")
-    p.set_defaults(run=cmd_serve)
 
-    p = sub.add_parser("analyze", help="analyse a scenario; the result JSON to standard output")
+
+def _analyze_args(p: argparse.ArgumentParser) -> None:
     _scenario_args(p)
     p.add_argument("--format", choices=("json", "csv", "mot"), default="json",
                    help="json (the REST result), csv (a zip of tables), mot (OpenSim motion)")
-    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
-    p.set_defaults(run=cmd_analyze)
+    _output_arg(p)
 
-    p = sub.add_parser("export-model", help="the model file of a scenario (URDF or MJCF)")
+
+def _export_model_args(p: argparse.ArgumentParser) -> None:
     _scenario_args(p)
     p.add_argument("--format", choices=services.MODEL_FORMATS, required=True)
-    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
-    p.set_defaults(run=cmd_export_model)
+    _output_arg(p)
 
-    p = sub.add_parser("verify", help="verify the analysis in MuJoCo (exit 1 if a tolerance "
-                       "is exceeded)")
+
+def _verify_args(p: argparse.ArgumentParser) -> None:
     _scenario_args(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
-    p.set_defaults(run=cmd_verify)
+
+
+@dataclass(frozen=True)
+class Command:
+    """One subcommand: ``arguments`` adds its options to its parser, ``run(args)`` returns the
+    exit status (or raises ``InputError``); ``examples`` are shown in ``--help``."""
+
+    name: str
+    help: str
+    arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+    examples: tuple[str, ...] = ()
+
+
+#: The subcommands, in the order ``--help`` lists them: a new one is one ``Command`` here.
+COMMANDS: tuple[Command, ...] = (
+    Command("serve", "run the REST API, the page and the 3-D scene", _serve_args, cmd_serve,
+            ("exocrutch serve --port 9000 --viser-port 9001",)),
+    Command("analyze", "analyse a scenario; the result JSON to standard output", _analyze_args,
+            cmd_analyze, ("exocrutch analyze --set gait.d=0.3 --set gait.v=0.2 > result.json",
+                          "exocrutch analyze scenario.json --format mot -o motion.mot")),
+    Command("export-model", "the model file of a scenario (URDF, MJCF or OpenSim)",
+            _export_model_args, cmd_export_model,
+            ("exocrutch export-model --format urdf -o exocrutch.urdf",)),
+    Command("verify", "verify the analysis in MuJoCo (exit 1 if a tolerance is exceeded)",
+            _verify_args, cmd_verify, ("exocrutch verify --preset tight-bounds --json",)),
+)
+
+EXIT_CODES = ((EXIT_OK, "done"),
+              (EXIT_FAILED, "verification failed, or a port is busy / the server cannot start"),
+              (EXIT_INPUT, "bad input or usage (the message names the argument or field)"),
+              (EXIT_UNAVAILABLE, "a feature is not installed (MuJoCo, the model export, …)"))
+
+
+def _environment_text() -> str:
+    """The ``EXOCRUTCH_*`` variables, from ``Settings`` (one place for their meaning)."""
+    prefix = Settings.model_config.get("env_prefix", "")
+    lines = []
+    for name, field in Settings.model_fields.items():
+        default = "unset" if field.default is None else field.default
+        head = f"  {prefix}{name.upper()} (default {default})"
+        body = textwrap.fill(field.description or "", width=90, initial_indent="      ",
+                             subsequent_indent="      ")
+        lines += [head, body]
+    return "\n".join(lines)
+
+
+def _epilog(commands: tuple[Command, ...]) -> str:
+    examples = "\n".join(f"  {e}" for c in commands for e in c.examples)
+    codes = "\n".join(f"  {code}  {text}" for code, text in EXIT_CODES)
+    return (f"examples:\n{examples}\n\nexit status:\n{codes}\n\nenvironment (settings of "
+            f"'serve'; a flag wins over its variable):\n{_environment_text()}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="exocrutch", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Exoskeleton with active robotic crutches: analysis service, CLI and model "
+        "export.", epilog=_epilog(COMMANDS))
+    parser.add_argument("--version", action="version", version=f"%(prog)s {VERSION}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for c in COMMANDS:
+        examples = "\n".join(f"  {e}" for e in c.examples)
+        p = sub.add_parser(c.name, help=c.help, description=c.help,
+                           formatter_class=argparse.RawDescriptionHelpFormatter,
+                           epilog=f"examples:\n{examples}" if examples else None)
+        c.arguments(p)
+        p.set_defaults(run=c.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except ValidationError as exc:  # an EXOCRUTCH_* variable the settings reject
+        prefix = Settings.model_config.get("env_prefix", "")
+        for e in exc.errors():
+            name = prefix + ".".join(map(str, e["loc"])).upper()
+            print(f"error: {name}: {e['msg']}", file=sys.stderr)
+        return EXIT_INPUT
     try:
         return args.run(args)
     except InputError as exc:

@@ -18,6 +18,7 @@ import httpx
 import pytest
 from fastapi.testclient import TestClient
 
+from app.cli import build_parser
 from app.main import create_app
 from engine.params import scenario_from_dict, scenario_to_dict
 
@@ -250,8 +251,48 @@ def test_settings_come_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> 
         8000, 8080, 256 * 1024)
 
 
-def test_serve_rejects_bad_ports() -> None:
-    r = cli("serve", "--port", "0")
-    assert r.returncode == 2 and b"port" in r.stderr
-    r = cli("serve", "--port", "18000", "--viser-port", "18000")
-    assert r.returncode == 1 and b"must differ" in r.stderr
+@pytest.mark.parametrize(("args", "words"), [
+    (["--port", "0"], "argument --port: 0 is not a port (1…65535)"),
+    (["--port", "99999"], "argument --port: 99999 is not a port (1…65535)"),
+    (["--viser-port", "http"], "argument --viser-port: 'http' is not an integer"),
+    (["--port", "18000", "--viser-port", "18000"],
+     "error: --port and --viser-port are both 18000; they must differ"),
+])
+def test_serve_usage_errors_exit_2_naming_the_flag(args: list[str], words: str) -> None:
+    r = cli("serve", *args)
+    assert r.returncode == 2 and words in r.stderr.decode(), r.stderr
+    assert r.stdout == b""
+
+
+def test_a_bad_environment_variable_exits_2_naming_it() -> None:
+    env = {**os.environ, "EXOCRUTCH_PORT": "99999"}
+    r = subprocess.run([sys.executable, "-m", "app.cli", "serve"], cwd=ROOT, env=env,
+                       capture_output=True, timeout=60, text=True)
+    assert r.returncode == 2
+    assert r.stderr.startswith("error: EXOCRUTCH_PORT: ") and "65535" in r.stderr
+
+
+def test_version() -> None:
+    from app.config import VERSION
+
+    r = cli("--version")
+    assert r.returncode == 0 and r.stdout.decode().strip() == f"exocrutch {VERSION}"
+
+
+def test_help_shows_examples_exit_codes_and_every_setting() -> None:
+    from app.cli import COMMANDS, EXIT_CODES
+    from app.config import Settings
+
+    text = cli("--help").stdout.decode()
+    examples = text[text.index("examples:"):text.index("exit status:")]
+    for c in COMMANDS:  # every command has an example that parses
+        assert c.examples and all(e in examples for e in c.examples), c.name
+        for e in c.examples:
+            words = e.split(">")[0].split()[1:]
+            assert build_parser().parse_args(words).run is c.run, e
+    codes = text[text.index("exit status:"):text.index("environment")]
+    assert [line.split()[0] for line in codes.splitlines()[1:] if line.strip()] == [
+        str(code) for code, _ in EXIT_CODES]
+    for name in Settings.model_fields:
+        assert f"EXOCRUTCH_{name.upper()} (default " in text, name
+    assert "examples:" in cli("analyze", "--help").stdout.decode()

@@ -10,6 +10,7 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
 
 from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
@@ -39,6 +40,30 @@ the contact-separation region, from one **scenario**.
 """
 
 
+#: The tags of the operations, in the order the manual shows them; every router's tag is here.
+TAGS = (
+    {"name": "analysis", "description": "Stage 1, stage 2 and the lift-off region of a scenario "
+     "(`POST /analysis`), and the same result as CSV tables or an OpenSim motion "
+     "(`POST /export`)."},
+    {"name": "dynamics", "description": "M(q), B(q, q̇), G(q) and τ of the open 9-DOF chain "
+     "(eqs. 15–18, 24) at joint states you give."},
+    {"name": "model", "description": "The multibody model of a scenario as a file: URDF, MJCF "
+     "or an OpenSim 4 model."},
+    {"name": "verification", "description": "The analysis checked independently in MuJoCo with "
+     "real contacts (seconds per request)."},
+    {"name": "scenario", "description": "The default scenario and the named presets: starting "
+     "points for the POST bodies."},
+    {"name": "meta", "description": "Liveness and version."},
+)
+
+
+def operation_id(route: APIRoute) -> str:
+    """A route's OpenAPI ``operationId``: its handler's name in lower camel case
+    (``post_analysis`` → ``postAnalysis``), what generated clients name their methods."""
+    head, *rest = route.name.split("_")
+    return head + "".join(w.capitalize() for w in rest)
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The FastAPI application (REST API, the page, the error handlers) for ``settings``
     (default: from the environment, ``EXOCRUTCH_*``)."""
@@ -60,7 +85,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # FastAPIOffline: a FastAPI app whose /docs and /redoc load their assets from the
     # fastapi-offline package instead of a CDN, so the manual works without internet.
     app = FastAPIOffline(title="ExoCrutch", version=VERSION, description=DESCRIPTION,
-                         default_response_class=ORJSONResponse, lifespan=lifespan)
+                         default_response_class=ORJSONResponse, lifespan=lifespan,
+                         openapi_tags=list(TAGS), generate_unique_id_function=operation_id)
     app.state.settings = settings
     app.state.compute = compute
     app.state.slow_compute = slow_compute

@@ -33,17 +33,32 @@ JOINT_NAMES = (
 
 #: Upper limits that keep inputs physical (a human-scale device), by unit [m, kg, m/s, N·m or N].
 MAX_LENGTH, MAX_MASS, MAX_SPEED, MAX_EFFORT = 3.0, 500.0, 10.0, 1e7
+#: Lower limits of the body and crutch segments [m, kg] (N14): a segment of no length or no
+#: mass makes the mass matrix singular in floating point (L4 = 1e-12 m: θ4 and θ5 turn about
+#: one point; a mass of 5e-324 kg underflows), a 1 mm / 1 g one keeps it invertible.
+MIN_SEGMENT_LENGTH, MIN_SEGMENT_MASS = 1e-3, 1e-3
 
 
-def _positive(name: str, value: float, hi: float | None = None) -> None:
+def _positive(name: str, value: float, hi: float | None = None, lo: float = 0.0) -> None:
+    """``value`` > 0 (≥ ``lo`` when ``lo`` > 0) and ≤ ``hi``."""
     if not isinstance(value, (int, float)) or isinstance(value, bool):
         raise ParameterError(name, f"must be a number, got {type(value).__name__}")
     if not math.isfinite(value):
         raise ParameterError(name, f"must be finite, got {value}")
     if value <= 0:
         raise ParameterError(name, f"must be positive, got {value}")
+    if value < lo:
+        raise ParameterError(name, f"must be at least {lo:g}, got {value}")
     if hi is not None and value > hi:
         raise ParameterError(name, f"must be at most {hi:g}, got {value}")
+
+
+def _segment(name: str, value: float) -> None:
+    """A segment length (``…L*``, ``…l_*``) or mass (``…M*``) within its MIN_/MAX_ limits."""
+    if name.split(".")[-1].startswith("M"):
+        _positive(name, value, MAX_MASS, MIN_SEGMENT_MASS)
+    else:
+        _positive(name, value, MAX_LENGTH, MIN_SEGMENT_LENGTH)
 
 
 def _nonnegative(name: str, value: float) -> None:
@@ -100,8 +115,7 @@ class Body:
 
     def __post_init__(self) -> None:
         for name in ("L0", "L1", "L2", "L3", "L4", "M0", "M1", "M2", "M3", "M4", "l_af", "l_ab"):
-            limit = MAX_MASS if name.startswith("M") else MAX_LENGTH
-            _positive(f"body.{name}", getattr(self, name), limit)
+            _segment(f"body.{name}", getattr(self, name))
         object.__setattr__(self, "motor_masses", tuple(self.motor_masses))
         object.__setattr__(self, "com_fractions", tuple(self.com_fractions))
         if len(self.motor_masses) != 9:
@@ -136,8 +150,7 @@ class Crutch:
 
     def __post_init__(self) -> None:
         for name in ("L5", "L6", "M5", "M6"):
-            limit = MAX_MASS if name.startswith("M") else MAX_LENGTH
-            _positive(f"crutch.{name}", getattr(self, name), limit)
+            _segment(f"crutch.{name}", getattr(self, name))
         _choice("crutch.rod_com", self.rod_com, ("telescopic", "midway"))
 
 

@@ -11,5 +11,5 @@ router = APIRouter(tags=["meta"])
 
 
 @router.get("/health", response_model=HealthOut, summary="Liveness and version")
-def health() -> HealthOut:
+def get_health() -> HealthOut:
     return HealthOut(status="ok", version=VERSION)

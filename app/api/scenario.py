@@ -13,14 +13,14 @@ router = APIRouter(prefix="/scenario", tags=["scenario"])
 
 
 @router.get("/default", response_model=ScenarioOut, summary="The complete default scenario")
-def default_scenario() -> dict[str, Any]:
+def get_default_scenario() -> dict[str, Any]:
     """The paper's scenario (Table 1, Table 3, the stage-2 bounds and the AMBIGUITIES.md
     defaults) with every field; any subset of it is a valid body for the POST endpoints."""
     return scenario_to_dict(Scenario())
 
 
 @router.get("/presets", response_model=PresetsOut, summary="Named reference scenarios")
-def presets() -> dict[str, Any]:
+def get_presets() -> dict[str, Any]:
     """``engine.params.PRESETS``: each name with its description and complete scenario."""
     items = [{"name": name, "description": (make.__doc__ or "").strip(),
               "scenario": scenario_to_dict(make())} for name, make in PRESETS.items()]

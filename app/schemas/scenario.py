@@ -9,7 +9,9 @@ table covers exactly the dataclass fields and that the documented ranges are the
 Two families: ``ScenarioIn`` (every group and field optional: a partial scenario merged onto
 the defaults; unknown names are rejected; floats must be finite) and ``ScenarioOut`` (complete,
 every field present). Physics ranges are *not* checked here; the engine checks them and its
-``ParameterError`` becomes a 422 naming the field.
+``ParameterError`` becomes a 422 naming the field. Each field's static range (``FieldDoc``
+``lo``/``hi``) is also in its JSON Schema (``minimum``, ``exclusiveMinimum``, ``maximum``,
+``exclusiveMaximum``) for generated clients and fuzzers.
 """
 
 from __future__ import annotations
@@ -21,7 +23,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
-from engine.params import MAX_EFFORT, MAX_LENGTH, MAX_MASS, MAX_SPEED, Scenario
+from engine.params import (
+    MAX_EFFORT,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_SPEED,
+    MIN_SEGMENT_LENGTH,
+    MIN_SEGMENT_MASS,
+    Scenario,
+)
 
 
 @dataclass(frozen=True)
@@ -40,6 +50,16 @@ class FieldDoc:
     hi_open: bool = False
     range: str | None = None
     type: Any = None  # a tighter type than the dataclass annotation (e.g. for options.sdot0)
+
+    def json_schema(self, integer: bool = False) -> dict[str, float]:
+        """``lo``/``hi`` as JSON Schema keywords (``minimum``, ``exclusiveMinimum``, …)."""
+        out: dict[str, float] = {}
+        for bound, is_open, word in ((self.lo, self.lo_open, "Minimum"),
+                                     (self.hi, self.hi_open, "Maximum")):
+            if bound is not None:
+                key = f"exclusive{word}" if is_open else word.lower()
+                out[key] = int(bound) if integer else bound
+        return out
 
     def range_text(self) -> str:
         if self.range is not None:
@@ -60,6 +80,13 @@ def _pos(unit: str, text: str) -> FieldDoc:
     return FieldDoc(unit, text, 0.0, hi.get(unit), lo_open=True)
 
 
+def _segment(unit: str, text: str) -> FieldDoc:
+    """A body or crutch segment length or mass: [MIN_SEGMENT_*, MAX_*] (engine.params, N14)."""
+    if unit == "kg":
+        return FieldDoc(unit, text, MIN_SEGMENT_MASS, MAX_MASS)
+    return FieldDoc(unit, text, MIN_SEGMENT_LENGTH, MAX_LENGTH)
+
+
 def _choice(text: str) -> FieldDoc:
     return FieldDoc("-", text, range="one of the listed values")
 
@@ -68,18 +95,18 @@ SDOT0 = Literal["lowest", "mid", "highest"] | float
 
 FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
     "body": {
-        "L0": _pos("m", "Foot height: ankle joint above the sole (A12)."),
-        "L1": _pos("m", "Shank length, ankle → knee (Table 1)."),
-        "L2": _pos("m", "Thigh length, knee → hip (Table 1)."),
-        "L3": _pos("m", "Pelvis length, hip → lower-back joint (Table 1)."),
-        "L4": _pos("m", "Trunk length, lower back → crutch shoulder joint (Table 1)."),
-        "M0": _pos("kg", "Foot mass (A12)."),
-        "M1": _pos("kg", "Shank mass (Table 1)."),
-        "M2": _pos("kg", "Thigh mass (Table 1)."),
-        "M3": _pos("kg", "Pelvis mass (Table 1)."),
-        "M4": _pos("kg", "Trunk mass (Table 1)."),
-        "l_af": _pos("m", "Horizontal ankle → toe foot length of eq. (7) (A11)."),
-        "l_ab": _pos("m", "Horizontal ankle → heel foot length of eq. (7) (A11)."),
+        "L0": _segment("m", "Foot height: ankle joint above the sole (A12)."),
+        "L1": _segment("m", "Shank length, ankle → knee (Table 1)."),
+        "L2": _segment("m", "Thigh length, knee → hip (Table 1)."),
+        "L3": _segment("m", "Pelvis length, hip → lower-back joint (Table 1)."),
+        "L4": _segment("m", "Trunk length, lower back → crutch shoulder joint (Table 1)."),
+        "M0": _segment("kg", "Foot mass (A12)."),
+        "M1": _segment("kg", "Shank mass (Table 1)."),
+        "M2": _segment("kg", "Thigh mass (Table 1)."),
+        "M3": _segment("kg", "Pelvis mass (Table 1)."),
+        "M4": _segment("kg", "Trunk mass (Table 1)."),
+        "l_af": _segment("m", "Horizontal ankle → toe foot length of eq. (7) (A11)."),
+        "l_ab": _segment("m", "Horizontal ankle → heel foot length of eq. (7) (A11)."),
         "motor_masses": FieldDoc(
             "kg",
             "Point masses of the 9 joint motors in eq. (1) order θ1l θ2l θ3l θ4 θ5 d6 θ3r "
@@ -94,10 +121,10 @@ FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
         ),
     },
     "crutch": {
-        "L5": _pos("m", "Upper crutch tube length, on the shoulder joint θ5 (Table 1)."),
-        "L6": _pos("m", "Telescopic rod length, driven by d6 (Table 1)."),
-        "M5": _pos("kg", "Upper crutch tube mass (Table 1)."),
-        "M6": _pos("kg", "Telescopic rod mass (Table 1)."),
+        "L5": _segment("m", "Upper crutch tube length, on the shoulder joint θ5 (Table 1)."),
+        "L6": _segment("m", "Telescopic rod length, driven by d6 (Table 1)."),
+        "M5": _segment("kg", "Upper crutch tube mass (Table 1)."),
+        "M6": _segment("kg", "Telescopic rod mass (Table 1)."),
         "rod_com": _choice(
             "Where the rod's mass sits (A14): 'telescopic' (rigid rod ending at "
             "the tip) or 'midway' (at L5 + d6/2; no model export)."
@@ -223,7 +250,7 @@ def _group_model(name: str, cls: type, partial: bool) -> type[BaseModel]:
         doc = docs[f.name]
         tp = _field_type(hints[f.name], doc)
         default = _json_default(getattr(defaults, f.name))
-        extra = {"x-unit": doc.unit}
+        extra = {"x-unit": doc.unit, **doc.json_schema(integer=tp is int)}
         if partial:
             fields[f.name] = (
                 tp,

@@ -54,6 +54,13 @@ class Settings(BaseSettings):
         None, description="Compress websocket messages (permessage-deflate). Default: off when "
         "the server binds a loopback address, where it only costs CPU (~4 ms per 110 kB page "
         "answer to compress, then to inflate in the browser), on otherwise.")
+    gzip_level: int = Field(
+        1, ge=0, le=9, description="gzip level of HTTP answers of at least gzip_min_bytes to a "
+        "client that accepts gzip (1 fastest … 9 smallest; 0 off). Level 1 makes the 1.45 MB "
+        "analysis 0.62 MB (level 6: 0.58 MB) for a tenth of level 6's CPU (bench/bench_gzip.py)."
+        " The page's websocket follows ws_deflate instead.")
+    gzip_min_bytes: int = Field(
+        1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed.")
     gc_idle_s: float = Field(
         0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
         "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "

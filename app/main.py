@@ -12,6 +12,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
+from starlette.middleware.gzip import GZipMiddleware
 
 from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
 from app.api.deps import Compute, ORJSONResponse
@@ -37,6 +38,8 @@ the contact-separation region, from one **scenario**.
   `stage2.reason`.
 * Identical scenarios are answered from a cache (`X-Cache: hit`); `Server-Timing` gives the
   analysis and serialisation times.
+* Answers of 1 kB or more are gzip-compressed for a client that sends `Accept-Encoding: gzip`
+  (the full analysis: 1.45 MB → ~0.6 MB).
 """
 
 
@@ -95,6 +98,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if collector is not None:
         app.add_middleware(TouchMiddleware, collector=collector)
     app.state.gc = collector
+    if settings.gzip_level > 0:  # outermost: error bodies and every router's answers too
+        app.add_middleware(GZipMiddleware, minimum_size=settings.gzip_min_bytes,
+                           compresslevel=settings.gzip_level)
     for router in (health, scenario, analysis, dynamics, model, export, verify):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)

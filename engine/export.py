@@ -40,6 +40,15 @@ the ideal line mass. ``I_zz`` is set to ``IZZ_FRACTION · I_yy`` > 0 so that par
 a positive-definite inertia accept it: every joint axis is parallel to y, so the angular
 velocity is always along y and I_xx, I_zz never enter the planar dynamics.
 
+Collision geometry (what URDF consumers such as PyBullet, Drake or Gazebo see as contacts):
+each foot is a box from its sole up to its ankle, heel to toe (x ∈ [−l_ab, l_af] in the foot's
+frame, eq. 7 / A11; ``FOOT_WIDTH`` across), so its bottom face is the sole the kinematics place
+(the stance foot's on the ground at the world origin, the swing foot's at ``sole_r``/``toe_r``/
+``heel_r`` of ``engine.model``); the crutch tip is a sphere of ``TIP_RADIUS`` centred on the tip,
+as in the MJCF (whose ground plane sits ``tip_radius`` below z = 0, so it touches when the tip
+is at z = 0). The MJCF carries the same foot boxes, but there only the tip sphere collides (the
+verification's single contact, ``docs/verification.md``).
+
 The ``"midway"`` rod-centre option (A14) is not a rigid body (the centre moves at half the
 slide), so it cannot be exported: ``ParameterError`` on ``crutch.rod_com``.
 """
@@ -68,6 +77,11 @@ PRISMATIC_LIMIT = (0.0, 3.0)
 #: Default MuJoCo settings (documented in docs/verification.md).
 TIMESTEP = 1e-4
 TIP_RADIUS = 0.005
+#: Width [m] of the feet's collision boxes across the plane of motion (paper-silent; the planar
+#: analysis never uses it).
+FOOT_WIDTH = 0.10
+#: The links that carry a foot collision box (sole at local z = ``FOOT_SOLE[link]`` · L0).
+FOOT_SOLE = {"stance_foot": 0.0, "foot_r": -1.0}
 #: Contact margin of the tip sphere [m]: keeps the contact in the solver at zero distance;
 #: its reference-acceleration bias k·margin is ~4e-3 m/s² with CONTACT_SOLREF.
 TIP_MARGIN = 1e-9
@@ -261,9 +275,38 @@ def _v(*xs: float) -> str:
 
 
 def _effort(sc: Scenario, joint: str) -> float:
-    """URDF effort limit: f6_max on d6, tau5_max on every revolute joint (the only bounds the
-    paper gives, stage 2's)."""
+    """URDF effort limit: 0 on the passive θ1l and θ4, f6_max on d6, tau5_max on every other
+    revolute joint (the only bounds the paper gives, stage 2's)."""
+    if joint not in ACTUATED_JOINTS:
+        return 0.0
     return sc.bounds.f6_max if joint == "d6" else sc.bounds.tau5_max
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A collision shape in its link's frame: a ``box`` (``size`` x, y, z) or a ``sphere``
+    (``size`` = (radius,)) centred at (``x``, 0, ``z``) [m]."""
+
+    link: str
+    name: str
+    shape: Literal["box", "sphere"]
+    x: float
+    z: float
+    size: tuple[float, ...]
+
+
+def collisions(sc: Scenario) -> tuple[Collision, ...]:
+    """The foot boxes (sole to ankle, heel to toe) and the tip sphere (module doc)."""
+    b = sc.body
+    feet = tuple(
+        Collision(link, f"{link}_sole", "box", 0.5 * (b.l_af - b.l_ab), (sole + 0.5) * b.L0,
+                  (b.l_af + b.l_ab, FOOT_WIDTH, b.L0))
+        for link, sole in FOOT_SOLE.items()
+    )
+    # On the rod, whose frame is the tip: a consumer that takes inertia from geometry for a
+    # link without <inertial> (MuJoCo) would give the massless crutch_tip link mass.
+    return (*feet, Collision("crutch_rod", "crutch_tip_contact", "sphere", 0.0, 0.0,
+                             (TIP_RADIUS,)))
 
 
 # --------------------------------------------------------------------------------------- URDF
@@ -274,10 +317,14 @@ def to_urdf(scenario: Scenario) -> str:
 
     Joint names are eq. (1)'s (``theta1l`` … ``theta1r``; ``d6`` prismatic), plus the fixed
     ``crutch_tip_fixed`` to the massless ``crutch_tip`` link. Revolute limits ±π, prismatic
-    0..3 m; efforts from ``scenario.bounds``.
+    0..3 m; efforts from ``scenario.bounds`` (0 on the passive θ1l and θ4). Collision boxes
+    on both feet and a sphere on the tip (``collisions``).
     """
     sc = scenario
     tree = links(sc)
+    shapes: dict[str, list[Collision]] = {}
+    for col in collisions(sc):
+        shapes.setdefault(col.link, []).append(col)
     out = [
         '<?xml version="1.0"?>',
         "<!-- ExoCrutch planar exoskeleton + active crutch (engine/export.py). x forward, z up;",
@@ -310,6 +357,15 @@ def to_urdf(scenario: Scenario) -> str:
                 f'      <origin xyz="0 0 {_n(0.5 * (z0 + z1))}" rpy="0 0 0"/>',
                 f'      <geometry><cylinder radius="0.015" length="{_n(z1 - z0)}"/></geometry>',
                 "    </visual>",
+            ]
+        for col in shapes.get(li.name, ()):
+            geom = (f'<box size="{_v(*col.size)}"/>' if col.shape == "box"
+                    else f'<sphere radius="{_n(col.size[0])}"/>')
+            out += [
+                f"    <collision name={quoteattr(col.name)}>",
+                f'      <origin xyz="{_v(col.x, 0, col.z)}" rpy="0 0 0"/>',
+                f"      <geometry>{geom}</geometry>",
+                "    </collision>",
             ]
         out.append("  </link>")
     for li in tree:
@@ -385,10 +441,12 @@ def _mjcf_body(
     angle: float,
     tip_radius: float,
     mu: float,
+    feet: dict[str, Collision],
     out: list[str],
 ) -> None:
     """Write ``li`` and its subtree. ``pos`` (x, z) is ``li``'s joint in the parent frame and
-    ``angle`` its frame's rotation about y there (0 except for a frozen-base variant)."""
+    ``angle`` its frame's rotation about y there (0 except for a frozen-base variant); ``feet``
+    are the foot boxes by link (drawn, not colliding)."""
     ine = li.inertial
     s = _shift(ine)
     x, z = pos[0] + s * math.sin(angle), pos[1] + s * math.cos(angle)
@@ -413,6 +471,11 @@ def _mjcf_body(
             f'{p}<geom name={quoteattr(li.name + "_geom")} type="capsule"'
             f' fromto="0 0 {_n(z0 - s)} 0 0 {_n(z1 - s)}" size="0.015"/>'
         )
+    if (box := feet.get(li.name)) is not None:
+        out.append(
+            f'{p}<geom name={quoteattr(box.name)} type="box" pos="{_v(box.x, 0, box.z - s)}"'
+            f' size="{_v(*(0.5 * e for e in box.size))}"/>'
+        )
     for ch in children.get(li.name, []):
         if ch.kind == "fixed":  # the massless crutch tip: a site (and the contact sphere)
             zc = _n(ch.offset - s)
@@ -425,7 +488,7 @@ def _mjcf_body(
                 f' solimp="{_v(*CONTACT_SOLIMP)}" rgba="0.9 0.2 0.2 1"/>'
             )
         else:
-            _mjcf_body(ch, children, p, (0.0, ch.offset - s), 0.0, tip_radius, mu, out)
+            _mjcf_body(ch, children, p, (0.0, ch.offset - s), 0.0, tip_radius, mu, feet, out)
     out.append(f"{pad}</body>")
 
 
@@ -447,10 +510,11 @@ def to_mjcf(
     Contact: only the sphere ``crutch_tip_contact`` (radius ``tip_radius``, centred on the tip
     site) collides, with the ground plane ``ground`` at z = −``tip_radius`` (so the sphere
     touches it when the tip is at z = 0), friction μ = ``friction.mu_crutch``, stiff
-    ``CONTACT_SOLREF``/``CONTACT_SOLIMP``, elliptic cone. Every other geom has
-    contype = conaffinity = 0. The equality ``tip_hold`` (inactive in the file; switch on with
-    ``data.eq_active``) connects the tip site to the world site ``crutch_ground`` at (d, 0, 0),
-    the stage-1 crutch ground point (A8).
+    ``CONTACT_SOLREF``/``CONTACT_SOLIMP``, elliptic cone. Every other geom, the URDF's foot
+    boxes ``stance_foot_sole`` and ``foot_r_sole`` among them, has contype = conaffinity = 0.
+    The equality ``tip_hold`` (inactive in the file; switch on with ``data.eq_active``) connects
+    the tip site to the world site ``crutch_ground`` at (d, 0, 0), the stage-1 crutch ground
+    point (A8).
 
     ``frozen_legs`` = (θ1l, θ2l, θ3l) builds the stage-2 variant (A22): no legs, the trunk
     hangs on θ4 from a world-fixed pelvis at the pose those angles give; actuators tau5, f6.
@@ -469,6 +533,7 @@ def to_mjcf(
             children.setdefault(li.parent, []).append(li)
     mu = sc.friction.mu_crutch
     g = sc.options.gravity
+    feet = {c.link: c for c in collisions(sc) if c.shape == "box"}
     out = [
         '<mujoco model="exocrutch">',
         "  <!-- engine/export.py: x forward, z up, angles about +y; joint values = engine q -->",
@@ -489,7 +554,7 @@ def to_mjcf(
     if frozen_legs is None:
         actuated = ACTUATED_JOINTS
         names = ACTUATOR_NAMES
-        _mjcf_body(tree[0], children, "    ", (0.0, 0.0), 0.0, tip_radius, mu, out)
+        _mjcf_body(tree[0], children, "    ", (0.0, 0.0), 0.0, tip_radius, mu, feet, out)
     else:
         legs = [float(v) for v in frozen_legs]
         if len(legs) != 3 or not all(math.isfinite(v) for v in legs):
@@ -505,7 +570,7 @@ def to_mjcf(
         actuated = ("theta5", "d6")
         names = ("tau5", "f6")
         trunk = next(li for li in tree if li.name == "trunk")
-        _mjcf_body(trunk, children, "    ", (x, z), phi, tip_radius, mu, out)
+        _mjcf_body(trunk, children, "    ", (x, z), phi, tip_radius, mu, feet, out)
     out += [
         "  </worldbody>",
         "  <equality>",

@@ -120,6 +120,117 @@ def test_urdf_joints_links_and_axes():
     ]
 
 
+def test_urdf_passive_joints_carry_no_effort():
+    joints = {j.get("name"): j for j in ET.fromstring(to_urdf(Scenario())).findall("joint")}
+    for name in JOINT_NAMES:
+        effort = float(joints[name].find("limit").get("effort"))
+        assert (effort > 0) == (name in ACTUATED_JOINTS), name
+    assert {n for n in JOINT_NAMES if n not in ACTUATED_JOINTS} == {"theta1l", "theta4"}
+
+
+def _rot_y(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def urdf_link_poses(text: str, q: dict[str, float]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """World (R, p) of every URDF link frame at joint values ``q``, composed from the parsed
+    joints alone (origin xyz, revolute about its axis, prismatic along it); rpy must be 0."""
+    root = ET.fromstring(text)
+    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
+    poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+    def pose(link: str) -> tuple[np.ndarray, np.ndarray]:
+        if link not in poses:
+            j = joints.get(link)
+            if j is None:  # the root, at the world origin
+                poses[link] = (np.eye(3), np.zeros(3))
+                return poses[link]
+            R, p = pose(j.find("parent").get("link"))
+            origin = j.find("origin")
+            assert [float(v) for v in origin.get("rpy").split()] == [0.0, 0.0, 0.0]
+            p = p + R @ np.array([float(v) for v in origin.get("xyz").split()])
+            value = q.get(j.get("name"), 0.0)
+            if j.get("type") in ("revolute", "prismatic"):
+                axis = np.array([float(v) for v in j.find("axis").get("xyz").split()])
+                if j.get("type") == "revolute":
+                    assert axis[0] == axis[2] == 0.0  # about ±y
+                    R = R @ _rot_y(axis[1] * value)
+                else:
+                    p = p + R @ (axis * value)
+            poses[link] = (R, p)
+        return poses[link]
+
+    for lk in root.findall("link"):
+        pose(lk.get("name"))
+    return poses
+
+
+def _collision_world(text: str, q: dict[str, float]) -> dict[str, tuple[str, np.ndarray,
+                                                                       np.ndarray, list]]:
+    """Each collision's (shape, world centre, world rotation, size) at ``q``."""
+    poses = urdf_link_poses(text, q)
+    out = {}
+    for lk in ET.fromstring(text).findall("link"):
+        R, p = poses[lk.get("name")]
+        for col in lk.findall("collision"):
+            geom = col.find("geometry")[0]
+            size = [float(v) for v in (geom.get("size") or geom.get("radius")).split()]
+            xyz = np.array([float(v) for v in col.find("origin").get("xyz").split()])
+            out[col.get("name")] = (geom.tag, p + R @ xyz, R, size)
+    return out
+
+
+@pytest.mark.parametrize("pose", ["stage1 start", "stage1 end", "random"])
+def test_urdf_collisions_sit_on_the_kinematic_soles_and_tip(pose: str):
+    """The foot boxes' bottom faces span heel → toe of each sole and the tip sphere is centred
+    on the crutch tip, where ``engine.kinematics`` puts them (composed from the parsed URDF)."""
+    sc = Scenario(body=Body(l_af=0.17, l_ab=0.06, L0=0.09))
+    if pose == "random":
+        q, _ = _random_state(np.random.default_rng(7))
+    else:
+        q = stage1_motion(sc).q[0 if pose == "stage1 start" else -1]
+    fm = full_model(sc)
+    pts = kinematics.positions(fm, q[None])[0]
+    at = {n: np.array([x, 0.0, z]) for n, (x, z) in zip(fm.point_names, pts, strict=True)}
+    cols = _collision_world(to_urdf(sc), dict(zip(JOINT_NAMES, q, strict=True)))
+    assert set(cols) == {"stance_foot_sole", "foot_r_sole", "crutch_tip_contact"}
+    b = sc.body
+    soles = {"stance_foot_sole": (np.zeros(3), np.array([b.l_af, 0, 0]),
+                                  np.array([-b.l_ab, 0, 0]), np.array([0, 0, b.L0])),
+             "foot_r_sole": (at["sole_r"], at["toe_r"], at["heel_r"], at["ankle_r"])}
+    for name, (sole, toe, heel, ankle) in soles.items():
+        shape, centre, R, (sx, sy, sz) = cols[name]
+        assert shape == "box" and sy == pytest.approx(0.10)
+        down = -R[:, 2] * sz / 2  # from the centre to the bottom face
+        fwd = R[:, 0] * sx / 2
+        np.testing.assert_allclose(centre + down + fwd, toe, atol=1e-12)
+        np.testing.assert_allclose(centre + down - fwd, heel, atol=1e-12)
+        np.testing.assert_allclose(centre - down, ankle + (heel + toe) / 2 - sole, atol=1e-12)
+        assert sz == pytest.approx(b.L0) and sx == pytest.approx(b.l_af + b.l_ab)
+    shape, centre, _, (radius,) = cols["crutch_tip_contact"]
+    assert shape == "sphere" and radius == pytest.approx(0.005)
+    np.testing.assert_allclose(centre, at["tip"], atol=1e-12)
+    if pose != "random":  # stage 1 runs from toe-off to heel strike with the tip on the ground
+        on_ground = at["toe_r"] if pose == "stage1 start" else at["heel_r"]
+        assert abs(on_ground[2]) < 1e-9 and abs(at["tip"][2]) < 1e-9
+
+
+def test_mjcf_carries_the_urdf_foot_boxes_without_contact():
+    """Same boxes in the MJCF (MuJoCo's world positions equal the URDF's); they do not collide."""
+    sc = Scenario()
+    q, _ = _random_state(np.random.default_rng(11))
+    model, data = _mj(sc)
+    data.qpos[[model.jnt_qposadr[model.joint(n).id] for n in JOINT_NAMES]] = q
+    mujoco.mj_forward(model, data)
+    cols = _collision_world(to_urdf(sc), dict(zip(JOINT_NAMES, q, strict=True)))
+    for name in ("stance_foot_sole", "foot_r_sole"):
+        g = model.geom(name).id
+        np.testing.assert_allclose(data.geom_xpos[g], cols[name][1], atol=1e-12)
+        np.testing.assert_allclose(2 * model.geom_size[g], cols[name][3], rtol=1e-14)
+        assert model.geom_contype[g] == model.geom_conaffinity[g] == 0
+
+
 def test_urdf_masses_and_positive_inertias():
     sc = Scenario(
         body=Body(

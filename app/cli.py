@@ -304,7 +304,8 @@ COMMANDS: tuple[Command, ...] = (
                           "exocrutch analyze scenario.json --format mot -o motion.mot")),
     Command("export-model", "the model file of a scenario (URDF, MJCF or OpenSim)",
             _export_model_args, cmd_export_model,
-            ("exocrutch export-model --format urdf -o exocrutch.urdf",)),
+            ("exocrutch export-model --format urdf -o exocrutch.urdf",
+             "exocrutch export-model --format osim -o exocrutch.osim")),
     Command("verify", "verify the analysis in MuJoCo (exit 1 if a tolerance is exceeded)",
             _verify_args, cmd_verify, ("exocrutch verify --preset tight-bounds --json",)),
 )

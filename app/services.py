@@ -199,11 +199,12 @@ def _engine_module(name: str, what: str) -> Any:
         raise Unavailable(f"{what} is not available: {name} is not installed") from exc
 
 
-MODEL_FORMATS = ("urdf", "mjcf")
+MODEL_FORMATS = ("urdf", "mjcf", "osim")
 
 
 def model_file(sc: Scenario, fmt: str) -> str:
-    """The model file of ``sc`` as text: ``fmt`` is ``"urdf"`` or ``"mjcf"`` (engine.export)."""
+    """The model file of ``sc`` as text: ``fmt`` is ``"urdf"``, ``"mjcf"`` or ``"osim"``
+    (OpenSim 4; engine.export)."""
     if fmt not in MODEL_FORMATS:
         raise ValueError(f"format must be one of {', '.join(MODEL_FORMATS)}, got {fmt!r}")
     export = _engine_module("engine.export", "model export")

@@ -1,4 +1,4 @@
-"""Model export: the scenario's planar mechanism as a URDF and as a MuJoCo MJCF.
+"""Model export: the scenario's planar mechanism as a URDF, a MuJoCo MJCF and an OpenSim model.
 
 Built from the parameters only (never from the engine's equations), so that an independent
 multibody code can check ``engine.dynamics`` / ``engine.stage1`` (see ``engine.verify``).
@@ -56,6 +56,7 @@ slide), so it cannot be exported: ``ParameterError`` on ``crutch.rod_com``.
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -587,3 +588,84 @@ def to_mjcf(
 def _positive_number(name: str, value: float) -> None:
     if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
         raise ParameterError(name, f"must be a positive number, got {value!r}")
+
+
+# ------------------------------------------------------------------------------------ OpenSim
+
+#: OpenSim's ground frame is y up: world (x, z) of this module → OpenSim (X, Y), and a link's
+#: local (x, y, z) → body (X, −Z, Y) (right-handed), so a rotation by q about our +y is one by
+#: −q about OpenSim's Z. A PinJoint turns about its frames' Z: a joint with sign +1 gets frames
+#: turned by π about Y (which negates the rotation); a SliderJoint moves along its frames' X,
+#: turned onto the link's Y by π/2 about Z.
+OSIM_FLIP = (0.0, math.pi, 0.0)
+OSIM_SLIDE = (0.0, 0.0, math.pi / 2)
+OSIM_VERSION = "40000"
+
+
+def _xml(parent: ET.Element, tag: str, text: str | None = None, **attrs: str) -> ET.Element:
+    el = ET.SubElement(parent, tag, attrs)
+    if text is not None:
+        el.text = text
+    return el
+
+
+def to_osim(scenario: Scenario) -> str:
+    """The mechanism as an OpenSim 4 model (``.osim`` XML): the same links, frames, masses and
+    inertias as ``to_urdf``, joints named as the coordinates of ``eq. (1)`` and of the ``.mot``
+    export (``theta1l`` … ``theta1r`` PinJoints, ``d6`` a SliderJoint), so an exported motion
+    plays in OpenSim.
+
+    OpenSim is y up (see ``OSIM_FLIP``): gravity (0, −g, 0); a link's axis is its body's Y.
+    The fixed stance foot is the ground itself (θ1l's parent frame is the ground at the stance
+    ankle, (0, L0, 0)); the crutch tip is the marker ``crutch_tip`` at the rod's frame origin.
+    Inertias: (I_xx, I_yy, I_zz)_OpenSim = (I_xx, I_zz, I_yy)_URDF about the centre of mass.
+    Coordinate ranges ±π (revolute) and 0..3 m (d6), unclamped; no muscles or actuators.
+    """
+    sc = scenario
+    tree = links(sc)
+    doc = ET.Element("OpenSimDocument", Version=OSIM_VERSION)
+    model = _xml(doc, "Model", name="exocrutch")
+    _xml(model, "gravity", _v(0.0, -sc.options.gravity, 0.0))
+    _xml(model, "length_units", "meters")
+    _xml(model, "force_units", "N")
+    _xml(model, "credits", "engine/export.py (ExoCrutch): planar exoskeleton + active crutch")
+    bodies = _xml(_xml(model, "BodySet", name="bodyset"), "objects")
+    joints = _xml(_xml(model, "JointSet", name="jointset"), "objects")
+    for li in tree:
+        if li.kind in ("root", "fixed"):
+            continue
+        ine = li.inertial
+        body = _xml(bodies, "Body", name=li.name)
+        _xml(body, "mass", _n(ine.mass if ine else 0.0))
+        _xml(body, "mass_center", _v(0.0, ine.com_z if ine else 0.0, 0.0))
+        _xml(body, "inertia", _v(ine.ixx, ine.izz, ine.iyy, 0, 0, 0) if ine else _v(0, 0, 0,
+                                                                                        0, 0, 0))
+        if li.kind == "revolute":
+            kind, turn = "PinJoint", OSIM_FLIP if li.sign > 0 else (0.0, 0.0, 0.0)
+            rng = _v(-REVOLUTE_LIMIT, REVOLUTE_LIMIT)
+        else:
+            kind, turn, rng = "SliderJoint", OSIM_SLIDE, _v(*PRISMATIC_LIMIT)
+        joint = _xml(joints, kind, name=li.joint)
+        parent = "/ground" if li.parent == tree[0].name else f"/bodyset/{li.parent}"
+        _xml(joint, "socket_parent_frame", f"{li.parent}_offset")
+        _xml(joint, "socket_child_frame", f"{li.name}_offset")
+        coord = _xml(_xml(joint, "coordinates"), "Coordinate", name=li.joint)
+        _xml(coord, "default_value", "0")
+        _xml(coord, "range", rng)
+        _xml(coord, "clamped", "false")
+        _xml(coord, "locked", "false")
+        frames = _xml(joint, "frames")
+        for name, socket, origin in ((f"{li.parent}_offset", parent, li.offset),
+                                     (f"{li.name}_offset", f"/bodyset/{li.name}", 0.0)):
+            frame = _xml(frames, "PhysicalOffsetFrame", name=name)
+            _xml(frame, "socket_parent", socket)
+            _xml(frame, "translation", _v(0.0, origin, 0.0))
+            _xml(frame, "orientation", _v(*turn))
+    tip = next(li for li in tree if li.kind == "fixed")
+    markers = _xml(_xml(model, "MarkerSet", name="markerset"), "objects")
+    marker = _xml(markers, "Marker", name=tip.name)
+    _xml(marker, "socket_parent_frame", f"/bodyset/{tip.parent}")
+    _xml(marker, "location", _v(0.0, tip.offset, 0.0))
+    _xml(marker, "fixed", "true")
+    ET.indent(doc, "  ")
+    return '<?xml version="1.0" encoding="UTF-8" ?>\n' + ET.tostring(doc, "unicode") + "\n"

@@ -139,6 +139,17 @@ def test_export_model_loads_in_mujoco(tmp_path: Path) -> None:
     assert r.returncode == 2 and b"--format" in r.stderr  # argparse: required
 
 
+def test_export_model_osim_names_the_coordinates_as_the_mot_columns(tmp_path: Path) -> None:
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "exocrutch.osim"
+    r = cli("export-model", "--format", "osim", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    coords = [c.get("name") for c in ET.parse(out).getroot().iter("Coordinate")]
+    mot = cli("analyze", *FAST, "--format", "mot").stdout.decode().splitlines()
+    assert ["time", *coords] == mot[6].split("\t")
+
+
 @pytest.mark.slow
 def test_verify_prints_the_table_and_sets_the_exit_status() -> None:
     pytest.importorskip("engine.verify")

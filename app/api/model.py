@@ -1,4 +1,4 @@
-"""POST /api/v1/model: the multibody model of a scenario as URDF or MJCF text."""
+"""POST /api/v1/model: the multibody model of a scenario as URDF, MJCF or OpenSim text."""
 
 from __future__ import annotations
 
@@ -16,10 +16,10 @@ from .errors import engine_errors, responses
 router = APIRouter(tags=["model"])
 
 MEDIA = "application/xml"
-FILENAMES = {"urdf": "exocrutch.urdf", "mjcf": "exocrutch.xml"}
+FILENAMES = {"urdf": "exocrutch.urdf", "mjcf": "exocrutch.xml", "osim": "exocrutch.osim"}
 
 
-@router.post("/model", summary="The model file (URDF or MJCF)", response_class=Response,
+@router.post("/model", summary="The model file (URDF, MJCF or OpenSim)", response_class=Response,
              responses={200: {"content": {MEDIA: {}}, "description": "The model file text."},
                         **responses(413, 422, 501, 503)})
 def post_model(
@@ -27,11 +27,13 @@ def post_model(
     compute: ComputeDep,
     scenario: Annotated[ScenarioIn | None, Body(
         description="A scenario; any group or field left out keeps its default.")] = None,
-    format: Annotated[Literal["urdf", "mjcf"], Query(
-        description="'urdf' (ROS) or 'mjcf' (MuJoCo XML).")] = "urdf",
+    format: Annotated[Literal["urdf", "mjcf", "osim"], Query(
+        description="'urdf' (ROS), 'mjcf' (MuJoCo XML) or 'osim' (an OpenSim 4 model whose "
+        "coordinates are the columns of the .mot export).")] = "urdf",
 ) -> Response:
     """The chain of ``engine.model`` as a model file (``engine.export.to_urdf`` /
-    ``to_mjcf``): links with their masses and inertias in SI units, joints in eq. (1) order."""
+    ``to_mjcf`` / ``to_osim``): links with their masses and inertias in SI units, joints in
+    eq. (1) order."""
     sc = resolve(scenario)
     with engine_errors():
         text = compute.run(settings.compute_timeout_s, "the model export", services.model_file,

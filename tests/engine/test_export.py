@@ -18,7 +18,15 @@ from hypothesis import strategies as st
 
 from engine import dynamics, kinematics
 from engine.errors import ParameterError
-from engine.export import ACTUATED_JOINTS, ACTUATOR_NAMES, links, moving_mass, to_mjcf, to_urdf
+from engine.export import (
+    ACTUATED_JOINTS,
+    ACTUATOR_NAMES,
+    links,
+    moving_mass,
+    to_mjcf,
+    to_osim,
+    to_urdf,
+)
 from engine.model import full_model, reduced_model
 from engine.params import JOINT_NAMES, Body, Crutch, Scenario
 from engine.stage1 import stage1_motion
@@ -470,3 +478,104 @@ def test_centre_of_mass_next_to_a_joint_is_exact(f6):
     mujoco.mj_forward(model, data)
     rod = kinematics.positions(fm, q, np.array([fm.index("rod_com")]))[0, 0]
     assert np.allclose(data.body("crutch_rod").xipos[[0, 2]], rod, atol=1e-14)
+
+
+# ---------------------------------------------------------------------------------- OpenSim
+
+
+def _floats(el) -> np.ndarray:
+    return np.array([float(v) for v in el.text.split()])
+
+
+def _euler_xyz(a: np.ndarray) -> np.ndarray:
+    """OpenSim's frame-fixed (body) x-y-z rotation sequence."""
+    cx, cy, cz = np.cos(a)
+    sx, sy, sz = np.sin(a)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rx @ ry @ rz
+
+
+def osim_body_poses(text: str, q: dict[str, float]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Ground (R, p) of every body of a parsed .osim at coordinate values ``q``: parent offset
+    frame, the joint's own motion (PinJoint: about the frames' Z; SliderJoint: along their X),
+    child offset frame inverted."""
+    model = ET.fromstring(text).find("Model")
+    poses = {"/ground": (np.eye(3), np.zeros(3))}
+    pending = list(model.find("JointSet/objects"))
+    while pending:  # parents first
+        joint = pending.pop(0)
+        frames = {f.get("name"): f for f in joint.find("frames")}
+        parent = frames[joint.find("socket_parent_frame").text]
+        child = frames[joint.find("socket_child_frame").text]
+        if parent.find("socket_parent").text not in poses:
+            pending.append(joint)
+            continue
+        R, p = poses[parent.find("socket_parent").text]
+        p = p + R @ _floats(parent.find("translation"))
+        R = R @ _euler_xyz(_floats(parent.find("orientation")))
+        value = q[joint.get("name")]
+        if joint.tag == "PinJoint":
+            R = R @ _euler_xyz(np.array([0.0, 0.0, value]))
+        else:
+            assert joint.tag == "SliderJoint"
+            p = p + R @ np.array([value, 0.0, 0.0])
+        Rc = _euler_xyz(_floats(child.find("orientation")))
+        R = R @ Rc.T
+        p = p - R @ _floats(child.find("translation"))
+        poses[child.find("socket_parent").text] = (R, p)
+    return poses
+
+
+def test_osim_coordinates_masses_and_inertias_are_the_urdfs():
+    sc = Scenario(body=Body(com_fractions=(0.3, 0.4, 0.6, 0.45, 0.55, 0.35, 0.65),
+                            motor_masses=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)))
+    model = ET.fromstring(to_osim(sc)).find("Model")
+    coords = [c.get("name") for c in model.iter("Coordinate")]
+    assert coords == list(JOINT_NAMES)
+    kinds = {j.get("name"): j.tag for j in model.find("JointSet/objects")}
+    assert kinds == {n: "SliderJoint" if n == "d6" else "PinJoint" for n in JOINT_NAMES}
+    np.testing.assert_array_equal(_floats(model.find("gravity")), [0, -sc.options.gravity, 0])
+    urdf = {lk.get("name"): lk.find("inertial") for lk in ET.fromstring(to_urdf(sc)).iter("link")}
+    bodies = list(model.find("BodySet/objects"))
+    assert {b.get("name") for b in bodies} == {n for n, i in urdf.items() if i is not None}
+    for b in bodies:
+        ine = urdf[b.get("name")]
+        assert float(b.find("mass").text) == float(ine.find("mass").get("value"))
+        com = [float(v) for v in ine.find("origin").get("xyz").split()]
+        np.testing.assert_array_equal(_floats(b.find("mass_center")), [com[0], com[2], com[1]])
+        i = ine.find("inertia")
+        ixx, iyy, izz = (float(i.get(k)) for k in ("ixx", "iyy", "izz"))
+        np.testing.assert_array_equal(_floats(b.find("inertia")), [ixx, izz, iyy, 0, 0, 0])
+    marker = model.find("MarkerSet/objects/Marker")
+    assert marker.get("name") == "crutch_tip"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_osim_frames_reproduce_the_kinematics(seed: int):
+    """Composing the parsed .osim transforms puts every body's joint and the tip marker where
+    ``engine.kinematics`` does (OpenSim X, Y = our x, z; Z out of the plane)."""
+    sc = Scenario()
+    q, _ = _random_state(np.random.default_rng(seed))
+    text = to_osim(sc)
+    poses = osim_body_poses(text, dict(zip(JOINT_NAMES, q, strict=True)))
+    fm = full_model(sc)
+    pts = dict(zip(fm.point_names, kinematics.positions(fm, q[None])[0], strict=True))
+    model = ET.fromstring(text).find("Model")
+    origin = {"shank_l": "ankle_l", "thigh_l": "knee_l", "pelvis": "hip", "trunk": "lowback",
+              "crutch_tube": "shoulder", "crutch_rod": "tip", "thigh_r": "hip",
+              "shank_r": "knee_r", "foot_r": "ankle_r"}
+    for body, point in origin.items():
+        R, p = poses[f"/bodyset/{body}"]
+        np.testing.assert_allclose(p, [pts[point][0], pts[point][1], 0.0], atol=1e-12,
+                                   err_msg=body)
+        assert abs(np.linalg.det(R) - 1) < 1e-12 and abs(R[2, 2] - 1) < 1e-12  # planar
+    R, p = poses["/bodyset/foot_r"]  # the last body's orientation: its toe and heel
+    b = sc.body
+    for point, x in (("toe_r", b.l_af), ("heel_r", -b.l_ab)):
+        np.testing.assert_allclose(p + R @ [x, -b.L0, 0.0], [*pts[point], 0.0], atol=1e-12)
+    marker = model.find("MarkerSet/objects/Marker")
+    R, p = poses[marker.find("socket_parent_frame").text]
+    np.testing.assert_allclose(p + R @ _floats(marker.find("location")),
+                               [pts["tip"][0], pts["tip"][1], 0.0], atol=1e-12)

@@ -65,6 +65,23 @@ class ThreeKnotSpline:
         d2 = (2 * (b - 2 * a) - 6 * (b - a) * u) / h**2
         return val, d1, d2
 
+    def maximum(self) -> tuple[float, float]:
+        """(t, y) of the spline's largest value on [t0, t2]: a knot or a root of y′ = 0 inside
+        an interval (eq. 3 differentiated, a quadratic in u per interval)."""
+        t0, t1, t2 = self.knots
+        y, c = np.asarray(self.values), self.slopes()
+        candidates = [t0, t1, t2]
+        for i, (lo, hi) in enumerate(((t0, t1), (t1, t2))):
+            h, dy = hi - lo, y[i + 1] - y[i]
+            a, b = c[i] * h - dy, -c[i + 1] * h + dy  # Eq. (6)
+            # h·y′(u) = (dy + a) + 2(b − 2a)·u − 3(b − a)·u²
+            roots = np.roots([-3 * (b - a), 2 * (b - 2 * a), dy + a])
+            candidates += [lo + h * u.real for u in roots if abs(u.imag) < 1e-12 and 0 < u.real < 1]
+        t = np.array(candidates)
+        values = self(t)[0]
+        k = int(np.argmax(values))
+        return float(t[k]), float(values[k])
+
 
 @dataclass(frozen=True)
 class RestToRestCubic:
@@ -108,6 +125,12 @@ class Stage1Plan:
         y, yd, ydd = self.th4(t)
         s = self.hip_sign
         return s * (self.lean - y), -s * yd, -s * ydd
+
+    def ankle_apex(self) -> tuple[float, float]:
+        """(t, z) of the swing ankle's true apex (A16): eq. (7)'s z spline passes through H_ao
+        at T_m, but its maximum lies elsewhere and above it (0.16206 m at t0 + 0.552 s for the
+        paper's 0.16 m knot at t0 + 0.72 s)."""
+        return self.za.maximum()
 
     def hip(self, t: np.ndarray) -> tuple[Triple, Triple]:
         """Eq. (10), hip arc of radius L1 + L2 about the stance ankle (A6) or the ground point."""

@@ -296,3 +296,36 @@ def test_stage2_plan_eq11_eq12() -> None:
     assert abs(p.xc(np.array([0.0]))[1][0]) > 0.1
     clamped = plan_stage2(scenario_from_dict({"gait": {"spline_ends": "clamped"}}))
     np.testing.assert_allclose(clamped.xc(np.array([0.0, T]))[1], 0.0, atol=1e-14)
+
+
+def _dense_maximum(spline: ThreeKnotSpline, n: int = 400_001) -> tuple[float, float, float]:
+    """Max of ``spline`` sampled on n points of [t0, t2], and the bound on how far the true
+    maximum can lie above it: ½·max|y″|·(Δt/2)² (a cubic near its peak, Δt the spacing)."""
+    t = np.linspace(spline.knots[0], spline.knots[2], n)
+    y, _, ydd = spline(t)
+    k = int(np.argmax(y))
+    return float(t[k]), float(y[k]), 0.5 * float(np.abs(ydd).max()) * ((t[1] - t[0]) / 2) ** 2
+
+
+def test_swing_ankle_apex_of_the_paper_is_above_the_knot() -> None:
+    """A16: the z spline passes through H_ao = 0.16 m at T_m, but peaks at 0.16206 m,
+    0.552 s after t0 (the issue's figures), which a dense sampling confirms."""
+    plan = plan_stage1(Scenario())
+    t, z = plan.ankle_apex()
+    td, zd, gap = _dense_maximum(plan.za)
+    assert zd <= z + 1e-15 and z - zd <= gap + 1e-15
+    assert abs(t - td) <= (plan.tf - plan.t0) / 400_000
+    assert abs(z - 0.16206) < 5e-6 and abs(t - plan.t0 - 0.552) < 5e-4
+    assert plan.za(np.array([plan.za.knots[1]]))[0][0] == pytest.approx(0.16)
+    assert abs(plan.za(np.array([t]))[1][0]) < 1e-12  # z' = 0 at the apex
+
+
+@settings(max_examples=40, deadline=None)
+@given(values=st.tuples(*[st.floats(-1.0, 1.0)] * 3), h=st.tuples(st.floats(0.05, 2.0),
+                                                                  st.floats(0.05, 2.0)),
+       ends=st.sampled_from(["natural", "clamped"]))
+def test_spline_maximum_is_the_dense_maximum(values, h, ends) -> None:
+    spline = ThreeKnotSpline((0.0, h[0], h[0] + h[1]), values, ends)
+    _, y = spline.maximum()
+    _, yd, gap = _dense_maximum(spline, 100_001)
+    assert yd <= y + 1e-12 and y - yd <= gap + 1e-12

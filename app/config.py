@@ -61,10 +61,9 @@ class Settings(BaseSettings):
         " The page's websocket follows ws_deflate instead.")
     gzip_min_bytes: int = Field(
         1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed.")
-    gc_idle_s: float = Field(
-        0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
-        "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "
-        "collection.")
+    gc_freeze: bool = Field(
+        True, description="Freeze the objects alive after start-up (gc.freeze, app.gc_policy), "
+        "so Python's garbage collection no longer traverses them.")
 
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")

@@ -6,6 +6,7 @@ one error body for every failure (``app.api.errors``), every setting from ``app.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -18,7 +19,7 @@ from app.api import analysis, dynamics, errors, export, health, model, scenario,
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
-from app.gc_policy import IdleCollector, TouchMiddleware
+from app.gc_policy import freeze_startup_objects
 
 API_PREFIX = "/api/v1"
 
@@ -73,15 +74,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     compute = Compute(settings.compute_workers)
     slow_compute = Compute(1)
-    collector = IdleCollector(settings.gc_idle_s) if settings.gc_idle_s > 0 else None
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        if collector is not None:
-            collector.start()
+        if settings.gc_freeze:
+            freeze_startup_objects()
         yield
-        if collector is not None:
-            collector.stop()
+        if settings.gc_freeze:
+            gc.unfreeze()  # what was long-lived no longer is (several apps in one process)
         compute.shutdown()
         slow_compute.shutdown()
 
@@ -95,9 +95,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.slow_compute = slow_compute
     errors.install(app)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
-    if collector is not None:
-        app.add_middleware(TouchMiddleware, collector=collector)
-    app.state.gc = collector
     if settings.gzip_level > 0:  # outermost: error bodies and every router's answers too
         app.add_middleware(GZipMiddleware, minimum_size=settings.gzip_min_bytes,
                            compresslevel=settings.gzip_level)

@@ -1,12 +1,13 @@
 """Garbage-collection pauses in the analysis service: the time of new analyses (cache misses
 through ``app.services.analysis``, as the page and the REST API run them) with CPython's
-automatic full collection and with ``app.gc_policy.IdleCollector``.
+automatic collection alone and with one ``gc.freeze()`` after start-up
+(``app.gc_policy.freeze_startup_objects``, what the app does), in turns.
 
-    python bench/bench_gc.py [--n 80]
+    python bench/bench_gc.py [--n 80] [--repeat 1]
 
-Prints p50 / p95 / max per policy and the full-collection pauses seen (gc.callbacks), then
-what one idle collection costs with the cache filled: traversing everything, and after the
-survivors were frozen (what ``IdleCollector`` does after each collection).
+Prints p50 / p95 / max per policy and the full-collection pauses inside requests
+(gc.callbacks), then what one full collection costs with the cache filled: traversing
+everything, and after the survivors were frozen.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.gc_policy import IdleCollector  # noqa: E402
+from app.gc_policy import freeze_startup_objects  # noqa: E402
 from app.services import CACHE, analysis, resolve_scenario  # noqa: E402
 
 
@@ -58,23 +59,27 @@ def pct(xs: list[float], q: float) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=80)
+    ap.add_argument("--repeat", type=int, default=1, help="rounds of all policies (in turn)")
     args = ap.parse_args()
     analysis(resolve_scenario({}))  # warm
-    for label, offset, policy in (("automatic", 5.0, None), ("idle", 9.0, IdleCollector())):
-        CACHE.clear()
-        gc.collect()
-        if policy:
-            policy.start()
-        try:
-            times, pauses = run(args.n, offset)
-        finally:
+    policies = (("automatic", False), ("freeze", True))
+    for r in range(args.repeat):
+        for k, (label, policy) in enumerate(policies):
+            offset = 5.0 + 4.0 * (r * len(policies) + k)  # new scenarios: every request a miss
+            CACHE.clear()
+            gc.collect()
             if policy:
-                policy.stop()
-        print(
-            f"{label:9s}: analysis p50 {statistics.median(times):6.1f} ms  p95 "
-            f"{pct(times, 0.95):6.1f} ms  max {max(times):6.1f} ms; full collections during "
-            f"requests: {len(pauses)} ({', '.join(f'{p:.0f}' for p in pauses)} ms)"
-        )
+                freeze_startup_objects()
+            try:
+                times, pauses = run(args.n, offset)
+            finally:
+                gc.unfreeze()
+            print(
+                f"{label:9s}: analysis p50 {statistics.median(times):6.1f} ms  p95 "
+                f"{pct(times, 0.95):6.1f} ms  max {max(times):6.1f} ms; full collections "
+                f"during requests: {len(pauses)} ({', '.join(f'{p:.0f}' for p in pauses)} ms)",
+                flush=True,
+            )
     t0 = time.perf_counter()
     gc.collect()
     full = 1e3 * (time.perf_counter() - t0)

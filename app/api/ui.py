@@ -261,14 +261,11 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
             m = await queue.get()
             await (ws.send_text(m.decode()) if isinstance(m, bytes) else ws.send_json(m))
 
-    state = ws.scope["app"].state  # the app's settings and idle collector (create_app)
+    state = ws.scope["app"].state  # the app's settings (create_app)
     limit = (getattr(state, "settings", None) or get_settings()).max_body_bytes
-    collector = getattr(state, "gc", None)
 
     async def answer(msg: dict) -> None:
         """A scenario request over the socket: the same answer as the POST, then the scene."""
-        if collector is not None:
-            collector.touch()
         mp = msg.get("max_points", MAX_POINTS)
         if isinstance(mp, int) and MIN_POINTS <= mp <= MAX_POINTS_LIMIT:
             status, content, _, show = await run_in_threadpool(_answer, sid, msg, mp)
@@ -280,8 +277,6 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
         queue.put_nowait(reply)
         if show is not None:
             await run_in_threadpool(show)
-        if collector is not None:
-            collector.touch()
 
     sender = asyncio.create_task(pump())
     tasks: set[asyncio.Task] = set()

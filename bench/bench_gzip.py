@@ -57,8 +57,7 @@ def fetch(conn: http.client.HTTPConnection, method: str, path: str,
 
 
 def serve(level: int, port: int) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "EXOCRUTCH_GZIP_LEVEL": str(level),
-           "EXOCRUTCH_GC_IDLE_S": "0"}
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "EXOCRUTCH_GZIP_LEVEL": str(level)}
     server = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
          "127.0.0.1", "--port", str(port), "--log-level", "warning", "--no-access-log"],

@@ -24,7 +24,9 @@ rasterised on the CPU) makes three changes to the JavaScript:
 Each value is found by its code pattern, exactly once, or the stock client is served instead
 (``variant == "stock"``, with the reason; ``tests/test_scene_client.py`` fails if the installed
 viser no longer matches). The loader, and with it the zstd decoder the client uses for its
-messages, stays viser's own.
+messages, stays viser's own. The three changes are proposed to viser as client options in
+``docs/upstream.md``, with the benchmark that keeps this variant (2026-12-17: the client's part
+of a scene update p50 56–236 ms lite vs 186–271 ms stock, ``bench/bench_browser.py``).
 """
 
 from __future__ import annotations

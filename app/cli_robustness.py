@@ -5,19 +5,19 @@
         [--delay S] [--push N_S] --seed S [--no-push-search] [--workers K]
         [--scheduler ADDRESS] --format json [-o FILE]
 
-Registered by ``app.cli.build_parser`` with one line (``register(sub, cli)``, ``cli`` the
-running ``app.cli`` module, which may be ``__main__``: its ``load_scenario``, ``InputError`` and
-scenario arguments are used). The result is ``app.robustness.run_robustness``'s JSON; a
-progress bar goes to standard error on a terminal. Exit status 0, 1 when the nominal plan is
-infeasible (said in the result), 2 on bad input. MuJoCo is imported only when it runs.
+One ``Command`` of ``app.cli.COMMANDS`` (``HELP``, ``arguments``, ``run``, ``EXAMPLES``); it
+imports ``app.cli`` when it runs, for ``load_scenario`` and ``InputError``. The result is
+``app.robustness.run_robustness``'s JSON; a progress bar goes to standard error on a terminal.
+Exit status 0, 1 when the nominal plan is infeasible (said in the result), 2 on bad input.
+MuJoCo is imported only when it runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from types import ModuleType
 
 import orjson
 from tqdm import tqdm
@@ -31,15 +31,20 @@ from .api.errors import item, parameter_items
 _P = Perturbation()
 
 
-def register(sub: argparse._SubParsersAction, cli: ModuleType) -> None:
-    """Add the ``robustness`` subcommand to ``sub`` (SCENARIO.json, --set and --preset as for
-    the other commands of ``cli``)."""
-    p = sub.add_parser(
-        "robustness", help="Monte Carlo of open- vs closed-loop rollouts in MuJoCo",
-        description="Sample perturbed plants (each factor 1 + U(-E, E)), roll both stages out "
-        "open and closed loop in MuJoCo, report success rates, tip errors, torque margins and "
-        "the largest push recovered. Fractions are relative; SI units otherwise.")
-    cli._scenario_args(p)
+HELP = "Monte Carlo of open- vs closed-loop rollouts in MuJoCo"
+EXAMPLES = ("exocrutch robustness --set friction.mu_crutch=2.5 --samples 20 --mass-error 0.1 "
+            "--seed 1",)
+
+
+def arguments(p: argparse.ArgumentParser,
+              scenario_args: Callable[[argparse.ArgumentParser], None]) -> None:
+    """The options of ``exocrutch robustness`` (SCENARIO.json, --set and --preset by
+    ``scenario_args``, as for the other commands)."""
+    p.description = ("Sample perturbed plants (each factor 1 + U(-E, E)), roll both stages out "
+                     "open and closed loop in MuJoCo, report success rates, tip errors, torque "
+                     "margins and the largest push recovered. Fractions are relative; SI units "
+                     "otherwise.")
+    scenario_args(p)
     p.add_argument("--samples", type=int, default=20, help="sampled plants (default 20)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     for flag, what in (("mass", "link and motor masses"), ("length", "link lengths"),
@@ -64,14 +69,14 @@ def register(sub: argparse._SubParsersAction, cli: ModuleType) -> None:
                    help="run the samples on this dask scheduler instead of locally")
     p.add_argument("--format", choices=("json",), default="json", help="json (the result)")
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
-    p.set_defaults(run=lambda args: cmd_robustness(args, cli))
 
 
-def cmd_robustness(args: argparse.Namespace, cli: ModuleType) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run the Monte Carlo; 0 done, 1 when the nominal plan is infeasible."""
+    from .cli import InputError, load_scenario
     from .robustness import dask_map, local_map, run_robustness
 
-    InputError = cli.InputError  # noqa: N806 - the class of the running cli module
-    sc = cli.load_scenario(args.scenario, args.set, args.preset)
+    sc = load_scenario(args.scenario, args.set, args.preset)
     request = {
         "scenario": scenario_to_dict(sc),
         "samples": args.samples,

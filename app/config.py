@@ -57,10 +57,16 @@ class Settings(BaseSettings):
     database_url: str | None = Field(
         None, description="SQLAlchemy URL of the store (jobs, saved scenarios). Default: the "
         "SQLite file exocrutch.sqlite3 under the user's data directory, created on first use.")
-    gc_idle_s: float = Field(
-        0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
-        "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "
-        "collection.")
+    gzip_level: int = Field(
+        1, ge=0, le=9, description="gzip level of HTTP answers of at least gzip_min_bytes to a "
+        "client that accepts gzip (1 fastest … 9 smallest; 0 off). Level 1 makes the 1.45 MB "
+        "analysis 0.62 MB (level 6: 0.58 MB) for a tenth of level 6's CPU (bench/bench_gzip.py)."
+        " The page's websocket follows ws_deflate instead.")
+    gzip_min_bytes: int = Field(
+        1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed.")
+    gc_freeze: bool = Field(
+        True, description="Freeze the objects alive after start-up (gc.freeze, app.gc_policy), "
+        "so Python's garbage collection no longer traverses them.")
 
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")

@@ -6,17 +6,20 @@ one error body for every failure (``app.api.errors``), every setting from ``app.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
+from starlette.middleware.gzip import GZipMiddleware
 
 from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
-from app.gc_policy import IdleCollector, TouchMiddleware
+from app.gc_policy import freeze_startup_objects
 
 API_PREFIX = "/api/v1"
 
@@ -36,7 +39,33 @@ the contact-separation region, from one **scenario**.
   `stage2.reason`.
 * Identical scenarios are answered from a cache (`X-Cache: hit`); `Server-Timing` gives the
   analysis and serialisation times.
+* Answers of 1 kB or more are gzip-compressed for a client that sends `Accept-Encoding: gzip`
+  (the full analysis: 1.45 MB → ~0.6 MB).
 """
+
+
+#: The tags of the operations, in the order the manual shows them; every router's tag is here.
+TAGS = (
+    {"name": "analysis", "description": "Stage 1, stage 2 and the lift-off region of a scenario "
+     "(`POST /analysis`), and the same result as CSV tables or an OpenSim motion "
+     "(`POST /export`)."},
+    {"name": "dynamics", "description": "M(q), B(q, q̇), G(q) and τ of the open 9-DOF chain "
+     "(eqs. 15–18, 24) at joint states you give."},
+    {"name": "model", "description": "The multibody model of a scenario as a file: URDF, MJCF "
+     "or an OpenSim 4 model."},
+    {"name": "verification", "description": "The analysis checked independently in MuJoCo with "
+     "real contacts (seconds per request)."},
+    {"name": "scenario", "description": "The default scenario and the named presets: starting "
+     "points for the POST bodies."},
+    {"name": "meta", "description": "Liveness and version."},
+)
+
+
+def operation_id(route: APIRoute) -> str:
+    """A route's OpenAPI ``operationId``: its handler's name in lower camel case
+    (``post_analysis`` → ``postAnalysis``), what generated clients name their methods."""
+    head, *rest = route.name.split("_")
+    return head + "".join(w.capitalize() for w in rest)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -45,30 +74,30 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     compute = Compute(settings.compute_workers)
     slow_compute = Compute(1)
-    collector = IdleCollector(settings.gc_idle_s) if settings.gc_idle_s > 0 else None
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        if collector is not None:
-            collector.start()
+        if settings.gc_freeze:
+            freeze_startup_objects()
         yield
-        if collector is not None:
-            collector.stop()
+        if settings.gc_freeze:
+            gc.unfreeze()  # what was long-lived no longer is (several apps in one process)
         compute.shutdown()
         slow_compute.shutdown()
 
     # FastAPIOffline: a FastAPI app whose /docs and /redoc load their assets from the
     # fastapi-offline package instead of a CDN, so the manual works without internet.
     app = FastAPIOffline(title="ExoCrutch", version=VERSION, description=DESCRIPTION,
-                         default_response_class=ORJSONResponse, lifespan=lifespan)
+                         default_response_class=ORJSONResponse, lifespan=lifespan,
+                         openapi_tags=list(TAGS), generate_unique_id_function=operation_id)
     app.state.settings = settings
     app.state.compute = compute
     app.state.slow_compute = slow_compute
     errors.install(app)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
-    if collector is not None:
-        app.add_middleware(TouchMiddleware, collector=collector)
-    app.state.gc = collector
+    if settings.gzip_level > 0:  # outermost: error bodies and every router's answers too
+        app.add_middleware(GZipMiddleware, minimum_size=settings.gzip_min_bytes,
+                           compresslevel=settings.gzip_level)
     for router in (health, scenario, analysis, dynamics, model, export, verify):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)

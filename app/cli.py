@@ -379,4 +379,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    # `python -m app.cli` runs this file as __main__; the subcommands in modules of their own
+    # import app.cli, so run that module's main, whose InputError they raise.
+    from app.cli import main as _main
+
+    raise SystemExit(_main())

@@ -151,7 +151,7 @@ def motion_rows(result: dict[str, Any]) -> tuple[list[str], list[list[float]]]:
     s1, s2 = result["stage1"], result["stage2"]
     names = list(s1["joint_names"])
     rows = [[t, *q] for t, q in zip(s1["t"], s1["q"], strict=True)]
-    if s2["feasible"] and s2["t"]:
+    if s2["t"]:  # a trajectory, also when shown at the welded ṡ0 (stage2.trajectory_scope)
         cols = [names.index(n) for n in s2["joint_names"]]
         for t, q in zip(s2["t"], s2["q"], strict=True):
             if t is None or (rows and t <= rows[-1][0]):

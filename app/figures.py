@@ -282,9 +282,16 @@ def _two_lines(text: str, chars: int = NOTE_CHARS) -> str:
     return text[:i] + "<br>" + text[i + 1 :]
 
 
-def _infeasible_note(reason: str) -> dict:
+def _reason_text(reason: dict | str | None) -> str:
+    """The technical sentence of a result reason ``{code, text, detail}`` (engine.reasons)."""
+    if isinstance(reason, dict):
+        return str(reason.get("detail") or reason.get("text") or reason.get("code") or "")
+    return reason or ""
+
+
+def _infeasible_note(reason: dict | str) -> dict:
     """The note of a panel that stage 2 leaves empty: why it is infeasible."""
-    return _empty_note(_two_lines(_plotly_text(f"Stage 2 infeasible: {reason}")))
+    return _empty_note(_two_lines(_plotly_text(f"Stage 2 infeasible: {_reason_text(reason)}")))
 
 
 def _empty_note(text: str) -> dict:
@@ -963,7 +970,7 @@ def verdicts(r: dict) -> list[dict]:
             else "feasible"
         )
     else:
-        reason = sm.get("stage2_reason") or "infeasible"
+        reason = _reason_text(sm.get("stage2_reason")) or "infeasible"
     out.append(
         {"id": "stage2", "title": "Stage 2 feasible", "ok": sm["stage2_feasible"], "reason": reason}
     )

@@ -14,7 +14,8 @@ from typing import Any
 import orjson
 
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
-from engine.pipeline import Analysis, analyze
+from engine.pipeline import analyze
+from engine.results import Analysis
 
 _PAPER = Scenario()
 
@@ -221,10 +222,10 @@ def verification(sc: Scenario) -> Any:
         return mod.verify_all(sc, an)
     reports = [mod.verify_stage1(sc, an.stage1, simulate=True)]
     notes: tuple[str, ...] = ()
-    if an.stage2.feasible:
+    if an.stage2.has_trajectory:
         reports.append(mod.verify_stage2(sc, an.stage2))
     else:
-        notes = (f"stage 2 infeasible ({an.stage2.reason}): no replay",)
+        notes = (f"stage 2 infeasible ({an.stage2.reason.detail}): no replay",)
     reports.append(mod.compare_liftoff(sc, an.region.inequalities, n=21).report)
     report = mod.combine("MuJoCo verification", *reports)
     return dataclasses.replace(report, notes=report.notes + notes) if notes else report

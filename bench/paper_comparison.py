@@ -8,8 +8,9 @@ from __future__ import annotations
 import dataclasses
 
 from engine.errors import ReachabilityError
+from engine.paper import PAPER
 from engine.params import Scenario
-from engine.pipeline import PAPER, analyze
+from engine.pipeline import analyze
 
 
 def row(label: str, sc: Scenario) -> str:

@@ -53,13 +53,12 @@ from typing import Literal
 from xml.sax.saxutils import quoteattr
 
 from .errors import ParameterError
-from .params import JOINT_NAMES, Scenario
+from .params import ACTUATOR_NAMES, JOINT_NAMES, Scenario
 
 #: I_zz / I_yy of each link's inertial; never enters the planar dynamics (see module doc).
 IZZ_FRACTION = 1e-6
 #: The 7 joints actuated in stage 1, eq. (19) order, and the MJCF motor names on them.
 ACTUATED_JOINTS = ("theta2l", "theta3l", "theta5", "d6", "theta3r", "theta2r", "theta1r")
-ACTUATOR_NAMES = ("tau2l", "tau3l", "tau5", "f6", "tau3r", "tau2r", "tau1r")
 #: Joints that move in stage 2 (A22) and the actuators of eq. (26) (θ4 is passive).
 STAGE2_JOINTS = ("theta4", "theta5", "d6")
 #: Joint limits of the URDF: wide, never active in the analyses.

@@ -30,6 +30,10 @@ JOINT_NAMES = (
 )
 """Generalised coordinates in the order of eq. (1); index 5 (d6) is prismatic."""
 
+ACTUATOR_NAMES = ("tau2l", "tau3l", "tau5", "f6", "tau3r", "tau2r", "tau1r")
+"""The 7 stage-1 actuators of eq. (19), τ = (τ2l, τ3l, τ5, f6, τ3r, τ2r, τ1r) (also the MJCF
+motor names, ``engine.export``)."""
+
 
 #: Upper limits that keep inputs physical (a human-scale device), by unit [m, kg, m/s, N·m or N].
 MAX_LENGTH, MAX_MASS, MAX_SPEED, MAX_EFFORT = 3.0, 500.0, 10.0, 1e7
@@ -217,14 +221,19 @@ class Gait:
 
 @dataclass(frozen=True)
 class Bounds:
-    """Actuator bounds of stage 2: |τ5| ≤ ``tau5_max`` [N·m], |f6| ≤ ``f6_max`` [N]."""
+    """Actuator bounds of stage 2: |τ5| ≤ ``tau5_max`` [N·m], |f6| ≤ ``f6_max`` [N] (A19);
+    ``leg_torque_max`` [N·m] bounds the knee and hip torques that hold the legs during the
+    crutch swing (``None``: unset, the torques are reported but not a constraint; MODEL.md N17)."""
 
     tau5_max: float = 4100.0
     f6_max: float = 2700.0
+    leg_torque_max: float | None = None
 
     def __post_init__(self) -> None:
         _positive("bounds.tau5_max", self.tau5_max, MAX_EFFORT)
         _positive("bounds.f6_max", self.f6_max, MAX_EFFORT)
+        if self.leg_torque_max is not None:
+            _positive("bounds.leg_torque_max", self.leg_torque_max, MAX_EFFORT)
 
 
 @dataclass(frozen=True)
@@ -250,7 +259,14 @@ class Options:
     w0 = ṡ0²) or the paper's ``"shooting"`` search. ``region_velocity`` (A18): evaluate
     eqs. (30)–(31) at ``"rest"`` (q̇ = 0, the paper) or ``"planned"`` (q̇0 = q'(s0)·ṡ0).
     ``include_foot_weight`` (A21): the stance-foot reaction carries the fixed stance foot's own
-    weight (foot + ankle motor). ``gravity`` [m/s²].
+    weight (foot + ankle motor). ``gravity`` [m/s²], > 0 (the time scaling divides by it).
+    ``stage2_contacts`` (MODEL.md N15): ``"whole_body"`` — the feet carry the crutch swing and
+    their contact wrench cone enters the ṡ0 interval — or ``"legs_welded"`` (the paper's scope,
+    A22: the legs welded to the ground). ``stage2_ankles`` (N16): ``"passive"`` (the stage-2
+    mobility table: no ankle actuation, each foot a pin at its ankle) or ``"locked"`` (each foot a
+    flat heel–toe contact). ``stage2_start`` (N18): ``"planned"`` (ṡ0 from ``sdot0``; the
+    stage 1 → 2 velocity jump is reported) or ``"rest"`` (ṡ0 = 0: the crutch starts at rest as
+    stage 1 leaves it, feasible only where w0 = 0 is in the interval).
     """
 
     sdot0: str | float = "lowest"
@@ -258,6 +274,9 @@ class Options:
     region_velocity: Literal["rest", "planned"] = "rest"
     include_foot_weight: bool = True
     gravity: float = 9.81
+    stage2_contacts: Literal["whole_body", "legs_welded"] = "whole_body"
+    stage2_ankles: Literal["passive", "locked"] = "passive"
+    stage2_start: Literal["planned", "rest"] = "planned"
 
     def __post_init__(self) -> None:
         if isinstance(self.sdot0, str):
@@ -268,7 +287,10 @@ class Options:
         _choice("options.region_velocity", self.region_velocity, ("rest", "planned"))
         if not isinstance(self.include_foot_weight, bool):
             raise ParameterError("options.include_foot_weight", "must be true or false")
-        _in_range("options.gravity", self.gravity, 0.0, 30.0)
+        _in_range("options.gravity", self.gravity, 0.0, 30.0, open_lo=True)
+        _choice("options.stage2_contacts", self.stage2_contacts, ("whole_body", "legs_welded"))
+        _choice("options.stage2_ankles", self.stage2_ankles, ("passive", "locked"))
+        _choice("options.stage2_start", self.stage2_start, ("planned", "rest"))
 
 
 @dataclass(frozen=True)

@@ -10,16 +10,88 @@ a Python float per sample.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .mobility import mobility_table
-from .params import JOINT_NAMES, scenario_to_dict
-from .stage1 import ACTUATOR_NAMES
+from .model import ChainModel
+from .paper import PAPER
+from .params import ACTUATOR_NAMES, JOINT_NAMES, Scenario, scenario_to_dict
+from .reasons import Reason, reason
+from .region import RegionResult
+from .stage1 import Stage1Result
+from .stage2 import Interval, Stage2Result, Stage2Setup
 
-if TYPE_CHECKING:
-    from .pipeline import Analysis
+
+@dataclass(frozen=True)
+class Analysis:
+    """The whole analysis of one scenario (``engine.pipeline.analyze``); ``timing_ms`` per part."""
+
+    scenario: Scenario
+    model: ChainModel
+    stage1: Stage1Result
+    setup: Stage2Setup
+    stage2: Stage2Result
+    region: RegionResult
+    timing_ms: dict[str, float]
+
+    def to_dict(self, arrays: bool = False) -> dict:
+        """The result JSON contract (plain lists and floats; non-finite values become None);
+        ``arrays``: the same with numpy arrays for the lists (NaN for None)."""
+        return analysis_to_dict(self, arrays)
+
+    @property
+    def gait_reason(self) -> Reason | None:
+        """``gait_verdict`` of this analysis."""
+        return gait_verdict(self)
+
+
+def gait_verdict(a: Analysis) -> Reason | None:
+    """The first failing condition of the whole step, in order: stage-1 contact (λn > 0 at the
+    crutch, then the stance foot), stage-1 friction (the critical μ of eq. 22 within the
+    user's, crutch then foot), stage 2 under the chosen contact model (feasible and executable),
+    lift-off at its start (eq. 32); None when every one holds."""
+    sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
+    fr = sc.friction
+    if not s1.lambda_n_min > 0:
+        return reason(
+            "crutch_contact_lost_stage1",
+            f"the crutch normal force falls to {s1.lambda_n_min:.4g} N in stage 1",
+        )
+    if not s1.foot_normal_min > 0:
+        return reason(
+            "foot_contact_lost_stage1",
+            f"the stance-foot normal force falls to {s1.foot_normal_min:.4g} N in stage 1",
+        )
+    if not s1.mu_crutch <= fr.mu_crutch:
+        return reason(
+            "crutch_slip_stage1",
+            f"stage 1 needs mu_crutch >= {s1.mu_crutch:.4g} (eq. 22), the scenario has "
+            f"friction.mu_crutch = {fr.mu_crutch:.4g}",
+        )
+    if not s1.mu_foot <= fr.mu_foot:
+        return reason(
+            "foot_slip_stage1",
+            f"stage 1 needs mu_foot >= {s1.mu_foot:.4g} (eq. 22), the scenario has "
+            f"friction.mu_foot = {fr.mu_foot:.4g}",
+        )
+    if not (s2.feasible and s2.executable):
+        return s2.reason
+    if rg.inside is not True:
+        return reason(
+            "liftoff_not_guaranteed",
+            "the time-scaling point (tau5, f6) at t0 is outside the eq. (32) region",
+        )
+    return None
+
+
+def _interval(iv: Interval) -> dict[str, Any]:
+    return {
+        "lo": iv.lo_limit.to_dict() if iv.lo_limit else None,
+        "hi": iv.hi_limit.to_dict() if iv.hi_limit else None,
+    }
 
 
 def _plain(x: Any, arrays: bool = False) -> Any:
@@ -48,13 +120,13 @@ def _forces(f: np.ndarray) -> dict[str, Any]:
 
 def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
     """The full result; see the module docstring for names, units and ``arrays``."""
-    from .pipeline import PAPER
-
     sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
     m = s1.motion
-    iv = s2.interval
+    iv, wd = s2.interval, s2.welded
     interval = [iv.lo, iv.hi] if iv.feasible else None
-    t_offset = float(m.t[-1])
+    welded = [wd.lo, wd.hi] if wd.feasible else None
+    gait = gait_verdict(a)
+    t2 = s2.t + float(m.t[-1]) if s2.t.size else s2.t
     stage1 = {
         "t": m.t,
         "q": m.q,
@@ -77,9 +149,14 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
     }
     stage2 = {
         "feasible": s2.feasible,
-        "reason": s2.reason,
+        "reason": s2.reason.to_dict(),
+        "contacts": s2.contacts,
+        "ankles": sc.options.stage2_ankles,
+        "executable": s2.executable,
+        "trajectory_scope": s2.trajectory_scope,
+        "robust": s2.robust,
         "s": s2.s,
-        "t": s2.t + t_offset if s2.t.size else s2.t,
+        "t": t2,
         "sdot": s2.sdot,
         "sddot": s2.sddot,
         "q": s2.q,
@@ -92,19 +169,27 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
         "sdot0_interval": interval,
         "sdot0": s2.sdot0,
         "duration": s2.duration,
-        "interval_limits": {
-            "lo": iv.lo_limit.to_dict() if iv.lo_limit else None,
-            "hi": iv.hi_limit.to_dict() if iv.hi_limit else None,
-        },
-        "singular_s": iv.singular_s,
+        "interval_limits": _interval(iv),
+        "welded_interval": welded,
+        "welded_interval_limits": _interval(wd),
+        "singular_s": iv.singular_s if iv.singular_s is not None else wd.singular_s,
         "tip_desired": s2.tip_desired,
         "tip_nominal": s2.tip_nominal,
         "tip_simulated": s2.tip_simulated,
         "theta4_simulated": s2.theta4_simulated,
         "tip_error_max_m": s2.tip_error_max,
         "theta4_error_max_rad": s2.theta4_error_max,
-        "phase": {"s": s2.grid_s, "w_lower": s2.w_lower, "w_upper": s2.w_upper, "w": s2.w_chosen},
+        "phase": {
+            "s": s2.grid_s,
+            "w_lower": s2.w_lower,
+            "w_upper": s2.w_upper,
+            "w": s2.w_chosen,
+            "feet_lower": s2.feet_lower,
+            "feet_upper": s2.feet_upper,
+        },
         "q_legs": a.setup.q_full_final,
+        "feet": s2.feet.to_dict(t2) if s2.feet is not None else None,
+        "transition": s2.transition.to_dict() if s2.transition is not None else None,
     }
     region = {
         "inequalities": [i.to_dict() for i in rg.inequalities],
@@ -133,9 +218,17 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
         "no_slip_foot": s1.mu_foot <= sc.friction.mu_foot,
         "stage1_peak": s1.peak,
         "stage1_peak_ratio": s1.peak_ratio,
+        "gait_feasible": gait is None,
+        "gait_reason": gait.to_dict() if gait is not None else None,
         "stage2_feasible": s2.feasible,
-        "stage2_reason": s2.reason,
+        "stage2_reason": s2.reason.to_dict(),
+        "stage2_contacts": s2.contacts,
+        "stage2_executable": s2.executable,
+        "stage2_trajectory_scope": s2.trajectory_scope,
         "sdot0_interval": interval,
+        "welded_sdot0_interval": welded,
+        "feet_min_fz_N": s2.feet.min_fz if s2.feet is not None else None,
+        "feet_max_friction_ratio": s2.feet.max_friction_ratio if s2.feet is not None else None,
         "sdot0": s2.sdot0,
         "stage2_duration_s": s2.duration,
         "region_inside": rg.inside,

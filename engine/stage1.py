@@ -14,12 +14,11 @@ from . import dynamics, kinematics
 from .errors import ReachabilityError
 from .ik import polar, two_link
 from .model import ChainModel, full_model
-from .params import Scenario
+from .params import ACTUATOR_NAMES, Scenario
 from .planning import Stage1Plan, plan_stage1
 
 #: Eq. (19): E maps the 7 actuator efforts τ = (τ2l, τ3l, τ5, f6, τ3r, τ2r, τ1r) to eq. (1) order.
 ACTUATED = (1, 2, 4, 5, 6, 7, 8)
-ACTUATOR_NAMES = ("tau2l", "tau3l", "tau5", "f6", "tau3r", "tau2r", "tau1r")
 E = np.zeros((9, 7))
 E[list(ACTUATED), range(7)] = 1.0
 #: The passive joints θ1l, θ4: the rows of E that are zero.

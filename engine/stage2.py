@@ -15,6 +15,7 @@ paper's shooting search on eq. (28) is kept as ``method="shooting"``.
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -23,9 +24,11 @@ from scipy.integrate import cumulative_simpson, odeint, solve_ivp
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from . import dynamics, kinematics
-from .model import ChainModel, reduced_model
+from . import feet as feet_mod
+from .model import ChainModel, full_model, reduced_model
 from .params import Sampling, Scenario
 from .planning import Stage2Plan, plan_stage2
+from .reasons import FEASIBLE, Reason, reason
 from .stage1 import Motion, check_crutch_travel, crutch_ik
 
 
@@ -41,11 +44,14 @@ class Path:
 
 @dataclass(frozen=True)
 class Stage2Setup:
-    """The reduced model and the geometric path; ``q_legs`` is the frozen stage-1 final pose."""
+    """The reduced model and the geometric path; ``q_full_final`` (9,) is the frozen stage-1
+    final pose (``q_legs``), ``qd_full_final`` (9,) the stage-1 final velocity (for the
+    transition report, N18)."""
 
     model: ChainModel
     plan: Stage2Plan
     q_full_final: np.ndarray
+    qd_full_final: np.ndarray | None = None
 
     def path(self, s: np.ndarray, sc: Scenario) -> Path:
         """Eqs. (11)–(12) through the crutch inverse kinematics: q(s) and its s-derivatives."""
@@ -61,12 +67,19 @@ class Stage2Setup:
         return Path(s, q, dq, ddq)
 
 
-def stage2_setup(sc: Scenario, q_full_final: np.ndarray, full: ChainModel) -> Stage2Setup:
+def stage2_setup(
+    sc: Scenario,
+    q_full_final: np.ndarray,
+    full: ChainModel,
+    qd_full_final: np.ndarray | None = None,
+) -> Stage2Setup:
     """Reduced model rooted at the lower-back joint of the frozen final stage-1 pose (A22)."""
     q_full_final = np.asarray(q_full_final, dtype=float)
     base = kinematics.positions(full, q_full_final, np.array([full.index("lowback")]))[0, 0]
     pelvis = float(kinematics.link_angles(full, q_full_final)[0, 2])
-    return Stage2Setup(reduced_model(sc, base, pelvis), plan_stage2(sc), q_full_final)
+    return Stage2Setup(
+        reduced_model(sc, base, pelvis), plan_stage2(sc), q_full_final, qd_full_final
+    )
 
 
 @dataclass(frozen=True)
@@ -104,28 +117,61 @@ def coefficients(model: ChainModel, path: Path) -> Coefficients:
 
 @dataclass(frozen=True)
 class Limit:
-    """What sets one end of the ṡ0 interval: ``constraint`` (e.g. ``"tau5 <= bound"``,
-    ``"w > 0"``), at path parameter ``s`` [s] and time fraction ``where`` of the path [0, 1]."""
+    """What sets one end of the ṡ0 interval: the reason ``code`` (``engine.reasons``), the
+    ``constraint`` in symbols (e.g. ``"tau5 <= tau5_max"``, ``"w > 0"``, ``"rear Fz >= 0"``),
+    where it binds — path parameter ``s`` [s], fraction ``where`` of the path [0, 1] — and when:
+    ``t`` [s] into the swing along the time law of this end's ṡ0 (None if that is not finite)."""
 
+    code: str
     constraint: str
     s: float
     where: float
+    t: float | None = None
+
+    @property
+    def reason(self) -> Reason:
+        when = f", {self.t:.3f} s into the swing" if self.t is not None else ""
+        return reason(
+            self.code,
+            f"{self.constraint} binds at s = {self.s:.4f} s ({100 * self.where:.0f} % of the "
+            f"path{when})",
+        )
 
     def to_dict(self) -> dict:
-        return {"constraint": self.constraint, "s": self.s, "where": self.where}
+        return {
+            **self.reason.to_dict(),
+            "constraint": self.constraint,
+            "s": self.s,
+            "where": self.where,
+            "t": self.t,
+        }
 
 
 @dataclass(frozen=True)
 class Interval:
-    """Feasible ṡ0 interval [lo, hi] (1/s) or empty (``lo``/``hi`` None) with the reason."""
+    """Feasible ṡ0 interval [lo, hi] (1/s) or empty (``lo``/``hi`` None) with the ``reason``;
+    ``robust`` is False when the interval is a single point (a saddle of eq. 27)."""
 
     feasible: bool
-    reason: str
+    reason: Reason
     lo: float | None = None
     hi: float | None = None
     lo_limit: Limit | None = None
     hi_limit: Limit | None = None
     singular_s: float | None = None
+    robust: bool = True
+
+
+@dataclass(frozen=True)
+class Bound:
+    """One family of linear constraints on w0 = ṡ0² over the path grid: ``P``·w0 ≤ ``R``
+    (K,) at every sample from ``start`` on; ``constraint`` in symbols and its reason ``code``."""
+
+    constraint: str
+    code: str
+    P: np.ndarray
+    R: np.ndarray
+    start: int = 0
 
 
 def _singularity(co: Coefficients) -> float | None:
@@ -145,99 +191,241 @@ def _singularity(co: Coefficients) -> float | None:
     return min(candidates) if candidates else None
 
 
-def _singular_reason(co: Coefficients, sing: float) -> str:
+def _singular_reason(co: Coefficients, sing: float) -> Reason:
     frac = (sing - co.s[0]) / (co.s[-1] - co.s[0])
     why = (
         "q′(s0) = 0 at the start, as with clamped splines (A4)"
         if frac == 0.0
         else "the passive joint's inertial coupling to the path, A = bᵀM(q)q′, changes sign"
     )
-    return (
+    return reason(
+        "singular_time_scaling",
         f"time scaling is singular at s = {sing:.4f} s ({100 * frac:.0f} % of the path): "
-        f"A(s) = 0 and eq. (28) cannot be solved for the path acceleration; {why}"
+        f"A(s) = 0 and eq. (28) cannot be solved for the path acceleration; {why}",
     )
 
 
 @dataclass(frozen=True)
 class Affine:
-    """w(s) = α(s)·w0 + β(s) and the torques τ5, f6 = P·w0 + Q on the grid (exact method)."""
+    """w(s) = α(s)·w0 + β(s) and the torques τ5, f6 = P·w0 + Q on the grid (exact method);
+    through a saddle of eq. (27) (``saddle_solution``) ``saddle`` = (s*, w0 of the one solution)
+    and ``singular`` = (i, i + 1), the grid points around s*, where s̈ = −(Bw + C)/A is 0/0 and
+    the constraints are not evaluated."""
 
     alpha: np.ndarray
     beta: np.ndarray
     P: np.ndarray  # (K, 2) for τ5, f6
     Q: np.ndarray
+    singular: tuple[int, int] | None = None
+    saddle: tuple[float, float] | None = None
+
+    def affine(
+        self, co: Coefficients, x_u: np.ndarray, x_v: np.ndarray, x_0: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A path quantity x = x_u·s̈ + x_v·w + x_0 (K, ...) as P·w0 + Q: with
+        s̈ = −(Bw + C)/A (eq. 27), x = (x_v − x_u B/A)·w + x_0 − x_u C/A and w = αw0 + β."""
+        shape = (-1,) + (1,) * (x_u.ndim - 1)
+        k = x_v - x_u * (co.B / co.A).reshape(shape)
+        m = x_0 - x_u * (co.C / co.A).reshape(shape)
+        return k * self.alpha.reshape(shape), k * self.beta.reshape(shape) + m
+
+
+def _integrate(co: Coefficients, sl: slice, w_start: float | None = None):
+    """α, β on the grid slice ``sl`` from its first point (α = 1, β = 0), or w itself from
+    ``w_start`` there (returned as α = 0, β = w)."""
+    A, B, C, s = co.A[sl], co.B[sl], co.C[sl], co.s[sl]
+    alpha = np.exp(cumulative_simpson(-2 * B / A, x=s, initial=0.0))
+    beta = alpha * cumulative_simpson(-2 * C / (A * alpha), x=s, initial=0.0)
+    if w_start is None:
+        return alpha, beta
+    return np.zeros_like(alpha), alpha * w_start + beta
+
+
+def _torques(
+    co: Coefficients,
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    singular: tuple[int, int] | None = None,
+    saddle: tuple[float, float] | None = None,
+) -> Affine:
+    A, B, C = co.A, co.B, co.C
+    k = co.b[:, 1:] - co.a[:, 1:] * (B / A)[:, None]  # τ_j = k_j·w + m_j, from s̈ = −(Bw + C)/A
+    m = co.c[:, 1:] - co.a[:, 1:] * (C / A)[:, None]
+    return Affine(alpha, beta, k * alpha[:, None], k * beta[:, None] + m, singular, saddle)
 
 
 def affine_solution(co: Coefficients) -> Affine:
     """Integrate dα/ds = −2Bα/A, dβ/ds = −2(Bβ + C)/A exactly (quadrature on the grid)."""
-    A, B, C = co.A, co.B, co.C
-    log_alpha = cumulative_simpson(-2 * B / A, x=co.s, initial=0.0)
-    alpha = np.exp(log_alpha)
-    beta = alpha * cumulative_simpson(-2 * C / (A * alpha), x=co.s, initial=0.0)
-    k = co.b[:, 1:] - co.a[:, 1:] * (B / A)[:, None]  # τ_j = k_j·w + m_j, from s̈ = −(Bw + C)/A
-    m = co.c[:, 1:] - co.a[:, 1:] * (C / A)[:, None]
-    return Affine(alpha, beta, k * alpha[:, None], k * beta[:, None] + m)
+    return _torques(co, *_integrate(co, slice(None)))
 
 
-def exact_interval(co: Coefficients, bounds: tuple[float, float]) -> tuple[Interval, Affine | None]:
-    """The exact feasible ṡ0 interval under |τ5| ≤ bound, |f6| ≤ bound, w > 0 on [s0, s_f)."""
-    sing = _singularity(co)
-    if sing is not None:
-        return Interval(False, _singular_reason(co, sing), singular_s=sing), None
-    aff = affine_solution(co)
-    s = co.s
-    span = s[-1] - s[0]
-    lows: list[tuple[float, str, int]] = [(0.0, "sdot0 > 0", 0)]
-    highs: list[tuple[float, str, int]] = []
-    # w > 0 on [s0, s_f): α > 0, so w0 > −β/α (the end point s_f may reach w = 0: lands at rest).
-    wl = -aff.beta[1:] / aff.alpha[1:]
-    i = int(np.argmax(wl))
-    lows.append((float(wl[i]), "w > 0", i + 1))
-    names = ("tau5", "f6")
-    for j, bound in enumerate(bounds):
+def saddle_solution(co: Coefficients, sing: float) -> Affine | None:
+    """The one solution of eq. (27) through an inner singular point s* (A(s*) = 0), if s* is a
+    saddle: near s*, A ≈ A′σ and w = w* + δ with w* = −C/B gives δ′ = −(2B/A′)δ/σ, so every
+    solution but one leaves w* like |σ|^(−2B/A′) when 2B/A′ > 0 (e.g. B = dA/ds). The one that
+    passes has w(s*) = w* > 0 and slope w′ = −(B′w* + C′)/(A′/2 + B) (differentiating eq. 27).
+    Returns its Affine (α = 0 after s*: w there is fixed; ``saddle`` = (s*, w0)), or None for
+    any other case."""
+    s, A, B, C = co.s, co.A, co.B, co.C
+    i = int(np.searchsorted(s, sing)) - 1  # s[i] < s* <= s[i + 1]
+    if not 0 < i < len(s) - 2:
+        return None
+    flips = np.flatnonzero(np.sign(A[1:]) != np.sign(A[:-1]))
+    if flips.size != 1 or np.any(A == 0):
+        return None
+    h = s[i + 1] - s[i]
+    f = (sing - s[i]) / h
+    dA = (A[i + 1] - A[i]) / h
+    Bs, Cs = B[i] + f * (B[i + 1] - B[i]), C[i] + f * (C[i + 1] - C[i])
+    dB, dC = (B[i + 1] - B[i]) / h, (C[i + 1] - C[i]) / h
+    if Bs == 0 or 2 * Bs / dA <= 0:
+        return None
+    w_star = -Cs / Bs
+    if w_star <= 0:
+        return None
+    slope = -(dB * w_star + dC) / (0.5 * dA + Bs)
+    alpha_l, beta_l = _integrate(co, slice(0, i + 1))
+    w0 = (w_star + slope * (s[i] - sing) - beta_l[-1]) / alpha_l[-1]
+    alpha_r, beta_r = _integrate(co, slice(i + 1, None), w_star + slope * (s[i + 1] - sing))
+    return _torques(
+        co,
+        np.concatenate([alpha_l, alpha_r]),
+        np.concatenate([beta_l, beta_r]),
+        (i, i + 1),
+        (float(sing), float(w0)),
+    )
+
+
+def actuator_bounds(aff: Affine, bounds: tuple[float, float]) -> list[Bound]:
+    """|τ5| ≤ bounds[0], |f6| ≤ bounds[1] with τ_j = P_j w0 + Q_j, and w > 0 on [s0, s_f)
+    (α > 0, so w0 > −β/α; w(s_f) = 0 is allowed: the crutch lands at rest)."""
+    out = [Bound("w > 0", "crutch_stalls", -aff.alpha, aff.beta, start=1)]
+    for j, (name, bound) in enumerate(zip(("tau5", "f6"), bounds, strict=True)):
         P, Q = aff.P[:, j], aff.Q[:, j]
-        for sign in (1.0, -1.0):  # sign·(P w0 + Q) ≤ bound
-            p, r = sign * P, bound - sign * Q
-            label = (
-                f"{names[j]} <= {names[j]}_max" if sign > 0 else f"{names[j]} >= -{names[j]}_max"
-            )
-            pos, neg, zer = p > 0, p < 0, p == 0
-            if np.any(zer & (r < 0)):
-                k = int(np.argmax(zer & (r < 0)))
-                highs.append((-math.inf, label, k))
-            if pos.any():
-                ub = np.where(pos, r / np.where(pos, p, 1.0), np.inf)
-                k = int(np.argmin(ub))
-                highs.append((float(ub[k]), label, k))
-            if neg.any():
-                lb = np.where(neg, r / np.where(neg, p, 1.0), -np.inf)
-                k = int(np.argmax(lb))
-                lows.append((float(lb[k]), label, k))
+        out.append(Bound(f"{name} <= {name}_max", f"{name}_bound", P, bound - Q))
+        out.append(Bound(f"{name} >= -{name}_max", f"{name}_bound", -P, bound + Q))
+    return out
+
+
+def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) -> Interval:
+    """The exact ṡ0 interval of a set of ``Bound`` on the path grid ``s`` (K,): each sample's
+    P·w0 ≤ R is an upper (P > 0) or a lower (P < 0) bound on w0, or holds or fails for all w0
+    (P = 0); samples ``skip`` are left out. The limits name the binding constraint and where
+    (``t`` is filled in later)."""
+    span = s[-1] - s[0]
+    lows: list[tuple[float, Bound | None, int]] = [(0.0, None, 0)]
+    highs: list[tuple[float, Bound | None, int]] = []
+    for b in bounds:
+        P, R = b.P[b.start :].copy(), b.R[b.start :].copy()
+        for k in skip:
+            if k >= b.start:
+                P[k - b.start], R[k - b.start] = 0.0, 0.0
+        pos, neg = P > 0, P < 0
+        fails = (P == 0) & (R < 0)
+        if fails.any():
+            highs.append((-math.inf, b, b.start + int(np.argmax(fails))))
+        if pos.any():
+            ub = np.where(pos, R / np.where(pos, P, 1.0), np.inf)
+            k = int(np.argmin(ub))
+            highs.append((float(ub[k]), b, b.start + k))
+        if neg.any():
+            lb = np.where(neg, R / np.where(neg, P, 1.0), -np.inf)
+            k = int(np.argmax(lb))
+            lows.append((float(lb[k]), b, b.start + k))
     lo = max(lows, key=lambda x: x[0])
-    hi = min(highs, key=lambda x: x[0]) if highs else (math.inf, "none", len(s) - 1)
+    hi = min(highs, key=lambda x: x[0]) if highs else (math.inf, None, len(s) - 1)
 
-    def limit(x: tuple[float, str, int]) -> Limit:
-        return Limit(x[1], float(s[x[2]]), float((s[x[2]] - s[0]) / span))
-
-    if not (lo[0] < hi[0]) or not math.isfinite(hi[0]):
-        if not math.isfinite(hi[0]) and hi[0] > 0:
-            reason = "no upper bound on sdot0"
-        elif hi[0] < 0:
-            reason = (
-                f"no feasible sdot0: {hi[1]} is violated at s = {s[hi[2]]:.4f} s "
-                f"({100 * (s[hi[2]] - s[0]) / span:.0f} % of the path) for every "
-                "sdot0 > 0 (the actuator bound is too small for this crutch swing)"
+    def limit(x: tuple[float, Bound | None, int]) -> Limit:
+        b, k = x[1], x[2]
+        if b is None:
+            code, name = (
+                ("sdot0_positive", "sdot0 > 0") if x[0] == 0 else ("no_upper_limit", "none")
             )
         else:
-            reason = (
-                f"no feasible sdot0: {lo[1]} at s = {s[lo[2]]:.4f} s needs sdot0 >= "
-                f"{math.sqrt(max(lo[0], 0.0)):.4g} 1/s but {hi[1]} at s = {s[hi[2]]:.4f} s "
-                f"needs sdot0 <= {math.sqrt(hi[0]):.4g} 1/s"
-            )
-        return Interval(False, reason, lo_limit=limit(lo), hi_limit=limit(hi)), aff
+            code, name = b.code, b.constraint
+        return Limit(code, name, float(s[k]), float((s[k] - s[0]) / span))
+
+    lo_l, hi_l = limit(lo), limit(hi)
+    if lo[0] < hi[0] and math.isfinite(hi[0]):
+        return Interval(True, FEASIBLE, math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), lo_l, hi_l)
+    where = "at s = {:.4f} s ({:.0f} % of the path)"
+    at_hi = where.format(hi_l.s, 100 * hi_l.where)
+    at_lo = where.format(lo_l.s, 100 * lo_l.where)
+    if not math.isfinite(hi[0]) and hi[0] > 0:
+        why = reason("no_upper_limit", "no upper bound on sdot0")
+    elif hi[0] < 0:
+        why = reason(
+            hi_l.code,
+            f"no feasible sdot0: {hi_l.constraint} is violated {at_hi} for every sdot0 > 0",
+        )
+    else:
+        # The constraint that excludes the last ṡ0: a feet/leg one if one end is (the welded
+        # interval's constraints are the paper's), else the upper end (e.g. a too small bound).
+        code = (
+            lo_l.code
+            if lo_l.code.startswith("feet") and not hi_l.code.startswith("feet")
+            else hi_l.code
+        )
+        why = reason(
+            code,
+            f"no feasible sdot0: {lo_l.constraint} {at_lo} needs sdot0 >= "
+            f"{math.sqrt(max(lo[0], 0.0)):.4g} 1/s but {hi_l.constraint} {at_hi} needs "
+            f"sdot0 <= {math.sqrt(max(hi[0], 0.0)):.4g} 1/s",
+        )
+    return Interval(False, why, lo_limit=lo_l, hi_limit=hi_l)
+
+
+def exact_interval(
+    co: Coefficients, bounds: tuple[float, float], extra: list[Bound] | None = None
+) -> tuple[Interval, Affine | None]:
+    """The exact feasible ṡ0 interval under |τ5| ≤ bound, |f6| ≤ bound, w > 0 on [s0, s_f)
+    and the ``extra`` bounds (e.g. the feet's, ``feet_bounds``); a saddle gives a single ṡ0."""
+    sing = _singularity(co)
+    if sing is None:
+        aff = affine_solution(co)
+    else:
+        saddle = saddle_solution(co, sing)
+        if saddle is None:
+            return Interval(False, _singular_reason(co, sing), singular_s=sing), None
+        aff = saddle
+    return interval_of(co, aff, actuator_bounds(aff, bounds) + list(extra or ())), aff
+
+
+def interval_of(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interval:
+    """``intersect`` for a regular path, ``point_interval`` through a saddle (``aff.singular``)."""
+    if aff.saddle is None:
+        return intersect(bounds, co.s)
+    return point_interval(co, aff, bounds)
+
+
+def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interval:
+    """The single ṡ0 = √w0 through a saddle: feasible (not robust) if it meets every bound."""
+    assert aff.singular is not None and aff.saddle is not None
+    sing, w0 = aff.saddle
+    iv = intersect(bounds, co.s, skip=aff.singular)
+    frac = (sing - co.s[0]) / (co.s[-1] - co.s[0])
+    here = Limit("feasible_not_robust", "saddle of eq. (27)", sing, frac)
+    v = math.sqrt(w0)
+    if iv.lo is not None and iv.hi is not None and iv.lo**2 <= w0 <= iv.hi**2:
+        why = reason(
+            "feasible_not_robust",
+            f"feasible only at sdot0 = {v:.6g} 1/s (not robust): the path passes the singular "
+            f"point s = {sing:.4f} s ({100 * frac:.0f} % of the path), a saddle of eq. (27)",
+        )
+        return Interval(True, why, v, v, here, here, sing, robust=False)
+    if iv.feasible:
+        lim = iv.lo_limit if iv.lo is not None and w0 < iv.lo**2 else iv.hi_limit
+        assert lim is not None
+        why = reason(
+            lim.code,
+            f"the only sdot0 through the saddle at s = {sing:.4f} s, "
+            f"{v:.6g} 1/s, violates {lim.constraint} at s = {lim.s:.4f} s",
+        )
+    else:
+        why = iv.reason
     return Interval(
-        True, "feasible", math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), limit(lo), limit(hi)
-    ), aff
+        False, why, lo_limit=iv.lo_limit, hi_limit=iv.hi_limit, singular_s=sing, robust=False
+    )
 
 
 def shooting_feasible(
@@ -281,6 +469,10 @@ def shooting_feasible(
     )
 
 
+#: The shooting search doubles its upper trial ṡ0 up to this before it reports a search limit.
+SHOOTING_SDOT_LIMIT = 1e4
+
+
 def shooting_interval(
     co: Coefficients,
     bounds: tuple[float, float],
@@ -288,7 +480,9 @@ def shooting_interval(
     scan: int = 200,
     tol: float = 1e-7,
 ) -> Interval:
-    """The paper's method: scan ṡ0 ∈ (0, sdot_max], then bisect both ends of the feasible set."""
+    """The paper's method: scan ṡ0 ∈ (0, sdot_max], then bisect both ends of the feasible set.
+    If the scan's top is feasible the upper end is searched by doubling (up to
+    ``SHOOTING_SDOT_LIMIT``, then reported as ``shooting_search_limit``), never capped silently."""
     sing = _singularity(co)
     if sing is not None:
         return Interval(False, _singular_reason(co, sing), singular_s=sing)
@@ -297,7 +491,10 @@ def shooting_interval(
     grid = np.linspace(sdot_max / scan, sdot_max, scan)
     ok = [shooting_feasible(v, splines, span, bounds) for v in grid]
     if not any(ok):
-        return Interval(False, f"no feasible sdot0 found on (0, {sdot_max}] by shooting")
+        return Interval(
+            False,
+            reason("no_feasible_sdot0", f"no feasible sdot0 found on (0, {sdot_max}] by shooting"),
+        )
     first = ok.index(True)
     last = len(ok) - 1 - ok[::-1].index(True)
 
@@ -311,48 +508,139 @@ def shooting_interval(
         return good
 
     lo = bisect(0.0 if first == 0 else grid[first - 1], grid[first])
-    hi = grid[last] if last == len(grid) - 1 else bisect(grid[last + 1], grid[last])
-    return Interval(True, "feasible (shooting)", lo, hi)
+    top = None
+    if last < len(grid) - 1:
+        hi = bisect(grid[last + 1], grid[last])
+    else:
+        hi = float(grid[-1])
+        while 2 * hi <= SHOOTING_SDOT_LIMIT and shooting_feasible(2 * hi, splines, span, bounds):
+            hi *= 2
+        if 2 * hi <= SHOOTING_SDOT_LIMIT:
+            hi = bisect(2 * hi, hi)
+        else:
+            top = Limit("shooting_search_limit", f"sdot0 <= {hi:g} (search limit)", span[1], 1.0)
+    return Interval(True, reason("feasible", "feasible (shooting)"), lo, hi, hi_limit=top)
 
 
-def choose_sdot0(interval: Interval, choice: str | float) -> tuple[float | None, str]:
-    """ṡ0 from ``lowest`` / ``mid`` / ``highest`` / a number inside the interval (A18)."""
+def choose_sdot0(interval: Interval, choice: str | float) -> tuple[float | None, Reason]:
+    """ṡ0 from ``lowest`` / ``mid`` / ``highest`` / a number inside the interval (A18); ``0.0``
+    is the start from rest (``options.stage2_start = "rest"``, N18)."""
     if not interval.feasible:
         return None, interval.reason
     lo, hi = interval.lo, interval.hi
     assert lo is not None and hi is not None
+    if not interval.robust:
+        return lo, interval.reason
     if choice == "lowest":
         open_end = (
             interval.lo_limit is not None
-            and interval.lo_limit.constraint == "w > 0"
+            and interval.lo_limit.code == "crutch_stalls"
             and interval.lo_limit.where < 1.0
         )
         # w = 0 inside the path would stall the crutch: stay a hair above an open lower end.
-        return (lo + 1e-6 * (hi - lo) if open_end or lo == 0 else lo), "lowest feasible"
+        return (lo + 1e-6 * (hi - lo) if open_end or lo == 0 else lo), FEASIBLE
     if choice == "mid":
-        return 0.5 * (lo + hi), "middle of the interval"
+        return 0.5 * (lo + hi), FEASIBLE
     if choice == "highest":
-        return hi, "highest feasible"
+        return hi, FEASIBLE
     v = float(choice)
+    if v == 0.0:
+        if lo == 0.0:
+            return 0.0, FEASIBLE
+        return None, reason(
+            "start_from_rest_infeasible",
+            f"a start from rest (sdot0 = 0) is outside the feasible [{lo:.4g}, {hi:.4g}] 1/s: "
+            f"{interval.lo_limit.constraint if interval.lo_limit else 'the lower end'} needs more",
+        )
     if not lo <= v <= hi:
-        return (
-            None,
+        return None, reason(
+            "sdot0_outside_interval",
             f"requested sdot0 = {v:.4g} 1/s is outside the feasible [{lo:.4g}, {hi:.4g}]",
         )
-    return v, "user value"
+    return v, FEASIBLE
+
+
+@dataclass(frozen=True)
+class Transition:
+    """The stage 1 → 2 velocity jump at the frozen pose (N18): the full q̇ (9,) at the end of
+    stage 1 (``qd_before``) and at the start of stage 2 (``qd_after``: legs stopped, the crutch
+    joints at q′(s0)·ṡ0), the ``impulse`` M·Δq̇ (9,) [N·m·s, N·s] the actuators and contacts must
+    supply, the kinetic energies before and after and the energy of the jump ½Δq̇ᵀMΔq̇ [J];
+    the touchdown velocities (2,) [m/s] of the swing heel (end of stage 1) and of the crutch tip
+    (end of stage 2)."""
+
+    qd_before: np.ndarray
+    qd_after: np.ndarray
+    impulse: np.ndarray
+    kinetic_before: float
+    kinetic_after: float
+    jump_energy: float
+    heel_touchdown: np.ndarray
+    tip_touchdown: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {
+            "qd_before": self.qd_before,
+            "qd_after": self.qd_after,
+            "velocity_jump": self.qd_after - self.qd_before,
+            "impulse": self.impulse,
+            "kinetic_energy_before_J": self.kinetic_before,
+            "kinetic_energy_after_J": self.kinetic_after,
+            "jump_energy_J": self.jump_energy,
+            "swing_heel_touchdown_velocity": self.heel_touchdown,
+            "crutch_tip_touchdown_velocity": self.tip_touchdown,
+        }
+
+
+def transition(
+    full: ChainModel,
+    q: np.ndarray,
+    qd_before: np.ndarray,
+    qd_after: np.ndarray,
+    tip_velocity: np.ndarray,
+) -> Transition:
+    """The velocity jump at the frozen pose ``q`` (9,) from ``qd_before`` to ``qd_after``."""
+    M = dynamics.mass_matrix(full, q)[0]
+    dq = qd_after - qd_before
+    heel = kinematics.velocities(full, q, qd_before, np.array([full.index("heel_r")]))[0, 0]
+    return Transition(
+        qd_before,
+        qd_after,
+        M @ dq,
+        float(0.5 * qd_before @ M @ qd_before),
+        float(0.5 * qd_after @ M @ qd_after),
+        float(0.5 * dq @ M @ dq),
+        heel,
+        tip_velocity,
+    )
 
 
 @dataclass(frozen=True)
 class Stage2Result:
-    """Stage-2 outcome. ``feasible``/``reason``; on success the time law ``t``, ``s``, ``sdot``,
-    ``sddot`` (K,), the motion ``q``, ``qd``, ``qdd`` (K, 3), efforts ``tau4`` (residual, ≈ 0),
-    ``tau5`` [N·m], ``f6`` [N], ``tip_desired`` (K, 2) the tip on the time-scaled path,
-    ``tip_nominal`` (K, 2) the path at s = t, ``tip_simulated`` (K, 2) and ``theta4_simulated``
-    (K,) from the open-loop forward simulation (eq. 29), and the phase plane on the path grid."""
+    """Stage-2 outcome. ``feasible``/``reason`` (a ``Reason``) under the contact model
+    ``contacts`` (options.stage2_contacts); ``interval`` the ṡ0 interval under that model and
+    ``welded`` the legs-welded one (A22; the same object under ``legs_welded``). A trajectory
+    exists when ``trajectory_scope`` is set: ``"whole_body"`` (executable) or ``"legs_welded"``
+    (the paper's scope; under whole_body with ``feasible`` False it shows what the plan demands,
+    N15); ``executable`` says whether the plan can be carried out with the chosen contacts;
+    ``robust`` is False for a single ṡ0 through a saddle.
+
+    With a trajectory: the time law ``t``, ``s``, ``sdot``, ``sddot`` (K,), the motion ``q``,
+    ``qd``, ``qdd`` (K, 3), efforts ``tau4`` (residual, ≈ 0), ``tau5`` [N·m], ``f6`` [N],
+    ``tip_desired`` (K, 2) the tip on the time-scaled path, ``tip_nominal`` (K, 2) the path at
+    s = t, ``tip_simulated`` (K, 2) and ``theta4_simulated`` (K,) from the open-loop forward
+    simulation (eq. 29), ``feet`` (``engine.feet.FeetReport``) and ``transition``; the phase plane
+    on the path grid (``w_lower``/``w_upper`` under ``contacts``, ``feet_lower``/``feet_upper``
+    from the feet alone)."""
 
     feasible: bool
-    reason: str
+    reason: Reason
     interval: Interval
+    welded: Interval
+    contacts: str = "legs_welded"
+    executable: bool = False
+    trajectory_scope: str | None = None
+    robust: bool | None = None
     sdot0: float | None = None
     duration: float | None = None
     t: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -374,9 +662,18 @@ class Stage2Result:
     grid_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     w_lower: np.ndarray = field(default_factory=lambda: np.zeros(0))
     w_upper: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    feet_lower: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    feet_upper: np.ndarray = field(default_factory=lambda: np.zeros(0))
     w_chosen: np.ndarray = field(default_factory=lambda: np.zeros(0))
     P0: np.ndarray | None = None
     Q0: np.ndarray | None = None
+    feet: feet_mod.FeetReport | None = None
+    transition: Transition | None = None
+
+    @property
+    def has_trajectory(self) -> bool:
+        """A time law exists (feasible, or shown at the welded ṡ0, N15)."""
+        return self.trajectory_scope is not None
 
 
 def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[np.ndarray, ...]:
@@ -390,7 +687,11 @@ def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[
     n = min(max(n, Sampling.MIN_SAMPLES), Sampling.MAX_SAMPLES)
     t = np.linspace(0.0, t_grid[-1], n)
     s = np.clip(CubicHermiteSpline(t_grid, co.s, r)(t), co.s[0], co.s[-1])
-    wp = -2 * (co.B * w + co.C) / co.A  # dw/ds, eq. (27)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wp = -2 * (co.B * w + co.C) / co.A  # dw/ds, eq. (27)
+    if aff.singular is not None:  # 0/0 beside a saddle: the chord's slope
+        i, j = aff.singular
+        wp[[i, j]] = (w[j] - w[i]) / (co.s[j] - co.s[i])
     w_s = np.maximum(CubicHermiteSpline(co.s, w, wp)(s), 0.0)
     return t, s, np.sqrt(w_s), float(t_grid[-1])
 
@@ -503,25 +804,113 @@ def simulate(
     return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, spline(t)))
 
 
-def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:
-    """Exact (or shooting) ṡ0 interval, the chosen time law, eq. (25) efforts and eq. (29)."""
+def feet_bounds(
+    sc: Scenario,
+    full: ChainModel,
+    geo: feet_mod.FeetGeometry,
+    path: Path,
+    co: Coefficients,
+    aff: Affine,
+) -> list[Bound]:
+    """The feet's conditions (``engine.feet``) as ``Bound`` on w0 over the path grid."""
+    wr = feet_mod.arch_wrench(full, geo, path.q, path.dq, path.ddq)
+    P, Q = aff.affine(co, wr.u, wr.v, wr.g)
+    if sc.options.stage2_ankles == "passive":
+        cons = feet_mod.eliminate_thrust(feet_mod.passive_constraints(geo, P, Q))
+    else:
+        cons = feet_mod.locked_constraints(geo, P, Q)
+    return [Bound(c.label, c.code, -c.value.p, c.value.q) for c in cons]  # p w0 + q ≥ 0
+
+
+def band(bounds: list[Bound], aff: Affine) -> tuple[np.ndarray, np.ndarray]:
+    """The phase-plane band [w_lower, w_upper] (K,) of the bounds: at each sample the w0 bounds
+    mapped through w = α w0 + β (α > 0), w ≥ 0."""
+    K = aff.alpha.size
+    lo, hi = np.zeros(K), np.full(K, np.inf)
+    for b in bounds:
+        P, R = b.P[b.start :], b.R[b.start :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = R / P
+        a, be = aff.alpha[b.start :], aff.beta[b.start :]
+        w = a * x + be
+        lo[b.start :] = np.maximum(lo[b.start :], np.where(P < 0, w, 0.0))
+        hi[b.start :] = np.minimum(hi[b.start :], np.where(P > 0, w, np.inf))
+        fails = (P == 0) & (R < 0)
+        hi[b.start :][fails] = -np.inf
+    return lo, hi
+
+
+def _timed(iv: Interval, aff: Affine | None, s: np.ndarray) -> Interval:
+    """The interval with each limit's ``t``: its time into the swing at that end's ṡ0."""
+    if aff is None:
+        return iv
+
+    def at(lim: Limit | None, v: float | None) -> Limit | None:
+        if lim is None or v is None or not math.isfinite(v):
+            return lim
+        r = np.sqrt(np.maximum(aff.alpha * v * v + aff.beta, 0.0))
+        with np.errstate(divide="ignore"):
+            tg = np.concatenate([[0.0], np.cumsum(2 * np.diff(s) / (r[1:] + r[:-1]))])
+        t = float(np.interp(lim.s, s, tg))
+        return dataclasses.replace(lim, t=t if math.isfinite(t) else None)
+
+    lo_v = iv.lo if iv.lo is not None else None
+    hi_v = iv.hi if iv.hi is not None else None
+    return dataclasses.replace(iv, lo_limit=at(iv.lo_limit, lo_v), hi_limit=at(iv.hi_limit, hi_v))
+
+
+def stage2_analysis(
+    sc: Scenario, setup: Stage2Setup, full: ChainModel | None = None
+) -> Stage2Result:
+    """Exact (or shooting) ṡ0 interval — legs welded (A22) and, under ``whole_body``, with the
+    feet's contact wrench cone (N15–N16) — the chosen time law, eq. (25) efforts, eq. (29), the
+    feet report and the stage 1 → 2 transition."""
+    full = full or full_model(sc)
     model = setup.model
+    opt = sc.options
     grid = np.linspace(setup.plan.s0, setup.plan.sf, sc.sampling.stage2_grid)
     path = setup.path(grid, sc)
     co = coefficients(model, path)
     bounds = (sc.bounds.tau5_max, sc.bounds.f6_max)
-    interval, aff = exact_interval(co, bounds)
-    if sc.options.method == "shooting" and interval.singular_s is None:
-        interval = shooting_interval(co, bounds)
-    sdot0, why = choose_sdot0(interval, sc.options.sdot0)
+    welded, aff = exact_interval(co, bounds)
+    if opt.method == "shooting" and welded.singular_s is None:
+        welded = shooting_interval(co, bounds)
+    geo = feet_mod.geometry(sc, full, setup.q_full_final)
+    feet_b: list[Bound] = []
+    interval = welded
+    if aff is not None:
+        base = actuator_bounds(aff, bounds)
+        feet_b = feet_bounds(sc, full, geo, path, co, aff)
+        if opt.stage2_contacts == "whole_body":
+            interval = interval_of(co, aff, base + feet_b)
+            if opt.method == "shooting" and interval.feasible and welded.feasible:
+                interval = _narrow(interval, welded)
+        welded, interval = _timed(welded, aff, grid), _timed(interval, aff, grid)
+    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
+    common = {
+        "interval": interval,
+        "welded": welded,
+        "contacts": opt.stage2_contacts,
+        "grid_s": grid,
+        "robust": interval.robust if interval.feasible else None,
+    }
+    sdot0, why = choose_sdot0(interval, choice)
+    scope = opt.stage2_contacts
+    feasible = sdot0 is not None
+    if sdot0 is None and opt.stage2_contacts == "whole_body" and welded.feasible:
+        sdot0, _ = choose_sdot0(welded, choice)  # N15: show what the plan demands
+        scope = "legs_welded"
     if sdot0 is None or aff is None:
-        return Stage2Result(False, why, interval, grid_s=grid)
+        return Stage2Result(feasible=False, reason=why, **common)
     w0 = sdot0**2
     t, s, sdot, duration = time_law(co, aff, w0, sc.sampling.rate_hz)
     p = setup.path(s, sc)
     pc = coefficients(model, p)
     w = sdot**2
-    sddot = -(pc.B * w + pc.C) / pc.A  # eq. (27)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sddot = -(pc.B * w + pc.C) / pc.A  # eq. (27)
+    if aff.singular is not None:  # beside a saddle eq. (27) is 0/0: s̈ = ½ dw/ds of the law
+        sddot = 0.5 * np.gradient(w, s, edge_order=2)
     qd = p.dq * sdot[:, None]
     qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
     tau = pc.a * sddot[:, None] + pc.b * w[:, None] + pc.c  # eq. (25)
@@ -534,44 +923,83 @@ def stage2_analysis(sc: Scenario, setup: Stage2Setup) -> Stage2Result:
     sim = simulate(model, t, tau_in, p.q[0], qd[0])
     tip_sim = kinematics.positions(model, np.nan_to_num(sim.q), tip_idx)[:, 0]
     err = np.hypot(*(tip_sim - tip_desired).T)
-    lo_w = -aff.beta / aff.alpha
-    lo_w[0] = 0.0
-    w_upper = np.full_like(grid, np.inf)
-    w_lower = np.maximum(lo_w, 0.0)
-    for j, bound in enumerate(bounds):
-        P, Q = aff.P[:, j], aff.Q[:, j]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ends = np.stack([(bound - Q) / P, (-bound - Q) / P])
-        up = np.where(P > 0, ends[0], np.where(P < 0, ends[1], np.inf))
-        dn = np.where(P > 0, ends[1], np.where(P < 0, ends[0], -np.inf))
-        w_upper = np.minimum(w_upper, aff.alpha * up + aff.beta)
-        w_lower = np.maximum(w_lower, aff.alpha * dn + aff.beta)
-    return Stage2Result(
-        True,
-        "feasible",
-        interval,
-        sdot0,
-        duration,
-        t,
-        s,
-        sdot,
-        sddot,
-        p.q,
-        qd,
-        qdd,
-        tau[:, 0],
-        tau[:, 1],
-        tau[:, 2],
-        tip_desired,
-        tip_nominal,
-        tip_sim,
-        sim.q[:, 0],
-        float(np.nanmax(err)) if np.isfinite(err).all() else float("inf"),
-        float(np.abs(sim.q[:, 0] - p.q[:, 0]).max()),
-        grid,
-        w_lower,
-        w_upper,
-        np.maximum(aff.alpha * w0 + aff.beta, 0.0),
-        aff.P[0],
-        aff.Q[0],
+    wr = feet_mod.arch_wrench(full, geo, p.q, p.dq, p.ddq)
+    report = feet_mod.feet_report(
+        full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max
     )
+    executable = feasible and scope == opt.stage2_contacts
+    if executable and report.leg_torque_ok is False:
+        peak = max(report.leg_peak[n] for n in feet_mod.HELD_JOINTS)
+        why = reason(
+            "leg_torque_bound",
+            f"holding the legs needs {peak:.4g} N·m at a knee or hip, above "
+            f"bounds.leg_torque_max = {sc.bounds.leg_torque_max:.4g} N·m",
+        )
+        feasible = executable = False
+    elif feasible:
+        why = interval.reason
+    jump = None
+    if setup.qd_full_final is not None:
+        after = np.zeros(9)
+        after[3:6] = qd[0]
+        tip_v = kinematics.velocities(model, p.q[-1], qd[-1], tip_idx)[0, 0]
+        jump = transition(full, setup.q_full_final, setup.qd_full_final, after, tip_v)
+    lower, upper = band(
+        actuator_bounds(aff, bounds) + (feet_b if opt.stage2_contacts == "whole_body" else []), aff
+    )
+    feet_lo, feet_hi = band(feet_b, aff)
+    return Stage2Result(
+        feasible=feasible,
+        reason=why,
+        executable=executable,
+        trajectory_scope=scope,
+        sdot0=sdot0,
+        duration=duration,
+        t=t,
+        s=s,
+        sdot=sdot,
+        sddot=sddot,
+        q=p.q,
+        qd=qd,
+        qdd=qdd,
+        tau4=tau[:, 0],
+        tau5=tau[:, 1],
+        f6=tau[:, 2],
+        tip_desired=tip_desired,
+        tip_nominal=tip_nominal,
+        tip_simulated=tip_sim,
+        theta4_simulated=sim.q[:, 0],
+        tip_error_max=float(np.nanmax(err)) if np.isfinite(err).all() else float("inf"),
+        theta4_error_max=float(np.abs(sim.q[:, 0] - p.q[:, 0]).max()),
+        w_lower=lower,
+        w_upper=upper,
+        feet_lower=feet_lo,
+        feet_upper=feet_hi,
+        w_chosen=np.maximum(aff.alpha * w0 + aff.beta, 0.0),
+        P0=aff.P[0],
+        Q0=aff.Q[0],
+        feet=report,
+        transition=jump,
+        **common,
+    )
+
+
+def _narrow(iv: Interval, other: Interval) -> Interval:
+    """``iv`` cut to ``other``'s [lo, hi] (the shooting search under whole_body)."""
+    assert iv.lo is not None and iv.hi is not None and other.lo is not None
+    assert other.hi is not None
+    lo_l = iv.lo_limit if iv.lo >= other.lo else other.lo_limit
+    hi_l = iv.hi_limit if iv.hi <= other.hi else other.hi_limit
+    lo, hi = max(iv.lo, other.lo), min(iv.hi, other.hi)
+    if lo > hi:
+        return Interval(
+            False,
+            reason(
+                "no_feasible_sdot0",
+                f"the shooting interval [{other.lo:.4g}, {other.hi:.4g}] 1/s "
+                f"misses the feet's [{iv.lo:.4g}, {iv.hi:.4g}] 1/s",
+            ),
+            lo_limit=lo_l,
+            hi_limit=hi_l,
+        )
+    return dataclasses.replace(iv, lo=lo, hi=hi, lo_limit=lo_l, hi_limit=hi_l)

@@ -62,7 +62,7 @@ def test_analyze_file_sets_and_preset(tmp_path: Path) -> None:
     sc = json.loads(r.stdout)["scenario"]
     assert sc["gait"]["v"] == 0.28 and sc["gait"]["d"] == 0.26
     assert sc["gait"]["spline_ends"] == "clamped" and sc["gait"]["crutch_lift"] is None
-    assert sc["bounds"] == {"tau5_max": 1025.0, "f6_max": 675.0}  # the preset's
+    assert sc["bounds"] == {"tau5_max": 1025.0, "f6_max": 675.0, "leg_torque_max": None}
     assert json.loads(r.stdout)["stage2"]["feasible"] is False  # clamped: singular, still 0
     r = cli("analyze", "-", stdin=json.dumps({"sampling": {"rate_hz": 200}}))
     assert r.returncode == 0 and json.loads(r.stdout)["scenario"]["sampling"]["rate_hz"] == 200

@@ -13,10 +13,13 @@ import pytest
 from app import figures as F
 from app.services import CACHE, analysis_dict, resolve_scenario
 
+#: The paper's scope (legs welded, A22): stage 2 feasible, so every panel draws a trajectory.
+WELDED = {"options": {"stage2_contacts": "legs_welded"}}
+
 
 @pytest.fixture(scope="module")
 def paper() -> dict:
-    return analysis_dict(resolve_scenario({}))
+    return analysis_dict(resolve_scenario(WELDED))
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +59,7 @@ def test_infeasible_notes_read_as_plotly_draws_them(infeasible):
     """Why stage 2 is infeasible, in fig. 11 and the phase plane: ≤, ≥ and ṡ0 for the engine's
     <=, >= and sdot0, and two lines when longer than NOTE_CHARS characters, each within the
     ~130 characters of 13-px text a full-width panel holds at 1366 px (one line did not)."""
-    reason = infeasible["stage2"]["reason"]
+    reason = infeasible["stage2"]["reason"]["detail"]
     assert "<=" in reason or ">=" in reason  # the engine's ASCII text
     for name in ("fig11", "phase"):
         (note,) = [a for a in F.FIGURES[name](infeasible, 300).layout.annotations
@@ -134,7 +137,7 @@ def test_bound_lines_are_one_trace_each(paper):
 def test_panel_structure_does_not_depend_on_the_numbers(paper):
     """What the page compares to choose its fast path: everything but data arrays, texts and
     axis ranges."""
-    other = analysis_dict(resolve_scenario({"body": {"M4": 5.5}}))
+    other = analysis_dict(resolve_scenario({"body": {"M4": 5.5}, **WELDED}))
 
     def structure(spec: dict) -> str:
         data = [{k: v for k, v in tr.items() if k not in ("x", "y", "text")} for tr in spec["data"]]

@@ -85,12 +85,24 @@ class Stage1Out(_Out):
     peak_ratio: dict[str, Num] = Field(description="Peak effort / its bound [-].")
 
 
-class Limit(_Out):
-    """What sets one end of the ṡ0 interval."""
+class ReasonOut(_Out):
+    """A verdict's reason (engine.reasons; the codes are listed in MODEL.md)."""
 
-    constraint: str = Field(description="e.g. 'tau5 <= tau5_max', 'f6 >= -f6_max', 'w > 0'.")
+    code: str = Field(description="Stable snake_case code, e.g. 'feet_lift_rear', 'f6_bound', "
+                      "'crutch_slip_stage1' (engine.reasons.CODES).")
+    text: str = Field(description="One plain-language sentence.")
+    detail: str = Field(description="The technical sentence, with numbers.")
+
+
+class Limit(ReasonOut):
+    """What sets one end of the ṡ0 interval: the reason, where and when it binds."""
+
+    constraint: str = Field(description="e.g. 'tau5 <= tau5_max', 'f6 >= -f6_max', 'w > 0', "
+                            "'rear Fz >= 0'.")
     s: Num = Field(description="Path parameter where it binds [s].")
     where: Num = Field(description="Fraction of the path [0, 1].")
+    t: Num = Field(description="Time into the swing where it binds, along this end's time law "
+                   "[s] (null if not finite).")
 
 
 class IntervalLimits(_Out):
@@ -105,13 +117,69 @@ class Phase(_Out):
     w_lower: Series = Field(description="Lowest feasible w (G,) (empty when infeasible).")
     w_upper: Series = Field(description="Highest feasible w (G,) (empty when infeasible).")
     w: Series = Field(description="The chosen w(s) (G,) (empty when infeasible).")
+    feet_lower: Series = Field(description="Lowest w the feet allow (G,) (MODEL.md N15).")
+    feet_upper: Series = Field(description="Highest w the feet allow (G,).")
+
+
+class FootForces(_Out):
+    """The ground's force on one foot [N] per stage-2 sample, (K,)."""
+
+    fx: Series
+    fz: Series
+    cop_x: Series = Field(description="Centre of pressure, world x [m], (K,).")
+
+
+class LegTorques(_Out):
+    names: list[str] = Field(description="theta1l theta2l theta3l theta3r theta2r theta1r.")
+    tau: Table = Field(description="Torques holding the legs (K, 6) [N·m].")
+
+
+class FeetOut(_Out):
+    """The feet during the crutch swing (MODEL.md N15–N17): ground on the body, N and m, at
+    the samples of stage2.t; the split between the feet is the documented rule of N17."""
+
+    t: Series = Field(description="Time [s], (K,) (= stage2.t).")
+    total_fx: Series = Field(description="Total horizontal force on both feet [N], (K,).")
+    total_fz: Series = Field(description="Total vertical force on both feet [N], (K,).")
+    total_moment: Series = Field(description="Total moment about the rear ankle [N·m], (K,).")
+    rear: FootForces
+    front: FootForces
+    min_fz_N: Num = Field(description="Smallest normal force of either foot [N].")
+    max_friction_ratio: Num = Field(description="Largest |Fx|/Fz of either foot [-] (null if "
+                                    "a foot pulls).")
+    leg_torques: LegTorques
+    leg_torque_peak: dict[str, Num] = Field(description="Peak |torque| per leg joint [N·m].")
+    leg_torque_max: Num = Field(description="bounds.leg_torque_max (null = unset).")
+    leg_torque_ok: bool | None = Field(description="Knee and hip peaks within the bound.")
+
+
+class TransitionOut(_Out):
+    """The stage 1 → 2 velocity jump at the frozen pose (MODEL.md N18), eq. (1) order."""
+
+    qd_before: Series
+    qd_after: Series
+    velocity_jump: Series
+    impulse: Series = Field(description="M·Δq̇ [N·m·s, N·s], (9,).")
+    kinetic_energy_before_J: Num
+    kinetic_energy_after_J: Num
+    jump_energy_J: Num = Field(description="½ Δq̇ᵀ M Δq̇ [J].")
+    swing_heel_touchdown_velocity: Series = Field(description="(x, z) [m/s] end of stage 1.")
+    crutch_tip_touchdown_velocity: Series = Field(description="(x, z) [m/s] end of stage 2.")
 
 
 class Stage2Out(_Out):
     """Stage 2 (the crutch swing, eqs. 23–29), K samples; arrays are empty when infeasible."""
 
-    feasible: bool = Field(description="A feasible ṡ0 exists and was chosen.")
-    reason: str = Field(description="Why (not) feasible, in words.")
+    feasible: bool = Field(description="A feasible ṡ0 exists under the chosen contact model "
+                           "and was chosen.")
+    reason: ReasonOut = Field(description="Why (not) feasible.")
+    contacts: str = Field(description="options.stage2_contacts: 'whole_body' | 'legs_welded'.")
+    ankles: str = Field(description="options.stage2_ankles: 'passive' | 'locked'.")
+    executable: bool = Field(description="The plan can be carried out with these contacts.")
+    trajectory_scope: str | None = Field(description="'whole_body', 'legs_welded' (the "
+                                         "trajectory at the welded ṡ0 when the feet make stage "
+                                         "2 infeasible) or null (no trajectory).")
+    robust: bool | None = Field(description="False for a single ṡ0 through a saddle.")
     s: Series = Field(description="Path parameter s(t) [s], (K,).")
     t: Series = Field(description="Time [s] from the start of stage 1, (K,).")
     sdot: Series = Field(description="ṡ [-], (K,).")
@@ -127,6 +195,8 @@ class Stage2Out(_Out):
     sdot0: Num = Field(description="Chosen ṡ0 [1/s].")
     duration: Num = Field(description="Stage-2 duration [s].")
     interval_limits: IntervalLimits
+    welded_interval: list[Num] | None = Field(description="The legs-welded [lo, hi] (A22).")
+    welded_interval_limits: IntervalLimits
     singular_s: Num = Field(description="Where A(s) of eq. (27) vanishes [s], if it does.")
     tip_desired: Table = Field(description="Tip on the time-scaled path (x, z) [m], (K, 2).")
     tip_nominal: Table = Field(description="Tip on the path at s = t (x, z) [m], (K, 2).")
@@ -136,6 +206,8 @@ class Stage2Out(_Out):
     theta4_error_max_rad: Num = Field(description="Largest simulated θ4 error [rad].")
     phase: Phase
     q_legs: Series = Field(description="The frozen 9-coordinate pose of stage 2 (A22).")
+    feet: FeetOut | None = Field(description="Present whenever q is.")
+    transition: TransitionOut | None
 
 
 class Inequality(_Out):
@@ -188,9 +260,19 @@ class SummaryOut(_Out):
     no_slip_foot: bool = Field(description="mu_foot ≤ friction.mu_foot.")
     stage1_peak: dict[str, Num]
     stage1_peak_ratio: dict[str, Num]
+    gait_feasible: bool = Field(description="The whole step: stage-1 contact and friction, "
+                                "stage 2 under the contact model, lift-off.")
+    gait_reason: ReasonOut | None = Field(description="The first failing condition (null "
+                                          "when feasible).")
     stage2_feasible: bool
-    stage2_reason: str
+    stage2_reason: ReasonOut
+    stage2_contacts: str
+    stage2_executable: bool
+    stage2_trajectory_scope: str | None
     sdot0_interval: list[Num] | None
+    welded_sdot0_interval: list[Num] | None
+    feet_min_fz_N: Num
+    feet_max_friction_ratio: Num
     sdot0: Num
     stage2_duration_s: Num
     region_inside: bool | None

@@ -140,6 +140,12 @@ FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
     "bounds": {
         "tau5_max": _pos("N·m", "Stage-2 bound |τ5| ≤ tau5_max of the shoulder actuator."),
         "f6_max": _pos("N", "Stage-2 bound |f6| ≤ f6_max of the telescopic actuator."),
+        "leg_torque_max": FieldDoc(
+            "N·m",
+            "Bound on the knee and hip torques holding the legs during the crutch swing; "
+            "null = unset (reported, not a constraint; MODEL.md N17).",
+            range="> 0, or null",
+        ),
     },
     "friction": {
         "mu_crutch": FieldDoc(
@@ -177,7 +183,19 @@ FIELD_DOCS: dict[str, dict[str, FieldDoc]] = {
             "The stance-foot reaction carries the fixed stance foot's own weight (A21).",
             range="true or false",
         ),
-        "gravity": FieldDoc("m/s²", "Gravitational acceleration.", 0.0, 30.0),
+        "gravity": FieldDoc("m/s²", "Gravitational acceleration.", 0.0, 30.0, lo_open=True),
+        "stage2_contacts": _choice(
+            "Stage-2 contact model (MODEL.md N15): 'whole_body' (the feet carry the crutch "
+            "swing: their contact wrench cone bounds ṡ0) or 'legs_welded' (the paper's scope, A22)."
+        ),
+        "stage2_ankles": _choice(
+            "Stage-2 ankles (N16): 'passive' (each foot a pin at its ankle) or 'locked' (each "
+            "foot a flat heel–toe contact)."
+        ),
+        "stage2_start": _choice(
+            "Stage-2 start (N18): 'planned' (ṡ0 from sdot0; the stage 1 → 2 velocity jump is "
+            "reported) or 'rest' (ṡ0 = 0, no jump of the crutch joints)."
+        ),
     },
     "sampling": {
         "rate_hz": FieldDoc(

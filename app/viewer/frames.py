@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine import kinematics
-from engine.pipeline import Analysis
+from engine.results import Analysis
 
 #: Extra fixed points of the stance foot (it is the chain's base and does not move).
 STANCE_FOOT = ("sole_l", "toe_l", "heel_l")

@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 
 from ..params import Scenario
-from ..pipeline import Analysis, analyze
+from ..pipeline import analyze
 from ..region import contact_modes, separation_inequalities
+from ..results import Analysis
 from ..stage1 import ACTUATOR_NAMES
 from .liftoff import compare_liftoff, liftoff_band
 from .report import Report, combine, plain
@@ -28,7 +29,7 @@ def _region_at_rest(an: Analysis) -> tuple[np.ndarray, Any, Any, list[str]]:
     ``ContactModes`` at q0 with q̇ = 0 (MuJoCo's lift-off experiment starts at rest), and notes.
     The analysis' own region is used when it was computed at rest."""
     sc, s2, rg = an.scenario, an.stage2, an.region
-    q0 = s2.q[0] if s2.feasible else an.setup.path(np.array([an.setup.plan.s0]), sc).q[0]
+    q0 = s2.q[0] if s2.has_trajectory else an.setup.path(np.array([an.setup.plan.s0]), sc).q[0]
     if rg.velocity == "rest" and rg.modes is not None:
         return q0, rg.inequalities, rg.modes, []
     rest = np.zeros(3)
@@ -82,13 +83,13 @@ def verify_all(
     notes: list[str] = []
     stage2_data = None
     legs = an.stage1.motion.q[-1, :3]
-    if an.stage2.feasible:
+    if an.stage2.has_trajectory:
         s2 = verify_stage2(sc, an.stage2, legs=legs)
         parts.append(s2)
         t_offset = float(an.stage1.motion.t[-1])
         stage2_data = {"t": s2.data["t"] + t_offset, "tip": s2.data["tip"]}
     else:
-        notes.append(f"stage 2 infeasible ({an.stage2.reason}): no replay")
+        notes.append(f"stage 2 infeasible ({an.stage2.reason.detail}): no replay")
     q0, ineqs, modes, lift_notes = _region_at_rest(an)
     if band is None:
         band = liftoff_band(sc, legs=legs, pose=q0)

@@ -94,13 +94,16 @@ def test_decimate_one_is_the_full_result() -> None:
     assert decimate_result(result, 1) is result
 
 
-@pytest.mark.parametrize(("scenario", "reason"), [
-    ({"gait": {"spline_ends": "clamped"}}, "singular"),
-    ({"bounds": {"f6_max": 50.0}}, "no feasible sdot0"),
-    ({"options": {"sdot0": 100.0}}, "outside the feasible"),
+@pytest.mark.parametrize(("scenario", "code", "reason"), [
+    ({"gait": {"spline_ends": "clamped"}}, "singular_time_scaling", "singular"),
+    ({"bounds": {"f6_max": 50.0}}, "f6_bound", "no feasible sdot0"),
+    ({"options": {"sdot0": 100.0}}, "sdot0_outside_interval", "outside the feasible"),
 ])
-def test_infeasible_design_is_a_normal_answer(client: TestClient, scenario: dict,
+def test_infeasible_design_is_a_normal_answer(client: TestClient, scenario: dict, code: str,
                                               reason: str) -> None:
+    """The paper's scope (legs welded), where these are the reasons."""
+    scenario = {**scenario, "options": {**scenario.get("options", {}),
+                                        "stage2_contacts": "legs_welded"}}
     for step in (1, 10):
         r = client.post(f"/api/v1/analysis?decimate={step}", json=fast(**scenario))
         assert r.status_code == 200
@@ -108,7 +111,9 @@ def test_infeasible_design_is_a_normal_answer(client: TestClient, scenario: dict
         AnalysisOut.model_validate(result)
         assert result["stage2"]["feasible"] is False
         assert result["summary"]["stage2_feasible"] is False
-        assert reason in result["stage2"]["reason"]
+        assert result["stage2"]["reason"]["code"] == code
+        assert reason in result["stage2"]["reason"]["detail"]
+        assert result["summary"]["stage2_reason"] == result["stage2"]["reason"]
         assert result["stage2"]["t"] == [] and result["stage2"]["sdot0"] is None
 
 

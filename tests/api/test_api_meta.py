@@ -28,7 +28,8 @@ def test_presets(client: TestClient) -> None:
         assert p["scenario"] == scenario_to_dict(PRESETS[p["name"]]())
         assert p["description"]
     tight = next(p for p in body["presets"] if p["name"] == "tight-bounds")
-    assert tight["scenario"]["bounds"] == {"tau5_max": 1025.0, "f6_max": 675.0}
+    assert tight["scenario"]["bounds"] == {"tau5_max": 1025.0, "f6_max": 675.0,
+                                           "leg_torque_max": None}
 
 
 def test_openapi_is_a_manual(client: TestClient) -> None:

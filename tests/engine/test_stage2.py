@@ -10,7 +10,7 @@ from scipy.integrate import odeint, solve_ivp
 
 from engine import dynamics, kinematics
 from engine.model import ChainModel, full_model
-from engine.params import Bounds, Gait, Scenario
+from engine.params import Bounds, Gait, Options, Scenario
 from engine.pipeline import analyze
 from engine.stage1 import stage1_analysis
 from engine.stage2 import (
@@ -24,10 +24,13 @@ from engine.stage2 import (
     stage2_setup,
 )
 
+#: The paper's scope (A22): the legs welded to the ground, today's interval [1.473596, 1.884558].
+WELDED = Scenario(options=Options(stage2_contacts="legs_welded"))
+
 
 @pytest.fixture(scope="module")
 def default():
-    return analyze(Scenario())
+    return analyze(WELDED)
 
 
 def test_reduced_model_equals_full_block(default):
@@ -132,6 +135,7 @@ def test_exact_solution_properties(default):
     check(s2.qd, s2.qdd, np.gradient(s2.qdd, dt, axis=0))
     # the lowest ṡ0 lands the crutch at rest (w(s_f) = 0) — "complete stop" (A18)
     assert s2.interval.lo_limit.constraint == "w > 0"
+    assert s2.interval.lo_limit.code == "crutch_stalls"
     assert s2.sdot[-1] < 0.05 * s2.sdot.max()
     # open-loop forward simulation (eq. 29) tracks the desired tip path (fig. 11)
     assert s2.tip_error_max < 1e-4
@@ -229,7 +233,7 @@ def test_singular_coefficients_are_a_result_not_a_crash():
     iv, aff = exact_interval(co, (1.0, 1.0))
     assert not iv.feasible and aff is None
     assert iv.singular_s == pytest.approx(0.5)
-    assert "singular" in iv.reason
+    assert iv.reason.code == "singular_time_scaling" and "singular" in iv.reason.detail
 
 
 @pytest.mark.parametrize(
@@ -260,14 +264,15 @@ def test_clamped_ends_are_singular_at_s0():
 
 
 def test_sdot0_choices():
-    lo_hi = analyze(Scenario()).stage2.interval
+    lo_hi = analyze(WELDED).stage2.interval
     for choice, expect in (("mid", 0.5 * (lo_hi.lo + lo_hi.hi)), ("highest", lo_hi.hi)):
-        sc = Scenario(options=dataclasses.replace(Scenario().options, sdot0=choice))
+        sc = Scenario(options=dataclasses.replace(WELDED.options, sdot0=choice))
         assert analyze(sc).stage2.sdot0 == pytest.approx(expect)
     v = 0.5 * (lo_hi.lo + lo_hi.hi) + 0.01
-    sc = Scenario(options=dataclasses.replace(Scenario().options, sdot0=v))
+    sc = Scenario(options=dataclasses.replace(WELDED.options, sdot0=v))
     r = analyze(sc).stage2
     assert r.feasible and r.sdot0 == pytest.approx(v)
-    sc = Scenario(options=dataclasses.replace(Scenario().options, sdot0=lo_hi.hi + 1))
+    sc = Scenario(options=dataclasses.replace(WELDED.options, sdot0=lo_hi.hi + 1))
     r = analyze(sc).stage2
-    assert not r.feasible and "outside" in r.reason
+    assert not r.feasible and r.reason.code == "sdot0_outside_interval"
+    assert "outside" in r.reason.detail

@@ -1,0 +1,469 @@
+"""The feet during the crutch swing (stage 2 with the whole body, MODEL.md N15–N17).
+
+The legs and the pelvis are held at the stage-1 final pose ``q_legs`` and the crutch tip is in
+the air, so the ground's wrench on the feet is whole-body momentum balance about the rear
+(stance) ankle O:
+
+    F = Σ_j m_j (p̈_j − g⃗),   M_O = Σ_j [(p_j − O) × m_j (p̈_j − g⃗)]_y + Σ_j I_j φ̈_j,
+
+(planar, (r × f)_y = r_z f_x − r_x f_z). Along the path p̈_j = u_j s̈ + v_j w with
+u_j = J_j q′ and v_j = J_j q″ + J̇_j(q′) q′ (w = ṡ²), and s̈ = −(B w + C)/A (eq. 27), so every
+term is affine in w0 = ṡ0² (``engine.stage2.affine_solution``).
+
+Passive ankles (N16, default): no moment crosses an ankle, so the "arch" above the ankles
+(shanks, thighs, pelvis, trunk, crutch) rests on two pins, the rear ankle O and the front
+ankle A_f: R_r + R_f = F_arch and (A_f − O) × R_f = M_arch. One internal force is free: the
+thrust H = R_fx. Each foot passes its pin force plus its own weight to the ground; the centre of
+pressure follows from the foot's own moment balance about its ankle. Conditions per foot:
+Fz ≥ 0, |Fx| ≤ μ_foot Fz and the pressure centre on the sole (heel l_ab behind, toe l_af ahead
+of the ankle). They are linear in (w0, H); H is eliminated exactly (Fourier–Motzkin: every pair
+of a lower and an upper bound on H), leaving linear inequalities in w0 per path sample.
+
+Locked ankles: the body is one rigid piece on two flat feet with heel and toe points; its
+contact wrench cone (Caron, Pham & Nakamura 2015, "Stability of surface contacts for humanoid
+robots: closed-form formulae of the contact wrench cone") is the cone of the 8 edges (±μ, 1) at
+the 4 points, whose faces are found by enumerating pairs of edges (``cwc_faces``); the total
+wrench must lie in it, again linear in w0.
+
+The report (both models) splits the total with the passive rule and the thrust chosen for equal
+friction ratios at both feet (closed form, ``split``), and gives the leg joint torques that hold
+the legs under that split (``leg_torques``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import dynamics, kinematics
+from .model import ChainModel
+from .params import Scenario
+
+#: The leg joints (eq. 1 indices) whose torques hold the legs in stage 2, and their names.
+LEG_JOINTS = (0, 1, 2, 6, 7, 8)
+LEG_JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta3r", "theta2r", "theta1r")
+#: The knee and hip joints (actuated in stage 2; ``bounds.leg_torque_max`` applies to them).
+HELD_JOINTS = ("theta2l", "theta3l", "theta3r", "theta2r")
+
+
+def _cross(r: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """(r × f)_y = r_z f_x − r_x f_z for (..., 2) arrays with columns (x, z)."""
+    return r[..., 1] * f[..., 0] - r[..., 0] * f[..., 1]
+
+
+@dataclass(frozen=True)
+class FeetGeometry:
+    """The frozen legs' contact geometry: the rear ankle O ``rear`` and the front ankle A_f
+    ``front`` (2,) [m], the front foot's centre of mass ``p_ff`` (2,) and mass ``m_f`` [kg], the
+    rear foot's weight ``W_r`` [N] (options.include_foot_weight), ``arch`` the massive
+    full-model points above the ankles, the sole ``l_ab``/``l_af`` [m], ``mu``
+    (friction.mu_foot) and ``g``."""
+
+    rear: np.ndarray
+    front: np.ndarray
+    p_ff: np.ndarray
+    m_f: float
+    W_r: float
+    arch: np.ndarray
+    l_ab: float
+    l_af: float
+    mu: float
+    g: float
+    q_legs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(9))
+
+    @property
+    def delta(self) -> np.ndarray:
+        """A_f − O (2,) [m]."""
+        return self.front - self.rear
+
+
+def geometry(sc: Scenario, full: ChainModel, q_legs: np.ndarray) -> FeetGeometry:
+    """The contact geometry of the full model at the frozen pose ``q_legs`` (9,)."""
+    q_legs = np.asarray(q_legs, dtype=float)
+    idx = [full.index(n) for n in ("ankle_r", "foot_r_com")]
+    A_f, p_ff = kinematics.positions(full, q_legs, np.array(idx))[0]
+    foot = full.index("foot_r_com")
+    arch = np.array([j for j in full.massive if j != foot])
+    b = sc.body
+    W_r = (b.M0 + b.motor_masses[0]) * full.gravity if sc.options.include_foot_weight else 0.0
+    return FeetGeometry(
+        rear=full.base.copy(),
+        front=A_f,
+        p_ff=p_ff,
+        m_f=float(full.mass[foot]),
+        W_r=W_r,
+        arch=arch,
+        l_ab=b.l_ab,
+        l_af=b.l_af,
+        mu=sc.friction.mu_foot,
+        g=full.gravity,
+        q_legs=q_legs,
+    )
+
+
+@dataclass(frozen=True)
+class Wrench:
+    """A planar wrench (Fx, Fz [N], My about O [N·m]) along path samples as ``u``·s̈ + ``v``·w +
+    ``g``: each (K, 3)."""
+
+    u: np.ndarray
+    v: np.ndarray
+    g: np.ndarray
+
+    def at(self, sddot: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """The wrench (K, 3) for path accelerations s̈ and w = ṡ² (K,)."""
+        return self.u * sddot[:, None] + self.v * w[:, None] + self.g
+
+
+def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray):
+    """Full 9-coordinate q, q′, q″ (K, 9) of the frozen legs and a reduced path (K, 3) each."""
+    n = q.shape[0]
+    out = [np.tile(q_legs, (n, 1)), np.zeros((n, 9)), np.zeros((n, 9))]
+    for o, x in zip(out, (q, dq, ddq), strict=True):
+        o[:, 3:6] = x
+    return out
+
+
+def arch_wrench(
+    full: ChainModel, geo: FeetGeometry, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+) -> Wrench:
+    """Momentum balance of the arch (every moving or held mass above the ankles) about O along
+    the reduced path q, q′, q″ (K, 3): the wrench its two ankle pins must supply."""
+    qf, dqf, ddqf = full_path(geo.q_legs, q, dq, ddq)
+    pts = geo.arch
+    zero = np.zeros_like(qf)
+    trig = kinematics.direction_trig(full, qf)
+    r = kinematics.positions(full, qf, pts, trig=trig) - geo.rear
+    m = full.mass[pts]
+    au = kinematics.accelerations(full, qf, zero, dqf, pts, trig=trig)  # J q′
+    av = kinematics.accelerations(full, qf, dqf, ddqf, pts, trig=trig)  # J q″ + J̇(q′) q′
+    rot = np.flatnonzero(full.inertia[pts] > 0)
+    inertia = full.inertia[pts][rot]
+    dirs = full.A[full.body_dir[pts][rot]]  # (R, 9): φ̈ = A_dir q̈
+
+    def wrench(a: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        F = np.einsum("p,kpc->kc", m, a)
+        M = np.einsum("p,kp->k", m, _cross(r, a)) + (qdd @ dirs.T) @ inertia
+        return np.column_stack([F, M])
+
+    grav = np.zeros((qf.shape[0], 3))
+    grav[:, 1] = m.sum() * geo.g
+    grav[:, 2] = -geo.g * (r[..., 0] @ m)
+    return Wrench(wrench(au, dqf), wrench(av, ddqf), grav)
+
+
+def feet_total(geo: FeetGeometry, arch: np.ndarray) -> np.ndarray:
+    """The ground's total wrench on both feet (K, 3) (Fx, Fz, My about O) from the arch's
+    (K, 3): plus the feet's own weights (the front foot's centre of mass off the ankle)."""
+    out = arch.copy()
+    out[:, 1] += geo.m_f * geo.g + geo.W_r
+    out[:, 2] -= (geo.p_ff[0] - geo.rear[0]) * geo.m_f * geo.g
+    return out
+
+
+# ----------------------------------------------------------------------------- constraints
+
+
+@dataclass(frozen=True)
+class Lin:
+    """p·w0 + h·H + q per path sample: ``p``, ``q`` (K,), ``h`` a number (the thrust H)."""
+
+    p: np.ndarray
+    h: float
+    q: np.ndarray
+
+    def __add__(self, o: Lin) -> Lin:
+        return Lin(self.p + o.p, self.h + o.h, self.q + o.q)
+
+    def __sub__(self, o: Lin) -> Lin:
+        return Lin(self.p - o.p, self.h - o.h, self.q - o.q)
+
+    def __mul__(self, k: float) -> Lin:
+        return Lin(self.p * k, self.h * k, self.q * k)
+
+    __rmul__ = __mul__
+
+    def value(self, w0: float, H: float | np.ndarray) -> np.ndarray:
+        return self.p * w0 + self.h * H + self.q
+
+
+@dataclass(frozen=True)
+class FeetConstraint:
+    """``value ≥ 0`` in w0 (and the thrust H for passive ankles): ``label``, reason ``code``."""
+
+    label: str
+    code: str
+    value: Lin
+
+
+#: Pairs eliminated by Fourier–Motzkin take the more specific code of their two members.
+_PRIORITY = (
+    "feet_lift_rear",
+    "feet_lift_front",
+    "feet_cop_rear",
+    "feet_cop_front",
+    "feet_tip_back",
+    "feet_tip_forward",
+    "feet_slip",
+)
+
+
+def passive_constraints(geo: FeetGeometry, P: np.ndarray, Q: np.ndarray) -> list[FeetConstraint]:
+    """The passive-ankle conditions in (w0, H) for the arch wrench ``P·w0 + Q`` (K, 3)."""
+    z = np.zeros(P.shape[0])
+    Fx, Fz, Ma = (Lin(P[:, i], 0.0, Q[:, i]) for i in range(3))
+    H = Lin(z, 1.0, z)
+    dx, dz = geo.delta
+    Rfz = (dz * H - Ma) * (1.0 / dx)  # (A_f − O) × R_f = M_arch, R_fx = H
+    one = Lin(z, 0.0, z + 1.0)
+    Fz_f = Rfz + geo.m_f * geo.g * one
+    Fz_r = Fz - Rfz + geo.W_r * one
+    Fx_f, Fx_r = H, Fx - H
+    L0, hf = geo.rear[1], geo.front[1]
+    tf = (geo.p_ff[0] - geo.front[0]) * geo.m_f * geo.g * one  # front foot weight's moment
+    mu, lab, laf = geo.mu, geo.l_ab, geo.l_af
+    return [
+        FeetConstraint("rear Fz >= 0", "feet_lift_rear", Fz_r),
+        FeetConstraint("front Fz >= 0", "feet_lift_front", Fz_f),
+        FeetConstraint("rear Fx <= mu Fz", "feet_slip", mu * Fz_r - Fx_r),
+        FeetConstraint("rear -Fx <= mu Fz", "feet_slip", mu * Fz_r + Fx_r),
+        FeetConstraint("front Fx <= mu Fz", "feet_slip", mu * Fz_f - Fx_f),
+        FeetConstraint("front -Fx <= mu Fz", "feet_slip", mu * Fz_f + Fx_f),
+        # rear CoP x = −L0·Fx/Fz (the force passes through the ankle) on [−l_ab, l_af]
+        FeetConstraint("rear CoP <= toe", "feet_cop_rear", laf * Fz_r + L0 * Fx_r),
+        FeetConstraint("rear CoP >= heel", "feet_cop_rear", lab * Fz_r - L0 * Fx_r),
+        # front: (x_c − A_fx)·Fz = (p_ffx − A_fx)·m_f·g − h_f·Fx on [−l_ab, l_af]
+        FeetConstraint("front CoP <= toe", "feet_cop_front", laf * Fz_f - tf + hf * Fx_f),
+        FeetConstraint("front CoP >= heel", "feet_cop_front", lab * Fz_f + tf - hf * Fx_f),
+    ]
+
+
+def eliminate_thrust(cons: list[FeetConstraint]) -> list[FeetConstraint]:
+    """Fourier–Motzkin on H: the constraints free of H and, for every pair of a lower bound
+    (h > 0) and an upper bound (h < 0) on H, g_i/h_i + g_j/|h_j| ≥ 0 — exactly the w0 for which
+    some thrust satisfies all of them (H is unbounded)."""
+    free = [c for c in cons if c.value.h == 0]
+    lower = [c for c in cons if c.value.h > 0]
+    upper = [c for c in cons if c.value.h < 0]
+    out = list(free)
+    for a in lower:
+        for b in upper:
+            code = min(a.code, b.code, key=_PRIORITY.index)
+            v = a.value * (1 / a.value.h) + b.value * (1 / -b.value.h)
+            out.append(FeetConstraint(f"{a.label} & {b.label}", code, Lin(v.p, 0.0, v.q)))
+    return out
+
+
+def contact_points(geo: FeetGeometry) -> np.ndarray:
+    """Heel and toe of the rear and the front foot on the ground (4, 2) [m] (locked ankles)."""
+    xs = (
+        geo.rear[0] - geo.l_ab,
+        geo.rear[0] + geo.l_af,
+        geo.front[0] - geo.l_ab,
+        geo.front[0] + geo.l_af,
+    )
+    return np.array([[x, 0.0] for x in xs])
+
+
+def cwc_generators(points: np.ndarray, mu: float, origin: np.ndarray) -> np.ndarray:
+    """The edges of the friction cones at ``points`` (P, 2) as wrenches (Fx, Fz, My about
+    ``origin``): (2P, 3), ordered (point 0: +μ, −μ; point 1: …)."""
+    out = []
+    for p in points:
+        r = p - origin
+        for s in (1.0, -1.0):
+            f = np.array([s * mu, 1.0])
+            out.append([f[0], f[1], r[1] * f[0] - r[0] * f[1]])
+    return np.array(out)
+
+
+def cwc_faces(gens: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Faces n·w ≥ 0 of the cone spanned by the generators (G, 3), by enumeration: the plane
+    through two generators is a face when every generator lies on one side of it (Caron et al.
+    2015 give the closed form for one rectangular foot; this enumeration is the same cone for
+    any planar set of points). Returns unit normals (F, 3) and the spanning pair of each."""
+    normals: list[np.ndarray] = []
+    pairs: list[tuple[int, int]] = []
+    scale = np.abs(gens).max()
+    for i in range(len(gens)):
+        for j in range(i + 1, len(gens)):
+            n = np.cross(gens[i], gens[j])
+            norm = np.linalg.norm(n)
+            if norm <= 1e-12 * scale**2:
+                continue
+            n = n / norm
+            side = gens @ n
+            if np.all(side >= -tol * scale):
+                pass
+            elif np.all(side <= tol * scale):
+                n = -n
+            else:
+                continue
+            if not any(np.allclose(n, m, atol=1e-12) for m in normals):
+                normals.append(n)
+                pairs.append((i, j))
+    return np.array(normals), pairs
+
+
+def locked_constraints(geo: FeetGeometry, P: np.ndarray, Q: np.ndarray) -> list[FeetConstraint]:
+    """Locked ankles: the total wrench (from the arch's ``P·w0 + Q``) inside the feet's CWC."""
+    pts = contact_points(geo)
+    gens = cwc_generators(pts, geo.mu, geo.rear)
+    normals, pairs = cwc_faces(gens)
+    tot_q = feet_total(geo, Q)
+    names = ("rear heel", "rear toe", "front heel", "front toe")
+    out = []
+    for n, (i, j) in zip(normals, pairs, strict=True):
+        a, b = i // 2, j // 2
+        if a == b:  # both edges at one point: the pressure centre at that extreme point
+            code = "feet_tip_back" if a == 0 else "feet_tip_forward"
+            label = f"CoP within {names[a]}"
+        else:
+            code, label = "feet_slip", "total |Fx| <= mu Fz"
+        out.append(FeetConstraint(label, code, Lin(P @ n, 0.0, tot_q @ n)))
+    return out
+
+
+# ----------------------------------------------------------------------------- report
+
+
+@dataclass(frozen=True)
+class FeetSplit:
+    """The ground's forces on each foot (K,) [N], the rear centre of pressure ``rear_cop_x``
+    (K,) [m] (world x) and the front contact point ``front_cop_x``; ``total`` (K, 3)."""
+
+    total: np.ndarray
+    rear_fx: np.ndarray
+    rear_fz: np.ndarray
+    rear_cop_x: np.ndarray
+    front_fx: np.ndarray
+    front_fz: np.ndarray
+    front_cop_x: np.ndarray
+
+
+def split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
+    """Both feet's forces under the passive two-pin rule, the thrust H = Fx_f chosen in closed
+    form (MODEL.md N17): equal friction ratios Fx_i/Fz_i = ρ = Fx/Fz (total) where that leaves
+    both feet pushing — with Fx_f = ρ Fz_f and Fz_f = R_fz + m_f g the moment balance gives
+    R_fz = (Δz ρ m_f g − M)/(Δx − Δz ρ) — else the foot that pulls gets no horizontal force
+    (H = 0 if the front pulls at H = 0, H = Fx if the rear pulls at H = Fx), else H = Fx/2."""
+    tot = feet_total(geo, arch)
+    Fx, Fz, M = arch.T
+    dx, dz = geo.delta
+    mg = geo.m_f * geo.g
+
+    def normals(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Rfz = (dz * H - M) / dx  # (A_f − O) × R_f = M_arch with R_fx = H
+        return Fz - Rfz + geo.W_r, Rfz + mg  # rear, front
+
+    ok = tot[:, 1] > 0
+    rho = np.where(ok, tot[:, 0] / np.where(ok, tot[:, 1], 1.0), 0.0)
+    H_eq = rho * ((dz * rho * mg - M) / (dx - dz * rho) + mg)
+    rear_eq, front_eq = normals(H_eq)
+    H = np.where(
+        ok & (rear_eq > 0) & (front_eq > 0),
+        H_eq,
+        np.where(normals(0 * Fx)[1] <= 0, 0.0, np.where(normals(Fx)[0] <= 0, Fx, 0.5 * Fx)),
+    )
+    rear_fz, front_fz = normals(H)
+    rear_fx, front_fx = Fx - H, H
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rear_cop = geo.rear[0] - geo.rear[1] * rear_fx / rear_fz
+        front_cop = (
+            geo.front[0] + ((geo.p_ff[0] - geo.front[0]) * mg - geo.front[1] * front_fx) / front_fz
+        )
+    return FeetSplit(tot, rear_fx, rear_fz, rear_cop, front_fx, front_fz, front_cop)
+
+
+def friction_ratios(sp: FeetSplit) -> np.ndarray:
+    """max(|Fx|/Fz) over the two feet per sample (K,), inf where a foot does not push."""
+    out = []
+    for fx, fz in ((sp.rear_fx, sp.rear_fz), (sp.front_fx, sp.front_fz)):
+        out.append(np.where(fz > 0, np.abs(fx) / np.where(fz > 0, fz, 1.0), np.inf))
+    return np.maximum(*out)
+
+
+def leg_torques(
+    full: ChainModel,
+    geo: FeetGeometry,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    sp: FeetSplit,
+) -> np.ndarray:
+    """Generalised forces (K, 9) of the full model (eq. 1 order) that hold the frozen legs
+    while the reduced joints follow q, q̇, q̈ (K, 3), the front foot pushed by the ground at its
+    pressure centre: τ = M q̈ + B + G − J_Afᵀ F_f − a_footᵀ [(c_f − A_f) × F_f]_y. The rear
+    ground force is the reaction at the model's fixed root. With the passive rule the ankle
+    torques (θ1l, θ1r) vanish and (τ4, τ5, f6) are the stage-2 efforts (tested)."""
+    qf, qdf, qddf = full_path(geo.q_legs, q, qd, qdd)
+    h = dynamics.inverse_dynamics(full, qf, qdf, qddf)
+    Ff = np.column_stack([sp.front_fx, sp.front_fz])
+    J = kinematics.jacobians(full, qf, np.array([full.index("ankle_r")]))[:, 0]  # (K, 2, 9)
+    c = np.column_stack([sp.front_cop_x, np.zeros_like(sp.front_cop_x)])
+    moment = _cross(c - geo.front, Ff)
+    foot_dir = full.A[full.body_dir[full.index("foot_r_com")]]
+    return h - np.einsum("kci,kc->ki", J, Ff) - moment[:, None] * foot_dir
+
+
+@dataclass(frozen=True)
+class FeetReport:
+    """The feet along a stage-2 trajectory (K samples): the ``split`` (``FeetSplit``), the
+    smallest foot normal force ``min_fz`` [N], the largest friction ratio ``max_friction_ratio``
+    (inf if a foot pulls), the leg joint torques ``leg_tau`` (K, 6) (``LEG_JOINT_NAMES``) that
+    hold the legs under the split, their peaks ``leg_peak`` [N·m] and ``bounds.leg_torque_max``."""
+
+    split: FeetSplit
+    min_fz: float
+    max_friction_ratio: float
+    leg_tau: np.ndarray
+    leg_peak: dict[str, float]
+    leg_torque_max: float | None
+
+    @property
+    def leg_torque_ok(self) -> bool | None:
+        """The held (knee, hip) torques within ``leg_torque_max`` (None when unset)."""
+        if self.leg_torque_max is None:
+            return None
+        return max(self.leg_peak[n] for n in HELD_JOINTS) <= self.leg_torque_max
+
+    def to_dict(self, t: np.ndarray) -> dict:
+        sp = self.split
+        return {
+            "t": t,
+            "total_fx": sp.total[:, 0],
+            "total_fz": sp.total[:, 1],
+            "total_moment": sp.total[:, 2],
+            "rear": {"fx": sp.rear_fx, "fz": sp.rear_fz, "cop_x": sp.rear_cop_x},
+            "front": {"fx": sp.front_fx, "fz": sp.front_fz, "cop_x": sp.front_cop_x},
+            "min_fz_N": self.min_fz,
+            "max_friction_ratio": self.max_friction_ratio,
+            "leg_torques": {"names": list(LEG_JOINT_NAMES), "tau": self.leg_tau},
+            "leg_torque_peak": self.leg_peak,
+            "leg_torque_max": self.leg_torque_max,
+            "leg_torque_ok": self.leg_torque_ok,
+        }
+
+
+def feet_report(
+    full: ChainModel,
+    geo: FeetGeometry,
+    arch: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    leg_torque_max: float | None,
+) -> FeetReport:
+    """The report for the arch wrench ``arch`` (K, 3) along the motion q, q̇, q̈ (K, 3)."""
+    sp = split(geo, arch)
+    tau = leg_torques(full, geo, q, qd, qdd, sp)[:, list(LEG_JOINTS)]
+    peak = {n: float(np.abs(tau[:, i]).max()) for i, n in enumerate(LEG_JOINT_NAMES)}
+    return FeetReport(
+        sp,
+        float(min(sp.rear_fz.min(), sp.front_fz.min())),
+        float(friction_ratios(sp).max()),
+        tau,
+        peak,
+        leg_torque_max,
+    )

@@ -1,4 +1,6 @@
-"""Stage-2 benchmark: exact ṡ0 interval vs the paper's shooting search, and the whole pipeline.
+"""Stage-2 benchmark: exact ṡ0 interval vs the paper's shooting search, and the whole pipeline
+with the feet constraints (options.stage2_contacts = "whole_body") against without them
+("legs_welded"), measured interleaved in the same run (issue 16: whole_body ≤ 1.3× legs_welded).
 
 Run: .venv/bin/python bench/bench_stage2.py   (prints; never gates)
 """
@@ -10,7 +12,7 @@ import time
 
 import numpy as np
 
-from engine.params import Scenario
+from engine.params import Body, Crutch, Gait, Options, Scenario
 from engine.pipeline import analyze
 from engine.stage2 import coefficients, exact_interval, shooting_interval
 
@@ -24,8 +26,21 @@ def median_ms(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
+def feet_ratio(name: str, sc: Scenario, repeat: int = 30) -> None:
+    """Pipeline with vs without the feet constraints, interleaved (the VM's load drifts)."""
+    welded = Scenario(**{**sc.__dict__, "options": Options(stage2_contacts="legs_welded")})
+    whole, base = [], []
+    for _ in range(repeat):
+        for target, s in ((whole, sc), (base, welded)):
+            t0 = time.perf_counter()
+            analyze(s)
+            target.append(1e3 * (time.perf_counter() - t0))
+    w, b = statistics.median(whole), statistics.median(base)
+    print(f"{name:8s}: whole_body {w:7.2f} ms, legs_welded {b:7.2f} ms, ratio {w / b:5.2f}")
+
+
 def main() -> None:
-    sc = Scenario()
+    sc = Scenario(options=Options(stage2_contacts="legs_welded"))
     a = analyze(sc)
     grid = np.linspace(0, sc.gait.T_crutch, sc.sampling.stage2_grid)
     co = coefficients(a.setup.model, a.setup.path(grid, sc))
@@ -54,6 +69,14 @@ def main() -> None:
     for k, v in parts.items():
         print(f"  {k:7s}: {statistics.median(v):7.2f} ms")
     print(f"  samples: stage 1 {a.stage1.motion.t.size}, stage 2 {a.stage2.t.size}")
+    print("feet constraints (median of 30 interleaved pairs):")
+    feet_ratio("paper", Scenario())
+    ballast = Scenario(
+        body=Body(M3=50.0, M4=3.0),
+        crutch=Crutch(M5=1.5, M6=1.5),
+        gait=Gait(lean=0.1, crutch_lift=0.02),
+    )
+    feet_ratio("ballast", ballast)
 
 
 if __name__ == "__main__":

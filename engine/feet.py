@@ -71,6 +71,8 @@ class FeetGeometry:
     mu: float
     g: float
     q_legs: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(9))
+    held_mass: float = 0.0
+    held_mx: float = 0.0
 
     @property
     def delta(self) -> np.ndarray:
@@ -85,6 +87,11 @@ def geometry(sc: Scenario, full: ChainModel, q_legs: np.ndarray) -> FeetGeometry
     A_f, p_ff = kinematics.positions(full, q_legs, np.array(idx))[0]
     foot = full.index("foot_r_com")
     arch = np.array([j for j in full.massive if j != foot])
+    # a point is held still when none of its directions turns with θ4, θ5 or d6 (and no d6 term)
+    moving_dirs = np.flatnonzero(np.abs(full.A[:, 3:6]).sum(axis=1) > 0)
+    uses = (full.L[:, moving_dirs] != 0).any(axis=1) | (full.D != 0).any(axis=1)
+    held = np.array([j for j in arch if not uses[j]])
+    x_held = kinematics.positions(full, q_legs, held)[0, :, 0] - full.base[0]
     b = sc.body
     W_r = (b.M0 + b.motor_masses[0]) * full.gravity if sc.options.include_foot_weight else 0.0
     return FeetGeometry(
@@ -99,6 +106,8 @@ def geometry(sc: Scenario, full: ChainModel, q_legs: np.ndarray) -> FeetGeometry
         mu=sc.friction.mu_foot,
         g=full.gravity,
         q_legs=q_legs,
+        held_mass=float(full.mass[held].sum()),
+        held_mx=float(full.mass[held] @ x_held),
     )
 
 
@@ -126,31 +135,37 @@ def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
 
 
 def arch_wrench(
-    full: ChainModel, geo: FeetGeometry, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+    red: ChainModel, geo: FeetGeometry, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
 ) -> Wrench:
     """Momentum balance of the arch (every moving or held mass above the ankles) about O along
-    the reduced path q, q′, q″ (K, 3): the wrench its two ankle pins must supply."""
-    qf, dqf, ddqf = full_path(geo.q_legs, q, dq, ddq)
-    pts = geo.arch
-    zero = np.zeros_like(qf)
-    trig = kinematics.direction_trig(full, qf)
-    r = kinematics.positions(full, qf, pts, trig=trig) - geo.rear
-    m = full.mass[pts]
-    au = kinematics.accelerations(full, qf, zero, dqf, pts, trig=trig)  # J q′
-    av = kinematics.accelerations(full, qf, dqf, ddqf, pts, trig=trig)  # J q″ + J̇(q′) q′
-    rot = np.flatnonzero(full.inertia[pts] > 0)
-    inertia = full.inertia[pts][rot]
-    dirs = full.A[full.body_dir[pts][rot]]  # (R, 9): φ̈ = A_dir q̈
+    the reduced path q, q′, q″ (K, 3): the wrench its two ankle pins must supply.
 
-    def wrench(a: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        F = np.einsum("p,kpc->kc", m, a)
-        M = np.einsum("p,kp->k", m, _cross(r, a)) + (qdd @ dirs.T) @ inertia
-        return np.column_stack([F, M])
+    The held masses only weigh (``geo.held_mass``, ``geo.held_mx``). The moving ones are the
+    reduced model's (A22): p_j = b + P·LD_j and p̈_j = X·LD_j in its direction terms P, X
+    (``kinematics``; b its base, the lower back), so the sums collapse onto its mass-weighted
+    lengths μ = Σ m_j LD_j and Gram matrix Γ = Σ m_j LD_jᵀ LD_j (``dynamics.mass_moments``):
+    Σ m_j p̈_j = X·μ and Σ m_j (p_j − O) × p̈_j = (b − O) × X·μ + Σ_kl Γ_kl (P_z,k X_x,l −
+    P_x,k X_z,l)."""
+    gram, mu = dynamics.mass_moments(red)
+    trig = kinematics.direction_trig(red, q)
+    px, pz = kinematics.direction_terms(red, q, trig, "p")
+    rot = np.flatnonzero(red.inertia > 0)
+    inertia = red.inertia[rot]
+    dirs = red.A[red.body_dir[rot]]  # (R, 3): φ̈ = A_dir q̈
+    gpz, gpx = pz @ gram, px @ gram
+    bx, bz = red.base - geo.rear
 
-    grav = np.zeros((qf.shape[0], 3))
-    grav[:, 1] = m.sum() * geo.g
-    grav[:, 2] = -geo.g * (r[..., 0] @ m)
-    return Wrench(wrench(au, dqf), wrench(av, ddqf), grav)
+    def wrench(qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        ax, az = kinematics.direction_terms(red, q, trig, "a", qd, qdd)
+        Fx, Fz = ax @ mu, az @ mu
+        M = np.einsum("nk,nk->n", gpz, ax) - np.einsum("nk,nk->n", gpx, az)
+        return np.column_stack([Fx, Fz, M + bz * Fx - bx * Fz + (qdd @ dirs.T) @ inertia])
+
+    grav = np.zeros((q.shape[0], 3))
+    m = red.mass.sum()
+    grav[:, 1] = (m + geo.held_mass) * geo.g
+    grav[:, 2] = -geo.g * (px @ mu + bx * m + geo.held_mx)
+    return Wrench(wrench(np.zeros_like(q), dq), wrench(dq, ddq), grav)
 
 
 def feet_total(geo: FeetGeometry, arch: np.ndarray) -> np.ndarray:
@@ -210,7 +225,9 @@ _PRIORITY = (
 
 
 def passive_constraints(geo: FeetGeometry, P: np.ndarray, Q: np.ndarray) -> list[FeetConstraint]:
-    """The passive-ankle conditions in (w0, H) for the arch wrench ``P·w0 + Q`` (K, 3)."""
+    """The passive-ankle conditions in (w0, H) for the arch wrench ``P·w0 + Q`` (K, 3). The
+    rear pressure-centre pair is left out when friction implies it (μ·L0 ≤ min(l_ab, l_af): the
+    rear foot's weight acts under its ankle)."""
     z = np.zeros(P.shape[0])
     Fx, Fz, Ma = (Lin(P[:, i], 0.0, Q[:, i]) for i in range(3))
     H = Lin(z, 1.0, z)
@@ -223,6 +240,12 @@ def passive_constraints(geo: FeetGeometry, P: np.ndarray, Q: np.ndarray) -> list
     L0, hf = geo.rear[1], geo.front[1]
     tf = (geo.p_ff[0] - geo.front[0]) * geo.m_f * geo.g * one  # front foot weight's moment
     mu, lab, laf = geo.mu, geo.l_ab, geo.l_af
+    rear_cop = [
+        FeetConstraint("rear CoP <= toe", "feet_cop_rear", laf * Fz_r + L0 * Fx_r),
+        FeetConstraint("rear CoP >= heel", "feet_cop_rear", lab * Fz_r - L0 * Fx_r),
+    ]
+    if mu * L0 <= min(lab, laf):  # |Fx| ≤ μFz already keeps −L0·Fx/Fz on the rear sole
+        rear_cop = []
     return [
         FeetConstraint("rear Fz >= 0", "feet_lift_rear", Fz_r),
         FeetConstraint("front Fz >= 0", "feet_lift_front", Fz_f),
@@ -231,8 +254,7 @@ def passive_constraints(geo: FeetGeometry, P: np.ndarray, Q: np.ndarray) -> list
         FeetConstraint("front Fx <= mu Fz", "feet_slip", mu * Fz_f - Fx_f),
         FeetConstraint("front -Fx <= mu Fz", "feet_slip", mu * Fz_f + Fx_f),
         # rear CoP x = −L0·Fx/Fz (the force passes through the ankle) on [−l_ab, l_af]
-        FeetConstraint("rear CoP <= toe", "feet_cop_rear", laf * Fz_r + L0 * Fx_r),
-        FeetConstraint("rear CoP >= heel", "feet_cop_rear", lab * Fz_r - L0 * Fx_r),
+        *rear_cop,
         # front: (x_c − A_fx)·Fz = (p_ffx − A_fx)·m_f·g − h_f·Fx on [−l_ab, l_af]
         FeetConstraint("front CoP <= toe", "feet_cop_front", laf * Fz_f - tf + hf * Fx_f),
         FeetConstraint("front CoP >= heel", "feet_cop_front", lab * Fz_f + tf - hf * Fx_f),

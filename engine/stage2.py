@@ -307,33 +307,45 @@ def actuator_bounds(aff: Affine, bounds: tuple[float, float]) -> list[Bound]:
     return out
 
 
-def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) -> Interval:
+def _stacked(
+    bounds: list[Bound], n: int, skip: tuple[int, ...] = ()
+) -> tuple[np.ndarray, np.ndarray]:
+    """P, R of the bounds as (B, n) arrays; samples before a bound's ``start`` and in ``skip``
+    become 0·w0 ≤ 0 (always true)."""
+    P, R = np.zeros((len(bounds), n)), np.zeros((len(bounds), n))
+    for i, b in enumerate(bounds):
+        P[i, b.start :], R[i, b.start :] = b.P[b.start :], b.R[b.start :]
+    P[:, list(skip)], R[:, list(skip)] = 0.0, 0.0
+    return P, R
+
+
+def intersect(
+    bounds: list[Bound],
+    s: np.ndarray,
+    skip: tuple[int, ...] = (),
+    stacked: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Interval:
     """The exact ṡ0 interval of a set of ``Bound`` on the path grid ``s`` (K,): each sample's
     P·w0 ≤ R is an upper (P > 0) or a lower (P < 0) bound on w0, or holds or fails for all w0
-    (P = 0); samples ``skip`` are left out. The limits name the binding constraint and where
-    (``t`` is filled in later)."""
+    (P = 0); samples ``skip`` are left out (``stacked``: ``_stacked(bounds, K, skip)`` if already
+    formed). The limits name the binding constraint and where (``t`` is filled in later)."""
     span = s[-1] - s[0]
-    lows: list[tuple[float, Bound | None, int]] = [(0.0, None, 0)]
-    highs: list[tuple[float, Bound | None, int]] = []
-    for b in bounds:
-        P, R = b.P[b.start :].copy(), b.R[b.start :].copy()
-        for k in skip:
-            if k >= b.start:
-                P[k - b.start], R[k - b.start] = 0.0, 0.0
-        pos, neg = P > 0, P < 0
+    P, R = stacked if stacked is not None else _stacked(bounds, s.size, skip)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = R / P
+    lo: tuple[float, Bound | None, int] = (0.0, None, 0)
+    hi: tuple[float, Bound | None, int] = (math.inf, None, len(s) - 1)
+    if bounds:
         fails = (P == 0) & (R < 0)
-        if fails.any():
-            highs.append((-math.inf, b, b.start + int(np.argmax(fails))))
-        if pos.any():
-            ub = np.where(pos, R / np.where(pos, P, 1.0), np.inf)
-            k = int(np.argmin(ub))
-            highs.append((float(ub[k]), b, b.start + k))
-        if neg.any():
-            lb = np.where(neg, R / np.where(neg, P, 1.0), -np.inf)
-            k = int(np.argmax(lb))
-            lows.append((float(lb[k]), b, b.start + k))
-    lo = max(lows, key=lambda x: x[0])
-    hi = min(highs, key=lambda x: x[0]) if highs else (math.inf, None, len(s) - 1)
+        ub = np.where(P > 0, ratio, np.inf)
+        lb = np.where(P < 0, ratio, -np.inf)
+        # first in the bounds' order, then along the path (row-major arg-extrema)
+        j, k = np.unravel_index(np.argmax(fails) if fails.any() else np.argmin(ub), ub.shape)
+        if fails.any() or np.isfinite(ub[j, k]):
+            hi = (-math.inf if fails.any() else float(ub[j, k]), bounds[j], int(k))
+        j, k = np.unravel_index(np.argmax(lb), lb.shape)
+        if lb[j, k] > 0:
+            lo = (float(lb[j, k]), bounds[j], int(k))
 
     def limit(x: tuple[float, Bound | None, int]) -> Limit:
         b, k = x[1], x[2]
@@ -391,18 +403,32 @@ def exact_interval(
     return interval_of(co, aff, actuator_bounds(aff, bounds) + list(extra or ())), aff
 
 
-def interval_of(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interval:
+def interval_of(
+    co: Coefficients,
+    aff: Affine,
+    bounds: list[Bound],
+    stacked: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Interval:
     """``intersect`` for a regular path, ``point_interval`` through a saddle (``aff.singular``)."""
     if aff.saddle is None:
-        return intersect(bounds, co.s)
+        return intersect(bounds, co.s, stacked=stacked)
     return point_interval(co, aff, bounds)
+
+
+#: Fraction of the path on either side of a saddle where its constraints are not evaluated.
+SADDLE_BAND = 0.02
 
 
 def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interval:
     """The single ṡ0 = √w0 through a saddle: feasible (not robust) if it meets every bound."""
     assert aff.singular is not None and aff.saddle is not None
     sing, w0 = aff.saddle
-    iv = intersect(bounds, co.s, skip=aff.singular)
+    # The quadrature of the singular integrand B/A (α ~ |σ|^(−2B/A′)) is inexact next to s*
+    # (w within ~8 % at the nearest points of a 1000-point grid, ~0.5 % at 2 % of the path):
+    # the constraints are not evaluated within SADDLE_BAND of the path around s*.
+    span = co.s[-1] - co.s[0]
+    band = np.flatnonzero(np.abs(co.s - sing) <= SADDLE_BAND * span)
+    iv = intersect(bounds, co.s, skip=tuple(band.tolist()))
     frac = (sing - co.s[0]) / (co.s[-1] - co.s[0])
     here = Limit("feasible_not_robust", "saddle of eq. (27)", sing, frac)
     v = math.sqrt(w0)
@@ -806,14 +832,14 @@ def simulate(
 
 def feet_bounds(
     sc: Scenario,
-    full: ChainModel,
+    red: ChainModel,
     geo: feet_mod.FeetGeometry,
     path: Path,
     co: Coefficients,
     aff: Affine,
 ) -> list[Bound]:
     """The feet's conditions (``engine.feet``) as ``Bound`` on w0 over the path grid."""
-    wr = feet_mod.arch_wrench(full, geo, path.q, path.dq, path.ddq)
+    wr = feet_mod.arch_wrench(red, geo, path.q, path.dq, path.ddq)
     P, Q = aff.affine(co, wr.u, wr.v, wr.g)
     if sc.options.stage2_ankles == "passive":
         cons = feet_mod.eliminate_thrust(feet_mod.passive_constraints(geo, P, Q))
@@ -822,21 +848,14 @@ def feet_bounds(
     return [Bound(c.label, c.code, -c.value.p, c.value.q) for c in cons]  # p w0 + q ≥ 0
 
 
-def band(bounds: list[Bound], aff: Affine) -> tuple[np.ndarray, np.ndarray]:
-    """The phase-plane band [w_lower, w_upper] (K,) of the bounds: at each sample the w0 bounds
-    mapped through w = α w0 + β (α > 0), w ≥ 0."""
-    K = aff.alpha.size
-    lo, hi = np.zeros(K), np.full(K, np.inf)
-    for b in bounds:
-        P, R = b.P[b.start :], b.R[b.start :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = R / P
-        a, be = aff.alpha[b.start :], aff.beta[b.start :]
-        w = a * x + be
-        lo[b.start :] = np.maximum(lo[b.start :], np.where(P < 0, w, 0.0))
-        hi[b.start :] = np.minimum(hi[b.start :], np.where(P > 0, w, np.inf))
-        fails = (P == 0) & (R < 0)
-        hi[b.start :][fails] = -np.inf
+def band(P: np.ndarray, R: np.ndarray, aff: Affine) -> tuple[np.ndarray, np.ndarray]:
+    """The phase-plane band [w_lower, w_upper] (K,) of stacked bounds P·w0 ≤ R (B, K)
+    (``_stacked``): at each sample the w0 bounds mapped through w = α w0 + β (α > 0), w ≥ 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = aff.alpha * (R / P) + aff.beta
+    lo = np.maximum(np.where(P < 0, w, 0.0).max(axis=0, initial=0.0), 0.0)
+    hi = np.where(P > 0, w, np.inf).min(axis=0, initial=np.inf)
+    hi[((P == 0) & (R < 0)).any(axis=0)] = -np.inf
     return lo, hi
 
 
@@ -877,12 +896,14 @@ def stage2_analysis(
         welded = shooting_interval(co, bounds)
     geo = feet_mod.geometry(sc, full, setup.q_full_final)
     feet_b: list[Bound] = []
+    stacked: tuple[np.ndarray, np.ndarray] | None = None
     interval = welded
     if aff is not None:
-        base = actuator_bounds(aff, bounds)
-        feet_b = feet_bounds(sc, full, geo, path, co, aff)
         if opt.stage2_contacts == "whole_body":
-            interval = interval_of(co, aff, base + feet_b)
+            feet_b = feet_bounds(sc, model, geo, path, co, aff)
+            all_b = actuator_bounds(aff, bounds) + feet_b
+            stacked = _stacked(all_b, grid.size)
+            interval = interval_of(co, aff, all_b, stacked)
             if opt.method == "shooting" and interval.feasible and welded.feasible:
                 interval = _narrow(interval, welded)
         welded, interval = _timed(welded, aff, grid), _timed(interval, aff, grid)
@@ -923,7 +944,7 @@ def stage2_analysis(
     sim = simulate(model, t, tau_in, p.q[0], qd[0])
     tip_sim = kinematics.positions(model, np.nan_to_num(sim.q), tip_idx)[:, 0]
     err = np.hypot(*(tip_sim - tip_desired).T)
-    wr = feet_mod.arch_wrench(full, geo, p.q, p.dq, p.ddq)
+    wr = feet_mod.arch_wrench(model, geo, p.q, p.dq, p.ddq)
     report = feet_mod.feet_report(
         full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max
     )
@@ -944,10 +965,13 @@ def stage2_analysis(
         after[3:6] = qd[0]
         tip_v = kinematics.velocities(model, p.q[-1], qd[-1], tip_idx)[0, 0]
         jump = transition(full, setup.q_full_final, setup.qd_full_final, after, tip_v)
-    lower, upper = band(
-        actuator_bounds(aff, bounds) + (feet_b if opt.stage2_contacts == "whole_body" else []), aff
+    if stacked is None:
+        stacked = _stacked(actuator_bounds(aff, bounds), grid.size)
+    lower, upper = band(*stacked, aff)
+    n_act = len(stacked[0]) - len(feet_b)
+    feet_lo, feet_hi = (
+        band(stacked[0][n_act:], stacked[1][n_act:], aff) if feet_b else (np.zeros(0),) * 2
     )
-    feet_lo, feet_hi = band(feet_b, aff)
     return Stage2Result(
         feasible=feasible,
         reason=why,

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from engine import dynamics, kinematics
 from engine.model import full_model, reduced_model
-from engine.params import Scenario
+from engine.params import Options, Scenario
 from engine.stage1 import stage1_motion
 
 pytest.importorskip("mujoco")
@@ -91,10 +91,11 @@ def test_a_wrong_path_fails(reduced):
 
 
 def test_engine_stage2_result():
-    """The engine's own stage 2 (time scaling + eq. 29) replayed in MuJoCo within 1 mm."""
+    """The engine's own stage 2 (time scaling + eq. 29) replayed in MuJoCo within 1 mm (the
+    paper's scope: legs welded, A22)."""
     from engine.pipeline import analyze
 
-    sc = Scenario()
+    sc = Scenario(options=Options(stage2_contacts="legs_welded"))
     an = analyze(sc)
     assert an.stage2.feasible
     report = verify_stage2(sc, an.stage2)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
 import orjson
 import pytest
 from api_helpers import fast, without_timing
@@ -124,3 +125,29 @@ def test_derived_payloads_per_entry_are_bounded(client: TestClient, empty_cache:
     assert len(entry._derived) == services.CacheEntry.MAX_DERIVED
     again = client.post("/api/v1/analysis?decimate=19", json=fast())  # built, not stored
     assert again.status_code == 200 and len(again.json()["stage1"]["t"]) < 20
+
+
+def test_feet_make_stage2_infeasible_but_the_plan_is_shown(client: TestClient) -> None:
+    """Issue 16 item 6 and the result contract: the paper's defaults under whole_body."""
+    result = client.post("/api/v1/analysis", json=fast()).json()
+    AnalysisOut.model_validate(result)
+    s2, sm = result["stage2"], result["summary"]
+    assert result["scenario"]["options"]["stage2_contacts"] == "whole_body"
+    assert result["scenario"]["options"]["stage2_ankles"] == "passive"
+    assert result["scenario"]["bounds"]["leg_torque_max"] is None
+    assert s2["feasible"] is False and s2["executable"] is False
+    assert s2["trajectory_scope"] == "legs_welded" and s2["t"] and s2["sdot0_interval"] is None
+    assert s2["reason"]["code"].startswith("feet_") and s2["reason"]["text"]
+    assert s2["welded_interval"][0] == pytest.approx(s2["sdot0"], rel=1e-5)
+    feet = s2["feet"]
+    assert feet["t"] == s2["t"]
+    for side in ("rear", "front"):
+        assert len(feet[side]["fx"]) == len(feet[side]["fz"]) == len(s2["t"])
+    assert len(feet["rear"]["cop_x"]) == len(s2["t"])
+    assert feet["min_fz_N"] < 0
+    sums = np.array(feet["rear"]["fz"]) + np.array(feet["front"]["fz"])
+    np.testing.assert_allclose(sums, feet["total_fz"], atol=1e-9 * np.abs(sums).max())
+    assert sm["gait_feasible"] is False and sm["gait_reason"]["code"] == "crutch_slip_stage1"
+    for end in ("lo", "hi"):
+        lim = s2["interval_limits"][end]
+        assert {"code", "text", "detail", "constraint", "s", "where", "t"} <= set(lim)

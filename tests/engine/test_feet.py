@@ -358,3 +358,20 @@ def test_every_reason_code_is_listed_in_model_md(paper, ballast):
         for r in (d["stage2"]["reason"], d["summary"]["gait_reason"],
                   *d["stage2"]["interval_limits"].values()):
             assert r is None or r["code"] in CODES
+
+
+def test_gait_verdict_takes_the_first_failing_condition():
+    """Stage-1 contact, then stage-1 friction, then stage 2, then lift-off; null when all hold."""
+    from engine.params import Friction
+
+    ok = Scenario(friction=Friction(mu_crutch=2.0, mu_foot=0.2), options=WELDED)
+    a = analyze(ok)
+    assert a.gait_reason is None and a.to_dict()["summary"]["gait_feasible"] is True
+    d = analyze(dataclasses.replace(ok, friction=Friction(mu_crutch=2.0, mu_foot=0.12))).to_dict()
+    assert d["summary"]["gait_reason"]["code"] == "foot_slip_stage1"
+    d = analyze(dataclasses.replace(ok, options=Options())).to_dict()  # whole_body: the feet
+    assert d["summary"]["gait_reason"]["code"] == "feet_lift_rear"
+    assert d["summary"]["gait_reason"] == d["stage2"]["reason"]
+    heavy = analyze(dataclasses.replace(ok, body=Body(M1=3.75, M2=5.0, M3=9.0, M4=7.5)))
+    assert heavy.stage2.feasible  # stage 2 alone reads feasible (legs welded) …
+    assert heavy.gait_reason.code == "crutch_contact_lost_stage1"  # … but stage 1 loses the tip

@@ -13,7 +13,8 @@ from typing import Any
 import orjson
 
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
-from engine.pipeline import Analysis, analyze
+from engine.pipeline import analyze
+from engine.results import Analysis
 
 _PAPER = Scenario()
 

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from . import explain
 from .mobility import mobility_table
 from .model import ChainModel
 from .paper import PAPER
@@ -48,43 +49,60 @@ class Analysis:
         return gait_verdict(self)
 
 
-def gait_verdict(a: Analysis) -> Reason | None:
-    """The first failing condition of the whole step, in order: stage-1 contact (λn > 0 at the
-    crutch, then the stance foot), stage-1 friction (the critical μ of eq. 22 within the
-    user's, crutch then foot), stage 2 under the chosen contact model (feasible and executable),
-    lift-off at its start (eq. 32); None when every one holds."""
+#: The conditions of the whole step by a stable key, in the order ``gait_verdict`` checks them
+#: (a failing one's reason code varies only for ``stage2``).
+CONDITIONS = ("crutch_contact", "foot_contact", "crutch_slip", "foot_slip", "stage2", "liftoff")
+
+
+def check_conditions(a: Analysis) -> dict[str, Reason | None]:
+    """Each condition of ``CONDITIONS`` → None when it holds, else its ``Reason``: stage-1
+    contact (λn > 0 at the crutch, then the stance foot), stage-1 friction (the critical μ of
+    eq. 22 within the user's, crutch then foot), stage 2 under the chosen contact model
+    (feasible and executable), lift-off at its start (eq. 32; not guaranteed without a swing)."""
     sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
     fr = sc.friction
+    out: dict[str, Reason | None] = dict.fromkeys(CONDITIONS)
     if not s1.lambda_n_min > 0:
-        return reason(
+        out["crutch_contact"] = reason(
             "crutch_contact_lost_stage1",
             f"the crutch normal force falls to {s1.lambda_n_min:.4g} N in stage 1",
+            explain.contact_lost("crutch", s1.lambda_n_min),
         )
     if not s1.foot_normal_min > 0:
-        return reason(
+        out["foot_contact"] = reason(
             "foot_contact_lost_stage1",
             f"the stance-foot normal force falls to {s1.foot_normal_min:.4g} N in stage 1",
+            explain.contact_lost("foot", s1.foot_normal_min),
         )
     if not s1.mu_crutch <= fr.mu_crutch:
-        return reason(
+        out["crutch_slip"] = reason(
             "crutch_slip_stage1",
             f"stage 1 needs mu_crutch >= {s1.mu_crutch:.4g} (eq. 22), the scenario has "
             f"friction.mu_crutch = {fr.mu_crutch:.4g}",
+            explain.slips("crutch", s1.mu_crutch, fr.mu_crutch),
         )
     if not s1.mu_foot <= fr.mu_foot:
-        return reason(
+        out["foot_slip"] = reason(
             "foot_slip_stage1",
             f"stage 1 needs mu_foot >= {s1.mu_foot:.4g} (eq. 22), the scenario has "
             f"friction.mu_foot = {fr.mu_foot:.4g}",
+            explain.slips("foot", s1.mu_foot, fr.mu_foot),
         )
     if not (s2.feasible and s2.executable):
-        return s2.reason
+        out["stage2"] = s2.reason
     if rg.inside is not True:
-        return reason(
+        out["liftoff"] = reason(
             "liftoff_not_guaranteed",
             "the time-scaling point (tau5, f6) at t0 is outside the eq. (32) region",
+            explain.liftoff(rg.point),
         )
-    return None
+    return out
+
+
+def gait_verdict(a: Analysis) -> Reason | None:
+    """The first failing condition of the whole step (``check_conditions``, in its order);
+    None when every one holds."""
+    return next((r for r in check_conditions(a).values() if r is not None), None)
 
 
 def _interval(iv: Interval) -> dict[str, Any]:

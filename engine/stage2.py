@@ -23,7 +23,7 @@ import numpy as np
 from scipy.integrate import cumulative_simpson, odeint, solve_ivp
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
-from . import dynamics, kinematics
+from . import dynamics, explain, kinematics
 from . import feet as feet_mod
 from .model import ChainModel, full_model, reduced_model
 from .params import Sampling, Scenario
@@ -120,13 +120,15 @@ class Limit:
     """What sets one end of the ṡ0 interval: the reason ``code`` (``engine.reasons``), the
     ``constraint`` in symbols (e.g. ``"tau5 <= tau5_max"``, ``"w > 0"``, ``"rear Fz >= 0"``),
     where it binds — path parameter ``s`` [s], fraction ``where`` of the path [0, 1] — and when:
-    ``t`` [s] into the swing along the time law of this end's ṡ0 (None if that is not finite)."""
+    ``t`` [s] into the swing along the time law of this end's ṡ0 (None if that is not finite);
+    ``limit`` the bound's value (e.g. f6_max [N]) for the plain text, None when it has none."""
 
     code: str
     constraint: str
     s: float
     where: float
     t: float | None = None
+    limit: float | None = None
 
     @property
     def reason(self) -> Reason:
@@ -135,6 +137,7 @@ class Limit:
             self.code,
             f"{self.constraint} binds at s = {self.s:.4f} s ({100 * self.where:.0f} % of the "
             f"path{when})",
+            explain.limit(self),
         )
 
     def to_dict(self) -> dict:
@@ -165,13 +168,15 @@ class Interval:
 @dataclass(frozen=True)
 class Bound:
     """One family of linear constraints on w0 = ṡ0² over the path grid: ``P``·w0 ≤ ``R``
-    (K,) at every sample from ``start`` on; ``constraint`` in symbols and its reason ``code``."""
+    (K,) at every sample from ``start`` on; ``constraint`` in symbols and its reason ``code``;
+    ``limit`` the bound's value for the plain text (``Limit.limit``)."""
 
     constraint: str
     code: str
     P: np.ndarray
     R: np.ndarray
     start: int = 0
+    limit: float | None = None
 
 
 def _singularity(co: Coefficients) -> float | None:
@@ -202,6 +207,7 @@ def _singular_reason(co: Coefficients, sing: float) -> Reason:
         "singular_time_scaling",
         f"time scaling is singular at s = {sing:.4f} s ({100 * frac:.0f} % of the path): "
         f"A(s) = 0 and eq. (28) cannot be solved for the path acceleration; {why}",
+        explain.singular(frac),
     )
 
 
@@ -302,8 +308,8 @@ def actuator_bounds(aff: Affine, bounds: tuple[float, float]) -> list[Bound]:
     out = [Bound("w > 0", "crutch_stalls", -aff.alpha, aff.beta, start=1)]
     for j, (name, bound) in enumerate(zip(("tau5", "f6"), bounds, strict=True)):
         P, Q = aff.P[:, j], aff.Q[:, j]
-        out.append(Bound(f"{name} <= {name}_max", f"{name}_bound", P, bound - Q))
-        out.append(Bound(f"{name} >= -{name}_max", f"{name}_bound", -P, bound + Q))
+        out.append(Bound(f"{name} <= {name}_max", f"{name}_bound", P, bound - Q, limit=bound))
+        out.append(Bound(f"{name} >= -{name}_max", f"{name}_bound", -P, bound + Q, limit=bound))
     return out
 
 
@@ -343,7 +349,8 @@ def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) ->
             )
         else:
             code, name = b.code, b.constraint
-        return Limit(code, name, float(s[k]), float((s[k] - s[0]) / span))
+        value = b.limit if b is not None else None
+        return Limit(code, name, float(s[k]), float((s[k] - s[0]) / span), limit=value)
 
     lo_l, hi_l = limit(lo), limit(hi)
     if lo[0] < hi[0] and math.isfinite(hi[0]):
@@ -357,6 +364,7 @@ def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) ->
         why = reason(
             hi_l.code,
             f"no feasible sdot0: {hi_l.constraint} is violated {at_hi} for every sdot0 > 0",
+            explain.always_broken(hi_l),
         )
     else:
         # The constraint that excludes the last ṡ0: a feet/leg one if one end is (the welded
@@ -366,11 +374,12 @@ def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) ->
             if lo_l.code.startswith("feet") and not hi_l.code.startswith("feet")
             else hi_l.code
         )
+        need, allow = math.sqrt(max(lo[0], 0.0)), math.sqrt(max(hi[0], 0.0))
         why = reason(
             code,
-            f"no feasible sdot0: {lo_l.constraint} {at_lo} needs sdot0 >= "
-            f"{math.sqrt(max(lo[0], 0.0)):.4g} 1/s but {hi_l.constraint} {at_hi} needs "
-            f"sdot0 <= {math.sqrt(max(hi[0], 0.0)):.4g} 1/s",
+            f"no feasible sdot0: {lo_l.constraint} {at_lo} needs sdot0 >= {need:.4g} 1/s but "
+            f"{hi_l.constraint} {at_hi} needs sdot0 <= {allow:.4g} 1/s",
+            explain.conflict(lo_l, need, hi_l, allow),
         )
     return Interval(False, why, lo_limit=lo_l, hi_limit=hi_l)
 
@@ -411,6 +420,7 @@ def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interv
             "feasible_not_robust",
             f"feasible only at sdot0 = {v:.6g} 1/s (not robust): the path passes the singular "
             f"point s = {sing:.4f} s ({100 * frac:.0f} % of the path), a saddle of eq. (27)",
+            explain.single_speed(v),
         )
         return Interval(True, why, v, v, here, here, sing, robust=False)
     if iv.feasible:
@@ -420,6 +430,7 @@ def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interv
             lim.code,
             f"the only sdot0 through the saddle at s = {sing:.4f} s, "
             f"{v:.6g} 1/s, violates {lim.constraint} at s = {lim.s:.4f} s",
+            explain.saddle_broken(v, lim),
         )
     else:
         why = iv.reason
@@ -493,7 +504,11 @@ def shooting_interval(
     if not any(ok):
         return Interval(
             False,
-            reason("no_feasible_sdot0", f"no feasible sdot0 found on (0, {sdot_max}] by shooting"),
+            reason(
+                "no_feasible_sdot0",
+                f"no feasible sdot0 found on (0, {sdot_max}] by shooting",
+                explain.none_found(sdot_max),
+            ),
         )
     first = ok.index(True)
     last = len(ok) - 1 - ok[::-1].index(True)
@@ -551,11 +566,13 @@ def choose_sdot0(interval: Interval, choice: str | float) -> tuple[float | None,
             "start_from_rest_infeasible",
             f"a start from rest (sdot0 = 0) is outside the feasible [{lo:.4g}, {hi:.4g}] 1/s: "
             f"{interval.lo_limit.constraint if interval.lo_limit else 'the lower end'} needs more",
+            explain.from_rest(lo, interval.lo_limit),
         )
     if not lo <= v <= hi:
         return None, reason(
             "sdot0_outside_interval",
             f"requested sdot0 = {v:.4g} 1/s is outside the feasible [{lo:.4g}, {hi:.4g}]",
+            explain.outside(v, lo, hi),
         )
     return v, FEASIBLE
 
@@ -819,7 +836,11 @@ def feet_bounds(
         cons = feet_mod.eliminate_thrust(feet_mod.passive_constraints(geo, P, Q))
     else:
         cons = feet_mod.locked_constraints(geo, P, Q)
-    return [Bound(c.label, c.code, -c.value.p, c.value.q) for c in cons]  # p w0 + q ≥ 0
+    mu = sc.friction.mu_foot  # the value of the feet_slip bounds, for the plain text
+    return [  # p w0 + q ≥ 0
+        Bound(c.label, c.code, -c.value.p, c.value.q, limit=mu if c.code == "feet_slip" else None)
+        for c in cons
+    ]
 
 
 def band(bounds: list[Bound], aff: Affine) -> tuple[np.ndarray, np.ndarray]:
@@ -934,6 +955,7 @@ def stage2_analysis(
             "leg_torque_bound",
             f"holding the legs needs {peak:.4g} N·m at a knee or hip, above "
             f"bounds.leg_torque_max = {sc.bounds.leg_torque_max:.4g} N·m",
+            explain.leg_torque(peak, sc.bounds.leg_torque_max),
         )
         feasible = executable = False
     elif feasible:

@@ -266,6 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=cmd_verify)
+    from app.cli_fixes import add_parser as add_fixes  # its own module (it imports this one)
+    add_fixes(sub, _scenario_args)
     return parser
 
 

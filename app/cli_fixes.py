@@ -1,0 +1,79 @@
+"""``exocrutch fixes``: the nearest change of single fields that removes each failing condition.
+
+    exocrutch fixes [SCENARIO.json] [--preset P] [--set PATH=VALUE]... [--fields PATH,...] \\
+        [--workers K] [--format json] [-o FILE]
+
+The search is ``engine.fixes.nearest_fixes`` (the one ``POST /api/v1/fixes`` runs) on local
+worker processes; a progress bar (analyses done) goes to stderr when it is a terminal. The
+output is ``{"fixes": [{path, current, value, direction, range, condition, whole_step}]}``,
+whole-step fixes first. Exit status 2 on bad input, naming the option.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import sys
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+import orjson
+
+from engine.errors import ParameterError
+from engine.fixes import fixes_dict, nearest_fixes
+
+
+def cmd_fixes(args: argparse.Namespace) -> int:
+    from app.cli import _input_error, _write, load_scenario
+    from app.fixes import validate
+
+    sc = load_scenario(args.scenario, args.set, args.preset)
+    fields = [f.strip() for f in args.fields.split(",")] if args.fields else None
+    try:
+        _, request = validate({"fields": fields})
+    except ParameterError as exc:
+        raise _input_error("--fields", exc.reason) from exc
+    if args.workers is not None and args.workers < 1:
+        raise _input_error("--workers", f"must be at least 1, got {args.workers}")
+    workers = args.workers or os.cpu_count() or 1
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(unit="analysis", file=sys.stderr, desc="fixes")
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=context) as pool:
+
+        def counted(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+            for result in pool.map(fn, tasks):
+                if bar is not None:
+                    bar.update(1)
+                yield result
+
+        try:
+            fixes = nearest_fixes(sc, counted, request["fields"])
+        except ValueError as exc:  # today's scenario cannot be analysed
+            raise _input_error("", str(exc)) from exc
+        finally:
+            if bar is not None:
+                bar.close()
+    _write(orjson.dumps(fixes_dict(fixes), option=orjson.OPT_INDENT_2) + b"\n", args.output)
+    return 0
+
+
+def add_parser(sub: Any, scenario_args: Callable[[argparse.ArgumentParser], None]) -> None:
+    """Register ``fixes`` on the ``exocrutch`` sub-parsers (``scenario_args`` adds SCENARIO,
+    --set and --preset as the other commands have them)."""
+    p = sub.add_parser("fixes", help="the nearest single-field change that removes each "
+                       "failing condition of the step")
+    scenario_args(p)
+    p.add_argument("--fields", metavar="PATH,...",
+                   help="the fields to search (default: all of engine.fixes.FIELDS)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the number of cores)")
+    p.add_argument("--format", choices=("json",), default="json",
+                   help="json: {\"fixes\": [...]}, whole-step fixes first")
+    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    p.set_defaults(run=cmd_fixes)

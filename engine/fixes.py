@@ -83,7 +83,8 @@ FIELDS: tuple[Field, ...] = (
     Field("friction.mu_crutch", "μ_crutch", "", (0.0, 5.0), (0.01, 2.0),
           "rubber crutch tips reach about 1 on dry floors (the page flags more); 2 bounds "
           "the search"),
-    Field("gait.d", "step length", "m", (0.0, MAX_LENGTH), (0.05, 0.6), "a walking step"),
+    Field("gait.d", "step length", "m", (0.0, MAX_LENGTH), (0.15, 0.6),
+          "a walking step (the default apex gait.L_ao 0.25 m needs d ≥ 0.125 m)"),
     Field("gait.v", "walking speed", "m/s", (0.0, MAX_SPEED), (0.05, 1.5), "assisted walking"),
     Field("gait.td_fraction", "double-support fraction", "", (0.0, 0.9), (0.0, 0.6),
           "double support of a slow gait"),

@@ -206,6 +206,9 @@
     scheduleRequest(drag);
   }
 
+  // One field set from outside the controls (static/fixes.js applies a fix), SI units.
+  S.apply = (path, value) => { S.controls.get(path)?.set(value); change(path, value); };
+
   // A discrete change (a typed value, a choice, a preset) aborts the request in flight and
   // sends at once. While a slider is dragged, the request in flight is let finish (its answer
   // is newer than what is on screen) and only the latest value is sent after it: the values

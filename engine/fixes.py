@@ -40,6 +40,8 @@ from .params import (
     scenario_from_dict,
     scenario_to_dict,
 )
+from .pipeline import analyze
+from .results import check_conditions
 
 MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]
 
@@ -136,9 +138,6 @@ def evaluate(task: tuple[dict[str, Any], str | None, float | None]) -> dict[str,
     """One analysis for the search (a module-level function: it travels to worker processes).
     ``task`` = (scenario as a dict, path or None, value): the failing conditions by key →
     reason code and ``gait_feasible``, or ``{"error": message}`` when the analysis raises."""
-    from .pipeline import analyze  # the pipeline imports results; this module is below both
-    from .results import check_conditions
-
     data, path, value = task
     try:
         sc = scenario_from_dict(data)

@@ -15,7 +15,7 @@
   "use strict";
 
   const POLL_MS = 1000;
-  const F = { job: null, key: null, fixes: null, error: null, timer: null, done: 0, total: 0 };
+  const F = { job: null, key: null, fixes: null, error: null, timer: null, done: 0, total: 0, showNone: false };
   window.exoFixes = F; // for tests
 
   // The failing condition of a fix, by reason code (engine/reasons.py), in a few words.
@@ -56,6 +56,8 @@
     .fixes tr.fix-row:hover { background: #1d3350; }
     .fixes tr.fix-row.whole td.fix-what { font-weight: 600; }
     .fixes tr.none { opacity: 0.6; }
+    .fixes .linkish { margin-top: 4px; font-size: 12px; background: none; border: none; color: #8ab4f8; cursor: pointer; padding: 0; }
+    .fixes .linkish[hidden] { display: none; }
     .fixes.stale table { opacity: 0.5; }
     .fixes .remark { color: #ffb36b; }
   `;
@@ -83,8 +85,11 @@
     el("thead", {}, el("tr", {}, el("th", { text: "change" }), el("th", { text: "removes" }),
       el("th", { text: "today" }), el("th", { text: "" }))),
     el("tbody"));
+  // The searches that found no value in their range, behind a toggle (there are many).
+  const noneToggle = el("button", { type: "button", class: "linkish", "data-testid": "fixes-none-toggle", hidden: "",
+    onclick: () => { F.showNone = !F.showNone; draw(); } });
   const section = el("section", { class: "card fixes", id: "fixes", "data-testid": "fixes", hidden: "" },
-    why, detail, el("div", { class: "fix-bar" }, button, state), table);
+    why, detail, el("div", { class: "fix-bar" }, button, state), table, noneToggle);
   const verdicts = document.getElementById("verdicts");
   if (verdicts) verdicts.after(section);
 
@@ -220,8 +225,15 @@
     else state.textContent = "";
     const body = table.querySelector("tbody");
     body.innerHTML = "";
-    table.hidden = !F.fixes || !F.fixes.length;
-    for (const fix of F.fixes || []) body.append(row(fix)); // whole-step first (the engine's order)
+    const fixes = F.fixes || [];
+    const none = fixes.filter((f) => f.value === null).length;
+    table.hidden = !fixes.length || none === fixes.length && !F.showNone;
+    for (const fix of fixes) { // whole-step first, no-value rows last (the engine's order)
+      if (fix.value !== null || F.showNone) body.append(row(fix));
+    }
+    noneToggle.hidden = !none;
+    noneToggle.textContent = F.showNone ? "hide the searches that found no value"
+      : `show the ${none} searches that found no value in their range`;
   }
 
   button.addEventListener("click", () => (F.job ? stop().then(draw) : start()));

@@ -17,7 +17,7 @@ from engine.params import Scenario
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 
-def test_reason_toggle_table_and_apply(page, live):
+def test_reason_toggle_table_and_apply(page, live, artifacts):
     console = Console(page)
     summary = fixes_dict(nearest_fixes(Scenario(), map, ["friction.mu_crutch"], grid=4))
     # the paper's scenario: the crutch slips in stage 1 (and other conditions fail: null rows)
@@ -63,11 +63,14 @@ def test_reason_toggle_table_and_apply(page, live):
     assert len(polls) >= 2
     text = rows.first.inner_text()
     assert "≥" in text and "no crutch tip grips like that" in text
+    assert nulls.count() == 0  # behind the toggle
+    page.get_by_test_id("fixes-none-toggle").click()
     assert nulls.count() == sum(f["value"] is None for f in summary["fixes"])
     assert "μ crutch tip: none in" in nulls.first.inner_text()
     shown = float(rows.first.get_attribute("data-value"))
     assert fix["value"] <= shown <= fix["value"] * 1.01  # rounded away from today's value
 
+    page.locator("#fixes").screenshot(path=str(artifacts / "fixes-table.png"))
     seq = page.evaluate("window.exo.seq")
     rows.first.click()
     page.wait_for_function(f"() => window.exo.shownSeq > {seq} && window.exo.idle()")

@@ -11,7 +11,8 @@ validation range of ``engine.params`` intersected with a plausible one stated pe
    every field at once through the caller's ``map``;
 2. on each side, between the last grid point (or x0) where the condition still fails and the
    first where it holds, bisection until the bracket is within ``rtol`` of the change
-   |x − x0|; every bracket of every field bisects in the same ``map`` call per round.
+   |x − x0|; every bracket of every field bisects in the same ``map`` call per round (a
+   point two brackets share, e.g. two conditions that flip together, is analysed once).
 
 The value reported is the bisection's holding end (so applying it removes the condition), the
 nearer side's when both have one; ``whole_step`` says whether the step is feasible there
@@ -238,10 +239,13 @@ def nearest_fixes(
         if not active or cancelled():
             break
         mids = [(b.field, 0.5 * (b.bad + b.good)) for b in active]
-        evs = _map(map, data, chosen, mids, cancelled)
-        if len(evs) < len(mids):
+        unique = list(dict.fromkeys(mids))  # conditions that flip together share their points
+        evs = _map(map, data, chosen, unique, cancelled)
+        if len(evs) < len(unique):
             break
-        for b, (_, x), ev in zip(active, mids, evs, strict=True):
+        by_point = dict(zip(unique, evs, strict=True))
+        for b, mid in zip(active, mids, strict=True):
+            x, ev = mid[1], by_point[mid]
             if _holds(ev, b.key):
                 b.good, b.good_ev = x, ev
             else:

@@ -102,8 +102,11 @@ def always_broken(hi: Binding) -> str:
 
 
 def limit(b: Binding) -> str:
-    """One end of the ṡ0 interval: what a swing beyond it would break, and where."""
+    """One end of the ṡ0 interval: what a swing beyond it would break, and where (not for
+    the ends no bound sets: ṡ0 > 0, none above)."""
     text = CODES.get(b.code, b.code).rstrip(".")
+    if b.code in ("sdot0_positive", "no_upper_limit"):
+        return f"{text}."
     return f"{text}{_value(b.code, b.limit)} (binding {_at(b.where)})."
 
 

@@ -7,6 +7,7 @@
     exocrutch export-model [SCENARIO.json] --format urdf|mjcf|osim [-o FILE]
     exocrutch verify [SCENARIO.json] [--json]
     exocrutch robustness [SCENARIO.json] --samples N --mass-error E ... (app.cli_robustness)
+    exocrutch fixes [SCENARIO.json] [--fields PATH,...] [-o FILE] (app.cli_fixes)
 
 A scenario is read like a REST body (partial, merged onto the defaults or ``--preset``) and
 checked by the same schema and engine, so a bad value gets the API's message. Exit status
@@ -34,7 +35,7 @@ from typing import Any
 import orjson
 from pydantic import ValidationError
 
-from app import cli_robustness, exports, services
+from app import cli_fixes, cli_robustness, exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
 from app.config import VERSION, Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
@@ -313,6 +314,8 @@ COMMANDS: tuple[Command, ...] = (
     Command("robustness", cli_robustness.HELP,
             lambda p: cli_robustness.arguments(p, _scenario_args), cli_robustness.run,
             cli_robustness.EXAMPLES),
+    Command("fixes", cli_fixes.HELP, lambda p: cli_fixes.arguments(p, _scenario_args),
+            cli_fixes.cmd_fixes, cli_fixes.EXAMPLES),
 )
 
 EXIT_CODES = ((EXIT_OK, "done"),

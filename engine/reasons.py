@@ -42,6 +42,9 @@ CODES: dict[str, str] = {
     "start_from_rest_infeasible": "The crutch cannot start its swing from rest on this path.",
     # lift-off at the start of stage 2 (eq. 32)
     "liftoff_not_guaranteed": "The crutch tip is not guaranteed to leave the ground.",
+    # plans the designer tries that cannot be analysed (engine.design, MODEL.md N-D2)
+    "plan_unreachable": "The planned step is out of reach of the legs or the crutch.",
+    "parameters_invalid": "These parameter values are not valid together.",
 }
 
 

@@ -150,7 +150,10 @@ class Limit:
 @dataclass(frozen=True)
 class Interval:
     """Feasible ṡ0 interval [lo, hi] (1/s) or empty (``lo``/``hi`` None) with the ``reason``;
-    ``robust`` is False when the interval is a single point (a saddle of eq. 27)."""
+    ``robust`` is False when the interval is a single point (a saddle of eq. 27). ``w_lo``,
+    ``w_hi``: the largest lower and the smallest upper bound on w0 = ṡ0² [1/s²] that the
+    constraints give, also when they cross (empty interval; ``w_hi`` may be ±inf) — the
+    designer's margin measures the band with them (MODEL.md N-D1)."""
 
     feasible: bool
     reason: Reason
@@ -160,6 +163,8 @@ class Interval:
     hi_limit: Limit | None = None
     singular_s: float | None = None
     robust: bool = True
+    w_lo: float | None = None
+    w_hi: float | None = None
 
 
 @dataclass(frozen=True)
@@ -346,8 +351,11 @@ def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) ->
         return Limit(code, name, float(s[k]), float((s[k] - s[0]) / span))
 
     lo_l, hi_l = limit(lo), limit(hi)
+    raw = {"w_lo": lo[0], "w_hi": hi[0]}
     if lo[0] < hi[0] and math.isfinite(hi[0]):
-        return Interval(True, FEASIBLE, math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), lo_l, hi_l)
+        return Interval(
+            True, FEASIBLE, math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), lo_l, hi_l, **raw
+        )
     where = "at s = {:.4f} s ({:.0f} % of the path)"
     at_hi = where.format(hi_l.s, 100 * hi_l.where)
     at_lo = where.format(lo_l.s, 100 * lo_l.where)
@@ -372,7 +380,7 @@ def intersect(bounds: list[Bound], s: np.ndarray, skip: tuple[int, ...] = ()) ->
             f"{math.sqrt(max(lo[0], 0.0)):.4g} 1/s but {hi_l.constraint} {at_hi} needs "
             f"sdot0 <= {math.sqrt(max(hi[0], 0.0)):.4g} 1/s",
         )
-    return Interval(False, why, lo_limit=lo_l, hi_limit=hi_l)
+    return Interval(False, why, lo_limit=lo_l, hi_limit=hi_l, **raw)
 
 
 def exact_interval(
@@ -412,7 +420,7 @@ def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interv
             f"feasible only at sdot0 = {v:.6g} 1/s (not robust): the path passes the singular "
             f"point s = {sing:.4f} s ({100 * frac:.0f} % of the path), a saddle of eq. (27)",
         )
-        return Interval(True, why, v, v, here, here, sing, robust=False)
+        return Interval(True, why, v, v, here, here, sing, False, w0, w0)
     if iv.feasible:
         lim = iv.lo_limit if iv.lo is not None and w0 < iv.lo**2 else iv.hi_limit
         assert lim is not None
@@ -424,7 +432,14 @@ def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interv
     else:
         why = iv.reason
     return Interval(
-        False, why, lo_limit=iv.lo_limit, hi_limit=iv.hi_limit, singular_s=sing, robust=False
+        False,
+        why,
+        lo_limit=iv.lo_limit,
+        hi_limit=iv.hi_limit,
+        singular_s=sing,
+        robust=False,  # the saddle fixes w0: it is a lower and an upper bound at once
+        w_lo=max(iv.w_lo, w0) if iv.w_lo is not None else w0,
+        w_hi=min(iv.w_hi, w0) if iv.w_hi is not None else w0,
     )
 
 
@@ -1001,5 +1016,9 @@ def _narrow(iv: Interval, other: Interval) -> Interval:
             ),
             lo_limit=lo_l,
             hi_limit=hi_l,
+            w_lo=lo * lo,
+            w_hi=hi * hi,
         )
-    return dataclasses.replace(iv, lo=lo, hi=hi, lo_limit=lo_l, hi_limit=hi_l)
+    return dataclasses.replace(
+        iv, lo=lo, hi=hi, lo_limit=lo_l, hi_limit=hi_l, w_lo=lo * lo, w_hi=hi * hi
+    )

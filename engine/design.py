@@ -1,0 +1,326 @@
+"""Find a feasible step: maximise the margin (``engine.margin``, MODEL.md N-D1) over free plan
+parameters, or show that none is feasible in the ranges given (MODEL.md N-D2).
+
+``design(scenario, free, map=...)`` frees scalar fields ``group.field`` of the scenario within
+[lo, hi] (default ``DEFAULT_FREE``: ``gait.lean``, ``gait.crutch_lift``, ``gait.H_ao``,
+``gait.td_fraction``) and maximises ``margin(analyze(scenario))``:
+
+1. global: ``scipy.optimize.differential_evolution`` (Latin-hypercube start, the scenario's own
+   values as one member, ``updating="deferred"``) whose population is evaluated by the caller's
+   ``map(fn, tasks)`` in one batch per generation (builtin ``map``, an executor's, a dask
+   client's; results in input order); ``fn`` is the module-level ``evaluate`` and the tasks
+   plain data, so they travel to worker processes;
+2. local: ``scipy.optimize.minimize`` (Nelder–Mead, bounded) from the best point, in the unit
+   cube of the ranges, one evaluation per ``map`` call.
+
+Seeded (``seed``) and reproducible for a given budget: the same seed gives the same history
+and answer with any ``map`` that keeps the order. It stops at ``budget`` evaluations, at
+``time_limit`` [s] (then where it got to: not reproducible), or when ``cancelled()`` is true.
+The engine runs no executor itself.
+"""
+
+from __future__ import annotations
+
+import builtins
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import differential_evolution, minimize
+
+from .errors import ParameterError, ReachabilityError
+from .margin import margin
+from .params import Scenario, scenario_from_dict, scenario_to_dict
+from .pipeline import analyze
+from .reasons import Reason, reason
+
+MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]
+Progress = Callable[[dict[int, Any]], None]
+
+#: The default free fields and their ranges (SI): the trunk lean C of eq. (9) [rad], the
+#: crutch-tip apex height of eq. (12) [m], the swing-ankle apex height [m] and T_d / T_c [-].
+DEFAULT_FREE: tuple[tuple[str, float, float], ...] = (
+    ("gait.lean", 0.0, 0.4),
+    ("gait.crutch_lift", 0.01, 0.12),
+    ("gait.H_ao", 0.08, 0.25),
+    ("gait.td_fraction", 0.0, 0.4),
+)
+
+#: Margins given to plans that cannot be analysed: a target out of reach (−3 − e/(e + 0.1 m),
+#: e the excess) and a combination of values the parameters refuse (−4); both below every
+#: analysed margin (≥ −3, ``engine.margin``).
+UNREACHABLE, INVALID = -3.0, -4.0
+
+
+@dataclass(frozen=True)
+class Free:
+    """A free field ``path`` (``group.field``) within [``lo``, ``hi``] (SI)."""
+
+    path: str
+    lo: float
+    hi: float
+
+
+def resolve_defaults(sc: Scenario) -> Scenario:
+    """The scenario with its ``null`` defaults as their numbers: ``gait.crutch_lift`` = L0
+    (A15). ``bounds.leg_torque_max`` stays unset (null means "not a constraint")."""
+    if sc.gait.crutch_lift is None:
+        sc = dataclasses.replace(sc, gait=dataclasses.replace(sc.gait, crutch_lift=sc.body.L0))
+    return sc
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(where, f"must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _with(data: dict[str, Any], paths: Sequence[str], values: Sequence[float]) -> dict:
+    out = {g: dict(v) for g, v in data.items()}
+    for path, value in zip(paths, values, strict=True):
+        group, name = path.split(".")
+        current = data[group][name]
+        out[group][name] = int(round(value)) if isinstance(current, int) else float(value)
+    return out
+
+
+def free_fields(sc: Scenario, free: Sequence[Any] | None = None, where: str = "free") -> tuple:
+    """Checked ``Free`` fields from ``Free``, ``{"path", "lo", "hi"}`` or ``(path, lo, hi)``
+    items (default ``DEFAULT_FREE``): each path a numeric field of ``resolve_defaults(sc)``,
+    lo < hi, both ends valid values of the field; ``ParameterError`` at ``free[i].…``."""
+    data = scenario_to_dict(resolve_defaults(sc))
+    items = DEFAULT_FREE if free is None else free
+    if not isinstance(items, (list, tuple)) or not items:
+        raise ParameterError(where, "must be a non-empty list of {path, lo, hi}")
+    out: list[Free] = []
+    for i, item in enumerate(items):
+        at = f"{where}[{i}]"
+        if isinstance(item, Free):
+            path, lo, hi = item.path, item.lo, item.hi
+        elif isinstance(item, dict):
+            unknown = set(item) - {"path", "lo", "hi"}
+            if unknown:
+                raise ParameterError(
+                    f"{at}.{sorted(unknown)[0]}", "unknown key; known: path, lo, hi"
+                )
+            path, lo, hi = item.get("path"), item.get("lo"), item.get("hi")
+        elif isinstance(item, (list, tuple)) and len(item) == 3:
+            path, lo, hi = item
+        else:
+            raise ParameterError(at, "must be {path, lo, hi}")
+        parts = path.split(".") if isinstance(path, str) else []
+        if len(parts) != 2 or parts[0] not in data or parts[1] not in data[parts[0]]:
+            raise ParameterError(
+                f"{at}.path", f"{path!r} is not a field GROUP.FIELD, e.g. gait.lean"
+            )
+        current = data[parts[0]][parts[1]]
+        if isinstance(current, bool) or not isinstance(current, (int, float)):
+            raise ParameterError(f"{at}.path", f"{path} is not a single number ({current!r})")
+        if path in (f.path for f in out):
+            raise ParameterError(f"{at}.path", f"{path} is freed twice")
+        lo, hi = _number(lo, f"{at}.lo"), _number(hi, f"{at}.hi")
+        if not lo < hi:
+            raise ParameterError(f"{at}.hi", f"must be above lo = {lo:g}, got {hi:g}")
+        for end, value in (("lo", lo), ("hi", hi)):
+            try:
+                scenario_from_dict(_with(data, [path], [value]))
+            except ParameterError as exc:
+                raise ParameterError(f"{at}.{end}", exc.reason) from exc
+        out.append(Free(path, lo, hi))
+    return tuple(out)
+
+
+def evaluate(task: tuple[dict[str, Any], tuple[str, ...], tuple[float, ...]]) -> tuple:
+    """(margin, binding reason dict) of the complete scenario dict ``task[0]`` with the fields
+    ``task[1]`` set to ``task[2]``; a plan out of reach or an invalid combination gets
+    ``UNREACHABLE`` − e/(e + 0.1) or ``INVALID`` (module-level: it runs in worker processes)."""
+    data, paths, values = task
+    try:
+        m = margin(analyze(scenario_from_dict(_with(data, paths, values))))
+    except ReachabilityError as exc:
+        e = max(exc.excess, 0.0)
+        return UNREACHABLE - e / (e + 0.1), reason("plan_unreachable", str(exc)).to_dict()
+    except ParameterError as exc:
+        return INVALID, reason("parameters_invalid", str(exc)).to_dict()
+    return m.value, m.binding.to_dict()
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """The best scenario found and its ``margin`` (≥ 0: ``feasible``) with the ``binding``
+    condition; ``free`` with the best ``values``; every evaluation in ``history`` (values,
+    margin) in order; ``stopped``: ``"budget"``, ``"converged"``, ``"time"`` or
+    ``"cancelled"``."""
+
+    feasible: bool
+    margin: float
+    binding: Reason
+    scenario: Scenario
+    free: tuple[Free, ...]
+    values: tuple[float, ...]
+    history: tuple[dict[str, Any], ...]
+    stopped: str
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.history)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The result JSON (issue 18): feasible, margin, binding, scenario, free, evaluations,
+        history."""
+        return {
+            "feasible": self.feasible,
+            "margin": self.margin,
+            "binding": self.binding.to_dict(),
+            "scenario": scenario_to_dict(self.scenario),
+            "free": [
+                {"path": f.path, "lo": f.lo, "hi": f.hi, "value": v}
+                for f, v in zip(self.free, self.values, strict=True)
+            ],
+            "evaluations": self.evaluations,
+            "history": list(self.history),
+        }
+
+
+class _Stop(Exception):
+    """The budget, the time limit or a cancel ends the search."""
+
+    def __init__(self, why: str) -> None:
+        self.why = why
+
+
+class _Search:
+    """Evaluations through ``map`` in batches, with the history, the best point and the stops."""
+
+    def __init__(self, data, free, map_fn, budget, time_limit, progress, cancelled) -> None:
+        self.data, self.free, self.map = data, free, map_fn
+        self.paths = tuple(f.path for f in free)
+        self.lo = np.array([f.lo for f in free])
+        self.span = np.array([f.hi for f in free]) - self.lo
+        self.budget, self.progress, self.cancelled = budget, progress, cancelled
+        self.deadline = None if time_limit is None else time.monotonic() + time_limit
+        self.history: list[dict[str, Any]] = []
+        self.best: tuple[float, tuple[float, ...], dict] | None = None
+
+    def stop_reason(self) -> str | None:
+        if len(self.history) >= self.budget:
+            return "budget"
+        if self.cancelled is not None and self.cancelled():
+            return "cancelled"
+        if self.deadline is not None and time.monotonic() >= self.deadline:
+            return "time"
+        return None
+
+    def values(self, x: np.ndarray) -> tuple[float, ...]:
+        return tuple(float(v) for v in np.clip(x, self.lo, self.lo + self.span))
+
+    def batch(self, xs: Sequence[np.ndarray]) -> list[float]:
+        """Margins of the points ``xs`` (field values), at most what the budget leaves."""
+        why = self.stop_reason()
+        if why:
+            raise _Stop(why)
+        points = [self.values(x) for x in xs][: self.budget - len(self.history)]
+        results = list(self.map(evaluate, [(self.data, self.paths, p) for p in points]))
+        new = {}
+        for p, (m, binding) in zip(points, results, strict=True):
+            entry = {"values": dict(zip(self.paths, p, strict=True)), "margin": m}
+            new[len(self.history)] = entry
+            self.history.append(entry)
+            if self.best is None or m > self.best[0]:
+                self.best = (m, p, binding)
+        if self.progress is not None:
+            self.progress(new)
+        out = [m for m, _ in results]
+        if len(out) < len(xs):  # the budget ran out inside this batch
+            raise _Stop("budget")
+        return out
+
+    def population(self, func: Any, xs: Iterable[np.ndarray]) -> list[float]:
+        """``differential_evolution``'s ``workers``: −margin of the population (``func``,
+        DE's own wrapper of the objective, is not needed: ``evaluate`` is that objective)."""
+        return [-m for m in self.batch(list(xs))]
+
+    def unit(self, u: np.ndarray) -> float:
+        return -self.batch([self.lo + np.clip(u, 0.0, 1.0) * self.span])[0]
+
+
+def design(
+    sc: Scenario,
+    free: Sequence[Any] | None = None,
+    *,
+    map: MapFn = builtins.map,  # noqa: A002 (the caller's map, as builtins.map)
+    budget: int = 300,
+    seed: int = 0,
+    time_limit: float | None = None,
+    global_share: float = 0.75,
+    progress: Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> DesignResult:
+    """Maximise the margin over ``free`` (module docstring): ``budget`` evaluations at most,
+    ``global_share`` of them for differential evolution, the rest for the Nelder–Mead polish;
+    ``progress({index: {"values", "margin"}})`` after each batch."""
+    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 2:
+        raise ParameterError("budget", f"must be an integer of at least 2, got {budget!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError("seed", f"must be a non-negative integer, got {seed!r}")
+    if time_limit is not None and not (math.isfinite(time_limit) and time_limit > 0):
+        raise ParameterError(
+            "time_limit", f"must be a positive number of seconds, got {time_limit}"
+        )
+    base = resolve_defaults(sc)
+    fields = free_fields(base, free)
+    data = scenario_to_dict(base)
+    search = _Search(data, fields, map, budget, time_limit, progress, cancelled)
+    d = len(fields)
+    start = np.array([data[f.path.split(".")[0]][f.path.split(".")[1]] for f in fields], float)
+    start = np.clip(start, search.lo, search.lo + search.span)
+    n_global = max(2, int(global_share * budget))
+    popsize = max(2, min(15, n_global // (4 * d)))  # ≥ 4 generations where the budget allows
+    generations = max(0, n_global // (popsize * d) - 1)
+    stopped = "converged"
+    try:
+        de = differential_evolution(
+            lambda x: 0.0,  # never called: ``workers`` evaluates the population
+            list(zip(search.lo, search.lo + search.span, strict=True)),
+            maxiter=generations,
+            popsize=popsize,
+            init="latinhypercube",
+            x0=start,
+            rng=np.random.default_rng(seed),
+            polish=False,
+            updating="deferred",
+            workers=search.population,
+        )
+        x_best = np.asarray(de.x)
+        if search.best is not None and search.best[0] > -de.fun:
+            x_best = np.array(search.best[1])
+        u0 = (x_best - search.lo) / search.span
+        simplex = np.vstack(
+            [u0] + [u0 + 0.05 * np.eye(d)[i] * (1 if u0[i] < 0.95 else -1) for i in range(d)]
+        )
+        minimize(
+            search.unit,
+            u0,
+            method="Nelder-Mead",
+            bounds=[(0.0, 1.0)] * d,
+            options={
+                "initial_simplex": simplex,
+                "xatol": 1e-4,
+                "fatol": 1e-7,
+                "maxfev": max(1, budget - len(search.history)),
+            },
+        )
+        if len(search.history) >= budget:
+            stopped = "budget"
+    except _Stop as stop:
+        stopped = stop.why
+    if search.best is None:
+        raise ParameterError("budget", "stopped before a single evaluation")
+    m, values, binding = search.best
+    best = scenario_from_dict(_with(data, search.paths, values))
+    why = Reason(binding["code"], binding["text"], binding["detail"])
+    return DesignResult(m >= 0, m, why, best, fields, values, tuple(search.history), stopped)

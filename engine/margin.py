@@ -1,0 +1,183 @@
+"""The margin of a whole step: one scalar, ≥ 0 exactly when ``summary.gait_feasible`` (MODEL.md
+N-D1).
+
+``margin(analysis)`` is the smallest of the normalised slacks of every condition of the gait
+verdict (``engine.results.gait_verdict``), each ≥ 0 exactly when its condition holds:
+
+- stage 1 (eqs. 19–22), over the samples, as fractions of the body weight W = m·g:
+  min λn / W at the crutch and at the stance foot (contact), min (μ·λn − |λt|) / W at each
+  (friction: ≥ 0 exactly when the critical μ of eq. 22 is within the scenario's);
+- stage 2, the band of w0 = ṡ0² that the constraints leave under the chosen contact model
+  (``Interval.w_lo``, ``w_hi``): r = (√w_hi − √w_lo) / (√w_hi + √w_lo), the band's relative
+  width in ṡ0, in [0, 1) when it is non-empty, < 0 when the bounds cross, 0 for the single ṡ0
+  of a saddle (feasible, not robust); below −1 when an upper bound is negative
+  (−1 − c/(1 + c), c = √−w_hi) and below −2 for a singular path (−2 − depth, the depth of
+  A(s)'s sign change over max |A|); a chosen ṡ0 (a number, or 0 for a start from rest) adds
+  its own distance to the band's ends; a set ``bounds.leg_torque_max`` adds 1 − peak/limit;
+- lift-off (eq. 32): the time-scaling point's slack to each separation inequality over W and
+  to the bound box, 1 − |τ5|/τ5_max, 1 − |f6|/f6_max.
+
+So the margin is > 0 when the step is feasible with a ṡ0 band of positive width (robust),
+continuous within each regime, and where infeasible it is the largest normalised violation,
+with the constraint that makes it as ``binding``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .reasons import CODES, Reason, reason
+from .results import Analysis
+from .stage2 import Interval, coefficients
+
+
+@dataclass(frozen=True)
+class Margin:
+    """``value`` (≥ 0 exactly when the whole step is feasible), the ``binding`` condition (the
+    smallest slack; a ``Reason``) and every slack by name (``terms``)."""
+
+    value: float
+    binding: Reason
+    terms: dict[str, float]
+
+    def to_dict(self) -> dict:
+        return {"margin": self.value, "binding": self.binding.to_dict(), "terms": self.terms}
+
+
+def band(w_lo: float, w_hi: float) -> float:
+    """The relative width (√w_hi − √w_lo)/(√w_hi + √w_lo) of the w0 band [w_lo, w_hi]
+    (w_lo ≥ 0): [0, 1) when non-empty, (−1, 0) when the ends cross, −1 − c/(1 + c) with
+    c = √−w_hi when the upper end is negative (→ −2 for −inf); −1 for an unbounded band
+    (``no_upper_limit`` makes stage 2 infeasible)."""
+    if math.isnan(w_hi) or w_hi == math.inf:
+        return -1.0
+    if w_hi < 0:
+        c = math.sqrt(-w_hi)
+        return -2.0 if math.isinf(c) else -1.0 - c / (1.0 + c)
+    a, b = math.sqrt(max(w_lo, 0.0)), math.sqrt(w_hi)
+    return (b - a) / (b + a) if a + b > 0 else 0.0
+
+
+def _closest(r: Reason) -> Reason:
+    """A feasible scenario's binding condition: what would fail first."""
+    text = CODES[r.code]
+    return Reason(r.code, f"Closest to failing: {text[0].lower()}{text[1:]}", r.detail)
+
+
+def _singular_depth(a: Analysis) -> float:
+    """How far A(s) (eq. 27) crosses zero against its dominant sign, over max |A| (0..1)."""
+    sc, setup = a.scenario, a.setup
+    grid = np.linspace(setup.plan.s0, setup.plan.sf, sc.sampling.stage2_grid)
+    A = coefficients(setup.model, setup.path(grid, sc)).A
+    scale = float(np.abs(A).max())
+    if not math.isfinite(scale) or scale == 0:
+        return 1.0
+    sign = np.sign(A[int(np.argmax(np.abs(A)))])
+    return float(max(0.0, -(sign * A).min()) / scale)
+
+
+def _stage2(a: Analysis) -> list[tuple[str, float, Reason]]:
+    s2, opt = a.stage2, a.scenario.options
+    iv: Interval = s2.interval
+    if iv.w_lo is None or iv.w_hi is None:
+        if iv.singular_s is not None:
+            return [("stage2_band", -2.0 - _singular_depth(a), iv.reason)]
+        return [("stage2_band", -1.0, iv.reason)]  # e.g. the shooting search found none
+    r = band(iv.w_lo, iv.w_hi)
+    ends = [x for x in (iv.hi_limit, iv.lo_limit) if x is not None]
+    real = [x for x in ends if x.code not in ("sdot0_positive", "no_upper_limit")]
+    if iv.feasible and (real or ends):
+        lim = (real or ends)[0]
+        lo, hi = math.sqrt(max(iv.w_lo, 0.0)), math.sqrt(max(iv.w_hi, 0.0))
+        why = reason(
+            lim.code,
+            f"the feasible sdot0 band [{lo:.4g}, {hi:.4g}] 1/s has a relative width of "
+            f"{r:.3g}; {lim.reason.detail}",
+        )
+    else:
+        why = iv.reason
+    out = [("stage2_band", r, why)]
+    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
+    if not isinstance(choice, str) and iv.w_hi >= 0:
+        w = float(choice) ** 2
+        if w == 0.0:  # a start from rest: feasible only where the band reaches w0 = 0
+            c = math.sqrt(max(iv.w_lo, 0.0))
+            r_v = -c / (1.0 + c)
+        else:
+            r_v = min(band(iv.w_lo, w), band(w, iv.w_hi))
+        code = "start_from_rest_infeasible" if w == 0.0 else "sdot0_outside_interval"
+        out.append(
+            ("stage2_sdot0", r_v, reason(code, f"the chosen sdot0 = {math.sqrt(w):.4g} 1/s"))
+        )
+    rep, limit = s2.feet, a.scenario.bounds.leg_torque_max
+    if rep is not None and limit is not None and s2.trajectory_scope == s2.contacts:
+        peak = max(rep.leg_peak.values())
+        out.append(
+            (
+                "leg_torque",
+                1.0 - peak / limit,
+                reason("leg_torque_bound", f"a knee or hip needs {peak:.4g} N·m of {limit:.4g}"),
+            )
+        )
+    return out
+
+
+def _stage1(a: Analysis, weight: float) -> list[tuple[str, float, Reason]]:
+    s1, fr = a.stage1, a.scenario.friction
+    out = []
+    for name, force, mu in (
+        ("crutch", s1.crutch_force, fr.mu_crutch),
+        ("foot", s1.foot_force, fr.mu_foot),
+    ):
+        lt, ln = np.abs(force[:, 0]), force[:, 1]
+        k = int(np.argmin(ln))
+        out.append(
+            (
+                f"{name}_contact",
+                float(ln[k]) / weight,
+                reason(
+                    f"{name}_contact_lost_stage1",
+                    f"the {name} normal force reaches {ln[k]:.4g} N in stage 1 "
+                    f"(t = {a.stage1.motion.t[k]:.3f} s)",
+                ),
+            )
+        )
+        reserve = mu * ln - lt
+        k = int(np.argmin(reserve))
+        out.append(
+            (
+                f"{name}_friction",
+                float(reserve[k]) / weight,
+                reason(
+                    f"{name}_slip_stage1",
+                    f"stage 1 needs mu_{name} >= {float(np.max(lt / np.maximum(ln, 1e-300))):.4g}"
+                    f" (eq. 22), the scenario has friction.mu_{name} = {mu:.4g}",
+                ),
+            )
+        )
+    return out
+
+
+def _region(a: Analysis, weight: float) -> list[tuple[str, float, Reason]]:
+    rg = a.region
+    if rg.point is None:
+        return []
+    t5, f6 = rg.point
+    slacks = [-i.value(t5, f6) / weight for i in rg.inequalities]
+    slacks += [1.0 - abs(t5) / rg.box[0], 1.0 - abs(f6) / rg.box[1]]
+    detail = f"the time-scaling point (tau5, f6) = ({t5:.4g}, {f6:.4g}) at t0 and eq. (32)"
+    return [("liftoff", float(min(slacks)), reason("liftoff_not_guaranteed", detail))]
+
+
+def margin(a: Analysis) -> Margin:
+    """The margin of the analysed step (module docstring; MODEL.md N-D1)."""
+    weight = a.scenario.total_mass * a.scenario.options.gravity
+    terms = _stage1(a, weight) + _stage2(a) + _region(a, weight)
+    values = [(v if math.isfinite(v) else (-1.0 if math.isnan(v) else v)) for _, v, _ in terms]
+    k = int(np.argmin(values))
+    value = float(values[k])
+    binding = terms[k][2] if value < 0 else _closest(terms[k][2])
+    return Margin(value, binding, {n: float(v) for (n, _, _), v in zip(terms, values, strict=True)})

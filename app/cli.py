@@ -24,7 +24,7 @@ from typing import Any
 import orjson
 from pydantic import ValidationError
 
-from app import exports, services
+from app import cli_design, exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
 from app.config import Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
@@ -266,6 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=cmd_verify)
+    cli_design.add_parser(sub, _scenario_args)
     return parser
 
 

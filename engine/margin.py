@@ -153,8 +153,8 @@ def _stage1(a: Analysis, weight: float) -> list[tuple[str, float, Reason]]:
                 float(reserve[k]) / weight,
                 reason(
                     f"{name}_slip_stage1",
-                    f"stage 1 needs mu_{name} >= {float(np.max(lt / np.maximum(ln, 1e-300))):.4g}"
-                    f" (eq. 22), the scenario has friction.mu_{name} = {mu:.4g}",
+                    f"stage 1 needs mu_{name} >= {getattr(s1, f'mu_{name}'):.4g} (eq. 22), "
+                    f"the scenario has friction.mu_{name} = {mu:.4g}",
                 ),
             )
         )

@@ -59,7 +59,7 @@
     timings: [],
     errors: 0,
   };
-  // Exposed for tests and the benchmark.
+  // Exposed for tests and the benchmark; S.load(scenario) shows a whole scenario (design.js).
   window.exo = S;
   S.idle = () => !S.controller && !S.dirty && !S.pending && !S.rendering && S.shownSeq === S.seq;
 
@@ -1044,6 +1044,13 @@
       requestAnalysis();
       preset.value = preset.value;
     });
+    S.load = (values) => {
+      S.values = clone(values);
+      setAllControls();
+      preset.value = "";
+      S.lastChanged = null;
+      requestAnalysis();
+    };
     $("#reset").addEventListener("click", () => {
       S.values = clone(S.config.defaults);
       setAllControls();

@@ -1,0 +1,142 @@
+"""``exocrutch design``: find a feasible step (``engine.design``) on local worker processes or a
+dask cluster.
+
+    exocrutch design [SCENARIO.json] [--preset P] [--set PATH=VALUE]... \\
+        [--free PATH=LO:HI]... [--budget N] [--seed S] [--time-limit SECONDS] \\
+        [--workers K] [--scheduler ADDRESS] [--format json] [-o FILE]
+
+Without ``--free`` the default free fields and ranges (``engine.design.DEFAULT_FREE``). The
+JSON is the result of ``POST /api/v1/design`` (``feasible``, ``margin``, ``binding``,
+``scenario``, ``free``, ``evaluations``, ``history``); a progress bar goes to stderr when it is
+a terminal, and "no feasible step found in these ranges" when none was. Exit status 2 on bad
+input, naming the option; 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import builtins
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
+from typing import Any
+
+import orjson
+
+from engine.design import MapFn, design
+from engine.errors import ParameterError
+
+
+def parse_free(text: str) -> dict[str, Any]:
+    """``gait.lean=0:0.4`` → ``{"path": "gait.lean", "lo": 0.0, "hi": 0.4}``."""
+    from app.cli import _input_error
+
+    path, sep, spec = text.partition("=")
+    lo, colon, hi = spec.partition(":")
+    try:
+        if not (sep and colon):
+            raise ValueError
+        return {"path": path.strip(), "lo": float(lo), "hi": float(hi)}
+    except ValueError as exc:
+        raise _input_error("", f"--free {text!r}: expected PATH=LO:HI with numbers, e.g. "
+                           "gait.lean=0:0.4") from exc
+
+
+def _where(field: str, raw: list[str]) -> str:
+    """``free[1].hi`` → ``--free gait.H_ao=…: hi`` (the option the user typed)."""
+    if field.startswith("free[") and "]" in field:
+        i, rest = int(field[5:field.index("]")]), field[field.index("]") + 2:]
+        if i < len(raw):
+            return f"--free {raw[i]}" + (f": {rest}" if rest else "")
+    return {"budget": "--budget", "seed": "--seed", "time_limit": "--time-limit"}.get(
+        field, field)
+
+
+def _dask_map(address: str, stack: ExitStack) -> MapFn:
+    from dask.distributed import Client
+
+    client = stack.enter_context(Client(address))
+
+    def run(fn: Callable[[Any], Any], tasks: Any) -> Iterator[Any]:
+        return iter(client.gather(client.map(fn, list(tasks), pure=False)))
+
+    return run
+
+
+def _map(args: argparse.Namespace, stack: ExitStack) -> MapFn:
+    """A dask cluster's map (``--scheduler``), ``K`` local processes, or in-process for K = 1."""
+    address = args.scheduler or os.environ.get("EXOCRUTCH_DASK_SCHEDULER")
+    if address:
+        return _dask_map(address, stack)
+    workers = args.workers or os.cpu_count() or 1
+    if workers == 1:
+        return builtins.map
+    return stack.enter_context(ProcessPoolExecutor(workers)).map
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    from app.cli import _input_error, _write, load_scenario
+
+    sc = load_scenario(args.scenario, args.set, args.preset)
+    free = [parse_free(f) for f in args.free] or None
+    if args.workers is not None and args.workers < 1:
+        raise _input_error("--workers", f"must be at least 1, got {args.workers}")
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
+    with ExitStack() as stack:
+        bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            bar = stack.enter_context(tqdm(total=args.budget, unit="eval", file=sys.stderr,
+                                           desc="design"))
+
+        def progress(items: dict[int, Any]) -> None:
+            if bar is not None:
+                bar.update(len(items))
+                bar.set_postfix(best=f"{max(i['margin'] for i in items.values()):.3g}")
+
+        try:
+            result = design(sc, free, map=_map(args, stack), budget=args.budget,
+                            seed=args.seed, time_limit=args.time_limit, progress=progress,
+                            cancelled=stop.is_set)
+        except ParameterError as exc:
+            raise _input_error(_where(exc.field, args.free), exc.reason) from exc
+        finally:
+            signal.signal(signal.SIGINT, previous)
+    if stop.is_set():
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    if not result.feasible:
+        print(f"no feasible step found in these ranges: the closest has margin "
+              f"{result.margin:.4g} ({result.binding.code}: {result.binding.detail})",
+              file=sys.stderr)
+    _write(orjson.dumps(result.to_dict()) + b"\n", args.output)
+    return 0
+
+
+def add_parser(sub: Any, scenario_args: Any) -> None:
+    """Register ``design`` on the ``exocrutch`` sub-parsers (``scenario_args`` adds SCENARIO,
+    --set and --preset as the other commands have them)."""
+    p = sub.add_parser("design", help="find a feasible step: maximise the margin over free "
+                       "plan parameters")
+    scenario_args(p)
+    p.add_argument("--free", action="append", default=[], metavar="PATH=LO:HI",
+                   help="a free field and its range, e.g. gait.lean=0:0.4; repeatable "
+                   "(default: gait.lean, gait.crutch_lift, gait.H_ao, gait.td_fraction)")
+    p.add_argument("--budget", type=int, default=300, help="evaluations at most (default 300)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+                   help="stop after this long (the answer then depends on the machine)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="a dask.distributed scheduler, tcp://host:port (default: "
+                   "EXOCRUTCH_DASK_SCHEDULER, else local processes)")
+    p.add_argument("--format", choices=("json",), default="json", help="json (the result)")
+    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    p.set_defaults(run=cmd_design)

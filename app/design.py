@@ -1,0 +1,74 @@
+"""The ``design`` job kind: ``engine.design`` on the job runner (``POST /api/v1/design``).
+
+A request is ``{"scenario": {partial}, "free": [{"path", "lo", "hi"}, ...] | null (the
+defaults), "budget": N, "seed": S, "time_limit_s": T | null}``; it is stored with the scenario
+complete (``null`` defaults resolved) and the free fields checked, so the job can be rerun from
+its record alone. Its items are the evaluations (``{"values": {path: value}, "margin": x}``, in
+order), its summary the result (``engine.design.DesignResult.to_dict``). Registered by
+``jobs.register("design", validate, run)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from engine.design import MapFn, design, free_fields, resolve_defaults
+from engine.errors import ParameterError
+from engine.params import Scenario, scenario_from_dict, scenario_to_dict
+
+#: The largest evaluation budget a request may ask for (about 10 min on 2 cores).
+MAX_BUDGET = 20000
+DEFAULTS = {"budget": 300, "seed": 0, "time_limit_s": None}
+
+
+def _base(data: Any) -> Scenario:
+    try:
+        return resolve_defaults(scenario_from_dict(data or {}))
+    except ParameterError as exc:
+        raise ParameterError(f"scenario.{exc.field}", exc.reason) from exc
+
+
+def _integer(request: dict[str, Any], name: str, lo: int, hi: int) -> int:
+    value = request.get(name, DEFAULTS[name])
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise ParameterError(name, f"must be an integer in [{lo}, {hi}], got {value!r}")
+    return value
+
+
+def validate(request: Any) -> tuple[int, dict[str, Any]]:
+    """The number of evaluations (the budget) and the request to store; ``ParameterError``
+    naming the field (``free[1].hi``, ``scenario.gait.lean``, ``budget``)."""
+    if not isinstance(request, dict):
+        raise ParameterError("body", "must be an object: scenario, free, budget, seed")
+    unknown = set(request) - {"scenario", *DEFAULTS, "free"}
+    if unknown:
+        raise ParameterError(sorted(unknown)[0], "unknown key; known: scenario, free, budget, "
+                             "seed, time_limit_s")
+    sc = _base(request.get("scenario"))
+    free = free_fields(sc, request.get("free"))
+    limit = request.get("time_limit_s")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
+                              or not 0 < limit <= 3600):
+        raise ParameterError("time_limit_s", f"must be a number of seconds in (0, 3600], "
+                             f"got {limit!r}")
+    budget = _integer(request, "budget", 2, MAX_BUDGET)
+    stored = {
+        "scenario": scenario_to_dict(sc),
+        "free": [{"path": f.path, "lo": f.lo, "hi": f.hi} for f in free],
+        "budget": budget,
+        "seed": _integer(request, "seed", 0, 2**32 - 1),
+        "time_limit_s": None if limit is None else float(limit),
+    }
+    return budget, stored
+
+
+def run(request: dict[str, Any], map: MapFn,  # noqa: A002 (the job runner's map)
+        progress: Callable[[dict[int, Any]], None],
+        cancelled: Callable[[], bool]) -> dict[str, Any]:
+    """The design of a stored request: items = the evaluations, summary = the result."""
+    result = design(scenario_from_dict(request["scenario"]), request["free"], map=map,
+                    budget=request["budget"], seed=request["seed"],
+                    time_limit=request["time_limit_s"], progress=progress,
+                    cancelled=cancelled)
+    return result.to_dict()

@@ -1,0 +1,52 @@
+"""``exocrutch design`` (app.cli_design): the result JSON of issue 18, bad options named."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.cli import main
+from engine.margin import margin
+from engine.params import scenario_from_dict
+from engine.pipeline import analyze
+
+WELDED = ["--set", "friction.mu_crutch=0.8", "--set", "friction.mu_foot=0.6",
+          "--set", "options.stage2_contacts=legs_welded", "--set", "sampling.rate_hz=200"]
+
+
+def test_design_writes_the_result_contract(tmp_path, capsys) -> None:
+    out = tmp_path / "design.json"
+    code = main(["design", *WELDED, "--free", "gait.lean=0.05:0.35", "--free",
+                 "gait.td_fraction=0:0.3", "--budget", "8", "--seed", "2", "--workers", "1",
+                 "--format", "json", "-o", str(out)])
+    assert code == 0
+    r = json.loads(out.read_text())
+    assert set(r) == {"feasible", "margin", "binding", "scenario", "free", "evaluations",
+                      "history"}
+    assert set(r["binding"]) == {"code", "text", "detail"}
+    assert [f["path"] for f in r["free"]] == ["gait.lean", "gait.td_fraction"]
+    assert r["evaluations"] == len(r["history"]) == 8
+    assert max(h["margin"] for h in r["history"]) == r["margin"]
+    sc = scenario_from_dict(r["scenario"])
+    assert sc.gait.lean == r["free"][0]["value"] and sc.gait.crutch_lift == 0.1  # resolved
+    fresh = margin(analyze(sc))
+    assert fresh.value == pytest.approx(r["margin"], rel=1e-9, abs=1e-12)
+    assert (fresh.value >= 0) is r["feasible"]
+    if not r["feasible"]:
+        assert "no feasible step found in these ranges" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("free", "needle"), [
+    ("gait.lean=0.4:0.1", "--free gait.lean=0.4:0.1: hi"),
+    ("gait.lean", "expected PATH=LO:HI"),
+    ("gait.nope=0:1", "--free gait.nope=0:1: path"),
+])
+def test_bad_free_is_an_input_error_naming_the_option(free, needle, capsys) -> None:
+    assert main(["design", "--free", free, "--budget", "4", "--workers", "1"]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_bad_budget_is_named(capsys) -> None:
+    assert main(["design", "--budget", "1", "--workers", "1"]) == 2
+    assert "--budget" in capsys.readouterr().err

@@ -19,6 +19,27 @@ from engine.pipeline import analyze
 
 REALISTIC = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6}}
 WELDED = {**REALISTIC, "options": {"stage2_contacts": "legs_welded"}}
+#: A body on which steps with the feet on the ground exist (found by our own search, 500
+#: evaluations of differential evolution over masses and plan; issue 18): heavy pelvis, light
+#: trunk and crutch, short step.
+WHOLE_BODY = {
+    **REALISTIC,
+    "body": {"M3": 35.887, "M4": 6.921},
+    "crutch": {"M5": 2.807, "M6": 3.841},
+    "gait": {"crutch_fraction": 0.258, "d": 0.207},
+    "sampling": {"rate_hz": 200.0},
+}
+WHOLE_BODY_STEP = {
+    **WHOLE_BODY,
+    "gait": {**WHOLE_BODY["gait"], "lean": 0.071, "crutch_lift": 0.05, "H_ao": 0.246,
+             "td_fraction": 0.003},
+}
+WHOLE_BODY_FREE = [
+    ("gait.lean", 0.0, 0.2),
+    ("gait.crutch_lift", 0.02, 0.08),
+    ("gait.H_ao", 0.2, 0.25),
+    ("gait.td_fraction", 0.0, 0.1),
+]
 #: Human-like masses (issue 18): the paper's lean makes the time scaling singular.
 HEAVY = {"body": {"M4": 35.0, "M3": 10.0, "M2": 10.0, "M1": 3.5, "M0": 1.0}, **REALISTIC}
 
@@ -55,6 +76,24 @@ def test_paper_body_welded_realistic_friction_gets_a_feasible_step():
     assert result.evaluations <= 40
     assert result.history[0]["values"]["gait.lean"] == pytest.approx(sc.gait.lean)
     assert result.history[0]["margin"] == pytest.approx(margin(before).value)
+
+
+def test_whole_body_feasible_step_found_where_one_exists():
+    """Stage 2 with the feet on the ground (whole_body). Such steps are rare (issue 16); our own
+    search (differential evolution over 10 fields, 500 evaluations) found one with a heavy
+    pelvis and light trunk and crutch, a small lean and T_d: ``WHOLE_BODY_STEP``. From the
+    paper's plan on that body (infeasible) the designer over the four default fields, in
+    ranges that hold that step, returns a step a separate analyze calls feasible."""
+    feasible = analyze(scenario_from_dict(WHOLE_BODY_STEP))
+    assert feasible.gait_reason is None and feasible.stage2.contacts == "whole_body"
+    sc = scenario_from_dict(WHOLE_BODY)
+    assert analyze(sc).gait_reason is not None
+    with ProcessPoolExecutor(2) as ex:
+        result = design(sc, WHOLE_BODY_FREE, budget=100, seed=0, map=ex.map)
+    assert result.feasible and result.margin >= 0
+    a = check_answer(result)
+    assert a.stage2.feasible and a.stage2.executable and a.stage2.contacts == "whole_body"
+    assert a.stage2.feet.min_fz >= 0
 
 
 def test_no_feasible_step_reports_the_closest_and_what_it_violates():

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .feet import HELD_JOINTS
 from .reasons import CODES, Reason, reason
 from .results import Analysis
 from .stage2 import Interval, coefficients
@@ -101,11 +102,12 @@ def _stage2(a: Analysis) -> list[tuple[str, float, Reason]]:
         why = iv.reason
     out = [("stage2_band", r, why)]
     choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
-    if not isinstance(choice, str) and iv.w_hi >= 0:
+    # a chosen ṡ0 (not at a saddle, whose single ṡ0 is taken whatever the choice)
+    if not isinstance(choice, str) and iv.robust and iv.w_hi >= 0:
         w = float(choice) ** 2
         if w == 0.0:  # a start from rest: feasible only where the band reaches w0 = 0
             c = math.sqrt(max(iv.w_lo, 0.0))
-            r_v = -c / (1.0 + c)
+            r_v = r if c == 0 else -c / (1.0 + c)
         else:
             r_v = min(band(iv.w_lo, w), band(w, iv.w_hi))
         code = "start_from_rest_infeasible" if w == 0.0 else "sdot0_outside_interval"
@@ -114,7 +116,7 @@ def _stage2(a: Analysis) -> list[tuple[str, float, Reason]]:
         )
     rep, limit = s2.feet, a.scenario.bounds.leg_torque_max
     if rep is not None and limit is not None and s2.trajectory_scope == s2.contacts:
-        peak = max(rep.leg_peak.values())
+        peak = max(rep.leg_peak[n] for n in HELD_JOINTS)
         out.append(
             (
                 "leg_torque",

@@ -80,7 +80,7 @@ def live() -> Iterator:
         server.stop()
 
 
-def test_find_a_feasible_step_and_use_it(page, live):
+def test_find_a_feasible_step_and_use_it(page, live, artifacts):
     console = Console(page)
     open_app(page, live)
     page.evaluate("""(w) => window.exo.load({...window.exo.values, friction: w.friction,
@@ -113,6 +113,7 @@ def test_find_a_feasible_step_and_use_it(page, live):
     assert cells.all_inner_texts()[:4] == ["gait.lean", "0.2049", "→", shown]  # before: C
     npts = page.evaluate("document.querySelector('[data-testid=design-history]').data[0].x.length")
     assert npts == result["evaluations"]
+    panel.screenshot(path=str(artifacts / "design-panel.png"))
     # "Use this step" loads the scenario into the main view, which analyses it.
     seq = page.evaluate("window.exo.seq")
     page.get_by_test_id("design-use").click()

@@ -190,17 +190,21 @@ finite = {"allow_nan": False, "allow_infinity": False}
     m4=st.floats(3.0, 12.0, **finite),
     contacts=st.sampled_from(["whole_body", "legs_welded"]),
     sdot0=st.sampled_from(["lowest", "mid", 1.6]),
+    start=st.sampled_from(["planned", "planned", "rest"]),
+    leg_max=st.sampled_from([None, 60.0, 400.0]),
 )
-@example(0.2, 0.02, 0.2, 0.05, 0.8, 0.6, 5.0, "legs_welded", "lowest")  # feasible (issue 18)
-@example(0.2049, 0.1, 0.16, 0.2, 0.8, 0.6, 5.0, "whole_body", "lowest")  # the paper's plan
+@example(0.2, 0.02, 0.2, 0.05, 0.8, 0.6, 5.0, "legs_welded", "lowest", "planned", None)  # feasible
+@example(0.2, 0.02, 0.2, 0.05, 0.8, 0.6, 5.0, "legs_welded", "lowest", "planned", 60.0)  # legs
+@example(0.2049, 0.1, 0.16, 0.2, 0.8, 0.6, 5.0, "whole_body", "lowest", "planned", 60.0)  # paper
 def test_margin_nonnegative_exactly_when_gait_feasible(
-    lean, lift, h_ao, td, mu_crutch, mu_foot, m4, contacts, sdot0
+    lean, lift, h_ao, td, mu_crutch, mu_foot, m4, contacts, sdot0, start, leg_max
 ):
     data = {
         "gait": {"lean": lean, "crutch_lift": lift, "H_ao": h_ao, "td_fraction": td},
         "friction": {"mu_crutch": mu_crutch, "mu_foot": mu_foot},
         "body": {"M4": m4},
-        "options": {"stage2_contacts": contacts, "sdot0": sdot0},
+        "options": {"stage2_contacts": contacts, "sdot0": sdot0, "stage2_start": start},
+        "bounds": {"leg_torque_max": leg_max},
     }
     try:
         a = analyze(scenario_from_dict(data))

@@ -18,16 +18,17 @@ from .stage1 import stage1_analysis
 from .stage2 import stage2_analysis, stage2_setup
 
 
-def analyze(sc: Scenario) -> Analysis:
+def analyze(sc: Scenario, *, open_loop: bool = True) -> Analysis:
     """Stage 1 (eqs. 19–22), stage 2 (eqs. 23–29, with the feet under ``whole_body``) and the
-    separation region (eqs. 30–32)."""
+    separation region (eqs. 30–32); ``open_loop=False`` skips stage 2's open-loop check of
+    eq. (29) (``stage2_analysis``; no verdict depends on it)."""
     clock = time.perf_counter
     t0 = clock()
     model = full_model(sc)
     s1 = stage1_analysis(sc, model=model)
     t1 = clock()
     setup = stage2_setup(sc, s1.motion.q[-1], model, s1.motion.qd[-1])
-    s2 = stage2_analysis(sc, setup, model)
+    s2 = stage2_analysis(sc, setup, model, open_loop=open_loop)
     t2 = clock()
     rest = np.zeros(3)
     if s2.has_trajectory:

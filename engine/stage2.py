@@ -875,11 +875,13 @@ def _timed(iv: Interval, aff: Affine | None, s: np.ndarray) -> Interval:
 
 
 def stage2_analysis(
-    sc: Scenario, setup: Stage2Setup, full: ChainModel | None = None
+    sc: Scenario, setup: Stage2Setup, full: ChainModel | None = None, *, open_loop: bool = True
 ) -> Stage2Result:
     """Exact (or shooting) ṡ0 interval — legs welded (A22) and, under ``whole_body``, with the
     feet's contact wrench cone (N15–N16) — the chosen time law, eq. (25) efforts, eq. (29), the
-    feet report and the stage 1 → 2 transition."""
+    feet report and the stage 1 → 2 transition. ``open_loop=False`` skips eq. (29)'s open-loop
+    simulation (a check of the time law, no part of any verdict: the designer's evaluations;
+    ``tip_simulated``, ``theta4_simulated`` are NaN and their errors None)."""
     full = full or full_model(sc)
     model = setup.model
     opt = sc.options
@@ -935,9 +937,15 @@ def stage2_analysis(
     tip_nominal = np.stack([setup.plan.xc(nominal)[0], setup.plan.zc(nominal)[0]], axis=1)
     tau_in = tau.copy()
     tau_in[:, 0] = 0.0  # the passive lower-back joint
-    sim = simulate(model, t, tau_in, p.q[0], qd[0])
-    tip_sim = kinematics.positions(model, np.nan_to_num(sim.q), tip_idx)[:, 0]
-    err = np.hypot(*(tip_sim - tip_desired).T)
+    if open_loop:
+        sim_q = simulate(model, t, tau_in, p.q[0], qd[0]).q
+        tip_sim = kinematics.positions(model, np.nan_to_num(sim_q), tip_idx)[:, 0]
+        err = np.hypot(*(tip_sim - tip_desired).T)
+        tip_error = float(np.nanmax(err)) if np.isfinite(err).all() else float("inf")
+        theta4_error: float | None = float(np.abs(sim_q[:, 0] - p.q[:, 0]).max())
+    else:
+        sim_q, tip_sim = np.full_like(p.q, np.nan), np.full_like(tip_desired, np.nan)
+        tip_error = theta4_error = None
     wr = feet_mod.arch_wrench(full, geo, p.q, p.dq, p.ddq)
     report = feet_mod.feet_report(
         full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max
@@ -983,9 +991,9 @@ def stage2_analysis(
         tip_desired=tip_desired,
         tip_nominal=tip_nominal,
         tip_simulated=tip_sim,
-        theta4_simulated=sim.q[:, 0],
-        tip_error_max=float(np.nanmax(err)) if np.isfinite(err).all() else float("inf"),
-        theta4_error_max=float(np.abs(sim.q[:, 0] - p.q[:, 0]).max()),
+        theta4_simulated=sim_q[:, 0],
+        tip_error_max=tip_error,
+        theta4_error_max=theta4_error,
         w_lower=lower,
         w_upper=upper,
         feet_lower=feet_lo,

@@ -95,10 +95,13 @@ def cmd_design(args: argparse.Namespace) -> int:
             bar = stack.enter_context(tqdm(total=args.budget, unit="eval", file=sys.stderr,
                                            desc="design"))
 
+        best = [-float("inf")]
+
         def progress(items: dict[int, Any]) -> None:
             if bar is not None:
+                best[0] = max(best[0], *(i["margin"] for i in items.values()))
                 bar.update(len(items))
-                bar.set_postfix(best=f"{max(i['margin'] for i in items.values()):.3g}")
+                bar.set_postfix(best_margin=f"{best[0]:.3g}")
 
         try:
             result = design(sc, free, map=_map(args, stack), budget=args.budget,

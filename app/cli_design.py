@@ -99,7 +99,7 @@ def cmd_design(args: argparse.Namespace) -> int:
 
         def progress(items: dict[int, Any]) -> None:
             if bar is not None:
-                best[0] = max(best[0], *(i["margin"] for i in items.values()))
+                best[0] = max([best[0], *(i["margin"] for i in items.values())])
                 bar.update(len(items))
                 bar.set_postfix(best_margin=f"{best[0]:.3g}")
 

@@ -8,6 +8,7 @@
     exocrutch verify [SCENARIO.json] [--json]
     exocrutch robustness [SCENARIO.json] --samples N --mass-error E ... (app.cli_robustness)
     exocrutch fixes [SCENARIO.json] [--fields PATH,...] [-o FILE] (app.cli_fixes)
+    exocrutch design [SCENARIO.json] [--free PATH=LO:HI]... [--budget N] (app.cli_design)
 
 A scenario is read like a REST body (partial, merged onto the defaults or ``--preset``) and
 checked by the same schema and engine, so a bad value gets the API's message. Exit status
@@ -35,7 +36,7 @@ from typing import Any
 import orjson
 from pydantic import ValidationError
 
-from app import cli_fixes, cli_robustness, exports, services
+from app import cli_design, cli_fixes, cli_robustness, exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
 from app.config import VERSION, Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
@@ -316,6 +317,8 @@ COMMANDS: tuple[Command, ...] = (
             cli_robustness.EXAMPLES),
     Command("fixes", cli_fixes.HELP, lambda p: cli_fixes.arguments(p, _scenario_args),
             cli_fixes.cmd_fixes, cli_fixes.EXAMPLES),
+    Command("design", cli_design.HELP, lambda p: cli_design.arguments(p, _scenario_args),
+            cli_design.cmd_design, cli_design.EXAMPLES),
 )
 
 EXIT_CODES = ((EXIT_OK, "done"),

@@ -153,7 +153,10 @@ class Limit:
 @dataclass(frozen=True)
 class Interval:
     """Feasible ṡ0 interval [lo, hi] (1/s) or empty (``lo``/``hi`` None) with the ``reason``;
-    ``robust`` is False when the interval is a single point (a saddle of eq. 27)."""
+    ``robust`` is False when the interval is a single point (a saddle of eq. 27). ``w_lo``,
+    ``w_hi``: the largest lower and the smallest upper bound on w0 = ṡ0² [1/s²] that the
+    constraints give, also when they cross (empty interval; ``w_hi`` may be ±inf) — the
+    designer's margin measures the band with them (MODEL.md N-D1)."""
 
     feasible: bool
     reason: Reason
@@ -163,6 +166,8 @@ class Interval:
     hi_limit: Limit | None = None
     singular_s: float | None = None
     robust: bool = True
+    w_lo: float | None = None
+    w_hi: float | None = None
 
 
 @dataclass(frozen=True)
@@ -365,8 +370,11 @@ def intersect(
         return Limit(code, name, float(s[k]), float((s[k] - s[0]) / span), limit=value)
 
     lo_l, hi_l = limit(lo), limit(hi)
+    raw = {"w_lo": lo[0], "w_hi": hi[0]}
     if lo[0] < hi[0] and math.isfinite(hi[0]):
-        return Interval(True, FEASIBLE, math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), lo_l, hi_l)
+        return Interval(
+            True, FEASIBLE, math.sqrt(max(lo[0], 0.0)), math.sqrt(hi[0]), lo_l, hi_l, **raw
+        )
     where = "at s = {:.4f} s ({:.0f} % of the path)"
     at_hi = where.format(hi_l.s, 100 * hi_l.where)
     at_lo = where.format(lo_l.s, 100 * lo_l.where)
@@ -393,7 +401,7 @@ def intersect(
             f"{hi_l.constraint} {at_hi} needs sdot0 <= {allow:.4g} 1/s",
             explain.conflict(lo_l, need, hi_l, allow),
         )
-    return Interval(False, why, lo_limit=lo_l, hi_limit=hi_l)
+    return Interval(False, why, lo_limit=lo_l, hi_limit=hi_l, **raw)
 
 
 def exact_interval(
@@ -448,7 +456,7 @@ def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interv
             f"point s = {sing:.4f} s ({100 * frac:.0f} % of the path), a saddle of eq. (27)",
             explain.single_speed(v),
         )
-        return Interval(True, why, v, v, here, here, sing, robust=False)
+        return Interval(True, why, v, v, here, here, sing, False, w0, w0)
     if iv.feasible:
         lim = iv.lo_limit if iv.lo is not None and w0 < iv.lo**2 else iv.hi_limit
         assert lim is not None
@@ -461,7 +469,14 @@ def point_interval(co: Coefficients, aff: Affine, bounds: list[Bound]) -> Interv
     else:
         why = iv.reason
     return Interval(
-        False, why, lo_limit=iv.lo_limit, hi_limit=iv.hi_limit, singular_s=sing, robust=False
+        False,
+        why,
+        lo_limit=iv.lo_limit,
+        hi_limit=iv.hi_limit,
+        singular_s=sing,
+        robust=False,  # the saddle fixes w0: it is a lower and an upper bound at once
+        w_lo=max(iv.w_lo, w0) if iv.w_lo is not None else w0,
+        w_hi=min(iv.w_hi, w0) if iv.w_hi is not None else w0,
     )
 
 
@@ -900,11 +915,13 @@ def _timed(iv: Interval, aff: Affine | None, s: np.ndarray) -> Interval:
 
 
 def stage2_analysis(
-    sc: Scenario, setup: Stage2Setup, full: ChainModel | None = None
+    sc: Scenario, setup: Stage2Setup, full: ChainModel | None = None, *, open_loop: bool = True
 ) -> Stage2Result:
     """Exact (or shooting) ṡ0 interval — legs welded (A22) and, under ``whole_body``, with the
     feet's contact wrench cone (N15–N16) — the chosen time law, eq. (25) efforts, eq. (29), the
-    feet report and the stage 1 → 2 transition."""
+    feet report and the stage 1 → 2 transition. ``open_loop=False`` skips eq. (29)'s open-loop
+    simulation (a check of the time law, no part of any verdict: the designer's evaluations;
+    ``tip_simulated``, ``theta4_simulated`` are NaN and their errors None)."""
     full = full or full_model(sc)
     model = setup.model
     opt = sc.options
@@ -962,9 +979,15 @@ def stage2_analysis(
     tip_nominal = np.stack([setup.plan.xc(nominal)[0], setup.plan.zc(nominal)[0]], axis=1)
     tau_in = tau.copy()
     tau_in[:, 0] = 0.0  # the passive lower-back joint
-    sim = simulate(model, t, tau_in, p.q[0], qd[0])
-    tip_sim = kinematics.positions(model, np.nan_to_num(sim.q), tip_idx)[:, 0]
-    err = np.hypot(*(tip_sim - tip_desired).T)
+    if open_loop:
+        sim_q = simulate(model, t, tau_in, p.q[0], qd[0]).q
+        tip_sim = kinematics.positions(model, np.nan_to_num(sim_q), tip_idx)[:, 0]
+        err = np.hypot(*(tip_sim - tip_desired).T)
+        tip_error = float(np.nanmax(err)) if np.isfinite(err).all() else float("inf")
+        theta4_error: float | None = float(np.abs(sim_q[:, 0] - p.q[:, 0]).max())
+    else:
+        sim_q, tip_sim = np.full_like(p.q, np.nan), np.full_like(tip_desired, np.nan)
+        tip_error = theta4_error = None
     wr = feet_mod.arch_wrench(model, geo, p.q, p.dq, p.ddq)
     report = feet_mod.feet_report(
         full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max
@@ -1014,9 +1037,9 @@ def stage2_analysis(
         tip_desired=tip_desired,
         tip_nominal=tip_nominal,
         tip_simulated=tip_sim,
-        theta4_simulated=sim.q[:, 0],
-        tip_error_max=float(np.nanmax(err)) if np.isfinite(err).all() else float("inf"),
-        theta4_error_max=float(np.abs(sim.q[:, 0] - p.q[:, 0]).max()),
+        theta4_simulated=sim_q[:, 0],
+        tip_error_max=tip_error,
+        theta4_error_max=theta4_error,
         w_lower=lower,
         w_upper=upper,
         feet_lower=feet_lo,
@@ -1047,5 +1070,9 @@ def _narrow(iv: Interval, other: Interval) -> Interval:
             ),
             lo_limit=lo_l,
             hi_limit=hi_l,
+            w_lo=lo * lo,
+            w_hi=hi * hi,
         )
-    return dataclasses.replace(iv, lo=lo, hi=hi, lo_limit=lo_l, hi_limit=hi_l)
+    return dataclasses.replace(
+        iv, lo=lo, hi=hi, lo_limit=lo_l, hi_limit=hi_l, w_lo=lo * lo, w_hi=hi * hi
+    )

@@ -62,6 +62,7 @@ _ASSETS = {
     "paths.js": "application/javascript",
     "verify.js": "application/javascript",
     "fixes.js": "application/javascript",
+    "design.js": "application/javascript",
     "app.css": "text/css",
 }
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")

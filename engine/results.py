@@ -123,7 +123,27 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
             "point_separates": None if rg.point_modes is None else not any(rg.point_modes.values()),
         },
     }
-    summary = {
+    return _plain(
+        {
+            "scenario": scenario_to_dict(sc),
+            "mobility": mobility_table(),
+            "paper": PAPER,
+            "stage1": stage1,
+            "stage2": stage2,
+            "region": region,
+            "summary": summary_dict(a),
+        },
+        arrays,
+    )
+
+
+def summary_dict(a: Analysis) -> dict[str, Any]:
+    """The ``summary`` of the result: verdicts and scalars only (what a sweep keeps per point);
+    the same values ``analysis_to_dict`` carries, built without the arrays."""
+    sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
+    iv = s2.interval
+    interval = [iv.lo, iv.hi] if iv.feasible else None
+    return _plain({
         "mu_crutch": s1.mu_crutch,
         "mu_foot": s1.mu_foot,
         "lambda_n_min": s1.lambda_n_min,
@@ -145,16 +165,4 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
         "tip_error_max_m": s2.tip_error_max,
         "total_mass_kg": sc.total_mass,
         "timing_ms": a.timing_ms,
-    }
-    return _plain(
-        {
-            "scenario": scenario_to_dict(sc),
-            "mobility": mobility_table(),
-            "paper": PAPER,
-            "stage1": stage1,
-            "stage2": stage2,
-            "region": region,
-            "summary": summary,
-        },
-        arrays,
-    )
+    })

@@ -5,6 +5,7 @@
                       [--format json|csv|mot] [-o FILE]
     exocrutch export-model [SCENARIO.json] --format urdf|mjcf [-o FILE]
     exocrutch verify [SCENARIO.json] [--json]
+    exocrutch sweep [SCENARIO.json] --param PATH=START:STOP:N... (app.cli_sweep)
 
 A scenario is read like a REST body (partial, merged onto the defaults or ``--preset``) and
 checked by the same schema and engine, so a bad value gets the API's message. Exit status:
@@ -28,6 +29,8 @@ from app import exports, services
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
 from app.config import Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
+from engine import paths
+from engine.errors import ParameterError
 from engine.params import PRESETS, Scenario
 
 EXIT_FAILED, EXIT_INPUT, EXIT_UNAVAILABLE = 1, 2, 3
@@ -58,18 +61,22 @@ def read_json(path: str) -> Any:
                            f"{exc.colno})") from exc
 
 
-def parse_set(assignment: str) -> tuple[str, str, Any]:
-    """``"gait.d=0.3"`` → ``("gait", "d", 0.3)``: VALUE as JSON, else as a string."""
+def parse_set(assignment: str) -> tuple[paths.Path, Any]:
+    """``"gait.d=0.3"`` → ``(Path("gait", "d"), 0.3)``, ``"body.motor_masses.3=1"`` an element
+    (``engine.paths``): VALUE as JSON, else as a string."""
     path, sep, raw = assignment.partition("=")
-    parts = path.strip().split(".")
-    if not sep or len(parts) != 2 or not all(parts):
+    try:
+        parsed = paths.split_path(path)
+    except ParameterError:
+        parsed = None
+    if not sep or parsed is None:
         raise _input_error("", f"--set {assignment!r}: expected GROUP.FIELD=VALUE, e.g. "
-                           "gait.d=0.3")
+                           "gait.d=0.3 or body.motor_masses.3=0.5")
     try:
         value = json.loads(raw)
     except json.JSONDecodeError:
         value = raw
-    return parts[0], parts[1], value
+    return parsed, value
 
 
 def load_scenario(path: str | None = None, sets: list[str] | None = None,
@@ -79,17 +86,16 @@ def load_scenario(path: str | None = None, sets: list[str] | None = None,
     data: Any = read_json(path) if path else {}
     if not isinstance(data, dict):
         raise _input_error("", f"{path}: a scenario must be a JSON object of parameter groups")
+    base = PRESETS[preset]() if preset else None
     for assignment in sets or ():
-        group, name, value = parse_set(assignment)
-        target = data.setdefault(group, {})
-        if not isinstance(target, dict):
-            raise _input_error(group, "must be an object of fields")
-        target[name] = value
+        try:
+            data = paths.set_path(data, *parse_set(assignment), base)
+        except ParameterError as exc:
+            raise _input_error(exc.field, exc.reason) from exc
     try:
         model = ScenarioIn.model_validate(data)
     except ValidationError as exc:
         raise InputError(validation_items(exc.errors(), ScenarioIn)) from exc
-    base = PRESETS[preset]() if preset else None
     try:
         with engine_errors(prefix=()):
             return services.resolve_scenario(scenario_data(model), base)
@@ -266,6 +272,10 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(p)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=cmd_verify)
+
+    from app.cli_sweep import add_parser as add_sweep  # its own module (it imports this one)
+
+    add_sweep(sub, _scenario_args)
     return parser
 
 
@@ -282,5 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_UNAVAILABLE
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+if __name__ == "__main__":  # through the module app.cli, the one app.cli_sweep imports
+    from app import cli
+
+    raise SystemExit(cli.main())

@@ -38,7 +38,17 @@ class Settings(BaseSettings):
     verify_timeout_s: float = Field(
         300.0, gt=0, description="Longest time [s] of one MuJoCo verification request.")
     compute_workers: int = Field(
-        2, ge=1, le=64, description="Worker threads that run analyses (the machine has 2 cores).")
+        2, ge=1, le=64, description="Worker processes that run uncached analyses and sweeps "
+        "(and as many threads that wait for them); the machine has 2 cores.")
+    compute_processes: bool = Field(
+        True, description="Run uncached analyses in the worker processes (false: in the "
+        "server's threads, which share one core through the GIL).")
+    dask_scheduler: str | None = Field(
+        None, description="Address of a dask.distributed scheduler (tcp://host:port) that "
+        "runs the jobs (sweeps) instead of the local worker processes.")
+    max_queued_jobs: int = Field(
+        8, ge=1, le=1000, description="Most jobs waiting to run; past that a submission gets "
+        "503 with Retry-After.")
     max_body_bytes: int = Field(
         256 * 1024, ge=1024, description="Largest request body [bytes]; larger ones get 413.")
     max_dynamics_samples: int = Field(

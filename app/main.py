@@ -12,7 +12,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi_offline import FastAPIOffline
 
-from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
+from app.api import analysis, dynamics, errors, export, health, jobs, model, scenario, ui, verify
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
@@ -56,6 +56,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             collector.stop()
         compute.shutdown()
         slow_compute.shutdown()
+        jobs.stop(app)
 
     # FastAPIOffline: a FastAPI app whose /docs and /redoc load their assets from the
     # fastapi-offline package instead of a CDN, so the manual works without internet.
@@ -64,12 +65,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.compute = compute
     app.state.slow_compute = slow_compute
+    jobs.install(app, settings)
     errors.install(app)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
     if collector is not None:
         app.add_middleware(TouchMiddleware, collector=collector)
     app.state.gc = collector
-    for router in (health, scenario, analysis, dynamics, model, export, verify):
+    for router in (health, scenario, analysis, dynamics, model, export, verify, jobs):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)
     return app

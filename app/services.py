@@ -127,8 +127,11 @@ class AnalysisCache:
         with self._lock:
             return self._pending.get(key)
 
-    def entry(self, sc: Scenario) -> tuple[CacheEntry, bool]:
-        """The cache entry of ``sc`` and whether it was already there (or being computed).
+    def entry(self, sc: Scenario, compute: Callable[[Scenario], Analysis] | None = None
+              ) -> tuple[CacheEntry, bool]:
+        """The cache entry of ``sc`` and whether it was already there (or being computed);
+        a miss is computed by ``compute`` (default ``analyze`` here; the API passes one that
+        runs it in a worker process).
 
         Raises what ``analyze`` raises (``ParameterError``, ``ReachabilityError``).
         """
@@ -149,7 +152,7 @@ class AnalysisCache:
         if not owner:
             return pending.result(), True
         try:
-            item = CacheEntry(analyze(sc))
+            item = CacheEntry((compute or analyze)(sc))
         except BaseException as exc:
             with self._lock:
                 del self._pending[key]

@@ -17,6 +17,9 @@ class ParameterError(ValueError):
         self.reason = reason
         super().__init__(f"{field}: {reason}")
 
+    def __reduce__(self) -> tuple:  # pickled by its fields: it travels from worker processes
+        return type(self), (self.field, self.reason)
+
 
 class ReachabilityError(ValueError):
     """A planned task-space target that the chain cannot reach.
@@ -36,3 +39,6 @@ class ReachabilityError(ValueError):
         self.hint = hint  # which parameters to change, e.g. "shorten the step (gait.d)"
         msg = f"{target} unreachable at t = {self.time:.3f} s by {1000 * self.excess:.1f} mm"
         super().__init__(msg + (f" ({detail})" if detail else ""))
+
+    def __reduce__(self) -> tuple:  # pickled by its fields: it travels from worker processes
+        return type(self), (self.target, self.time, self.excess, self.detail, self.hint)

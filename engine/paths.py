@@ -32,12 +32,23 @@ class Path:
         return base if self.index is None else f"{base}.{self.index}"
 
 
-def parse_path(text: str, where: str = "path") -> Path:
-    """``"body.motor_masses.3"`` → ``Path("body", "motor_masses", 3)``.
+def split_path(text: str, where: str = "path") -> Path:
+    """The syntax alone: ``"body.motor_masses.3"`` → ``Path("body", "motor_masses", 3)``,
+    ``"gait.d"`` → ``Path("gait", "d")``; names are not checked (``parse_path`` does)."""
+    if not isinstance(text, str):
+        raise ParameterError(where, f"must be a string like gait.d, got {text!r}")
+    parts = text.strip().split(".")
+    if len(parts) not in (2, 3) or not all(parts) or (len(parts) == 3
+                                                       and not parts[2].isdigit()):
+        raise ParameterError(where, f"{text!r}: expected GROUP.FIELD or GROUP.FIELD.INDEX, "
+                             "e.g. gait.d or body.motor_masses.3")
+    return Path(parts[0], parts[1], int(parts[2]) if len(parts) == 3 else None)
 
-    Unknown groups or fields, a missing or out-of-range index, or an index on a scalar field
-    raise ``ParameterError`` at ``where`` naming what is known.
-    """
+
+def parse_path(text: str, where: str = "path") -> Path:
+    """``split_path`` and a check against the scenario's fields: unknown groups or fields, a
+    missing or out-of-range index, or an index on a scalar field raise ``ParameterError`` at
+    ``where`` naming what is known."""
     if not isinstance(text, str):
         raise ParameterError(where, f"must be a string like gait.d, got {text!r}")
     parts = text.strip().split(".")
@@ -70,6 +81,8 @@ def set_path(data: dict[str, Any], path: Path, value: Any,
     tuple field is set within the field's values in ``data``, else those of ``base`` (default:
     the paper's scenario)."""
     out = copy.deepcopy(data)
+    if path.index is not None and path.field not in _DEFAULT.get(path.group, {}):
+        raise ParameterError(f"{path.group}.{path.field}", "unknown field")
     group = out.setdefault(path.group, {})
     if not isinstance(group, dict):
         raise ParameterError(path.group, "must be an object of fields")
@@ -108,4 +121,4 @@ def known_paths() -> list[str]:
     return out
 
 
-__all__ = ["Path", "get_path", "known_paths", "parse_path", "set_path"]
+__all__ = ["Path", "get_path", "known_paths", "parse_path", "set_path", "split_path"]

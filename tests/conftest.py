@@ -21,3 +21,13 @@ def free_port() -> Callable[[], int]:
             return s.getsockname()[1]
 
     return _free_port
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _job_store(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """Apps and servers the tests start keep their jobs in a throwaway SQLite file, never in
+    the user's data directory (``EXOCRUTCH_DATABASE_URL``; subprocesses inherit it)."""
+    import os
+
+    path = tmp_path_factory.mktemp("store") / "exocrutch.sqlite3"
+    os.environ.setdefault("EXOCRUTCH_DATABASE_URL", f"sqlite:///{path}")

@@ -35,14 +35,18 @@ class ORJSONResponse(JSONResponse):
 
 
 class Compute:
-    """Worker threads for CPU-bound engine calls, each held to a time limit.
+    """Worker threads for CPU-bound engine calls, each held to a time limit; ``analyze``, if
+    given, computes the uncached analyses (``app.executors.LocalProcesses.call``: in worker
+    processes, so they do not share the GIL).
 
     The threads start with the first call and stop at ``shutdown()`` (the app's lifespan end);
     a later call starts them again, so one app serves several lifespans (e.g. test clients).
     """
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int,
+                 analyze: Callable[[Scenario], Any] | None = None) -> None:
         self.workers = workers
+        self.analyze = analyze  # how a thread computes an uncached analysis (None: itself)
         self._pool: ThreadPoolExecutor | None = None
         self._lock = threading.Lock()
 
@@ -112,7 +116,8 @@ def cached_analysis(compute: Compute, settings: Settings, sc: Scenario,
             if not wait([pending], timeout=settings.compute_timeout_s)[0]:
                 raise ComputeTimeout("the analysis", settings.compute_timeout_s)
             return pending.result(), True
-        return compute.run(settings.compute_timeout_s, "the analysis", services.CACHE.entry, sc)
+        return compute.run(settings.compute_timeout_s, "the analysis", services.CACHE.entry, sc,
+                           compute.analyze)
 
 
 def server_timing(**parts_ms: float) -> str:

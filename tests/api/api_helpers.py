@@ -6,8 +6,18 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+import pytest
+
+from app.config import Settings
+
 #: A scenario that analyses in ~60 ms (200 Hz output; stage 2 still gets > 20 samples).
 FAST: dict[str, Any] = {"sampling": {"rate_hz": 200.0}}
+
+
+#: For tests that replace ``services.analyze``: the app computes its analyses in its own
+#: threads (the worker processes would run the real one).
+in_threads = pytest.mark.parametrize(
+    "settings", [Settings(compute_timeout_s=120.0, compute_processes=False)], ids=["threads"])
 
 
 def fast(**groups: dict[str, Any]) -> dict[str, Any]:

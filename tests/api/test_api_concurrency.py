@@ -9,7 +9,7 @@ from typing import Any
 
 import orjson
 import pytest
-from api_helpers import fast, without_timing
+from api_helpers import fast, in_threads, without_timing
 from fastapi.testclient import TestClient
 
 from app import services
@@ -39,6 +39,7 @@ def test_parallel_analyses_equal_sequential(client: TestClient, empty_cache: Non
     assert all(services.CACHE.lookup(scenario_from_dict(b)) for b in SCENARIOS)
 
 
+@in_threads
 def test_identical_requests_in_flight_compute_once(client: TestClient, empty_cache: None,
                                                    monkeypatch: pytest.MonkeyPatch) -> None:
     calls = []
@@ -63,6 +64,7 @@ def test_identical_requests_in_flight_compute_once(client: TestClient, empty_cac
     assert len({r.content for r in responses}) == 1
 
 
+@in_threads
 def test_an_error_in_flight_reaches_every_waiter(client: TestClient, empty_cache: None,
                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     start = threading.Barrier(4)

@@ -8,7 +8,7 @@ import time
 from typing import Any
 
 import pytest
-from api_helpers import fast
+from api_helpers import fast, in_threads
 from fastapi.testclient import TestClient
 
 from app import services
@@ -149,6 +149,7 @@ def test_unknown_paths_and_methods_have_the_error_body(client: TestClient) -> No
     assert only(r, 405)["msg"] == "Method Not Allowed" and r.headers["allow"] == "POST"
 
 
+@in_threads
 def test_engine_value_error_is_422(client: TestClient, monkeypatch: pytest.MonkeyPatch,
                                    empty_cache: None) -> None:
     def broken(sc: Any) -> Any:
@@ -159,6 +160,7 @@ def test_engine_value_error_is_422(client: TestClient, monkeypatch: pytest.Monke
     assert it["type"] == "value_error" and "crutch length became negative" in it["msg"]
 
 
+@in_threads
 def test_a_bug_is_a_500_with_the_error_body(lenient_client: TestClient,
                                             monkeypatch: pytest.MonkeyPatch,
                                             empty_cache: None) -> None:
@@ -178,7 +180,7 @@ def test_compute_time_limit_is_503(monkeypatch: pytest.MonkeyPatch, empty_cache:
         return real(sc)
 
     monkeypatch.setattr(services, "analyze", slow)
-    with TestClient(create_app(Settings(compute_timeout_s=0.1))) as c:
+    with TestClient(create_app(Settings(compute_timeout_s=0.1, compute_processes=False))) as c:
         r = c.post("/api/v1/analysis", json=fast(gait={"v": 0.33}))
         it = only(r, 503)
         assert it["type"] == "timeout" and "0.1 s" in it["msg"]

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import numpy as np
 import pytest
 
-from engine.errors import ParameterError
+from engine.errors import ParameterError, ReachabilityError
 from engine.params import Sampling, Scenario
 from engine.pipeline import analyze
 from engine.sweep import MAX_POINTS, limiting_constraint, plan_sweep, run_sweep
@@ -115,3 +116,14 @@ def test_bad_requests_name_the_field(kwargs: dict, field: str, says: str) -> Non
     with pytest.raises(ParameterError) as info:
         plan_sweep(FAST, **kwargs)
     assert info.value.field == field and says in info.value.reason
+
+
+def test_engine_errors_survive_pickling() -> None:
+    # they travel back from worker processes (the API's analyses, dask workers)
+    err = pickle.loads(pickle.dumps(ParameterError("gait.d", "must be positive")))
+    assert (err.field, err.reason, str(err)) == ("gait.d", "must be positive",
+                                                 "gait.d: must be positive")
+    reach = ReachabilityError("swing ankle", 0.36, 0.0024, "too far", "shorten the step")
+    back = pickle.loads(pickle.dumps(reach))
+    assert (back.target, back.time, back.excess, back.detail, back.hint, str(back)) == (
+        reach.target, reach.time, reach.excess, reach.detail, reach.hint, str(reach))

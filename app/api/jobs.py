@@ -1,0 +1,176 @@
+"""The jobs API: POST /api/v1/sweeps, and GET/DELETE /api/v1/jobs… for every job kind.
+
+A job is submitted (202 with its id), polled (``GET /jobs/{id}?offset=&limit=``: status,
+done/total and the finished items in that range), cancelled (``DELETE /jobs/{id}``) and listed
+(``GET /jobs``, newest first). The runner, its store and its executor are created on first use
+(``runner``), so an app that runs no job opens no database and starts no process.
+"""
+
+from __future__ import annotations
+
+import threading
+from functools import partial
+from typing import Annotated, Any
+
+from fastapi import APIRouter, FastAPI, Path, Query, Request
+from fastapi.responses import JSONResponse, Response
+
+from app import sweeps
+from app.config import Settings
+from app.executors import DaskCluster, Executor, LocalProcesses
+from app.jobs import JobRunner, QueueFull
+from app.schemas.jobs import JobAcceptedOut, JobOut, JobsOut, SweepIn
+from app.schemas.scenario import scenario_data
+from app.store import Store
+from engine.pipeline import analyze
+
+from .errors import ApiError, item, responses
+
+router = APIRouter(tags=["jobs"])
+_PROCESSES: dict[int, LocalProcesses] = {}
+_LOCK = threading.Lock()
+
+
+def local_processes(workers: int) -> LocalProcesses:
+    """The worker processes of this server (one pool per count, shared by the apps of one
+    process, e.g. test clients; they end with the process)."""
+    with _LOCK:
+        if workers not in _PROCESSES:
+            _PROCESSES[workers] = LocalProcesses(workers)
+        return _PROCESSES[workers]
+
+
+def install(app: FastAPI, settings: Settings) -> None:
+    """Give ``app`` its process pool hook for single analyses and a lazy job runner."""
+    if settings.compute_processes:
+        app.state.compute.analyze = partial(local_processes(settings.compute_workers).call,
+                                            analyze)
+    app.state.jobs = None
+    app.state.jobs_lock = threading.Lock()
+
+
+def _executor(settings: Settings) -> Executor:
+    if settings.dask_scheduler:
+        return DaskCluster(settings.dask_scheduler)
+    return local_processes(settings.compute_workers)
+
+
+def runner(app: FastAPI) -> JobRunner:
+    """The app's job runner (its store opened, running jobs of a previous server failed)."""
+    with app.state.jobs_lock:
+        if app.state.jobs is None:
+            settings = app.state.settings
+            app.state.jobs = JobRunner(Store(settings.database_url),
+                                       partial(_executor, settings), settings.max_queued_jobs)
+        return app.state.jobs
+
+
+def stop(app: FastAPI) -> None:
+    """Stop the running job (at the app's lifespan end)."""
+    jobs = getattr(app.state, "jobs", None)
+    if jobs is not None:
+        jobs.stop()
+
+
+def accepted(request: Request, kind: str, body: Any) -> JSONResponse:
+    """Submit a job of ``kind`` → 202 ``{"id", "kind", "total", "status"}`` with a Location;
+    a full queue is 503 with Retry-After. Routers of other kinds call this."""
+    try:
+        job = runner(request.app).submit(kind, body)
+    except QueueFull as exc:
+        raise ApiError(503, [item((), f"the job queue is full ({exc}); retry later",
+                                  "queue_full")], {"Retry-After": "10"}) from exc
+    out = {k: job[k] for k in ("id", "kind", "total", "status")}
+    return JSONResponse(out, status_code=202, headers={"Location": f"/api/v1/jobs/{job['id']}"})
+
+
+def _job_or_404(request: Request, job_id: str) -> dict[str, Any]:
+    job = runner(request.app).store.get_job(job_id)
+    if job is None:
+        raise ApiError(404, [item(("path", "job_id"), f"no job {job_id!r}", "not_found")])
+    return job
+
+
+def _with_404(*codes: int) -> dict[int | str, dict[str, Any]]:
+    from app.schemas import ErrorOut
+
+    return responses(*codes) | {404: {"model": ErrorOut, "description": "No such job (or "
+                                      "no such point of it)."}}
+
+
+JobId = Annotated[str, Path(description="The job's id (from the 202 answer).")]
+
+
+@router.post("/sweeps", status_code=202, response_model=JobAcceptedOut,
+             summary="Start a parameter sweep", responses=responses(413, 422, 503))
+def post_sweep(request: Request, body: SweepIn) -> JSONResponse:
+    """Queue a sweep: a grid over 1–3 scenario paths (linear, log or explicit values) or an
+    explicit list of scenarios (≤ 20,000 points), each analysed like ``POST /analysis``; every
+    point keeps the analysis summary, whether the step is feasible and its limiting constraint
+    (a failing point keeps its error). Poll ``GET /jobs/{id}``."""
+    data = {"scenario": scenario_data(body.scenario),
+            "params": None if body.params is None else [p.model_dump(exclude_none=True)
+                                                        for p in body.params],
+            "scenarios": None if body.scenarios is None else [scenario_data(s)
+                                                              for s in body.scenarios],
+            "fields": body.fields}
+    return accepted(request, "sweep", data)
+
+
+@router.get("/jobs", response_model=JobsOut, summary="List jobs")
+def list_jobs(request: Request, kind: Annotated[str | None, Query(
+        description="Only jobs of this kind.")] = None,
+        limit: Annotated[int, Query(ge=1, le=1000)] = 100) -> dict[str, Any]:
+    """Jobs, newest first, without their requests and results."""
+    return {"jobs": runner(request.app).store.list_jobs(kind, limit)}
+
+
+@router.get("/jobs/{job_id}", response_model=JobOut, summary="A job's status and results",
+            responses=_with_404(422))
+def get_job(request: Request, job_id: JobId,
+            offset: Annotated[int, Query(ge=0, description="First item index.")] = 0,
+            limit: Annotated[int, Query(ge=1, le=20000, description="Most items.")] = 1000,
+            ) -> dict[str, Any]:
+    """Status, done/total, the request and the items with index in [offset, offset + limit)
+    finished so far; the summary once the job has ended."""
+    job = _job_or_404(request, job_id)
+    items = runner(request.app).store.job_items(job_id, offset, limit)
+    summary = job.pop("summary")
+    job["result"] = {"offset": offset, "limit": limit, "summary": summary,
+                     "items": [i["data"] for i in items]}
+    return job
+
+
+@router.delete("/jobs/{job_id}", response_model=JobOut, summary="Cancel a job",
+               responses=_with_404())
+def cancel_job(request: Request, job_id: JobId) -> dict[str, Any]:
+    """Stop a queued or running job (within a second: it is then "cancelled", with the items
+    finished before); a finished job is left as it is."""
+    _job_or_404(request, job_id)
+    job = runner(request.app).cancel(job_id)
+    job.pop("summary", None)
+    return job
+
+
+@router.get("/sweeps/{job_id}/points/{index}", summary="One point of a sweep",
+            responses=_with_404(422))
+def sweep_point(request: Request, job_id: JobId,
+                index: Annotated[int, Path(ge=0)]) -> dict[str, Any]:
+    """The scenario of point ``index`` (complete; load it like any scenario) and its values."""
+    job = _job_or_404(request, job_id)
+    if job["kind"] != "sweep" or index >= job["total"]:
+        raise ApiError(404, [item(("path", "index"), f"job {job_id} has no sweep point "
+                                  f"{index}", "not_found")])
+    plan = sweeps.plan(job["request"])
+    return {"index": index, "values": plan.values(index), "scenario": plan.scenario(index)}
+
+
+@router.get("/sweeps/{job_id}/csv", summary="A sweep's points as CSV",
+            responses=_with_404(), response_class=Response)
+def sweep_csv(request: Request, job_id: JobId) -> Response:
+    """One row per finished point in grid order: the swept values, feasible, limit, error
+    and the summary flattened with dots (stage1_peak.tau5, sdot0_interval.0)."""
+    _job_or_404(request, job_id)
+    items = runner(request.app).store.job_items(job_id)
+    return Response(sweeps.points_csv(i["data"] for i in items), media_type="text/csv",
+                    headers={"Content-Disposition": f'attachment; filename="sweep-{job_id}.csv"'})

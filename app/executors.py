@@ -1,0 +1,135 @@
+"""Where work runs: local worker processes or a dask.distributed cluster, behind one ``submit``.
+
+``LocalProcesses(workers)`` is a ``ProcessPoolExecutor`` (spawned interpreters: the server's
+threads are never forked); ``DaskCluster(address)`` a ``distributed.Client`` of a scheduler
+(``dask scheduler`` / ``dask worker tcp://…``; the workers need ExoCrutch installed from the
+same lock, since only the function's name and its plain-data arguments travel).
+
+``ordered_map(executor, cancelled)`` is the ``map`` the engine's batch functions take: results
+in input order, at most a small window of tasks in flight (so a single analysis submitted
+meanwhile waits for one chunk per worker, not the whole sweep), and it stops within
+``POLL_S`` once ``cancelled()`` is true, cancelling what has not started.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+#: How often [s] a waiting map looks at its cancel flag.
+POLL_S = 0.02
+
+
+class Executor(Protocol):
+    """What runs tasks: ``submit(fn, *args)`` → a future with ``done()``, ``result()`` and
+    ``cancel()``; ``workers`` the number of tasks it runs at once."""
+
+    workers: int
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any: ...
+
+    def shutdown(self) -> None: ...
+
+
+class LocalProcesses:
+    """``workers`` spawned worker processes, started on the first task; a pool whose process
+    died is replaced on the next task."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = workers or os.cpu_count() or 1
+        self._pool: ProcessPoolExecutor | None = None
+        self._lock = threading.Lock()
+
+    def _executor(self) -> ProcessPoolExecutor:
+        with self._lock:
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(
+                    self.workers, mp_context=multiprocessing.get_context("spawn"))
+            return self._pool
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        try:
+            return self._executor().submit(fn, *args)
+        except BrokenProcessPool:
+            with self._lock:
+                self._pool = None
+            return self._executor().submit(fn, *args)
+
+    def call(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)`` in a worker process, waiting for it."""
+        return self.submit(fn, *args).result()
+
+    def shutdown(self) -> None:
+        with self._lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskCluster:
+    """Tasks on the dask.distributed scheduler at ``address`` (``tcp://host:port``)."""
+
+    def __init__(self, address: str, timeout_s: float = 10.0) -> None:
+        from distributed import Client
+
+        self.address = address
+        self.client = Client(address, timeout=timeout_s, set_as_default=False)
+        threads = sum(w.get("nthreads", 1)
+                      for w in self.client.scheduler_info()["workers"].values())
+        self.workers = max(1, threads)
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        return self.client.submit(fn, *args, pure=False)
+
+    def shutdown(self) -> None:
+        self.client.close()
+
+
+def chunk_size(points: int, workers: int) -> int:
+    """Points per task: about four tasks per worker (the load stays even as chunks finish),
+    at most 16 (~0.3 s of analyses, so a cancel or a single analysis never waits long)."""
+    return max(1, min(16, -(-points // (4 * workers))))
+
+
+def ordered_map(executor: Executor, cancelled: Callable[[], bool] = lambda: False,
+                window: int | None = None
+                ) -> Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]:
+    """A ``map(fn, tasks)`` on ``executor``: results in order, ``window`` (default two per
+    worker) tasks in flight; once ``cancelled()`` it cancels the rest and ends."""
+    size = window or 2 * executor.workers
+
+    def map_(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        pending: deque[Any] = deque()
+        source = iter(tasks)
+        try:
+            while True:
+                while len(pending) < size and not cancelled():
+                    task = next(source, _END)
+                    if task is _END:
+                        break
+                    pending.append(executor.submit(fn, task))
+                if not pending:
+                    return
+                head = pending[0]
+                while not head.done():
+                    if cancelled():
+                        return
+                    time.sleep(POLL_S)
+                pending.popleft()
+                yield head.result()
+        finally:
+            for future in pending:
+                future.cancel()
+
+    map_.workers = executor.workers  # type: ignore[attr-defined]  # for chunk sizes
+    return map_
+
+
+_END = object()

@@ -1,0 +1,195 @@
+"""The job runner: one shape for every long computation (sweeps; robustness, design, fixes).
+
+A job is submitted with a ``kind`` and a JSON ``request`` → an id at once; it runs in the
+background, one job at a time, on the app's executor (local worker processes or a dask
+cluster); a client polls its status, ``done``/``total`` and the items finished so far, and
+may cancel it (stopped within a second). Jobs and their items live in ``app.store``, so a
+finished job survives a restart; one that was running when the server stopped comes back
+"failed". The queue is bounded (``QueueFull`` → 503 with Retry-After).
+
+Adding a kind is one registration::
+
+    from app import jobs
+
+    def validate(request: dict) -> tuple[int, dict]:
+        # check the request: raise engine.errors.ParameterError(field, reason), the field
+        # as a path in the request (``"params[0].num"``) → 422 at ["body", "params", 0, "num"];
+        # return the number of items and the request to store (normalised, e.g. expanded)
+        ...
+
+    def run(request: dict, map, progress, cancelled):
+        # map(fn, tasks): results in order, fn a module-level function, tasks plain data
+        # (they travel to worker processes or dask workers); progress({index: item, ...})
+        # stores finished items (JSON values) and counts them; stop when cancelled() is true.
+        # Returns the job's summary (a JSON value) or None.
+        ...
+
+    jobs.register("robustness", validate, run)
+
+and a thin router that calls ``JobRunner.submit("robustness", body)`` and answers with
+``app.api.jobs.accepted`` (202 ``{"id", "kind", "total"}``); polling, listing and cancelling
+are the shared ``/api/v1/jobs`` endpoints.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from app.executors import Executor, ordered_map
+from app.store import Store
+
+log = logging.getLogger("exocrutch.jobs")
+
+MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]
+Progress = Callable[[dict[int, Any]], None]
+Cancelled = Callable[[], bool]
+
+
+@dataclass(frozen=True)
+class JobKind:
+    """A kind of job: ``validate(request) -> (total, stored request)`` and
+    ``run(request, map, progress, cancelled) -> summary``."""
+
+    name: str
+    validate: Callable[[Any], tuple[int, Any]]
+    run: Callable[[Any, MapFn, Progress, Cancelled], Any]
+
+
+KINDS: dict[str, JobKind] = {}
+
+
+def register(name: str, validate: Callable[[Any], tuple[int, Any]],
+             run: Callable[[Any, MapFn, Progress, Cancelled], Any]) -> JobKind:
+    """Make ``name`` a job kind (see the module docstring)."""
+    kind = KINDS[name] = JobKind(name, validate, run)
+    return kind
+
+
+class QueueFull(RuntimeError):
+    """More jobs are waiting than the queue holds."""
+
+
+class JobRunner:
+    """Runs the jobs of ``store`` one at a time in a background thread on ``executor``
+    (created on first use by ``make_executor``); at most ``max_queued`` wait."""
+
+    def __init__(self, store: Store, make_executor: Callable[[], Executor],
+                 max_queued: int = 8) -> None:
+        self.store = store
+        self._make_executor = make_executor
+        self._executor: Executor | None = None
+        self.max_queued = max_queued
+        self._queue: deque[str] = deque()
+        self._cancel: dict[str, threading.Event] = {}
+        self._finished: dict[str, threading.Event] = {}
+        self._wake = threading.Condition()
+        self._thread: threading.Thread | None = None
+        self._stopping = False
+
+    @property
+    def executor(self) -> Executor:
+        if self._executor is None:
+            self._executor = self._make_executor()
+        return self._executor
+
+    def submit(self, kind: str, request: Any) -> dict[str, Any]:
+        """Validate ``request`` (raises what the kind's ``validate`` raises), store the job
+        as queued and return its status; ``QueueFull`` when ``max_queued`` are waiting."""
+        spec = KINDS.get(kind)
+        if spec is None:
+            raise ValueError(f"kind: unknown job kind {kind!r}; known: {', '.join(KINDS)}")
+        total, stored = spec.validate(request)
+        with self._wake:
+            if len(self._queue) >= self.max_queued:
+                raise QueueFull(f"{len(self._queue)} jobs are waiting (the limit)")
+            job = self.store.create_job(kind, total, stored)
+            self._cancel[job["id"]] = threading.Event()
+            self._finished[job["id"]] = threading.Event()
+            self._queue.append(job["id"])
+            self._ensure_thread()
+            self._wake.notify()
+        return job
+
+    def cancel(self, job_id: str, wait_s: float = 1.0) -> dict[str, Any] | None:
+        """Ask job ``job_id`` to stop and wait up to ``wait_s`` for it to be "cancelled"
+        (a finished job stays as it is); its status afterwards, None when unknown."""
+        with self._wake:
+            event = self._cancel.get(job_id)
+            if event is not None:
+                event.set()
+            if job_id in self._queue:  # never started: cancelled at once
+                self._queue.remove(job_id)
+                self.store.finish_job(job_id, "cancelled")
+                self._finished.pop(job_id).set()
+                self._cancel.pop(job_id, None)
+        finished = self._finished.get(job_id)
+        if finished is not None:
+            finished.wait(wait_s)
+        return self.store.get_job(job_id)
+
+    def wait(self, job_id: str, timeout: float | None = None) -> bool:
+        """Wait until job ``job_id`` has finished (True) or ``timeout`` passed (False)."""
+        finished = self._finished.get(job_id)
+        return True if finished is None else finished.wait(timeout)
+
+    def _ensure_thread(self) -> None:
+        if self._thread is None or not self._thread.is_alive():
+            self._stopping = False
+            self._thread = threading.Thread(target=self._loop, name="exocrutch-jobs",
+                                            daemon=True)
+            self._thread.start()
+
+    def _loop(self) -> None:
+        while True:
+            with self._wake:
+                while not self._queue and not self._stopping:
+                    self._wake.wait()
+                if self._stopping:
+                    return
+                job_id = self._queue.popleft()
+            self._run(job_id)
+
+    def _run(self, job_id: str) -> None:
+        job = self.store.get_job(job_id)
+        cancel = self._cancel[job_id]
+        done = 0
+
+        def progress(items: dict[int, Any]) -> None:
+            nonlocal done
+            done += len(items)
+            self.store.add_items(job_id, items, done=done)
+
+        try:
+            self.store.set_status(job_id, "running")
+            summary = KINDS[job["kind"]].run(job["request"], ordered_map(
+                self.executor, cancel.is_set), progress, cancel.is_set)
+            if self._stopping:
+                self.store.finish_job(job_id, "failed",
+                                      error="the server stopped while this job was running")
+            elif cancel.is_set():
+                self.store.finish_job(job_id, "cancelled", summary=summary)
+            else:
+                self.store.finish_job(job_id, "done", summary=summary)
+        except Exception as exc:  # a job's failure is its status, not the runner's end
+            log.exception("job %s failed", job_id)
+            self.store.finish_job(job_id, "failed", error=f"{type(exc).__name__}: {exc}")
+        finally:
+            self._cancel.pop(job_id, None)
+            self._finished.pop(job_id).set()
+
+    def stop(self) -> None:
+        """Stop the running job (it is marked failed: the server stopped) and the thread;
+        the queued jobs are failed when the store next opens."""
+        with self._wake:
+            self._stopping = True
+            for event in self._cancel.values():
+                event.set()
+            self._wake.notify_all()
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+        self._thread = None

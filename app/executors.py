@@ -109,8 +109,8 @@ def ordered_map(executor: Executor, cancelled: Callable[[], bool] = lambda: Fals
         pending: deque[Any] = deque()
         source = iter(tasks)
         try:
-            while True:
-                while len(pending) < size and not cancelled():
+            while not cancelled():
+                while len(pending) < size:
                     task = next(source, _END)
                     if task is _END:
                         break

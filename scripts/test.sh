@@ -10,8 +10,9 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 # Debian packages: chromium for the browser tests (Playwright drives /usr/bin/chromium; it cannot
 # download a browser of its own here); podman, runc and debootstrap for the container test,
 # which makes its own base image (tests/container/build_base.sh). Rootful podman with vfs
-# storage needs neither buildah, fuse-overlayfs, slirp4netns nor uidmap.
-apt_packages=(chromium podman runc debootstrap ca-certificates)
+# storage needs neither buildah, fuse-overlayfs, slirp4netns nor uidmap. postgresql: the store's
+# tests start a throwaway server of it (tests/test_store.py).
+apt_packages=(chromium podman runc debootstrap ca-certificates postgresql)
 python3 -c 'import ensurepip, venv' 2>/dev/null || apt_packages+=(python3-venv)
 
 missing=()

@@ -1,6 +1,17 @@
-"""The store: jobs and saved scenarios survive a reopen; interrupted jobs come back failed."""
+"""The store: jobs and saved scenarios survive a reopen; interrupted jobs come back failed.
+Each test runs on SQLite and on a PostgreSQL server started for the test (skipped, with the
+reason, where the Debian package postgresql is not installed)."""
 
 from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+from collections.abc import Iterator
+from functools import partial
+from pathlib import Path
 
 import pytest
 from sqlalchemy import update
@@ -8,9 +19,50 @@ from sqlalchemy import update
 from app.store import SchemaVersion, Store, StoreError
 
 
-@pytest.fixture
-def url(tmp_path):
-    return f"sqlite:///{tmp_path / 'store.sqlite3'}"
+def _postgres_bin() -> Path | None:
+    """The folder of Debian's PostgreSQL server binaries (package postgresql), if installed."""
+    found = sorted(Path("/usr/lib/postgresql").glob("*/bin/pg_ctl"))
+    return found[-1].parent if found else None
+
+
+@pytest.fixture(scope="module")
+def postgres(free_port) -> Iterator[str]:
+    """A throwaway PostgreSQL server on a free 127.0.0.1 port (trust auth, stopped at the end);
+    its URL without a database name."""
+    bindir = _postgres_bin()
+    if bindir is None:
+        pytest.skip("PostgreSQL server binaries are not installed (Debian package postgresql)")
+    pytest.importorskip("psycopg", reason="the psycopg driver is not installed")
+    root = Path(tempfile.mkdtemp(prefix="exocrutch-pg-"))
+    # the server refuses to run as root: as root, run it as Debian's postgres user
+    prefix = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
+    if prefix:
+        shutil.chown(root, "postgres")
+    port = free_port()
+    data = root / "data"
+    run = partial(subprocess.run, check=True, capture_output=True, timeout=120)
+    run([*prefix, str(bindir / "initdb"), "-D", str(data), "-U", "exo", "--auth=trust"])
+    run([*prefix, str(bindir / "pg_ctl"), "-D", str(data), "-w", "-l", str(root / "log"),
+         "-o", f"-p {port} -k {root} -c listen_addresses=127.0.0.1", "start"])
+    try:
+        yield f"postgresql+psycopg://exo@127.0.0.1:{port}"
+    finally:
+        run([*prefix, str(bindir / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"])
+        shutil.rmtree(root, ignore_errors=True)
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def url(request, tmp_path):
+    """The store's URL: a SQLite file, or a fresh database on the throwaway PostgreSQL."""
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'store.sqlite3'}"
+    import psycopg
+
+    server = request.getfixturevalue("postgres")
+    name = f"t{uuid.uuid4().hex}"
+    with psycopg.connect(f"{server.replace('+psycopg', '')}/postgres", autocommit=True) as c:
+        c.execute(f"CREATE DATABASE {name}")
+    return f"{server}/{name}"
 
 
 def test_job_items_page_in_order_and_survive_a_reopen(url):
@@ -69,3 +121,36 @@ def test_another_schema_version_is_refused(url):
     store.close()
     with pytest.raises(StoreError, match="schema version"):
         Store(url)
+
+
+def test_a_sweep_job_runs_and_is_kept(url):
+    from concurrent.futures import ThreadPoolExecutor
+
+    import app.sweeps  # noqa: F401  (registers the sweep kind)
+    from app.jobs import JobRunner
+
+    class Threads:
+        workers = 1
+
+        def __init__(self):
+            self.pool = ThreadPoolExecutor(1)
+
+        def submit(self, fn, *args):
+            return self.pool.submit(fn, *args)
+
+        def shutdown(self):
+            self.pool.shutdown()
+
+    store = Store(url)
+    runner = JobRunner(store, Threads)
+    job = runner.submit("sweep", {"scenario": {"sampling": {"rate_hz": 200.0}},
+                                  "params": [{"path": "gait.d", "values": [0.26, 0.28]}]})
+    assert runner.wait(job["id"], timeout=120)
+    runner.stop()
+    store.close()
+    again = Store(url)
+    got = again.get_job(job["id"])
+    assert (got["status"], got["done"], got["total"]) == ("done", 2, 2)
+    points = [i["data"] for i in again.job_items(job["id"])]
+    assert [p["values"]["gait.d"] for p in points] == [0.26, 0.28]
+    assert got["request"]["params"] == [{"path": "gait.d", "values": [0.26, 0.28]}]

@@ -1044,6 +1044,14 @@
       requestAnalysis();
       preset.value = preset.value;
     });
+    // Load a whole scenario (SI) into the controls and analyse it (sweep.js: a clicked cell).
+    S.load = (values) => {
+      S.values = clone(values);
+      setAllControls();
+      preset.value = "";
+      S.lastChanged = null;
+      requestAnalysis();
+    };
     $("#reset").addEventListener("click", () => {
       S.values = clone(S.config.defaults);
       setAllControls();

@@ -61,6 +61,7 @@ _ASSETS = {
     "app.js": "application/javascript",
     "paths.js": "application/javascript",
     "verify.js": "application/javascript",
+    "sweep.js": "application/javascript",
     "app.css": "text/css",
 }
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")

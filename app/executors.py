@@ -52,6 +52,10 @@ class LocalProcesses:
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(
                     self.workers, mp_context=multiprocessing.get_context("spawn"))
+                # One task per worker at once: every process starts now (a pool spawns one
+                # only when no started one is idle), not in the middle of later work.
+                for _ in range(self.workers):
+                    self._pool.submit(time.sleep, 0)
             return self._pool
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:

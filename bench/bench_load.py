@@ -9,11 +9,15 @@ Starts ``exocrutch serve`` on free 127.0.0.1 ports, then for each client count C
   one full analysis, ~25 ms of CPU, a 0.3 MB answer);
 * ``mixed``: every other request of each (not run by default).
 
+``--workers 1,2`` runs everything once per ``EXOCRUTCH_COMPUTE_WORKERS`` (the worker
+processes that compute uncached analyses) and prints each kind's throughput at the largest
+client count against the first worker count's, measured in the same run.
+
 The server's RSS is printed before and after every case. Clients and server share the
 machine's cores, so the numbers are those of one machine, client cost included.
 
     .venv/bin/python bench/bench_load.py [--clients 1,4,16] [--seconds 5]
-                                         [--kinds cached,uncached[,mixed]]
+                                         [--kinds cached,uncached[,mixed]] [--workers 1,2]
 """
 
 from __future__ import annotations
@@ -63,8 +67,10 @@ def _client(
     out.put([(s.kind, s.latency_s, s.status, s.cache, s.error) for s in samples])
 
 
-def run_case(server: Server, kind: str, clients: int, seconds: float, base: int) -> int:
-    """One case; prints its line and returns the first scenario number it left unused."""
+def run_case(server: Server, kind: str, clients: int, seconds: float, base: int
+             ) -> tuple[int, float]:
+    """One case; prints its line and returns the first scenario number it left unused and
+    the throughput [req/s]."""
     rss0 = server.rss_mb()
     q: mp.Queue = mp.Queue()
     start = time.monotonic() + 0.5 + 0.05 * clients  # after every process has started
@@ -97,7 +103,7 @@ def run_case(server: Server, kind: str, clients: int, seconds: float, base: int)
     )
     for err in sorted(set(errors))[:3]:
         print(f"         error: {err}")
-    return base + clients * (max(map(len, per_client)) + 1)
+    return base + clients * (max(map(len, per_client)) + 1), len(rows) / wall
 
 
 def main() -> None:
@@ -107,6 +113,8 @@ def main() -> None:
     ap.add_argument(
         "--kinds", default="cached,uncached", help=f"comma-separated, of {', '.join(KINDS)}"
     )
+    ap.add_argument("--workers", default="", help="worker process counts, comma-separated "
+                    "(default: the server's setting, once)")
     args = ap.parse_args()
     counts = [int(c) for c in args.clients.split(",")]
     kinds = args.kinds.split(",")
@@ -116,7 +124,27 @@ def main() -> None:
         f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; "
         f"{args.seconds:g} s per case, client processes on the same machine"
     )
-    server = Server.start(free_port(), free_port())
+    workers = [int(w) for w in args.workers.split(",")] if args.workers else [None]
+    rates: dict[tuple[int | None, str], float] = {}
+    for w in workers:
+        env = {} if w is None else {"EXOCRUTCH_COMPUTE_WORKERS": str(w)}
+        if w is not None:
+            print(f"== {w} worker process{'es' if w > 1 else ''} (EXOCRUTCH_COMPUTE_WORKERS)")
+        for kind, rate in run_server(env, kinds, counts, args.seconds).items():
+            rates[w, kind] = rate
+    if len(workers) > 1:
+        for kind in kinds:
+            ratios = ", ".join(f"{w}: {rates[w, kind]:.1f} req/s = "
+                               f"{rates[w, kind] / rates[workers[0], kind]:.2f}×"
+                               for w in workers)
+            print(f"{kind} at {counts[-1]} clients by workers: {ratios}")
+
+
+def run_server(env: dict[str, str], kinds: list[str], counts: list[int], seconds: float
+               ) -> dict[str, float]:
+    """One server with ``env``: every case; each kind's throughput at the last client count."""
+    server = Server.start(free_port(), free_port(), env)
+    last: dict[str, float] = {}
     try:
         print(f"server pid {server.pid}: RSS {server.rss_mb():.0f} MB after start-up")
         assert request(server.port, "POST", ANALYSIS, CACHED)[0] == 200  # warm, and cached
@@ -126,11 +154,12 @@ def main() -> None:
         base = 1000
         for kind in kinds:
             for clients in counts:
-                base = run_case(server, kind, clients, args.seconds, base)
-        print(f"RSS {server.rss_mb():.0f} MB at the end")
+                base, last[kind] = run_case(server, kind, clients, seconds, base)
+        print(f"RSS {server.rss_mb():.0f} MB at the end (the server process alone)")
     finally:
         code = server.stop()
         print(f"server stopped on SIGTERM: exit code {code}")
+    return last
 
 
 if __name__ == "__main__":

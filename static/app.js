@@ -75,6 +75,7 @@
     for (const k of kids) if (k !== null && k !== undefined) e.append(k);
     return e;
   };
+  S.el = el; // for the page's other modules (sweep.js)
   const clone = (x) => JSON.parse(JSON.stringify(x));
   const getPath = (obj, path) => path.split(".").reduce((o, k) => (o == null ? o : o[k]), obj);
   const setPath = (obj, path, v) => {

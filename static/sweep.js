@@ -45,16 +45,7 @@
   `;
   document.head.append(style);
 
-  function el(tag, attrs = {}, ...kids) {
-    const e = document.createElement(tag);
-    for (const [k, v] of Object.entries(attrs)) {
-      if (k === "text") e.textContent = v;
-      else if (k.startsWith("on")) e.addEventListener(k.slice(2), v);
-      else if (v !== null && v !== undefined) e.setAttribute(k, v);
-    }
-    e.append(...kids);
-    return e;
-  }
+  const el = window.exo.el; // app.js's element builder
   const $ = (sel) => document.querySelector(sel);
 
   // ------------------------------------------------------------------ the form

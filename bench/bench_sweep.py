@@ -1,0 +1,88 @@
+"""Sweep benchmark: one 400-point sweep, serial vs local worker processes vs a dask cluster.
+
+In one run, the same summary-only sweep (20 step lengths × 20 trunk masses of the paper's
+scenario, ``engine.sweep``) through: a serial loop (builtin ``map``), ``--workers`` local
+worker processes (``app.executors.LocalProcesses``) and a dask ``LocalCluster(n_workers=2,
+threads_per_worker=1)``. Prints analyses/min and the ratio to the serial loop of this run;
+the pools are started (and warmed) before the clock starts. ``--repeat N`` runs the three
+N times in turn and prints every run (this machine's timings drift with its other load).
+The points of the three are checked equal (timing fields excepted).
+
+    .venv/bin/python bench/bench_sweep.py [--points 400] [--workers 2] [--repeat 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from app.executors import DaskCluster, Executor, LocalProcesses, chunk_size, ordered_map  # noqa: E402
+from engine.sweep import SweepPlan, plan_sweep, run_sweep  # noqa: E402
+
+
+def plan(points: int) -> SweepPlan:
+    n = max(1, round(math.sqrt(points)))
+    m = max(1, points // n)
+    return plan_sweep(params=[{"path": "gait.d", "start": 0.24, "stop": 0.30, "num": n},
+                              {"path": "body.M4", "start": 3.0, "stop": 8.0, "num": m}])
+
+
+def timed(p: SweepPlan, executor: Executor | None) -> tuple[float, list]:
+    t0 = time.perf_counter()
+    if executor is None:
+        points = run_sweep(p)
+    else:
+        points = run_sweep(p, ordered_map(executor), chunk_size(len(p), executor.workers))
+    return time.perf_counter() - t0, points
+
+
+def strip(points: list) -> list:
+    return [{**q, "summary": {k: v for k, v in q["summary"].items() if k != "timing_ms"}}
+            for q in points]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=400)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=1)
+    args = ap.parse_args()
+    from distributed import LocalCluster
+
+    p = plan(args.points)
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; "
+          f"{len(p)} points, summary only")
+    local = LocalProcesses(args.workers)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None)
+    dask = DaskCluster(cluster.scheduler_address)
+    try:
+        warm = plan(2 * args.workers)  # imports and first-call costs, off the clock
+        for ex in (local, dask):
+            timed(warm, ex)
+        for run in range(1, args.repeat + 1):
+            serial_s, serial = timed(p, None)
+            rows = [("serial loop", serial_s)]
+            for name, ex in ((f"{args.workers} processes", local),
+                             ("dask LocalCluster 2×1", dask)):
+                seconds, points = timed(p, ex)
+                assert strip(points) == strip(serial), f"{name}: points differ from serial"
+                rows.append((name, seconds))
+            print(f"run {run}: load average {os.getloadavg()[0]:.2f}")
+            for name, seconds in rows:
+                print(f"  {name:>22}: {seconds:7.2f} s  {60 * len(p) / seconds:8.0f} "
+                      f"analyses/min  {serial_s / seconds:5.2f}× serial")
+    finally:
+        dask.shutdown()
+        cluster.close()
+        local.shutdown()
+
+
+if __name__ == "__main__":
+    main()

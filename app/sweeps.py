@@ -44,7 +44,7 @@ def validate(request: dict[str, Any]) -> tuple[int, dict[str, Any]]:
     return len(p), stored
 
 
-def run(request: dict[str, Any], map: jobs.MapFn, progress: jobs.Progress,  # noqa: A002
+def run(request: dict[str, Any], map: jobs.MapFn, progress: jobs.Progress,
         cancelled: jobs.Cancelled) -> dict[str, Any]:
     """Evaluate every point; the summary counts the points by limiting constraint."""
     p = plan(request)

@@ -244,7 +244,7 @@ def evaluate(data: dict[str, Any], fields: Sequence[str] | None = None,
     and ``limit = "error"``."""
     try:
         a = analyze(scenario_from_dict(data))
-    except Exception as exc:  # a failing point is a value, never an abort  # noqa: BLE001
+    except Exception as exc:  # a failing point is a value, never an abort
         return {"feasible": None, "limit": "error", "summary": None, "error": _error(exc)}
     summary = summary_dict(a)
     limit = limiting_constraint(summary)
@@ -267,7 +267,7 @@ def evaluate_chunk(task: tuple[Sequence[dict[str, Any]], Sequence[str] | None]
 MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
 
 
-def run_sweep(plan: SweepPlan, map: MapFn = builtins.map, chunk_size: int = 8,  # noqa: A002
+def run_sweep(plan: SweepPlan, map: MapFn = builtins.map, chunk_size: int = 8,
               progress: Callable[[dict[int, dict[str, Any]]], None] | None = None,
               cancelled: Callable[[], bool] | None = None) -> list[dict[str, Any] | None]:
     """Evaluate every point of ``plan`` through ``map`` in chunks of ``chunk_size``.

@@ -22,9 +22,11 @@ from app.jobs import JobRunner, QueueFull
 from app.schemas.jobs import JobAcceptedOut, JobOut, JobsOut, SweepIn
 from app.schemas.scenario import scenario_data
 from app.store import Store
+from engine.params import scenario_from_dict
 from engine.pipeline import analyze
 
-from .errors import ApiError, item, responses
+from .deps import ComputeDep, SettingsDep, cached_analysis
+from .errors import ApiError, engine_errors, item, responses
 
 router = APIRouter(tags=["jobs"])
 _PROCESSES: dict[int, LocalProcesses] = {}
@@ -153,16 +155,25 @@ def cancel_job(request: Request, job_id: JobId) -> dict[str, Any]:
 
 
 @router.get("/sweeps/{job_id}/points/{index}", summary="One point of a sweep",
-            responses=_with_404(422))
-def sweep_point(request: Request, job_id: JobId,
-                index: Annotated[int, Path(ge=0)]) -> dict[str, Any]:
-    """The scenario of point ``index`` (complete; load it like any scenario) and its values."""
+            responses=_with_404(422, 503))
+def sweep_point(request: Request, settings: SettingsDep, compute: ComputeDep, job_id: JobId,
+                index: Annotated[int, Path(ge=0)],
+                full: Annotated[bool, Query(description="Add the point's whole analysis "
+                                            "result (as POST /analysis answers it).")] = False,
+                ) -> dict[str, Any]:
+    """The scenario of point ``index`` (complete; load it like any scenario), its values and,
+    with ``full``, its whole result (a point that cannot be analysed is then a 422)."""
     job = _job_or_404(request, job_id)
     if job["kind"] != "sweep" or index >= job["total"]:
         raise ApiError(404, [item(("path", "index"), f"job {job_id} has no sweep point "
                                   f"{index}", "not_found")])
     plan = sweeps.plan(job["request"])
-    return {"index": index, "values": plan.values(index), "scenario": plan.scenario(index)}
+    out = {"index": index, "values": plan.values(index), "scenario": plan.scenario(index)}
+    if full:
+        with engine_errors(("query", "full")):
+            sc = scenario_from_dict(out["scenario"])
+        out["result"] = cached_analysis(compute, settings, sc, ("query", "full"))[0].result
+    return out
 
 
 @router.get("/sweeps/{job_id}/csv", summary="A sweep's points as CSV",

@@ -81,6 +81,9 @@ def test_points_equal_single_analyses(client: TestClient) -> None:
     assert pt["values"] == points[3]["values"]
     again = client.post("/api/v1/analysis", json=pt["scenario"]).json()
     assert no_timing(again["summary"]) == no_timing(points[3]["summary"])
+    full = client.get(f"/api/v1/sweeps/{job['id']}/points/3", params={"full": True}).json()
+    assert no_timing(full["result"]["summary"]) == no_timing(points[3]["summary"])
+    assert len(full["result"]["stage1"]["t"]) == len(again["stage1"]["t"])
     # the CSV: one row per point, nested keys flattened with dots
     rows = list(csv.DictReader(io.StringIO(client.get(f"/api/v1/sweeps/{job['id']}/csv").text)))
     assert len(rows) == 6 and float(rows[5]["gait.d"]) == pytest.approx(0.29)

@@ -58,6 +58,10 @@ class LocalProcesses:
                     self._pool.submit(time.sleep, 0)
             return self._pool
 
+    def start(self) -> None:
+        """Start the worker processes now (each imports the engine: ~1–2 s)."""
+        self._executor()
+
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         try:
             return self._executor().submit(fn, *args)

@@ -51,6 +51,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         if collector is not None:
             collector.start()
+        jobs.start(app)
         yield
         if collector is not None:
             collector.stop()

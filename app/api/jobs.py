@@ -67,6 +67,15 @@ def runner(app: FastAPI) -> JobRunner:
         return app.state.jobs
 
 
+def start(app: FastAPI) -> None:
+    """Start the worker processes in the background (at the app's lifespan start), so the
+    first uncached analysis does not wait for them."""
+    settings = app.state.settings
+    if settings.compute_processes:
+        threading.Thread(target=local_processes(settings.compute_workers).start,
+                         name="exocrutch-start-workers", daemon=True).start()
+
+
 def stop(app: FastAPI) -> None:
     """Stop the running job (at the app's lifespan end)."""
     jobs = getattr(app.state, "jobs", None)

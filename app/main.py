@@ -15,7 +15,7 @@ from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
 from starlette.middleware.gzip import GZipMiddleware
 
-from app.api import analysis, dynamics, errors, export, health, model, scenario, ui, verify
+from app.api import analysis, dynamics, errors, export, health, jobs, model, scenario, ui, verify
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
@@ -79,11 +79,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         if settings.gc_freeze:
             freeze_startup_objects()
+        jobs.start(app)
         yield
         if settings.gc_freeze:
             gc.unfreeze()  # what was long-lived no longer is (several apps in one process)
         compute.shutdown()
         slow_compute.shutdown()
+        jobs.stop(app)
 
     # FastAPIOffline: a FastAPI app whose /docs and /redoc load their assets from the
     # fastapi-offline package instead of a CDN, so the manual works without internet.
@@ -93,12 +95,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.compute = compute
     app.state.slow_compute = slow_compute
+    jobs.install(app, settings)
     errors.install(app)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
     if settings.gzip_level > 0:  # outermost: error bodies and every router's answers too
         app.add_middleware(GZipMiddleware, minimum_size=settings.gzip_min_bytes,
                            compresslevel=settings.gzip_level)
-    for router in (health, scenario, analysis, dynamics, model, export, verify):
+    for router in (health, scenario, analysis, dynamics, model, export, verify, jobs):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)
     return app

@@ -6,6 +6,7 @@
 #   chromium     the browser tests (Playwright drives /usr/bin/chromium; it cannot download one)
 #   libatomic1   Playwright's bundled node links libatomic.so.1 (ldd), which chromium does not
 #                bring with --no-install-recommends
+#   postgresql   the store's tests also run against a throwaway PostgreSQL server
 #   podman runc debootstrap   the container tests (rootful podman with vfs storage)
 
 runtime_apt_packages() {
@@ -14,7 +15,7 @@ runtime_apt_packages() {
 
 test_apt_packages() {
     runtime_apt_packages
-    echo chromium libatomic1 ca-certificates
+    echo chromium libatomic1 ca-certificates postgresql
     [[ "${EXOCRUTCH_CONTAINER_TESTS:-1}" == 0 ]] || echo podman runc debootstrap
 }
 

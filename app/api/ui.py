@@ -63,6 +63,7 @@ _ASSETS = {
     "verify.js": "application/javascript",
     "fixes.js": "application/javascript",
     "design.js": "application/javascript",
+    "sweep.js": "application/javascript",
     "app.css": "text/css",
 }
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")

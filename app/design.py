@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from app import jobs
 from engine.design import MapFn, design, free_fields, resolve_defaults
 from engine.errors import ParameterError
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
@@ -72,3 +73,6 @@ def run(request: dict[str, Any], map: MapFn,  # noqa: A002 (the job runner's map
                     time_limit=request["time_limit_s"], progress=progress,
                     cancelled=cancelled)
     return result.to_dict()
+
+
+jobs.register("design", validate, run)

@@ -15,7 +15,19 @@ from fastapi.routing import APIRoute
 from fastapi_offline import FastAPIOffline
 from starlette.middleware.gzip import GZipMiddleware
 
-from app.api import analysis, dynamics, errors, export, health, jobs, model, scenario, ui, verify
+from app.api import (
+    analysis,
+    dynamics,
+    errors,
+    export,
+    health,
+    jobs,
+    model,
+    scenario,
+    studies,
+    ui,
+    verify,
+)
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard
 from app.config import VERSION, Settings, get_settings
@@ -57,6 +69,11 @@ TAGS = (
      "real contacts (seconds per request)."},
     {"name": "scenario", "description": "The default scenario and the named presets: starting "
      "points for the POST bodies."},
+    {"name": "jobs", "description": "Long computations as jobs: sweeps (`POST /sweeps`), the "
+     "designer (`POST /design`), the nearest fixes (`POST /fixes`) and closed-loop robustness "
+     "(`POST /robustness`) answer 202 with an id; `GET /jobs/{id}` polls status, progress and "
+     "results, `DELETE /jobs/{id}` cancels, `GET /jobs` lists. Finished jobs are kept across "
+     "restarts."},
     {"name": "meta", "description": "Liveness and version."},
 )
 
@@ -101,7 +118,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if settings.gzip_level > 0:  # outermost: error bodies and every router's answers too
         app.add_middleware(GZipMiddleware, minimum_size=settings.gzip_min_bytes,
                            compresslevel=settings.gzip_level)
-    for router in (health, scenario, analysis, dynamics, model, export, verify, jobs):
+    for router in (health, scenario, analysis, dynamics, model, export, verify, jobs, studies):
         app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)
     return app

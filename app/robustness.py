@@ -1,5 +1,6 @@
-"""The robustness service (issue 19), shared by the CLI and, once the job runner lands, the job
-endpoint ``POST /api/v1/robustness``: ``run_robustness(request, map, progress) -> dict``.
+"""The robustness service (issue 19), shared by the CLI and the job endpoint
+``POST /api/v1/robustness``: ``run_robustness(request, map, progress) -> dict``; ``validate`` and
+``run`` make it the job kind ``robustness`` (``app.jobs``).
 
 ``request`` is plain JSON: ``scenario`` (partial, merged onto ``preset`` or the paper's) plus the
 settings of ``engine.verify.robustness.RobustnessSettings`` (``samples``, ``seed``,
@@ -15,15 +16,33 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
+import orjson
+
+from app import jobs
 from engine.errors import ParameterError
-from engine.params import PRESETS
-from engine.perturbation import settings_from_dict
+from engine.params import PRESETS, Scenario, scenario_to_dict
+from engine.perturbation import RobustnessSettings, settings_from_dict
 from engine.verify.robustness import Map, Progress, robustness
 
 from .services import resolve_scenario
 
 #: Request keys that are not robustness settings.
 SCENARIO_KEYS = ("scenario", "preset")
+#: Most sampled plants one job may ask for (~0.5 s of CPU each here).
+MAX_JOB_SAMPLES = 2000
+
+
+def _resolve(request: Any) -> tuple[Scenario, RobustnessSettings, dict[str, Any]]:
+    """The scenario, the settings and the settings' JSON of ``request`` (``ParameterError``
+    naming the field on bad input)."""
+    if not isinstance(request, dict):
+        raise ParameterError("request", "must be a JSON object")
+    preset = request.get("preset")
+    if preset is not None and preset not in PRESETS:
+        raise ParameterError("preset", f"unknown preset; known: {', '.join(PRESETS)}")
+    sc = resolve_scenario(request.get("scenario"), PRESETS[preset]() if preset else None)
+    rest = {k: v for k, v in request.items() if k not in SCENARIO_KEYS}
+    return sc, settings_from_dict(rest), rest
 
 
 def run_robustness(
@@ -33,13 +52,7 @@ def run_robustness(
 ) -> dict[str, Any]:
     """Resolve the scenario and settings of ``request`` (``ParameterError`` naming the field on
     bad input) and run the analysis; returns its JSON result."""
-    if not isinstance(request, dict):
-        raise ParameterError("request", "must be a JSON object")
-    preset = request.get("preset")
-    if preset is not None and preset not in PRESETS:
-        raise ParameterError("preset", f"unknown preset; known: {', '.join(PRESETS)}")
-    sc = resolve_scenario(request.get("scenario"), PRESETS[preset]() if preset else None)
-    settings = settings_from_dict({k: v for k, v in request.items() if k not in SCENARIO_KEYS})
+    sc, settings, _ = _resolve(request)
     return robustness(sc, settings, map, progress)
 
 
@@ -67,3 +80,35 @@ def dask_map(address: str) -> Map:
                 yield future.result()
 
     return client_map
+
+
+def validate(request: Any) -> tuple[int, dict[str, Any]]:
+    """The ``robustness`` job kind: the number of sampled plants and the request to store
+    (scenario complete, settings checked); ``ParameterError`` naming the field."""
+    sc, settings, rest = _resolve(request)
+    if settings.samples > MAX_JOB_SAMPLES:
+        raise ParameterError("samples", f"at most {MAX_JOB_SAMPLES} in one job, got "
+                             f"{settings.samples}")
+    return settings.samples, {"scenario": scenario_to_dict(sc), **rest}
+
+
+def run(request: dict[str, Any], map: Map, progress: Callable[[dict[int, Any]], None],
+        cancelled: Callable[[], bool]) -> dict[str, Any]:
+    """Run the analysis on the job runner's ``map``; each sampled plant's runs are stored as
+    the job's item ``index`` as it finishes (without the traces), the result is the summary."""
+
+    def reporting_map(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        for out in map(fn, tasks):
+            if isinstance(out, dict) and "index" in out:
+                progress({out["index"]: plain({k: v for k, v in out.items() if k != "traces"})})
+            yield out
+
+    return plain(run_robustness(request, reporting_map))
+
+
+def plain(value: Any) -> Any:
+    """``value`` as JSON data (numpy arrays as lists, non-finite numbers as null)."""
+    return orjson.loads(orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY))
+
+
+jobs.register("robustness", validate, run)

@@ -83,3 +83,53 @@ class JobsOut(BaseModel):
     """Jobs, newest first (without requests or results)."""
 
     jobs: list[JobOut]
+
+
+class FreeFieldIn(BaseModel):
+    """A field the designer may change, within [lo, hi] (SI units of the field)."""
+
+    model_config = _STRICT
+    path: str = Field(description="A scenario path (group.field).", examples=["gait.lean"])
+    lo: float = Field(description="Lowest value allowed.")
+    hi: float = Field(description="Highest value allowed.")
+
+
+class DesignIn(BaseModel):
+    """Find a feasible step: maximise the margin (MODEL.md N-D1) over the ``free`` fields."""
+
+    model_config = _STRICT
+    scenario: ScenarioIn | None = Field(None, description="The scenario (partial).")
+    free: list[FreeFieldIn] | None = Field(
+        None, min_length=1, description="The free fields (default: gait.lean, "
+        "gait.crutch_lift, gait.H_ao, gait.td_fraction with their default ranges).")
+    budget: int = Field(300, ge=1, description="Most evaluations.")
+    seed: int = Field(0, ge=0, description="Random seed: the same seed gives the same answer.")
+    time_limit_s: float | None = Field(None, gt=0, description="Stop after this long [s].")
+
+
+class FixesIn(BaseModel):
+    """The nearest single-field change that removes each failing condition of the step."""
+
+    model_config = _STRICT
+    scenario: ScenarioIn | None = Field(None, description="The scenario (partial).")
+    fields: list[str] | None = Field(
+        None, min_length=1, description="The field paths to search (default: all of "
+        "engine.fixes.FIELDS).")
+
+
+class RobustnessIn(BaseModel):
+    """Monte Carlo of open- vs closed-loop MuJoCo rollouts of the plan (MODEL.md, Control and
+    robustness); ``perturbation``, ``control`` and ``criteria`` are partial, checked by the
+    engine (an unknown key is a 422 naming it)."""
+
+    model_config = _STRICT
+    scenario: ScenarioIn | None = Field(None, description="The scenario (partial).")
+    preset: str | None = Field(None, description="A preset the scenario is merged onto.")
+    samples: int = Field(20, ge=1, description="Sampled plants.")
+    seed: int = Field(0, ge=0, description="Random seed: the same seed gives the same runs.")
+    perturbation: dict[str, Any] | None = Field(
+        None, description="Relative errors, noise, delay [s], push [N s] (partial).",
+        examples=[{"mass_error": 0.1, "delay": 0.005}])
+    control: dict[str, Any] | None = Field(None, description="Controller settings (partial).")
+    criteria: dict[str, Any] | None = Field(None, description="Success thresholds (partial).")
+    push_search: bool = Field(True, description="Bisect for the largest push recovered.")

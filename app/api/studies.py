@@ -1,0 +1,44 @@
+"""Job routers of the searches on a scenario: ``POST /api/v1/design``, ``/fixes`` and
+``/robustness``. Each queues a job of its kind (``app.design``, ``app.fixes``,
+``app.robustness``) → 202 ``{"id", "kind", "total", "status"}``; poll ``GET /api/v1/jobs/{id}``."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request
+from fastapi.responses import JSONResponse
+
+from app import design, fixes, robustness  # noqa: F401 (they register their job kinds)
+from app.schemas.jobs import DesignIn, FixesIn, JobAcceptedOut, RobustnessIn
+from app.schemas.scenario import scenario_data
+
+from .errors import responses
+from .jobs import accepted
+
+router = APIRouter(tags=["jobs"])
+_ACCEPTED = {"status_code": 202, "response_model": JobAcceptedOut,
+             "responses": responses(413, 422, 503)}
+
+
+@router.post("/design", summary="Find a feasible step", **_ACCEPTED)
+def post_design(request: Request, body: DesignIn) -> JSONResponse:
+    """Maximise the margin over the free fields (differential evolution, then a bounded
+    polish); the items are the evaluations, the summary the best step, its margin and its
+    binding constraint, or "no feasible step found in these ranges" with the closest one."""
+    data = body.model_dump(exclude={"scenario"}) | {"scenario": scenario_data(body.scenario)}
+    return accepted(request, "design", data)
+
+
+@router.post("/fixes", summary="The nearest fixes of a failing step", **_ACCEPTED)
+def post_fixes(request: Request, body: FixesIn) -> JSONResponse:
+    """For each failing condition and field, the value nearest today's that removes it (or
+    null), and whether it makes the whole step feasible; one item per field."""
+    return accepted(request, "fixes", {"scenario": scenario_data(body.scenario),
+                                       "fields": body.fields})
+
+
+@router.post("/robustness", summary="Closed-loop robustness in MuJoCo", **_ACCEPTED)
+def post_robustness(request: Request, body: RobustnessIn) -> JSONResponse:
+    """Open vs closed loop on the same seeded perturbed plants; one item per plant, the
+    summary the analysis (success rates, tip errors, torque margins, largest push)."""
+    data = body.model_dump(exclude={"scenario"}, exclude_none=True)
+    return accepted(request, "robustness", data | {"scenario": scenario_data(body.scenario)})

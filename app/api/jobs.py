@@ -129,7 +129,7 @@ def post_sweep(request: Request, body: SweepIn) -> JSONResponse:
 
 
 @router.get("/jobs", response_model=JobsOut, summary="List jobs")
-def list_jobs(request: Request, kind: Annotated[str | None, Query(
+def get_jobs(request: Request, kind: Annotated[str | None, Query(
         description="Only jobs of this kind.")] = None,
         limit: Annotated[int, Query(ge=1, le=1000)] = 100) -> dict[str, Any]:
     """Jobs, newest first, without their requests and results."""
@@ -154,7 +154,7 @@ def get_job(request: Request, job_id: JobId,
 
 @router.delete("/jobs/{job_id}", response_model=JobOut, summary="Cancel a job",
                responses=_with_404())
-def cancel_job(request: Request, job_id: JobId) -> dict[str, Any]:
+def delete_job(request: Request, job_id: JobId) -> dict[str, Any]:
     """Stop a queued or running job (within a second: it is then "cancelled", with the items
     finished before); a finished job is left as it is."""
     _job_or_404(request, job_id)
@@ -165,7 +165,7 @@ def cancel_job(request: Request, job_id: JobId) -> dict[str, Any]:
 
 @router.get("/sweeps/{job_id}/points/{index}", summary="One point of a sweep",
             responses=_with_404(422, 503))
-def sweep_point(request: Request, settings: SettingsDep, compute: ComputeDep, job_id: JobId,
+def get_sweep_point(request: Request, settings: SettingsDep, compute: ComputeDep, job_id: JobId,
                 index: Annotated[int, Path(ge=0)],
                 full: Annotated[bool, Query(description="Add the point's whole analysis "
                                             "result (as POST /analysis answers it).")] = False,
@@ -187,7 +187,7 @@ def sweep_point(request: Request, settings: SettingsDep, compute: ComputeDep, jo
 
 @router.get("/sweeps/{job_id}/csv", summary="A sweep's points as CSV",
             responses=_with_404(), response_class=Response)
-def sweep_csv(request: Request, job_id: JobId) -> Response:
+def get_sweep_csv(request: Request, job_id: JobId) -> Response:
     """One row per finished point in grid order: the swept values, feasible, limit, error
     and the summary flattened with dots (stage1_peak.tau5, sdot0_interval.0)."""
     _job_or_404(request, job_id)

@@ -22,7 +22,7 @@ def test_operation_ids_are_unique_lower_camel_case_names() -> None:
     ids = [op["operationId"] for op in OPERATIONS]
     assert len(set(ids)) == len(ids)
     for i in ids:
-        assert re.fullmatch(r"(get|post)[A-Z][A-Za-z]*", i), i
+        assert re.fullmatch(r"(get|post|put|delete)[A-Z][A-Za-z]*", i), i
     by_path = {p: {m: op["operationId"] for m, op in ops.items()}
                for p, ops in SPEC["paths"].items()}
     assert by_path["/api/v1/analysis"] == {"post": "postAnalysis"}

@@ -57,6 +57,16 @@ class Settings(BaseSettings):
     database_url: str | None = Field(
         None, description="SQLAlchemy URL of the store (jobs, saved scenarios). Default: the "
         "SQLite file exocrutch.sqlite3 under the user's data directory, created on first use.")
+    api_token: str | None = Field(
+        None, description="Bearer token every write to the saved scenarios needs "
+        "(`Authorization: Bearer <token>`). Unset: the store is writable only when the server "
+        "binds a loopback address, read-only (403) anywhere else (app.api.access).")
+    chromium: str = Field(
+        "/usr/bin/chromium", description="Chromium executable that prints PDF reports "
+        "(app.report; Playwright drives it). Missing: PDF reports answer 503, HTML works.")
+    report_timeout_s: float = Field(
+        120.0, gt=0, description="Longest time [s] one report (analysis, optional MuJoCo "
+        "verification, PDF printing) may take.")
     gc_idle_s: float = Field(
         0.5, ge=0, description="Run Python's full garbage collection only after this long [s] "
         "without requests instead of inside one (app.gc_policy); 0 keeps CPython's automatic "

@@ -71,5 +71,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.gc = collector
     for router in (health, scenario, analysis, dynamics, model, export, verify):
         app.include_router(router.router, prefix=API_PREFIX)
+    from app.api import compare, patient, report, scenarios  # the clinician's workflow
+
+    for router in (patient, scenarios, compare, report):
+        app.include_router(router.router, prefix=API_PREFIX)
     app.include_router(ui.router)
     return app

@@ -1,0 +1,58 @@
+"""POST /api/v1/report?format=html|pdf: the printable report of one scenario (``app.report``)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Body, Query
+from fastapi.responses import Response
+
+from app import report, services
+from app.schemas import ScenarioIn
+
+from .access import error_docs
+from .deps import ComputeDep, SettingsDep, SlowComputeDep, cached_analysis, resolve
+from .errors import ApiError, item, responses
+
+router = APIRouter(tags=["analysis"])
+
+_TYPES = {"html": "text/html; charset=utf-8", "pdf": "application/pdf"}
+
+
+@router.post("/report", summary="A printable report (HTML or PDF)",
+             responses={200: {"content": {t: {} for t in _TYPES.values()},
+                              "description": "The report file."},
+                        **responses(413, 422, 503),
+                        **error_docs(r501="verify=true without the MuJoCo engine module.")})
+def post_report(
+    settings: SettingsDep, compute: ComputeDep, slow: SlowComputeDep,
+    scenario: Annotated[ScenarioIn | None, Body(
+        description="A scenario; any group or field left out keeps its default.")] = None,
+    format: Annotated[Literal["html", "pdf"], Query(  # noqa: A002 (the public parameter name)
+        description="html: one self-contained file (plotly.js embedded, works offline); "
+        "pdf: the same HTML printed by Chromium.")] = "html",
+    verify: Annotated[bool, Query(description="Run the MuJoCo verification (seconds) and "
+                                  "include its summary.")] = False,
+) -> Response:
+    """The figures, the verdicts with their reasons, every input with its unit, the options in
+    force, the paper's values beside ours and (``verify=true``) the MuJoCo verification.
+    PDF needs Chromium on the server (``EXOCRUTCH_CHROMIUM``): without it 503, HTML still
+    works."""
+    sc = resolve(scenario)
+    entry, _ = cached_analysis(compute, settings, sc)
+    ver = None
+    if verify:
+        rep = slow.run(settings.verify_timeout_s, "the MuJoCo verification",
+                       services.verification, sc)
+        ver = services.verification_dict(rep)
+    page = report.report_html(entry.result, ver)
+    name = f"exocrutch-report-{report.digest(entry.result, ver)}.{format}"
+    headers = {"Content-Disposition": f'attachment; filename="{name}"'}
+    if format == "html":
+        return Response(page, media_type=_TYPES["html"], headers=headers)
+    try:
+        pdf = slow.run(settings.report_timeout_s, "printing the PDF report", report.report_pdf,
+                       page, settings.chromium, settings.report_timeout_s)
+    except report.PdfUnavailable as exc:
+        raise ApiError(503, [item(["query", "format"], str(exc), "pdf_unavailable")]) from exc
+    return Response(pdf, media_type=_TYPES["pdf"], headers=headers)

@@ -3,6 +3,8 @@ requests to every documented operation get no 5xx and answers that match the sch
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -15,9 +17,13 @@ from schemathesis import checks  # noqa: E402
 from app.config import Settings  # noqa: E402
 from app.main import create_app  # noqa: E402
 
-APP = create_app(Settings(compute_timeout_s=120.0))
-#: /verify takes seconds per call (MuJoCo); tests/api/test_api_verify.py covers it.
-schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(path="/api/v1/verify")
+#: Saved scenarios go to a throw-away database, not the user's.
+_DB = Path(tempfile.mkdtemp(prefix="exocrutch-schemathesis-")) / "store.db"
+APP = create_app(Settings(compute_timeout_s=120.0, database_url=f"sqlite:///{_DB}"))
+#: /verify takes seconds per call (MuJoCo), a PDF report seconds too (Chromium);
+#: tests/api/test_api_verify.py and test_api_report.py cover them.
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(
+    path=["/api/v1/verify", "/api/v1/report"])
 
 CHECKS = [checks.not_a_server_error, checks.status_code_conformance,
           checks.content_type_conformance, checks.response_schema_conformance]

@@ -1,0 +1,168 @@
+"""POST /api/v1/report: the self-contained HTML report and the PDF printed from it."""
+
+from __future__ import annotations
+
+import json
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app import figures, report, services
+from app.config import Settings
+from app.main import create_app
+from app.schemas.scenario import FIELD_DOCS
+from engine.params import Scenario
+
+SCENARIO = {"gait": {"d": 0.28}, "sampling": {"rate_hz": 500.0}}
+
+
+class Page(HTMLParser):
+    """Headings, figure sections, verdict rows, input rows and every external reference."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.h2: list[str] = []
+        self.figures: list[str] = []
+        self.verdicts: list[str] = []
+        self.external: list[str] = []
+        self.scripts: list[str] = []
+        self.title = ""
+        self._in: str | None = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag in ("h2", "title", "script"):
+            self._in = tag
+            if tag == "h2":
+                self.h2.append("")
+            if tag == "script":
+                self.scripts.append("")
+        if "data-figure" in a:
+            self.figures.append(a["data-figure"])
+        if "data-verdict" in a:
+            self.verdicts.append(a["data-verdict"])
+        for key in ("src", "href"):
+            if a.get(key):
+                self.external.append(a[key])
+
+    def handle_endtag(self, tag):
+        if tag == self._in:
+            self._in = None
+
+    def handle_data(self, data):
+        if self._in == "h2":
+            self.h2[-1] += data
+        elif self._in == "title":
+            self.title += data
+        elif self._in == "script":
+            self.scripts[-1] += data
+
+
+@pytest.fixture(scope="module")
+def client():
+    with TestClient(create_app(Settings(compute_timeout_s=120.0))) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def html_report(client) -> tuple[str, Page]:
+    r = client.post("/api/v1/report?format=html", json=SCENARIO)
+    assert r.status_code == 200, r.text
+    assert r.headers["content-type"].startswith("text/html")
+    page = Page()
+    page.feed(r.text)
+    return r.text, page
+
+
+def test_html_report_holds_every_figure_with_the_analysis_numbers(html_report):
+    text, page = html_report
+    assert page.figures == list(report.REPORT_FIGURES)
+    # The figures' data are embedded (plotly.js inline, then one JSON of all specs) and are
+    # the analysis' own numbers.
+    specs_js = page.scripts[-1]
+    specs = json.loads(re.search(r"const specs = (\{.*?\});\n", specs_js, re.S).group(1)
+                       .replace("<\\/", "</"))
+    result = services.analysis_dict(services.resolve_scenario(SCENARIO))
+    for fid in report.REPORT_FIGURES:
+        want = figures.PANELS[fid](result, 600)
+        assert len(specs[fid]["data"]) == len(want["data"]) > 0
+        for got, exp in zip(specs[fid]["data"], want["data"], strict=True):
+            assert got.get("y") == exp.get("y")
+        assert want["layout"]["title"]["text"] in page.h2
+    assert page.scripts[0].lstrip().startswith("/**") and "plotly.js v" in page.scripts[0][:200]
+
+
+def test_html_report_is_self_contained_with_verdicts_inputs_and_options(html_report):
+    text, page = html_report
+    assert page.external == []  # no script, style or link fetched from anywhere
+    assert not re.search(r"<script[^>]+src=", text)
+    result = services.analysis_dict(services.resolve_scenario(SCENARIO))
+    assert [v["id"] for v in figures.verdicts(result)] == page.verdicts[:5]
+    for v in figures.verdicts(result):
+        assert v["reason"].replace("&", "&amp;") in text.replace("&#x27;", "'")
+    for group, fields in FIELD_DOCS.items():
+        for name in fields:
+            assert f"<code>{group}.{name}</code>" in text
+    assert "gait.d" in text and "0.28" in text
+    assert "0.38 (21.77°)" in text  # q_b = 0.38 rad shown with its degrees
+    for h in ("Verdicts", "Options in force", "Inputs", "MuJoCo verification"):
+        assert h in page.h2
+    assert "Not run for this report" in text
+    assert re.fullmatch(r"ExoCrutch report [0-9a-f]{12}", page.title)
+
+
+def test_new_summary_verdicts_appear_in_the_report():
+    result = dict(services.analysis_dict(Scenario()))
+    result["summary"] = {**result["summary"], "gait_feasible": False,
+                         "gait_reason": {"code": "knee", "text": "the knee cannot clear",
+                                         "detail": "by 12 mm"}}
+    rows = {r["id"]: r for r in report.verdict_rows(result)}
+    assert rows["gait_feasible"]["ok"] is False
+    assert rows["gait_feasible"]["reason"] == "the knee cannot clear — by 12 mm"
+    assert "liftoff_by_consistency" in rows  # a summary verdict the page strip does not show
+    assert 'data-verdict="gait_feasible"' in report.report_html(result)
+
+
+def pdf_outline(pdf: bytes) -> tuple[str, list[str]]:
+    """The PDF's document title and its outline (bookmark) titles, in file order."""
+    titles = []
+    for m in re.finditer(rb"/Title\s*(\((?:\\.|[^\\)])*\)|<[0-9A-Fa-f]+>)", pdf):
+        t = m.group(1)
+        if t.startswith(b"<"):
+            raw = bytes.fromhex(t[1:-1].decode())
+            titles.append(raw.decode("utf-16") if raw[:2] == b"\xfe\xff" else raw.decode())
+        else:
+            titles.append(re.sub(rb"\\(.)", rb"\1", t[1:-1]).decode("latin-1"))
+    return titles[0], titles[1:]
+
+
+@pytest.mark.skipif(not Path(Settings().chromium).exists(), reason="no chromium here")
+def test_pdf_is_printed_from_the_same_html_with_every_figure(client, html_report):
+    text, page = html_report
+    r = client.post("/api/v1/report?format=pdf", json=SCENARIO)
+    assert r.status_code == 200, r.text
+    pdf = r.content
+    assert pdf.startswith(b"%PDF")
+    title, outline = pdf_outline(pdf)
+    # The document title carries the HTML's digest; the outline is the HTML's headings: every
+    # section and every figure title of the HTML, in the same order.
+    assert title == page.title
+    assert [h for h in outline if h != "ExoCrutch report"] == page.h2
+    assert len(re.findall(rb"/Type\s*/Page\b(?!s)", pdf)) >= len(report.REPORT_FIGURES) // 2
+
+
+def test_pdf_without_chromium_is_503_and_html_still_works(tmp_path):
+    with TestClient(create_app(Settings(chromium=str(tmp_path / "no-chromium")))) as c:
+        r = c.post("/api/v1/report?format=pdf", json={})
+        assert r.status_code == 503
+        assert "Chromium" in r.json()["detail"][0]["msg"]
+        assert c.post("/api/v1/report?format=html", json={}).status_code == 200
+
+
+def test_report_rejects_bad_input(client):
+    r = client.post("/api/v1/report?format=html", json={"gait": {"d": -1}})
+    assert r.status_code == 422
+    assert client.post("/api/v1/report?format=docx", json={}).status_code == 422

@@ -545,6 +545,7 @@
   function drawPanel(id, spec) {
     const gd = document.getElementById("plot-" + id);
     if (!spec || !gd) return Promise.resolve();
+    if (S.transform) spec = S.transform(id, spec); // e.g. body-mass-normalised units (workflow.js)
     const st = panelOf(id);
     const lay = spec.layout;
     S.cursors[id] = lay.meta?.cursor || [];
@@ -1023,6 +1024,11 @@
     return Plotly.downloadImage(gd, { format, filename: `exocrutch-${id}`, width: w, height: gd._fullLayout.height, scale: format === "png" ? 2 : 1 });
   }
 
+  // Hooks of workflow.js / compare.js: load a whole scenario, redraw every panel.
+  S.setValues = (values) => { S.values = clone(values); setAllControls(); $("#preset").value = ""; };
+  S.load = (values) => { S.setValues(values); S.lastChanged = null; return requestAnalysis(); };
+  S.redraw = () => S.data && Promise.all(PANELS.map((p) => drawPanel(p.id, S.data.panels[p.id])));
+
   // ------------------------------------------------------------------ start
 
   async function init() {
@@ -1059,6 +1065,7 @@
       b.addEventListener("click", () => { $("#downloads").open = false; download(b.dataset.download); });
     }
     for (const p of PANELS) resizer.observe(document.getElementById("plot-" + p.id));
+    window.dispatchEvent(new CustomEvent("exo:init", { detail: S })); // may restore a shared link
     window.addEventListener("pagehide", () => {
       S.closing = true;
       navigator.sendBeacon(`/api/v1/ui/session/${S.sid}/close`);

@@ -45,6 +45,7 @@ from starlette.background import BackgroundTask
 from starlette.concurrency import run_in_threadpool
 
 from app.config import MAX_POINTS, MAX_POINTS_LIMIT, MIN_POINTS, get_settings
+from engine.anthropometry import PATIENT_PRESETS
 from engine.params import PRESETS, Scenario, scenario_to_dict
 
 
@@ -61,6 +62,8 @@ _ASSETS = {
     "app.js": "application/javascript",
     "paths.js": "application/javascript",
     "verify.js": "application/javascript",
+    "workflow.js": "application/javascript",
+    "compare.js": "application/javascript",
     "app.css": "text/css",
 }
 _SID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
@@ -135,6 +138,7 @@ def ui_config() -> dict[str, Any]:
         "presets": {name: scenario_to_dict(make()) for name, make in PRESETS.items()},
         "viser": {"port": viewer.port if viewer else None},
         "max_points": MAX_POINTS,
+        "patient_presets": PATIENT_PRESETS,
     }
 
 

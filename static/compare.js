@@ -33,16 +33,7 @@
   document.head.append(style);
 
   const $ = (sel, root = document) => root.querySelector(sel);
-  function el(tag, attrs = {}, ...kids) {
-    const e = document.createElement(tag);
-    for (const [k, v] of Object.entries(attrs)) {
-      if (k === "text") e.textContent = v;
-      else if (k.startsWith("on")) e.addEventListener(k.slice(2), v);
-      else if (v !== null && v !== undefined && v !== false) e.setAttribute(k, v === true ? "" : v);
-    }
-    e.append(...kids.filter((k) => k !== null && k !== undefined));
-    return e;
-  }
+  const el = (...args) => window.exoWorkflow.el(...args); // workflow.js loads first
   const fmt = (v) => (v === null || v === undefined ? "–" : typeof v === "boolean" ? (v ? "yes" : "no")
     : typeof v === "number" ? String(Number(v.toPrecision(4))) : Array.isArray(v) ? v.map(fmt).join(", ") : String(v));
   const get = (obj, path) => path.split(".").reduce((o, k) => (o == null ? o : o[k]), obj);

@@ -46,6 +46,7 @@
     e.append(...kids.filter((k) => k !== null && k !== undefined));
     return e;
   }
+  W.el = el;
   const S = () => window.exo;
   const banner = (text) => { const b = $("#banner"); b.hidden = !text; b.textContent = text || ""; };
   const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);

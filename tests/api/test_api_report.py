@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import json
 import re
 from html.parser import HTMLParser
@@ -166,3 +167,20 @@ def test_report_rejects_bad_input(client):
     r = client.post("/api/v1/report?format=html", json={"gait": {"d": -1}})
     assert r.status_code == 422
     assert client.post("/api/v1/report?format=docx", json={}).status_code == 422
+
+
+def test_report_with_the_mujoco_verification_summary(client):
+    pytest.importorskip("mujoco")
+    r = client.post("/api/v1/report?format=html&verify=true", json=SCENARIO)
+    assert r.status_code == 200, r.text
+    ver = services.verification_dict(services.verification(services.resolve_scenario(SCENARIO)))
+    text = r.text
+    assert ("MuJoCo verification passed." if ver["passed"] else "MuJoCo verification FAILED.") \
+        in text
+    for check in ver["checks"]:
+        assert f"<td>{html.escape(check['name'], quote=True)}</td>" in text
+    assert "Not run for this report" not in text
+    # A report with the verification is another report: another digest.
+    plain = client.post("/api/v1/report?format=html", json=SCENARIO).text
+    assert re.search(r"<title>(.*?)</title>", plain).group(1) != re.search(
+        r"<title>(.*?)</title>", text).group(1)

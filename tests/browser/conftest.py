@@ -34,15 +34,22 @@ def browser_context_args(browser_context_args: dict) -> dict:
 
 
 @pytest.fixture(scope="module")
-def live() -> Iterator:
-    """The whole app in this process: API + page (uvicorn thread) and the viser scene."""
+def live(tmp_path_factory) -> Iterator:
+    """The whole app in this process: API + page (uvicorn thread) and the viser scene; its
+    store (saved scenarios) in a throw-away database, not the user's."""
+    from app.config import Settings
+    from app.main import create_app
     from app.viewer.live import start_live
 
-    app = start_live("127.0.0.1")
+    db = tmp_path_factory.mktemp("store") / "store.db"
+    app = start_live("127.0.0.1", app=create_app(Settings(database_url=f"sqlite:///{db}")))
     try:
         yield app
     finally:
         app.stop()
+        store = getattr(app.server.config.app.state, "store", None)
+        if store is not None:
+            store.close()
 
 
 @pytest.fixture(scope="session")

@@ -5,34 +5,15 @@ scenarios, a comparison overlay of two scenarios, a copied link reopening the sa
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from browser_helpers import Console, open_app
 from numpy.testing import assert_allclose
 
-from app.config import Settings
-from app.main import create_app
 from engine.anthropometry import Patient, patient_body
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
-
-
-@pytest.fixture(scope="module")
-def live(tmp_path_factory) -> Iterator:
-    """The whole app with its store in a throw-away database."""
-    from app.viewer.live import start_live
-
-    db = Path(tmp_path_factory.mktemp("store")) / "store.db"
-    app = start_live("127.0.0.1", app=create_app(Settings(database_url=f"sqlite:///{db}")))
-    try:
-        yield app
-    finally:
-        store = getattr(app.server.config.app.state, "store", None)
-        if store is not None:
-            store.close()
-        app.stop()
 
 
 def values(page) -> dict:

@@ -255,8 +255,12 @@ def report_pdf(page_html: str, chromium: str, timeout_s: float = 60.0) -> bytes:
             page.set_content(page_html, wait_until="load")
             page.wait_for_function("() => window.reportReady || window.reportError")
             error = page.evaluate("() => window.reportError || null")
-            if error:
-                raise RuntimeError(f"the report's figures failed to draw: {error}")
+            drawn = page.evaluate("() => document.querySelectorAll("
+                                  "'section.figure .plot .plot-container').length")
+            wanted = page_html.count('<section class="figure"')
+            if error or drawn != wanted:
+                raise RuntimeError(f"the report's figures failed to draw ({drawn} of {wanted}): "
+                                   f"{error or 'no plot'}")
             return page.pdf(format="A4", print_background=True, outline=True, tagged=True,
                             margin={"top": "12mm", "bottom": "12mm", "left": "12mm",
                                     "right": "12mm"})

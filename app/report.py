@@ -14,8 +14,10 @@ traced to the HTML it was printed from. Without Chromium (or Playwright) it rais
 
 from __future__ import annotations
 
+import csv
 import hashlib
 import html
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -230,6 +232,30 @@ def report_html(result: dict[str, Any], verification: dict[str, Any] | None = No
 </script>
 </body></html>
 """
+
+
+def _axis_title(layout: dict[str, Any], ref: str | None, kind: str) -> str:
+    name = kind + "axis" + (ref[1:] if ref and len(ref) > 1 else "")
+    title = layout.get(name, {}).get("title", "")
+    return title.get("text", "") if isinstance(title, dict) else str(title)
+
+
+def figure_csv(spec: dict[str, Any]) -> str:
+    """One figure's traces as CSV, long format: ``trace,x,y,x_axis,y_axis`` (the axis titles
+    carry the units), one row per sample; missing values (gaps) are empty."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["trace", "x", "y", "x_axis", "y_axis"])
+    lay = spec["layout"]
+    for tr in spec["data"]:
+        xs, ys = tr.get("x"), tr.get("y")
+        if xs is None or ys is None:
+            continue
+        xt, yt = _axis_title(lay, tr.get("xaxis"), "x"), _axis_title(lay, tr.get("yaxis"), "y")
+        for x, y in zip(xs, ys, strict=True):
+            w.writerow([tr.get("name", ""), "" if x is None else x, "" if y is None else y,
+                        xt, yt])
+    return out.getvalue()
 
 
 def report_pdf(page_html: str, chromium: str, timeout_s: float = 60.0) -> bytes:

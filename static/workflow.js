@@ -5,7 +5,7 @@
  * - Units: a toggle shows efforts per body mass (N·m/kg) and forces in body weights (× BW),
  *   normalised by the patient's mass while Body is the builder's, else by the scenario's total
  *   mass. Angles are shown in degrees by the controls themselves (the API stays SI).
- * - A CSV download for every figure (the plotted traces, long format).
+ * - A CSV download for every figure (full resolution, POST /api/v1/figures/<id>/csv).
  * - Saved scenarios: save, open, rename, delete (/api/v1/scenarios); a token asked once and kept
  *   for the tab (sessionStorage) when the server wants one.
  * - Shareable link: the URL carries the fields that differ from the defaults (?gait.d=0.3…),
@@ -178,33 +178,12 @@
 
   // ------------------------------------------------------------------ CSV per figure
 
-  function csvOf(gd) {
-    const fl = gd._fullLayout;
-    const title = (name) => fl[name]?.title?.text || "";
-    const axis = (ref, kind) => kind + "axis" + (ref && ref.length > 1 ? ref.slice(1) : "");
-    const q = (s) => `"${String(s).replace(/"/g, '""')}"`;
-    const rows = ["trace,x,y,x_axis,y_axis"];
-    for (const tr of gd.data) {
-      if (!Array.isArray(tr.x) && !ArrayBuffer.isView(tr.x)) continue;
-      const xt = title(axis(tr.xaxis, "x")), yt = title(axis(tr.yaxis, "y"));
-      for (let i = 0; i < tr.x.length; i++) {
-        const y = tr.y ? tr.y[i] : "";
-        rows.push([q(tr.name || ""), tr.x[i] ?? "", y ?? "", q(xt), q(yt)].join(","));
-      }
-    }
-    return rows.join("\n") + "\n";
-  }
-  W.csvOf = csvOf;
-
   function addCsvButtons() {
     for (const card of document.querySelectorAll(".card.panel")) {
       const id = card.dataset.panel;
       const tools = card.querySelector(".panel-tools");
-      tools.append(el("button", { type: "button", text: "CSV", "data-csv": id, onclick: () => {
-        const gd = document.getElementById("plot-" + id);
-        if (!gd?.data) return;
-        save(new Blob([csvOf(gd)], { type: "text/csv" }), `exocrutch-${id}.csv`);
-      } }));
+      tools.append(el("button", { type: "button", text: "CSV", "data-csv": id, title: "this figure's data at full resolution, SI units",
+        onclick: () => fetchFile(`/api/v1/figures/${id}/csv`, `exocrutch-${id}.csv`) }));
     }
   }
 
@@ -345,20 +324,24 @@
       el("div", { class: "wf-row" }, box), el("div", { class: "wf-row" }, copy));
   }
 
-  // ------------------------------------------------------------------ report downloads
+  // ------------------------------------------------------------------ file downloads
 
-  async function downloadReport(format) {
-    const s = S();
-    const fresh = window.exoVerify?.result?.key === JSON.stringify(s.values);
-    const res = await fetch(`/api/v1/report?format=${format}${fresh ? "&verify=true" : ""}`, {
-      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(s.values) });
+  // POSTs the page's scenario to `url` and saves the answer as `name`.
+  async function fetchFile(url, name) {
+    const res = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify(S().values) });
     if (!res.ok) {
       let m = await res.text();
       try { m = JSON.parse(m).detail.map((d) => d.msg).join("; "); } catch { /* plain text */ }
-      banner(`Report failed (${res.status}): ${m}`);
+      banner(`Download failed (${res.status}): ${m}`);
       return;
     }
-    save(await res.blob(), `exocrutch-report.${format}`);
+    save(await res.blob(), name);
+  }
+
+  function downloadReport(format) {
+    const fresh = window.exoVerify?.result?.key === JSON.stringify(S().values);
+    return fetchFile(`/api/v1/report?format=${format}${fresh ? "&verify=true" : ""}`, `exocrutch-report.${format}`);
   }
 
   // ------------------------------------------------------------------ start

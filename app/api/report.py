@@ -7,7 +7,7 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Body, Query
 from fastapi.responses import Response
 
-from app import report, services
+from app import figures, report, services
 from app.schemas import ScenarioIn
 
 from .access import error_docs
@@ -56,3 +56,20 @@ def post_report(
     except report.PdfUnavailable as exc:
         raise ApiError(503, [item(["query", "format"], str(exc), "pdf_unavailable")]) from exc
     return Response(pdf, media_type=_TYPES["pdf"], headers=headers)
+
+
+@router.post("/figures/{figure}/csv", summary="One figure's data as CSV",
+             responses={200: {"content": {"text/csv": {}}, "description": "The CSV file."},
+                        **responses(413, 422, 503)})
+def post_figure_csv(
+    figure: Literal["fig7", "fig8", "fig9", "fig11", "fig12", "phase"],
+    settings: SettingsDep, compute: ComputeDep,
+    scenario: Annotated[ScenarioIn | None, Body(
+        description="A scenario; any group or field left out keeps its default.")] = None,
+) -> Response:
+    """Every trace of one figure at full resolution (``trace,x,y,x_axis,y_axis``, SI units as
+    the axis titles say), as the page plots it before decimation."""
+    entry, _ = cached_analysis(compute, settings, resolve(scenario))
+    text = report.figure_csv(figures.PANELS[figure](entry.arrays, None))
+    return Response(text, media_type="text/csv; charset=utf-8", headers={
+        "Content-Disposition": f'attachment; filename="exocrutch-{figure}.csv"'})

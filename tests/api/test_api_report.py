@@ -184,3 +184,23 @@ def test_report_with_the_mujoco_verification_summary(client):
     plain = client.post("/api/v1/report?format=html", json=SCENARIO).text
     assert re.search(r"<title>(.*?)</title>", plain).group(1) != re.search(
         r"<title>(.*?)</title>", text).group(1)
+
+
+def test_figure_csv_has_every_sample_of_the_analysis(client):
+    import csv
+    import io
+
+    import numpy as np
+
+    r = client.post("/api/v1/figures/fig8/csv", json=SCENARIO)
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/csv")
+    rows = list(csv.DictReader(io.StringIO(r.text)))
+    arrays = services.CACHE.entry(services.resolve_scenario(SCENARIO))[0].arrays
+    s1 = arrays["stage1"]
+    crutch = [row for row in rows if row["trace"] == "crutch tip λn"]
+    assert len(crutch) == len(s1["t"])  # full resolution, not the page's decimation
+    np.testing.assert_allclose([float(x["x"]) for x in crutch], s1["t"], rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose([float(x["y"]) for x in crutch],
+                               np.asarray(s1["crutch_force"]["normal"]), rtol=1e-5, atol=1e-6)
+    assert crutch[0]["y_axis"].endswith("[N]")
+    assert client.post("/api/v1/figures/fig99/csv", json={}).status_code == 422

@@ -47,14 +47,16 @@ def test_patient_group_fills_body(page, live):
     assert_allclose([v / 60.0 for v in raw], per_kg, rtol=1e-9)
     assert "60" in page.get_by_test_id("normalise-basis").inner_text()
     page.get_by_test_id("normalise").uncheck()
-    # A CSV per figure: the plotted traces.
+    # A CSV per figure: its traces at full resolution (more samples than the plot's).
     with page.expect_download() as dl:
         page.locator("[data-csv=fig8]").click()
     lines = Path(dl.value.path()).read_text().splitlines()
     assert lines[0] == "trace,x,y,x_axis,y_axis"
-    n8 = page.evaluate(
-        "document.getElementById('plot-fig8').data.reduce((n, t) => n + t.x.length, 0)")
-    assert len(lines) - 1 == n8
+    crutch = [ln for ln in lines if ln.startswith("crutch tip λn,")]
+    plotted = page.evaluate("document.getElementById('plot-fig8').data[0].x.length")
+    t = page.evaluate("window.exo.data.timeline")
+    rate = values(page)["sampling"]["rate_hz"]
+    assert len(crutch) == round((t["stage2_start"] - t["start"]) * rate) + 1 > plotted
     assert console.errors == []
 
 

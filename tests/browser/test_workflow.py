@@ -145,3 +145,39 @@ def test_save_open_rename_delete_and_compare_two(page, live):
     page.locator(f"[data-delete='{sid}']").click()
     page.locator(f"[data-saved='{sid}']").wait_for(state="detached")
     assert console.errors == []
+
+
+@pytest.fixture(scope="module")
+def live_token(tmp_path_factory):
+    """A second app whose saved scenarios need a bearer token."""
+    from app.config import Settings
+    from app.main import create_app
+    from app.viewer.live import start_live
+
+    db = tmp_path_factory.mktemp("store-token") / "store.db"
+    app = start_live("127.0.0.1", app=create_app(
+        Settings(database_url=f"sqlite:///{db}", api_token="tab-token")))
+    try:
+        yield app
+    finally:
+        app.stop()
+        store = getattr(app.server.config.app.state, "store", None)
+        if store is not None:
+            store.close()
+
+
+def test_token_asked_once_and_kept_for_the_tab(page, live_token):
+    prompts: list[str] = []
+
+    def answer(dialog):
+        prompts.append(dialog.message)
+        dialog.accept("tab-token")
+
+    page.on("dialog", answer)
+    open_app(page, live_token)
+    for name in ("first", "second"):
+        page.get_by_test_id("save-name").fill(name)
+        page.get_by_test_id("save").click()
+        page.locator("[data-testid=saved-list] li", has_text=name).wait_for()
+    assert len(prompts) == 1 and "EXOCRUTCH_API_TOKEN" in prompts[0]
+    assert page.evaluate("sessionStorage.getItem('exocrutch-token')") == "tab-token"

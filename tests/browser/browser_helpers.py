@@ -5,8 +5,11 @@ library needed), compare what two draws of a Plotly panel put on screen."""
 from __future__ import annotations
 
 import base64
+import contextlib
 import os
 import re
+from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 
@@ -188,3 +191,22 @@ def assert_drawn_alike(mine: dict, plotly: dict, tol_px: float = 1.0) -> float:
             assert np.allclose(a[:2], b[:2], atol=0.011), (m["index"], a, b)
     assert worst <= tol_px, worst
     return worst
+
+
+@contextlib.contextmanager
+def live_app(folder: Path, **settings) -> Iterator:
+    """The whole app (API + page + viser scene) on free 127.0.0.1 ports with ``settings``, its
+    store (saved scenarios) in a throw-away database under ``folder``; stopped at the end."""
+    from app.config import Settings
+    from app.main import create_app
+    from app.viewer.live import start_live
+
+    url = f"sqlite:///{folder / 'store.db'}"
+    app = start_live("127.0.0.1", app=create_app(Settings(database_url=url, **settings)))
+    try:
+        yield app
+    finally:
+        app.stop()
+        store = getattr(app.server.config.app.state, "store", None)
+        if store is not None:
+            store.close()

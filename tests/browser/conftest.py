@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from browser_helpers import CHROMIUM, CHROMIUM_ARGS
+from browser_helpers import CHROMIUM, CHROMIUM_ARGS, live_app
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "artifacts" / "browser"
@@ -37,19 +37,8 @@ def browser_context_args(browser_context_args: dict) -> dict:
 def live(tmp_path_factory) -> Iterator:
     """The whole app in this process: API + page (uvicorn thread) and the viser scene; its
     store (saved scenarios) in a throw-away database, not the user's."""
-    from app.config import Settings
-    from app.main import create_app
-    from app.viewer.live import start_live
-
-    db = tmp_path_factory.mktemp("store") / "store.db"
-    app = start_live("127.0.0.1", app=create_app(Settings(database_url=f"sqlite:///{db}")))
-    try:
+    with live_app(tmp_path_factory.mktemp("store")) as app:
         yield app
-    finally:
-        app.stop()
-        store = getattr(app.server.config.app.state, "store", None)
-        if store is not None:
-            store.close()
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 import pytest
-from browser_helpers import Console, open_app
+from browser_helpers import Console, live_app, open_app
 from numpy.testing import assert_allclose
 
 from engine.anthropometry import Patient, patient_body
@@ -150,20 +150,8 @@ def test_save_open_rename_delete_and_compare_two(page, live):
 @pytest.fixture(scope="module")
 def live_token(tmp_path_factory):
     """A second app whose saved scenarios need a bearer token."""
-    from app.config import Settings
-    from app.main import create_app
-    from app.viewer.live import start_live
-
-    db = tmp_path_factory.mktemp("store-token") / "store.db"
-    app = start_live("127.0.0.1", app=create_app(
-        Settings(database_url=f"sqlite:///{db}", api_token="tab-token")))
-    try:
+    with live_app(tmp_path_factory.mktemp("store-token"), api_token="tab-token") as app:
         yield app
-    finally:
-        app.stop()
-        store = getattr(app.server.config.app.state, "store", None)
-        if store is not None:
-            store.close()
 
 
 def test_token_asked_once_and_kept_for_the_tab(page, live_token):

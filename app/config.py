@@ -77,6 +77,16 @@ class Settings(BaseSettings):
     gc_freeze: bool = Field(
         True, description="Freeze the objects alive after start-up (gc.freeze, app.gc_policy), "
         "so Python's garbage collection no longer traverses them.")
+    api_token: str | None = Field(
+        None, description="Bearer token every write to the saved scenarios needs "
+        "(`Authorization: Bearer <token>`). Unset: the store is writable only when the server "
+        "binds a loopback address, read-only (403) anywhere else (app.api.access).")
+    chromium: str = Field(
+        "/usr/bin/chromium", description="Chromium executable that prints PDF reports "
+        "(app.report; Playwright drives it). Missing: PDF reports answer 503, HTML works.")
+    report_timeout_s: float = Field(
+        120.0, gt=0, description="Longest time [s] one report (analysis, optional MuJoCo "
+        "verification, PDF printing) may take.")
 
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")

@@ -21,10 +21,10 @@ from app.executors import DaskCluster, Executor, LocalProcesses
 from app.jobs import JobRunner, QueueFull
 from app.schemas.jobs import JobAcceptedOut, JobOut, JobsOut, SweepIn
 from app.schemas.scenario import scenario_data
-from app.store import Store
 from engine.params import scenario_from_dict
 from engine.pipeline import analyze
 
+from .access import store_of
 from .deps import ComputeDep, SettingsDep, cached_analysis
 from .errors import ApiError, engine_errors, item, responses
 
@@ -58,11 +58,12 @@ def _executor(settings: Settings) -> Executor:
 
 
 def runner(app: FastAPI) -> JobRunner:
-    """The app's job runner (its store opened, running jobs of a previous server failed)."""
+    """The app's job runner on the app's one store (``app.api.access.store_of``: opening a
+    store fails the jobs a previous server left running, so a process opens it once)."""
     with app.state.jobs_lock:
         if app.state.jobs is None:
             settings = app.state.settings
-            app.state.jobs = JobRunner(Store(settings.database_url),
+            app.state.jobs = JobRunner(store_of(app.state, settings),
                                        partial(_executor, settings), settings.max_queued_jobs)
         return app.state.jobs
 

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from browser_helpers import CHROMIUM, CHROMIUM_ARGS
+from browser_helpers import CHROMIUM, CHROMIUM_ARGS, live_app
 
 ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "artifacts" / "browser"
@@ -34,15 +34,11 @@ def browser_context_args(browser_context_args: dict) -> dict:
 
 
 @pytest.fixture(scope="module")
-def live() -> Iterator:
-    """The whole app in this process: API + page (uvicorn thread) and the viser scene."""
-    from app.live import start_live
-
-    app = start_live("127.0.0.1")
-    try:
+def live(tmp_path_factory) -> Iterator:
+    """The whole app in this process: API + page (uvicorn thread) and the viser scene; its
+    store (saved scenarios) in a throw-away database, not the user's."""
+    with live_app(tmp_path_factory.mktemp("store")) as app:
         yield app
-    finally:
-        app.stop()
 
 
 @pytest.fixture(scope="session")

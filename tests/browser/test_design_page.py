@@ -69,7 +69,7 @@ def add_job_stand_in(app: FastAPI) -> None:
 @pytest.fixture(scope="module")
 def live() -> Iterator:
     from app.main import create_app
-    from app.viewer.live import start_live
+    from app.live import start_live
 
     app = create_app()
     add_job_stand_in(app)

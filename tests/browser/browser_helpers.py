@@ -198,8 +198,8 @@ def live_app(folder: Path, **settings) -> Iterator:
     """The whole app (API + page + viser scene) on free 127.0.0.1 ports with ``settings``, its
     store (saved scenarios) in a throw-away database under ``folder``; stopped at the end."""
     from app.config import Settings
-    from app.main import create_app
     from app.live import start_live
+    from app.main import create_app
 
     url = f"sqlite:///{folder / 'store.db'}"
     app = start_live("127.0.0.1", app=create_app(Settings(database_url=url, **settings)))

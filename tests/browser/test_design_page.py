@@ -68,8 +68,8 @@ def add_job_stand_in(app: FastAPI) -> None:
 
 @pytest.fixture(scope="module")
 def live() -> Iterator:
-    from app.main import create_app
     from app.live import start_live
+    from app.main import create_app
 
     app = create_app()
     add_job_stand_in(app)

@@ -28,6 +28,12 @@ HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
     CMD ["python3", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/api/v1/health' % os.environ.get('EXOCRUTCH_PORT', '8000'), timeout=4)"]
 CMD ["exocrutch", "serve", "--host", "0.0.0.0"]
 
+# Chromium prints the PDF reports (app.report, through Playwright); Playwright's node needs
+# libatomic1. From the base image's Debian packages (the image is Debian-based).
+RUN apt-get update -qq \
+    && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+        chromium libatomic1 \
+    && rm -rf /var/lib/apt/lists/*
 # pip-secrets.sh points pip at the build secrets when they were given.
 RUN printf '%s\n' \
         '[ -f /run/secrets/pip_cert ] && export PIP_CERT=/run/secrets/pip_cert' \

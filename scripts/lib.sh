@@ -3,7 +3,8 @@
 # System packages a bare Debian 12 needs, derived rather than guessed: the test in
 # tests/container/test_bare_debian.py runs both README commands in a debootstrap minbase
 # container and checks with ldd that every shared library the venv's binaries load is present.
-#   chromium     the browser tests (Playwright drives /usr/bin/chromium; it cannot download one)
+#   chromium     PDF reports (app.report prints the HTML report with it through Playwright) and
+#                the browser tests (Playwright drives /usr/bin/chromium; it cannot download one)
 #   libatomic1   Playwright's bundled node links libatomic.so.1 (ldd), which chromium does not
 #                bring with --no-install-recommends
 #   postgresql   the store's tests also run against a throwaway PostgreSQL server
@@ -11,11 +12,12 @@
 
 runtime_apt_packages() {
     python3 -c 'import ensurepip, venv' 2>/dev/null || echo python3-venv
+    echo chromium libatomic1 ca-certificates
 }
 
 test_apt_packages() {
     runtime_apt_packages
-    echo chromium libatomic1 ca-certificates postgresql
+    echo postgresql
     [[ "${EXOCRUTCH_CONTAINER_TESTS:-1}" == 0 ]] || echo podman runc debootstrap
 }
 

@@ -37,3 +37,10 @@ def test_engine_imports_no_web_plotting_or_ui_package() -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout.splitlines()[-1]) == [], "engine imports these"
+
+
+def test_test_modules_have_unique_names() -> None:
+    """pytest imports test files by their basename (rootdir, no packages): two files of one
+    name in different folders cannot both be collected."""
+    names = [p.name for p in (ROOT / "tests").rglob("test_*.py")]
+    assert len(names) == len(set(names)), sorted(n for n in names if names.count(n) > 1)

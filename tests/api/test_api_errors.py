@@ -138,7 +138,7 @@ def test_query_errors(client: TestClient) -> None:
         it = only(client.post(f"/api/v1/analysis?{q}", json=fast()))
         assert it["loc"] == ["query", "decimate"]
     it = only(client.post("/api/v1/model?format=stl"))
-    assert it["loc"] == ["query", "format"] and "'urdf' or 'mjcf'" in it["msg"]
+    assert it["loc"] == ["query", "format"] and "'urdf', 'mjcf' or 'osim'" in it["msg"]
     it = only(client.post("/api/v1/export?format=xlsx"))
     assert it["loc"] == ["query", "format"]
 

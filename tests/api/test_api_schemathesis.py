@@ -15,7 +15,11 @@ from schemathesis import checks  # noqa: E402
 from app.config import Settings  # noqa: E402
 from app.main import create_app  # noqa: E402
 
-APP = create_app(Settings(compute_timeout_s=120.0))
+SETTINGS = Settings(compute_timeout_s=120.0)
+APP = create_app(SETTINGS)
+#: The client waits as long as the app may compute (schemathesis' default is 10 s; the
+#: paper's scenario with options.method = "shooting" takes ~17 s of CPU, more on a busy machine).
+TIMEOUT_S = SETTINGS.compute_timeout_s + 10
 #: /verify takes seconds per call (MuJoCo); tests/api/test_api_verify.py covers it.
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(path="/api/v1/verify")
 
@@ -43,4 +47,4 @@ def _light(case: Any) -> None:
                                  HealthCheck.data_too_large])
 def test_api_conforms_to_its_schema(case: Any) -> None:
     _light(case)
-    case.call_and_validate(checks=CHECKS)
+    case.call_and_validate(checks=CHECKS, timeout=TIMEOUT_S)

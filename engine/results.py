@@ -19,6 +19,7 @@ from . import explain
 from .mobility import mobility_table
 from .model import ChainModel
 from .paper import PAPER
+from .planning import plan_stage1
 from .params import ACTUATOR_NAMES, JOINT_NAMES, Scenario, scenario_to_dict
 from .reasons import Reason, reason
 from .region import RegionResult
@@ -239,6 +240,13 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
     )
 
 
+def _ankle_apex(sc: Scenario) -> dict[str, float]:
+    """The swing ankle's true apex (A16): ``t_s`` on the stage-1 clock and ``z_m``; the
+    eq. (7) spline's maximum, not its H_ao knot."""
+    t, z = plan_stage1(sc).ankle_apex()
+    return {"t_s": t, "z_m": z}
+
+
 def summary_dict(a: Analysis) -> dict[str, Any]:
     """The ``summary`` of the result: verdicts and scalars only (what a sweep keeps per point);
     the same values ``analysis_to_dict`` carries, built without the arrays."""
@@ -257,6 +265,7 @@ def summary_dict(a: Analysis) -> dict[str, Any]:
         "no_slip_foot": s1.mu_foot <= sc.friction.mu_foot,
         "stage1_peak": s1.peak,
         "stage1_peak_ratio": s1.peak_ratio,
+        "swing_ankle_apex": _ankle_apex(sc),
         "gait_feasible": gait is None,
         "gait_reason": gait.to_dict() if gait is not None else None,
         "stage2_feasible": s2.feasible,

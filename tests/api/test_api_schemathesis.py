@@ -19,11 +19,17 @@ from app.main import create_app  # noqa: E402
 
 #: Saved scenarios go to a throw-away database, not the user's.
 _DB = Path(tempfile.mkdtemp(prefix="exocrutch-schemathesis-")) / "store.db"
-APP = create_app(Settings(compute_timeout_s=120.0, database_url=f"sqlite:///{_DB}"))
-#: /verify takes seconds per call (MuJoCo), a PDF report seconds too (Chromium);
-#: tests/api/test_api_verify.py and test_api_report.py cover them.
+SETTINGS = Settings(compute_timeout_s=120.0, database_url=f"sqlite:///{_DB}")
+APP = create_app(SETTINGS)
+#: The client waits as long as the app may compute (schemathesis' default is 10 s; the
+#: paper's scenario with options.method = "shooting" takes ~17 s of CPU, more on a busy machine).
+TIMEOUT_S = SETTINGS.compute_timeout_s + 10
+#: /verify takes seconds per call (MuJoCo), a PDF report seconds too (Chromium), and a job
+#: (sweeps, design, fixes, robustness) would keep computing after its answer: their own tests
+#: cover them (test_api_verify.py, test_api_report.py, test_api_jobs.py, test_api_studies.py).
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(
-    path=["/api/v1/verify", "/api/v1/report"])
+    path=["/api/v1/verify", "/api/v1/report", "/api/v1/sweeps", "/api/v1/design",
+          "/api/v1/fixes", "/api/v1/robustness"])
 
 CHECKS = [checks.not_a_server_error, checks.status_code_conformance,
           checks.content_type_conformance, checks.response_schema_conformance]
@@ -49,4 +55,4 @@ def _light(case: Any) -> None:
                                  HealthCheck.data_too_large])
 def test_api_conforms_to_its_schema(case: Any) -> None:
     _light(case)
-    case.call_and_validate(checks=CHECKS)
+    case.call_and_validate(checks=CHECKS, timeout=TIMEOUT_S)

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from engine import dynamics, kinematics
 from engine.errors import ReachabilityError
-from engine.params import scenario_from_dict
+from engine.params import Scenario, scenario_from_dict
 from engine.pipeline import analyze
 from engine.stage1 import E
 
@@ -109,3 +109,18 @@ def test_pipeline_invariants(data):
     # The array view is the same contract: as JSON, the same document.
     arrays = orjson.dumps(a.to_dict(arrays=True), option=orjson.OPT_SERIALIZE_NUMPY)
     assert orjson.loads(arrays) == orjson.loads(orjson.dumps(d))
+
+
+def test_summary_reports_the_true_swing_ankle_apex() -> None:
+    """A16: the summary's apex is the planned ankle path's maximum (dense sampling), above the
+    H_ao knot."""
+    from engine.planning import plan_stage1
+
+    sc = Scenario()
+    apex = analyze(sc).to_dict()["summary"]["swing_ankle_apex"]
+    t = np.linspace(0.0, 1.44, 200001)
+    z = plan_stage1(sc).za(t)[0]
+    k = int(np.argmax(z))
+    assert apex["z_m"] == pytest.approx(z[k], abs=1e-9)  # a maximum: flat to 2nd order there
+    assert apex["t_s"] == pytest.approx(t[k], abs=2 * (t[1] - t[0]))
+    assert apex["z_m"] > sc.gait.H_ao

@@ -19,8 +19,8 @@ from . import explain
 from .mobility import mobility_table
 from .model import ChainModel
 from .paper import PAPER
-from .planning import plan_stage1
 from .params import ACTUATOR_NAMES, JOINT_NAMES, Scenario, scenario_to_dict
+from .planning import plan_stage1
 from .reasons import Reason, reason
 from .region import RegionResult
 from .stage1 import Stage1Result

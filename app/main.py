@@ -74,6 +74,9 @@ TAGS = (
      "(`POST /robustness`) answer 202 with an id; `GET /jobs/{id}` polls status, progress and "
      "results, `DELETE /jobs/{id}` cancels, `GET /jobs` lists. Finished jobs are kept across "
      "restarts."},
+    {"name": "saved scenarios", "description": "Scenarios kept in the store by name: save, "
+     "list, open, rename, delete. Writes need `Authorization: Bearer <token>` when "
+     "EXOCRUTCH_API_TOKEN is set, else a loopback bind."},
     {"name": "meta", "description": "Liveness and version."},
 )
 

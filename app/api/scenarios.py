@@ -35,14 +35,14 @@ def _checked(body: Any) -> dict[str, Any]:
 
 @router.post("", status_code=201, response_model=SavedCreated, summary="Save a scenario",
              dependencies=[WriteDep], responses={**responses(422), **WRITE_ERRORS})
-def save(body: SavedIn, store: StoreDep) -> dict[str, Any]:
+def post_saved(body: SavedIn, store: StoreDep) -> dict[str, Any]:
     """Keep a (partial) scenario with a name and notes (free text: no patient identifiers)."""
     row = store.save_scenario(body.name, body.notes, _checked(body.scenario))
     return {k: row[k] for k in ("id", "name", "created_at")}
 
 
 @router.get("", response_model=list[SavedItem], summary="Saved scenarios, newest first")
-def list_saved(store: StoreDep) -> list[dict[str, Any]]:
+def get_saved_list(store: StoreDep) -> list[dict[str, Any]]:
     return store.list_scenarios()
 
 
@@ -57,7 +57,7 @@ def get_saved(scenario_id: str, store: StoreDep) -> dict[str, Any]:
 
 @router.put("/{scenario_id}", response_model=SavedOut, summary="Rename or change a scenario",
             dependencies=[WriteDep], responses={**responses(422), **NOT_FOUND, **WRITE_ERRORS})
-def update_saved(scenario_id: str, body: SavedUpdate, store: StoreDep) -> dict[str, Any]:
+def put_saved(scenario_id: str, body: SavedUpdate, store: StoreDep) -> dict[str, Any]:
     fields: dict[str, Any] = {k: getattr(body, k) for k in ("name", "notes")
                               if getattr(body, k) is not None}
     if body.scenario is not None:

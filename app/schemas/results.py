@@ -260,6 +260,8 @@ class SummaryOut(_Out):
     no_slip_foot: bool = Field(description="mu_foot ≤ friction.mu_foot.")
     stage1_peak: dict[str, Num]
     stage1_peak_ratio: dict[str, Num]
+    swing_ankle_apex: dict[str, Num] = Field(
+        description="The swing ankle's true apex (A16): t_s on the stage-1 clock [s], z_m [m].")
     gait_feasible: bool = Field(description="The whole step: stage-1 contact and friction, "
                                 "stage 2 under the contact model, lift-off.")
     gait_reason: ReasonOut | None = Field(description="The first failing condition (null "

@@ -17,7 +17,9 @@ from app.main import create_app
 from app.schemas.scenario import FIELD_DOCS
 from engine.params import Scenario
 
-SCENARIO = {"gait": {"d": 0.28}, "sampling": {"rate_hz": 500.0}}
+#: Legs welded (the paper's scope), where stage 2 has a trajectory: every figure has data.
+SCENARIO = {"gait": {"d": 0.28}, "sampling": {"rate_hz": 500.0},
+            "options": {"stage2_contacts": "legs_welded"}}
 
 
 class Page(HTMLParser):

@@ -8,6 +8,8 @@ so the engine itself stays numpy + scipy.
   ``simulate_stage1``: forward simulation with the tip held by an equality.
   Both include the stance-foot reaction (A21) from MuJoCo's Newton–Euler (``cfrc_int``).
 - ``verify_stage2``: open-loop replay of a stage-2 result (legs frozen, τ4 = 0).
+- ``verify_feet``: stage 2 replayed with free legs and real foot contacts (friction
+  ``mu_foot``): the feet stay down, lift or slide as the whole-body stage 2 predicts.
 - ``compare_liftoff``: MuJoCo tip–ground contact vs the engine's lift-off half-planes (eq. 32)
   and its mode-consistency map.
 - ``verify_all``: all of the above for one scenario, one report with plot data.
@@ -16,6 +18,7 @@ so the engine itself stays numpy + scipy.
 Run ``python -m engine.verify`` for the tables of the paper's scenario.
 """
 
+from .feet import FeetReplay, simulate_feet, verify_feet
 from .liftoff import (
     LIFTOFF_BAND,
     LiftoffComparison,
@@ -49,6 +52,7 @@ __all__ = [
     "TOL_TERMS",
     "TOL_TIP",
     "Check",
+    "FeetReplay",
     "LiftoffComparison",
     "LiftoffExperiment",
     "Report",
@@ -63,10 +67,12 @@ __all__ = [
     "liftoff_experiment",
     "mujoco_stage1",
     "region_distance",
+    "simulate_feet",
     "simulate_stage1",
     "simulate_stage2",
     "stance_foot_reaction",
     "verify_all",
+    "verify_feet",
     "verify_stage1",
     "verify_stage2",
 ]

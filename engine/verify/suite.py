@@ -1,10 +1,11 @@
 """The whole MuJoCo verification of one scenario in one call: ``verify_all``.
 
 Stage 1 (eq. 21 with MuJoCo's terms, the stance-foot reaction, a forward simulation), the
-stage-2 open-loop replay when stage 2 is feasible, and lift-off on a grid of the bound box
-against both the paper's eq. (32) region and the engine's mode-consistency map. The report's
-``data`` holds plain lists for the browser overlays (see ``verify_all``); ``Report.to_dict()``
-is its JSON form.
+stage-2 open-loop replay when stage 2 has a trajectory and its replay with free legs on real
+foot contacts (``verify_feet``: the feet stay down exactly when the engine says so), and
+lift-off on a grid of the bound box against both the paper's eq. (32) region and the engine's
+mode-consistency map. The report's ``data`` holds plain lists for the browser overlays (see
+``verify_all``); ``Report.to_dict()`` is its JSON form.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from ..pipeline import analyze
 from ..region import contact_modes, separation_inequalities
 from ..results import Analysis
 from ..stage1 import ACTUATOR_NAMES
+from .feet import verify_feet
 from .liftoff import compare_liftoff, liftoff_band
 from .report import Report, combine, plain
 from .stage1 import verify_stage1
@@ -67,6 +69,12 @@ def verify_all(
       (N, 2), the stance-foot reaction from MuJoCo's Newton–Euler (x = tangential, z = normal).
     * ``stage2``: ``t`` (K,) (absolute, as the result contract's ``stage2.t``) and MuJoCo's
       open-loop ``tip`` path (K, 2); None when stage 2 is infeasible.
+    * ``feet``: the free-legged replay on real foot contacts (``verify_feet``): ``t`` (K,)
+      (absolute), the ground's force on each foot ``rear_fx``, ``rear_fz``, ``front_fx``,
+      ``front_fz`` and the totals (K,) [N], ``rear_cop_x`` (K,) [m], each foot's ``*_lift`` and
+      ``*_slide`` (K,) [m], ``down`` (K,), ``predicted_down`` (the engine), ``observed_down``
+      (MuJoCo), ``event`` ({foot, kind, t} of the first lift or slide, or None), the tolerances;
+      None without a stage-2 trajectory (NaN, i.e. None, after the body has fallen).
     * ``liftoff``: the grid points ``tau5``, ``f6`` (G,) (f6-major, as
       ``region.consistency``), ``mujoco_separated``, ``engine_region`` (inside the eq. 32
       half-planes), ``engine_consistency`` (``ContactModes.separates``) (G,) bools, the signed
@@ -82,12 +90,17 @@ def verify_all(
     parts = [s1]
     notes: list[str] = []
     stage2_data = None
+    feet_data = None
     legs = an.stage1.motion.q[-1, :3]
     if an.stage2.has_trajectory:
         s2 = verify_stage2(sc, an.stage2, legs=legs)
         parts.append(s2)
         t_offset = float(an.stage1.motion.t[-1])
         stage2_data = {"t": s2.data["t"] + t_offset, "tip": s2.data["tip"]}
+        if an.stage2.feet is not None:  # free legs on real foot contacts (issue 16 item 7)
+            ft = verify_feet(sc, an)
+            parts.append(ft)
+            feet_data = dict(ft.data)
     else:
         notes.append(f"stage 2 infeasible ({an.stage2.reason.detail}): no replay")
     q0, ineqs, modes, lift_notes = _region_at_rest(an)
@@ -111,6 +124,7 @@ def verify_all(
             "foot_force": mj["foot_force"],
         },
         "stage2": stage2_data,
+        "feet": feet_data,
         "liftoff": {
             "n": grid,
             "band": band,

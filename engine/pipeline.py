@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from .conflict import conflict
 from .model import full_model
 from .params import Scenario
 from .region import region_analysis
@@ -28,6 +29,7 @@ def analyze(sc: Scenario) -> Analysis:
     t1 = clock()
     setup = stage2_setup(sc, s1.motion.q[-1], model, s1.motion.qd[-1])
     s2 = stage2_analysis(sc, setup, model)
+    clash = conflict(sc, setup, model, s2)
     t2 = clock()
     rest = np.zeros(3)
     if s2.has_trajectory:
@@ -59,4 +61,5 @@ def analyze(sc: Scenario) -> Analysis:
         stage2=s2,
         region=region,
         timing_ms=timing,
+        conflict=clash,
     )

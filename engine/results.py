@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .conflict import Conflict
 from .mobility import mobility_table
 from .model import ChainModel
 from .paper import PAPER
@@ -36,6 +37,7 @@ class Analysis:
     stage2: Stage2Result
     region: RegionResult
     timing_ms: dict[str, float]
+    conflict: Conflict | None = None  # an infeasible stage 2's contradicting ends (N19)
 
     def to_dict(self, arrays: bool = False) -> dict:
         """The result JSON contract (plain lists and floats; non-finite values become None);
@@ -190,6 +192,7 @@ def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
         "q_legs": a.setup.q_full_final,
         "feet": s2.feet.to_dict(t2) if s2.feet is not None else None,
         "transition": s2.transition.to_dict() if s2.transition is not None else None,
+        "conflict": a.conflict.to_dict(float(m.t[-1])) if a.conflict is not None else None,
     }
     region = {
         "inequalities": [i.to_dict() for i in rg.inequalities],

@@ -1,0 +1,172 @@
+"""The conflict of an infeasible stage 2, drawn (issue 21 item 2, MODEL.md N19).
+
+When no ṡ0 meets every constraint, the exact interval's ends contradict: one family of bounds
+needs w0 = ṡ0² ≥ lo (e.g. ``w > 0``: the crutch lands at rest), another allows only w0 ≤ hi
+(e.g. ``f6 <= f6_max``) with hi < lo. Both come from ``engine.stage2.intersect``; here they are
+kept with their numbers and mapped into the phase plane (w = α·w0 + β on the path grid):
+
+* ``lower_edge``/``upper_edge`` (K,): the band edges of the two contradicting families alone
+  (``engine.stage2.band``), the lower one's binding point at ``lo.s``, the upper one's at
+  ``hi.s``;
+* the *closest infeasible* ṡ0 = √lo: every lower bound holds (the crutch lands, moves
+  forward), and among those ṡ0 it exceeds the upper bounds least (they are upper bounds on
+  w0, so the excess grows with ṡ0); its w(s) crosses ``upper_edge`` at ``crossing`` (the first
+  grid point where w(s) > upper_edge(s)), and its time law, τ5, f6 and feet are what fig. 11 and
+  the feet panel show, marked not executable. When stage 2 has a trajectory of its own (N15:
+  the legs-welded ṡ0) only the phase-plane part is given.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import feet as feet_mod
+from .model import ChainModel
+from .params import Scenario
+from .stage2 import (
+    Affine,
+    Bound,
+    Coefficients,
+    Limit,
+    Stage2Result,
+    Stage2Setup,
+    actuator_bounds,
+    band,
+    coefficients,
+    exact_interval,
+    feet_bounds,
+    time_law,
+)
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """The two contradicting ends of an empty ṡ0 interval (module doc): ``lo``/``hi``
+    (``Limit``) with ``sdot0_lo`` (needed, 1/s) and ``sdot0_hi`` (allowed, 1/s; None when even
+    ṡ0 → 0 violates it), on the path grid ``s`` (K,) the edges and the closest infeasible w(s)
+    ``w`` [1/s²], the ``crossing`` (s, w) where it leaves the upper edge, and — without a
+    stage-2 trajectory — its time law ``t`` (relative), ``tau5``, ``f6`` and ``feet``."""
+
+    sdot0: float
+    sdot0_lo: float
+    sdot0_hi: float | None
+    lo: Limit
+    hi: Limit
+    s: np.ndarray
+    lower_edge: np.ndarray
+    upper_edge: np.ndarray
+    w: np.ndarray
+    crossing: tuple[float, float] | None
+    t: np.ndarray | None = None
+    tau5: np.ndarray | None = None
+    f6: np.ndarray | None = None
+    feet: feet_mod.FeetReport | None = None
+
+    def to_dict(self, t_offset: float = 0.0) -> dict:
+        """``stage2.conflict`` of the result JSON (``t`` absolute, as ``stage2.t``)."""
+        return {
+            "sdot0": self.sdot0,
+            "sdot0_lo": self.sdot0_lo,
+            "sdot0_hi": self.sdot0_hi,
+            "lo": self.lo.to_dict(),
+            "hi": self.hi.to_dict(),
+            "s": self.s,
+            "lower_edge": self.lower_edge,
+            "upper_edge": self.upper_edge,
+            "w": self.w,
+            "crossing": list(self.crossing) if self.crossing else None,
+            "t": None if self.t is None else self.t + t_offset,
+            "tau5": self.tau5,
+            "f6": self.f6,
+            "feet": None
+            if self.feet is None or self.t is None
+            else self.feet.to_dict(self.t + t_offset),
+        }
+
+
+def _ends(bounds: list[Bound]) -> tuple[tuple[float, Bound | None], tuple[float, Bound | None]]:
+    """(largest lower bound on w0, its family), (smallest upper bound, its family) — the
+    numbers ``engine.stage2.intersect`` compares."""
+    lo: tuple[float, Bound | None] = (0.0, None)
+    hi: tuple[float, Bound | None] = (math.inf, None)
+    for b in bounds:
+        P, R = b.P[b.start :], b.R[b.start :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = R / P
+        if (P < 0).any() and float(x[P < 0].max()) > lo[0]:
+            lo = (float(x[P < 0].max()), b)
+        if (P > 0).any() and float(x[P > 0].min()) < hi[0]:
+            hi = (float(x[P > 0].min()), b)
+    return lo, hi
+
+
+def _trajectory(
+    sc: Scenario, setup: Stage2Setup, full: ChainModel, co: Coefficients, aff: Affine, w0: float
+) -> tuple[np.ndarray, ...]:
+    """Time law, τ5, f6 (eq. 25) and the feet report of the ṡ0 = √w0 (as stage 2 builds its
+    own trajectory)."""
+    t, s, sdot, _ = time_law(co, aff, w0, sc.sampling.rate_hz)
+    p = setup.path(s, sc)
+    pc = coefficients(setup.model, p)
+    w = sdot**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sddot = -(pc.B * w + pc.C) / pc.A  # eq. (27)
+    tau = pc.a * sddot[:, None] + pc.b * w[:, None] + pc.c  # eq. (25)
+    qd = p.dq * sdot[:, None]
+    qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
+    geo = feet_mod.geometry(sc, full, setup.q_full_final)
+    wr = feet_mod.arch_wrench(full, geo, p.q, p.dq, p.ddq)
+    rep = feet_mod.feet_report(full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max)
+    return t, tau[:, 1], tau[:, 2], rep
+
+
+def conflict(
+    sc: Scenario, setup: Stage2Setup, full: ChainModel, s2: Stage2Result
+) -> Conflict | None:
+    """The conflict of ``s2`` when its interval is empty with two finite contradicting ends on a
+    regular path; None otherwise (feasible, singular, or a constraint violated for every
+    ṡ0 > 0). Under ``whole_body`` with the legs-welded interval empty too, the conflict is the
+    welded one's: the plan cannot be timed even on welded legs, the feet come second."""
+    feet = sc.options.stage2_contacts == "whole_body" and s2.welded.feasible
+    iv = s2.interval if feet or sc.options.stage2_contacts == "legs_welded" else s2.welded
+    if iv.feasible or iv.lo_limit is None or iv.hi_limit is None or iv.singular_s is not None:
+        return None
+    co_grid = s2.grid_s
+    path = setup.path(co_grid, sc)
+    co = coefficients(setup.model, path)
+    bounds_ = (sc.bounds.tau5_max, sc.bounds.f6_max)
+    _, aff = exact_interval(co, bounds_)
+    if aff is None or aff.saddle is not None:
+        return None
+    fams = actuator_bounds(aff, bounds_)
+    if feet:
+        geo = feet_mod.geometry(sc, full, setup.q_full_final)
+        fams = fams + feet_bounds(sc, full, geo, path, co, aff)
+    (lo, b_lo), (hi, b_hi) = _ends(fams)
+    if b_lo is None or b_hi is None or not math.isfinite(hi) or lo <= hi:
+        return None
+    lower = band([b_lo], aff)[0]
+    upper = band([b_hi], aff)[1]
+    w = np.maximum(aff.alpha * lo + aff.beta, 0.0)
+    over = np.flatnonzero(w > upper)
+    crossing = (float(co.s[over[0]]), float(w[over[0]])) if over.size else None
+    extra: dict = {}
+    if not s2.has_trajectory:
+        t, tau5, f6, rep = _trajectory(sc, setup, full, co, aff, lo)
+        extra = {"t": t, "tau5": tau5, "f6": f6, "feet": rep}
+    return Conflict(
+        sdot0=math.sqrt(lo),
+        sdot0_lo=math.sqrt(lo),
+        sdot0_hi=math.sqrt(hi) if hi >= 0 else None,
+        lo=iv.lo_limit,
+        hi=iv.hi_limit,
+        s=co.s,
+        lower_edge=lower,
+        upper_edge=upper,
+        w=w,
+        crossing=crossing,
+        **extra,
+    )

@@ -310,6 +310,58 @@ def _time_cursor(*axes: tuple[str, str]) -> list[dict]:
     return [{"kind": "t", "xaxis": xa, "yaxis": ya} for xa, ya in axes]
 
 
+def _has_trajectory(s2: dict) -> bool:
+    """Stage 2 carries a trajectory: feasible, or shown at the legs-welded ṡ0 (N15)."""
+    return s2.get("trajectory_scope") is not None and _has(s2.get("t"))
+
+
+def _executable(s2: dict) -> bool:
+    """The shown stage-2 trajectory can be carried out with the chosen contacts."""
+    return bool(s2.get("executable", s2.get("feasible")))
+
+
+def _conflict_trajectory(s2: dict) -> dict | None:
+    """``stage2.conflict`` when it carries the closest infeasible ṡ0's trajectory (issue 21)."""
+    c = s2.get("conflict")
+    return c if c and _has(c.get("t")) and not _has_trajectory(s2) else None
+
+
+#: The "not executable" banner's look (figs. 11, the feet panel): red on pale red, top right.
+NOT_EXECUTABLE_FONT = {"size": 12, "color": "#b42318"}
+
+
+def _not_executable_note(s2: dict) -> dict | None:
+    """The banner of a panel that shows a trajectory which cannot be carried out: at the
+    legs-welded ṡ0 (N15) or the closest infeasible ṡ0 of a conflict (issue 21); None when
+    the shown trajectory is executable or there is none."""
+    reason = s2.get("reason") or {}
+    plain = reason.get("text", "") if isinstance(reason, dict) else str(reason)
+    if _has_trajectory(s2):
+        if _executable(s2):
+            return None
+        what = f"shown at the legs-welded ṡ0 = {_fmt(s2.get('sdot0'))} 1/s"
+    elif _conflict_trajectory(s2) is not None:
+        what = f"shown at the ṡ0 closest to feasible, {_fmt(s2['conflict']['sdot0'])} 1/s"
+    else:
+        return None
+    return {
+        "text": f"<b>NOT EXECUTABLE</b> — {what}. {plain}",
+        "name": "not-executable",
+        "x": 1.0,
+        "y": 1.0,
+        "xref": "paper",
+        "yref": "paper",
+        "xanchor": "right",
+        "yanchor": "bottom",
+        "yshift": 22,
+        "showarrow": False,
+        "font": NOT_EXECUTABLE_FONT,
+        "bgcolor": "rgba(254,228,226,0.95)",
+        "bordercolor": "#b42318",
+        "borderwidth": 1,
+    }
+
+
 def _fmt(v: Any, digits: int = 4, unit: str = "") -> str:
     if v is None:
         return "—"
@@ -557,6 +609,43 @@ def _ax(k: int, kind: str) -> str:
     return kind if k == 1 else f"{kind}{k}"
 
 
+def _effort_traces(c: dict, b: dict, max_points: int | None) -> list[dict]:
+    """τ5 and f6 of the conflict's closest infeasible ṡ0 (dashed: not executable) and the
+    bounds, on fig. 11 (c)."""
+    tt = _arr(c["t"])
+    i = _idx(tt.size, max_points)
+    t = _list(tt[i])
+    out = []
+    for key, label, color, bound, unit in (
+        ("tau5", "τ5", COLORS["tau5"], b["tau5_max"], "N·m"),
+        ("f6", "f6", "#8c564b", b["f6_max"], "N"),
+    ):
+        tr = _line(
+            t,
+            _list(_arr(c[key])[i]),
+            f"{label} (not executable)",
+            color,
+            dash="dash",
+            xaxis="x3",
+            yaxis="y3",
+            hover=f"{label}: %{{y:.4g}} {unit}<extra>not executable</extra>",
+        )
+        out.append(tr)
+        out.append(
+            _hlines(
+                t[0],
+                t[-1],
+                (bound, -bound),
+                f"±{label} max",
+                color,
+                xaxis="x3",
+                yaxis="y3",
+                legendgroup="b" + key[-1],
+            )
+        )
+    return out
+
+
 def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
     """Fig. 11, stage 2: (a) ṡ(t) [1/s]; (b) crutch-tip path x–z [m]: desired (nominal s = t),
     time-scaled and simulated (eq. 29); (c) τ5 [N·m] and f6 [N] with the bounds; (d) θ4(t)
@@ -571,7 +660,8 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
         _subtitle("(d) trunk angle θ4(t)", 0.55, 0.44),
     ]
     cursor: list[dict] = []
-    if s2["feasible"] and t:
+    clash = _conflict_trajectory(s2)
+    if _has_trajectory(s2) and t:
         sdot = _arr(s2["sdot"])
         data.append(
             _line(t, _list(sdot[i]), "ṡ", "#1f77b4", hover="ṡ: %{y:.4g} 1/s<extra></extra>")
@@ -679,9 +769,15 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
                 "y": _list(tip[i, 1]),
             }
         ]
+    elif clash is not None:  # issue 21: the closest infeasible ṡ0's τ5, f6 against the bounds
+        data += _effort_traces(clash, b, max_points)
+        ann.append({**_infeasible_note(s2["reason"]), "y": 0.7})
     else:
         # In the lower row, clear of the x-axis title of (a), which Plotly draws even empty.
         ann.append({**_infeasible_note(s2["reason"]), "y": 0.21})
+    banner = _not_executable_note(s2)
+    if banner is not None:
+        ann.append(banner)
     legend_of = {"x2": "legend2", "x3": "legend3", "x4": "legend4"}
     for tr in data:
         if tr.get("xaxis") in legend_of:
@@ -729,6 +825,141 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
 def stage2_figure(r: dict, max_points: int | None = None) -> go.Figure:
     """Fig. 11 as a validated ``go.Figure``."""
     return go.Figure(stage2_spec(r, max_points))
+
+
+# ----------------------------------------------------------------------------- the feet
+
+_GRID3 = {1: [0.0, 0.28], 2: [0.36, 0.64], 3: [0.72, 1.0]}  # 1 × 3 subplot x domains
+
+
+def _ratio(fx: np.ndarray, fz: np.ndarray) -> np.ndarray:
+    """|Fx|/Fz where the foot pushes (Fz > 0), NaN (a gap) where it would have to pull."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(fz > 0, np.abs(fx) / fz, np.nan)
+
+
+def feet_spec(r: dict, max_points: int | None = None) -> Spec:
+    """ "Feet during the crutch swing" (MODEL.md N15–N17; ``stage2.feet``, ground on the body):
+    (a) the normal force Fz [N] on the rear and the front foot and in total, with Fz = 0 (below
+    it a foot would have to pull the floor); (b) the friction ratio |Fx|/Fz of each foot and of
+    the total against μ_foot (gaps where a foot pulls); (c) the rear foot's centre of pressure
+    x [m] (from the rear ankle) against its sole, heel −l_ab to toe l_af. Without a stage-2
+    trajectory, the closest infeasible ṡ0's feet (``stage2.conflict``, issue 21), marked."""
+    s2, sc = r["stage2"], r["scenario"]
+    clash = _conflict_trajectory(s2)
+    ft = s2.get("feet") if _has_trajectory(s2) else (clash or {}).get("feet")
+    mu = sc["friction"]["mu_foot"]
+    b = sc["body"]
+    data: list[dict] = []
+    ann = [
+        _subtitle("(a) normal force on each foot", 0.0, 1.0),
+        _subtitle("(b) friction ratio |Fx|/Fz", 0.36, 1.0),
+        _subtitle("(c) rear centre of pressure", 0.72, 1.0),
+    ]
+    cursor: list[dict] = []
+    if ft and _has(ft.get("t")):
+        tt = _arr(ft["t"])
+        i = _idx(tt.size, max_points)
+        t = _list(tt[i])
+        rear, front = ft["rear"], ft["front"]
+        rz, fz, tz = _arr(rear["fz"]), _arr(front["fz"]), _arr(ft["total_fz"])
+        rx, fx, tx = _arr(rear["fx"]), _arr(front["fx"]), _arr(ft["total_fx"])
+        series = (  # (a) normal forces [N], then (b) friction ratios on x2/y2
+            ("x", "y", " N", (rz, "rear Fz"), (fz, "front Fz"), (tz, "total Fz")),
+            (
+                "x2",
+                "y2",
+                "",
+                (_ratio(rx, rz), "rear |Fx|/Fz"),
+                (_ratio(fx, fz), "front |Fx|/Fz"),
+                (_ratio(tx, tz), "total |Fx|/Fz"),
+            ),
+        )
+        looks = ((COLORS["foot"], "solid"), ("#9467bd", "solid"), ("#333333", "dot"))
+        for xa, ya, unit, *lines in series:
+            for (y, name), (color, dash) in zip(lines, looks, strict=True):
+                data.append(
+                    _line(
+                        t,
+                        _list(y[i]),
+                        name,
+                        color,
+                        dash=dash,
+                        xaxis=xa,
+                        yaxis=ya,
+                        showlegend=xa == "x",
+                        hover=f"{name}: %{{y:.4g}}{unit}<extra></extra>",
+                    )
+                )
+        for xa, ya, level, name, color, group in (
+            ("x", "y", 0.0, "Fz = 0 (a foot would pull)", "#b42318", "fz0"),
+            ("x2", "y2", mu, "μ_foot", COLORS["bound"], "mu"),
+        ):
+            data.append(
+                _hlines(
+                    t[0],
+                    t[-1],
+                    (level,),
+                    name,
+                    color,
+                    xaxis=xa,
+                    yaxis=ya,
+                    legendgroup=group,
+                    width=1 if level == 0.0 else 1.5,
+                )
+            )
+        cop = np.where(rz > 0, _arr(rear["cop_x"]), np.nan)
+        data.append(
+            _line(
+                t,
+                _list(cop[i]),
+                "rear CoP x",
+                COLORS["foot"],
+                xaxis="x3",
+                yaxis="y3",
+                showlegend=False,
+                hover="rear CoP: %{y:.4f} m<extra></extra>",
+            )
+        )
+        data.append(
+            _hlines(
+                t[0],
+                t[-1],
+                (-b["l_ab"], b["l_af"]),
+                "rear sole (heel, toe)",
+                COLORS["bound"],
+                xaxis="x3",
+                yaxis="y3",
+                legendgroup="sole",
+            )
+        )
+        cursor = _time_cursor(("x", "y"), ("x2", "y2"), ("x3", "y3"))
+    else:
+        ann.append(_infeasible_note(s2["reason"]))
+    banner = _not_executable_note(s2)
+    if banner is not None:
+        ann.append(banner)
+    lay = _layout(
+        "Feet during the crutch swing (whole-body stage 2, ground on the body)",
+        400,
+        hovermode="x unified",
+        annotations=ann,
+        meta={"cursor": cursor, "tight": ["xaxis", "xaxis2", "xaxis3"]},
+    )
+    lay["legend"]["y"] = -0.2
+    lay["legend"]["yanchor"] = "top"
+    lay["margin"]["b"] = 86
+    titles = {1: "Fz [N]", 2: "|Fx|/Fz [–]", 3: "rear CoP x [m]"}
+    for k, xd in _GRID3.items():
+        lay[_ax(k, "xaxis")] = _axis("t [s]", domain=xd, anchor=_ax(k, "y"))
+        lay[_ax(k, "yaxis")] = _axis(titles[k], domain=[0.0, 0.9], anchor=_ax(k, "x"))
+    lay["yaxis2"]["rangemode"] = "tozero"
+    return {"data": data, "layout": lay}
+
+
+def feet_figure(r: dict, max_points: int | None = None) -> go.Figure:
+    """The feet panel as a validated ``go.Figure``."""
+    return go.Figure(feet_spec(r, max_points))
 
 
 # ----------------------------------------------------------------------------- fig. 12
@@ -820,6 +1051,95 @@ def region_figure(r: dict, max_points: int | None = None) -> go.Figure:
 # ----------------------------------------------------------------------------- phase plane
 
 
+def _conflict_traces(
+    c: dict, data: list[dict], ymax: float | None, max_points: int | None
+) -> float:
+    """Issue 21: the band edges that contradict (the lower one's family, the upper one's), the
+    closest infeasible w(s) and where it crosses the upper edge; returns the y-range top."""
+    cs = _arr(c["s"])
+    j = _idx(cs.size, max_points)
+    cw, le, ue = _arr(c["w"]), _arr(c["lower_edge"]), _arr(c["upper_edge"])
+    if ymax is None:
+        ymax = float(2.0 * np.nanmax(np.concatenate([cw[np.isfinite(cw)], [1e-9]])))
+    cap = 5.0 * ymax
+    sx = _list(cs[j])
+    lo, hi = c["lo"], c["hi"]
+    for y, name, color in (
+        (np.minimum(le, cap), f"lower edge: {_plotly_text(lo['constraint'])}", "#1f77b4"),
+        (
+            np.where(np.isfinite(ue), np.minimum(ue, cap), np.nan),
+            f"upper edge: {_plotly_text(hi['constraint'])}",
+            "#ff7f0e",
+        ),
+    ):
+        data.append(
+            _line(
+                sx,
+                _list(y[j]),
+                name,
+                color,
+                width=2.5,
+                legendgroup="conflict",
+                hover=f"{name}: %{{y:.4g}} 1/s²<extra></extra>",
+            )
+        )
+    data.append(
+        _line(
+            sx,
+            _list(cw[j]),
+            "closest infeasible w(s) (not executable)",
+            "#d62728",
+            dash="dash",
+            width=2,
+            legendgroup="conflict",
+            hover="closest infeasible w: %{y:.4g} 1/s²<extra></extra>",
+        )
+    )
+    w_lo = float(np.interp(lo["s"], cs, cw))
+    pts = [
+        (
+            lo["s"],
+            w_lo,
+            f"needs ṡ0 ≥ {_fmt(c['sdot0_lo'])} 1/s ({_plotly_text(lo['constraint'])})",
+            "circle",
+        )
+    ]
+    if c.get("crossing"):
+        xs, xw = c["crossing"]
+        allowed = _fmt(c.get("sdot0_hi"))
+        pts.append(
+            (
+                xs,
+                xw,
+                f"edges cross: {_plotly_text(hi['constraint'])} allows ṡ0 ≤ {allowed} 1/s",
+                "x",
+            )
+        )
+    for x, y, text, sym in pts:
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "markers+text",
+                "x": [x],
+                "y": [min(y, cap)],
+                "text": [text],
+                "textposition": "top center",
+                "textfont": {"size": 11, "color": "#b42318"},
+                "marker": {
+                    "size": 13,
+                    "color": "#b42318",
+                    "symbol": sym,
+                    "line": {"width": 1.5, "color": "#b42318"},
+                },
+                "showlegend": False,
+                "name": "conflict",
+                "legendgroup": "conflict",
+                "hovertemplate": text + "<extra></extra>",
+            }
+        )
+    return ymax
+
+
 def phase_spec(r: dict, max_points: int | None = None) -> Spec:
     """Beyond the paper: the phase plane w(s) = ṡ² [1/s²] over the path parameter s [s] with
     the feasible band [w_lower, w_upper] (bounds on τ5, f6 and w > 0), the chosen w(s) and the
@@ -897,7 +1217,29 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                         + "<extra></extra>",
                     }
                 )
-        if s2["feasible"] and _has(s2.get("s")):
+        fl, fu = ph.get("feet_lower"), ph.get("feet_upper")
+        if s2.get("contacts") == "whole_body" and _has(fl) and _has(fu):
+            fl_c = np.minimum(_arr(fl), cap)
+            fu_a = _arr(fu)
+            fu_c = np.where(np.isfinite(fu_a), np.minimum(fu_a, cap), np.nan)
+            for y, name, show in (
+                (fl_c, "feet bounds (lower, upper)", True),
+                (fu_c, "feet upper", False),
+            ):
+                data.append(
+                    _line(
+                        sx,
+                        _list(y[i]),
+                        name,
+                        "#8c564b",
+                        dash="dash",
+                        width=1.5,
+                        legendgroup="feet",
+                        showlegend=show,
+                        hover=f"{name}: %{{y:.4g}} 1/s²<extra></extra>",
+                    )
+                )
+        if _has_trajectory(s2) and _has(s2.get("s")):
             j = _idx(len(s2["t"]), max_points)
             cursor = [
                 {
@@ -908,6 +1250,9 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                     "v": _list(_arr(s2["s"])[j]),
                 }
             ]
+    c = s2.get("conflict")
+    if c and _has(c.get("s")):
+        ymax = _conflict_traces(c, data, ymax, max_points)
     if not s2["feasible"]:
         ann.append({**_infeasible_note(s2["reason"]), "y": 0.9})
     yaxis = _axis("w = ṡ² [1/s²]", rangemode="tozero")
@@ -939,7 +1284,16 @@ def verdicts(r: dict) -> list[dict]:
     sm, sc = r["summary"], r["scenario"]
     fr = sc["friction"]
     iv = sm.get("sdot0_interval")
+    gait = sm.get("gait_reason")
     out = [
+        {  # issue 16 item 5: one verdict for the step, plain first, the detail behind a toggle
+            "id": "whole_step",
+            "title": "Whole step",
+            "ok": sm.get("gait_feasible"),
+            "reason": gait["text"] if gait else "Every condition of stage 1 and stage 2 holds.",
+            "detail": gait["detail"] if gait else None,
+            "code": gait["code"] if gait else None,
+        },
         {
             "id": "contact",
             "title": "Contact maintained (stage 1)",
@@ -971,8 +1325,20 @@ def verdicts(r: dict) -> list[dict]:
         )
     else:
         reason = _reason_text(sm.get("stage2_reason")) or "infeasible"
+    contacts = sm.get("stage2_contacts", "legs_welded")
+    model = (
+        f"whole body, {sc['options'].get('stage2_ankles', 'passive')} ankles"
+        if contacts == "whole_body"
+        else "legs welded, the paper's scope"
+    )
     out.append(
-        {"id": "stage2", "title": "Stage 2 feasible", "ok": sm["stage2_feasible"], "reason": reason}
+        {
+            "id": "stage2",
+            "title": f"Stage 2 feasible ({model})",
+            "ok": sm["stage2_feasible"],
+            "reason": reason,
+            "contacts": contacts,
+        }
     )
     inside = sm.get("region_inside")
     rg = r["region"]
@@ -1041,6 +1407,12 @@ def paper_rows(r: dict) -> list[dict]:
             "ours": within,
             "match": None if within is None else within == p["stage2_within_bounds"],
         },
+        {  # the paper welds the legs (A22): it does not ask whether the feet can carry stage 2
+            "quantity": "stage 2 feasible with the feet on the ground",
+            "paper": "not analysed (legs welded)",
+            "ours": sm["stage2_feasible"] if sm.get("stage2_contacts") == "whole_body" else None,
+            "match": None,
+        },
         {
             "quantity": "lift-off point inside region (fig. 12)",
             "paper": p["region_inside"],
@@ -1089,6 +1461,7 @@ PANELS = {
     "fig8": normal_force_spec,
     "fig9": friction_spec,
     "fig11": stage2_spec,
+    "feet": feet_spec,
     "fig12": region_spec,
     "phase": phase_spec,
 }
@@ -1098,15 +1471,18 @@ FIGURES = {
     "fig8": normal_force_figure,
     "fig9": friction_figure,
     "fig11": stage2_figure,
+    "feet": feet_figure,
     "fig12": region_figure,
     "phase": phase_figure,
 }
 
 
 def timeline(r: dict) -> dict:
-    """Playback span: stage 1 from its first sample, stage 2 (if feasible) to its last [s]."""
+    """Playback span: stage 1 from its first sample, stage 2 (if it has a trajectory, N15) to
+    its last [s]; ``stage2_executable`` False marks a trajectory that cannot be carried out."""
     t1 = r["stage1"]["t"]
-    t2 = r["stage2"]["t"] if r["stage2"]["feasible"] else []
+    s2 = r["stage2"]
+    t2 = s2["t"] if _has_trajectory(s2) else []
     start = float(t1[0]) if _has(t1) else 0.0
     split = float(t1[-1]) if _has(t1) else 0.0
     end = float(t2[-1]) if _has(t2) else split
@@ -1114,7 +1490,8 @@ def timeline(r: dict) -> dict:
         "start": start,
         "stage2_start": split,
         "end": end,
-        "stage2_feasible": bool(r["stage2"]["feasible"]),
+        "stage2_feasible": bool(s2["feasible"]),
+        "stage2_executable": _executable(s2) if _has_trajectory(s2) else None,
     }
 
 

@@ -18,6 +18,7 @@
     { id: "fig9" },
     { id: "fig12" },
     { id: "fig11" },
+    { id: "feet" },
     { id: "phase" },
   ];
   const BUSY_DELAY_MS = 300;
@@ -754,9 +755,12 @@
     for (const v of items) {
       const cls = v.ok === true ? "ok" : v.ok === false ? "bad" : "na";
       const mark = v.ok === true ? "✓" : v.ok === false ? "✗" : "–";
+      // The plain reason first; the technical sentence (numbers, symbols) behind a toggle.
+      const detail = v.detail ? [el("details", { class: "v-detail", "data-testid": "verdict-detail-" + v.id },
+        el("summary", { text: "details" }), el("div", { text: v.detail }))] : [];
       root.append(el("div", { class: "verdict " + cls, "data-verdict": v.id, "data-ok": String(v.ok) },
         el("div", { class: "v-title" }, el("span", { class: "badge", text: mark }), v.title),
-        el("div", { class: "v-reason", text: v.reason })));
+        el("div", { class: "v-reason", text: v.reason }), ...detail));
     }
   }
 
@@ -837,8 +841,11 @@
     const tl = S.timeline;
     S.t = Math.min(Math.max(t, tl.start), tl.end);
     $("#scrub").value = S.t;
-    const stage = S.t >= tl.stage2_start && tl.stage2_feasible && S.t > tl.stage2_start ? "stage 2 (crutch swing)" : "stage 1 (leg swing)";
+    const inStage2 = S.t > tl.stage2_start && tl.end > tl.stage2_start;
+    const stage = inStage2 ? "stage 2 (crutch swing)" : "stage 1 (leg swing)";
     $("#clock").textContent = `t = ${S.t.toFixed(3)} s · ${stage}`;
+    // A stage-2 trajectory that cannot be carried out (shown at the legs-welded ṡ0, N15).
+    $("#scene-warning").hidden = !(inStage2 && tl.stage2_executable === false);
     drawCursors();
     if (send) { sendTime(false); wake(); }
   }

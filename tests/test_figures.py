@@ -62,8 +62,9 @@ def test_infeasible_notes_read_as_plotly_draws_them(infeasible):
     reason = infeasible["stage2"]["reason"]["detail"]
     assert "<=" in reason or ">=" in reason  # the engine's ASCII text
     for name in ("fig11", "phase"):
-        (note,) = [a for a in F.FIGURES[name](infeasible, 300).layout.annotations
-                   if "infeasible" in a.text]
+        (note,) = [
+            a for a in F.FIGURES[name](infeasible, 300).layout.annotations if "infeasible" in a.text
+        ]
         lines = note.text.split("<br>")
         assert len(lines) == (2 if len(note.text) > F.NOTE_CHARS else 1), lines
         assert all(len(line) <= 120 for line in lines), lines
@@ -180,11 +181,12 @@ def test_phase_plane_band_and_limits(paper):
 def test_verdicts_have_reasons(paper, infeasible):
     for r in (paper, infeasible):
         v = {x["id"]: x for x in F.verdicts(r)}
-        assert set(v) == {"contact", "slip_crutch", "slip_foot", "stage2", "liftoff"}
+        assert set(v) == {"whole_step", "contact", "slip_crutch", "slip_foot", "stage2", "liftoff"}
         assert all(x["reason"] for x in v.values())
-    assert F.verdicts(infeasible)[3]["ok"] is False
-    assert "no feasible" in F.verdicts(infeasible)[3]["reason"]
-    assert F.verdicts(infeasible)[4]["ok"] is None
+        assert F.verdicts(r)[0]["id"] == "whole_step"  # the strip starts with the whole step
+    v = {x["id"]: x for x in F.verdicts(infeasible)}
+    assert v["stage2"]["ok"] is False and "no feasible" in v["stage2"]["reason"]
+    assert v["liftoff"]["ok"] is None
 
 
 def test_paper_rows_and_mobility(paper):
@@ -212,3 +214,108 @@ def test_page_payload_from_the_array_view_is_the_same(data):
     assert orjson.dumps(F.page_payload(entry.arrays, 250), option=opt) == orjson.dumps(
         F.page_payload(entry.result, 250), option=opt
     )
+
+
+# ----------------------------------------------------------------------------- issue 16/21 panels
+
+BALLAST = {  # feasible with both feet down (tests/engine/test_feet.py)
+    "body": {"M3": 50.0, "M4": 3.0},
+    "crutch": {"M5": 1.5, "M6": 1.5},
+    "gait": {"lean": 0.1, "crutch_lift": 0.02},
+}
+
+
+@pytest.fixture(scope="module")
+def ballast() -> dict:
+    return analysis_dict(resolve_scenario(BALLAST))
+
+
+@pytest.fixture(scope="module")
+def defaults() -> dict:  # whole body: the trajectory at the welded ṡ0, not executable (N15)
+    return analysis_dict(resolve_scenario({}))
+
+
+@pytest.fixture(scope="module")
+def heavy_trunk() -> dict:  # issue 21: trunk 9 kg, legs welded: the interval is empty
+    return analysis_dict(resolve_scenario({"body": {"M4": 9.0}, **WELDED}))
+
+
+def _trace(fig: go.Figure, name: str):
+    (tr,) = [t for t in fig.data if t.name == name]
+    return tr
+
+
+def test_feet_panel_shows_the_feet_forces(ballast):
+    """The feet panel's numbers are stage2.feet's: the total Fz is the engine's total and the
+    sum of the two feet (the split conserves the force); the friction ratios are |Fx|/Fz and
+    stay under the μ_foot line for this feasible scenario; the rear CoP lies on the sole."""
+    fig = F.feet_figure(ballast)  # full resolution
+    ft = ballast["stage2"]["feet"]
+    total = np.array(_trace(fig, "total Fz").y, dtype=float)
+    np.testing.assert_allclose(total, ft["total_fz"], rtol=1e-5)  # 6 significant digits
+    rear = np.array(_trace(fig, "rear Fz").y, dtype=float)
+    front = np.array(_trace(fig, "front Fz").y, dtype=float)
+    np.testing.assert_allclose(rear + front, total, rtol=1e-5, atol=1e-3)
+    ratio = np.array(_trace(fig, "rear |Fx|/Fz").y, dtype=float)
+    np.testing.assert_allclose(
+        ratio, np.abs(ft["rear"]["fx"]) / np.array(ft["rear"]["fz"]), rtol=1e-5
+    )
+    mu = ballast["scenario"]["friction"]["mu_foot"]
+    assert set(_trace(fig, "μ_foot").y) - {None} == {mu}
+    assert np.nanmax(ratio) <= mu
+    cop = np.array(_trace(fig, "rear CoP x").y, dtype=float)
+    b = ballast["scenario"]["body"]
+    assert np.all((cop >= -b["l_ab"]) & (cop <= b["l_af"]))
+    assert not [a for a in fig.layout.annotations if a.name == "not-executable"]
+
+
+def test_not_executable_is_marked(defaults):
+    """Paper defaults under whole_body: fig. 11, the feet panel and the playback show the
+    legs-welded trajectory, each marked not executable; the feet panel shows the rear foot
+    pulling (Fz < 0), as the engine reports it."""
+    s2 = defaults["stage2"]
+    assert s2["trajectory_scope"] == "legs_welded" and s2["executable"] is False
+    for name in ("fig11", "feet"):
+        fig = F.FIGURES[name](defaults)
+        (note,) = [a for a in fig.layout.annotations if a.name == "not-executable"]
+        assert "NOT EXECUTABLE" in note.text and f"{s2['sdot0']:.4g}" in note.text
+    rear = np.array(_trace(F.feet_figure(defaults), "rear Fz").y, dtype=float)
+    assert rear.min() == pytest.approx(s2["feet"]["min_fz_N"], rel=1e-5) and rear.min() < 0
+    tl = F.timeline(defaults)
+    assert tl["stage2_executable"] is False and tl["end"] > tl["stage2_start"]
+
+
+def test_conflict_is_drawn(heavy_trunk):
+    """Issue 21: trunk 9 kg on welded legs. The phase plane keeps the two contradicting edges
+    (w > 0 from landing at rest, the f6 bound) and marks where they cross; fig. 11 (c) shows
+    the closest infeasible ṡ0's f6 beyond its bound, marked not executable."""
+    c = heavy_trunk["stage2"]["conflict"]
+    ph = F.phase_figure(heavy_trunk)
+    assert _trace(ph, "lower edge: w > 0") and _trace(ph, "upper edge: f6 ≤ f6_max")
+    marks = [t for t in ph.data if t.name == "conflict"]
+    texts = " ".join(t.text[0] for t in marks)
+    assert "1.297" in texts and "1.263" in texts and "edges cross" in texts
+    cross = [t for t in marks if "edges cross" in t.text[0]][0]
+    assert (cross.x[0], cross.y[0]) == pytest.approx(tuple(c["crossing"]))
+    fig11 = F.stage2_figure(heavy_trunk)
+    f6 = np.array(_trace(fig11, "f6 (not executable)").y, dtype=float)
+    f6_max = heavy_trunk["scenario"]["bounds"]["f6_max"]
+    np.testing.assert_allclose(f6, c["f6"], rtol=1e-5)
+    assert np.abs(f6).max() > f6_max  # beyond the bound: why it is not executable
+    assert [a for a in fig11.layout.annotations if a.name == "not-executable"]
+    feet = F.feet_figure(heavy_trunk)
+    np.testing.assert_allclose(
+        np.array(_trace(feet, "total Fz").y, dtype=float), c["feet"]["total_fz"], rtol=1e-5
+    )
+
+
+def test_whole_step_verdict_and_paper_row(defaults, ballast):
+    v = F.verdicts(defaults)[0]
+    g = defaults["summary"]["gait_reason"]
+    assert v["ok"] is False and v["reason"] == g["text"] and v["detail"] == g["detail"]
+    st2 = {x["id"]: x for x in F.verdicts(defaults)}["stage2"]
+    assert "whole body" in st2["title"] and "passive" in st2["title"]
+    row = [x for x in F.paper_rows(ballast) if "feet on the ground" in x["quantity"]][0]
+    assert row["ours"] == "yes"
+    row = [x for x in F.paper_rows(defaults) if "feet on the ground" in x["quantity"]][0]
+    assert row["ours"] == "no"

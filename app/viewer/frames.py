@@ -49,6 +49,7 @@ class Frames:
     crutch_marks: tuple[float, ...]
     step: float
     stage2_feasible: bool
+    stage2_executable: bool = True
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -96,11 +97,12 @@ class Pose:
 
 
 def build_frames(a: Analysis) -> Frames:
-    """Frames of ``a``: stage 1 samples then (if feasible) stage 2 samples."""
+    """Frames of ``a``: stage 1 samples then (if it has a trajectory) stage 2 samples;
+    ``stage2_executable`` False for a trajectory shown at the legs-welded ṡ0 (N15)."""
     sc, model, s1, s2 = a.scenario, a.model, a.stage1, a.stage2
     q1 = s1.motion.q
     t1 = s1.motion.t
-    if s2.feasible and s2.q.shape[0]:
+    if s2.has_trajectory and s2.q.shape[0]:  # N15: also the not-executable welded ṡ0
         q2 = np.tile(a.setup.q_full_final, (s2.q.shape[0], 1))
         q2[:, 3:6] = s2.q  # θ4, θ5, d6 of the reduced model (A22: legs frozen)
         t2 = s2.t + t1[-1]
@@ -147,4 +149,5 @@ def build_frames(a: Analysis) -> Frames:
         crutch_marks=tuple(marks),
         step=sc.gait.d,
         stage2_feasible=bool(t2.size),
+        stage2_executable=bool(s2.executable) if t2.size else True,
     )

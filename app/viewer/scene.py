@@ -302,6 +302,8 @@ class ClientScene:
                     node.visible = True
                 self._crutch_cone_shown = None  # new μ: _pose sends the cone scales
                 stage2 = "feasible" if fr.stage2_feasible else "infeasible"
+                if fr.stage2_feasible and not fr.stage2_executable:
+                    stage2 = "**NOT EXECUTABLE** (shown at the legs-welded ṡ0)"
                 self.status.content = (
                     f"**Scenario #{rev}** · d = {fr.step:.3g} m · stage 2 {stage2}  \n"
                     f"arrows: 1 m = {SCALE_N_PER_M:.0f} N · cones: your μ "

@@ -105,8 +105,12 @@ def feet_mjcf(sc: Scenario, q_legs: np.ndarray, q0: np.ndarray | None = None) ->
         ET.Element("joint", name="root_z", type="slide", axis="0 0 1"),
         ET.Element("joint", name="root_pitch", type="hinge", axis="0 1 0"),
         # on the ankle's vertical: the engine's rear-foot weight has no moment about the ankle
-        ET.Element("inertial", pos=_pos(0, 0, b.L0 / 2), mass=_pos(m),
-                   diaginertia=_pos(m * b.L0**2 / 12, m * b.L0**2 / 12, 1e-6 * m * b.L0**2)),
+        ET.Element(
+            "inertial",
+            pos=_pos(0, 0, b.L0 / 2),
+            mass=_pos(m),
+            diaginertia=_pos(m * b.L0**2 / 12, m * b.L0**2 / 12, 1e-6 * m * b.L0**2),
+        ),
     ]
     for i, e in enumerate(head):
         stance.insert(i, e)
@@ -127,21 +131,47 @@ def feet_mjcf(sc: Scenario, q_legs: np.ndarray, q0: np.ndarray | None = None) ->
                 c, sn = math.cos(phi), math.sin(phi)
                 x, z = dx * c - dz * sn, dx * sn + dz * c
             foot = "rear" if name == "stance_foot" else "front"
-            body.append(ET.Element(
-                "geom", name=f"{foot}_{('heel', 'toe')[k]}", type="sphere", pos=_pos(x, 0, z),
-                size=_pos(r), contype="1", conaffinity="0", condim="3",
-                friction=_pos(sc.friction.mu_foot, 0.005, 0.0001), solref=_pos(*FOOT_SOLREF),
-                solimp=_pos(*FOOT_SOLIMP), rgba="0.2 0.5 0.9 1"))
+            body.append(
+                ET.Element(
+                    "geom",
+                    name=f"{foot}_{('heel', 'toe')[k]}",
+                    type="sphere",
+                    pos=_pos(x, 0, z),
+                    size=_pos(r),
+                    contype="1",
+                    conaffinity="0",
+                    condim="3",
+                    friction=_pos(sc.friction.mu_foot, 0.005, 0.0001),
+                    solref=_pos(*FOOT_SOLREF),
+                    solimp=_pos(*FOOT_SOLIMP),
+                    rgba="0.2 0.5 0.9 1",
+                )
+            )
     eq = root.find("equality")
     assert eq is not None
     if sc.options.stage2_ankles == "locked":
         for j in ("theta1l", "theta1r"):
-            eq.append(ET.Element("joint", name=f"lock_{j}", joint1=j,
-                                 polycoef=_pos(values[j], 0, 0, 0, 0), solref=_pos(*FOOT_SOLREF)))
+            eq.append(
+                ET.Element(
+                    "joint",
+                    name=f"lock_{j}",
+                    joint1=j,
+                    polycoef=_pos(values[j], 0, 0, 0, 0),
+                    solref=_pos(*FOOT_SOLREF),
+                )
+            )
     start = np.asarray(q_legs if q0 is None else q0, dtype=float).tolist()
     for j, v in zip(JOINT_NAMES, start, strict=True):
-        eq.append(ET.Element("joint", name=f"hold_{j}", joint1=j, polycoef=_pos(v, 0, 0, 0, 0),
-                             active="false", solref=_pos(*FOOT_SOLREF)))
+        eq.append(
+            ET.Element(
+                "joint",
+                name=f"hold_{j}",
+                joint1=j,
+                polycoef=_pos(v, 0, 0, 0, 0),
+                active="false",
+                solref=_pos(*FOOT_SOLREF),
+            )
+        )
     return ET.tostring(root, encoding="unicode")
 
 
@@ -335,8 +365,15 @@ def verify_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> Re
     sp = ft.split
     tol, tol_foot, settle = force_tolerance(an)
     down = rp.down & (rp.t - rp.t[0] >= settle)
-    checks = [Check("feet: MuJoCo's verdict differs from the engine's (1 = yes)",
-                    float(predicted != observed), 1.0, 0.0, relative=False)]
+    checks = [
+        Check(
+            "feet: MuJoCo's verdict differs from the engine's (1 = yes)",
+            float(predicted != observed),
+            1.0,
+            0.0,
+            relative=False,
+        )
+    ]
     rows = (
         ("total Fx", rp.force["rear"][:, 0] + rp.force["front"][:, 0], sp.total[:, 0], tol),
         ("total Fz", rp.force["rear"][:, 1] + rp.force["front"][:, 1], sp.total[:, 1], tol),
@@ -346,14 +383,20 @@ def verify_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> Re
     for name, mj, en, tl in rows:
         if down.any():
             err = float(np.abs(mj[down] - en[down]).max())
-            checks.append(Check(f"feet: {name} MuJoCo vs engine (feet down)", err,
-                                float(np.abs(en).max()), tl if predicted else None,
-                                relative=False, unit="N"))
+            checks.append(
+                Check(
+                    f"feet: {name} MuJoCo vs engine (feet down)",
+                    err,
+                    float(np.abs(en).max()),
+                    tl if predicted else None,
+                    relative=False,
+                    unit="N",
+                )
+            )
     for f in FEET:
-        checks.append(Check(f"feet: {f} foot largest rise", float(np.nanmax(rp.lift[f])),
-                            LIFT_TOL, None, relative=False, unit="m"))
-        checks.append(Check(f"feet: {f} foot largest slide", float(np.nanmax(rp.slide[f])),
-                            SLIDE_TOL, None, relative=False, unit="m"))
+        for kind, x, scale in (("rise", rp.lift, LIFT_TOL), ("slide", rp.slide, SLIDE_TOL)):
+            peak = float(np.nanmax(x[f]))
+            checks.append(Check(f"feet: {f} foot largest {kind}", peak, scale, None, False, "m"))
     if not predicted:
         notes_extra = (
             "feet: the engine's forces need the floor to pull or to hold beyond friction, "
@@ -395,8 +438,9 @@ def verify_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> Re
         "tip": rp.tip,
         "predicted_down": predicted,
         "observed_down": observed,
-        "event": None if event is None else {"foot": event[0], "kind": event[1],
-                                             "t": event[2] + float(an.stage1.motion.t[-1])},
+        "event": None
+        if event is None
+        else {"foot": event[0], "kind": event[1], "t": event[2] + float(an.stage1.motion.t[-1])},
         "tolerance_N": tol,
         "tolerance_foot_N": tol_foot,
         "settle_s": settle,

@@ -178,6 +178,13 @@ GROUPS: list[dict[str, Any]] = [
                 "shooting is the paper's search (slower)",
             ),
             _num("options.gravity", "gravity g", "m/s²", 0, 20, 0.01),
+            _choice(
+                "options.stage2_contacts",
+                "stage-2 contacts (N15)",
+                ["whole_body", "legs_welded"],
+                "whole_body: the feet must carry the swing; legs_welded: the paper's scope (A22)",
+            ),
+            _choice("options.stage2_ankles", "stage-2 ankles (N16)", ["passive", "locked"]),
         ],
     },
     {

@@ -22,7 +22,7 @@ from browser_helpers import (
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-PANELS = ("fig7", "fig8", "fig9", "fig11", "fig12", "phase")
+PANELS = ("fig7", "fig8", "fig9", "fig11", "fig12", "feet", "phase")
 
 
 def set_number(page, path: str, value: float | str) -> int:
@@ -113,8 +113,9 @@ def test_every_panel_is_present_with_data(page, live):
         titled = [a for a in info["axes"] if a]
         assert titled and all("[" in a for a in titled), (p, info["axes"])  # units on axes
     verdicts = page.locator("[data-verdict]")
-    assert verdicts.count() == 5
-    for i in range(5):
+    assert verdicts.count() == 6  # Whole step first (issue 16), then the five of the paper
+    assert verdicts.first.get_attribute("data-verdict") == "whole_step"
+    for i in range(6):
         assert verdicts.nth(i).locator(".v-reason").inner_text().strip()
     assert page.locator("#mobility-table tbody tr").count() == 3
     assert page.locator("#paper-table tbody tr").count() >= 6

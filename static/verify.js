@@ -4,7 +4,8 @@
  * /api/v1/verify?data=true in the background (the sliders stay live; a spinner shows the elapsed
  * time). The answer is kept with the scenario it was computed for: while the page shows that
  * scenario, MuJoCo's traces are overlaid on figs. 7, 8, 11(b) and the MuJoCo lift-off grid is
- * marked on fig. 12 (re-applied after every render, app.js dispatches "exo:rendered"), and a
+ * marked on fig. 12, MuJoCo's foot forces with free legs on real foot contacts are overlaid on the
+ * feet panel with the first lift or slide marked (re-applied after every render, app.js dispatches "exo:rendered"), and a
  * verdict chip sits in the summary strip. When the scenario changes the overlays go (the plots
  * are redrawn without them) and the chip says the result is stale.
  */
@@ -115,6 +116,26 @@
     }];
   }
 
+  // The feet panel: MuJoCo's ground force on each foot with free legs on real foot contacts
+  // (engine/verify/feet.py), beside the engine's stage2.feet; gaps once the body has fallen.
+  function feetTraces(gd, ft) {
+    if (!ft || !ft.t || !ft.t.length) return [];
+    const step = stride(ft.t.length);
+    const t = pick(ft.t, step);
+    const out = [
+      traceFor(gd, "rear Fz", t, pick(ft.rear_fz, step)),
+      traceFor(gd, "front Fz", t, pick(ft.front_fz, step)),
+      traceFor(gd, "total Fz", t, pick(ft.total_fz, step)),
+    ];
+    if (ft.event) {
+      const seen = `MuJoCo: the ${ft.event.foot} foot ${ft.event.kind}`;
+      out.push({ type: "scatter", mode: "markers+text", name: seen, meta: META, legendgroup: "mujoco",
+        x: [ft.event.t], y: [0], text: [seen], textposition: "top right", textfont: { size: 11, color: "#111" },
+        marker: { symbol: "star", size: 14, color: "#111" }, hovertemplate: seen + " at t = %{x:.3f} s<extra></extra>" });
+    }
+    return out;
+  }
+
   function fig12Traces(lo) {
     const sep = { x: [], y: [] }, stay = { x: [], y: [] }, bad = { x: [], y: [] };
     lo.tau5.forEach((t5, i) => {
@@ -137,7 +158,7 @@
   function applyOverlays() {
     applying = applying.then(async () => {
       const r = V.result;
-      const ids = ["fig7", "fig8", "fig11", "fig12"];
+      const ids = ["fig7", "fig8", "fig11", "feet", "fig12"];
       const gds = Object.fromEntries(ids.map((id) => [id, document.getElementById("plot-" + id)]));
       for (const gd of Object.values(gds)) await clearOverlays(gd);
       if (!r || !r.report.data || r.key !== key()) return;
@@ -146,6 +167,7 @@
       await add("fig7", fig7Traces(gds.fig7, d.stage1));
       await add("fig8", fig8Traces(gds.fig8, d.stage1));
       await add("fig11", fig11Traces(gds.fig11, d.stage2));
+      await add("feet", feetTraces(gds.feet, d.feet));
       if (d.liftoff) await add("fig12", fig12Traces(d.liftoff));
     }).catch((e) => console.warn("MuJoCo overlay:", e));
     return applying;
@@ -156,7 +178,10 @@
     const worst = s1.reduce((m, c) => Math.max(m, c.error), 0);
     const lo = rep.data && rep.data.liftoff;
     const agree = lo ? `lift-off agreement ${fmtPct(lo.region_agreement)} (eq. 32), ${fmtPct(lo.consistency_agreement)} (modes)` : "";
-    return `stage 1 worst relative error ${fmtE(worst)}` + (agree ? "; " + agree : "");
+    const ft = rep.data && rep.data.feet;
+    const feet = !ft ? "" : `feet: the engine says they ${ft.predicted_down ? "stay down" : "do not hold"}, in MuJoCo `
+      + (ft.event ? `the ${ft.event.foot} foot ${ft.event.kind} at ${ft.event.t.toFixed(3)} s` : "both stay down");
+    return `stage 1 worst relative error ${fmtE(worst)}` + (agree ? "; " + agree : "") + (feet ? "; " + feet : "");
   }
 
   function chip() {

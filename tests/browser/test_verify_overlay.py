@@ -42,6 +42,12 @@ def test_verify_overlays_and_chip(page, live, artifacts):
     assert "MuJoCo τ5 crutch shoulder" in fig7 and "MuJoCo f6 crutch rod" in fig7
     assert overlay(page, "fig8") == ["MuJoCo crutch tip λn", "MuJoCo stance foot λn"]
     assert overlay(page, "fig11") == ["MuJoCo tip path"]
+    # The feet panel: MuJoCo's foot forces with free legs, and where its feet first gave way
+    # (the paper's body cannot keep them down; the engine says so too: the chip is green).
+    feet = overlay(page, "feet")
+    assert feet[:3] == ["MuJoCo rear Fz", "MuJoCo front Fz", "MuJoCo total Fz"]
+    assert len(feet) == 4 and feet[3].startswith("MuJoCo: the ")
+    assert "feet: the engine says they do not hold, in MuJoCo the " in text
     fig12 = overlay(page, "fig12")
     assert "MuJoCo: tip lifts off" in fig12 and "MuJoCo: tip stays down" in fig12
     assert any(n.startswith("MuJoCo ≠ eq. 32") for n in fig12)

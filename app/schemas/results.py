@@ -167,6 +167,26 @@ class TransitionOut(_Out):
     crutch_tip_touchdown_velocity: Series = Field(description="(x, z) [m/s] end of stage 2.")
 
 
+class ConflictOut(_Out):
+    """An infeasible stage 2's contradicting ends, drawn (engine.conflict, MODEL.md N19)."""
+
+    sdot0: Num = Field(description="The closest infeasible ṡ0 (the lower end) [1/s].")
+    sdot0_lo: Num = Field(description="ṡ0 the lower end needs, at least [1/s].")
+    sdot0_hi: Num = Field(description="ṡ0 the upper end allows, at most [1/s] (null: none).")
+    lo: dict = Field(description="The lower end's limit {code, text, detail, constraint, s, …}.")
+    hi: dict = Field(description="The upper end's limit, same form.")
+    s: Series = Field(description="Path grid [s], (G,).")
+    lower_edge: Series = Field(description="The lower family's band edge w [1/s²], (G,).")
+    upper_edge: Series = Field(description="The upper family's band edge w [1/s²], (G,).")
+    w: Series = Field(description="w(s) of the closest infeasible ṡ0 [1/s²], (G,).")
+    crossing: list[Num] | None = Field(description="(s, w) where w(s) leaves the upper edge.")
+    t: Series | None = Field(description="Its time law from the start of stage 1 [s] (only "
+                             "without a stage-2 trajectory).")
+    tau5: Series | None = Field(description="Its shoulder torque [N·m].")
+    f6: Series | None = Field(description="Its telescopic force [N].")
+    feet: FeetOut | None = Field(description="Its feet report.")
+
+
 class Stage2Out(_Out):
     """Stage 2 (the crutch swing, eqs. 23–29), K samples; arrays are empty when infeasible."""
 
@@ -208,6 +228,8 @@ class Stage2Out(_Out):
     q_legs: Series = Field(description="The frozen 9-coordinate pose of stage 2 (A22).")
     feet: FeetOut | None = Field(description="Present whenever q is.")
     transition: TransitionOut | None
+    conflict: ConflictOut | None = Field(default=None, description="The contradicting ends "
+                                         "when the ṡ0 interval is empty (issue 21).")
 
 
 class Inequality(_Out):

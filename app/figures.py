@@ -1065,10 +1065,10 @@ def _conflict_traces(
     sx = _list(cs[j])
     lo, hi = c["lo"], c["hi"]
     for y, name, color in (
-        (np.minimum(le, cap), f"lower edge: {_plotly_text(lo['constraint'])}", "#1f77b4"),
+        (np.minimum(le, cap), "lower edge (needs ṡ0 ≥)", "#1f77b4"),
         (
             np.where(np.isfinite(ue), np.minimum(ue, cap), np.nan),
-            f"upper edge: {_plotly_text(hi['constraint'])}",
+            "upper edge (allows ṡ0 ≤)",
             "#ff7f0e",
         ),
     ):
@@ -1104,24 +1104,24 @@ def _conflict_traces(
             "circle",
         )
     ]
-    if c.get("crossing"):
-        xs, xw = c["crossing"]
-        allowed = _fmt(c.get("sdot0_hi"))
-        pts.append(
-            (
-                xs,
-                xw,
-                f"edges cross: {_plotly_text(hi['constraint'])} allows ṡ0 ≤ {allowed} 1/s",
-                "x",
-            )
+    # always drawn (no crossing: no point), so the panel's structure does not change with it
+    xs, xw = c.get("crossing") or (None, None)
+    allowed = _fmt(c.get("sdot0_hi"))
+    pts.append(
+        (
+            xs,
+            xw,
+            f"edges cross: {_plotly_text(hi['constraint'])} allows ṡ0 ≤ {allowed} 1/s",
+            "x",
         )
+    )
     for x, y, text, sym in pts:
         data.append(
             {
                 "type": "scatter",
                 "mode": "markers+text",
                 "x": [x],
-                "y": [min(y, cap)],
+                "y": [None if y is None else min(y, cap)],
                 "text": [text],
                 "textposition": "top center",
                 "textfont": {"size": 11, "color": "#b42318"},
@@ -1134,7 +1134,7 @@ def _conflict_traces(
                 "showlegend": False,
                 "name": "conflict",
                 "legendgroup": "conflict",
-                "hovertemplate": text + "<extra></extra>",
+                "hovertemplate": "%{text}<extra></extra>",  # numbers only in the data
             }
         )
     return ymax

@@ -291,10 +291,11 @@ def test_conflict_is_drawn(heavy_trunk):
     the closest infeasible ṡ0's f6 beyond its bound, marked not executable."""
     c = heavy_trunk["stage2"]["conflict"]
     ph = F.phase_figure(heavy_trunk)
-    assert _trace(ph, "lower edge: w > 0") and _trace(ph, "upper edge: f6 ≤ f6_max")
+    assert _trace(ph, "lower edge (needs ṡ0 ≥)") and _trace(ph, "upper edge (allows ṡ0 ≤)")
     marks = [t for t in ph.data if t.name == "conflict"]
     texts = " ".join(t.text[0] for t in marks)
     assert "1.297" in texts and "1.263" in texts and "edges cross" in texts
+    assert "(w > 0)" in texts and "f6 ≤ f6_max allows" in texts
     cross = [t for t in marks if "edges cross" in t.text[0]][0]
     assert (cross.x[0], cross.y[0]) == pytest.approx(tuple(c["crossing"]))
     fig11 = F.stage2_figure(heavy_trunk)

@@ -305,8 +305,11 @@ def test_presets_and_reset(page, live):
     page.wait_for_function("() => window.exo.data.scenario.bounds.tau5_max === 4100")
     page.get_by_test_id("options.sdot0").select_option("highest")
     page.wait_for_function("() => window.exo.data.scenario.options.sdot0 === 'highest'")
-    iv = page.evaluate("window.exo.data.summary.sdot0_interval")
-    assert page.evaluate("window.exo.data.summary.sdot0") == pytest.approx(iv[1])
+    # Under whole_body the paper's body has no interval with the feet: its trajectory is shown
+    # at the legs-welded interval's ṡ0 (issue 16 item 6), the highest of that one.
+    sm = page.evaluate("window.exo.data.summary")
+    iv = sm["sdot0_interval"] or sm["welded_sdot0_interval"]
+    assert sm["sdot0"] == pytest.approx(iv[1])
 
 
 @pytest.mark.parametrize("size", [(1366, 768), (1920, 1080)])

@@ -129,13 +129,13 @@ def test_conflict_is_drawn(page, live):
     set_number(page, "body.M4", 9)
     s2 = page.evaluate("window.exo.data.summary")
     assert s2["stage2_feasible"] is False
-    assert plot_trace(page, "phase", "lower edge: w > 0") is not None
-    assert plot_trace(page, "phase", "upper edge: f6 ≤ f6_max") is not None
+    assert plot_trace(page, "phase", "lower edge (needs ṡ0 ≥)") is not None
+    assert plot_trace(page, "phase", "upper edge (allows ṡ0 ≤)") is not None
     texts = page.evaluate(
         "() => document.getElementById('plot-phase').data.filter(t => t.name === 'conflict')"
         ".map(t => t.text[0])"
     )
-    assert any("edges cross" in t and "1.263" in t for t in texts), texts
+    assert any("edges cross: f6 ≤ f6_max" in t and "1.263" in t for t in texts), texts
     assert any("1.297" in t for t in texts), texts
     f6 = plot_trace(page, "fig11", "f6 (not executable)")
     f6_max = page.evaluate("window.exo.values.bounds.f6_max")

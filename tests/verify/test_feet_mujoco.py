@@ -61,8 +61,12 @@ def test_feet_forces_agree_with_the_engine_while_down(ballast):
     agrees to well under the tolerance."""
     an, rep = ballast
     tol, tol_foot, _ = force_tolerance(an)
-    for name, t in (("total Fx", tol), ("total Fz", tol), ("rear Fz", tol_foot),
-                    ("front Fz", tol_foot)):
+    for name, t in (
+        ("total Fx", tol),
+        ("total Fz", tol),
+        ("rear Fz", tol_foot),
+        ("front Fz", tol_foot),
+    ):
         c = rep.check(f"feet: {name} MuJoCo vs engine (feet down)")
         assert c.tol == pytest.approx(t) and c.passed, (name, c.error, t)
     assert rep.check("feet: total Fz MuJoCo vs engine (feet down)").error < 0.2 * tol
@@ -77,8 +81,10 @@ def test_a_wrong_feet_split_is_caught(ballast):
     sp = an.stage2.feet.split
     wrong = dataclasses.replace(sp, rear_fz=sp.front_fz, front_fz=sp.rear_fz)
     bad = dataclasses.replace(
-        an, stage2=dataclasses.replace(an.stage2, feet=dataclasses.replace(an.stage2.feet,
-                                                                            split=wrong))
+        an,
+        stage2=dataclasses.replace(
+            an.stage2, feet=dataclasses.replace(an.stage2.feet, split=wrong)
+        ),
     )
     rep = verify_feet(BALLAST, bad)
     assert not rep.check("feet: rear Fz MuJoCo vs engine (feet down)").passed

@@ -326,8 +326,8 @@ def _conflict_trajectory(s2: dict) -> dict | None:
     return c if c and _has(c.get("t")) and not _has_trajectory(s2) else None
 
 
-#: The "not executable" banner's look (figs. 11, the feet panel): red on pale red, top right.
-NOT_EXECUTABLE_FONT = {"size": 12, "color": "#b42318"}
+#: The "not executable" banner's look (figs. 11, the feet panel): bold-sized red, top centre.
+NOT_EXECUTABLE_FONT = {"size": 13, "color": "#b42318"}
 
 
 def _not_executable_note(s2: dict) -> dict | None:
@@ -344,21 +344,19 @@ def _not_executable_note(s2: dict) -> dict | None:
         what = f"shown at the ṡ0 closest to feasible, {_fmt(s2['conflict']['sdot0'])} 1/s"
     else:
         return None
+    # Plain, centred and unboxed, so the page can rewrite its numbers in place (paths.js note).
     return {
-        "text": f"<b>NOT EXECUTABLE</b> — {what}. {plain}",
+        "text": _plotly_text(f"NOT EXECUTABLE — {what}. {plain}"),
         "name": "not-executable",
-        "x": 1.0,
+        "x": 0.5,
         "y": 1.0,
         "xref": "paper",
         "yref": "paper",
-        "xanchor": "right",
+        "xanchor": "center",
         "yanchor": "bottom",
         "yshift": 22,
         "showarrow": False,
         "font": NOT_EXECUTABLE_FONT,
-        "bgcolor": "rgba(254,228,226,0.95)",
-        "bordercolor": "#b42318",
-        "borderwidth": 1,
     }
 
 
@@ -1251,8 +1249,8 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                 }
             ]
     c = s2.get("conflict")
-    if c and _has(c.get("s")):
-        ymax = _conflict_traces(c, data, ymax, max_points)
+    if c and _has(c.get("s")):  # its own scale caps the edges; the page ranges the axis
+        _conflict_traces(c, data, ymax, max_points)
     if not s2["feasible"]:
         ann.append({**_infeasible_note(s2["reason"]), "y": 0.9})
     yaxis = _axis("w = ṡ² [1/s²]", rangemode="tozero")

@@ -265,8 +265,11 @@ NOTE_CHARS = 100
 
 
 def _plotly_text(text: str) -> str:
-    """Engine text as the figures show it: ≤, ≥ and ṡ0 for ``<=``, ``>=`` and ``sdot0``."""
-    return text.replace("<=", "≤").replace(">=", "≥").replace("sdot0", "ṡ0")
+    """Engine text as the figures show it: ≤, ≥, ṡ0 and "and" for ``<=``, ``>=``, ``sdot0`` and
+    " & " (a pair of feet conditions; "&" is markup to Plotly and the page's path drawing)."""
+    return (
+        text.replace("<=", "≤").replace(">=", "≥").replace("sdot0", "ṡ0").replace(" & ", " and ")
+    )
 
 
 def _two_lines(text: str, chars: int = NOTE_CHARS) -> str:
@@ -1211,8 +1214,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                         "marker": {"size": 9, "color": "#000", "symbol": "diamond"},
                         "showlegend": False,
                         "name": label,
-                        "hovertemplate": _plotly_text(f"{L['constraint']} {label}")
-                        + "<extra></extra>",
+                        "hovertemplate": "%{text}<extra></extra>",  # the label is data
                     }
                 )
         fl, fu = ph.get("feet_lower"), ph.get("feet_upper")

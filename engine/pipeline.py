@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from .conflict import conflict
 from .model import full_model
 from .params import Scenario
 from .region import region_analysis
@@ -29,6 +30,7 @@ def analyze(sc: Scenario, *, open_loop: bool = True) -> Analysis:
     t1 = clock()
     setup = stage2_setup(sc, s1.motion.q[-1], model, s1.motion.qd[-1])
     s2 = stage2_analysis(sc, setup, model, open_loop=open_loop)
+    clash = conflict(sc, setup, model, s2)
     t2 = clock()
     rest = np.zeros(3)
     if s2.has_trajectory:
@@ -60,4 +62,5 @@ def analyze(sc: Scenario, *, open_loop: bool = True) -> Analysis:
         stage2=s2,
         region=region,
         timing_ms=timing,
+        conflict=clash,
     )

@@ -33,6 +33,7 @@ from .stage2 import (
     Limit,
     Stage2Result,
     Stage2Setup,
+    _stacked,
     actuator_bounds,
     band,
     coefficients,
@@ -118,7 +119,7 @@ def _trajectory(
     qd = p.dq * sdot[:, None]
     qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
     geo = feet_mod.geometry(sc, full, setup.q_full_final)
-    wr = feet_mod.arch_wrench(full, geo, p.q, p.dq, p.ddq)
+    wr = feet_mod.arch_wrench(setup.model, geo, p.q, p.dq, p.ddq)
     rep = feet_mod.feet_report(full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max)
     return t, tau[:, 1], tau[:, 2], rep
 
@@ -144,12 +145,12 @@ def conflict(
     fams = actuator_bounds(aff, bounds_)
     if feet:
         geo = feet_mod.geometry(sc, full, setup.q_full_final)
-        fams = fams + feet_bounds(sc, full, geo, path, co, aff)
+        fams = fams + feet_bounds(sc, setup.model, geo, path, co, aff)
     (lo, b_lo), (hi, b_hi) = _ends(fams)
     if b_lo is None or b_hi is None or not math.isfinite(hi) or lo <= hi:
         return None
-    lower = band([b_lo], aff)[0]
-    upper = band([b_hi], aff)[1]
+    lower = band(*_stacked([b_lo], co.s.size), aff)[0]
+    upper = band(*_stacked([b_hi], co.s.size), aff)[1]
     w = np.maximum(aff.alpha * lo + aff.beta, 0.0)
     over = np.flatnonzero(w > upper)
     crossing = (float(co.s[over[0]]), float(w[over[0]])) if over.size else None

@@ -103,8 +103,9 @@ def test_html_report_is_self_contained_with_verdicts_inputs_and_options(html_rep
     assert page.external == []  # no script, style or link fetched from anywhere
     assert not re.search(r"<script[^>]+src=", text)
     result = services.analysis_dict(services.resolve_scenario(SCENARIO))
-    assert [v["id"] for v in figures.verdicts(result)] == page.verdicts[:5]
-    for v in figures.verdicts(result):
+    shown = figures.verdicts(result)  # the page's strip first, in its order
+    assert [v["id"] for v in shown] == page.verdicts[:len(shown)]
+    for v in shown:
         assert v["reason"].replace("&", "&amp;") in text.replace("&#x27;", "'")
     for group, fields in FIELD_DOCS.items():
         for name in fields:

@@ -4,7 +4,7 @@
  * filled in, engine.design.DEFAULT_FREE; any numeric GROUP.FIELD may be added), the budget and
  * the seed. "Run" POSTs {scenario: the page's scenario (window.exo.values), free, budget, seed}
  * to /api/v1/design (a job: 202 {id, kind, total}) and polls /api/v1/jobs/{id}
- * ({id, kind, status, done, total, error, result}) for its progress; "Cancel" DELETEs the job.
+ * ({id, kind, status, done, total, error, result: {summary, items}}) for its progress; "Cancel" DELETEs the job.
  * When it is done, the result (feasible, margin, binding, scenario, free, evaluations, history)
  * shows as a table before → after for each freed field, the margin and the binding constraint,
  * the margin over the evaluations as a plot, and "Use this step" loads the scenario into the
@@ -128,7 +128,7 @@
     const job = res.ok ? await res.json() : null;
     if (!job) { finish(); show(`lost the job (HTTP ${res.status})`, "err"); return; }
     bar.max = job.total || bar.max; bar.value = job.done || 0;
-    if (job.status === "done") { finish(); render(job.result); return; }
+    if (job.status === "done") { finish(); render(job.result.summary); return; }
     if (job.status === "failed" || job.status === "cancelled") {
       finish(); D.error = job.error || job.status; show(`${job.status}: ${job.error || ""}`, "err"); return;
     }

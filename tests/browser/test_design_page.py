@@ -1,83 +1,17 @@
-"""static/design.js, "Find a feasible step", against a stand-in of the job API.
-
-``POST /api/v1/design`` and ``/api/v1/jobs/{id}`` are not on this branch (the job runner is
-issue 17's); this test adds a tiny stand-in of their contract — 202 ``{id, kind, total}``, then
-``{id, kind, status, done, total, error, result}`` — that runs ``app.design`` (validate, run) in
-a thread with the builtin map. The page: free fields with the defaults filled, run with
-progress, the table before → after, margin and binding constraint, the history plot, and
-"Use this step" loading the scenario into the main view.
-"""
+"""static/design.js, "Find a feasible step", on the real job API (``POST /api/v1/design``,
+then ``GET /api/v1/jobs/{id}``): free fields with the defaults filled, run with progress, the
+table before → after, margin and binding constraint, the history plot, and "Use this step"
+loading the scenario into the main view."""
 
 from __future__ import annotations
 
-import threading
-import uuid
-from collections.abc import Iterator
-
 import pytest
 from browser_helpers import Console, open_app
-from fastapi import FastAPI, HTTPException
-
-from app import design as design_job
-from engine.errors import ParameterError
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 WELDED = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6},
           "options": {"stage2_contacts": "legs_welded"}}
-
-
-def add_job_stand_in(app: FastAPI) -> None:
-    jobs: dict[str, dict] = {}
-
-    def work(job: dict, stored: dict) -> None:
-        def progress(items: dict) -> None:
-            job["done"] += len(items)
-
-        try:
-            job["status"] = "running"
-            job["result"] = design_job.run(stored, map, progress, lambda: job["cancel"])
-            job["status"] = "cancelled" if job["cancel"] else "done"
-        except Exception as exc:  # the stand-in reports what the runner would
-            job["status"], job["error"] = "failed", str(exc)
-
-    @app.post("/api/v1/design", status_code=202)
-    def submit(body: dict) -> dict:
-        try:
-            total, stored = design_job.validate(body)
-        except ParameterError as exc:
-            raise HTTPException(422, [{"loc": ["body", *exc.field.split(".")],
-                                       "msg": exc.reason}]) from exc
-        job = {"id": uuid.uuid4().hex, "kind": "design", "status": "queued", "done": 0,
-               "total": total, "error": None, "result": None, "cancel": False}
-        jobs[job["id"]] = job
-        threading.Thread(target=work, args=(job, stored), daemon=True).start()
-        return {"id": job["id"], "kind": "design", "total": total}
-
-    @app.get("/api/v1/jobs/{job_id}")
-    def poll(job_id: str) -> dict:
-        if job_id not in jobs:
-            raise HTTPException(404, "no such job")
-        return {k: v for k, v in jobs[job_id].items() if k != "cancel"}
-
-    @app.delete("/api/v1/jobs/{job_id}")
-    def cancel(job_id: str) -> dict:
-        jobs[job_id]["cancel"] = True
-        return {"id": job_id}
-
-
-@pytest.fixture(scope="module")
-def live() -> Iterator:
-    from app.live import start_live
-    from app.main import create_app
-
-    app = create_app()
-    add_job_stand_in(app)
-    server = start_live("127.0.0.1", app=app)
-    try:
-        yield server
-    finally:
-        server.stop()
 
 
 def test_find_a_feasible_step_and_use_it(page, live, artifacts):

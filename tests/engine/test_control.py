@@ -193,9 +193,11 @@ def test_settings_are_validated_by_name(make, field):
 
 
 def test_control_and_settings_import_no_mujoco_nor_an_executor():
-    """The controllers and the robustness settings are engine code (numpy + scipy); the CLI
-    loads MuJoCo only when ``robustness`` runs."""
-    code = ("import sys, engine.control, engine.perturbation, app.cli; "
+    """The controllers and the robustness settings are engine code (numpy + scipy: no MuJoCo,
+    no executor); the CLI loads MuJoCo and dask only when a command needs them (its sweep,
+    design and fixes commands do use local worker processes)."""
+    code = ("import sys, engine.control, engine.perturbation; "
             "bad = {'mujoco', 'concurrent.futures.process', 'distributed'} & set(sys.modules); "
-            "assert not bad, bad")
+            "assert not bad, bad; import app.cli; "
+            "bad = {'mujoco', 'distributed'} & set(sys.modules); assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -20,11 +20,12 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from engine.control import ControlSettings
-from engine.params import Friction, Scenario
+from engine.params import Friction, Options, Scenario
 from engine.perturbation import Criteria, Perturbation
 from engine.verify.closed_loop import nominal, rollout_stage1, rollout_stage2, sample_plant
 
-SC = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6))
+SC = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6),
+              options=Options(stage2_contacts="legs_welded"))  # the paper's scope (welded legs)
 PERT = Perturbation(mass_error=0.1, length_error=0.02, com_error=0.05)
 
 

@@ -12,7 +12,8 @@ import pytest
 from app.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-FEASIBLE = ["--set", "friction.mu_crutch=2.5", "--set", "friction.mu_foot=0.6"]
+FEASIBLE = ["--set", "friction.mu_crutch=2.5", "--set", "friction.mu_foot=0.6",
+            "--set", "options.stage2_contacts=\"legs_welded\""]
 
 
 def cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
@@ -39,7 +40,8 @@ def test_bad_input_as_main_module_exits_2() -> None:
 
 def test_infeasible_plan_exits_1_and_says_why(tmp_path: Path) -> None:
     out = tmp_path / "r.json"
-    assert main(["robustness", "--samples", "2", "-o", str(out)]) == 1
+    welded = ["--set", "options.stage2_contacts=\"legs_welded\""]  # the plant's scope
+    assert main(["robustness", *welded, "--samples", "2", "-o", str(out)]) == 1
     result = json.loads(out.read_text())
     assert result["nominal"]["feasible"] is False and result["runs"] == []
     assert "mu_crutch" in result["nominal"]["message"]

@@ -24,11 +24,12 @@ from engine.control import (
     tvlqr,
 )
 from engine.errors import ParameterError
-from engine.params import Friction, Scenario
+from engine.params import Friction, Options, Scenario
 from engine.pipeline import analyze
 from engine.stage1 import ACTUATED, E
 
-FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6))
+FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6),
+              options=Options(stage2_contacts="legs_welded"))  # the paper's scope (welded legs)
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import pytest
 
 from engine.control import ChainTerms, ControlSettings, Stage1Gains, Stage2Weights
 from engine.model import full_model
-from engine.params import Friction, Scenario
+from engine.params import Friction, Options, Scenario
 
 pytest.importorskip("mujoco")
 
@@ -28,7 +28,8 @@ from engine.verify.closed_loop import (  # noqa: E402
 from engine.verify.robustness import RobustnessSettings, robustness, run_sample  # noqa: E402
 
 #: The paper's defaults need μ 1.31 at the crutch in stage 1; with these it is feasible.
-FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6))
+FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6),
+              options=Options(stage2_contacts="legs_welded"))  # the paper's scope (welded legs)
 NO_FEEDBACK = ControlSettings(stage1=Stage1Gains(omega=0.0), stage2=Stage2Weights(gain=0.0))
 CR = Criteria()
 FIVE_DEG = math.radians(5.0)
@@ -178,7 +179,8 @@ def test_robustness_contract_through_the_callers_map():
 
 def test_infeasible_plan_is_said_up_front():
     """The paper's defaults need μ_crutch 1.31 in stage 1 (eq. 22) against 0.2878."""
-    out = robustness(Scenario(), RobustnessSettings(samples=3))
+    welded = Scenario(options=Options(stage2_contacts="legs_welded"))  # the plant's scope
+    out = robustness(welded, RobustnessSettings(samples=3))
     assert out["nominal"]["feasible"] is False
     assert "1.312" in out["nominal"]["message"] and "mu_crutch" in out["nominal"]["message"]
     assert out["runs"] == [] and out["closed_loop"] is None

@@ -41,6 +41,8 @@ from app import cli_design, cli_fixes, cli_robustness, cli_sweep, exports, servi
 from app.api.errors import ApiError, engine_errors, format_items, item, validation_items
 from app.config import VERSION, Settings, ws_deflate
 from app.schemas import ScenarioIn, scenario_data
+from engine import paths
+from engine.errors import ParameterError
 from engine.params import PRESETS, Scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_UNAVAILABLE = 0, 1, 2, 3
@@ -71,18 +73,22 @@ def read_json(path: str) -> Any:
                            f"{exc.colno})") from exc
 
 
-def parse_set(assignment: str) -> tuple[str, str, Any]:
-    """``"gait.d=0.3"`` → ``("gait", "d", 0.3)``: VALUE as JSON, else as a string."""
+def parse_set(assignment: str) -> tuple[paths.Path, Any]:
+    """``"gait.d=0.3"`` → ``(Path("gait", "d"), 0.3)``, ``"body.motor_masses.3=1"`` an element
+    (``engine.paths``): VALUE as JSON, else as a string."""
     path, sep, raw = assignment.partition("=")
-    parts = path.strip().split(".")
-    if not sep or len(parts) != 2 or not all(parts):
+    try:
+        parsed = paths.split_path(path)
+    except ParameterError:
+        parsed = None
+    if not sep or parsed is None:
         raise _input_error("", f"--set {assignment!r}: expected GROUP.FIELD=VALUE, e.g. "
-                           "gait.d=0.3")
+                           "gait.d=0.3 or body.motor_masses.3=0.5")
     try:
         value = json.loads(raw)
     except json.JSONDecodeError:
         value = raw
-    return parts[0], parts[1], value
+    return parsed, value
 
 
 def load_scenario(path: str | None = None, sets: list[str] | None = None,
@@ -92,17 +98,16 @@ def load_scenario(path: str | None = None, sets: list[str] | None = None,
     data: Any = read_json(path) if path else {}
     if not isinstance(data, dict):
         raise _input_error("", f"{path}: a scenario must be a JSON object of parameter groups")
+    base = PRESETS[preset]() if preset else None
     for assignment in sets or ():
-        group, name, value = parse_set(assignment)
-        target = data.setdefault(group, {})
-        if not isinstance(target, dict):
-            raise _input_error(group, "must be an object of fields")
-        target[name] = value
+        try:
+            data = paths.set_path(data, *parse_set(assignment), base)
+        except ParameterError as exc:
+            raise _input_error(exc.field, exc.reason) from exc
     try:
         model = ScenarioIn.model_validate(data)
     except ValidationError as exc:
         raise InputError(validation_items(exc.errors(), ScenarioIn)) from exc
-    base = PRESETS[preset]() if preset else None
     try:
         with engine_errors(prefix=()):
             return services.resolve_scenario(scenario_data(model), base)

@@ -55,7 +55,8 @@ def test_json_points_in_grid_order_equal_single_analyses() -> None:
 
 def test_csv_one_row_per_point_with_dotted_columns(tmp_path: Path) -> None:
     out = tmp_path / "sweep.csv"
-    r = cli("sweep", *FAST, "--param", "bounds.tau5_max=100:10000:3", "--log",
+    welded = ("--set", 'options.stage2_contacts="legs_welded"')  # feasible at the loose bound
+    r = cli("sweep", *FAST, *welded, "--param", "bounds.tau5_max=100:10000:3", "--log",
             "bounds.tau5_max", "--fields", "stage1_peak,sdot0_interval,stage2_feasible",
             "--format", "csv", "-o", str(out), "--workers", "1")
     assert r.returncode == 0, r.stderr

@@ -26,9 +26,11 @@ def test_bad_requests_name_the_field(request_, field):
 def test_preset_and_scenario_reach_the_analysis():
     """The paper's defaults are infeasible (μ 1.31 needed at the crutch): said up front; with
     the crutch friction raised only the foot's remains."""
-    out = run_robustness({"samples": 5, "seed": 2, "preset": "heavier-patient"})
+    welded = {"options": {"stage2_contacts": "legs_welded"}}  # the plant's scope
+    out = run_robustness({"samples": 5, "seed": 2, "preset": "heavier-patient",
+                          "scenario": welded})
     assert out["nominal"]["feasible"] is False and out["samples"] == 5 and out["seed"] == 2
-    out = run_robustness({"scenario": {"friction": {"mu_crutch": 4.0}}})
+    out = run_robustness({"scenario": {"friction": {"mu_crutch": 4.0}, **welded}})
     assert [r for r in out["nominal"]["reasons"] if "crutch" in r] == []
     assert any("stance foot" in r for r in out["nominal"]["reasons"])
 

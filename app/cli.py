@@ -69,8 +69,9 @@ def read_json(path: str) -> Any:
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise _input_error("", f"{path}: malformed JSON: {exc.msg} (line {exc.lineno} column "
-                           f"{exc.colno})") from exc
+        raise _input_error(
+            "", f"{path}: malformed JSON: {exc.msg} (line {exc.lineno} column {exc.colno})"
+        ) from exc
 
 
 def parse_set(assignment: str) -> tuple[paths.Path, Any]:
@@ -82,8 +83,11 @@ def parse_set(assignment: str) -> tuple[paths.Path, Any]:
     except ParameterError:
         parsed = None
     if not sep or parsed is None:
-        raise _input_error("", f"--set {assignment!r}: expected GROUP.FIELD=VALUE, e.g. "
-                           "gait.d=0.3 or body.motor_masses.3=0.5")
+        raise _input_error(
+            "",
+            f"--set {assignment!r}: expected GROUP.FIELD=VALUE, e.g. "
+            "gait.d=0.3 or body.motor_masses.3=0.5",
+        )
     try:
         value = json.loads(raw)
     except json.JSONDecodeError:
@@ -91,8 +95,9 @@ def parse_set(assignment: str) -> tuple[paths.Path, Any]:
     return parsed, value
 
 
-def load_scenario(path: str | None = None, sets: list[str] | None = None,
-                  preset: str | None = None) -> Scenario:
+def load_scenario(
+    path: str | None = None, sets: list[str] | None = None, preset: str | None = None
+) -> Scenario:
     """The scenario of a file (partial), ``--set`` overrides and a preset base; ``InputError``
     with the REST API's error items on bad input."""
     data: Any = read_json(path) if path else {}
@@ -161,8 +166,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
     _analysis(sc)  # bad geometry is an input error, reported as such
     report = services.verification(sc)
     if args.json:
-        _write(orjson.dumps(services.verification_dict(report), option=orjson.OPT_INDENT_2)
-               + b"\n", None)
+        _write(
+            orjson.dumps(services.verification_dict(report), option=orjson.OPT_INDENT_2) + b"\n",
+            None,
+        )
     else:
         print(services.verification_table(report))
     return 0 if report.passed else EXIT_FAILED
@@ -199,19 +206,27 @@ def cmd_serve(args: argparse.Namespace) -> int:
         raise InputError(validation_items(exc.errors())) from exc
     host = settings.host
     if settings.port == settings.viser_port:
-        raise _input_error("", f"--port and --viser-port are both {settings.port}; they must "
-                           "differ")
-    for what, flag, port in (("REST server", "--port", settings.port),
-                             ("viser scene", "--viser-port", settings.viser_port)):
+        raise _input_error(
+            "", f"--port and --viser-port are both {settings.port}; they must differ"
+        )
+    for what, flag, port in (
+        ("REST server", "--port", settings.port),
+        ("viser scene", "--viser-port", settings.viser_port),
+    ):
         if not port_is_free(host, port):
-            print(f"error: port {port} on {host} (the {what}) is already in use; stop what "
-                  f"holds it or choose another with {flag}", file=sys.stderr)
+            print(
+                f"error: port {port} on {host} (the {what}) is already in use; stop what "
+                f"holds it or choose another with {flag}",
+                file=sys.stderr,
+            )
             return EXIT_FAILED
     try:
         from app.viewer import start_viewer
     except ImportError as exc:
-        print(f"error: the 3-D scene cannot start: app.viewer is not available ({exc})",
-              file=sys.stderr)
+        print(
+            f"error: the 3-D scene cannot start: app.viewer is not available ({exc})",
+            file=sys.stderr,
+        )
         return EXIT_UNAVAILABLE
     # uvicorn handles SIGTERM/SIGINT while it serves (a graceful shutdown) and then re-raises
     # the signal; these handlers turn that, or a signal before it serves, into a clean exit.
@@ -222,14 +237,22 @@ def cmd_serve(args: argparse.Namespace) -> int:
         try:
             viewer = start_viewer(host, settings.viser_port)
         except OSError as exc:
-            print(f"error: the viser scene cannot start on port {settings.viser_port}: {exc}",
-                  file=sys.stderr)
+            print(
+                f"error: the viser scene cannot start on port {settings.viser_port}: {exc}",
+                file=sys.stderr,
+            )
             return EXIT_FAILED
-        server = uvicorn.Server(uvicorn.Config(
-            create_app(settings), host=host, port=settings.port, log_level="warning",
-            limit_concurrency=settings.max_connections,
-            ws_per_message_deflate=ws_deflate(settings, host),
-            timeout_graceful_shutdown=settings.shutdown_grace_s))
+        server = uvicorn.Server(
+            uvicorn.Config(
+                create_app(settings),
+                host=host,
+                port=settings.port,
+                log_level="warning",
+                limit_concurrency=settings.max_connections,
+                ws_per_message_deflate=ws_deflate(settings, host),
+                timeout_graceful_shutdown=settings.shutdown_grace_s,
+            )
+        )
         print(f"ExoCrutch is running: open http://{host}:{settings.port}/", flush=True)
         server.run()
     except _Stop:
@@ -242,13 +265,24 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 
 def _scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", metavar="SCENARIO.json",
-                   help="a (partial) scenario as JSON, '-' for standard input")
-    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="override one field, e.g. --set gait.d=0.3 (VALUE is JSON, else a "
-                   "string); repeatable")
-    p.add_argument("--preset", choices=list(PRESETS),
-                   help="start from this preset instead of the paper's scenario")
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        metavar="SCENARIO.json",
+        help="a (partial) scenario as JSON, '-' for standard input",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override one field, e.g. --set gait.d=0.3 (VALUE is JSON, else a string); repeatable",
+    )
+    p.add_argument(
+        "--preset",
+        choices=list(PRESETS),
+        help="start from this preset instead of the paper's scenario",
+    )
 
 
 def _output_arg(p: argparse.ArgumentParser) -> None:
@@ -269,16 +303,28 @@ def port_number(text: str) -> int:
 def _serve_args(p: argparse.ArgumentParser) -> None:
     defaults = Settings()
     p.add_argument("--host", default=defaults.host, help=f"interface (default {defaults.host})")
-    p.add_argument("--port", type=port_number, default=defaults.port,
-                   help=f"REST and page port (default {defaults.port})")
-    p.add_argument("--viser-port", type=port_number, default=defaults.viser_port,
-                   help=f"3-D scene port (default {defaults.viser_port})")
+    p.add_argument(
+        "--port",
+        type=port_number,
+        default=defaults.port,
+        help=f"REST and page port (default {defaults.port})",
+    )
+    p.add_argument(
+        "--viser-port",
+        type=port_number,
+        default=defaults.viser_port,
+        help=f"3-D scene port (default {defaults.viser_port})",
+    )
 
 
 def _analyze_args(p: argparse.ArgumentParser) -> None:
     _scenario_args(p)
-    p.add_argument("--format", choices=("json", "csv", "mot"), default="json",
-                   help="json (the REST result), csv (a zip of tables), mot (OpenSim motion)")
+    p.add_argument(
+        "--format",
+        choices=("json", "csv", "mot"),
+        default="json",
+        help="json (the REST result), csv (a zip of tables), mot (OpenSim motion)",
+    )
     _output_arg(p)
 
 
@@ -307,32 +353,76 @@ class Command:
 
 #: The subcommands, in the order ``--help`` lists them: a new one is one ``Command`` here.
 COMMANDS: tuple[Command, ...] = (
-    Command("serve", "run the REST API, the page and the 3-D scene", _serve_args, cmd_serve,
-            ("exocrutch serve --port 9000 --viser-port 9001",)),
-    Command("analyze", "analyse a scenario; the result JSON to standard output", _analyze_args,
-            cmd_analyze, ("exocrutch analyze --set gait.d=0.3 --set gait.v=0.2 > result.json",
-                          "exocrutch analyze scenario.json --format mot -o motion.mot")),
-    Command("export-model", "the model file of a scenario (URDF, MJCF or OpenSim)",
-            _export_model_args, cmd_export_model,
-            ("exocrutch export-model --format urdf -o exocrutch.urdf",
-             "exocrutch export-model --format osim -o exocrutch.osim")),
-    Command("verify", "verify the analysis in MuJoCo (exit 1 if a tolerance is exceeded)",
-            _verify_args, cmd_verify, ("exocrutch verify --preset tight-bounds --json",)),
-    Command("robustness", cli_robustness.HELP,
-            lambda p: cli_robustness.arguments(p, _scenario_args), cli_robustness.run,
-            cli_robustness.EXAMPLES),
-    Command("fixes", cli_fixes.HELP, lambda p: cli_fixes.arguments(p, _scenario_args),
-            cli_fixes.cmd_fixes, cli_fixes.EXAMPLES),
-    Command("design", cli_design.HELP, lambda p: cli_design.arguments(p, _scenario_args),
-            cli_design.cmd_design, cli_design.EXAMPLES),
-    Command("sweep", cli_sweep.HELP, lambda p: cli_sweep.arguments(p, _scenario_args),
-            cli_sweep.cmd_sweep, cli_sweep.EXAMPLES),
+    Command(
+        "serve",
+        "run the REST API, the page and the 3-D scene",
+        _serve_args,
+        cmd_serve,
+        ("exocrutch serve --port 9000 --viser-port 9001",),
+    ),
+    Command(
+        "analyze",
+        "analyse a scenario; the result JSON to standard output",
+        _analyze_args,
+        cmd_analyze,
+        (
+            "exocrutch analyze --set gait.d=0.3 --set gait.v=0.2 > result.json",
+            "exocrutch analyze scenario.json --format mot -o motion.mot",
+        ),
+    ),
+    Command(
+        "export-model",
+        "the model file of a scenario (URDF, MJCF or OpenSim)",
+        _export_model_args,
+        cmd_export_model,
+        (
+            "exocrutch export-model --format urdf -o exocrutch.urdf",
+            "exocrutch export-model --format osim -o exocrutch.osim",
+        ),
+    ),
+    Command(
+        "verify",
+        "verify the analysis in MuJoCo (exit 1 if a tolerance is exceeded)",
+        _verify_args,
+        cmd_verify,
+        ("exocrutch verify --preset tight-bounds --json",),
+    ),
+    Command(
+        "robustness",
+        cli_robustness.HELP,
+        lambda p: cli_robustness.arguments(p, _scenario_args),
+        cli_robustness.run,
+        cli_robustness.EXAMPLES,
+    ),
+    Command(
+        "fixes",
+        cli_fixes.HELP,
+        lambda p: cli_fixes.arguments(p, _scenario_args),
+        cli_fixes.cmd_fixes,
+        cli_fixes.EXAMPLES,
+    ),
+    Command(
+        "design",
+        cli_design.HELP,
+        lambda p: cli_design.arguments(p, _scenario_args),
+        cli_design.cmd_design,
+        cli_design.EXAMPLES,
+    ),
+    Command(
+        "sweep",
+        cli_sweep.HELP,
+        lambda p: cli_sweep.arguments(p, _scenario_args),
+        cli_sweep.cmd_sweep,
+        cli_sweep.EXAMPLES,
+    ),
 )
 
-EXIT_CODES = ((EXIT_OK, "done"),
-              (EXIT_FAILED, "verification failed, or a port is busy / the server cannot start"),
-              (EXIT_INPUT, "bad input or usage (the message names the argument or field)"),
-              (EXIT_UNAVAILABLE, "a feature is not installed (MuJoCo, the model export, …)"))
+EXIT_CODES = (
+    (EXIT_OK, "done"),
+    (EXIT_FAILED, "verification failed, or a port is busy / the server cannot start"),
+    (EXIT_INPUT, "bad input or usage (the message names the argument or field)"),
+    (EXIT_UNAVAILABLE, "a feature is not installed (MuJoCo, the model export, …)"),
+)
 
 
 def _environment_text() -> str:
@@ -342,8 +432,9 @@ def _environment_text() -> str:
     for name, field in Settings.model_fields.items():
         default = "unset" if field.default is None else field.default
         head = f"  {prefix}{name.upper()} (default {default})"
-        body = textwrap.fill(field.description or "", width=90, initial_indent="      ",
-                             subsequent_indent="      ")
+        body = textwrap.fill(
+            field.description or "", width=90, initial_indent="      ", subsequent_indent="      "
+        )
         lines += [head, body]
     return "\n".join(lines)
 
@@ -351,22 +442,31 @@ def _environment_text() -> str:
 def _epilog(commands: tuple[Command, ...]) -> str:
     examples = "\n".join(f"  {e}" for c in commands for e in c.examples)
     codes = "\n".join(f"  {code}  {text}" for code, text in EXIT_CODES)
-    return (f"examples:\n{examples}\n\nexit status:\n{codes}\n\nenvironment (settings of "
-            f"'serve'; a flag wins over its variable):\n{_environment_text()}")
+    return (
+        f"examples:\n{examples}\n\nexit status:\n{codes}\n\nenvironment (settings of "
+        f"'serve'; a flag wins over its variable):\n{_environment_text()}"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="exocrutch", formatter_class=argparse.RawDescriptionHelpFormatter,
+        prog="exocrutch",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Exoskeleton with active robotic crutches: analysis service, CLI and model "
-        "export.", epilog=_epilog(COMMANDS))
+        "export.",
+        epilog=_epilog(COMMANDS),
+    )
     parser.add_argument("--version", action="version", version=f"%(prog)s {VERSION}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for c in COMMANDS:
         examples = "\n".join(f"  {e}" for e in c.examples)
-        p = sub.add_parser(c.name, help=c.help, description=c.help,
-                           formatter_class=argparse.RawDescriptionHelpFormatter,
-                           epilog=f"examples:\n{examples}" if examples else None)
+        p = sub.add_parser(
+            c.name,
+            help=c.help,
+            description=c.help,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+            epilog=f"examples:\n{examples}" if examples else None,
+        )
         c.arguments(p)
         p.set_defaults(run=c.run)
     return parser

@@ -42,18 +42,18 @@ def parse_free(text: str) -> dict[str, Any]:
             raise ValueError
         return {"path": path.strip(), "lo": float(lo), "hi": float(hi)}
     except ValueError as exc:
-        raise _input_error("", f"--free {text!r}: expected PATH=LO:HI with numbers, e.g. "
-                           "gait.lean=0:0.4") from exc
+        raise _input_error(
+            "", f"--free {text!r}: expected PATH=LO:HI with numbers, e.g. gait.lean=0:0.4"
+        ) from exc
 
 
 def _where(field: str, raw: list[str]) -> str:
     """``free[1].hi`` → ``--free gait.H_ao=…: hi`` (the option the user typed)."""
     if field.startswith("free[") and "]" in field:
-        i, rest = int(field[5:field.index("]")]), field[field.index("]") + 2:]
+        i, rest = int(field[5 : field.index("]")]), field[field.index("]") + 2 :]
         if i < len(raw):
             return f"--free {raw[i]}" + (f": {rest}" if rest else "")
-    return {"budget": "--budget", "seed": "--seed", "time_limit": "--time-limit"}.get(
-        field, field)
+    return {"budget": "--budget", "seed": "--seed", "time_limit": "--time-limit"}.get(field, field)
 
 
 def _dask_map(address: str, stack: ExitStack) -> MapFn:
@@ -92,8 +92,9 @@ def cmd_design(args: argparse.Namespace) -> int:
         if sys.stderr.isatty():
             from tqdm import tqdm
 
-            bar = stack.enter_context(tqdm(total=args.budget, unit="eval", file=sys.stderr,
-                                           desc="design"))
+            bar = stack.enter_context(
+                tqdm(total=args.budget, unit="eval", file=sys.stderr, desc="design")
+            )
 
         best = [-float("inf")]
 
@@ -104,9 +105,16 @@ def cmd_design(args: argparse.Namespace) -> int:
                 bar.set_postfix(best_margin=f"{best[0]:.3g}")
 
         try:
-            result = design(sc, free, map=_map(args, stack), budget=args.budget,
-                            seed=args.seed, time_limit=args.time_limit, progress=progress,
-                            cancelled=stop.is_set)
+            result = design(
+                sc,
+                free,
+                map=_map(args, stack),
+                budget=args.budget,
+                seed=args.seed,
+                time_limit=args.time_limit,
+                progress=progress,
+                cancelled=stop.is_set,
+            )
         except ParameterError as exc:
             raise _input_error(_where(exc.field, args.free), exc.reason) from exc
         finally:
@@ -115,9 +123,11 @@ def cmd_design(args: argparse.Namespace) -> int:
         print("error: interrupted", file=sys.stderr)
         return 130
     if not result.feasible:
-        print(f"no feasible step found in these ranges: the closest has margin "
-              f"{result.margin:.4g} ({result.binding.code}: {result.binding.detail})",
-              file=sys.stderr)
+        print(
+            f"no feasible step found in these ranges: the closest has margin "
+            f"{result.margin:.4g} ({result.binding.code}: {result.binding.detail})",
+            file=sys.stderr,
+        )
     _write(orjson.dumps(result.to_dict()) + b"\n", args.output)
     return 0
 
@@ -126,22 +136,40 @@ HELP = "find a feasible step: maximise the margin over free plan parameters"
 EXAMPLES = ("exocrutch design --set friction.mu_crutch=0.8 --free gait.lean=0:0.4 --budget 300",)
 
 
-def arguments(p: argparse.ArgumentParser,
-              scenario_args: Callable[[argparse.ArgumentParser], None]) -> None:
+def arguments(
+    p: argparse.ArgumentParser, scenario_args: Callable[[argparse.ArgumentParser], None]
+) -> None:
     """The options of ``exocrutch design`` (``scenario_args`` adds SCENARIO, --set and --preset
     as the other commands have them)."""
     scenario_args(p)
-    p.add_argument("--free", action="append", default=[], metavar="PATH=LO:HI",
-                   help="a free field and its range, e.g. gait.lean=0:0.4; repeatable "
-                   "(default: gait.lean, gait.crutch_lift, gait.H_ao, gait.td_fraction)")
+    p.add_argument(
+        "--free",
+        action="append",
+        default=[],
+        metavar="PATH=LO:HI",
+        help="a free field and its range, e.g. gait.lean=0:0.4; repeatable "
+        "(default: gait.lean, gait.crutch_lift, gait.H_ao, gait.td_fraction)",
+    )
     p.add_argument("--budget", type=int, default=300, help="evaluations at most (default 300)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
-                   help="stop after this long (the answer then depends on the machine)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of cores)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="a dask.distributed scheduler, tcp://host:port (default: "
-                   "EXOCRUTCH_DASK_SCHEDULER, else local processes)")
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="stop after this long (the answer then depends on the machine)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: the number of cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a dask.distributed scheduler, tcp://host:port (default: "
+        "EXOCRUTCH_DASK_SCHEDULER, else local processes)",
+    )
     p.add_argument("--format", choices=("json",), default="json", help="json (the result)")
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")

@@ -67,15 +67,27 @@ HELP = "the nearest single-field change that removes each failing condition of t
 EXAMPLES = ("exocrutch fixes --set body.M4=9 -o fixes.json",)
 
 
-def arguments(p: argparse.ArgumentParser,
-              scenario_args: Callable[[argparse.ArgumentParser], None]) -> None:
+def arguments(
+    p: argparse.ArgumentParser, scenario_args: Callable[[argparse.ArgumentParser], None]
+) -> None:
     """The options of ``exocrutch fixes`` (``scenario_args`` adds SCENARIO, --set and --preset
     as the other commands have them)."""
     scenario_args(p)
-    p.add_argument("--fields", metavar="PATH,...",
-                   help="the fields to search (default: all of engine.fixes.FIELDS)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of cores)")
-    p.add_argument("--format", choices=("json",), default="json",
-                   help="json: {\"fixes\": [...]}, whole-step fixes first")
+    p.add_argument(
+        "--fields",
+        metavar="PATH,...",
+        help="the fields to search (default: all of engine.fixes.FIELDS)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: the number of cores)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("json",),
+        default="json",
+        help='json: {"fixes": [...]}, whole-step fixes first',
+    )
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")

@@ -32,41 +32,78 @@ _P = Perturbation()
 
 
 HELP = "Monte Carlo of open- vs closed-loop rollouts in MuJoCo"
-EXAMPLES = ("exocrutch robustness --set friction.mu_crutch=2.5 --samples 20 --mass-error 0.1 "
-            "--seed 1",)
+EXAMPLES = (
+    "exocrutch robustness --set friction.mu_crutch=2.5 --samples 20 --mass-error 0.1 --seed 1",
+)
 
 
-def arguments(p: argparse.ArgumentParser,
-              scenario_args: Callable[[argparse.ArgumentParser], None]) -> None:
+def arguments(
+    p: argparse.ArgumentParser, scenario_args: Callable[[argparse.ArgumentParser], None]
+) -> None:
     """The options of ``exocrutch robustness`` (SCENARIO.json, --set and --preset by
     ``scenario_args``, as for the other commands)."""
-    p.description = ("Sample perturbed plants (each factor 1 + U(-E, E)), roll both stages out "
-                     "open and closed loop in MuJoCo, report success rates, tip errors, torque "
-                     "margins and the largest push recovered. Fractions are relative; SI units "
-                     "otherwise.")
+    p.description = (
+        "Sample perturbed plants (each factor 1 + U(-E, E)), roll both stages out "
+        "open and closed loop in MuJoCo, report success rates, tip errors, torque "
+        "margins and the largest push recovered. Fractions are relative; SI units "
+        "otherwise."
+    )
     scenario_args(p)
     p.add_argument("--samples", type=int, default=20, help="sampled plants (default 20)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    for flag, what in (("mass", "link and motor masses"), ("length", "link lengths"),
-                       ("com", "centre-of-mass fractions")):
-        p.add_argument(f"--{flag}-error", type=float, default=0.0, metavar="E",
-                       help=f"relative error of the {what} (default 0)")
-    p.add_argument("--friction-error", type=float, default=_P.friction_error, metavar="E",
-                   help="joint Coulomb friction up to E x each joint's peak planned effort "
-                   "(default 0)")
-    p.add_argument("--noise", type=float, default=_P.noise, metavar="SIGMA",
-                   help=f"sensor noise sigma on q [rad, m]; on qd {_P.rate_noise:g} x SIGMA "
-                   "[1/s] (default 0)")
-    p.add_argument("--delay", type=float, default=_P.delay, metavar="S",
-                   help=f"measurement delay [s] (default {_P.delay:g})")
-    p.add_argument("--push", type=float, default=_P.push, metavar="N_S",
-                   help="impulse on the trunk along +x [N s] mid stage 1 (default 0)")
-    p.add_argument("--no-push-search", action="store_true",
-                   help="skip the bisection for the largest push recovered")
-    p.add_argument("--workers", type=int, default=1, metavar="K",
-                   help="local worker processes (default 1)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the samples on this dask scheduler instead of locally")
+    for flag, what in (
+        ("mass", "link and motor masses"),
+        ("length", "link lengths"),
+        ("com", "centre-of-mass fractions"),
+    ):
+        p.add_argument(
+            f"--{flag}-error",
+            type=float,
+            default=0.0,
+            metavar="E",
+            help=f"relative error of the {what} (default 0)",
+        )
+    p.add_argument(
+        "--friction-error",
+        type=float,
+        default=_P.friction_error,
+        metavar="E",
+        help="joint Coulomb friction up to E x each joint's peak planned effort (default 0)",
+    )
+    p.add_argument(
+        "--noise",
+        type=float,
+        default=_P.noise,
+        metavar="SIGMA",
+        help=f"sensor noise sigma on q [rad, m]; on qd {_P.rate_noise:g} x SIGMA [1/s] (default 0)",
+    )
+    p.add_argument(
+        "--delay",
+        type=float,
+        default=_P.delay,
+        metavar="S",
+        help=f"measurement delay [s] (default {_P.delay:g})",
+    )
+    p.add_argument(
+        "--push",
+        type=float,
+        default=_P.push,
+        metavar="N_S",
+        help="impulse on the trunk along +x [N s] mid stage 1 (default 0)",
+    )
+    p.add_argument(
+        "--no-push-search",
+        action="store_true",
+        help="skip the bisection for the largest push recovered",
+    )
+    p.add_argument(
+        "--workers", type=int, default=1, metavar="K", help="local worker processes (default 1)"
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the samples on this dask scheduler instead of locally",
+    )
     p.add_argument("--format", choices=("json",), default="json", help="json (the result)")
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
 
@@ -82,15 +119,25 @@ def run(args: argparse.Namespace) -> int:
         "samples": args.samples,
         "seed": args.seed,
         "push_search": not args.no_push_search,
-        "perturbation": {"mass_error": args.mass_error, "length_error": args.length_error,
-                         "com_error": args.com_error, "friction_error": args.friction_error,
-                         "noise": args.noise, "delay": args.delay, "push": args.push},
+        "perturbation": {
+            "mass_error": args.mass_error,
+            "length_error": args.length_error,
+            "com_error": args.com_error,
+            "friction_error": args.friction_error,
+            "noise": args.noise,
+            "delay": args.delay,
+            "push": args.push,
+        },
     }
     if args.workers < 1:
         raise InputError([item(["workers"], "must be at least 1", "input_error")])
     mapper = dask_map(args.scheduler) if args.scheduler else local_map(args.workers)
-    bar = tqdm(total=args.samples + (0 if args.no_push_search else 1), unit="run",
-               disable=not sys.stderr.isatty(), file=sys.stderr)
+    bar = tqdm(
+        total=args.samples + (0 if args.no_push_search else 1),
+        unit="run",
+        disable=not sys.stderr.isatty(),
+        file=sys.stderr,
+    )
 
     def progress(done: int, total: int) -> None:
         bar.update(done - bar.n)

@@ -36,14 +36,18 @@ def parse_param(text: str) -> dict[str, Any]:
 
     path, sep, spec = text.partition("=")
     if not sep:
-        raise _input_error("", f"--param {text!r}: expected PATH=START:STOP:N or "
-                           "PATH=[V1,V2,...], e.g. gait.d=0.22:0.32:11")
+        raise _input_error(
+            "",
+            f"--param {text!r}: expected PATH=START:STOP:N or "
+            "PATH=[V1,V2,...], e.g. gait.d=0.22:0.32:11",
+        )
     if spec.strip().startswith("["):
         try:
             values = json.loads(spec)
         except json.JSONDecodeError as exc:
-            raise _input_error("", f"--param {text!r}: the values are not a JSON list "
-                               f"({exc.msg})") from exc
+            raise _input_error(
+                "", f"--param {text!r}: the values are not a JSON list ({exc.msg})"
+            ) from exc
         return {"path": path, "values": values}
     parts = spec.split(":")
     try:
@@ -51,19 +55,23 @@ def parse_param(text: str) -> dict[str, Any]:
         if len(parts) != 3:
             raise ValueError
     except (ValueError, IndexError) as exc:
-        raise _input_error("", f"--param {text!r}: expected PATH=START:STOP:N with numbers "
-                           "and an integer N, e.g. gait.d=0.22:0.32:11") from exc
+        raise _input_error(
+            "",
+            f"--param {text!r}: expected PATH=START:STOP:N with numbers "
+            "and an integer N, e.g. gait.d=0.22:0.32:11",
+        ) from exc
     return {"path": path, "start": start, "stop": stop, "num": num}
 
 
 def _where(field: str, raw: list[str]) -> str:
     """``params[1].num`` → ``--param gait.v=…: num`` (the option the user typed)."""
     if field.startswith("params[") and "]" in field:
-        i, rest = int(field[7:field.index("]")]), field[field.index("]") + 2:]
+        i, rest = int(field[7 : field.index("]")]), field[field.index("]") + 2 :]
         if i < len(raw):
             return f"--param {raw[i]}" + (f": {rest}" if rest else "")
-    return {"params": "--param", "fields": "--fields"}.get(field, field.replace(
-        "fields[", "--fields["))
+    return {"params": "--param", "fields": "--fields"}.get(
+        field, field.replace("fields[", "--fields[")
+    )
 
 
 def _executor(args: argparse.Namespace) -> Executor:
@@ -81,8 +89,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for path in args.log:
         match = [p for p in params if p["path"] == path and "num" in p]
         if not match:
-            raise _input_error("", f"--log {path}: no --param {path}=START:STOP:N to space "
-                               "logarithmically")
+            raise _input_error(
+                "", f"--log {path}: no --param {path}=START:STOP:N to space logarithmically"
+            )
         match[0]["spacing"] = "log"
     fields = [f.strip() for f in args.fields.split(",")] if args.fields else None
     try:
@@ -106,8 +115,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     previous = signal.signal(signal.SIGINT, lambda *_: stop.set())
     t0 = time.perf_counter()
     try:
-        points = run_sweep(plan, ordered_map(executor, stop.is_set),
-                           chunk_size(len(plan), executor.workers), progress, stop.is_set)
+        points = run_sweep(
+            plan,
+            ordered_map(executor, stop.is_set),
+            chunk_size(len(plan), executor.workers),
+            progress,
+            stop.is_set,
+        )
     finally:
         signal.signal(signal.SIGINT, previous)
         if bar is not None:
@@ -120,35 +134,65 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.format == "csv":
         _write(points_csv(p for p in points if p is not None), args.output)
     else:
-        out = {"params": plan.params(), "points": [
-            {k: p[k] for k in ("values", "feasible", "limit", "summary", "error")}
-            for p in points if p is not None], "workers": executor.workers, "elapsed_s": elapsed}
+        out = {
+            "params": plan.params(),
+            "points": [
+                {k: p[k] for k in ("values", "feasible", "limit", "summary", "error")}
+                for p in points
+                if p is not None
+            ],
+            "workers": executor.workers,
+            "elapsed_s": elapsed,
+        }
         _write(orjson.dumps(out) + b"\n", args.output)
     return 0
 
 
 HELP = "analyse a grid of scenarios on worker processes or a dask cluster"
-EXAMPLES = ("exocrutch sweep --param body.M4=5:10:11 --param gait.d=0.22:0.32:6 -o sweep.json",
-            "exocrutch sweep --param friction.mu_crutch=0.2:2:10 --format csv -o mu.csv")
+EXAMPLES = (
+    "exocrutch sweep --param body.M4=5:10:11 --param gait.d=0.22:0.32:6 -o sweep.json",
+    "exocrutch sweep --param friction.mu_crutch=0.2:2:10 --format csv -o mu.csv",
+)
 
 
-def arguments(p: argparse.ArgumentParser,
-              scenario_args: Callable[[argparse.ArgumentParser], None]) -> None:
+def arguments(
+    p: argparse.ArgumentParser, scenario_args: Callable[[argparse.ArgumentParser], None]
+) -> None:
     """The options of ``exocrutch sweep`` (``scenario_args`` adds SCENARIO, --set and --preset
     as the other commands have them)."""
     scenario_args(p)
-    p.add_argument("--param", action="append", required=True, metavar="PATH=START:STOP:N",
-                   help="a swept path: START:STOP:N (N values) or a JSON list [V1,V2,...]; "
-                   "1-3 of them, the first varies slowest")
-    p.add_argument("--log", action="append", default=[], metavar="PATH",
-                   help="space this --param's values logarithmically (positive bounds)")
-    p.add_argument("--fields", metavar="KEY,...",
-                   help="summary keys kept per point (default: all)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="local worker processes (default: the number of cores)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="a dask.distributed scheduler, tcp://host:port (default: "
-                   "EXOCRUTCH_DASK_SCHEDULER, else local processes)")
-    p.add_argument("--format", choices=("json", "csv"), default="json",
-                   help="json (params, points, workers, elapsed_s) or csv (one row a point)")
+    p.add_argument(
+        "--param",
+        action="append",
+        required=True,
+        metavar="PATH=START:STOP:N",
+        help="a swept path: START:STOP:N (N values) or a JSON list [V1,V2,...]; "
+        "1-3 of them, the first varies slowest",
+    )
+    p.add_argument(
+        "--log",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="space this --param's values logarithmically (positive bounds)",
+    )
+    p.add_argument("--fields", metavar="KEY,...", help="summary keys kept per point (default: all)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: the number of cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a dask.distributed scheduler, tcp://host:port (default: "
+        "EXOCRUTCH_DASK_SCHEDULER, else local processes)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("json", "csv"),
+        default="json",
+        help="json (params, points, workers, elapsed_s) or csv (one row a point)",
+    )
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")

@@ -32,61 +32,101 @@ class Settings(BaseSettings):
     port: int = Field(8000, ge=1, le=65535, description="Port of the REST server and the page.")
     viser_port: int = Field(8080, ge=1, le=65535, description="Port of the viser 3-D scene.")
     compute_timeout_s: float = Field(
-        30.0, gt=0, description="Longest time [s] one analysis, dynamics or model request may "
+        30.0,
+        gt=0,
+        description="Longest time [s] one analysis, dynamics or model request may "
         "take, queueing included; past it the request gets 503 (the work still finishes and "
-        "is cached).")
+        "is cached).",
+    )
     verify_timeout_s: float = Field(
-        300.0, gt=0, description="Longest time [s] of one MuJoCo verification request.")
+        300.0, gt=0, description="Longest time [s] of one MuJoCo verification request."
+    )
     compute_workers: int = Field(
-        2, ge=1, le=64, description="Worker processes that run uncached analyses and sweeps "
-        "(and as many threads that wait for them); the machine has 2 cores.")
+        2,
+        ge=1,
+        le=64,
+        description="Worker processes that run uncached analyses and sweeps "
+        "(and as many threads that wait for them); the machine has 2 cores.",
+    )
     compute_processes: bool = Field(
-        True, description="Run uncached analyses in the worker processes (false: in the "
-        "server's threads, which share one core through the GIL).")
+        True,
+        description="Run uncached analyses in the worker processes (false: in the "
+        "server's threads, which share one core through the GIL).",
+    )
     dask_scheduler: str | None = Field(
-        None, description="Address of a dask.distributed scheduler (tcp://host:port) that "
-        "runs the jobs (sweeps) instead of the local worker processes.")
+        None,
+        description="Address of a dask.distributed scheduler (tcp://host:port) that "
+        "runs the jobs (sweeps) instead of the local worker processes.",
+    )
     max_queued_jobs: int = Field(
-        8, ge=1, le=1000, description="Most jobs waiting to run; past that a submission gets "
-        "503 with Retry-After.")
+        8,
+        ge=1,
+        le=1000,
+        description="Most jobs waiting to run; past that a submission gets 503 with Retry-After.",
+    )
     max_body_bytes: int = Field(
-        256 * 1024, ge=1024, description="Largest request body [bytes]; larger ones get 413.")
+        256 * 1024, ge=1024, description="Largest request body [bytes]; larger ones get 413."
+    )
     max_dynamics_samples: int = Field(
-        10000, ge=1, description="Most samples one /dynamics request may ask for.")
+        10000, ge=1, description="Most samples one /dynamics request may ask for."
+    )
     body_timeout_s: float = Field(
-        10.0, gt=0, description="Longest time [s] a client may take to send a request body; "
-        "slower ones get 408.")
+        10.0,
+        gt=0,
+        description="Longest time [s] a client may take to send a request body; "
+        "slower ones get 408.",
+    )
     max_connections: int = Field(
-        256, ge=1, description="Most concurrent connections; past that new ones get 503.")
+        256, ge=1, description="Most concurrent connections; past that new ones get 503."
+    )
     shutdown_grace_s: float = Field(
-        3.0, ge=0, description="On SIGTERM, how long [s] open requests may finish.")
+        3.0, ge=0, description="On SIGTERM, how long [s] open requests may finish."
+    )
     ws_deflate: bool | None = Field(
-        None, description="Compress websocket messages (permessage-deflate). Default: off when "
+        None,
+        description="Compress websocket messages (permessage-deflate). Default: off when "
         "the server binds a loopback address, where it only costs CPU (~4 ms per 110 kB page "
-        "answer to compress, then to inflate in the browser), on otherwise.")
+        "answer to compress, then to inflate in the browser), on otherwise.",
+    )
     database_url: str | None = Field(
-        None, description="SQLAlchemy URL of the store (jobs, saved scenarios). Default: the "
-        "SQLite file exocrutch.sqlite3 under the user's data directory, created on first use.")
+        None,
+        description="SQLAlchemy URL of the store (jobs, saved scenarios). Default: the "
+        "SQLite file exocrutch.sqlite3 under the user's data directory, created on first use.",
+    )
     gzip_level: int = Field(
-        1, ge=0, le=9, description="gzip level of HTTP answers of at least gzip_min_bytes to a "
+        1,
+        ge=0,
+        le=9,
+        description="gzip level of HTTP answers of at least gzip_min_bytes to a "
         "client that accepts gzip (1 fastest … 9 smallest; 0 off). Level 1 makes the 1.45 MB "
         "analysis 0.62 MB (level 6: 0.58 MB) for a tenth of level 6's CPU (bench/bench_gzip.py)."
-        " The page's websocket follows ws_deflate instead.")
+        " The page's websocket follows ws_deflate instead.",
+    )
     gzip_min_bytes: int = Field(
-        1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed.")
+        1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed."
+    )
     gc_freeze: bool = Field(
-        True, description="Freeze the objects alive after start-up (gc.freeze, app.gc_policy), "
-        "so Python's garbage collection no longer traverses them.")
+        True,
+        description="Freeze the objects alive after start-up (gc.freeze, app.gc_policy), "
+        "so Python's garbage collection no longer traverses them.",
+    )
     api_token: str | None = Field(
-        None, description="Bearer token every write to the saved scenarios needs "
+        None,
+        description="Bearer token every write to the saved scenarios needs "
         "(`Authorization: Bearer <token>`). Unset: the store is writable only when the server "
-        "binds a loopback address, read-only (403) anywhere else (app.api.access).")
+        "binds a loopback address, read-only (403) anywhere else (app.api.access).",
+    )
     chromium: str = Field(
-        "/usr/bin/chromium", description="Chromium executable that prints PDF reports "
-        "(app.report; Playwright drives it). Missing: PDF reports answer 503, HTML works.")
+        "/usr/bin/chromium",
+        description="Chromium executable that prints PDF reports "
+        "(app.report; Playwright drives it). Missing: PDF reports answer 503, HTML works.",
+    )
     report_timeout_s: float = Field(
-        120.0, gt=0, description="Longest time [s] one report (analysis, optional MuJoCo "
-        "verification, PDF printing) may take.")
+        120.0,
+        gt=0,
+        description="Longest time [s] one report (analysis, optional MuJoCo "
+        "verification, PDF printing) may take.",
+    )
 
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")

@@ -44,15 +44,18 @@ def validate(request: Any) -> tuple[int, dict[str, Any]]:
         raise ParameterError("body", "must be an object: scenario, free, budget, seed")
     unknown = set(request) - {"scenario", *DEFAULTS, "free"}
     if unknown:
-        raise ParameterError(sorted(unknown)[0], "unknown key; known: scenario, free, budget, "
-                             "seed, time_limit_s")
+        raise ParameterError(
+            sorted(unknown)[0], "unknown key; known: scenario, free, budget, seed, time_limit_s"
+        )
     sc = _base(request.get("scenario"))
     free = free_fields(sc, request.get("free"))
     limit = request.get("time_limit_s")
-    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
-                              or not 0 < limit <= 3600):
-        raise ParameterError("time_limit_s", f"must be a number of seconds in (0, 3600], "
-                             f"got {limit!r}")
+    if limit is not None and (
+        isinstance(limit, bool) or not isinstance(limit, (int, float)) or not 0 < limit <= 3600
+    ):
+        raise ParameterError(
+            "time_limit_s", f"must be a number of seconds in (0, 3600], got {limit!r}"
+        )
     budget = _integer(request, "budget", 2, MAX_BUDGET)
     stored = {
         "scenario": scenario_to_dict(sc),
@@ -64,14 +67,23 @@ def validate(request: Any) -> tuple[int, dict[str, Any]]:
     return budget, stored
 
 
-def run(request: dict[str, Any], map: MapFn,  # noqa: A002 (the job runner's map)
-        progress: Callable[[dict[int, Any]], None],
-        cancelled: Callable[[], bool]) -> dict[str, Any]:
+def run(
+    request: dict[str, Any],
+    map: MapFn,  # noqa: A002 (the job runner's map)
+    progress: Callable[[dict[int, Any]], None],
+    cancelled: Callable[[], bool],
+) -> dict[str, Any]:
     """The design of a stored request: items = the evaluations, summary = the result."""
-    result = design(scenario_from_dict(request["scenario"]), request["free"], map=map,
-                    budget=request["budget"], seed=request["seed"],
-                    time_limit=request["time_limit_s"], progress=progress,
-                    cancelled=cancelled)
+    result = design(
+        scenario_from_dict(request["scenario"]),
+        request["free"],
+        map=map,
+        budget=request["budget"],
+        seed=request["seed"],
+        time_limit=request["time_limit_s"],
+        progress=progress,
+        cancelled=cancelled,
+    )
     return result.to_dict()
 
 

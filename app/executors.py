@@ -51,7 +51,8 @@ class LocalProcesses:
         with self._lock:
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(
-                    self.workers, mp_context=multiprocessing.get_context("spawn"))
+                    self.workers, mp_context=multiprocessing.get_context("spawn")
+                )
                 # One task per worker at once: every process starts now (a pool spawns one
                 # only when no started one is idle), not in the middle of later work.
                 for _ in range(self.workers):
@@ -89,8 +90,9 @@ class DaskCluster:
 
         self.address = address
         self.client = Client(address, timeout=timeout_s, set_as_default=False)
-        threads = sum(w.get("nthreads", 1)
-                      for w in self.client.scheduler_info()["workers"].values())
+        threads = sum(
+            w.get("nthreads", 1) for w in self.client.scheduler_info()["workers"].values()
+        )
         self.workers = max(1, threads)
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
@@ -106,9 +108,9 @@ def chunk_size(points: int, workers: int) -> int:
     return max(1, min(16, -(-points // (4 * workers))))
 
 
-def ordered_map(executor: Executor, cancelled: Callable[[], bool] = lambda: False,
-                window: int | None = None
-                ) -> Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]:
+def ordered_map(
+    executor: Executor, cancelled: Callable[[], bool] = lambda: False, window: int | None = None
+) -> Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]:
     """A ``map(fn, tasks)`` on ``executor``: results in order, ``window`` (default two per
     worker) tasks in flight; once ``cancelled()`` it cancels the rest and ends."""
     size = window or 2 * executor.workers

@@ -55,8 +55,9 @@ def _col(rows: Sequence[Sequence[Any]], j: int) -> list[Any]:
     return [r[j] for r in rows]
 
 
-def _joint_columns(prefix: str, rows: Sequence[Sequence[Any]], names: Sequence[str],
-                   which: int) -> Iterable[tuple[str, str, list[Any]]]:
+def _joint_columns(
+    prefix: str, rows: Sequence[Sequence[Any]], names: Sequence[str], which: int
+) -> Iterable[tuple[str, str, list[Any]]]:
     for j, name in enumerate(names):
         yield f"{prefix}_{name}", _units(name)[which], _col(rows, j)
 
@@ -70,11 +71,16 @@ def stage1_table(s1: dict[str, Any]) -> str:
         cols += _joint_columns(key, s1[key], names, which)
     for contact in ("crutch", "foot"):
         force = s1[f"{contact}_force"]
-        cols += [(f"{contact}_force_tangential", "N", force["tangential"]),
-                 (f"{contact}_force_normal", "N", force["normal"])]
+        cols += [
+            (f"{contact}_force_tangential", "N", force["tangential"]),
+            (f"{contact}_force_normal", "N", force["normal"]),
+        ]
     cols += [(f"friction_ratio_{c}", "-", s1["friction_ratio"][c]) for c in ("crutch", "foot")]
-    cols += [("cond", "-", s1["cond"]), ("com_x", "m", _col(s1["com"], 0)),
-             ("com_z", "m", _col(s1["com"], 1))]
+    cols += [
+        ("cond", "-", s1["cond"]),
+        ("com_x", "m", _col(s1["com"], 0)),
+        ("com_z", "m", _col(s1["com"], 1)),
+    ]
     return _table(cols)
 
 
@@ -83,8 +89,11 @@ def stage2_table(s2: dict[str, Any]) -> str:
     tip (desired, nominal, simulated); only the two rows of names and units when infeasible."""
     names = s2["joint_names"]
     cols: list[tuple[str, str, Sequence[Any]]] = [
-        ("t", "s", s2["t"]), ("s", "s", s2["s"]), ("sdot", "-", s2["sdot"]),
-        ("sddot", "1/s", s2["sddot"])]
+        ("t", "s", s2["t"]),
+        ("s", "s", s2["s"]),
+        ("sdot", "-", s2["sdot"]),
+        ("sddot", "1/s", s2["sddot"]),
+    ]
     for which, key in enumerate(("q", "qd", "qdd")):
         cols += _joint_columns(key, s2[key], names, which)
     cols += [("tau4", "N*m", s2["tau4"]), ("tau5", "N*m", s2["tau5"]), ("f6", "N", s2["f6"])]
@@ -116,18 +125,25 @@ def region_table(region: dict[str, Any]) -> str:
 def inequalities_table(region: dict[str, Any]) -> str:
     """``region_inequalities.csv``: a·τ5 + b·f6 + c ≤ 0 lets the contact separate in ``mode``."""
     rows = region["inequalities"]
-    return _table([("mode", "-", [r["mode"] for r in rows]),
-                   ("a", "N/(N*m)", [r["a"] for r in rows]), ("b", "-", [r["b"] for r in rows]),
-                   ("c", "N", [r["c"] for r in rows]),
-                   ("denominator", "-", [r["denominator"] for r in rows])])
+    return _table(
+        [
+            ("mode", "-", [r["mode"] for r in rows]),
+            ("a", "N/(N*m)", [r["a"] for r in rows]),
+            ("b", "-", [r["b"] for r in rows]),
+            ("c", "N", [r["c"] for r in rows]),
+            ("denominator", "-", [r["denominator"] for r in rows]),
+        ]
+    )
 
 
 def csv_tables(result: dict[str, Any]) -> dict[str, str]:
     """File name → CSV text of every table."""
-    return {"stage1.csv": stage1_table(result["stage1"]),
-            "stage2.csv": stage2_table(result["stage2"]),
-            "region.csv": region_table(result["region"]),
-            "region_inequalities.csv": inequalities_table(result["region"])}
+    return {
+        "stage1.csv": stage1_table(result["stage1"]),
+        "stage2.csv": stage2_table(result["stage2"]),
+        "region.csv": region_table(result["region"]),
+        "region_inequalities.csv": inequalities_table(result["region"]),
+    }
 
 
 def csv_zip(result: dict[str, Any]) -> bytes:
@@ -139,8 +155,11 @@ def csv_zip(result: dict[str, Any]) -> bytes:
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
         for name, data in files.items():
-            zf.writestr(zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0)), data,
-                        compress_type=zipfile.ZIP_DEFLATED)
+            zf.writestr(
+                zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0)),
+                data,
+                compress_type=zipfile.ZIP_DEFLATED,
+            )
     return buf.getvalue()
 
 
@@ -168,11 +187,20 @@ def mot_text(result: dict[str, Any], name: str = "exocrutch_motion") -> str:
     then tab-separated columns ``time`` and the 9 coordinates (degrees; d6 in metres)."""
     names, rows = motion_rows(result)
     angle = [not n.startswith("d") for n in names]
-    lines = [name, "version=1", f"nRows={len(rows)}", f"nColumns={len(names) + 1}",
-             "inDegrees=yes", "endheader", "\t".join(["time", *names])]
+    lines = [
+        name,
+        "version=1",
+        f"nRows={len(rows)}",
+        f"nColumns={len(names) + 1}",
+        "inDegrees=yes",
+        "endheader",
+        "\t".join(["time", *names]),
+    ]
     nan = float("nan")
     for t, *q in rows:
-        vals = [(nan if v is None else math.degrees(v) if a else v)
-                for v, a in zip(q, angle, strict=True)]
+        vals = [
+            (nan if v is None else math.degrees(v) if a else v)
+            for v, a in zip(q, angle, strict=True)
+        ]
         lines.append("\t".join(f"{x:.8f}" for x in (t, *vals)))
     return "\n".join(lines) + "\n"

@@ -267,9 +267,7 @@ NOTE_CHARS = 100
 def _plotly_text(text: str) -> str:
     """Engine text as the figures show it: ≤, ≥, ṡ0 and "and" for ``<=``, ``>=``, ``sdot0`` and
     " & " (a pair of feet conditions; "&" is markup to Plotly and the page's path drawing)."""
-    return (
-        text.replace("<=", "≤").replace(">=", "≥").replace("sdot0", "ṡ0").replace(" & ", " and ")
-    )
+    return text.replace("<=", "≤").replace(">=", "≥").replace("sdot0", "ṡ0").replace(" & ", " and ")
 
 
 def _two_lines(text: str, chars: int = NOTE_CHARS) -> str:

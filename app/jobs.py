@@ -63,8 +63,11 @@ class JobKind:
 KINDS: dict[str, JobKind] = {}
 
 
-def register(name: str, validate: Callable[[Any], tuple[int, Any]],
-             run: Callable[[Any, MapFn, Progress, Cancelled], Any]) -> JobKind:
+def register(
+    name: str,
+    validate: Callable[[Any], tuple[int, Any]],
+    run: Callable[[Any, MapFn, Progress, Cancelled], Any],
+) -> JobKind:
     """Make ``name`` a job kind (see the module docstring)."""
     kind = KINDS[name] = JobKind(name, validate, run)
     return kind
@@ -78,8 +81,9 @@ class JobRunner:
     """Runs the jobs of ``store`` one at a time in a background thread on ``executor``
     (created on first use by ``make_executor``); at most ``max_queued`` wait."""
 
-    def __init__(self, store: Store, make_executor: Callable[[], Executor],
-                 max_queued: int = 8) -> None:
+    def __init__(
+        self, store: Store, make_executor: Callable[[], Executor], max_queued: int = 8
+    ) -> None:
         self.store = store
         self._make_executor = make_executor
         self._executor: Executor | None = None
@@ -140,8 +144,7 @@ class JobRunner:
     def _ensure_thread(self) -> None:
         if self._thread is None or not self._thread.is_alive():
             self._stopping = False
-            self._thread = threading.Thread(target=self._loop, name="exocrutch-jobs",
-                                            daemon=True)
+            self._thread = threading.Thread(target=self._loop, name="exocrutch-jobs", daemon=True)
             self._thread.start()
 
     def _loop(self) -> None:
@@ -166,11 +169,13 @@ class JobRunner:
 
         try:
             self.store.set_status(job_id, "running")
-            summary = KINDS[job["kind"]].run(job["request"], ordered_map(
-                self.executor, cancel.is_set), progress, cancel.is_set)
+            summary = KINDS[job["kind"]].run(
+                job["request"], ordered_map(self.executor, cancel.is_set), progress, cancel.is_set
+            )
             if self._stopping:
-                self.store.finish_job(job_id, "failed",
-                                      error="the server stopped while this job was running")
+                self.store.finish_job(
+                    job_id, "failed", error="the server stopped while this job was running"
+                )
             elif cancel.is_set():
                 self.store.finish_job(job_id, "cancelled", summary=summary)
             else:

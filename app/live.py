@@ -53,7 +53,10 @@ def start_live(
     try:
         deflate = ws_deflate(get_settings(), host)
         config = uvicorn.Config(
-            app or create_app(), host=host, port=port, log_level="warning",
+            app or create_app(),
+            host=host,
+            port=port,
+            log_level="warning",
             ws_per_message_deflate=deflate,
         )
         server = uvicorn.Server(config)

@@ -58,25 +58,46 @@ the contact-separation region, from one **scenario**.
 
 #: The tags of the operations, in the order the manual shows them; every router's tag is here.
 TAGS = (
-    {"name": "analysis", "description": "Stage 1, stage 2 and the lift-off region of a scenario "
-     "(`POST /analysis`), and the same result as CSV tables or an OpenSim motion "
-     "(`POST /export`)."},
-    {"name": "dynamics", "description": "M(q), B(q, q̇), G(q) and τ of the open 9-DOF chain "
-     "(eqs. 15–18, 24) at joint states you give."},
-    {"name": "model", "description": "The multibody model of a scenario as a file: URDF, MJCF "
-     "or an OpenSim 4 model."},
-    {"name": "verification", "description": "The analysis checked independently in MuJoCo with "
-     "real contacts (seconds per request)."},
-    {"name": "scenario", "description": "The default scenario and the named presets: starting "
-     "points for the POST bodies."},
-    {"name": "jobs", "description": "Long computations as jobs: sweeps (`POST /sweeps`), the "
-     "designer (`POST /design`), the nearest fixes (`POST /fixes`) and closed-loop robustness "
-     "(`POST /robustness`) answer 202 with an id; `GET /jobs/{id}` polls status, progress and "
-     "results, `DELETE /jobs/{id}` cancels, `GET /jobs` lists. Finished jobs are kept across "
-     "restarts."},
-    {"name": "saved scenarios", "description": "Scenarios kept in the store by name: save, "
-     "list, open, rename, delete. Writes need `Authorization: Bearer <token>` when "
-     "EXOCRUTCH_API_TOKEN is set, else a loopback bind."},
+    {
+        "name": "analysis",
+        "description": "Stage 1, stage 2 and the lift-off region of a scenario "
+        "(`POST /analysis`), and the same result as CSV tables or an OpenSim motion "
+        "(`POST /export`).",
+    },
+    {
+        "name": "dynamics",
+        "description": "M(q), B(q, q̇), G(q) and τ of the open 9-DOF chain "
+        "(eqs. 15–18, 24) at joint states you give.",
+    },
+    {
+        "name": "model",
+        "description": "The multibody model of a scenario as a file: URDF, MJCF "
+        "or an OpenSim 4 model.",
+    },
+    {
+        "name": "verification",
+        "description": "The analysis checked independently in MuJoCo with "
+        "real contacts (seconds per request).",
+    },
+    {
+        "name": "scenario",
+        "description": "The default scenario and the named presets: starting "
+        "points for the POST bodies.",
+    },
+    {
+        "name": "jobs",
+        "description": "Long computations as jobs: sweeps (`POST /sweeps`), the "
+        "designer (`POST /design`), the nearest fixes (`POST /fixes`) and closed-loop robustness "
+        "(`POST /robustness`) answer 202 with an id; `GET /jobs/{id}` polls status, progress and "
+        "results, `DELETE /jobs/{id}` cancels, `GET /jobs` lists. Finished jobs are kept across "
+        "restarts.",
+    },
+    {
+        "name": "saved scenarios",
+        "description": "Scenarios kept in the store by name: save, "
+        "list, open, rename, delete. Writes need `Authorization: Bearer <token>` when "
+        "EXOCRUTCH_API_TOKEN is set, else a loopback bind.",
+    },
     {"name": "meta", "description": "Liveness and version."},
 )
 
@@ -109,9 +130,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     # FastAPIOffline: a FastAPI app whose /docs and /redoc load their assets from the
     # fastapi-offline package instead of a CDN, so the manual works without internet.
-    app = FastAPIOffline(title="ExoCrutch", version=VERSION, description=DESCRIPTION,
-                         default_response_class=ORJSONResponse, lifespan=lifespan,
-                         openapi_tags=list(TAGS), generate_unique_id_function=operation_id)
+    app = FastAPIOffline(
+        title="ExoCrutch",
+        version=VERSION,
+        description=DESCRIPTION,
+        default_response_class=ORJSONResponse,
+        lifespan=lifespan,
+        openapi_tags=list(TAGS),
+        generate_unique_id_function=operation_id,
+    )
     app.state.settings = settings
     app.state.compute = compute
     app.state.slow_compute = slow_compute
@@ -119,8 +146,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     errors.install(app)
     app.add_middleware(BodyGuard, limit=settings.max_body_bytes, timeout=settings.body_timeout_s)
     if settings.gzip_level > 0:  # outermost: error bodies and every router's answers too
-        app.add_middleware(GZipMiddleware, minimum_size=settings.gzip_min_bytes,
-                           compresslevel=settings.gzip_level)
+        app.add_middleware(
+            GZipMiddleware, minimum_size=settings.gzip_min_bytes, compresslevel=settings.gzip_level
+        )
     for router in (health, scenario, analysis, dynamics, model, export, verify, jobs, studies):
         app.include_router(router.router, prefix=API_PREFIX)
     from app.api import compare, patient, report, scenarios  # the clinician's workflow

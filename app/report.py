@@ -33,11 +33,23 @@ REPORT_FIGURES = ("fig7", "fig8", "fig9", "fig11", "fig12", "phase")
 #: Plot width [px] that fits an A4 page with the print margins below.
 PRINT_WIDTH = 700
 #: Interpretation choices (AMBIGUITIES.md) and analysis options shown as "options in force".
-OPTIONS = ("gait.period_rule", "gait.td_fraction", "gait.spline_ends", "gait.hip_rule",
-           "gait.hip_base", "gait.pelvis_rule", "gait.crutch_lift", "crutch.rod_com",
-           "options.sdot0", "options.method", "options.region_velocity",
-           "options.include_foot_weight", "options.gravity", "sampling.rate_hz",
-           "sampling.stage2_grid")
+OPTIONS = (
+    "gait.period_rule",
+    "gait.td_fraction",
+    "gait.spline_ends",
+    "gait.hip_rule",
+    "gait.hip_base",
+    "gait.pelvis_rule",
+    "gait.crutch_lift",
+    "crutch.rod_com",
+    "options.sdot0",
+    "options.method",
+    "options.region_velocity",
+    "options.include_foot_weight",
+    "options.gravity",
+    "sampling.rate_hz",
+    "sampling.stage2_grid",
+)
 #: Summary entries already shown by ``figures.verdicts``; other yes/no entries of the summary
 #: (e.g. a verdict added later) are listed after them, with their ``<name>_reason``.
 _SHOWN = {"contact_ok", "no_slip_crutch", "no_slip_foot", "stage2_feasible", "region_inside"}
@@ -51,10 +63,14 @@ def digest(result: dict[str, Any], verification: dict[str, Any] | None = None) -
     """12 hex digits identifying the report's content: the complete scenario, its summary and
     the verification summary (SHA-256 of their canonical JSON)."""
     summary = {k: v for k, v in result["summary"].items() if k != "timing_ms"}
-    ver = None if verification is None else {k: verification.get(k)
-                                             for k in ("passed", "checks", "notes")}
-    blob = orjson.dumps([result["scenario"], summary, ver],
-                        option=orjson.OPT_SORT_KEYS | orjson.OPT_SERIALIZE_NUMPY)
+    ver = (
+        None
+        if verification is None
+        else {k: verification.get(k) for k in ("passed", "checks", "notes")}
+    )
+    blob = orjson.dumps(
+        [result["scenario"], summary, ver], option=orjson.OPT_SORT_KEYS | orjson.OPT_SERIALIZE_NUMPY
+    )
     return hashlib.sha256(blob).hexdigest()[:12]
 
 
@@ -87,13 +103,22 @@ def verdict_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
     rows = figures.verdicts(result)
     sm = result["summary"]
     for key, value in sm.items():
-        if key in _SHOWN or key.endswith("_reason") or not (value is None or
-                                                            isinstance(value, bool)):
+        if (
+            key in _SHOWN
+            or key.endswith("_reason")
+            or not (value is None or isinstance(value, bool))
+        ):
             continue
         stem = key.removesuffix("_feasible").removesuffix("_ok")
         reason = sm.get(f"{stem}_reason", sm.get(f"{key}_reason"))
-        rows.append({"id": key, "title": key.replace("_", " "), "ok": value,
-                     "reason": _reason_text(reason) or ("not evaluated" if value is None else "")})
+        rows.append(
+            {
+                "id": key,
+                "title": key.replace("_", " "),
+                "ok": value,
+                "reason": _reason_text(reason) or ("not evaluated" if value is None else ""),
+            }
+        )
     return rows
 
 
@@ -117,8 +142,15 @@ def _inputs(scenario: dict[str, Any], defaults: dict[str, Any]) -> str:
         for name, value in fields.items():
             doc = FIELD_DOCS[group][name]
             changed = value != defaults[group][name]
-            rows.append([f"<code>{_e(group)}.{_e(name)}</code>", _value(group, name, value),
-                         _e(doc.unit), _e(doc.text), "changed" if changed else ""])
+            rows.append(
+                [
+                    f"<code>{_e(group)}.{_e(name)}</code>",
+                    _value(group, name, value),
+                    _e(doc.unit),
+                    _e(doc.text),
+                    "changed" if changed else "",
+                ]
+            )
     return _table(["field", "value", "unit", "meaning", "vs paper"], rows, "inputs")
 
 
@@ -127,22 +159,33 @@ def _options(scenario: dict[str, Any]) -> str:
     for path in OPTIONS:
         group, name = path.split(".")
         doc = FIELD_DOCS[group][name]
-        rows.append([f"<code>{_e(path)}</code>", _value(group, name, scenario[group][name]),
-                     _e(doc.text)])
+        rows.append(
+            [f"<code>{_e(path)}</code>", _value(group, name, scenario[group][name]), _e(doc.text)]
+        )
     return _table(["option", "in force", "meaning"], rows)
 
 
 def _verification(ver: dict[str, Any] | None) -> str:
     if ver is None:
         return "<p>Not run for this report (ask for it with <code>verify=true</code>).</p>"
-    rows = [[_e(c.get("name")), _e(_fmt(c.get("error"))), _e(_fmt(c.get("tol"))),
-             _e(c.get("unit") or ""), "pass" if c.get("passed") else
-             ("info" if c.get("tol") is None else "FAIL")] for c in ver.get("checks", [])]
+    rows = [
+        [
+            _e(c.get("name")),
+            _e(_fmt(c.get("error"))),
+            _e(_fmt(c.get("tol"))),
+            _e(c.get("unit") or ""),
+            "pass" if c.get("passed") else ("info" if c.get("tol") is None else "FAIL"),
+        ]
+        for c in ver.get("checks", [])
+    ]
     notes = "".join(f"<li>{_e(n)}</li>" for n in ver.get("notes", []))
     verdict = "passed" if ver.get("passed") else "FAILED"
-    return (f'<p class="{"ok" if ver.get("passed") else "bad"}">MuJoCo verification '
-            f"{verdict}.</p>" + _table(["check", "error", "tolerance", "unit", ""], rows)
-            + (f"<ul>{notes}</ul>" if notes else ""))
+    return (
+        f'<p class="{"ok" if ver.get("passed") else "bad"}">MuJoCo verification '
+        f"{verdict}.</p>"
+        + _table(["check", "error", "tolerance", "unit", ""], rows)
+        + (f"<ul>{notes}</ul>" if notes else "")
+    )
 
 
 _CSS = """
@@ -170,8 +213,11 @@ def _json(x: Any) -> str:
     return orjson.dumps(x, option=orjson.OPT_SERIALIZE_NUMPY).decode().replace("</", "<\\/")
 
 
-def report_html(result: dict[str, Any], verification: dict[str, Any] | None = None,
-                defaults: dict[str, Any] | None = None) -> str:
+def report_html(
+    result: dict[str, Any],
+    verification: dict[str, Any] | None = None,
+    defaults: dict[str, Any] | None = None,
+) -> str:
     """The self-contained report of one analysis ``result`` (the engine's result dict).
 
     ``verification``: ``services.verification_dict`` of a MuJoCo run, or ``None``;
@@ -184,14 +230,24 @@ def report_html(result: dict[str, Any], verification: dict[str, Any] | None = No
     verdicts = "".join(
         f'<tr class="{"ok" if v["ok"] else "bad" if v["ok"] is False else "na"}" '
         f'data-verdict="{_e(v["id"])}"><td>{"✓" if v["ok"] else "✗" if v["ok"] is False else "–"}'
-        f'</td><td>{_e(v["title"])}</td><td>{_e(v["reason"])}</td></tr>'
-        for v in verdict_rows(result))
-    numbers = _table(["quantity", "value"], [
-        [_e(k.replace("_", " ")), _e(_fmt(v))] for k, v in sm.items()
-        if k not in ("timing_ms", "stage1_peak_ratio")])
-    paper = _table(["quantity", "paper", "ours", "agrees"], [
-        [_e(r["quantity"]), _e(r["paper"]), _e(r["ours"]), _e(_fmt(r["match"]))]
-        for r in figures.paper_rows(result)])
+        f"</td><td>{_e(v['title'])}</td><td>{_e(v['reason'])}</td></tr>"
+        for v in verdict_rows(result)
+    )
+    numbers = _table(
+        ["quantity", "value"],
+        [
+            [_e(k.replace("_", " ")), _e(_fmt(v))]
+            for k, v in sm.items()
+            if k not in ("timing_ms", "stage1_peak_ratio")
+        ],
+    )
+    paper = _table(
+        ["quantity", "paper", "ours", "agrees"],
+        [
+            [_e(r["quantity"]), _e(r["paper"]), _e(r["ours"]), _e(_fmt(r["match"]))]
+            for r in figures.paper_rows(result)
+        ],
+    )
     specs = {}
     sections = []
     for fid in REPORT_FIGURES:
@@ -199,8 +255,10 @@ def report_html(result: dict[str, Any], verification: dict[str, Any] | None = No
         spec["layout"].update(width=PRINT_WIDTH, autosize=False)
         specs[fid] = spec
         title = spec["layout"].get("title", {}).get("text", fid)
-        sections.append(f'<section class="figure" data-figure="{fid}"><h2>{_e(title)}</h2>'
-                        f'<div class="plot" id="plot-{fid}"></div></section>')
+        sections.append(
+            f'<section class="figure" data-figure="{fid}"><h2>{_e(title)}</h2>'
+            f'<div class="plot" id="plot-{fid}"></div></section>'
+        )
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <title>ExoCrutch report {dig}</title>
@@ -253,8 +311,7 @@ def figure_csv(spec: dict[str, Any]) -> str:
             continue
         xt, yt = _axis_title(lay, tr.get("xaxis"), "x"), _axis_title(lay, tr.get("yaxis"), "y")
         for x, y in zip(xs, ys, strict=True):
-            w.writerow([tr.get("name", ""), "" if x is None else x, "" if y is None else y,
-                        xt, yt])
+            w.writerow([tr.get("name", ""), "" if x is None else x, "" if y is None else y, xt, yt])
     return out.getvalue()
 
 
@@ -262,15 +319,18 @@ def report_pdf(page_html: str, chromium: str, timeout_s: float = 60.0) -> bytes:
     """``page_html`` printed to A4 PDF by Chromium at ``chromium`` (Playwright's public API);
     raises :class:`PdfUnavailable` when Playwright or the browser is missing."""
     if not Path(chromium).exists():
-        raise PdfUnavailable(f"PDF reports need Chromium, not found at {chromium} (install it, "
-                             "e.g. `apt-get install chromium`, or set EXOCRUTCH_CHROMIUM); the "
-                             "HTML report (format=html) works without it")
+        raise PdfUnavailable(
+            f"PDF reports need Chromium, not found at {chromium} (install it, "
+            "e.g. `apt-get install chromium`, or set EXOCRUTCH_CHROMIUM); the "
+            "HTML report (format=html) works without it"
+        )
     try:
         from playwright.sync_api import sync_playwright
     except ModuleNotFoundError as exc:
-        raise PdfUnavailable("PDF reports need the playwright package (pip install "
-                             "playwright); the HTML report (format=html) works without it"
-                             ) from exc
+        raise PdfUnavailable(
+            "PDF reports need the playwright package (pip install "
+            "playwright); the HTML report (format=html) works without it"
+        ) from exc
     ms = 1e3 * timeout_s
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
@@ -281,21 +341,34 @@ def report_pdf(page_html: str, chromium: str, timeout_s: float = 60.0) -> bytes:
             page.set_content(page_html, wait_until="load")
             page.wait_for_function("() => window.reportReady || window.reportError")
             error = page.evaluate("() => window.reportError || null")
-            drawn = page.evaluate("() => document.querySelectorAll("
-                                  "'section.figure .plot .plot-container').length")
+            drawn = page.evaluate(
+                "() => document.querySelectorAll('section.figure .plot .plot-container').length"
+            )
             wanted = page_html.count('<section class="figure"')
             if error or drawn != wanted:
-                raise RuntimeError(f"the report's figures failed to draw ({drawn} of {wanted}): "
-                                   f"{error or 'no plot'}")
-            return page.pdf(format="A4", print_background=True, outline=True, tagged=True,
-                            margin={"top": "12mm", "bottom": "12mm", "left": "12mm",
-                                    "right": "12mm"})
+                raise RuntimeError(
+                    f"the report's figures failed to draw ({drawn} of {wanted}): "
+                    f"{error or 'no plot'}"
+                )
+            return page.pdf(
+                format="A4",
+                print_background=True,
+                outline=True,
+                tagged=True,
+                margin={"top": "12mm", "bottom": "12mm", "left": "12mm", "right": "12mm"},
+            )
         finally:
             browser.close()
 
 
 #: Chromium flags for a headless print on a server (no GPU, no sandbox inside containers, no
 #: background traffic).
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--no-first-run", "--disable-sync", "--disable-dev-shm-usage"]
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+    "--disable-dev-shm-usage",
+]

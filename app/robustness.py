@@ -87,13 +87,18 @@ def validate(request: Any) -> tuple[int, dict[str, Any]]:
     (scenario complete, settings checked); ``ParameterError`` naming the field."""
     sc, settings, rest = _resolve(request)
     if settings.samples > MAX_JOB_SAMPLES:
-        raise ParameterError("samples", f"at most {MAX_JOB_SAMPLES} in one job, got "
-                             f"{settings.samples}")
+        raise ParameterError(
+            "samples", f"at most {MAX_JOB_SAMPLES} in one job, got {settings.samples}"
+        )
     return settings.samples, {"scenario": scenario_to_dict(sc), **rest}
 
 
-def run(request: dict[str, Any], map: Map, progress: Callable[[dict[int, Any]], None],
-        cancelled: Callable[[], bool]) -> dict[str, Any]:
+def run(
+    request: dict[str, Any],
+    map: Map,
+    progress: Callable[[dict[int, Any]], None],
+    cancelled: Callable[[], bool],
+) -> dict[str, Any]:
     """Run the analysis on the job runner's ``map``; each sampled plant's runs are stored as
     the job's item ``index`` as it finishes (without the traces), the result is the summary."""
 

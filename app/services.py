@@ -127,8 +127,9 @@ class AnalysisCache:
         with self._lock:
             return self._pending.get(key)
 
-    def entry(self, sc: Scenario, compute: Callable[[Scenario], Analysis] | None = None
-              ) -> tuple[CacheEntry, bool]:
+    def entry(
+        self, sc: Scenario, compute: Callable[[Scenario], Analysis] | None = None
+    ) -> tuple[CacheEntry, bool]:
         """The cache entry of ``sc`` and whether it was already there (or being computed);
         a miss is computed by ``compute`` (default ``analyze`` here; the API passes one that
         runs it in a worker process).
@@ -163,8 +164,9 @@ class AnalysisCache:
             self._items[key] = item
             self._items.move_to_end(key)
             self.bytes += item.cost
-            while len(self._items) > 1 and (len(self._items) > self.maxsize
-                                            or self.bytes > self.max_bytes):
+            while len(self._items) > 1 and (
+                len(self._items) > self.maxsize or self.bytes > self.max_bytes
+            ):
                 self.bytes -= self._items.popitem(last=False)[1].cost
             del self._pending[key]
         pending.set_result(item)

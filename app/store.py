@@ -81,8 +81,7 @@ class Job(Base):
 
 class JobItem(Base):
     __tablename__ = "job_items"
-    job_id: Mapped[str] = mapped_column(
-        ForeignKey("jobs.id", ondelete="CASCADE"), primary_key=True)
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id", ondelete="CASCADE"), primary_key=True)
     index: Mapped[int] = mapped_column(Integer, primary_key=True)
     data: Mapped[Any] = mapped_column(JSON)
 
@@ -107,14 +106,26 @@ def default_url() -> str:
 
 
 def _job_dict(job: Job) -> dict[str, Any]:
-    return {"id": job.id, "kind": job.kind, "status": job.status, "done": job.done,
-            "total": job.total, "error": job.error, "created_at": _iso(job.created_at),
-            "updated_at": _iso(job.updated_at)}
+    return {
+        "id": job.id,
+        "kind": job.kind,
+        "status": job.status,
+        "done": job.done,
+        "total": job.total,
+        "error": job.error,
+        "created_at": _iso(job.created_at),
+        "updated_at": _iso(job.updated_at),
+    }
 
 
 def _scenario_dict(row: SavedScenario, body: bool) -> dict[str, Any]:
-    out = {"id": row.id, "name": row.name, "notes": row.notes,
-           "created_at": _iso(row.created_at), "updated_at": _iso(row.updated_at)}
+    out = {
+        "id": row.id,
+        "name": row.name,
+        "notes": row.notes,
+        "created_at": _iso(row.created_at),
+        "updated_at": _iso(row.updated_at),
+    }
     if body:
         out["scenario"] = row.scenario
     return out
@@ -127,8 +138,10 @@ class Store:
         self.url = url or default_url()
         sqlite = self.url.startswith("sqlite")
         self.engine = create_engine(
-            self.url, connect_args={"check_same_thread": False} if sqlite else {},
-            pool_pre_ping=not sqlite)
+            self.url,
+            connect_args={"check_same_thread": False} if sqlite else {},
+            pool_pre_ping=not sqlite,
+        )
         if sqlite:
             event.listen(self.engine, "connect", _sqlite_pragmas)
         self._session = sessionmaker(self.engine, expire_on_commit=False)
@@ -141,12 +154,20 @@ class Store:
             if not versions:
                 s.add(SchemaVersion(version=SCHEMA_VERSION))
             elif versions != [SCHEMA_VERSION]:
-                raise StoreError(f"database {self.url} has schema version {versions}, this "
-                                 f"ExoCrutch reads version {SCHEMA_VERSION}")
+                raise StoreError(
+                    f"database {self.url} has schema version {versions}, this "
+                    f"ExoCrutch reads version {SCHEMA_VERSION}"
+                )
             # Jobs cannot outlive the process that ran them.
-            s.execute(update(Job).where(Job.status.in_(("queued", "running"))).values(
-                status="failed", error="the server stopped while this job was running",
-                updated_at=_now()))
+            s.execute(
+                update(Job)
+                .where(Job.status.in_(("queued", "running")))
+                .values(
+                    status="failed",
+                    error="the server stopped while this job was running",
+                    updated_at=_now(),
+                )
+            )
 
     @contextmanager
     def session(self) -> Iterator[Session]:
@@ -159,8 +180,9 @@ class Store:
 
     # Jobs ------------------------------------------------------------------------------
     def create_job(self, kind: str, total: int, request: Any) -> dict[str, Any]:
-        job = Job(id=uuid.uuid4().hex, kind=kind, status="queued", done=0, total=total,
-                  request=request)
+        job = Job(
+            id=uuid.uuid4().hex, kind=kind, status="queued", done=0, total=total, request=request
+        )
         with self.session() as s:
             s.add(job)
             s.flush()
@@ -170,8 +192,11 @@ class Store:
         if status not in JOB_STATUSES:
             raise ValueError(f"status: {status!r} is not one of {JOB_STATUSES}")
         with self.session() as s:
-            s.execute(update(Job).where(Job.id == job_id).values(
-                status=status, error=error, updated_at=_now()))
+            s.execute(
+                update(Job)
+                .where(Job.id == job_id)
+                .values(status=status, error=error, updated_at=_now())
+            )
 
     def add_items(self, job_id: str, items: dict[int, Any], done: int | None = None) -> None:
         """Store finished items by index and set ``done`` (default: the number stored)."""
@@ -182,13 +207,17 @@ class Store:
                 done = s.scalar(select(func.count()).where(JobItem.job_id == job_id))
             s.execute(update(Job).where(Job.id == job_id).values(done=done, updated_at=_now()))
 
-    def finish_job(self, job_id: str, status: str, summary: Any = None,
-                   error: str | None = None) -> None:
+    def finish_job(
+        self, job_id: str, status: str, summary: Any = None, error: str | None = None
+    ) -> None:
         if status not in FINISHED:
             raise ValueError(f"status: {status!r} is not one of {FINISHED}")
         with self.session() as s:
-            s.execute(update(Job).where(Job.id == job_id).values(
-                status=status, summary=summary, error=error, updated_at=_now()))
+            s.execute(
+                update(Job)
+                .where(Job.id == job_id)
+                .values(status=status, summary=summary, error=error, updated_at=_now())
+            )
 
     def get_job(self, job_id: str) -> dict[str, Any] | None:
         """The job's status fields and its ``request`` and ``summary``; None when unknown."""
@@ -202,8 +231,11 @@ class Store:
         """The stored items with index in [offset, offset + limit), in index order, as
         ``{"index": i, "data": …}``."""
         with self.session() as s:
-            q = select(JobItem.index, JobItem.data).where(
-                JobItem.job_id == job_id, JobItem.index >= offset).order_by(JobItem.index)
+            q = (
+                select(JobItem.index, JobItem.data)
+                .where(JobItem.job_id == job_id, JobItem.index >= offset)
+                .order_by(JobItem.index)
+            )
             if limit is not None:
                 q = q.where(JobItem.index < offset + limit)
             return [{"index": i, "data": d} for i, d in s.execute(q)]
@@ -257,8 +289,9 @@ class Store:
 
     def delete_scenario(self, scenario_id: str) -> bool:
         with self.session() as s:
-            return s.execute(
-                delete(SavedScenario).where(SavedScenario.id == scenario_id)).rowcount > 0
+            return (
+                s.execute(delete(SavedScenario).where(SavedScenario.id == scenario_id)).rowcount > 0
+            )
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:

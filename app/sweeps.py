@@ -29,8 +29,12 @@ def _base(data: Any) -> Scenario:
 
 def plan(request: dict[str, Any]) -> SweepPlan:
     """The plan of a (stored or submitted) sweep request; ``ParameterError`` naming the field."""
-    return plan_sweep(_base(request.get("scenario")), request.get("params"),
-                      request.get("scenarios"), request.get("fields"))
+    return plan_sweep(
+        _base(request.get("scenario")),
+        request.get("params"),
+        request.get("scenarios"),
+        request.get("fields"),
+    )
 
 
 def validate(request: dict[str, Any]) -> tuple[int, dict[str, Any]]:
@@ -44,8 +48,9 @@ def validate(request: dict[str, Any]) -> tuple[int, dict[str, Any]]:
     return len(p), stored
 
 
-def run(request: dict[str, Any], map: jobs.MapFn, progress: jobs.Progress,
-        cancelled: jobs.Cancelled) -> dict[str, Any]:
+def run(
+    request: dict[str, Any], map: jobs.MapFn, progress: jobs.Progress, cancelled: jobs.Cancelled
+) -> dict[str, Any]:
     """Evaluate every point; the summary counts the points by limiting constraint."""
     p = plan(request)
     workers = getattr(map, "workers", 1)
@@ -56,8 +61,13 @@ def run(request: dict[str, Any], map: jobs.MapFn, progress: jobs.Progress,
         if point is not None:
             key = point["limit"] or "feasible"
             limits[key] = limits.get(key, 0) + 1
-    return {"points": len(p), "done": sum(pt is not None for pt in points), "limits": limits,
-            "workers": workers, "elapsed_s": time.perf_counter() - t0}
+    return {
+        "points": len(p),
+        "done": sum(pt is not None for pt in points),
+        "limits": limits,
+        "workers": workers,
+        "elapsed_s": time.perf_counter() - t0,
+    }
 
 
 jobs.register("sweep", validate, run)

@@ -65,20 +65,23 @@ def main() -> None:
         list(ex.map(evaluate, work[: args.workers]))  # start the workers
         pooled, b = rate(ex.map, work)
         assert a == b, "the pool's results differ from the serial ones"
-        print(f"evaluations/s on the paper's body, {args.points} LHS points of the default "
-              f"free fields: serial {serial:.2f}/s, {args.workers} workers {pooled:.2f}/s "
-              f"(x{pooled / serial:.2f})")
+        print(
+            f"evaluations/s on the paper's body, {args.points} LHS points of the default "
+            f"free fields: serial {serial:.2f}/s, {args.workers} workers {pooled:.2f}/s "
+            f"(x{pooled / serial:.2f})"
+        )
         for contacts in ("whole_body", "legs_welded"):
             patient = patient_75kg(contacts)
             t0 = time.perf_counter()
             r = design(patient, map=ex.map, budget=args.budget, seed=0)
             dt = time.perf_counter() - t0
-            values = ", ".join(f"{f.path} {v:.4g}" for f, v in zip(r.free, r.values,
-                                                                   strict=True))
-            print(f"75 kg patient ({patient.total_mass:.1f} kg with the device), {contacts}: "
-                  f"{r.evaluations} evaluations in {dt:.1f} s ({r.evaluations / dt:.2f}/s, "
-                  f"stopped: {r.stopped}); feasible {r.feasible}, margin {r.margin:.4g}, "
-                  f"binding {r.binding.code}; {values}")
+            values = ", ".join(f"{f.path} {v:.4g}" for f, v in zip(r.free, r.values, strict=True))
+            print(
+                f"75 kg patient ({patient.total_mass:.1f} kg with the device), {contacts}: "
+                f"{r.evaluations} evaluations in {dt:.1f} s ({r.evaluations / dt:.2f}/s, "
+                f"stopped: {r.stopped}); feasible {r.feasible}, margin {r.margin:.4g}, "
+                f"binding {r.binding.code}; {values}"
+            )
 
 
 if __name__ == "__main__":

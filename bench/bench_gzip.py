@@ -27,10 +27,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-TARGETS = (("analysis", "POST", "/api/v1/analysis"),
-           ("analysis ?decimate=10", "POST", "/api/v1/analysis?decimate=10"),
-           ("plotly.min.js", "GET", "/vendor/plotly.min.js"),
-           ("health", "GET", "/api/v1/health"))
+TARGETS = (
+    ("analysis", "POST", "/api/v1/analysis"),
+    ("analysis ?decimate=10", "POST", "/api/v1/analysis?decimate=10"),
+    ("plotly.min.js", "GET", "/vendor/plotly.min.js"),
+    ("health", "GET", "/api/v1/health"),
+)
 
 
 def free_port() -> int:
@@ -39,8 +41,9 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def fetch(conn: http.client.HTTPConnection, method: str, path: str,
-          gzip: bool) -> tuple[float, int, int]:
+def fetch(
+    conn: http.client.HTTPConnection, method: str, path: str, gzip: bool
+) -> tuple[float, int, int]:
     """(ms to fetch and inflate, bytes on the wire, bytes of the answer)."""
     headers = {"Accept-Encoding": "gzip" if gzip else "identity"}
     if method == "POST":
@@ -49,8 +52,11 @@ def fetch(conn: http.client.HTTPConnection, method: str, path: str,
     conn.request(method, path, body=b"{}" if method == "POST" else None, headers=headers)
     r = conn.getresponse()
     wire = r.read()
-    body = zlib.decompress(wire, 16 + zlib.MAX_WBITS) if r.getheader(
-        "Content-Encoding") == "gzip" else wire
+    body = (
+        zlib.decompress(wire, 16 + zlib.MAX_WBITS)
+        if r.getheader("Content-Encoding") == "gzip"
+        else wire
+    )
     ms = 1e3 * (time.perf_counter() - t0)
     assert r.status == 200, (path, r.status)
     return ms, len(wire), len(body)
@@ -59,9 +65,23 @@ def fetch(conn: http.client.HTTPConnection, method: str, path: str,
 def serve(level: int, port: int) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "EXOCRUTCH_GZIP_LEVEL": str(level)}
     server = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "app.main:create_app", "--factory", "--host",
-         "127.0.0.1", "--port", str(port), "--log-level", "warning", "--no-access-log"],
-        cwd=ROOT, env=env)
+        [
+            sys.executable,
+            "-m",
+            "uvicorn",
+            "app.main:create_app",
+            "--factory",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+            "--no-access-log",
+        ],
+        cwd=ROOT,
+        env=env,
+    )
     deadline = time.time() + 60
     while True:
         try:
@@ -96,10 +116,12 @@ def main() -> int:
                         times[gz].append(ms)
                         sizes[gz] = wire
                 ident, gzip = (statistics.median(times[g]) for g in (False, True))
-                print(f"  {label:22s} {size / 1e3:8.1f} kB → {sizes[True] / 1e3:8.1f} kB "
-                      f"(× {sizes[True] / sizes[False]:.2f})   identity {ident:7.2f} ms  gzip "
-                      f"{gzip:7.2f} ms (× {gzip / ident:.2f}, +{gzip - ident:.2f} ms)",
-                      flush=True)
+                print(
+                    f"  {label:22s} {size / 1e3:8.1f} kB → {sizes[True] / 1e3:8.1f} kB "
+                    f"(× {sizes[True] / sizes[False]:.2f})   identity {ident:7.2f} ms  gzip "
+                    f"{gzip:7.2f} ms (× {gzip / ident:.2f}, +{gzip - ident:.2f} ms)",
+                    flush=True,
+                )
             conn.close()
         finally:
             server.terminate()

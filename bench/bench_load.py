@@ -67,8 +67,9 @@ def _client(
     out.put([(s.kind, s.latency_s, s.status, s.cache, s.error) for s in samples])
 
 
-def run_case(server: Server, kind: str, clients: int, seconds: float, base: int
-             ) -> tuple[int, float]:
+def run_case(
+    server: Server, kind: str, clients: int, seconds: float, base: int
+) -> tuple[int, float]:
     """One case; prints its line and returns the first scenario number it left unused and
     the throughput [req/s]."""
     rss0 = server.rss_mb()
@@ -113,8 +114,11 @@ def main() -> None:
     ap.add_argument(
         "--kinds", default="cached,uncached", help=f"comma-separated, of {', '.join(KINDS)}"
     )
-    ap.add_argument("--workers", default="", help="worker process counts, comma-separated "
-                    "(default: the server's setting, once)")
+    ap.add_argument(
+        "--workers",
+        default="",
+        help="worker process counts, comma-separated (default: the server's setting, once)",
+    )
     args = ap.parse_args()
     counts = [int(c) for c in args.clients.split(",")]
     kinds = args.kinds.split(",")
@@ -134,14 +138,16 @@ def main() -> None:
             rates[w, kind] = rate
     if len(workers) > 1:
         for kind in kinds:
-            ratios = ", ".join(f"{w}: {rates[w, kind]:.1f} req/s = "
-                               f"{rates[w, kind] / rates[workers[0], kind]:.2f}×"
-                               for w in workers)
+            ratios = ", ".join(
+                f"{w}: {rates[w, kind]:.1f} req/s = {rates[w, kind] / rates[workers[0], kind]:.2f}×"
+                for w in workers
+            )
             print(f"{kind} at {counts[-1]} clients by workers: {ratios}")
 
 
-def run_server(env: dict[str, str], kinds: list[str], counts: list[int], seconds: float
-               ) -> dict[str, float]:
+def run_server(
+    env: dict[str, str], kinds: list[str], counts: list[int], seconds: float
+) -> dict[str, float]:
     """One server with ``env``: every case; each kind's throughput at the last client count."""
     server = Server.start(free_port(), free_port(), env)
     last: dict[str, float] = {}

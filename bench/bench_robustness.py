@@ -24,8 +24,9 @@ from engine.params import Friction, Options, Scenario
 from engine.perturbation import Criteria, Perturbation
 from engine.verify.closed_loop import nominal, rollout_stage1, rollout_stage2, sample_plant
 
-SC = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6),
-              options=Options(stage2_contacts="legs_welded"))  # the paper's scope (welded legs)
+SC = Scenario(
+    friction=Friction(mu_crutch=2.5, mu_foot=0.6), options=Options(stage2_contacts="legs_welded")
+)  # the paper's scope (welded legs)
 PERT = Perturbation(mass_error=0.1, length_error=0.02, com_error=0.05)
 
 
@@ -38,8 +39,10 @@ def closed_rollout(i: int) -> tuple[bool, float]:
     c0 = time.process_time()
     nom = nominal(SC, ControlSettings())
     plant = sample_plant(nom, PERT, np.random.default_rng([0, i]))
-    ok = all(roll(nom, plant, PERT, Criteria(), True).success
-             for roll in (rollout_stage1, rollout_stage2))
+    ok = all(
+        roll(nom, plant, PERT, Criteria(), True).success
+        for roll in (rollout_stage1, rollout_stage2)
+    )
     return ok, time.process_time() - c0
 
 
@@ -66,20 +69,26 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     n = args.rollouts
-    print(f"{n} closed-loop rollouts of both stages; {os.cpu_count()} CPUs, "
-          f"load {os.getloadavg()[0]:.1f}")
+    print(
+        f"{n} closed-loop rollouts of both stages; {os.cpu_count()} CPUs, "
+        f"load {os.getloadavg()[0]:.1f}"
+    )
     serial, out1 = run(n, 1)
     par, outk = run(n, args.workers)
     assert [o[0] for o in out1] == [o[0] for o in outk], "the same plants, the same verdicts"
     cpu = float(np.mean([o[1] for o in out1]))
-    print(f"serial    : {serial:7.2f} s  {n / serial:6.2f} rollouts/s  "
-          f"(CPU {1e3 * cpu:.0f} ms per rollout; success {sum(o[0] for o in out1)}/{n})")
+    print(
+        f"serial    : {serial:7.2f} s  {n / serial:6.2f} rollouts/s  "
+        f"(CPU {1e3 * cpu:.0f} ms per rollout; success {sum(o[0] for o in out1)}/{n})"
+    )
     print(f"{args.workers} workers : {par:7.2f} s  {n / par:6.2f} rollouts/s")
     print(f"speed-up  : {serial / par:7.2f} x   (target >= 1.7 on 2 workers)")
-    print(f"200 rollouts, extrapolated: serial {200 * serial / n:.0f} s, "
-          f"{args.workers} workers {200 * par / n:.0f} s (target <= 60 s); "
-          f"at the CPU time per rollout on {args.workers} free cores: "
-          f"{200 * cpu / args.workers:.0f} s")
+    print(
+        f"200 rollouts, extrapolated: serial {200 * serial / n:.0f} s, "
+        f"{args.workers} workers {200 * par / n:.0f} s (target <= 60 s); "
+        f"at the CPU time per rollout on {args.workers} free cores: "
+        f"{200 * cpu / args.workers:.0f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -29,8 +29,12 @@ from engine.sweep import SweepPlan, plan_sweep, run_sweep  # noqa: E402
 def plan(points: int) -> SweepPlan:
     n = max(1, round(math.sqrt(points)))
     m = max(1, points // n)
-    return plan_sweep(params=[{"path": "gait.d", "start": 0.24, "stop": 0.30, "num": n},
-                              {"path": "body.M4", "start": 3.0, "stop": 8.0, "num": m}])
+    return plan_sweep(
+        params=[
+            {"path": "gait.d", "start": 0.24, "stop": 0.30, "num": n},
+            {"path": "body.M4", "start": 3.0, "stop": 8.0, "num": m},
+        ]
+    )
 
 
 def timed(p: SweepPlan, executor: Executor | None) -> tuple[float, list]:
@@ -43,8 +47,10 @@ def timed(p: SweepPlan, executor: Executor | None) -> tuple[float, list]:
 
 
 def strip(points: list) -> list:
-    return [{**q, "summary": {k: v for k, v in q["summary"].items() if k != "timing_ms"}}
-            for q in points]
+    return [
+        {**q, "summary": {k: v for k, v in q["summary"].items() if k != "timing_ms"}}
+        for q in points
+    ]
 
 
 def main() -> None:
@@ -56,11 +62,14 @@ def main() -> None:
     from distributed import LocalCluster
 
     p = plan(args.points)
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; "
-          f"{len(p)} points, summary only")
+    print(
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; "
+        f"{len(p)} points, summary only"
+    )
     local = LocalProcesses(args.workers)
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None)
+    cluster = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
     dask = DaskCluster(cluster.scheduler_address)
     try:
         warm = plan(2 * args.workers)  # imports and first-call costs, off the clock
@@ -69,15 +78,16 @@ def main() -> None:
         for run in range(1, args.repeat + 1):
             serial_s, serial = timed(p, None)
             rows = [("serial loop", serial_s)]
-            for name, ex in ((f"{args.workers} processes", local),
-                             ("dask LocalCluster 2×1", dask)):
+            for name, ex in ((f"{args.workers} processes", local), ("dask LocalCluster 2×1", dask)):
                 seconds, points = timed(p, ex)
                 assert strip(points) == strip(serial), f"{name}: points differ from serial"
                 rows.append((name, seconds))
             print(f"run {run}: load average {os.getloadavg()[0]:.2f}")
             for name, seconds in rows:
-                print(f"  {name:>22}: {seconds:7.2f} s  {60 * len(p) / seconds:8.0f} "
-                      f"analyses/min  {serial_s / seconds:5.2f}× serial")
+                print(
+                    f"  {name:>22}: {seconds:7.2f} s  {60 * len(p) / seconds:8.0f} "
+                    f"analyses/min  {serial_s / seconds:5.2f}× serial"
+                )
     finally:
         dask.shutdown()
         cluster.close()

@@ -16,14 +16,22 @@ import engine.model as model
 from engine.anthropometry import Patient, patient_scenario, segments
 from engine.pipeline import analyze
 
-POINTS = {"shank": ("shank_l_com", "shank_r_com"), "thigh": ("thigh_l_com", "thigh_r_com"),
-          "pelvis": ("pelvis_com",), "trunk": ("trunk_com",)}
+POINTS = {
+    "shank": ("shank_l_com", "shank_r_com"),
+    "thigh": ("thigh_l_com", "thigh_r_com"),
+    "pelvis": ("pelvis_com",),
+    "trunk": ("trunk_com",),
+}
 NUMBERS = ("lambda_n_min", "foot_normal_min", "mu_crutch", "mu_foot")
 
 
 def summary(p: Patient, deleva: bool) -> dict:
-    ratio = {n: s.inertia_deleva / s.inertia_rod for s in segments(p) if s.inertia_deleva
-             for n in POINTS[s.name]}
+    ratio = {
+        n: s.inertia_deleva / s.inertia_rod
+        for s in segments(p)
+        if s.inertia_deleva
+        for n in POINTS[s.name]
+    }
 
     def swapped(build):
         def build_with_deleva(*args, **kw):
@@ -32,23 +40,31 @@ def summary(p: Patient, deleva: bool) -> dict:
             for i, name in enumerate(m.point_names):
                 inertia[i] *= ratio.get(name, 1.0)
             return dataclasses.replace(m, inertia=inertia)
+
         return build_with_deleva
 
     sc = patient_scenario(p)
     if not deleva:
         return analyze(sc).to_dict()["summary"]
-    with mock.patch("engine.pipeline.full_model", swapped(model.full_model)), \
-            mock.patch("engine.stage1.full_model", swapped(model.full_model)), \
-            mock.patch("engine.stage2.reduced_model", swapped(model.reduced_model)):
+    with (
+        mock.patch("engine.pipeline.full_model", swapped(model.full_model)),
+        mock.patch("engine.stage1.full_model", swapped(model.full_model)),
+        mock.patch("engine.stage2.reduced_model", swapped(model.reduced_model)),
+    ):
         return analyze(sc).to_dict()["summary"]
 
 
 def main() -> None:
     for p in (Patient(1.75, 75.0, "male"), Patient(1.62, 60.0, "female")):
         rods, dl = summary(p, False), summary(p, True)
-        print(f"{p.sex} {p.height_m} m {p.mass_kg} kg: I(de Leva)/I(rod) = "
-              + ", ".join(f"{s.name} {s.inertia_deleva / s.inertia_rod:.2f}"
-                          for s in segments(p) if s.inertia_deleva))
+        print(
+            f"{p.sex} {p.height_m} m {p.mass_kg} kg: I(de Leva)/I(rod) = "
+            + ", ".join(
+                f"{s.name} {s.inertia_deleva / s.inertia_rod:.2f}"
+                for s in segments(p)
+                if s.inertia_deleva
+            )
+        )
         for k in NUMBERS:
             a, b = rods[k], dl[k]
             r = f" (× {b / a:.3f})" if a and b else ""

@@ -105,8 +105,18 @@ ANKLE_HEIGHT = 0.039
 TOE_SHARE = 0.75
 
 #: Segments whose masses make up the body (each of the limbs counted twice).
-_WHOLE_BODY = {"head": 1, "upper_trunk": 1, "middle_trunk": 1, "lower_trunk": 1,
-               "upper_arm": 2, "forearm": 2, "hand": 2, "thigh": 2, "shank": 2, "foot": 2}
+_WHOLE_BODY = {
+    "head": 1,
+    "upper_trunk": 1,
+    "middle_trunk": 1,
+    "lower_trunk": 1,
+    "upper_arm": 2,
+    "forearm": 2,
+    "hand": 2,
+    "thigh": 2,
+    "shank": 2,
+    "foot": 2,
+}
 
 SEGMENTS = ("foot", "shank", "thigh", "pelvis", "trunk")
 PER_LEG = ("foot", "shank", "thigh")
@@ -147,8 +157,10 @@ class Patient:
     sex: str
 
     def __post_init__(self) -> None:
-        for name, (lo, hi), unit in (("height_m", HEIGHT_RANGE, "m"),
-                                     ("mass_kg", MASS_RANGE, "kg")):
+        for name, (lo, hi), unit in (
+            ("height_m", HEIGHT_RANGE, "m"),
+            ("mass_kg", MASS_RANGE, "kg"),
+        ):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 raise ParameterError(name, f"must be a finite number, got {v!r}")
@@ -197,16 +209,24 @@ def _parts_trunk(sex: str, scale: float, mass: float) -> list[tuple[float, float
     def part(k: str, top: float, n: int = 1) -> tuple[float, float, float]:
         """Segment ``k`` hanging down from height ``top``, its centre com_pct of its length
         below the top (all rows here are measured from their upper endpoint)."""
-        return (n * t[k].mass_pct * norm, top - t[k].com_pct / 100 * length(k),
-                t[k].r_transverse_pct / 100 * length(k))
+        return (
+            n * t[k].mass_pct * norm,
+            top - t[k].com_pct / 100 * length(k),
+            t[k].r_transverse_pct / 100 * length(k),
+        )
 
     supr = length("upper_trunk") + length("middle_trunk")
     c7 = supr + length("trunk_cerv") - length("trunk_supr")  # C7 above the suprasternale
     elbow = supr - length("upper_arm")
     wrist = elbow - length("forearm")
-    return [part("head", c7 + length("head")), part("upper_trunk", supr),
-            part("middle_trunk", length("middle_trunk")),
-            part("upper_arm", supr, 2), part("forearm", elbow, 2), part("hand", wrist, 2)]
+    return [
+        part("head", c7 + length("head")),
+        part("upper_trunk", supr),
+        part("middle_trunk", length("middle_trunk")),
+        part("upper_arm", supr, 2),
+        part("forearm", elbow, 2),
+        part("hand", wrist, 2),
+    ]
 
 
 def segments(patient: Patient, device: Device | None = None) -> tuple[Segment, ...]:
@@ -237,12 +257,24 @@ def segments(patient: Patient, device: Device | None = None) -> tuple[Segment, .
     trunk_inertia = sum(p[0] * (p[2] ** 2 + (p[1] - trunk_com) ** 2) for p in parts)
     human = {  # name: (kg, length m, centre fraction from the proximal joint, I about the centre)
         "foot": (t["foot"].mass_pct * norm, ANKLE_HEIGHT * patient.height_m, 0.5, None),
-        "shank": (t["shank"].mass_pct * norm, length("shank"), t["shank"].com_pct / 100,
-                  rod("shank")),
-        "thigh": (t["thigh"].mass_pct * norm, length("thigh"), t["thigh"].com_pct / 100,
-                  rod("thigh")),
-        "pelvis": (t["lower_trunk"].mass_pct * norm, length("lower_trunk"),
-                   1 - t["lower_trunk"].com_pct / 100, rod("lower_trunk")),
+        "shank": (
+            t["shank"].mass_pct * norm,
+            length("shank"),
+            t["shank"].com_pct / 100,
+            rod("shank"),
+        ),
+        "thigh": (
+            t["thigh"].mass_pct * norm,
+            length("thigh"),
+            t["thigh"].com_pct / 100,
+            rod("thigh"),
+        ),
+        "pelvis": (
+            t["lower_trunk"].mass_pct * norm,
+            length("lower_trunk"),
+            1 - t["lower_trunk"].com_pct / 100,
+            rod("lower_trunk"),
+        ),
         "trunk": (trunk_kg, trunk_len, trunk_com / trunk_len, trunk_inertia),
     }
     out = []
@@ -257,8 +289,13 @@ def segments(patient: Patient, device: Device | None = None) -> tuple[Segment, .
 def foot_lengths(patient: Patient) -> tuple[float, float]:
     """Ankle → toe and ankle → heel horizontal lengths [m] (``l_af``, ``l_ab``): Table 4's
     heel–toe length scaled to the height, split ``TOE_SHARE`` : 1 − ``TOE_SHARE`` (N-P2)."""
-    foot = TABLE4[patient.sex]["foot"].length_mm * 1e-3 * patient.height_m * 1e3 / STATURE_MM[
-        patient.sex]
+    foot = (
+        TABLE4[patient.sex]["foot"].length_mm
+        * 1e-3
+        * patient.height_m
+        * 1e3
+        / STATURE_MM[patient.sex]
+    )
     return TOE_SHARE * foot, (1 - TOE_SHARE) * foot
 
 
@@ -277,8 +314,9 @@ def patient_body(patient: Patient, device: Device | None = None, base: Body | No
     return dataclasses.replace(base, com_fractions=coms, **fields)
 
 
-def patient_scenario(patient: Patient, device: Device | None = None,
-                     base: Scenario | None = None) -> Scenario:
+def patient_scenario(
+    patient: Patient, device: Device | None = None, base: Scenario | None = None
+) -> Scenario:
     """``base`` (default: the paper's scenario) with the patient's ``Body``; everything else
     (crutch, gait, bounds, options) is ``base``'s."""
     base = base or Scenario()

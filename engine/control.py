@@ -80,8 +80,7 @@ class Stage2Weights:
     gain: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("angle_tol", "length_tol", "rate_tol", "speed_tol", "tau5_scale",
-                     "f6_scale"):
+        for name in ("angle_tol", "length_tol", "rate_tol", "speed_tol", "tau5_scale", "f6_scale"):
             _positive(f"control.stage2.{name}", getattr(self, name))
         _nonnegative("control.stage2.terminal", self.terminal)
         _nonnegative("control.stage2.gain", self.gain)
@@ -195,7 +194,11 @@ class Stage1Controller:
     taken against the reference at j, the feedforward at k."""
 
     def __init__(
-        self, model: ChainModel, ref: Motion, gains: Stage1Gains, bound: np.ndarray,
+        self,
+        model: ChainModel,
+        ref: Motion,
+        gains: Stage1Gains,
+        bound: np.ndarray,
         terms: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, ...]] | None = None,
     ) -> None:
         self.terms = terms or ChainTerms(model)  # any evaluator of the nominal (M, h, W, Ẇq̇)
@@ -221,8 +224,9 @@ def reduced_dynamics(model: ChainModel, x: np.ndarray, u: np.ndarray) -> np.ndar
     """Eq. (29) of the reduced model as ẋ = f(x, u): x = (q, q̇) (N, 6), u = (τ5, f6) (N, 2),
     τ4 = 0 (θ4 passive); (N, 6)."""
     tau = np.concatenate([np.zeros((len(u), 1)), u], axis=1)
-    return np.concatenate([x[:, 3:], dynamics.forward_dynamics(model, x[:, :3], x[:, 3:], tau)],
-                          axis=1)
+    return np.concatenate(
+        [x[:, 3:], dynamics.forward_dynamics(model, x[:, :3], x[:, 3:], tau)], axis=1
+    )
 
 
 def linearise(model: ChainModel, x0: np.ndarray, u0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -233,7 +237,7 @@ def linearise(model: ChainModel, x0: np.ndarray, u0: np.ndarray) -> tuple[np.nda
     du = np.concatenate([np.zeros((2, 6)), np.eye(2) * FD_STEP_U], axis=1)
     steps = np.concatenate([dx, du])  # (8, 8)
     z = np.concatenate([x0, u0], axis=1)  # (K, 8)
-    zz = (z[:, None, None, :] + np.array([1.0, -1.0])[None, :, None, None] * steps[None, None])
+    zz = z[:, None, None, :] + np.array([1.0, -1.0])[None, :, None, None] * steps[None, None]
     zz = zz.reshape(-1, 8)
     f = reduced_dynamics(model, zz[:, :6], zz[:, 6:]).reshape(K, 2, 8, 6)
     h = np.concatenate([np.full(6, FD_STEP_X), np.full(2, FD_STEP_U)])
@@ -242,7 +246,12 @@ def linearise(model: ChainModel, x0: np.ndarray, u0: np.ndarray) -> tuple[np.nda
 
 
 def riccati(
-    t: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Qf: np.ndarray,
+    t: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    Qf: np.ndarray,
     rtol: float = 1e-8,
 ) -> np.ndarray:
     """S(t) (K, 6, 6) of −Ṡ = Q + AᵀS + SA − S B R⁻¹ Bᵀ S, S(t_f) = Q_f, integrated backwards
@@ -261,8 +270,16 @@ def riccati(
         return -(Q + a.T @ S + S @ a - SB @ Ri @ SB.T).ravel()
 
     scale = max(float(np.abs(Qf).max()), float(np.abs(Q).max()) * (t[-1] - t[0]))
-    sol = solve_ivp(rhs, (t[-1], t[0]), Qf.ravel(), method="DOP853", t_eval=t[::-1],
-                    rtol=rtol, atol=rtol * scale, first_step=1e-3 * (t[-1] - t[0]))
+    sol = solve_ivp(
+        rhs,
+        (t[-1], t[0]),
+        Qf.ravel(),
+        method="DOP853",
+        t_eval=t[::-1],
+        rtol=rtol,
+        atol=rtol * scale,
+        first_step=1e-3 * (t[-1] - t[0]),
+    )
     if not sol.success:
         raise RuntimeError(f"Riccati integration failed: {sol.message}")
     S = sol.y.T[::-1].reshape(-1, n, n)
@@ -295,8 +312,13 @@ class TVLQR:
 
 
 def tvlqr(
-    model: ChainModel, t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray,
-    weights: Stage2Weights, bound: np.ndarray,
+    model: ChainModel,
+    t: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    u: np.ndarray,
+    weights: Stage2Weights,
+    bound: np.ndarray,
 ) -> TVLQR:
     """TVLQR about the time-scaled stage-2 trajectory t (K,), q, qd (K, 3), u = (τ5, f6) (K, 2)
     (module doc). The linearisation is taken at the samples, the gains scaled by

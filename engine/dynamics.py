@@ -76,8 +76,9 @@ def mass_matrix(model: ChainModel, q: np.ndarray) -> np.ndarray:
     return J.transpose(0, 2, 1) @ J + model.rotational_inertia
 
 
-def bias_forces(model: ChainModel, q: np.ndarray, qd: np.ndarray, *,
-                trig: Trig | None = None) -> np.ndarray:
+def bias_forces(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray, *, trig: Trig | None = None
+) -> np.ndarray:
     """Eq. (15): B(q, q̇) = Σ_j M_j J_jᵀ (J̇_j q̇) (N, n), the Coriolis and centrifugal forces."""
     q, (s, c) = _setup(model, q, trig)
     qd = as_samples("qd", qd, model.ndof)
@@ -93,25 +94,30 @@ def gravity_forces(model: ChainModel, q: np.ndarray, *, trig: Trig | None = None
     return direction_forces(model, q, (zero, zero + model.gravity * mu), trig=t)
 
 
-def terms(model: ChainModel, q: np.ndarray,
-          qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def terms(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(M, B, G) of eq. (15) at (q, q̇)."""
     q, t = _setup(model, q, None)
-    return mass_matrix(model, q), bias_forces(model, q, qd, trig=t), gravity_forces(model, q,
-                                                                                   trig=t)
+    return (
+        mass_matrix(model, q),
+        bias_forces(model, q, qd, trig=t),
+        gravity_forces(model, q, trig=t),
+    )
 
 
-def inverse_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *,
-                     trig: Trig | None = None) -> np.ndarray:
+def inverse_dynamics(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, trig: Trig | None = None
+) -> np.ndarray:
     """Eq. (24) solved for the generalised forces: τ = M q̈ + B + G (N, n), as the virtual work
     of the d'Alembert forces plus the rotational inertia Σ_j I_j A_jᵀ A_j q̈ (module docstring).
     ``trig`` as in ``kinematics``."""
     return inverse_dynamics_and_momentum(model, q, qd, qdd, trig=trig)[0]
 
 
-def inverse_dynamics_and_momentum(model: ChainModel, q: np.ndarray, qd: np.ndarray,
-                                  qdd: np.ndarray, *,
-                                  trig: Trig | None = None) -> tuple[np.ndarray, np.ndarray]:
+def inverse_dynamics_and_momentum(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, trig: Trig | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """τ = M q̈ + B + G (N, n) and the rate of linear momentum of the moving masses
     Σ_j M_j p̈_j (N, 2) [N], from one evaluation of the acceleration direction terms X:
     Σ_j M_j p̈_j = X·μ."""
@@ -125,8 +131,9 @@ def inverse_dynamics_and_momentum(model: ChainModel, q: np.ndarray, qd: np.ndarr
     return tau, np.stack([ax @ mu, az @ mu], axis=1)
 
 
-def forward_dynamics(model: ChainModel, q: np.ndarray, qd: np.ndarray,
-                     tau: np.ndarray) -> np.ndarray:
+def forward_dynamics(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray, tau: np.ndarray
+) -> np.ndarray:
     """Eq. (29): q̈ = M⁻¹(τ − B − G) (N, n)."""
     tau = as_samples("tau", tau, model.ndof)
     M, B, G = terms(model, q, qd)
@@ -138,8 +145,9 @@ def kinetic_energy(model: ChainModel, q: np.ndarray, qd: np.ndarray) -> np.ndarr
     qd = as_samples("qd", qd, model.ndof)
     idx = model.massive
     v = velocities(model, q, qd, idx)
-    return (0.5 * np.einsum("p,npc,npc->n", model.mass[idx], v, v)
-            + 0.5 * np.einsum("ni,ij,nj->n", qd, model.rotational_inertia, qd))
+    return 0.5 * np.einsum("p,npc,npc->n", model.mass[idx], v, v) + 0.5 * np.einsum(
+        "ni,ij,nj->n", qd, model.rotational_inertia, qd
+    )
 
 
 def potential_energy(model: ChainModel, q: np.ndarray) -> np.ndarray:
@@ -148,8 +156,9 @@ def potential_energy(model: ChainModel, q: np.ndarray) -> np.ndarray:
     return model.gravity * positions(model, q, idx)[..., 1] @ model.mass[idx]
 
 
-def centre_of_mass(model: ChainModel, q: np.ndarray, qd: np.ndarray | None = None, *,
-                   trig: Trig | None = None):
+def centre_of_mass(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray | None = None, *, trig: Trig | None = None
+):
     """Moving-mass centre of mass (N, 2) [m] (and its velocity if ``qd`` is given)."""
     q, (s, c) = _setup(model, q, trig)
     _, mu = mass_moments(model)

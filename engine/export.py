@@ -299,14 +299,19 @@ def collisions(sc: Scenario) -> tuple[Collision, ...]:
     """The foot boxes (sole to ankle, heel to toe) and the tip sphere (module doc)."""
     b = sc.body
     feet = tuple(
-        Collision(link, f"{link}_sole", "box", 0.5 * (b.l_af - b.l_ab), (sole + 0.5) * b.L0,
-                  (b.l_af + b.l_ab, FOOT_WIDTH, b.L0))
+        Collision(
+            link,
+            f"{link}_sole",
+            "box",
+            0.5 * (b.l_af - b.l_ab),
+            (sole + 0.5) * b.L0,
+            (b.l_af + b.l_ab, FOOT_WIDTH, b.L0),
+        )
         for link, sole in FOOT_SOLE.items()
     )
     # On the rod, whose frame is the tip: a consumer that takes inertia from geometry for a
     # link without <inertial> (MuJoCo) would give the massless crutch_tip link mass.
-    return (*feet, Collision("crutch_rod", "crutch_tip_contact", "sphere", 0.0, 0.0,
-                             (TIP_RADIUS,)))
+    return (*feet, Collision("crutch_rod", "crutch_tip_contact", "sphere", 0.0, 0.0, (TIP_RADIUS,)))
 
 
 # --------------------------------------------------------------------------------------- URDF
@@ -359,8 +364,11 @@ def to_urdf(scenario: Scenario) -> str:
                 "    </visual>",
             ]
         for col in shapes.get(li.name, ()):
-            geom = (f'<box size="{_v(*col.size)}"/>' if col.shape == "box"
-                    else f'<sphere radius="{_n(col.size[0])}"/>')
+            geom = (
+                f'<box size="{_v(*col.size)}"/>'
+                if col.shape == "box"
+                else f'<sphere radius="{_n(col.size[0])}"/>'
+            )
             out += [
                 f"    <collision name={quoteattr(col.name)}>",
                 f'      <origin xyz="{_v(col.x, 0, col.z)}" rpy="0 0 0"/>',
@@ -637,8 +645,9 @@ def to_osim(scenario: Scenario) -> str:
         body = _xml(bodies, "Body", name=li.name)
         _xml(body, "mass", _n(ine.mass if ine else 0.0))
         _xml(body, "mass_center", _v(0.0, ine.com_z if ine else 0.0, 0.0))
-        _xml(body, "inertia", _v(ine.ixx, ine.izz, ine.iyy, 0, 0, 0) if ine else _v(0, 0, 0,
-                                                                                        0, 0, 0))
+        _xml(
+            body, "inertia", _v(ine.ixx, ine.izz, ine.iyy, 0, 0, 0) if ine else _v(0, 0, 0, 0, 0, 0)
+        )
         if li.kind == "revolute":
             kind, turn = "PinJoint", OSIM_FLIP if li.sign > 0 else (0.0, 0.0, 0.0)
             rng = _v(-REVOLUTE_LIMIT, REVOLUTE_LIMIT)
@@ -654,8 +663,10 @@ def to_osim(scenario: Scenario) -> str:
         _xml(coord, "clamped", "false")
         _xml(coord, "locked", "false")
         frames = _xml(joint, "frames")
-        for name, socket, origin in ((f"{li.parent}_offset", parent, li.offset),
-                                     (f"{li.name}_offset", f"/bodyset/{li.name}", 0.0)):
+        for name, socket, origin in (
+            (f"{li.parent}_offset", parent, li.offset),
+            (f"{li.name}_offset", f"/bodyset/{li.name}", 0.0),
+        ):
             frame = _xml(frames, "PhysicalOffsetFrame", name=name)
             _xml(frame, "socket_parent", socket)
             _xml(frame, "translation", _v(0.0, origin, 0.0))

@@ -75,26 +75,69 @@ FIELDS: tuple[Field, ...] = (
     Field("crutch.M6", "crutch rod mass", "kg", (0.0, MAX_MASS), (0.2, 10.0), _CRUTCH_PART),
     Field("crutch.L5", "upper crutch length", "m", (0.0, MAX_LENGTH), (0.2, 1.5), _CRUTCH_PART),
     Field("crutch.L6", "crutch rod length", "m", (0.0, MAX_LENGTH), (0.2, 1.5), _CRUTCH_PART),
-    Field("bounds.tau5_max", "shoulder motor torque limit", "N·m", (0.0, MAX_EFFORT),
-          (10.0, 20_000.0), "up to about 5× the paper's 4,100 N·m"),
-    Field("bounds.f6_max", "crutch motor force limit", "N", (0.0, MAX_EFFORT),
-          (10.0, 20_000.0), "up to about 7× the paper's 2,700 N"),
-    Field("bounds.leg_torque_max", "knee and hip torque limit", "N·m", (0.0, MAX_EFFORT),
-          (10.0, 1_000.0), "exoskeleton knee and hip drives"),
-    Field("friction.mu_foot", "μ_foot", "", (0.0, 5.0), (0.01, 1.0),
-          "μ ≤ 1.0: shoe soles on floors"),
-    Field("friction.mu_crutch", "μ_crutch", "", (0.0, 5.0), (0.01, 2.0),
-          "rubber crutch tips reach about 1 on dry floors (the page flags more); 2 bounds "
-          "the search"),
-    Field("gait.d", "step length", "m", (0.0, MAX_LENGTH), (0.15, 0.6),
-          "a walking step (the default apex gait.L_ao 0.25 m needs d ≥ 0.125 m)"),
+    Field(
+        "bounds.tau5_max",
+        "shoulder motor torque limit",
+        "N·m",
+        (0.0, MAX_EFFORT),
+        (10.0, 20_000.0),
+        "up to about 5× the paper's 4,100 N·m",
+    ),
+    Field(
+        "bounds.f6_max",
+        "crutch motor force limit",
+        "N",
+        (0.0, MAX_EFFORT),
+        (10.0, 20_000.0),
+        "up to about 7× the paper's 2,700 N",
+    ),
+    Field(
+        "bounds.leg_torque_max",
+        "knee and hip torque limit",
+        "N·m",
+        (0.0, MAX_EFFORT),
+        (10.0, 1_000.0),
+        "exoskeleton knee and hip drives",
+    ),
+    Field(
+        "friction.mu_foot", "μ_foot", "", (0.0, 5.0), (0.01, 1.0), "μ ≤ 1.0: shoe soles on floors"
+    ),
+    Field(
+        "friction.mu_crutch",
+        "μ_crutch",
+        "",
+        (0.0, 5.0),
+        (0.01, 2.0),
+        "rubber crutch tips reach about 1 on dry floors (the page flags more); 2 bounds the search",
+    ),
+    Field(
+        "gait.d",
+        "step length",
+        "m",
+        (0.0, MAX_LENGTH),
+        (0.15, 0.6),
+        "a walking step (the default apex gait.L_ao 0.25 m needs d ≥ 0.125 m)",
+    ),
     Field("gait.v", "walking speed", "m/s", (0.0, MAX_SPEED), (0.05, 1.5), "assisted walking"),
-    Field("gait.td_fraction", "double-support fraction", "", (0.0, 0.9), (0.0, 0.6),
-          "double support of a slow gait"),
-    Field("gait.crutch_lift", "crutch lift", "m", (0.0, MAX_LENGTH), (0.01, 0.3),
-          "clearing the floor without a high swing"),
-    Field("gait.lean", "trunk lean", "rad", (-0.8, 0.8), (0.0, 0.5),
-          "a forward lean up to about 29°"),
+    Field(
+        "gait.td_fraction",
+        "double-support fraction",
+        "",
+        (0.0, 0.9),
+        (0.0, 0.6),
+        "double support of a slow gait",
+    ),
+    Field(
+        "gait.crutch_lift",
+        "crutch lift",
+        "m",
+        (0.0, MAX_LENGTH),
+        (0.01, 0.3),
+        "clearing the floor without a high swing",
+    ),
+    Field(
+        "gait.lean", "trunk lean", "rad", (-0.8, 0.8), (0.0, 0.5), "a forward lean up to about 29°"
+    ),
 )
 FIELD_BY_PATH = {f.path: f for f in FIELDS}
 
@@ -213,8 +256,11 @@ def nearest_fixes(
             if x0 is None:
                 continue
             for up in (True, False):
-                side = [(x, ev) for (j, x), ev in zip(tasks, evs, strict=False)
-                        if j == i and (x > x0) == up]
+                side = [
+                    (x, ev)
+                    for (j, x), ev in zip(tasks, evs, strict=False)
+                    if j == i and (x > x0) == up
+                ]
                 bad = x0
                 for x, ev in side:
                     if _holds(ev, key):
@@ -227,9 +273,7 @@ def nearest_fixes(
     reported: set[int] = set()
     out: list[Fix] = []
     while True:
-        finished = {i for i, x0 in enumerate(x0s) if x0 is not None} - {
-            b.field for b in active
-        }
+        finished = {i for i, x0 in enumerate(x0s) if x0 is not None} - {b.field for b in active}
         for i in sorted(finished - reported):
             fixes = _fixes(i, chosen[i], x0s[i], failing, brackets)
             out += fixes

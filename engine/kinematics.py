@@ -64,9 +64,14 @@ def lengths(model: ChainModel, points: np.ndarray | None = None) -> np.ndarray:
     return np.hstack([model.L[idx], model.D[idx][:, stretched(model)]])
 
 
-def direction_terms(model: ChainModel, q: np.ndarray, trig: Trig, order: str,
-                    qd: np.ndarray | None = None,
-                    qdd: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def direction_terms(
+    model: ChainModel,
+    q: np.ndarray,
+    trig: Trig,
+    order: str,
+    qd: np.ndarray | None = None,
+    qdd: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """x and z direction terms [X | Y] (N, K + k) of the point positions (``order="p"``),
     velocities ("v"), accelerations ("a") or bias accelerations ("b", q̈ = 0): the point
     quantity is [X | Y] · LD_jᵀ (module docstring). q, qd, qdd (N, n) arrays; ``trig`` from
@@ -95,12 +100,15 @@ def direction_terms(model: ChainModel, q: np.ndarray, trig: Trig, order: str,
     if not k.size:
         return X[0], X[1]
     d6 = q[:, model.prismatic, None]
-    return tuple(np.concatenate([x, d6 * x[:, k] + y], axis=1)  # type: ignore[return-value]
-                 for x, y in zip(X, Y, strict=True))
+    return tuple(
+        np.concatenate([x, d6 * x[:, k] + y], axis=1)  # type: ignore[return-value]
+        for x, y in zip(X, Y, strict=True)
+    )
 
 
-def _points(model: ChainModel, terms: tuple[np.ndarray, np.ndarray], points,
-            base: bool = False) -> np.ndarray:
+def _points(
+    model: ChainModel, terms: tuple[np.ndarray, np.ndarray], points, base: bool = False
+) -> np.ndarray:
     """Σ over directions for the selected points: (N, P, 2)."""
     LD = lengths(model, points).T  # (K + k, P)
     x, z = terms[0] @ LD, terms[1] @ LD
@@ -119,31 +127,52 @@ def _prepare(model: ChainModel, q: np.ndarray, trig: Trig | None, points=None):
         L, D = model.L[idx], model.D[idx]
         used = np.flatnonzero(L.any(axis=0) | D.any(axis=0)) if L.any() or D.any() else [0]
         model = dataclasses.replace(
-            model, point_names=tuple(model.point_names[i] for i in idx), A=model.A[used],
-            phi0=model.phi0[used], L=L[:, used], D=D[:, used], mass=model.mass[idx],
-            inertia=model.inertia[idx], body_dir=np.full(idx.size, -1))
+            model,
+            point_names=tuple(model.point_names[i] for i in idx),
+            A=model.A[used],
+            phi0=model.phi0[used],
+            L=L[:, used],
+            D=D[:, used],
+            mass=model.mass[idx],
+            inertia=model.inertia[idx],
+            body_dir=np.full(idx.size, -1),
+        )
         if trig is not None:
             trig = (trig[0][:, used], trig[1][:, used])
     return model, q, direction_trig(model, q) if trig is None else trig
 
 
-def positions(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *,
-              trig: Trig | None = None) -> np.ndarray:
+def positions(
+    model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *, trig: Trig | None = None
+) -> np.ndarray:
     """p(q) = p_base + Σ_k ℓ_k e(φ_k) for the selected points, (N, P, 2)."""
     model, q, t = _prepare(model, q, trig, points)
     return _points(model, direction_terms(model, q, t, "p"), None, base=True)
 
 
-def velocities(model: ChainModel, q: np.ndarray, qd: np.ndarray,
-               points: np.ndarray | None = None, *, trig: Trig | None = None) -> np.ndarray:
+def velocities(
+    model: ChainModel,
+    q: np.ndarray,
+    qd: np.ndarray,
+    points: np.ndarray | None = None,
+    *,
+    trig: Trig | None = None,
+) -> np.ndarray:
     """ṗ = J q̇, (N, P, 2)."""
     model, q, t = _prepare(model, q, trig, points)
     qd = as_samples("qd", qd, model.ndof)
     return _points(model, direction_terms(model, q, t, "v", qd), None)
 
 
-def accelerations(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                  points: np.ndarray | None = None, *, trig: Trig | None = None) -> np.ndarray:
+def accelerations(
+    model: ChainModel,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    points: np.ndarray | None = None,
+    *,
+    trig: Trig | None = None,
+) -> np.ndarray:
     """p̈ = J q̈ + J̇ q̇, (N, P, 2)."""
     model, q, t = _prepare(model, q, trig, points)
     qd = as_samples("qd", qd, model.ndof)
@@ -151,26 +180,41 @@ def accelerations(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
     return _points(model, direction_terms(model, q, t, "a", qd, qdd), None)
 
 
-def bias_accelerations(model: ChainModel, q: np.ndarray, qd: np.ndarray,
-                       points: np.ndarray | None = None, *,
-                       trig: Trig | None = None) -> np.ndarray:
+def bias_accelerations(
+    model: ChainModel,
+    q: np.ndarray,
+    qd: np.ndarray,
+    points: np.ndarray | None = None,
+    *,
+    trig: Trig | None = None,
+) -> np.ndarray:
     """J̇q̇ = Σ_k (2 ℓ̇_k φ̇_k n_k − ℓ_k φ̇_k² e_k): the point acceleration when q̈ = 0, (N, P, 2)."""
     model, q, t = _prepare(model, q, trig, points)
     qd = as_samples("qd", qd, model.ndof)
     return _points(model, direction_terms(model, q, t, "b", qd), None)
 
 
-def motion_of_points(model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                     points: np.ndarray | None = None, *,
-                     trig: Trig | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def motion_of_points(
+    model: ChainModel,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    points: np.ndarray | None = None,
+    *,
+    trig: Trig | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions, velocities and accelerations (p, ṗ, p̈), each (N, P, 2), sharing sin/cos."""
     model, q, t = _prepare(model, q, trig, points)
-    return (positions(model, q, trig=t), velocities(model, q, qd, trig=t),
-            accelerations(model, q, qd, qdd, trig=t))
+    return (
+        positions(model, q, trig=t),
+        velocities(model, q, qd, trig=t),
+        accelerations(model, q, qd, qdd, trig=t),
+    )
 
 
-def jacobians(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *,
-              trig: Trig | None = None) -> np.ndarray:
+def jacobians(
+    model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *, trig: Trig | None = None
+) -> np.ndarray:
     """∂p/∂q = Σ_k (D_k e_k δ_{i,d6} + ℓ_k n_k A_ki), (N, P, 2, n). Eq. (14)'s W is the tip row."""
     model, q, (s, c) = _prepare(model, q, trig, points)
     L, D = model.L, model.D
@@ -189,8 +233,14 @@ def jacobians(model: ChainModel, q: np.ndarray, points: np.ndarray | None = None
     return J
 
 
-def generalised_forces(model: ChainModel, q: np.ndarray, forces: np.ndarray,
-                       points: np.ndarray | None = None, *, trig: Trig | None = None) -> np.ndarray:
+def generalised_forces(
+    model: ChainModel,
+    q: np.ndarray,
+    forces: np.ndarray,
+    points: np.ndarray | None = None,
+    *,
+    trig: Trig | None = None,
+) -> np.ndarray:
     """Σ_p J_p(q)ᵀ f_p: the generalised force of point forces ``forces`` (N, P, 2) applied at the
     selected points (virtual work), (N, n), without forming the Jacobians."""
     _, q, t = _prepare(model, q, trig)
@@ -199,8 +249,13 @@ def generalised_forces(model: ChainModel, q: np.ndarray, forces: np.ndarray,
     return direction_forces(model, q, sums, trig=t)
 
 
-def direction_forces(model: ChainModel, q: np.ndarray, sums: tuple[np.ndarray, np.ndarray], *,
-                     trig: Trig | None = None) -> np.ndarray:
+def direction_forces(
+    model: ChainModel,
+    q: np.ndarray,
+    sums: tuple[np.ndarray, np.ndarray],
+    *,
+    trig: Trig | None = None,
+) -> np.ndarray:
     """Generalised forces from the per-direction force sums: given F = Σ_p f_p [L_p | D_p,k]
     (x and z, each (N, K + k)) for point forces f_p, returns Σ_p J_pᵀ f_p (N, n):
 

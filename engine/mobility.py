@@ -27,15 +27,32 @@ from .errors import ParameterError
 PLANAR = 3
 
 #: The nine joints of eq. (1) (Table 2), each with f = 1.
-BODY_JOINTS = ("theta1l", "theta2l", "theta3l", "theta4", "theta5", "d6",
-               "theta3r", "theta2r", "theta1r")
+BODY_JOINTS = (
+    "theta1l",
+    "theta2l",
+    "theta3l",
+    "theta4",
+    "theta5",
+    "d6",
+    "theta3r",
+    "theta2r",
+    "theta1r",
+)
 
 #: Joints that Table 2 calls active in every stage (the ankles depend on Assumption 1).
 ALWAYS_ACTIVE = ("theta2l", "theta3l", "theta5", "d6", "theta3r", "theta2r")
 
 #: The links that move in every stage: legs above the feet, pelvis, trunk and both crutch parts.
-BODY_LINKS = ("shank_l", "thigh_l", "pelvis", "trunk", "crutch_tube", "crutch_rod",
-              "thigh_r", "shank_r")
+BODY_LINKS = (
+    "shank_l",
+    "thigh_l",
+    "pelvis",
+    "trunk",
+    "crutch_tube",
+    "crutch_rod",
+    "thigh_r",
+    "shank_r",
+)
 
 
 def _count(name: str, value: Any) -> None:
@@ -115,39 +132,68 @@ class StageMobility:
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data: the inputs of eq. (2), its result ``dof`` and ``class``."""
         return {
-            "stage": self.stage, "n": self.n, "p": self.p, "d": self.d, "dof": self.dof,
-            "actuated": self.actuated, "class": self.actuation_class,
-            "description": self.description, "links": list(self.links),
-            "joints": list(self.joints), "f": list(self.f),
+            "stage": self.stage,
+            "n": self.n,
+            "p": self.p,
+            "d": self.d,
+            "dof": self.dof,
+            "actuated": self.actuated,
+            "class": self.actuation_class,
+            "description": self.description,
+            "links": list(self.links),
+            "joints": list(self.joints),
+            "f": list(self.f),
             "actuated_joints": list(self.actuated_joints),
         }
 
 
-def _stage(stage: int, description: str, extra_links: tuple[str, ...],
-           contacts: tuple[str, ...], active_ankles: tuple[str, ...]) -> StageMobility:
+def _stage(
+    stage: int,
+    description: str,
+    extra_links: tuple[str, ...],
+    contacts: tuple[str, ...],
+    active_ankles: tuple[str, ...],
+) -> StageMobility:
     joints = BODY_JOINTS + contacts
     actuated = tuple(j for j in BODY_JOINTS if j in ALWAYS_ACTIVE or j in active_ankles)
-    return StageMobility(stage, description, ("ground",) + BODY_LINKS + extra_links, joints,
-                         (1,) * len(joints), actuated)
+    return StageMobility(
+        stage,
+        description,
+        ("ground",) + BODY_LINKS + extra_links,
+        joints,
+        (1,) * len(joints),
+        actuated,
+    )
 
 
 #: Stage 1 (fig. 3): the rear (stance) foot is flat, i.e. part of the ground link; the swing
 #: foot is in the air, so its ankle θ1r is active (Assumption 1); the crutch tip is pinned.
 #: n = 10, p = 10 → m = 7; 7 actuators → fully actuated.
-STAGE1 = _stage(1, "swing foot forward; crutch tip and stance foot on the ground",
-                ("foot_r",), ("crutch_tip",), ("theta1r",))
+STAGE1 = _stage(
+    1,
+    "swing foot forward; crutch tip and stance foot on the ground",
+    ("foot_r",),
+    ("crutch_tip",),
+    ("theta1r",),
+)
 
 #: Stage 2 (fig. 4): the crutch is in the air; the rear foot is flat, the front foot touches
 #: with its heel (pinned), so both ankles are passive. n = 10, p = 10 → m = 7; 6 actuators →
 #: under-actuated.
-STAGE2 = _stage(2, "crutch swing; rear foot flat, front heel on the ground",
-                ("foot_r",), ("front_heel",), ())
+STAGE2 = _stage(
+    2, "crutch swing; rear foot flat, front heel on the ground", ("foot_r",), ("front_heel",), ()
+)
 
 #: Stage 3 (fig. 5): the front foot rolls on its heel, the rear foot on its toe (both pinned,
 #: both feet are links now), the crutch tip is pinned again; both ankles passive.
 #: n = 11, p = 12 → m = 6; 6 actuators → fully actuated.
-STAGE3 = _stage(3, "front foot heel strike to flat, rear foot flat to toe off; crutch down",
-                ("foot_r", "foot_l"), ("front_heel", "rear_toe", "crutch_tip"), ())
+STAGE3 = _stage(
+    3,
+    "front foot heel strike to flat, rear foot flat to toe off; crutch down",
+    ("foot_r", "foot_l"),
+    ("front_heel", "rear_toe", "crutch_tip"),
+    (),
+)
 
 STAGES = (STAGE1, STAGE2, STAGE3)
 

@@ -25,8 +25,17 @@ import numpy as np
 
 from .params import JOINT_NAMES, Scenario
 
-FULL_DIRECTIONS = ("shank_l", "thigh_l", "pelvis", "trunk", "crutch", "thigh_r", "shank_r",
-                   "foot_r", "foot_r_fwd")
+FULL_DIRECTIONS = (
+    "shank_l",
+    "thigh_l",
+    "pelvis",
+    "trunk",
+    "crutch",
+    "thigh_r",
+    "shank_r",
+    "foot_r",
+    "foot_r_fwd",
+)
 
 
 @dataclass(frozen=True)
@@ -85,8 +94,15 @@ class _Builder:
         self.inertia: list[float] = []
         self.body_dir: list[int] = []
 
-    def add(self, name: str, terms: dict[str, float], d6: dict[str, float] | None = None,
-            mass: float = 0.0, inertia: float = 0.0, body: str | None = None) -> None:
+    def add(
+        self,
+        name: str,
+        terms: dict[str, float],
+        d6: dict[str, float] | None = None,
+        mass: float = 0.0,
+        inertia: float = 0.0,
+        body: str | None = None,
+    ) -> None:
         self.names.append(name)
         self.rows.append((terms, d6 or {}))
         self.mass.append(mass)
@@ -112,19 +128,37 @@ def _sum(*parts: dict[str, float]) -> dict[str, float]:
     return out
 
 
-def _crutch_points(bld: _Builder, sc: Scenario, shoulder: dict[str, float],
-                   d6_motor: float) -> None:
+def _crutch_points(
+    bld: _Builder, sc: Scenario, shoulder: dict[str, float], d6_motor: float
+) -> None:
     """Upper tube, d6 motor, telescopic rod and tip (A14), all along the crutch direction."""
     c, f = sc.crutch, sc.body.com_fractions
-    bld.add("tube_com", _sum(shoulder, {"crutch": f[5] * c.L5}), mass=c.M5,
-            inertia=c.M5 * c.L5**2 / 12, body="crutch")
+    bld.add(
+        "tube_com",
+        _sum(shoulder, {"crutch": f[5] * c.L5}),
+        mass=c.M5,
+        inertia=c.M5 * c.L5**2 / 12,
+        body="crutch",
+    )
     bld.add("tube_end", _sum(shoulder, {"crutch": c.L5}), mass=d6_motor)
     if c.rod_com == "telescopic":
-        bld.add("rod_com", _sum(shoulder, {"crutch": c.L5 - f[6] * c.L6}), {"crutch": 1.0},
-                mass=c.M6, inertia=c.M6 * c.L6**2 / 12, body="crutch")
+        bld.add(
+            "rod_com",
+            _sum(shoulder, {"crutch": c.L5 - f[6] * c.L6}),
+            {"crutch": 1.0},
+            mass=c.M6,
+            inertia=c.M6 * c.L6**2 / 12,
+            body="crutch",
+        )
     else:
-        bld.add("rod_com", _sum(shoulder, {"crutch": c.L5}), {"crutch": 0.5}, mass=c.M6,
-                inertia=c.M6 * c.L6**2 / 12, body="crutch")
+        bld.add(
+            "rod_com",
+            _sum(shoulder, {"crutch": c.L5}),
+            {"crutch": 0.5},
+            mass=c.M6,
+            inertia=c.M6 * c.L6**2 / 12,
+            body="crutch",
+        )
     bld.add("tip", _sum(shoulder, {"crutch": c.L5}), {"crutch": 1.0})
     bld.add("rod_top", _sum(shoulder, {"crutch": c.L5 - c.L6}), {"crutch": 1.0})
 
@@ -152,37 +186,88 @@ def full_model(sc: Scenario) -> ChainModel:
     bld.add("sole_r", sole_r)
     bld.add("toe_r", _sum(sole_r, {"foot_r_fwd": b.l_af}))
     bld.add("heel_r", _sum(sole_r, {"foot_r_fwd": -b.l_ab}))
-    bld.add("shank_l_com", {"shank_l": (1 - f[1]) * b.L1}, mass=b.M1,
-            inertia=b.M1 * b.L1**2 / 12, body="shank_l")
-    bld.add("thigh_l_com", _sum(knee_l, {"thigh_l": (1 - f[2]) * b.L2}), mass=b.M2,
-            inertia=b.M2 * b.L2**2 / 12, body="thigh_l")
-    bld.add("pelvis_com", _sum(hip, {"pelvis": f[3] * b.L3}), mass=b.M3,
-            inertia=b.M3 * b.L3**2 / 12, body="pelvis")
-    bld.add("trunk_com", _sum(lowback, {"trunk": f[4] * b.L4}), mass=b.M4,
-            inertia=b.M4 * b.L4**2 / 12, body="trunk")
-    bld.add("thigh_r_com", _sum(hip, {"thigh_r": -f[2] * b.L2}), mass=b.M2,
-            inertia=b.M2 * b.L2**2 / 12, body="thigh_r")
-    bld.add("shank_r_com", _sum(knee_r, {"shank_r": -f[1] * b.L1}), mass=b.M1,
-            inertia=b.M1 * b.L1**2 / 12, body="shank_r")
-    bld.add("foot_r_com", _sum(ankle_r, {"foot_r": -f[0] * b.L0}), mass=b.M0,
-            inertia=b.M0 * b.L0**2 / 12, body="foot_r")
+    bld.add(
+        "shank_l_com",
+        {"shank_l": (1 - f[1]) * b.L1},
+        mass=b.M1,
+        inertia=b.M1 * b.L1**2 / 12,
+        body="shank_l",
+    )
+    bld.add(
+        "thigh_l_com",
+        _sum(knee_l, {"thigh_l": (1 - f[2]) * b.L2}),
+        mass=b.M2,
+        inertia=b.M2 * b.L2**2 / 12,
+        body="thigh_l",
+    )
+    bld.add(
+        "pelvis_com",
+        _sum(hip, {"pelvis": f[3] * b.L3}),
+        mass=b.M3,
+        inertia=b.M3 * b.L3**2 / 12,
+        body="pelvis",
+    )
+    bld.add(
+        "trunk_com",
+        _sum(lowback, {"trunk": f[4] * b.L4}),
+        mass=b.M4,
+        inertia=b.M4 * b.L4**2 / 12,
+        body="trunk",
+    )
+    bld.add(
+        "thigh_r_com",
+        _sum(hip, {"thigh_r": -f[2] * b.L2}),
+        mass=b.M2,
+        inertia=b.M2 * b.L2**2 / 12,
+        body="thigh_r",
+    )
+    bld.add(
+        "shank_r_com",
+        _sum(knee_r, {"shank_r": -f[1] * b.L1}),
+        mass=b.M1,
+        inertia=b.M1 * b.L1**2 / 12,
+        body="shank_r",
+    )
+    bld.add(
+        "foot_r_com",
+        _sum(ankle_r, {"foot_r": -f[0] * b.L0}),
+        mass=b.M0,
+        inertia=b.M0 * b.L0**2 / 12,
+        body="foot_r",
+    )
     _crutch_points(bld, sc, shoulder, m[5])
     L, D = bld.arrays()
     #             θ1l θ2l θ3l θ4 θ5 d6 θ3r θ2r θ1r
-    A = np.array([[1, 0, 0, 0, 0, 0, 0, 0, 0],     # shank_l
-                  [1, -1, 0, 0, 0, 0, 0, 0, 0],    # thigh_l
-                  [1, -1, -1, 0, 0, 0, 0, 0, 0],   # pelvis
-                  [1, -1, -1, 1, 0, 0, 0, 0, 0],   # trunk
-                  [1, -1, -1, 1, 1, 0, 0, 0, 0],   # crutch
-                  [1, -1, -1, 0, 0, 0, 1, 0, 0],   # thigh_r
-                  [1, -1, -1, 0, 0, 0, 1, 1, 0],   # shank_r
-                  [1, -1, -1, 0, 0, 0, 1, 1, -1],  # foot_r
-                  [1, -1, -1, 0, 0, 0, 1, 1, -1]], dtype=float)  # foot_r forward
+    A = np.array(
+        [
+            [1, 0, 0, 0, 0, 0, 0, 0, 0],  # shank_l
+            [1, -1, 0, 0, 0, 0, 0, 0, 0],  # thigh_l
+            [1, -1, -1, 0, 0, 0, 0, 0, 0],  # pelvis
+            [1, -1, -1, 1, 0, 0, 0, 0, 0],  # trunk
+            [1, -1, -1, 1, 1, 0, 0, 0, 0],  # crutch
+            [1, -1, -1, 0, 0, 0, 1, 0, 0],  # thigh_r
+            [1, -1, -1, 0, 0, 0, 1, 1, 0],  # shank_r
+            [1, -1, -1, 0, 0, 0, 1, 1, -1],  # foot_r
+            [1, -1, -1, 0, 0, 0, 1, 1, -1],
+        ],
+        dtype=float,
+    )  # foot_r forward
     phi0 = np.zeros(len(FULL_DIRECTIONS))
     phi0[-1] = np.pi / 2
-    return ChainModel(JOINT_NAMES, tuple(bld.names), np.array([0.0, b.L0]), A, phi0, L, D,
-                      np.array(bld.mass), np.array(bld.inertia), np.array(bld.body_dir), 5,
-                      sc.options.gravity)
+    return ChainModel(
+        JOINT_NAMES,
+        tuple(bld.names),
+        np.array([0.0, b.L0]),
+        A,
+        phi0,
+        L,
+        D,
+        np.array(bld.mass),
+        np.array(bld.inertia),
+        np.array(bld.body_dir),
+        5,
+        sc.options.gravity,
+    )
 
 
 def reduced_model(sc: Scenario, base: np.ndarray, pelvis_angle: float) -> ChainModel:
@@ -195,11 +280,23 @@ def reduced_model(sc: Scenario, base: np.ndarray, pelvis_angle: float) -> ChainM
     shoulder = {"trunk": b.L4}
     bld.add("lowback", {})
     bld.add("shoulder", shoulder, mass=m[4])
-    bld.add("trunk_com", {"trunk": f[4] * b.L4}, mass=b.M4, inertia=b.M4 * b.L4**2 / 12,
-            body="trunk")
+    bld.add(
+        "trunk_com", {"trunk": f[4] * b.L4}, mass=b.M4, inertia=b.M4 * b.L4**2 / 12, body="trunk"
+    )
     _crutch_points(bld, sc, shoulder, m[5])
     L, D = bld.arrays()
     A = np.array([[1.0, 0, 0], [1.0, 1.0, 0]])
-    return ChainModel(("theta4", "theta5", "d6"), tuple(bld.names), np.asarray(base, dtype=float),
-                      A, np.array([pelvis_angle, pelvis_angle]), L, D, np.array(bld.mass),
-                      np.array(bld.inertia), np.array(bld.body_dir), 2, sc.options.gravity)
+    return ChainModel(
+        ("theta4", "theta5", "d6"),
+        tuple(bld.names),
+        np.asarray(base, dtype=float),
+        A,
+        np.array([pelvis_angle, pelvis_angle]),
+        L,
+        D,
+        np.array(bld.mass),
+        np.array(bld.inertia),
+        np.array(bld.body_dir),
+        2,
+        sc.options.gravity,
+    )

@@ -38,10 +38,12 @@ def split_path(text: str, where: str = "path") -> Path:
     if not isinstance(text, str):
         raise ParameterError(where, f"must be a string like gait.d, got {text!r}")
     parts = text.strip().split(".")
-    if len(parts) not in (2, 3) or not all(parts) or (len(parts) == 3
-                                                       and not parts[2].isdigit()):
-        raise ParameterError(where, f"{text!r}: expected GROUP.FIELD or GROUP.FIELD.INDEX, "
-                             "e.g. gait.d or body.motor_masses.3")
+    if len(parts) not in (2, 3) or not all(parts) or (len(parts) == 3 and not parts[2].isdigit()):
+        raise ParameterError(
+            where,
+            f"{text!r}: expected GROUP.FIELD or GROUP.FIELD.INDEX, "
+            "e.g. gait.d or body.motor_masses.3",
+        )
     return Path(parts[0], parts[1], int(parts[2]) if len(parts) == 3 else None)
 
 
@@ -53,30 +55,40 @@ def parse_path(text: str, where: str = "path") -> Path:
         raise ParameterError(where, f"must be a string like gait.d, got {text!r}")
     parts = text.strip().split(".")
     if len(parts) not in (2, 3) or not all(parts):
-        raise ParameterError(where, f"{text!r}: expected GROUP.FIELD or GROUP.FIELD.INDEX, "
-                             "e.g. gait.d or body.motor_masses.3")
+        raise ParameterError(
+            where,
+            f"{text!r}: expected GROUP.FIELD or GROUP.FIELD.INDEX, "
+            "e.g. gait.d or body.motor_masses.3",
+        )
     group, name = parts[0], parts[1]
     if group not in _DEFAULT:
-        raise ParameterError(where, f"{text!r}: unknown group {group!r}; known: "
-                             f"{', '.join(_DEFAULT)}")
+        raise ParameterError(
+            where, f"{text!r}: unknown group {group!r}; known: {', '.join(_DEFAULT)}"
+        )
     fields = _DEFAULT[group]
     if name not in fields:
-        raise ParameterError(where, f"{text!r}: unknown field {name!r} of {group}; known: "
-                             f"{', '.join(sorted(fields))}")
+        raise ParameterError(
+            where,
+            f"{text!r}: unknown field {name!r} of {group}; known: {', '.join(sorted(fields))}",
+        )
     default = fields[name]
     if isinstance(default, list):
         if len(parts) != 3 or not parts[2].isdigit() or int(parts[2]) >= len(default):
-            raise ParameterError(where, f"{text!r}: {group}.{name} has {len(default)} values; "
-                                 f"name one as {group}.{name}.INDEX with INDEX in "
-                                 f"0..{len(default) - 1}")
+            raise ParameterError(
+                where,
+                f"{text!r}: {group}.{name} has {len(default)} values; "
+                f"name one as {group}.{name}.INDEX with INDEX in "
+                f"0..{len(default) - 1}",
+            )
         return Path(group, name, int(parts[2]))
     if len(parts) == 3:
         raise ParameterError(where, f"{text!r}: {group}.{name} is a single value, not a list")
     return Path(group, name)
 
 
-def set_path(data: dict[str, Any], path: Path, value: Any,
-             base: Scenario | None = None) -> dict[str, Any]:
+def set_path(
+    data: dict[str, Any], path: Path, value: Any, base: Scenario | None = None
+) -> dict[str, Any]:
     """A copy of the partial scenario ``data`` with ``path`` set to ``value``; an element of a
     tuple field is set within the field's values in ``data``, else those of ``base`` (default:
     the paper's scenario)."""
@@ -96,8 +108,7 @@ def set_path(data: dict[str, Any], path: Path, value: Any,
         raise ParameterError(f"{path.group}.{path.field}", "must be a list of numbers")
     values = list(values)
     if path.index >= len(values):
-        raise ParameterError(str(path), f"index {path.index} out of range for {len(values)} "
-                             "values")
+        raise ParameterError(str(path), f"index {path.index} out of range for {len(values)} values")
     values[path.index] = value
     group[path.field] = values
     return out

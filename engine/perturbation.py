@@ -108,8 +108,11 @@ class RobustnessSettings:
     push_tol: float = 0.05
 
     def __post_init__(self) -> None:
-        if (not isinstance(self.samples, int) or isinstance(self.samples, bool)
-                or not 1 <= self.samples <= MAX_SAMPLES):
+        if (
+            not isinstance(self.samples, int)
+            or isinstance(self.samples, bool)
+            or not 1 <= self.samples <= MAX_SAMPLES
+        ):
             raise ParameterError("samples", f"must be an integer in [1, {MAX_SAMPLES}]")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ParameterError("seed", "must be a non-negative integer")
@@ -129,8 +132,10 @@ def settings_from_dict(data: dict[str, Any]) -> RobustnessSettings:
         kw = {}
         for k, v in values.items():
             if k not in known:
-                raise ParameterError(f"{where}.{k}" if where else k,
-                                     f"unknown field; known: {', '.join(sorted(known))}")
+                raise ParameterError(
+                    f"{where}.{k}" if where else k,
+                    f"unknown field; known: {', '.join(sorted(known))}",
+                )
             sub = _NESTED.get((cls, k))
             kw[k] = build(sub, v, f"{where}.{k}" if where else k) if sub else v
         try:

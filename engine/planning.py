@@ -41,9 +41,9 @@ class ThreeKnotSpline:
         e2 = e1 + e3
         if self.ends == "clamped":
             return np.array([0.0, e2 / (2 / h1 + 2 / h2), 0.0])
-        a = np.array([[2 / h1, 1 / h1, 0.0],
-                      [1 / h1, 2 / h1 + 2 / h2, 1 / h2],
-                      [0.0, 1 / h2, 2 / h2]])
+        a = np.array(
+            [[2 / h1, 1 / h1, 0.0], [1 / h1, 2 / h1 + 2 / h2, 1 / h2], [0.0, 1 / h2, 2 / h2]]
+        )
         return np.linalg.solve(a, np.array([e1, e2, e3]))  # Eq. (5)
 
     def __call__(self, t: np.ndarray) -> Triple:
@@ -96,8 +96,11 @@ class RestToRestCubic:
         T = self.t1 - self.t0
         u = (np.asarray(t, dtype=float) - self.t0) / T
         dy = self.y1 - self.y0
-        return (self.y0 + dy * (3 * u**2 - 2 * u**3), dy * (6 * u - 6 * u**2) / T,
-                dy * (6 - 12 * u) / T**2)
+        return (
+            self.y0 + dy * (3 * u**2 - 2 * u**3),
+            dy * (6 * u - 6 * u**2) / T,
+            dy * (6 - 12 * u) / T**2,
+        )
 
 
 @dataclass(frozen=True)
@@ -155,12 +158,16 @@ def plan_stage1(sc: Scenario) -> Stage1Plan:
     knots = stage1_window(sc)
     d, qb, qf = g.d, g.q_b, g.q_f
     # Eq. (7), shifted by −k·d into the world frame (stance ankle at x = 0).
-    xa = (-d + b.L0 * np.sin(qb) + b.l_af * (1 - np.cos(qb)), -d + g.L_ao,
-          d - b.L0 * np.sin(qf) - b.l_ab * (1 - np.cos(qf)))
+    xa = (
+        -d + b.L0 * np.sin(qb) + b.l_af * (1 - np.cos(qb)),
+        -d + g.L_ao,
+        d - b.L0 * np.sin(qf) - b.l_ab * (1 - np.cos(qf)),
+    )
     za = (b.l_af * np.sin(qb) + b.L0 * np.cos(qb), g.H_ao, b.L0 * np.cos(qf) + b.l_ab * np.sin(qf))
     tha = (qb, 0.5 * qb, -qf)  # Eq. (4)
     return Stage1Plan(
-        t0=knots[0], tf=knots[2],
+        t0=knots[0],
+        tf=knots[2],
         xa=ThreeKnotSpline(knots, tuple(map(float, xa)), g.spline_ends),
         za=ThreeKnotSpline(knots, tuple(map(float, za)), g.spline_ends),
         tha=ThreeKnotSpline(knots, tha, g.spline_ends),
@@ -195,7 +202,8 @@ def plan_stage2(sc: Scenario) -> Stage2Plan:
     knots = (0.0, 0.5 * T, T)
     lift = sc.body.L0 if g.crutch_lift is None else g.crutch_lift
     return Stage2Plan(
-        s0=0.0, sf=T,
+        s0=0.0,
+        sf=T,
         th4=RestToRestCubic(0.0, T, 0.0, g.lean),
         xc=ThreeKnotSpline(knots, (g.d, 1.5 * g.d, 2 * g.d), g.spline_ends),
         zc=ThreeKnotSpline(knots, (0.0, lift, 0.0), g.spline_ends),

@@ -258,35 +258,37 @@ def summary_dict(a: Analysis) -> dict[str, Any]:
     interval = [iv.lo, iv.hi] if iv.feasible else None
     welded = [wd.lo, wd.hi] if wd.feasible else None
     gait = gait_verdict(a)
-    return _plain({
-        "mu_crutch": s1.mu_crutch,
-        "mu_foot": s1.mu_foot,
-        "lambda_n_min": s1.lambda_n_min,
-        "foot_normal_min": s1.foot_normal_min,
-        "contact_ok": s1.contact_ok,
-        "no_slip_crutch": s1.mu_crutch <= sc.friction.mu_crutch,
-        "no_slip_foot": s1.mu_foot <= sc.friction.mu_foot,
-        "stage1_peak": s1.peak,
-        "stage1_peak_ratio": s1.peak_ratio,
-        "swing_ankle_apex": _ankle_apex(sc),
-        "gait_feasible": gait is None,
-        "gait_reason": gait.to_dict() if gait is not None else None,
-        "stage2_feasible": s2.feasible,
-        "stage2_reason": s2.reason.to_dict(),
-        "stage2_contacts": s2.contacts,
-        "stage2_executable": s2.executable,
-        "stage2_trajectory_scope": s2.trajectory_scope,
-        "sdot0_interval": interval,
-        "welded_sdot0_interval": welded,
-        "feet_min_fz_N": s2.feet.min_fz if s2.feet is not None else None,
-        "feet_max_friction_ratio": s2.feet.max_friction_ratio if s2.feet is not None else None,
-        "sdot0": s2.sdot0,
-        "stage2_duration_s": s2.duration,
-        "region_inside": rg.inside,
-        "liftoff_by_consistency": None
-        if rg.point_modes is None
-        else not any(rg.point_modes.values()),
-        "tip_error_max_m": s2.tip_error_max,
-        "total_mass_kg": sc.total_mass,
-        "timing_ms": a.timing_ms,
-    })
+    return _plain(
+        {
+            "mu_crutch": s1.mu_crutch,
+            "mu_foot": s1.mu_foot,
+            "lambda_n_min": s1.lambda_n_min,
+            "foot_normal_min": s1.foot_normal_min,
+            "contact_ok": s1.contact_ok,
+            "no_slip_crutch": s1.mu_crutch <= sc.friction.mu_crutch,
+            "no_slip_foot": s1.mu_foot <= sc.friction.mu_foot,
+            "stage1_peak": s1.peak,
+            "stage1_peak_ratio": s1.peak_ratio,
+            "swing_ankle_apex": _ankle_apex(sc),
+            "gait_feasible": gait is None,
+            "gait_reason": gait.to_dict() if gait is not None else None,
+            "stage2_feasible": s2.feasible,
+            "stage2_reason": s2.reason.to_dict(),
+            "stage2_contacts": s2.contacts,
+            "stage2_executable": s2.executable,
+            "stage2_trajectory_scope": s2.trajectory_scope,
+            "sdot0_interval": interval,
+            "welded_sdot0_interval": welded,
+            "feet_min_fz_N": s2.feet.min_fz if s2.feet is not None else None,
+            "feet_max_friction_ratio": s2.feet.max_friction_ratio if s2.feet is not None else None,
+            "sdot0": s2.sdot0,
+            "stage2_duration_s": s2.duration,
+            "region_inside": rg.inside,
+            "liftoff_by_consistency": None
+            if rg.point_modes is None
+            else not any(rg.point_modes.values()),
+            "tip_error_max_m": s2.tip_error_max,
+            "total_mass_kg": sc.total_mass,
+            "timing_ms": a.timing_ms,
+        }
+    )

@@ -33,6 +33,7 @@ from .results import summary_dict
 MAX_POINTS, MAX_AXES = 20000, 3
 SPACINGS = ("linear", "log")
 
+
 @dataclass(frozen=True)
 class Axis:
     """One axis of a grid: the ``path`` and its ``values`` in order."""
@@ -79,13 +80,13 @@ def make_axis(spec: dict[str, Any], where: str = "params[0]") -> Axis:
         raise ParameterError(f"{where}.num", f"must be at most {MAX_POINTS}, got {num}")
     spacing = spec.get("spacing") or "linear"
     if spacing not in SPACINGS:
-        raise ParameterError(f"{where}.spacing", f"must be one of {', '.join(SPACINGS)}; "
-                             f"got {spacing!r}")
+        raise ParameterError(
+            f"{where}.spacing", f"must be one of {', '.join(SPACINGS)}; got {spacing!r}"
+        )
     if spacing == "log":
         for key, v in (("start", start), ("stop", stop)):
             if v <= 0:
-                raise ParameterError(f"{where}.{key}", f"must be positive for log spacing, "
-                                     f"got {v}")
+                raise ParameterError(f"{where}.{key}", f"must be positive for log spacing, got {v}")
         values = np.geomspace(start, stop, num)
     else:
         values = np.linspace(start, stop, num)
@@ -135,14 +136,15 @@ class SweepPlan:
 
 def _merge(base: dict[str, Any], part: dict[str, Any]) -> dict[str, Any]:
     return {g: {**fields, **part.get(g, {})} for g, fields in base.items()} | {
-        g: v for g, v in part.items() if g not in base}
+        g: v for g, v in part.items() if g not in base
+    }
 
 
 def flatten(data: dict[str, Any]) -> dict[str, Any]:
     """A (partial) scenario dict as ``{path: value}``, list fields by element."""
     out: dict[str, Any] = {}
     for group, fields in data.items():
-        for name, value in (fields.items() if isinstance(fields, dict) else ()):
+        for name, value in fields.items() if isinstance(fields, dict) else ():
             if isinstance(value, (list, tuple)):
                 out.update({f"{group}.{name}.{i}": v for i, v in enumerate(value)})
             else:
@@ -156,9 +158,13 @@ def summary_fields() -> tuple[str, ...]:
     return tuple(summary_dict(analyze(scenario_from_dict({"sampling": {"rate_hz": 100.0}}))))
 
 
-def plan_sweep(base: Scenario | None = None, params: Sequence[dict[str, Any]] | None = None,
-               scenarios: Sequence[dict[str, Any]] | None = None,
-               fields: Sequence[str] | None = None, max_points: int = MAX_POINTS) -> SweepPlan:
+def plan_sweep(
+    base: Scenario | None = None,
+    params: Sequence[dict[str, Any]] | None = None,
+    scenarios: Sequence[dict[str, Any]] | None = None,
+    fields: Sequence[str] | None = None,
+    max_points: int = MAX_POINTS,
+) -> SweepPlan:
     """Check a sweep request and list its points: ``params`` (1–3 axes for ``make_axis``) or
     ``scenarios`` (partial scenario dicts), not both; ``fields`` summary keys to keep.
 
@@ -172,15 +178,18 @@ def plan_sweep(base: Scenario | None = None, params: Sequence[dict[str, Any]] | 
             raise ParameterError("fields", "must be a list of summary keys")
         for i, f in enumerate(fields):
             if f not in summary_fields():
-                raise ParameterError(f"fields[{i}]", f"unknown summary key {f!r}; known: "
-                                     f"{', '.join(summary_fields())}")
+                raise ParameterError(
+                    f"fields[{i}]",
+                    f"unknown summary key {f!r}; known: {', '.join(summary_fields())}",
+                )
         fields = tuple(fields)
     if scenarios is not None:
         if not isinstance(scenarios, (list, tuple)) or not scenarios:
             raise ParameterError("scenarios", "must be a non-empty list of scenario objects")
         if len(scenarios) > max_points:
-            raise ParameterError("scenarios", f"at most {max_points} scenarios, got "
-                                 f"{len(scenarios)}")
+            raise ParameterError(
+                "scenarios", f"at most {max_points} scenarios, got {len(scenarios)}"
+            )
         for i, sc in enumerate(scenarios):
             if not isinstance(sc, dict) or not all(isinstance(v, dict) for v in sc.values()):
                 raise ParameterError(f"scenarios[{i}]", "must be an object of parameter groups")
@@ -195,8 +204,7 @@ def plan_sweep(base: Scenario | None = None, params: Sequence[dict[str, Any]] | 
         seen.add(str(a.path))
     plan = SweepPlan(base_dict, axes, fields=fields)
     if len(plan) > max_points:
-        raise ParameterError("params", f"the grid has {len(plan)} points; at most "
-                             f"{max_points}")
+        raise ParameterError("params", f"the grid has {len(plan)} points; at most {max_points}")
     return plan
 
 
@@ -211,15 +219,19 @@ def _error(exc: Exception) -> dict[str, Any]:
     if isinstance(exc, ParameterError):
         return {"type": "parameter_error", "field": exc.field, "message": exc.reason}
     if isinstance(exc, ReachabilityError):
-        return {"type": "reachability_error", "field": None, "message": str(exc)
-                + (f"; {exc.hint}" if exc.hint else "")}
+        return {
+            "type": "reachability_error",
+            "field": None,
+            "message": str(exc) + (f"; {exc.hint}" if exc.hint else ""),
+        }
     if isinstance(exc, (ValueError, ArithmeticError)):
         return {"type": "value_error", "field": None, "message": str(exc)}
     return {"type": "internal_error", "field": None, "message": f"{type(exc).__name__}: {exc}"}
 
 
-def evaluate(data: dict[str, Any], fields: Sequence[str] | None = None,
-             full: bool = False) -> dict[str, Any]:
+def evaluate(
+    data: dict[str, Any], fields: Sequence[str] | None = None, full: bool = False
+) -> dict[str, Any]:
     """One point: ``{"feasible", "limit", "summary", "error"}`` (+ ``"result"``, the whole
     result dict, if ``full``). A failing point has ``error = {"type", "field", "message"}``
     and ``limit = "error"``."""
@@ -230,16 +242,20 @@ def evaluate(data: dict[str, Any], fields: Sequence[str] | None = None,
     summary = summary_dict(a)
     limit = limiting_constraint(summary)
     feasible = summary.get("gait_feasible", limit is None)
-    out = {"feasible": feasible, "limit": limit,
-           "summary": summary if fields is None else {k: summary[k] for k in fields},
-           "error": None}
+    out = {
+        "feasible": feasible,
+        "limit": limit,
+        "summary": summary if fields is None else {k: summary[k] for k in fields},
+        "error": None,
+    }
     if full:
         out["result"] = a.to_dict()
     return out
 
 
-def evaluate_chunk(task: tuple[Sequence[dict[str, Any]], Sequence[str] | None]
-                   ) -> list[dict[str, Any]]:
+def evaluate_chunk(
+    task: tuple[Sequence[dict[str, Any]], Sequence[str] | None],
+) -> list[dict[str, Any]]:
     """``evaluate`` over a chunk ``(scenario dicts, fields)``: the unit of work a worker gets."""
     scenarios, fields = task
     return [evaluate(d, fields) for d in scenarios]
@@ -248,9 +264,13 @@ def evaluate_chunk(task: tuple[Sequence[dict[str, Any]], Sequence[str] | None]
 MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
 
 
-def run_sweep(plan: SweepPlan, map: MapFn = builtins.map, chunk_size: int = 8,
-              progress: Callable[[dict[int, dict[str, Any]]], None] | None = None,
-              cancelled: Callable[[], bool] | None = None) -> list[dict[str, Any] | None]:
+def run_sweep(
+    plan: SweepPlan,
+    map: MapFn = builtins.map,
+    chunk_size: int = 8,
+    progress: Callable[[dict[int, dict[str, Any]]], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> list[dict[str, Any] | None]:
     """Evaluate every point of ``plan`` through ``map`` in chunks of ``chunk_size``.
 
     Returns the points in order, each ``{"index", "values", "feasible", "limit", "summary",
@@ -260,14 +280,16 @@ def run_sweep(plan: SweepPlan, map: MapFn = builtins.map, chunk_size: int = 8,
     n = len(plan)
     starts = range(0, n, max(1, chunk_size))
     tasks: Iterator[Any] = (
-        ([plan.scenario(i) for i in range(s, min(s + chunk_size, n))], plan.fields)
-        for s in starts)
+        ([plan.scenario(i) for i in range(s, min(s + chunk_size, n))], plan.fields) for s in starts
+    )
     points: list[dict[str, Any] | None] = [None] * n
     results = iter(map(evaluate_chunk, tasks))
     try:
         for s, chunk in zip(starts, results, strict=False):
-            done = {s + k: {"index": s + k, "values": plan.values(s + k)} | p
-                    for k, p in enumerate(chunk)}
+            done = {
+                s + k: {"index": s + k, "values": plan.values(s + k)} | p
+                for k, p in enumerate(chunk)
+            }
             for i, p in done.items():
                 points[i] = p
             if progress is not None:
@@ -281,5 +303,14 @@ def run_sweep(plan: SweepPlan, map: MapFn = builtins.map, chunk_size: int = 8,
     return points
 
 
-__all__ = ["MAX_POINTS", "Axis", "SweepPlan", "evaluate", "evaluate_chunk",
-           "limiting_constraint", "make_axis", "plan_sweep", "run_sweep"]
+__all__ = [
+    "MAX_POINTS",
+    "Axis",
+    "SweepPlan",
+    "evaluate",
+    "evaluate_chunk",
+    "limiting_constraint",
+    "make_axis",
+    "plan_sweep",
+    "run_sweep",
+]

@@ -27,9 +27,14 @@ FAST = ["--set", "sampling.rate_hz=200"]
 
 
 def cli(*args: str, stdin: str | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=ROOT, input=stdin,
-                          capture_output=True, timeout=timeout, text=stdin is not None
-                          or None)
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", *args],
+        cwd=ROOT,
+        input=stdin,
+        capture_output=True,
+        timeout=timeout,
+        text=stdin is not None or None,
+    )
 
 
 def test_console_script_is_declared() -> None:
@@ -48,17 +53,27 @@ def test_analyze_defaults_to_json_on_stdout() -> None:
     r = cli("analyze", *FAST)
     assert r.returncode == 0, r.stderr
     result = json.loads(r.stdout)
-    assert set(result) == {"scenario", "mobility", "paper", "stage1", "stage2", "region",
-                           "summary"}
-    assert result["scenario"] == scenario_to_dict(scenario_from_dict(
-        {"sampling": {"rate_hz": 200}}))
+    assert set(result) == {"scenario", "mobility", "paper", "stage1", "stage2", "region", "summary"}
+    assert result["scenario"] == scenario_to_dict(
+        scenario_from_dict({"sampling": {"rate_hz": 200}})
+    )
 
 
 def test_analyze_file_sets_and_preset(tmp_path: Path) -> None:
     f = tmp_path / "sc.json"
     f.write_text(json.dumps({"gait": {"v": 0.28}, "sampling": {"rate_hz": 200}}))
-    r = cli("analyze", str(f), "--set", "gait.d=0.26", "--set", "gait.spline_ends=clamped",
-            "--set", "gait.crutch_lift=null", "--preset", "tight-bounds")
+    r = cli(
+        "analyze",
+        str(f),
+        "--set",
+        "gait.d=0.26",
+        "--set",
+        "gait.spline_ends=clamped",
+        "--set",
+        "gait.crutch_lift=null",
+        "--preset",
+        "tight-bounds",
+    )
     assert r.returncode == 0, r.stderr
     sc = json.loads(r.stdout)["scenario"]
     assert sc["gait"]["v"] == 0.28 and sc["gait"]["d"] == 0.26
@@ -76,15 +91,21 @@ def _api_message(body: dict) -> str:
     return r.json()["detail"][0]["msg"]
 
 
-@pytest.mark.parametrize(("args", "body", "where"), [
-    (["--set", "gait.d=-0.1"], {"gait": {"d": -0.1}}, "gait.d: "),
-    (["--set", "gait.d=abc"], {"gait": {"d": "abc"}}, "gait.d: "),
-    (["--set", "gait.dd=1"], {"gait": {"dd": 1}}, "gait.dd: "),
-    (["--set", "body.motor_masses=[1]"], {"body": {"motor_masses": [1]}}, "body.motor_masses: "),
-    (["--set", "gait.d=1.2", *FAST], {"gait": {"d": 1.2}, "sampling": {"rate_hz": 200}}, ""),
-])
-def test_bad_input_exits_2_with_the_api_message(args: list[str], body: dict,
-                                                 where: str) -> None:
+@pytest.mark.parametrize(
+    ("args", "body", "where"),
+    [
+        (["--set", "gait.d=-0.1"], {"gait": {"d": -0.1}}, "gait.d: "),
+        (["--set", "gait.d=abc"], {"gait": {"d": "abc"}}, "gait.d: "),
+        (["--set", "gait.dd=1"], {"gait": {"dd": 1}}, "gait.dd: "),
+        (
+            ["--set", "body.motor_masses=[1]"],
+            {"body": {"motor_masses": [1]}},
+            "body.motor_masses: ",
+        ),
+        (["--set", "gait.d=1.2", *FAST], {"gait": {"d": 1.2}, "sampling": {"rate_hz": 200}}, ""),
+    ],
+)
+def test_bad_input_exits_2_with_the_api_message(args: list[str], body: dict, where: str) -> None:
     r = cli("analyze", *args)
     assert r.returncode == 2
     assert r.stdout == b""
@@ -92,10 +113,13 @@ def test_bad_input_exits_2_with_the_api_message(args: list[str], body: dict,
     assert r.stderr.decode().strip() == f"error: {where}{message}"
 
 
-@pytest.mark.parametrize(("args", "words"), [
-    (["--set", "gait"], "expected GROUP.FIELD=VALUE"),
-    (["no-such-file.json"], "cannot read no-such-file.json"),
-])
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--set", "gait"], "expected GROUP.FIELD=VALUE"),
+        (["no-such-file.json"], "cannot read no-such-file.json"),
+    ],
+)
 def test_unusable_arguments_exit_2(args: list[str], words: str) -> None:
     r = cli("analyze", *args)
     assert r.returncode == 2 and words in r.stderr.decode()
@@ -172,13 +196,26 @@ def test_verify_bad_input_exits_2() -> None:
 
 def _serve(port: int, viser_port: int) -> subprocess.Popen:
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.Popen([sys.executable, "-m", "app.cli", "serve", "--port", str(port),
-                             "--viser-port", str(viser_port)], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--viser-port",
+            str(viser_port),
+        ],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
-def test_serve_prints_the_url_serves_and_stops_on_sigterm(
-        free_port: Callable[[], int]) -> None:
+def test_serve_prints_the_url_serves_and_stops_on_sigterm(free_port: Callable[[], int]) -> None:
     pytest.importorskip("app.viewer")
     port, viser_port = free_port(), free_port()
     proc = _serve(port, viser_port)
@@ -225,8 +262,9 @@ def test_serve_refuses_a_busy_port(free_port: Callable[[], int], busy: str) -> N
     assert "open http" not in out
 
 
-def test_verify_exits_1_when_a_tolerance_is_exceeded(monkeypatch: pytest.MonkeyPatch,
-                                                     capsys: pytest.CaptureFixture) -> None:
+def test_verify_exits_1_when_a_tolerance_is_exceeded(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
     """In-process, with a report that fails (the real one passes for the paper's scenario)."""
     from app import cli, services
     from engine.verify.report import Check, Report
@@ -254,16 +292,24 @@ def test_settings_come_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.delenv("EXOCRUTCH_PORT")
     monkeypatch.delenv("EXOCRUTCH_VISER_PORT")
     assert (Settings().port, Settings().viser_port, Settings().max_body_bytes) == (
-        8000, 8080, 256 * 1024)
+        8000,
+        8080,
+        256 * 1024,
+    )
 
 
-@pytest.mark.parametrize(("args", "words"), [
-    (["--port", "0"], "argument --port: 0 is not a port (1…65535)"),
-    (["--port", "99999"], "argument --port: 99999 is not a port (1…65535)"),
-    (["--viser-port", "http"], "argument --viser-port: 'http' is not an integer"),
-    (["--port", "18000", "--viser-port", "18000"],
-     "error: --port and --viser-port are both 18000; they must differ"),
-])
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--port", "0"], "argument --port: 0 is not a port (1…65535)"),
+        (["--port", "99999"], "argument --port: 99999 is not a port (1…65535)"),
+        (["--viser-port", "http"], "argument --viser-port: 'http' is not an integer"),
+        (
+            ["--port", "18000", "--viser-port", "18000"],
+            "error: --port and --viser-port are both 18000; they must differ",
+        ),
+    ],
+)
 def test_serve_usage_errors_exit_2_naming_the_flag(args: list[str], words: str) -> None:
     r = cli("serve", *args)
     assert r.returncode == 2 and words in r.stderr.decode(), r.stderr
@@ -272,8 +318,14 @@ def test_serve_usage_errors_exit_2_naming_the_flag(args: list[str], words: str) 
 
 def test_a_bad_environment_variable_exits_2_naming_it() -> None:
     env = {**os.environ, "EXOCRUTCH_PORT": "99999"}
-    r = subprocess.run([sys.executable, "-m", "app.cli", "serve"], cwd=ROOT, env=env,
-                       capture_output=True, timeout=60, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "app.cli", "serve"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        timeout=60,
+        text=True,
+    )
     assert r.returncode == 2
     assert r.stderr.startswith("error: EXOCRUTCH_PORT: ") and "65535" in r.stderr
 
@@ -290,15 +342,16 @@ def test_help_shows_examples_exit_codes_and_every_setting() -> None:
     from app.config import Settings
 
     text = cli("--help").stdout.decode()
-    examples = text[text.index("examples:"):text.index("exit status:")]
+    examples = text[text.index("examples:") : text.index("exit status:")]
     for c in COMMANDS:  # every command has an example that parses
         assert c.examples and all(e in examples for e in c.examples), c.name
         for e in c.examples:
             words = e.split(">")[0].split()[1:]
             assert build_parser().parse_args(words).run is c.run, e
-    codes = text[text.index("exit status:"):text.index("environment")]
+    codes = text[text.index("exit status:") : text.index("environment")]
     assert [line.split()[0] for line in codes.splitlines()[1:] if line.strip()] == [
-        str(code) for code, _ in EXIT_CODES]
+        str(code) for code, _ in EXIT_CODES
+    ]
     for name in Settings.model_fields:
         assert f"EXOCRUTCH_{name.upper()} (default " in text, name
     assert "examples:" in cli("analyze", "--help").stdout.decode()

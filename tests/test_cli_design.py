@@ -11,19 +11,43 @@ from engine.margin import margin
 from engine.params import scenario_from_dict
 from engine.pipeline import analyze
 
-WELDED = ["--set", "friction.mu_crutch=0.8", "--set", "friction.mu_foot=0.6",
-          "--set", "options.stage2_contacts=legs_welded", "--set", "sampling.rate_hz=200"]
+WELDED = [
+    "--set",
+    "friction.mu_crutch=0.8",
+    "--set",
+    "friction.mu_foot=0.6",
+    "--set",
+    "options.stage2_contacts=legs_welded",
+    "--set",
+    "sampling.rate_hz=200",
+]
 
 
 def test_design_writes_the_result_contract(tmp_path, capsys) -> None:
     out = tmp_path / "design.json"
-    code = main(["design", *WELDED, "--free", "gait.lean=0.05:0.35", "--free",
-                 "gait.td_fraction=0:0.3", "--budget", "8", "--seed", "2", "--workers", "1",
-                 "--format", "json", "-o", str(out)])
+    code = main(
+        [
+            "design",
+            *WELDED,
+            "--free",
+            "gait.lean=0.05:0.35",
+            "--free",
+            "gait.td_fraction=0:0.3",
+            "--budget",
+            "8",
+            "--seed",
+            "2",
+            "--workers",
+            "1",
+            "--format",
+            "json",
+            "-o",
+            str(out),
+        ]
+    )
     assert code == 0
     r = json.loads(out.read_text())
-    assert set(r) == {"feasible", "margin", "binding", "scenario", "free", "evaluations",
-                      "history"}
+    assert set(r) == {"feasible", "margin", "binding", "scenario", "free", "evaluations", "history"}
     assert set(r["binding"]) == {"code", "text", "detail"}
     assert [f["path"] for f in r["free"]] == ["gait.lean", "gait.td_fraction"]
     assert r["evaluations"] == len(r["history"]) == 8
@@ -37,11 +61,14 @@ def test_design_writes_the_result_contract(tmp_path, capsys) -> None:
         assert "no feasible step found in these ranges" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("free", "needle"), [
-    ("gait.lean=0.4:0.1", "--free gait.lean=0.4:0.1: hi"),
-    ("gait.lean", "expected PATH=LO:HI"),
-    ("gait.nope=0:1", "--free gait.nope=0:1: path"),
-])
+@pytest.mark.parametrize(
+    ("free", "needle"),
+    [
+        ("gait.lean=0.4:0.1", "--free gait.lean=0.4:0.1: hi"),
+        ("gait.lean", "expected PATH=LO:HI"),
+        ("gait.nope=0:1", "--free gait.nope=0:1: path"),
+    ],
+)
 def test_bad_free_is_an_input_error_naming_the_option(free, needle, capsys) -> None:
     assert main(["design", "--free", free, "--budget", "4", "--workers", "1"]) == 2
     assert needle in capsys.readouterr().err

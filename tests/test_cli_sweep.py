@@ -25,8 +25,9 @@ FAST = ["--set", "sampling.rate_hz=200"]
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=ROOT,
-                          capture_output=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", *args], cwd=ROOT, capture_output=True, timeout=300
+    )
 
 
 def no_timing(summary: dict) -> dict:
@@ -34,21 +35,39 @@ def no_timing(summary: dict) -> dict:
 
 
 def test_json_points_in_grid_order_equal_single_analyses() -> None:
-    r = cli("sweep", *FAST, "--set", "body.motor_masses.3=0.5", "--param", "gait.d=0.25:0.29:3",
-            "--param", "bounds.f6_max=[1000, 2700]", "--workers", "2")
+    r = cli(
+        "sweep",
+        *FAST,
+        "--set",
+        "body.motor_masses.3=0.5",
+        "--param",
+        "gait.d=0.25:0.29:3",
+        "--param",
+        "bounds.f6_max=[1000, 2700]",
+        "--workers",
+        "2",
+    )
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["workers"] == 2 and out["elapsed_s"] > 0
     ds = np.linspace(0.25, 0.29, 3).tolist()
-    assert out["params"] == [{"path": "gait.d", "values": ds},
-                             {"path": "bounds.f6_max", "values": [1000, 2700]}]
+    assert out["params"] == [
+        {"path": "gait.d", "values": ds},
+        {"path": "bounds.f6_max", "values": [1000, 2700]},
+    ]
     assert [p["values"] for p in out["points"]] == [
-        {"gait.d": d, "bounds.f6_max": f} for d in ds for f in (1000, 2700)]
+        {"gait.d": d, "bounds.f6_max": f} for d in ds for f in (1000, 2700)
+    ]
     masses = [0.2, 0.2, 0.2, 0.5, 0.2, 0.2, 0.2, 0.2, 0.2]
     for p in out["points"][::2]:
-        sc = scenario_from_dict({"sampling": {"rate_hz": 200}, "body": {"motor_masses": masses},
-                                 "gait": {"d": p["values"]["gait.d"]},
-                                 "bounds": {"f6_max": p["values"]["bounds.f6_max"]}})
+        sc = scenario_from_dict(
+            {
+                "sampling": {"rate_hz": 200},
+                "body": {"motor_masses": masses},
+                "gait": {"d": p["values"]["gait.d"]},
+                "bounds": {"f6_max": p["values"]["bounds.f6_max"]},
+            }
+        )
         assert no_timing(p["summary"]) == no_timing(analyze(sc).to_dict()["summary"])
         assert p["error"] is None
 
@@ -56,9 +75,23 @@ def test_json_points_in_grid_order_equal_single_analyses() -> None:
 def test_csv_one_row_per_point_with_dotted_columns(tmp_path: Path) -> None:
     out = tmp_path / "sweep.csv"
     welded = ("--set", 'options.stage2_contacts="legs_welded"')  # feasible at the loose bound
-    r = cli("sweep", *FAST, *welded, "--param", "bounds.tau5_max=100:10000:3", "--log",
-            "bounds.tau5_max", "--fields", "stage1_peak,sdot0_interval,stage2_feasible",
-            "--format", "csv", "-o", str(out), "--workers", "1")
+    r = cli(
+        "sweep",
+        *FAST,
+        *welded,
+        "--param",
+        "bounds.tau5_max=100:10000:3",
+        "--log",
+        "bounds.tau5_max",
+        "--fields",
+        "stage1_peak,sdot0_interval,stage2_feasible",
+        "--format",
+        "csv",
+        "-o",
+        str(out),
+        "--workers",
+        "1",
+    )
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader(io.StringIO(out.read_text())))
     assert [float(row["bounds.tau5_max"]) for row in rows] == pytest.approx([100, 1000, 10000])
@@ -68,18 +101,21 @@ def test_csv_one_row_per_point_with_dotted_columns(tmp_path: Path) -> None:
     assert rows[2]["stage2_feasible"] == "True" and float(rows[2]["sdot0_interval.0"]) > 0
 
 
-@pytest.mark.parametrize(("args", "words"), [
-    (["--param", "gait.d=0.2:0.3:0"], "--param gait.d=0.2:0.3:0: num: must be an integer ≥ 1"),
-    (["--param", "gait.dd=0.2:0.3:2"], "unknown field 'dd' of gait"),
-    (["--param", "gait.d=0.2:0.3"], "expected PATH=START:STOP:N"),
-    (["--param", "gait.d=[0.2,"], "not a JSON list"),
-    (["--param", "gait.v=-1:1:3", "--log", "gait.v"], "start: must be positive for log"),
-    (["--param", "gait.d=0.2:0.3:2", "--log", "gait.v"], "--log gait.v: no --param gait.v"),
-    (["--param", "gait.d=0.2:0.3:2", "--fields", "mu"], "--fields[0]: unknown summary key"),
-    (["--param", "gait.d=0.2:0.3:200", "--param", "gait.v=0.2:0.3:101"], "at most 20000"),
-    (["--param", "gait.d=0.2:0.3:2", "--set", "gait.v=-1"], "gait.v: "),
-    (["--param", "gait.d=0.2:0.3:2", "--workers", "0"], "--workers: must be at least 1"),
-])
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--param", "gait.d=0.2:0.3:0"], "--param gait.d=0.2:0.3:0: num: must be an integer ≥ 1"),
+        (["--param", "gait.dd=0.2:0.3:2"], "unknown field 'dd' of gait"),
+        (["--param", "gait.d=0.2:0.3"], "expected PATH=START:STOP:N"),
+        (["--param", "gait.d=[0.2,"], "not a JSON list"),
+        (["--param", "gait.v=-1:1:3", "--log", "gait.v"], "start: must be positive for log"),
+        (["--param", "gait.d=0.2:0.3:2", "--log", "gait.v"], "--log gait.v: no --param gait.v"),
+        (["--param", "gait.d=0.2:0.3:2", "--fields", "mu"], "--fields[0]: unknown summary key"),
+        (["--param", "gait.d=0.2:0.3:200", "--param", "gait.v=0.2:0.3:101"], "at most 20000"),
+        (["--param", "gait.d=0.2:0.3:2", "--set", "gait.v=-1"], "gait.v: "),
+        (["--param", "gait.d=0.2:0.3:2", "--workers", "0"], "--workers: must be at least 1"),
+    ],
+)
 def test_bad_input_exits_2_naming_the_option(args: list[str], words: str) -> None:
     r = cli("sweep", *args)
     assert r.returncode == 2, r.stderr
@@ -98,9 +134,23 @@ def test_progress_bar_on_a_terminal() -> None:
     main, tty = pty.openpty()
     fcntl.ioctl(tty, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # 100 columns
     try:
-        proc = subprocess.run([sys.executable, "-m", "app.cli", "sweep", *FAST, "--param",
-                               "gait.d=0.25:0.29:4", "--workers", "1"], cwd=ROOT, stderr=tty,
-                              stdout=subprocess.PIPE, timeout=300)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "app.cli",
+                "sweep",
+                *FAST,
+                "--param",
+                "gait.d=0.25:0.29:4",
+                "--workers",
+                "1",
+            ],
+            cwd=ROOT,
+            stderr=tty,
+            stdout=subprocess.PIPE,
+            timeout=300,
+        )
         os.close(tty)
         tty = -1
         seen = b""

@@ -15,16 +15,21 @@ from engine.params import Sampling, Scenario
 from engine.sweep import plan_sweep, run_sweep
 
 FAST = Scenario(sampling=Sampling(rate_hz=200.0, stage2_grid=401))
-GRID = [{"path": "gait.d", "values": [0.25, 0.27]},
-        {"path": "body.L1", "values": [0.1, 0.4, 0.42]}]  # d = 0.27, L1 = 0.1: unreachable
+GRID = [
+    {"path": "gait.d", "values": [0.25, 0.27]},
+    {"path": "body.L1", "values": [0.1, 0.4, 0.42]},
+]  # d = 0.27, L1 = 0.1: unreachable
 
 
 def no_timing(points: list[dict[str, Any] | None]) -> list[dict[str, Any]]:
     out = []
     for p in points:
         assert p is not None
-        summary = None if p["summary"] is None else {k: v for k, v in p["summary"].items()
-                                                     if k != "timing_ms"}
+        summary = (
+            None
+            if p["summary"] is None
+            else {k: v for k, v in p["summary"].items() if k != "timing_ms"}
+        )
         out.append(p | {"summary": summary})
     return out
 
@@ -46,8 +51,9 @@ def test_worker_processes_give_the_serial_points(serial: list[dict[str, Any]]) -
 
 def test_dask_local_cluster_gives_the_same_points(serial: list[dict[str, Any]]) -> None:
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         ex = DaskCluster(cluster.scheduler_address)
         try:
             assert ex.workers == 2

@@ -46,8 +46,9 @@ def test_validate_stores_the_complete_scenario_and_counts_fields() -> None:
 
 
 def test_run_reports_each_field_as_an_item_and_the_contract_as_summary() -> None:
-    _, request = fixes.validate({"scenario": FOOT_SLIPS,
-                                 "fields": ["gait.lean", "friction.mu_foot"]})
+    _, request = fixes.validate(
+        {"scenario": FOOT_SLIPS, "fields": ["gait.lean", "friction.mu_foot"]}
+    )
     items: dict[int, list] = {}
     summary = fixes.run(request, map, items.update, lambda: False)
     assert sorted(items) == [0, 1]
@@ -77,8 +78,20 @@ def test_cli_fixes_writes_the_json(tmp_path: Path) -> None:
     scenario = tmp_path / "s.json"
     scenario.write_text(json.dumps(FOOT_SLIPS))
     out = tmp_path / "fixes.json"
-    code = cli.main(["fixes", str(scenario), "--fields", "friction.mu_foot", "--workers", "1",
-                     "--format", "json", "-o", str(out)])
+    code = cli.main(
+        [
+            "fixes",
+            str(scenario),
+            "--fields",
+            "friction.mu_foot",
+            "--workers",
+            "1",
+            "--format",
+            "json",
+            "-o",
+            str(out),
+        ]
+    )
     assert code == 0
     (fix,) = json.loads(out.read_text())["fixes"]
     assert fix["path"] == "friction.mu_foot" and fix["whole_step"] is True
@@ -87,10 +100,13 @@ def test_cli_fixes_writes_the_json(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("args", "words"),
-    [(["--fields", "gait.nope"], "--fields: unknown field"),
-     (["--workers", "0"], "--workers: must be at least 1")],
+    [
+        (["--fields", "gait.nope"], "--fields: unknown field"),
+        (["--workers", "0"], "--workers: must be at least 1"),
+    ],
 )
-def test_cli_fixes_bad_input_exits_2(args: list[str], words: str,
-                                    capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_fixes_bad_input_exits_2(
+    args: list[str], words: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert cli.main(["fixes", *args]) == cli.EXIT_INPUT
     assert words in capsys.readouterr().err

@@ -55,14 +55,16 @@ RUNTIME = PYPROJECT["dependencies"]
 TEST = RUNTIME + PYPROJECT["optional-dependencies"]["test"]
 
 
-@pytest.mark.parametrize(("lock", "requirements"), [
-    ("requirements.lock", RUNTIME), ("requirements-test.lock", TEST)])
+@pytest.mark.parametrize(
+    ("lock", "requirements"), [("requirements.lock", RUNTIME), ("requirements-test.lock", TEST)]
+)
 def test_lock_is_the_closure_of_pyproject(lock: str, requirements: list[str]) -> None:
     pins = read_lock(lock)
     need = closure(requirements)
     assert not need - set(pins), f"{lock} lacks {sorted(need - set(pins))}"
-    assert not set(pins) - need, f"{lock} holds what pyproject does not need: " \
-        f"{sorted(set(pins) - need)}"
+    assert not set(pins) - need, (
+        f"{lock} holds what pyproject does not need: {sorted(set(pins) - need)}"
+    )
     for r in map(Requirement, requirements):
         got = pins[canonicalize_name(r.name)]
         assert r.specifier.contains(got, prereleases=True), f"{lock}: {r.name}=={got} not in {r}"

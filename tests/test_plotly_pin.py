@@ -26,4 +26,5 @@ def test_served_plotly_is_the_validated_release() -> None:
     version = re.search(r"plotly\.js v([\d.]+)", served.text[:500])
     assert version, "the served plotly.min.js names no version in its header"
     assert version[1] == validated[1], (
-        f"plotly.js {version[1]} is served but static/paths.js was validated on {validated[1]}")
+        f"plotly.js {version[1]} is served but static/paths.js was validated on {validated[1]}"
+    )

@@ -8,15 +8,18 @@ from app.robustness import local_map, run_robustness
 from engine.errors import ParameterError
 
 
-@pytest.mark.parametrize("request_, field", [
-    ({"perturbation": {"bogus": 1}}, "perturbation.bogus"),
-    ({"control": {"stage1": {"omega": -1}}}, "control.stage1.omega"),
-    ({"criteria": {"slip_tol": "x"}}, "criteria.slip_tol"),
-    ({"samples": 0}, "samples"),
-    ({"preset": "nope"}, "preset"),
-    ({"scenario": {"gait": {"d": -1}}}, "gait.d"),
-    ({"bogus": 1}, "bogus"),
-])
+@pytest.mark.parametrize(
+    "request_, field",
+    [
+        ({"perturbation": {"bogus": 1}}, "perturbation.bogus"),
+        ({"control": {"stage1": {"omega": -1}}}, "control.stage1.omega"),
+        ({"criteria": {"slip_tol": "x"}}, "criteria.slip_tol"),
+        ({"samples": 0}, "samples"),
+        ({"preset": "nope"}, "preset"),
+        ({"scenario": {"gait": {"d": -1}}}, "gait.d"),
+        ({"bogus": 1}, "bogus"),
+    ],
+)
 def test_bad_requests_name_the_field(request_, field):
     with pytest.raises(ParameterError) as exc:
         run_robustness(request_)
@@ -27,8 +30,7 @@ def test_preset_and_scenario_reach_the_analysis():
     """The paper's defaults are infeasible (μ 1.31 needed at the crutch): said up front; with
     the crutch friction raised only the foot's remains."""
     welded = {"options": {"stage2_contacts": "legs_welded"}}  # the plant's scope
-    out = run_robustness({"samples": 5, "seed": 2, "preset": "heavier-patient",
-                          "scenario": welded})
+    out = run_robustness({"samples": 5, "seed": 2, "preset": "heavier-patient", "scenario": welded})
     assert out["nominal"]["feasible"] is False and out["samples"] == 5 and out["seed"] == 2
     out = run_robustness({"scenario": {"friction": {"mu_crutch": 4.0}, **welded}})
     assert [r for r in out["nominal"]["reasons"] if "crutch" in r] == []
@@ -46,6 +48,7 @@ def test_dask_map_keeps_order_on_a_scheduler():
     distributed = pytest.importorskip("distributed")
     from app.robustness import dask_map
 
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=":0") as cluster:
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
+    ) as cluster:
         assert list(dask_map(cluster.scheduler_address)(abs, [-3, 2, -1])) == [3, 2, 1]

@@ -42,8 +42,20 @@ def postgres(free_port) -> Iterator[str]:
     data = root / "data"
     run = partial(subprocess.run, check=True, capture_output=True, timeout=120)
     run([*prefix, str(bindir / "initdb"), "-D", str(data), "-U", "exo", "--auth=trust"])
-    run([*prefix, str(bindir / "pg_ctl"), "-D", str(data), "-w", "-l", str(root / "log"),
-         "-o", f"-p {port} -k {root} -c listen_addresses=127.0.0.1", "start"])
+    run(
+        [
+            *prefix,
+            str(bindir / "pg_ctl"),
+            "-D",
+            str(data),
+            "-w",
+            "-l",
+            str(root / "log"),
+            "-o",
+            f"-p {port} -k {root} -c listen_addresses=127.0.0.1",
+            "start",
+        ]
+    )
     try:
         yield f"postgresql+psycopg://exo@127.0.0.1:{port}"
     finally:
@@ -143,8 +155,13 @@ def test_a_sweep_job_runs_and_is_kept(url):
 
     store = Store(url)
     runner = JobRunner(store, Threads)
-    job = runner.submit("sweep", {"scenario": {"sampling": {"rate_hz": 200.0}},
-                                  "params": [{"path": "gait.d", "values": [0.26, 0.28]}]})
+    job = runner.submit(
+        "sweep",
+        {
+            "scenario": {"sampling": {"rate_hz": 200.0}},
+            "params": [{"path": "gait.d", "values": [0.26, 0.28]}],
+        },
+    )
     assert runner.wait(job["id"], timeout=120)
     runner.stop()
     store.close()

@@ -292,9 +292,10 @@ def test_scenario_requests_over_the_page_socket_answer_like_the_post():
     sid, other = "test-socket", "test-socket-post"
     app = create_app(Settings(max_body_bytes=20_000))
     try:
-        with TestClient(app) as client, client.websocket_connect(
-            f"/api/v1/ui/session/{sid}/ws"
-        ) as ws:
+        with (
+            TestClient(app) as client,
+            client.websocket_connect(f"/api/v1/ui/session/{sid}/ws") as ws,
+        ):
             assert ws.receive_json()["type"] == "viewer"
             scenario = {"body": {"M4": 6.0}}
             ws.send_json({"type": "scenario", "scenario": scenario, "seq": 1, "max_points": 120})
@@ -326,7 +327,6 @@ def test_scenario_requests_over_the_page_socket_answer_like_the_post():
     finally:
         SESSIONS.drop(sid)
         SESSIONS.drop(other)
-
 
 
 def _agreed_extensions(live) -> str | None:

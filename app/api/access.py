@@ -53,10 +53,12 @@ async def get_store(request: Request, settings: SettingsDep) -> Store:
 
 StoreDep = Annotated[Store, Depends(get_store)]
 
-READ_ONLY = ("the saved scenarios are read-only: this server listens on {host}, not on a "
-             "loopback address, and has no API token. Start it with EXOCRUTCH_API_TOKEN set "
-             "(e.g. `docker run -e EXOCRUTCH_API_TOKEN=<a long random string> …` or "
-             "`EXOCRUTCH_API_TOKEN=… exocrutch serve`) and send `Authorization: Bearer <token>`")
+READ_ONLY = (
+    "the saved scenarios are read-only: this server listens on {host}, not on a "
+    "loopback address, and has no API token. Start it with EXOCRUTCH_API_TOKEN set "
+    "(e.g. `docker run -e EXOCRUTCH_API_TOKEN=<a long random string> …` or "
+    "`EXOCRUTCH_API_TOKEN=… exocrutch serve`) and send `Authorization: Bearer <token>`"
+)
 
 
 async def require_write(request: Request, settings: SettingsDep) -> None:
@@ -65,13 +67,22 @@ async def require_write(request: Request, settings: SettingsDep) -> None:
     if token:
         scheme, _, given = request.headers.get("authorization", "").partition(" ")
         ok = scheme.lower() == "bearer" and hmac.compare_digest(
-            given.strip().encode(), token.encode())
+            given.strip().encode(), token.encode()
+        )
         if not ok:
-            raise ApiError(401, [item(["header", "Authorization"],
-                                      "this server needs `Authorization: Bearer <token>` "
-                                      "(the value of EXOCRUTCH_API_TOKEN) to change saved "
-                                      "scenarios", "unauthorized")],
-                           {"WWW-Authenticate": "Bearer"})
+            raise ApiError(
+                401,
+                [
+                    item(
+                        ["header", "Authorization"],
+                        "this server needs `Authorization: Bearer <token>` "
+                        "(the value of EXOCRUTCH_API_TOKEN) to change saved "
+                        "scenarios",
+                        "unauthorized",
+                    )
+                ],
+                {"WWW-Authenticate": "Bearer"},
+            )
         return
     if not is_loopback(settings.host):
         raise ApiError(403, [item([], READ_ONLY.format(host=settings.host), "read_only")])
@@ -89,4 +100,5 @@ def error_docs(**codes: str) -> dict[int | str, dict]:
 
 WRITE_ERRORS = error_docs(
     r401="EXOCRUTCH_API_TOKEN is set and the request has no or a wrong bearer token.",
-    r403="No token is set and the server does not bind a loopback address: read-only.")
+    r403="No token is set and the server does not bind a loopback address: read-only.",
+)

@@ -16,6 +16,7 @@ from .errors import responses
 
 router = APIRouter(tags=["analysis"])
 
+
 def _thin(value: Any, n: int, idx: list[int]) -> Any:
     if isinstance(value, list) and len(value) == n:
         return [value[i] for i in idx]
@@ -52,17 +53,29 @@ def decimate_result(result: dict[str, Any], step: int) -> dict[str, Any]:
     return out
 
 
-@router.post("/analysis", response_model=AnalysisOut, summary="Analyse a scenario",
-             responses=responses(413, 422, 503))
+@router.post(
+    "/analysis",
+    response_model=AnalysisOut,
+    summary="Analyse a scenario",
+    responses=responses(413, 422, 503),
+)
 def post_analysis(
     settings: SettingsDep,
     compute: ComputeDep,
-    scenario: Annotated[ScenarioIn | None, Body(
-        description="A scenario; any group or field left out keeps its default.")] = None,
-    decimate: Annotated[int, Query(
-        ge=1, le=10000, description="Keep every N-th sample of the long per-sample arrays "
-        "(stage 1, stage 2, the stage-2 phase plane), the last one included: a lighter "
-        "payload for plotting. 1 = all samples.")] = 1,
+    scenario: Annotated[
+        ScenarioIn | None,
+        Body(description="A scenario; any group or field left out keeps its default."),
+    ] = None,
+    decimate: Annotated[
+        int,
+        Query(
+            ge=1,
+            le=10000,
+            description="Keep every N-th sample of the long per-sample arrays "
+            "(stage 1, stage 2, the stage-2 phase plane), the last one included: a lighter "
+            "payload for plotting. 1 = all samples.",
+        ),
+    ] = 1,
 ) -> Response:
     """Stage 1 (eqs. 19–22), stage 2 (eqs. 23–29) and the lift-off region (eqs. 30–32) of the
     scenario, as the engine's result contract (SI units; non-finite numbers are null).
@@ -76,9 +89,12 @@ def post_analysis(
     t0 = time.perf_counter()
     entry, hit = cached_analysis(compute, settings, sc)
     t1 = time.perf_counter()
-    body = entry.derived(("json", decimate),
-                         lambda: orjson.dumps(decimate_result(entry.result, decimate)))
+    body = entry.derived(
+        ("json", decimate), lambda: orjson.dumps(decimate_result(entry.result, decimate))
+    )
     t2 = time.perf_counter()
-    return Response(body, media_type="application/json",
-                    headers=cache_headers(hit, analysis=1e3 * (t1 - t0),
-                                          serialize=1e3 * (t2 - t1)))
+    return Response(
+        body,
+        media_type="application/json",
+        headers=cache_headers(hit, analysis=1e3 * (t1 - t0), serialize=1e3 * (t2 - t1)),
+    )

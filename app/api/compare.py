@@ -42,13 +42,27 @@ def differences(scenarios: list[dict[str, Any]]) -> list[str]:
     return [k for k in flat[0] if any(f.get(k) != flat[0][k] for f in flat[1:])]
 
 
-@router.post("/compare", response_model=CompareOut, summary="Compare 2–4 scenarios",
-             responses={**responses(413, 422, 503),
-                        **error_docs(r404="A referenced saved scenario does not exist.")})
+@router.post(
+    "/compare",
+    response_model=CompareOut,
+    summary="Compare 2–4 scenarios",
+    responses={
+        **responses(413, 422, 503),
+        **error_docs(r404="A referenced saved scenario does not exist."),
+    },
+)
 def post_compare(
-    body: CompareIn, settings: SettingsDep, compute: ComputeDep, store: StoreDep,
-    panels: Annotated[bool, Query(description="Also return figs. 7, 8, 9 and 11 of each "
-                                  "scenario as Plotly JSON (decimated for plotting).")] = False,
+    body: CompareIn,
+    settings: SettingsDep,
+    compute: ComputeDep,
+    store: StoreDep,
+    panels: Annotated[
+        bool,
+        Query(
+            description="Also return figs. 7, 8, 9 and 11 of each "
+            "scenario as Plotly JSON (decimated for plotting)."
+        ),
+    ] = False,
 ) -> dict[str, Any]:
     """Each scenario analysed exactly as ``POST /api/v1/analysis`` does (the same cache), its
     complete scenario and ``summary``, and the fields that differ between them."""
@@ -58,8 +72,10 @@ def post_compare(
         if isinstance(entry, SavedRef):
             row = store.get_scenario(entry.id)
             if row is None:
-                raise ApiError(404, [item([*loc, "id"], f"no saved scenario with id "
-                                          f"{entry.id!r}", "not_found")])
+                raise ApiError(
+                    404,
+                    [item([*loc, "id"], f"no saved scenario with id {entry.id!r}", "not_found")],
+                )
             with engine_errors(loc):  # a stored scenario that no longer validates: 422
                 resolved.append((row["name"], services.resolve_scenario(row["scenario"])))
         else:
@@ -67,10 +83,12 @@ def post_compare(
     out = []
     for i, (name, sc) in enumerate(resolved):
         cached, _ = cached_analysis(compute, settings, sc, ("body", "scenarios", i))
-        one: dict[str, Any] = {"name": name, "scenario": scenario_to_dict(sc),
-                               "summary": cached.result["summary"]}
+        one: dict[str, Any] = {
+            "name": name,
+            "scenario": scenario_to_dict(sc),
+            "summary": cached.result["summary"],
+        }
         if panels:
             one["panels"] = {k: figures.PANELS[k](cached.arrays, MAX_POINTS) for k in COMPARED}
         out.append(one)
     return {"scenarios": out, "differences": differences([o["scenario"] for o in out])}
-

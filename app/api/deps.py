@@ -43,8 +43,7 @@ class Compute:
     a later call starts them again, so one app serves several lifespans (e.g. test clients).
     """
 
-    def __init__(self, workers: int,
-                 analyze: Callable[[Scenario], Any] | None = None) -> None:
+    def __init__(self, workers: int, analyze: Callable[[Scenario], Any] | None = None) -> None:
         self.workers = workers
         self.analyze = analyze  # how a thread computes an uncached analysis (None: itself)
         self._pool: ThreadPoolExecutor | None = None
@@ -53,8 +52,9 @@ class Compute:
     def _executor(self) -> ThreadPoolExecutor:
         with self._lock:
             if self._pool is None:
-                self._pool = ThreadPoolExecutor(self.workers,
-                                                thread_name_prefix="exocrutch-compute")
+                self._pool = ThreadPoolExecutor(
+                    self.workers, thread_name_prefix="exocrutch-compute"
+                )
             return self._pool
 
     def run(self, seconds: float, what: str, fn: Callable[..., T], *args: Any) -> T:
@@ -102,8 +102,9 @@ def resolve(body: BaseModel | None, prefix: Loc = ("body",)) -> Scenario:
         return services.resolve_scenario(scenario_data(body))
 
 
-def cached_analysis(compute: Compute, settings: Settings, sc: Scenario,
-                    prefix: Loc = ("body",)) -> tuple[services.CacheEntry, bool]:
+def cached_analysis(
+    compute: Compute, settings: Settings, sc: Scenario, prefix: Loc = ("body",)
+) -> tuple[services.CacheEntry, bool]:
     """The cache entry of ``sc`` and whether it was a hit; a miss is computed in a worker under
     the time limit. A hit never waits for the workers, and a request for a scenario already
     being computed waits for that computation (as a hit) without taking a worker."""
@@ -116,8 +117,9 @@ def cached_analysis(compute: Compute, settings: Settings, sc: Scenario,
             if not wait([pending], timeout=settings.compute_timeout_s)[0]:
                 raise ComputeTimeout("the analysis", settings.compute_timeout_s)
             return pending.result(), True
-        return compute.run(settings.compute_timeout_s, "the analysis", services.CACHE.entry, sc,
-                           compute.analyze)
+        return compute.run(
+            settings.compute_timeout_s, "the analysis", services.CACHE.entry, sc, compute.analyze
+        )
 
 
 def server_timing(**parts_ms: float) -> str:

@@ -43,11 +43,19 @@ class ComputeTimeout(ApiError):
     """A request ran past the compute time limit."""
 
     def __init__(self, what: str, seconds: float) -> None:
-        super().__init__(503, [item(
-            (), f"{what} did not finish within the compute time limit of {seconds:g} s (the "
-            "server is busy or the scenario is heavy, e.g. a high sampling.rate_hz); an "
-            "analysis goes on and is cached, so retrying later may succeed", "timeout")],
-            {"Retry-After": "5"})
+        super().__init__(
+            503,
+            [
+                item(
+                    (),
+                    f"{what} did not finish within the compute time limit of {seconds:g} s (the "
+                    "server is busy or the scenario is heavy, e.g. a high sampling.rate_hz); an "
+                    "analysis goes on and is cached, so retrying later may succeed",
+                    "timeout",
+                )
+            ],
+            {"Retry-After": "5"},
+        )
 
 
 def item(loc: Sequence[str | int], msg: str, kind: str, ctx: dict[str, Any] | None = None) -> Item:
@@ -73,13 +81,25 @@ def parameter_items(exc: ParameterError, prefix: Loc = ("body",)) -> list[Item]:
 
 
 def reachability_items(exc: ReachabilityError, prefix: Loc = ("body",)) -> list[Item]:
-    msg = (f"geometry the mechanism cannot reach: the {exc.target} is out of reach at "
-           f"t = {exc.time:.3f} s by {1000 * exc.excess:.1f} mm"
-           + (f" ({exc.detail})" if exc.detail else "")
-           + (f"; {exc.hint}" if exc.hint else ""))
-    return [item(list(prefix), msg, "reachability_error",
-                 {"target": exc.target, "time_s": exc.time, "excess_m": exc.excess,
-                  "detail": exc.detail})]
+    msg = (
+        f"geometry the mechanism cannot reach: the {exc.target} is out of reach at "
+        f"t = {exc.time:.3f} s by {1000 * exc.excess:.1f} mm"
+        + (f" ({exc.detail})" if exc.detail else "")
+        + (f"; {exc.hint}" if exc.hint else "")
+    )
+    return [
+        item(
+            list(prefix),
+            msg,
+            "reachability_error",
+            {
+                "target": exc.target,
+                "time_s": exc.time,
+                "excess_m": exc.excess,
+                "detail": exc.detail,
+            },
+        )
+    ]
 
 
 @contextlib.contextmanager
@@ -97,18 +117,39 @@ def engine_errors(prefix: Loc = ("body",)) -> Iterator[None]:
     except ReachabilityError as exc:
         raise ApiError(422, reachability_items(exc, prefix)) from exc
     except ValueError as exc:
-        raise ApiError(422, [item(list(prefix), f"the engine cannot use this input: {exc}",
-                                  "value_error")]) from exc
+        raise ApiError(
+            422, [item(list(prefix), f"the engine cannot use this input: {exc}", "value_error")]
+        ) from exc
     except OverflowError as exc:
-        raise ApiError(422, [item(list(prefix), "the engine cannot use this input: a value is "
-                                  f"so large that the computation overflows ({exc})",
-                                  "overflow_error")]) from exc
+        raise ApiError(
+            422,
+            [
+                item(
+                    list(prefix),
+                    "the engine cannot use this input: a value is "
+                    f"so large that the computation overflows ({exc})",
+                    "overflow_error",
+                )
+            ],
+        ) from exc
 
 
 _TYPE_TAGS = {"float", "int", "bool", "str", "none", "list", "dict", "tuple"}
-_SHOW_INPUT = {"float_type", "int_type", "bool_type", "string_type", "list_type", "dict_type",
-               "model_type", "literal_error", "finite_number", "int_from_float",
-               "float_parsing", "int_parsing", "model_attributes_type"}
+_SHOW_INPUT = {
+    "float_type",
+    "int_type",
+    "bool_type",
+    "string_type",
+    "list_type",
+    "dict_type",
+    "model_type",
+    "literal_error",
+    "finite_number",
+    "int_from_float",
+    "float_parsing",
+    "int_parsing",
+    "model_attributes_type",
+}
 
 
 def _is_tag(part: str | int) -> bool:
@@ -126,8 +167,11 @@ def _fields_at(model: Any, loc: Sequence[str | int]) -> list[str] | None:
     for part in loc:
         if not isinstance(part, str):
             return None
-        model = _model_of(model.model_fields[part].annotation) if part in getattr(
-            model, "model_fields", {}) else None
+        model = (
+            _model_of(model.model_fields[part].annotation)
+            if part in getattr(model, "model_fields", {})
+            else None
+        )
         if model is None:
             return None
     return list(model.model_fields) if model is not None else None
@@ -143,8 +187,9 @@ def _model_of(annotation: Any) -> type[BaseModel] | None:
     return None
 
 
-def validation_items(errors: Sequence[dict[str, Any]], model: Any = None,
-                     in_body: bool = False) -> list[Item]:
+def validation_items(
+    errors: Sequence[dict[str, Any]], model: Any = None, in_body: bool = False
+) -> list[Item]:
     """Pydantic/FastAPI errors as readable items: union tags dropped from ``loc``, the errors
     of one location merged, unknown fields listing the known ones of ``model``, the bad input
     shown. ``in_body``: locations start with FastAPI's ``"body"`` before ``model``'s fields."""
@@ -184,8 +229,9 @@ def format_items(items: Sequence[Item], in_body: bool = False) -> str:
     return "\n".join(lines)
 
 
-def error_response(status: int, items: list[Item], headers: dict[str, str] | None = None
-                   ) -> JSONResponse:
+def error_response(
+    status: int, items: list[Item], headers: dict[str, str] | None = None
+) -> JSONResponse:
     return JSONResponse({"detail": items}, status_code=status, headers=headers)
 
 
@@ -225,8 +271,9 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
-        return error_response(exc.status_code, [item((), str(exc.detail), "http_error")],
-                              exc.headers)
+        return error_response(
+            exc.status_code, [item((), str(exc.detail), "http_error")], exc.headers
+        )
 
     @app.exception_handler(Exception)
     async def _bug(request: Request, exc: Exception) -> JSONResponse:
@@ -238,8 +285,8 @@ def install(app: FastAPI) -> None:
 _DESCRIPTIONS = {
     413: "Request body larger than the limit (settings.max_body_bytes).",
     422: "Invalid input: a wrong type, a non-finite or out-of-range value, an unknown field, "
-         "malformed JSON, too many samples, or geometry the mechanism cannot reach. Each item "
-         "says where (loc) and why (msg).",
+    "malformed JSON, too many samples, or geometry the mechanism cannot reach. Each item "
+    "says where (loc) and why (msg).",
     501: "The feature's engine module is not installed.",
     503: "The request ran past the compute time limit (Retry-After says when to retry).",
 }

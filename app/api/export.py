@@ -26,20 +26,34 @@ FORMATS = {
 }
 
 
-@router.post("/export", summary="Download the analysis", response_class=Response,
-             responses={200: {"description": "The file (Content-Disposition: attachment).",
-                              "content": {media: {} for media, _, _ in FORMATS.values()}},
-                        **responses(413, 422, 503)})
+@router.post(
+    "/export",
+    summary="Download the analysis",
+    response_class=Response,
+    responses={
+        200: {
+            "description": "The file (Content-Disposition: attachment).",
+            "content": {media: {} for media, _, _ in FORMATS.values()},
+        },
+        **responses(413, 422, 503),
+    },
+)
 def post_export(
     settings: SettingsDep,
     compute: ComputeDep,
-    scenario: Annotated[ScenarioIn | None, Body(
-        description="A scenario; any group or field left out keeps its default.")] = None,
-    format: Annotated[Literal["json", "csv", "mot"], Query(
-        description="'json': the full result of POST /analysis; 'csv': a zip of stage1.csv, "
-        "stage2.csv, region.csv, region_inequalities.csv (a header row and a units row "
-        "each), summary.json and scenario.json; 'mot': an OpenSim motion of the 9 "
-        "coordinates (degrees, d6 in metres), stage 1 then stage 2.")] = "json",
+    scenario: Annotated[
+        ScenarioIn | None,
+        Body(description="A scenario; any group or field left out keeps its default."),
+    ] = None,
+    format: Annotated[
+        Literal["json", "csv", "mot"],
+        Query(
+            description="'json': the full result of POST /analysis; 'csv': a zip of stage1.csv, "
+            "stage2.csv, region.csv, region_inequalities.csv (a header row and a units row "
+            "each), summary.json and scenario.json; 'mot': an OpenSim motion of the 9 "
+            "coordinates (degrees, d6 in metres), stage 1 then stage 2."
+        ),
+    ] = "json",
 ) -> Response:
     """The same analysis as ``POST /analysis`` (and the same cache) as a file to save."""
     media, filename, build = FORMATS[format]

@@ -45,8 +45,7 @@ def local_processes(workers: int) -> LocalProcesses:
 def install(app: FastAPI, settings: Settings) -> None:
     """Give ``app`` its process pool hook for single analyses and a lazy job runner."""
     if settings.compute_processes:
-        app.state.compute.analyze = partial(local_processes(settings.compute_workers).call,
-                                            analyze)
+        app.state.compute.analyze = partial(local_processes(settings.compute_workers).call, analyze)
     app.state.jobs = None
     app.state.jobs_lock = threading.Lock()
 
@@ -63,8 +62,11 @@ def runner(app: FastAPI) -> JobRunner:
     with app.state.jobs_lock:
         if app.state.jobs is None:
             settings = app.state.settings
-            app.state.jobs = JobRunner(store_of(app.state, settings),
-                                       partial(_executor, settings), settings.max_queued_jobs)
+            app.state.jobs = JobRunner(
+                store_of(app.state, settings),
+                partial(_executor, settings),
+                settings.max_queued_jobs,
+            )
         return app.state.jobs
 
 
@@ -73,8 +75,11 @@ def start(app: FastAPI) -> None:
     first uncached analysis does not wait for them."""
     settings = app.state.settings
     if settings.compute_processes:
-        threading.Thread(target=local_processes(settings.compute_workers).start,
-                         name="exocrutch-start-workers", daemon=True).start()
+        threading.Thread(
+            target=local_processes(settings.compute_workers).start,
+            name="exocrutch-start-workers",
+            daemon=True,
+        ).start()
 
 
 def stop(app: FastAPI) -> None:
@@ -90,8 +95,11 @@ def accepted(request: Request, kind: str, body: Any) -> JSONResponse:
     try:
         job = runner(request.app).submit(kind, body)
     except QueueFull as exc:
-        raise ApiError(503, [item((), f"the job queue is full ({exc}); retry later",
-                                  "queue_full")], {"Retry-After": "10"}) from exc
+        raise ApiError(
+            503,
+            [item((), f"the job queue is full ({exc}); retry later", "queue_full")],
+            {"Retry-After": "10"},
+        ) from exc
     out = {k: job[k] for k in ("id", "kind", "total", "status")}
     return JSONResponse(out, status_code=202, headers={"Location": f"/api/v1/jobs/{job['id']}"})
 
@@ -106,55 +114,76 @@ def _job_or_404(request: Request, job_id: str) -> dict[str, Any]:
 def _with_404(*codes: int) -> dict[int | str, dict[str, Any]]:
     from app.schemas import ErrorOut
 
-    return responses(*codes) | {404: {"model": ErrorOut, "description": "No such job (or "
-                                      "no such point of it)."}}
+    return responses(*codes) | {
+        404: {"model": ErrorOut, "description": "No such job (or no such point of it)."}
+    }
 
 
 JobId = Annotated[str, Path(description="The job's id (from the 202 answer).")]
 
 
-@router.post("/sweeps", status_code=202, response_model=JobAcceptedOut,
-             summary="Start a parameter sweep", responses=responses(413, 422, 503))
+@router.post(
+    "/sweeps",
+    status_code=202,
+    response_model=JobAcceptedOut,
+    summary="Start a parameter sweep",
+    responses=responses(413, 422, 503),
+)
 def post_sweep(request: Request, body: SweepIn) -> JSONResponse:
     """Queue a sweep: a grid over 1–3 scenario paths (linear, log or explicit values) or an
     explicit list of scenarios (≤ 20,000 points), each analysed like ``POST /analysis``; every
     point keeps the analysis summary, whether the step is feasible and its limiting constraint
     (a failing point keeps its error). Poll ``GET /jobs/{id}``."""
-    data = {"scenario": scenario_data(body.scenario),
-            "params": None if body.params is None else [p.model_dump(exclude_none=True)
-                                                        for p in body.params],
-            "scenarios": None if body.scenarios is None else [scenario_data(s)
-                                                              for s in body.scenarios],
-            "fields": body.fields}
+    data = {
+        "scenario": scenario_data(body.scenario),
+        "params": None
+        if body.params is None
+        else [p.model_dump(exclude_none=True) for p in body.params],
+        "scenarios": None if body.scenarios is None else [scenario_data(s) for s in body.scenarios],
+        "fields": body.fields,
+    }
     return accepted(request, "sweep", data)
 
 
 @router.get("/jobs", response_model=JobsOut, summary="List jobs")
-def get_jobs(request: Request, kind: Annotated[str | None, Query(
-        description="Only jobs of this kind.")] = None,
-        limit: Annotated[int, Query(ge=1, le=1000)] = 100) -> dict[str, Any]:
+def get_jobs(
+    request: Request,
+    kind: Annotated[str | None, Query(description="Only jobs of this kind.")] = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+) -> dict[str, Any]:
     """Jobs, newest first, without their requests and results."""
     return {"jobs": runner(request.app).store.list_jobs(kind, limit)}
 
 
-@router.get("/jobs/{job_id}", response_model=JobOut, summary="A job's status and results",
-            responses=_with_404(422))
-def get_job(request: Request, job_id: JobId,
-            offset: Annotated[int, Query(ge=0, description="First item index.")] = 0,
-            limit: Annotated[int, Query(ge=1, le=20000, description="Most items.")] = 1000,
-            ) -> dict[str, Any]:
+@router.get(
+    "/jobs/{job_id}",
+    response_model=JobOut,
+    summary="A job's status and results",
+    responses=_with_404(422),
+)
+def get_job(
+    request: Request,
+    job_id: JobId,
+    offset: Annotated[int, Query(ge=0, description="First item index.")] = 0,
+    limit: Annotated[int, Query(ge=1, le=20000, description="Most items.")] = 1000,
+) -> dict[str, Any]:
     """Status, done/total, the request and the items with index in [offset, offset + limit)
     finished so far; the summary once the job has ended."""
     job = _job_or_404(request, job_id)
     items = runner(request.app).store.job_items(job_id, offset, limit)
     summary = job.pop("summary")
-    job["result"] = {"offset": offset, "limit": limit, "summary": summary,
-                     "items": [i["data"] for i in items]}
+    job["result"] = {
+        "offset": offset,
+        "limit": limit,
+        "summary": summary,
+        "items": [i["data"] for i in items],
+    }
     return job
 
 
-@router.delete("/jobs/{job_id}", response_model=JobOut, summary="Cancel a job",
-               responses=_with_404())
+@router.delete(
+    "/jobs/{job_id}", response_model=JobOut, summary="Cancel a job", responses=_with_404()
+)
 def delete_job(request: Request, job_id: JobId) -> dict[str, Any]:
     """Stop a queued or running job (within a second: it is then "cancelled", with the items
     finished before); a finished job is left as it is."""
@@ -164,19 +193,27 @@ def delete_job(request: Request, job_id: JobId) -> dict[str, Any]:
     return job
 
 
-@router.get("/sweeps/{job_id}/points/{index}", summary="One point of a sweep",
-            responses=_with_404(422, 503))
-def get_sweep_point(request: Request, settings: SettingsDep, compute: ComputeDep, job_id: JobId,
-                index: Annotated[int, Path(ge=0)],
-                full: Annotated[bool, Query(description="Add the point's whole analysis "
-                                            "result (as POST /analysis answers it).")] = False,
-                ) -> dict[str, Any]:
+@router.get(
+    "/sweeps/{job_id}/points/{index}", summary="One point of a sweep", responses=_with_404(422, 503)
+)
+def get_sweep_point(
+    request: Request,
+    settings: SettingsDep,
+    compute: ComputeDep,
+    job_id: JobId,
+    index: Annotated[int, Path(ge=0)],
+    full: Annotated[
+        bool,
+        Query(description="Add the point's whole analysis result (as POST /analysis answers it)."),
+    ] = False,
+) -> dict[str, Any]:
     """The scenario of point ``index`` (complete; load it like any scenario), its values and,
     with ``full``, its whole result (a point that cannot be analysed is then a 422)."""
     job = _job_or_404(request, job_id)
     if job["kind"] != "sweep" or index >= job["total"]:
-        raise ApiError(404, [item(("path", "index"), f"job {job_id} has no sweep point "
-                                  f"{index}", "not_found")])
+        raise ApiError(
+            404, [item(("path", "index"), f"job {job_id} has no sweep point {index}", "not_found")]
+        )
     plan = sweeps.plan(job["request"])
     out = {"index": index, "values": plan.values(index), "scenario": plan.scenario(index)}
     if full:
@@ -186,12 +223,19 @@ def get_sweep_point(request: Request, settings: SettingsDep, compute: ComputeDep
     return out
 
 
-@router.get("/sweeps/{job_id}/csv", summary="A sweep's points as CSV",
-            responses=_with_404(), response_class=Response)
+@router.get(
+    "/sweeps/{job_id}/csv",
+    summary="A sweep's points as CSV",
+    responses=_with_404(),
+    response_class=Response,
+)
 def get_sweep_csv(request: Request, job_id: JobId) -> Response:
     """One row per finished point in grid order: the swept values, feasible, limit, error
     and the summary flattened with dots (stage1_peak.tau5, sdot0_interval.0)."""
     _job_or_404(request, job_id)
     items = runner(request.app).store.job_items(job_id)
-    return Response(sweeps.points_csv(i["data"] for i in items), media_type="text/csv",
-                    headers={"Content-Disposition": f'attachment; filename="sweep-{job_id}.csv"'})
+    return Response(
+        sweeps.points_csv(i["data"] for i in items),
+        media_type="text/csv",
+        headers={"Content-Disposition": f'attachment; filename="sweep-{job_id}.csv"'},
+    )

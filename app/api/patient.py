@@ -17,8 +17,12 @@ from .errors import engine_errors, responses
 router = APIRouter(prefix="/scenario", tags=["scenario"])
 
 
-@router.post("/patient", response_model=PatientOut, summary="A scenario from a patient",
-             responses=responses(422))
+@router.post(
+    "/patient",
+    response_model=PatientOut,
+    summary="A scenario from a patient",
+    responses=responses(422),
+)
 def post_patient(body: PatientIn) -> dict[str, Any]:
     """Segment masses, lengths and centres of mass from height, body mass and sex after de Leva
     (1996, Table 4) mapped onto the planar model (MODEL.md, "Patient builder"): trunk = head +
@@ -34,9 +38,21 @@ def post_patient(body: PatientIn) -> dict[str, Any]:
         segs = segments(patient, device)
     return {
         "scenario": scenario_to_dict(sc),
-        "segments": [{"name": s.name, "human_kg": s.human_kg, "device_kg": s.device_kg,
-                      "length_m": s.length_m, "com_fraction": s.com_fraction,
-                      "per_leg": s.per_leg} for s in segs],
-        "patient": {"height_m": body.height_m, "mass_kg": body.mass_kg, "sex": body.sex,
-                    "device": scenario_data(body.device) if body.device else {}},
+        "segments": [
+            {
+                "name": s.name,
+                "human_kg": s.human_kg,
+                "device_kg": s.device_kg,
+                "length_m": s.length_m,
+                "com_fraction": s.com_fraction,
+                "per_leg": s.per_leg,
+            }
+            for s in segs
+        ],
+        "patient": {
+            "height_m": body.height_m,
+            "mass_kg": body.mass_kg,
+            "sex": body.sex,
+            "device": scenario_data(body.device) if body.device else {},
+        },
     }

@@ -19,20 +19,33 @@ router = APIRouter(tags=["analysis"])
 _TYPES = {"html": "text/html; charset=utf-8", "pdf": "application/pdf"}
 
 
-@router.post("/report", summary="A printable report (HTML or PDF)",
-             responses={200: {"content": {t: {} for t in _TYPES.values()},
-                              "description": "The report file."},
-                        **responses(413, 422, 503),
-                        **error_docs(r501="verify=true without the MuJoCo engine module.")})
+@router.post(
+    "/report",
+    summary="A printable report (HTML or PDF)",
+    responses={
+        200: {"content": {t: {} for t in _TYPES.values()}, "description": "The report file."},
+        **responses(413, 422, 503),
+        **error_docs(r501="verify=true without the MuJoCo engine module."),
+    },
+)
 def post_report(
-    settings: SettingsDep, compute: ComputeDep, slow: SlowComputeDep,
-    scenario: Annotated[ScenarioIn | None, Body(
-        description="A scenario; any group or field left out keeps its default.")] = None,
-    format: Annotated[Literal["html", "pdf"], Query(  # noqa: A002 (the public parameter name)
-        description="html: one self-contained file (plotly.js embedded, works offline); "
-        "pdf: the same HTML printed by Chromium.")] = "html",
-    verify: Annotated[bool, Query(description="Run the MuJoCo verification (seconds) and "
-                                  "include its summary.")] = False,
+    settings: SettingsDep,
+    compute: ComputeDep,
+    slow: SlowComputeDep,
+    scenario: Annotated[
+        ScenarioIn | None,
+        Body(description="A scenario; any group or field left out keeps its default."),
+    ] = None,
+    format: Annotated[
+        Literal["html", "pdf"],
+        Query(  # noqa: A002 (the public parameter name)
+            description="html: one self-contained file (plotly.js embedded, works offline); "
+            "pdf: the same HTML printed by Chromium."
+        ),
+    ] = "html",
+    verify: Annotated[
+        bool, Query(description="Run the MuJoCo verification (seconds) and include its summary.")
+    ] = False,
 ) -> Response:
     """The figures, the verdicts with their reasons, every input with its unit, the options in
     force, the paper's values beside ours and (``verify=true``) the MuJoCo verification.
@@ -42,8 +55,9 @@ def post_report(
     entry, _ = cached_analysis(compute, settings, sc)
     ver = None
     if verify:
-        rep = slow.run(settings.verify_timeout_s, "the MuJoCo verification",
-                       services.verification, sc)
+        rep = slow.run(
+            settings.verify_timeout_s, "the MuJoCo verification", services.verification, sc
+        )
         ver = services.verification_dict(rep)
     page = report.report_html(entry.result, ver)
     name = f"exocrutch-report-{report.digest(entry.result, ver)}.{format}"
@@ -51,25 +65,42 @@ def post_report(
     if format == "html":
         return Response(page, media_type=_TYPES["html"], headers=headers)
     try:
-        pdf = slow.run(settings.report_timeout_s, "printing the PDF report", report.report_pdf,
-                       page, settings.chromium, settings.report_timeout_s)
+        pdf = slow.run(
+            settings.report_timeout_s,
+            "printing the PDF report",
+            report.report_pdf,
+            page,
+            settings.chromium,
+            settings.report_timeout_s,
+        )
     except report.PdfUnavailable as exc:
         raise ApiError(503, [item(["query", "format"], str(exc), "pdf_unavailable")]) from exc
     return Response(pdf, media_type=_TYPES["pdf"], headers=headers)
 
 
-@router.post("/figures/{figure}/csv", summary="One figure's data as CSV",
-             responses={200: {"content": {"text/csv": {}}, "description": "The CSV file."},
-                        **responses(413, 422, 503)})
+@router.post(
+    "/figures/{figure}/csv",
+    summary="One figure's data as CSV",
+    responses={
+        200: {"content": {"text/csv": {}}, "description": "The CSV file."},
+        **responses(413, 422, 503),
+    },
+)
 def post_figure_csv(
     figure: Literal["fig7", "fig8", "fig9", "fig11", "fig12", "phase"],
-    settings: SettingsDep, compute: ComputeDep,
-    scenario: Annotated[ScenarioIn | None, Body(
-        description="A scenario; any group or field left out keeps its default.")] = None,
+    settings: SettingsDep,
+    compute: ComputeDep,
+    scenario: Annotated[
+        ScenarioIn | None,
+        Body(description="A scenario; any group or field left out keeps its default."),
+    ] = None,
 ) -> Response:
     """Every trace of one figure at full resolution (``trace,x,y,x_axis,y_axis``, SI units as
     the axis titles say), as the page plots it before decimation."""
     entry, _ = cached_analysis(compute, settings, resolve(scenario))
     text = report.figure_csv(figures.PANELS[figure](entry.arrays, None))
-    return Response(text, media_type="text/csv; charset=utf-8", headers={
-        "Content-Disposition": f'attachment; filename="exocrutch-{figure}.csv"'})
+    return Response(
+        text,
+        media_type="text/csv; charset=utf-8",
+        headers={"Content-Disposition": f'attachment; filename="exocrutch-{figure}.csv"'},
+    )

@@ -22,6 +22,12 @@ def get_default_scenario() -> dict[str, Any]:
 @router.get("/presets", response_model=PresetsOut, summary="Named reference scenarios")
 def get_presets() -> dict[str, Any]:
     """``engine.params.PRESETS``: each name with its description and complete scenario."""
-    items = [{"name": name, "description": (make.__doc__ or "").strip(),
-              "scenario": scenario_to_dict(make())} for name, make in PRESETS.items()]
+    items = [
+        {
+            "name": name,
+            "description": (make.__doc__ or "").strip(),
+            "scenario": scenario_to_dict(make()),
+        }
+        for name, make in PRESETS.items()
+    ]
     return {"names": list(PRESETS), "presets": items}

@@ -23,8 +23,10 @@ NOT_FOUND = error_docs(r404="No saved scenario has this id.")
 
 
 def _missing(scenario_id: str) -> ApiError:
-    return ApiError(404, [item(["path", "scenario_id"],
-                               f"no saved scenario with id {scenario_id!r}", "not_found")])
+    return ApiError(
+        404,
+        [item(["path", "scenario_id"], f"no saved scenario with id {scenario_id!r}", "not_found")],
+    )
 
 
 def _checked(body: Any) -> dict[str, Any]:
@@ -33,8 +35,14 @@ def _checked(body: Any) -> dict[str, Any]:
     return scenario_data(body)
 
 
-@router.post("", status_code=201, response_model=SavedCreated, summary="Save a scenario",
-             dependencies=[WriteDep], responses={**responses(422), **WRITE_ERRORS})
+@router.post(
+    "",
+    status_code=201,
+    response_model=SavedCreated,
+    summary="Save a scenario",
+    dependencies=[WriteDep],
+    responses={**responses(422), **WRITE_ERRORS},
+)
 def post_saved(body: SavedIn, store: StoreDep) -> dict[str, Any]:
     """Keep a (partial) scenario with a name and notes (free text: no patient identifiers)."""
     row = store.save_scenario(body.name, body.notes, _checked(body.scenario))
@@ -46,8 +54,9 @@ def get_saved_list(store: StoreDep) -> list[dict[str, Any]]:
     return store.list_scenarios()
 
 
-@router.get("/{scenario_id}", response_model=SavedOut, summary="One saved scenario",
-            responses=NOT_FOUND)
+@router.get(
+    "/{scenario_id}", response_model=SavedOut, summary="One saved scenario", responses=NOT_FOUND
+)
 def get_saved(scenario_id: str, store: StoreDep) -> dict[str, Any]:
     row = store.get_scenario(scenario_id)
     if row is None:
@@ -55,11 +64,17 @@ def get_saved(scenario_id: str, store: StoreDep) -> dict[str, Any]:
     return row
 
 
-@router.put("/{scenario_id}", response_model=SavedOut, summary="Rename or change a scenario",
-            dependencies=[WriteDep], responses={**responses(422), **NOT_FOUND, **WRITE_ERRORS})
+@router.put(
+    "/{scenario_id}",
+    response_model=SavedOut,
+    summary="Rename or change a scenario",
+    dependencies=[WriteDep],
+    responses={**responses(422), **NOT_FOUND, **WRITE_ERRORS},
+)
 def put_saved(scenario_id: str, body: SavedUpdate, store: StoreDep) -> dict[str, Any]:
-    fields: dict[str, Any] = {k: getattr(body, k) for k in ("name", "notes")
-                              if getattr(body, k) is not None}
+    fields: dict[str, Any] = {
+        k: getattr(body, k) for k in ("name", "notes") if getattr(body, k) is not None
+    }
     if body.scenario is not None:
         fields["scenario"] = _checked(body.scenario)
     row = store.update_scenario(scenario_id, **fields)
@@ -68,8 +83,13 @@ def put_saved(scenario_id: str, body: SavedUpdate, store: StoreDep) -> dict[str,
     return row
 
 
-@router.delete("/{scenario_id}", status_code=204, summary="Delete a saved scenario",
-               dependencies=[WriteDep], responses={**NOT_FOUND, **WRITE_ERRORS})
+@router.delete(
+    "/{scenario_id}",
+    status_code=204,
+    summary="Delete a saved scenario",
+    dependencies=[WriteDep],
+    responses={**NOT_FOUND, **WRITE_ERRORS},
+)
 def delete_saved(scenario_id: str, store: StoreDep) -> Response:
     if not store.delete_scenario(scenario_id):
         raise _missing(scenario_id)

@@ -15,8 +15,11 @@ from .errors import responses
 from .jobs import accepted
 
 router = APIRouter(tags=["jobs"])
-_ACCEPTED = {"status_code": 202, "response_model": JobAcceptedOut,
-             "responses": responses(413, 422, 503)}
+_ACCEPTED = {
+    "status_code": 202,
+    "response_model": JobAcceptedOut,
+    "responses": responses(413, 422, 503),
+}
 
 
 @router.post("/design", summary="Find a feasible step", **_ACCEPTED)
@@ -32,8 +35,9 @@ def post_design(request: Request, body: DesignIn) -> JSONResponse:
 def post_fixes(request: Request, body: FixesIn) -> JSONResponse:
     """For each failing condition and field, the value nearest today's that removes it (or
     null), and whether it makes the whole step feasible; one item per field."""
-    return accepted(request, "fixes", {"scenario": scenario_data(body.scenario),
-                                       "fields": body.fields})
+    return accepted(
+        request, "fixes", {"scenario": scenario_data(body.scenario), "fields": body.fields}
+    )
 
 
 @router.post("/robustness", summary="Closed-loop robustness in MuJoCo", **_ACCEPTED)

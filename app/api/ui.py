@@ -178,8 +178,9 @@ def _answer(
     except ApiError as exc:
         return exc.status, orjson.dumps({"detail": exc.items}), "", None
     if out is None:
-        return error(["body", "seq"], "superseded by a newer request of this tab", "superseded",
-                     409)
+        return error(
+            ["body", "seq"], "superseded by a newer request of this tab", "superseded", 409
+        )
     payload, timing, show = out
     head = orjson.dumps({"seq": seq, "rev": int(timing["rev"]), "timing": timing})
     server_timing = ", ".join(

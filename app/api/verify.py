@@ -19,17 +19,31 @@ def _report(sc: Any, data: bool) -> dict[str, Any]:
     return services.verification_dict(services.verification(sc), data=data)
 
 
-@router.post("/verify", summary="Verify the analysis in MuJoCo",
-             responses={200: {"description": "The verification report; 'passed' is false "
-                              "when a tolerance is exceeded."}, **responses(413, 422, 501, 503)})
+@router.post(
+    "/verify",
+    summary="Verify the analysis in MuJoCo",
+    responses={
+        200: {
+            "description": "The verification report; 'passed' is false "
+            "when a tolerance is exceeded."
+        },
+        **responses(413, 422, 501, 503),
+    },
+)
 def post_verify(
     settings: SettingsDep,
     compute: SlowComputeDep,
-    scenario: Annotated[ScenarioIn | None, Body(
-        description="A scenario; any group or field left out keeps its default.")] = None,
-    data: Annotated[bool, Query(
-        description="Include the compared arrays (MuJoCo's efforts, tip path, lift-off "
-        "grid) in 'data'.")] = False,
+    scenario: Annotated[
+        ScenarioIn | None,
+        Body(description="A scenario; any group or field left out keeps its default."),
+    ] = None,
+    data: Annotated[
+        bool,
+        Query(
+            description="Include the compared arrays (MuJoCo's efforts, tip path, lift-off "
+            "grid) in 'data'."
+        ),
+    ] = False,
 ) -> ORJSONResponse:
     """Replays the analysis in MuJoCo and compares (``engine.verify``); takes seconds. The
     report: ``passed``, one entry per compared quantity in ``checks`` (error against its

@@ -7,6 +7,16 @@ from .results import AnalysisOut
 from .scenario import FIELD_DOCS, ScenarioIn, ScenarioOut, scenario_data
 
 __all__ = [
-    "FIELD_DOCS", "AnalysisOut", "DynamicsIn", "DynamicsOut", "ErrorItem", "ErrorOut",
-    "HealthOut", "PresetOut", "PresetsOut", "ScenarioIn", "ScenarioOut", "scenario_data",
+    "FIELD_DOCS",
+    "AnalysisOut",
+    "DynamicsIn",
+    "DynamicsOut",
+    "ErrorItem",
+    "ErrorOut",
+    "HealthOut",
+    "PresetOut",
+    "PresetsOut",
+    "ScenarioIn",
+    "ScenarioOut",
+    "scenario_data",
 ]

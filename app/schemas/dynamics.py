@@ -9,8 +9,10 @@ from .scenario import ScenarioIn
 Sample = list[float]
 Samples = list[list[float]]
 
-_Q = ("in eq. (1) order θ1l θ2l θ3l θ4 θ5 d6 θ3r θ2r θ1r: one sample (9 numbers) or many "
-      "(a list of N rows of 9)")
+_Q = (
+    "in eq. (1) order θ1l θ2l θ3l θ4 θ5 d6 θ3r θ2r θ1r: one sample (9 numbers) or many "
+    "(a list of N rows of 9)"
+)
 
 
 class DynamicsIn(BaseModel):
@@ -18,14 +20,19 @@ class DynamicsIn(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
-    q: Sample | Samples = Field(description=f"Positions {_Q}; rad, d6 in m.",
-                                examples=[[0.2, 0.0, 0.2, 0.0, 3.07, 0.9, 0.3, 0.2, 0.0]])
+    q: Sample | Samples = Field(
+        description=f"Positions {_Q}; rad, d6 in m.",
+        examples=[[0.2, 0.0, 0.2, 0.0, 3.07, 0.9, 0.3, 0.2, 0.0]],
+    )
     qd: Sample | Samples | None = Field(
-        None, description="Velocities, same shape as q; rad/s, d6 in m/s. Default 0.")
+        None, description="Velocities, same shape as q; rad/s, d6 in m/s. Default 0."
+    )
     qdd: Sample | Samples | None = Field(
-        None, description="Accelerations, same shape as q; rad/s², d6 in m/s². Default 0.")
+        None, description="Accelerations, same shape as q; rad/s², d6 in m/s². Default 0."
+    )
     scenario: ScenarioIn | None = Field(
-        None, description="The scenario whose model to use (partial, merged onto defaults).")
+        None, description="The scenario whose model to use (partial, merged onto defaults)."
+    )
 
 
 class DynamicsOut(BaseModel):
@@ -33,9 +40,10 @@ class DynamicsOut(BaseModel):
 
     joint_names: list[str] = Field(description="The 9 coordinates in eq. (1) order.")
     M: list[list[float]] | list[list[list[float]]] = Field(
-        description="Mass matrix (9, 9) or (N, 9, 9) [kg·m², kg·m, kg].")
-    B: Sample | Samples = Field(description="Coriolis/centrifugal forces (9,) or (N, 9) "
-                                "[N·m, d6 in N].")
+        description="Mass matrix (9, 9) or (N, 9, 9) [kg·m², kg·m, kg]."
+    )
+    B: Sample | Samples = Field(
+        description="Coriolis/centrifugal forces (9,) or (N, 9) [N·m, d6 in N]."
+    )
     G: Sample | Samples = Field(description="Gravity forces (9,) or (N, 9) [N·m, d6 in N].")
-    tau: Sample | Samples = Field(description="Generalised forces (9,) or (N, 9) "
-                                  "[N·m, d6 in N].")
+    tau: Sample | Samples = Field(description="Generalised forces (9,) or (N, 9) [N·m, d6 in N].")

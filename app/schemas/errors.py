@@ -12,13 +12,18 @@ class ErrorItem(BaseModel):
 
     loc: list[str | int] = Field(
         description="Where: e.g. ['body', 'gait', 'd'] (request body, group, field), "
-        "['query', 'decimate'], or [] for the request as a whole.")
+        "['query', 'decimate'], or [] for the request as a whole."
+    )
     msg: str = Field(description="What is wrong, in words, e.g. 'must be positive, got -0.1'.")
-    type: str = Field(description="A stable machine-readable kind, e.g. 'parameter_error', "
-                      "'reachability_error', 'float_type', 'extra_forbidden', 'timeout'.")
+    type: str = Field(
+        description="A stable machine-readable kind, e.g. 'parameter_error', "
+        "'reachability_error', 'float_type', 'extra_forbidden', 'timeout'."
+    )
     ctx: dict[str, Any] | None = Field(
-        None, description="Details of some kinds; for 'reachability_error': target, time_s "
-        "(first time out of reach) and excess_m (by how much).")
+        None,
+        description="Details of some kinds; for 'reachability_error': target, time_s "
+        "(first time out of reach) and excess_m (by how much).",
+    )
 
 
 class ErrorOut(BaseModel):

@@ -17,16 +17,19 @@ class SweepParamIn(BaseModel):
     """One axis: ``start``/``stop``/``num`` (``spacing`` linear or log) or explicit ``values``."""
 
     model_config = _STRICT
-    path: str = Field(description="A scenario path: group.field, list elements by index "
-                      "(body.motor_masses.3).", examples=["gait.d"])
+    path: str = Field(
+        description="A scenario path: group.field, list elements by index (body.motor_masses.3).",
+        examples=["gait.d"],
+    )
     start: float | None = Field(None, description="First value (SI units of the field).")
     stop: float | None = Field(None, description="Last value (SI units of the field).")
     num: int | None = Field(None, ge=1, le=MAX_POINTS, description="Number of values.")
     spacing: Literal["linear", "log"] = Field(
-        "linear", description="linear (numpy.linspace) or log (numpy.geomspace; positive "
-        "bounds).")
-    values: list[Any] | None = Field(None, min_length=1, max_length=MAX_POINTS,
-                                     description="Explicit values instead of a range.")
+        "linear", description="linear (numpy.linspace) or log (numpy.geomspace; positive bounds)."
+    )
+    values: list[Any] | None = Field(
+        None, min_length=1, max_length=MAX_POINTS, description="Explicit values instead of a range."
+    )
 
 
 class SweepIn(BaseModel):
@@ -36,13 +39,20 @@ class SweepIn(BaseModel):
     model_config = _STRICT
     scenario: ScenarioIn | None = Field(None, description="The base scenario (partial).")
     params: list[SweepParamIn] | None = Field(
-        None, min_length=1, max_length=MAX_AXES,
-        examples=[[{"path": "gait.d", "start": 0.22, "stop": 0.32, "num": 11}]])
+        None,
+        min_length=1,
+        max_length=MAX_AXES,
+        examples=[[{"path": "gait.d", "start": 0.22, "stop": 0.32, "num": 11}]],
+    )
     scenarios: list[ScenarioIn] | None = Field(
-        None, min_length=1, max_length=MAX_POINTS,
-        description="Partial scenarios instead of params.")
+        None,
+        min_length=1,
+        max_length=MAX_POINTS,
+        description="Partial scenarios instead of params.",
+    )
     fields: list[str] | None = Field(
-        None, description="Summary keys kept per point (default: all of them).")
+        None, description="Summary keys kept per point (default: all of them)."
+    )
 
 
 class JobAcceptedOut(BaseModel):
@@ -59,8 +69,10 @@ class JobResultOut(BaseModel):
 
     offset: int
     limit: int
-    items: list[Any] = Field(description="Finished items in index order (a sweep's points: "
-                             "index, values, feasible, limit, summary, error).")
+    items: list[Any] = Field(
+        description="Finished items in index order (a sweep's points: "
+        "index, values, feasible, limit, summary, error)."
+    )
     summary: Any = Field(None, description="Written when the job ends.")
 
 
@@ -100,8 +112,11 @@ class DesignIn(BaseModel):
     model_config = _STRICT
     scenario: ScenarioIn | None = Field(None, description="The scenario (partial).")
     free: list[FreeFieldIn] | None = Field(
-        None, min_length=1, description="The free fields (default: gait.lean, "
-        "gait.crutch_lift, gait.H_ao, gait.td_fraction with their default ranges).")
+        None,
+        min_length=1,
+        description="The free fields (default: gait.lean, "
+        "gait.crutch_lift, gait.H_ao, gait.td_fraction with their default ranges).",
+    )
     budget: int = Field(300, ge=1, description="Most evaluations.")
     seed: int = Field(0, ge=0, description="Random seed: the same seed gives the same answer.")
     time_limit_s: float | None = Field(None, gt=0, description="Stop after this long [s].")
@@ -113,8 +128,10 @@ class FixesIn(BaseModel):
     model_config = _STRICT
     scenario: ScenarioIn | None = Field(None, description="The scenario (partial).")
     fields: list[str] | None = Field(
-        None, min_length=1, description="The field paths to search (default: all of "
-        "engine.fixes.FIELDS).")
+        None,
+        min_length=1,
+        description="The field paths to search (default: all of engine.fixes.FIELDS).",
+    )
 
 
 class RobustnessIn(BaseModel):
@@ -128,8 +145,10 @@ class RobustnessIn(BaseModel):
     samples: int = Field(20, ge=1, description="Sampled plants.")
     seed: int = Field(0, ge=0, description="Random seed: the same seed gives the same runs.")
     perturbation: dict[str, Any] | None = Field(
-        None, description="Relative errors, noise, delay [s], push [N s] (partial).",
-        examples=[{"mass_error": 0.1, "delay": 0.005}])
+        None,
+        description="Relative errors, noise, delay [s], push [N s] (partial).",
+        examples=[{"mass_error": 0.1, "delay": 0.005}],
+    )
     control: dict[str, Any] | None = Field(None, description="Controller settings (partial).")
     criteria: dict[str, Any] | None = Field(None, description="Success thresholds (partial).")
     push_search: bool = Field(True, description="Bisect for the largest push recovered.")

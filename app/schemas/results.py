@@ -67,8 +67,10 @@ class Stage1Out(_Out):
     q: Table = Field(description="Joint positions (N, 9), eq. (1) order; rad, d6 in m.")
     qd: Table = Field(description="Joint velocities (N, 9); rad/s, d6 in m/s.")
     qdd: Table = Field(description="Joint accelerations (N, 9); rad/s², d6 in m/s².")
-    tau: Table = Field(description="Generalised forces (N, 9) in eq. (1) order; N·m, d6 in N "
-                       "(0 at the passive θ1l, θ4).")
+    tau: Table = Field(
+        description="Generalised forces (N, 9) in eq. (1) order; N·m, d6 in N "
+        "(0 at the passive θ1l, θ4)."
+    )
     joint_names: list[str] = Field(description="The 9 coordinates in eq. (1) order.")
     actuator_names: list[str] = Field(description="The 7 actuators of eq. (19).")
     crutch_force: ForcePair = Field(description="Ground force on the crutch tip.")
@@ -76,8 +78,9 @@ class Stage1Out(_Out):
     friction_ratio: FrictionRatio
     cond: Series = Field(description="Condition number of Ẽ (eq. 21) [-], (N,).")
     com: Table = Field(description="Centre of mass (x, z) [m], (N, 2).")
-    tip_residual_max_m: Num = Field(description="Largest crutch-tip distance from its ground "
-                                    "point [m].")
+    tip_residual_max_m: Num = Field(
+        description="Largest crutch-tip distance from its ground point [m]."
+    )
     mu_crutch: Num = Field(description="Critical crutch friction coefficient (eq. 22) [-].")
     mu_foot: Num = Field(description="Critical foot friction coefficient (eq. 22) [-].")
     contact_ok: bool = Field(description="λ_n > 0 throughout at both contacts.")
@@ -88,8 +91,10 @@ class Stage1Out(_Out):
 class ReasonOut(_Out):
     """A verdict's reason (engine.reasons; the codes are listed in MODEL.md)."""
 
-    code: str = Field(description="Stable snake_case code, e.g. 'feet_lift_rear', 'f6_bound', "
-                      "'crutch_slip_stage1' (engine.reasons.CODES).")
+    code: str = Field(
+        description="Stable snake_case code, e.g. 'feet_lift_rear', 'f6_bound', "
+        "'crutch_slip_stage1' (engine.reasons.CODES)."
+    )
     text: str = Field(description="One plain-language sentence.")
     detail: str = Field(description="The technical sentence, with numbers.")
 
@@ -97,12 +102,15 @@ class ReasonOut(_Out):
 class Limit(ReasonOut):
     """What sets one end of the ṡ0 interval: the reason, where and when it binds."""
 
-    constraint: str = Field(description="e.g. 'tau5 <= tau5_max', 'f6 >= -f6_max', 'w > 0', "
-                            "'rear Fz >= 0'.")
+    constraint: str = Field(
+        description="e.g. 'tau5 <= tau5_max', 'f6 >= -f6_max', 'w > 0', 'rear Fz >= 0'."
+    )
     s: Num = Field(description="Path parameter where it binds [s].")
     where: Num = Field(description="Fraction of the path [0, 1].")
-    t: Num = Field(description="Time into the swing where it binds, along this end's time law "
-                   "[s] (null if not finite).")
+    t: Num = Field(
+        description="Time into the swing where it binds, along this end's time law "
+        "[s] (null if not finite)."
+    )
 
 
 class IntervalLimits(_Out):
@@ -145,8 +153,9 @@ class FeetOut(_Out):
     rear: FootForces
     front: FootForces
     min_fz_N: Num = Field(description="Smallest normal force of either foot [N].")
-    max_friction_ratio: Num = Field(description="Largest |Fx|/Fz of either foot [-] (null if "
-                                    "a foot pulls).")
+    max_friction_ratio: Num = Field(
+        description="Largest |Fx|/Fz of either foot [-] (null if a foot pulls)."
+    )
     leg_torques: LegTorques
     leg_torque_peak: dict[str, Num] = Field(description="Peak |torque| per leg joint [N·m].")
     leg_torque_max: Num = Field(description="bounds.leg_torque_max (null = unset).")
@@ -180,8 +189,10 @@ class ConflictOut(_Out):
     upper_edge: Series = Field(description="The upper family's band edge w [1/s²], (G,).")
     w: Series = Field(description="w(s) of the closest infeasible ṡ0 [1/s²], (G,).")
     crossing: list[Num] | None = Field(description="(s, w) where w(s) leaves the upper edge.")
-    t: Series | None = Field(description="Its time law from the start of stage 1 [s] (only "
-                             "without a stage-2 trajectory).")
+    t: Series | None = Field(
+        description="Its time law from the start of stage 1 [s] (only "
+        "without a stage-2 trajectory)."
+    )
     tau5: Series | None = Field(description="Its shoulder torque [N·m].")
     f6: Series | None = Field(description="Its telescopic force [N].")
     feet: FeetOut | None = Field(description="Its feet report.")
@@ -190,15 +201,18 @@ class ConflictOut(_Out):
 class Stage2Out(_Out):
     """Stage 2 (the crutch swing, eqs. 23–29), K samples; arrays are empty when infeasible."""
 
-    feasible: bool = Field(description="A feasible ṡ0 exists under the chosen contact model "
-                           "and was chosen.")
+    feasible: bool = Field(
+        description="A feasible ṡ0 exists under the chosen contact model and was chosen."
+    )
     reason: ReasonOut = Field(description="Why (not) feasible.")
     contacts: str = Field(description="options.stage2_contacts: 'whole_body' | 'legs_welded'.")
     ankles: str = Field(description="options.stage2_ankles: 'passive' | 'locked'.")
     executable: bool = Field(description="The plan can be carried out with these contacts.")
-    trajectory_scope: str | None = Field(description="'whole_body', 'legs_welded' (the "
-                                         "trajectory at the welded ṡ0 when the feet make stage "
-                                         "2 infeasible) or null (no trajectory).")
+    trajectory_scope: str | None = Field(
+        description="'whole_body', 'legs_welded' (the "
+        "trajectory at the welded ṡ0 when the feet make stage "
+        "2 infeasible) or null (no trajectory)."
+    )
     robust: bool | None = Field(description="False for a single ṡ0 through a saddle.")
     s: Series = Field(description="Path parameter s(t) [s], (K,).")
     t: Series = Field(description="Time [s] from the start of stage 1, (K,).")
@@ -228,8 +242,9 @@ class Stage2Out(_Out):
     q_legs: Series = Field(description="The frozen 9-coordinate pose of stage 2 (A22).")
     feet: FeetOut | None = Field(description="Present whenever q is.")
     transition: TransitionOut | None
-    conflict: ConflictOut | None = Field(default=None, description="The contradicting ends "
-                                         "when the ṡ0 interval is empty (issue 21).")
+    conflict: ConflictOut | None = Field(
+        default=None, description="The contradicting ends when the ṡ0 interval is empty (issue 21)."
+    )
 
 
 class Inequality(_Out):
@@ -249,9 +264,11 @@ class Consistency(_Out):
     tau5: Series | None = Field(description="Grid of τ5 [N·m], (G,).")
     f6: Series | None = Field(description="Grid of f6 [N], (G,).")
     separates: list[list[int]] | None = Field(
-        description="1 where no mode is consistent, (G, G) indexed [f6, τ5].")
+        description="1 where no mode is consistent, (G, G) indexed [f6, τ5]."
+    )
     point_modes: dict[str, bool] | None = Field(
-        description="Which modes are consistent at the time-scaling point.")
+        description="Which modes are consistent at the time-scaling point."
+    )
     point_separates: bool | None = Field(description="No mode is consistent at the point.")
 
 
@@ -283,11 +300,15 @@ class SummaryOut(_Out):
     stage1_peak: dict[str, Num]
     stage1_peak_ratio: dict[str, Num]
     swing_ankle_apex: dict[str, Num] = Field(
-        description="The swing ankle's true apex (A16): t_s on the stage-1 clock [s], z_m [m].")
-    gait_feasible: bool = Field(description="The whole step: stage-1 contact and friction, "
-                                "stage 2 under the contact model, lift-off.")
-    gait_reason: ReasonOut | None = Field(description="The first failing condition (null "
-                                          "when feasible).")
+        description="The swing ankle's true apex (A16): t_s on the stage-1 clock [s], z_m [m]."
+    )
+    gait_feasible: bool = Field(
+        description="The whole step: stage-1 contact and friction, "
+        "stage 2 under the contact model, lift-off."
+    )
+    gait_reason: ReasonOut | None = Field(
+        description="The first failing condition (null when feasible)."
+    )
     stage2_feasible: bool
     stage2_reason: ReasonOut
     stage2_contacts: str
@@ -301,7 +322,8 @@ class SummaryOut(_Out):
     stage2_duration_s: Num
     region_inside: bool | None
     liftoff_by_consistency: bool | None = Field(
-        description="The tip lifts off at t0 by mode consistency (region.consistency).")
+        description="The tip lifts off at t0 by mode consistency (region.consistency)."
+    )
     tip_error_max_m: Num
     total_mass_kg: Num
     timing_ms: dict[str, Num] = Field(description="Engine time per part [ms].")

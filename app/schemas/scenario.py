@@ -54,8 +54,10 @@ class FieldDoc:
     def json_schema(self, integer: bool = False) -> dict[str, float]:
         """``lo``/``hi`` as JSON Schema keywords (``minimum``, ``exclusiveMinimum``, …)."""
         out: dict[str, float] = {}
-        for bound, is_open, word in ((self.lo, self.lo_open, "Minimum"),
-                                     (self.hi, self.hi_open, "Maximum")):
+        for bound, is_open, word in (
+            (self.lo, self.lo_open, "Minimum"),
+            (self.hi, self.hi_open, "Maximum"),
+        ):
             if bound is not None:
                 key = f"exclusive{word}" if is_open else word.lower()
                 out[key] = int(bound) if integer else bound

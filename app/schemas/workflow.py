@@ -33,8 +33,10 @@ class PatientIn(BaseModel):
     sex: Literal["male", "female"] = Field(description="Selects de Leva's male or female table.")
     device: DeviceIn | None = Field(None, description="Exoskeleton masses per segment.")
     base: ScenarioIn | None = Field(
-        None, description="Partial scenario the patient's body replaces the segments of "
-        "(crutch, gait, bounds, motor masses…); default the paper's.")
+        None,
+        description="Partial scenario the patient's body replaces the segments of "
+        "(crutch, gait, bounds, motor masses…); default the paper's.",
+    )
 
 
 class SegmentOut(BaseModel):
@@ -42,8 +44,10 @@ class SegmentOut(BaseModel):
     human_kg: float = Field(description="Human mass of one segment (per leg where per_leg). kg.")
     device_kg: float = Field(description="Device mass on it, joint motors excluded. kg.")
     length_m: float = Field(description="Segment length in the model (foot: ankle height). m.")
-    com_fraction: float = Field(description="Combined centre of mass, fraction of the length "
-                                "from the anatomically proximal joint (the scenario's value).")
+    com_fraction: float = Field(
+        description="Combined centre of mass, fraction of the length "
+        "from the anatomically proximal joint (the scenario's value)."
+    )
     per_leg: bool
 
 
@@ -59,8 +63,9 @@ class SavedIn(BaseModel):
     model_config = _STRICT
     name: str = Field(min_length=1, max_length=200)
     notes: str = Field("", max_length=10_000)
-    scenario: ScenarioIn = Field(default_factory=ScenarioIn,
-                                 description="A partial scenario (validated, stored as sent).")
+    scenario: ScenarioIn = Field(
+        default_factory=ScenarioIn, description="A partial scenario (validated, stored as sent)."
+    )
 
 
 class SavedUpdate(BaseModel):
@@ -95,8 +100,10 @@ class SavedOut(SavedItem):
 class CompareIn(BaseModel):
     model_config = _STRICT
     scenarios: list[ScenarioIn | SavedRef] = Field(
-        min_length=2, max_length=4,
-        description="2–4 partial scenarios or references {\"id\": …} to saved ones.")
+        min_length=2,
+        max_length=4,
+        description='2–4 partial scenarios or references {"id": …} to saved ones.',
+    )
 
 
 class CompareItem(BaseModel):
@@ -108,5 +115,7 @@ class CompareItem(BaseModel):
 
 class CompareOut(BaseModel):
     scenarios: list[CompareItem]
-    differences: list[str] = Field(description="Dotted paths of the fields whose values differ "
-                                   "between the scenarios (list elements as group.field.i).")
+    differences: list[str] = Field(
+        description="Dotted paths of the fields whose values differ "
+        "between the scenarios (list elements as group.field.i)."
+    )

@@ -142,8 +142,9 @@ def lite_js(js: str, settle_ms: float = LITE_SETTLE_MS) -> str:
         raise ClientPatchError(f"message handler found {len(found)} times (expected once)")
     # Apply the batch now whenever the queue may be drained; ask for a frame unless it held
     # GUI updates only (those need no WebGL frame, as in the stock handler).
-    js = _ARRIVAL.sub(lambda m: f"{m[1]}?({m[2]}(),{m[4]}||{m[3]}.requestRender()):"
-                      f"{m[3]}.requestRender()", js)
+    js = _ARRIVAL.sub(
+        lambda m: f"{m[1]}?({m[2]}(),{m[4]}||{m[3]}.requestRender()):{m[3]}.requestRender()", js
+    )
     found = _SCHEDULER.findall(js)
     if len(found) != 1:
         raise ClientPatchError(f"render scheduler found {len(found)} times (expected once)")

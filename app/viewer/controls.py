@@ -145,8 +145,16 @@ GROUPS: list[dict[str, Any]] = [
         "controls": [
             _num("bounds.tau5_max", "|τ5| max", "N·m", 50, 8000, 25),
             _num("bounds.f6_max", "|f6| max", "N", 50, 6000, 25),
-            _num("bounds.leg_torque_max", "knee/hip torque max (stage 2)", "N·m", 1, 2000, 5,
-                 nullable="unset", help="unset: the leg torques are reported, not a constraint"),
+            _num(
+                "bounds.leg_torque_max",
+                "knee/hip torque max (stage 2)",
+                "N·m",
+                1,
+                2000,
+                5,
+                nullable="unset",
+                help="unset: the leg torques are reported, not a constraint",
+            ),
         ],
     },
     {
@@ -187,8 +195,12 @@ GROUPS: list[dict[str, Any]] = [
                 "whole_body: the feet must carry the swing; legs_welded: the paper's scope (A22)",
             ),
             _choice("options.stage2_ankles", "stage-2 ankles (N16)", ["passive", "locked"]),
-            _choice("options.stage2_start", "stage-2 start (N18)", ["planned", "rest"],
-                    "rest: the crutch starts its swing at rest, no velocity jump"),
+            _choice(
+                "options.stage2_start",
+                "stage-2 start (N18)",
+                ["planned", "rest"],
+                "rest: the crutch starts its swing at rest, no velocity jump",
+            ),
         ],
     },
     {

@@ -262,4 +262,3 @@ def prepare_scenario(
             )
 
     return body, timing, show
-

@@ -80,14 +80,20 @@ def feasibility(sc: Scenario, s1: Stage1Result, s2: Stage2Result) -> tuple[str, 
     user does not have (eq. 22), an infeasible time scaling."""
     out = []
     if not s1.contact_ok:
-        out.append(f"stage 1 loses contact (min crutch λn {s1.lambda_n_min:.3g} N, "
-                   f"min foot normal force {s1.foot_normal_min:.3g} N)")
+        out.append(
+            f"stage 1 loses contact (min crutch λn {s1.lambda_n_min:.3g} N, "
+            f"min foot normal force {s1.foot_normal_min:.3g} N)"
+        )
     if s1.mu_crutch > sc.friction.mu_crutch:
-        out.append(f"stage 1: the crutch tip needs μ ≥ {s1.mu_crutch:.4g} (eq. 22) but "
-                   f"friction.mu_crutch = {sc.friction.mu_crutch:.4g}")
+        out.append(
+            f"stage 1: the crutch tip needs μ ≥ {s1.mu_crutch:.4g} (eq. 22) but "
+            f"friction.mu_crutch = {sc.friction.mu_crutch:.4g}"
+        )
     if s1.mu_foot > sc.friction.mu_foot:
-        out.append(f"stage 1: the stance foot needs μ ≥ {s1.mu_foot:.4g} (eq. 22) but "
-                   f"friction.mu_foot = {sc.friction.mu_foot:.4g}")
+        out.append(
+            f"stage 1: the stance foot needs μ ≥ {s1.mu_foot:.4g} (eq. 22) but "
+            f"friction.mu_foot = {sc.friction.mu_foot:.4g}"
+        )
     if not s2.feasible:
         out.append(f"stage 2 is infeasible: {s2.reason}")
     return tuple(out)
@@ -100,10 +106,10 @@ def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded"
     if getattr(sc.options, "stage2_contacts", "legs_welded") != "legs_welded" or (
         scope != "legs_welded"
     ):
-        raise ParameterError("options.stage2_contacts",
-                             "the robustness plant supports the legs-welded scope only")
-    sc = dataclasses.replace(
-        sc, sampling=dataclasses.replace(sc.sampling, rate_hz=control.rate_hz))
+        raise ParameterError(
+            "options.stage2_contacts", "the robustness plant supports the legs-welded scope only"
+        )
+    sc = dataclasses.replace(sc, sampling=dataclasses.replace(sc.sampling, rate_hz=control.rate_hz))
     an = analyze(sc)
     s1, s2 = an.stage1, an.stage2
     b = sc.bounds
@@ -113,8 +119,9 @@ def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded"
     lqr = None
     if s2.feasible:
         u = np.stack([s2.tau5, s2.f6], axis=1)
-        lqr = tvlqr(an.setup.model, s2.t, s2.q, s2.qd, u, control.stage2,
-                    np.array([b.tau5_max, b.f6_max]))
+        lqr = tvlqr(
+            an.setup.model, s2.t, s2.q, s2.qd, u, control.stage2, np.array([b.tau5_max, b.f6_max])
+        )
     why = feasibility(sc, s1, s2)
     return Nominal(sc, control, not why, why, s1, s2, lqr, bound1, scale, mo.q[-1, :3].copy())
 
@@ -142,8 +149,12 @@ class NominalTerms:
         mujoco.mj_fwdVelocity(m, d)
         mujoco.mj_jacSite(m, d, self.jac, None, self.site)
         mujoco.mj_jacDot(m, d, self.jdot, None, d.site_xpos[self.site], self.body)
-        return (full_mass_matrix(m, d), d.qfrc_bias.copy(), self.jac[::2].copy(),
-                self.jdot[::2] @ qd)
+        return (
+            full_mass_matrix(m, d),
+            d.qfrc_bias.copy(),
+            self.jac[::2].copy(),
+            self.jdot[::2] @ qd,
+        )
 
 
 @lru_cache(maxsize=4)
@@ -166,9 +177,13 @@ class Plant:
     factors: dict[str, list[float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        return {**self.factors, "joint_friction": self.friction.tolist(),
-                "initial_error_stage1": self.initial1.tolist(),
-                "initial_error_stage2": self.initial2.tolist(), "noise_seed": self.noise_seed}
+        return {
+            **self.factors,
+            "joint_friction": self.friction.tolist(),
+            "initial_error_stage1": self.initial1.tolist(),
+            "initial_error_stage2": self.initial2.tolist(),
+            "noise_seed": self.noise_seed,
+        }
 
 
 _MASSES = ("M0", "M1", "M2", "M3", "M4")
@@ -199,8 +214,9 @@ def sample_plant(nom: Nominal, pert: Perturbation, rng: np.random.Generator | No
         motor_masses=tuple(np.array(b.motor_masses) * fm[7:]),
         com_fractions=tuple(np.clip(np.array(b.com_fractions) * fc, 0.0, 1.0)),
     )
-    crutch = dataclasses.replace(c, M5=c.M5 * fm[5], M6=c.M6 * fm[6], L5=c.L5 * fl[5],
-                                 L6=c.L6 * fl[6])
+    crutch = dataclasses.replace(
+        c, M5=c.M5 * fm[5], M6=c.M6 * fm[6], L5=c.L5 * fl[5], L6=c.L6 * fl[6]
+    )
     plant_sc = dataclasses.replace(sc, body=body, crutch=crutch)
     rec = {"mass_factors": fm.tolist(), "length_factors": fl.tolist(), "com_factors": fc.tolist()}
     return Plant(plant_sc, ff * nom.friction_scale, e1, e2, seed, rec)
@@ -239,10 +255,21 @@ def _push_force(nom: Nominal, pert: Perturbation, t: np.ndarray) -> np.ndarray:
     return f
 
 
-def _simulate(model: mujoco.MjModel, data: mujoco.MjData, joints: tuple[str, ...],
-              actuators: tuple[str, ...], q0: np.ndarray, qd0: np.ndarray, t: np.ndarray,
-              law: Any, push: np.ndarray, pert: Perturbation, seed: int,
-              ref_q: np.ndarray, abort: float) -> tuple[np.ndarray, np.ndarray]:
+def _simulate(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    joints: tuple[str, ...],
+    actuators: tuple[str, ...],
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    t: np.ndarray,
+    law: Any,
+    push: np.ndarray,
+    pert: Perturbation,
+    seed: int,
+    ref_q: np.ndarray,
+    abort: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """The control loop: at each tick the law sees the delayed, noisy state and its output is
     held for ``nstep`` physics steps. Returns q (K, n) (NaN after an abort) and u (K − 1, m)."""
     qa, va = addresses(model, joints)
@@ -288,8 +315,9 @@ def _effort_metrics(u: np.ndarray, bound: np.ndarray, names: tuple[str, ...]) ->
     return out
 
 
-def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria,
-                   closed: bool) -> Rollout:
+def rollout_stage1(
+    nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria, closed: bool
+) -> Rollout:
     """Stage 1 on the plant: closed loop (``Stage1Controller``) or open loop (the planned eq. 21
     efforts at each interval's midpoint). The initial state is the plan's plus the plant's
     error with θ5, d6 (and their rates) re-solved so the plant's tip sits on its ground point
@@ -299,8 +327,9 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     q0 = mo.q[0] + plant.initial1
     z = np.zeros((1, 9))
     tip = np.array([sc_tip(sc)])
-    th5, d6 = crutch_ik(pm, (q0[None], z, z), (tip, tip * 0, tip * 0), sc, pm.index("shoulder"),
-                        TRUNK)
+    th5, d6 = crutch_ik(
+        pm, (q0[None], z, z), (tip, tip * 0, tip * 0), sc, pm.index("shoulder"), TRUNK
+    )
     q0[4], q0[5] = th5[0][0], d6[0][0]
     W = kinematics.jacobians(pm, q0[None], np.array([pm.index("tip")]))[0, 0]
     qd0 = mo.qd[0].copy()
@@ -310,8 +339,13 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     _, va = addresses(model)
     model.dof_frictionloss[va] = plant.friction
     if closed:
-        law = Stage1Controller(full_model(nom.scenario), mo, nom.control.stage1, nom.bound1,
-                               nominal_terms(nom.scenario))
+        law = Stage1Controller(
+            full_model(nom.scenario),
+            mo,
+            nom.control.stage1,
+            nom.bound1,
+            nominal_terms(nom.scenario),
+        )
     else:
         a = nom.stage1.actuators
         ff = 0.5 * (a[:-1] + a[1:])
@@ -319,9 +353,21 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
         def law(k: int, _q: np.ndarray, _qd: np.ndarray, _j: int) -> np.ndarray:
             return ff[k]
 
-    q, u = _simulate(model, data, JOINT_NAMES, ACTUATOR_NAMES, q0, qd0, mo.t, law,
-                     _push_force(nom, pert, mo.t), pert, plant.noise_seed, mo.q,
-                     criteria.abort_error)
+    q, u = _simulate(
+        model,
+        data,
+        JOINT_NAMES,
+        ACTUATOR_NAMES,
+        q0,
+        qd0,
+        mo.t,
+        law,
+        _push_force(nom, pert, mo.t),
+        pert,
+        plant.noise_seed,
+        mo.q,
+        criteria.abort_error,
+    )
     tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
     tips[np.isnan(q[:, 0])] = np.nan
     trunk = np.abs((q - mo.q) @ pm.A[TRUNK])
@@ -350,8 +396,9 @@ def rollout_stage1(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     return Rollout(1, closed, mo.t, q, tips, u, m, tuple(failed))
 
 
-def rollout_stage2(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria,
-                   closed: bool) -> Rollout:
+def rollout_stage2(
+    nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria, closed: bool
+) -> Rollout:
     """Stage 2 on the plant (legs welded at the planned stage-1 final pose, contacts off):
     closed loop (TVLQR) or open loop (u0(t)); from the planned (q(s0), q′(s0)ṡ0) plus the
     plant's error."""
@@ -365,9 +412,11 @@ def rollout_stage2(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     model.dof_frictionloss[va] = plant.friction[3:6]
     t0 = float(nom.stage1.motion.t[-1])
     if closed:
+
         def law(k: int, q: np.ndarray, qd: np.ndarray, j: int) -> np.ndarray:
             return lqr(k, np.concatenate([q, qd]), j)
     else:
+
         def law(k: int, _q: np.ndarray, _qd: np.ndarray, _j: int) -> np.ndarray:
             return lqr.u0[k]
 
@@ -375,12 +424,25 @@ def rollout_stage2(nom: Nominal, plant: Plant, pert: Perturbation, criteria: Cri
     q0 = s2.q[0] + plant.initial2
     z = np.zeros((1, 3))
     tip0 = s2.tip_desired[:1]
-    th5, d6 = crutch_ik(pm, (q0[None], z, z), (tip0, tip0 * 0, tip0 * 0), sc,
-                        pm.index("shoulder"), 0)
+    th5, d6 = crutch_ik(
+        pm, (q0[None], z, z), (tip0, tip0 * 0, tip0 * 0), sc, pm.index("shoulder"), 0
+    )
     q0[1], q0[2] = th5[0][0], d6[0][0]  # the tip leaves from its planned ground point
-    q, u = _simulate(model, data, STAGE2_JOINTS, ("tau5", "f6"), q0, s2.qd[0], s2.t, law,
-                     _push_force(nom, pert, s2.t + t0), pert, plant.noise_seed + 1, s2.q,
-                     criteria.abort_error)
+    q, u = _simulate(
+        model,
+        data,
+        STAGE2_JOINTS,
+        ("tau5", "f6"),
+        q0,
+        s2.qd[0],
+        s2.t,
+        law,
+        _push_force(nom, pert, s2.t + t0),
+        pert,
+        plant.noise_seed + 1,
+        s2.q,
+        criteria.abort_error,
+    )
     tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
     tips[np.isnan(q[:, 0])] = np.nan
     err = np.hypot(*(tips - s2.tip_desired).T)

@@ -48,10 +48,13 @@ Progress = Callable[[int, int], None]
 DECIMATE = 10
 
 
-def _rollouts(nom: Nominal, plant: Any, pert: Perturbation, cr: Criteria,
-              closed: bool) -> tuple[Rollout, Rollout]:
-    return (rollout_stage1(nom, plant, pert, cr, closed),
-            rollout_stage2(nom, plant, pert, cr, closed))
+def _rollouts(
+    nom: Nominal, plant: Any, pert: Perturbation, cr: Criteria, closed: bool
+) -> tuple[Rollout, Rollout]:
+    return (
+        rollout_stage1(nom, plant, pert, cr, closed),
+        rollout_stage2(nom, plant, pert, cr, closed),
+    )
 
 
 def _traces(nom: Nominal, r1: Rollout, r2: Rollout) -> dict[str, np.ndarray]:
@@ -69,10 +72,10 @@ def _loop(r1: Rollout, r2: Rollout) -> dict:
         "success": r1.success and r2.success,
         "failed": [f"stage1.{f}" for f in r1.failed] + [f"stage2.{f}" for f in r2.failed],
         # A diverged rollout was stopped: its errors are unbounded (None), not the prefix's.
-        "tip_error_max_m": None if diverged else max(m1["tip_error_max_m"],
-                                                     m2["tip_error_max_m"]),
-        "trunk_error_max_rad": None if diverged else max(m1["trunk_error_max_rad"],
-                                                         m2["trunk_error_max_rad"]),
+        "tip_error_max_m": None if diverged else max(m1["tip_error_max_m"], m2["tip_error_max_m"]),
+        "trunk_error_max_rad": None
+        if diverged
+        else max(m1["trunk_error_max_rad"], m2["trunk_error_max_rad"]),
         "saturated_fraction": _weighted(r1, r2),
         "torque_margin": min(m1["torque_margin"], m2["torque_margin"]),
         "stage1": _plain(m1),
@@ -144,8 +147,11 @@ def largest_push(nom: Nominal, st: RobustnessSettings, closed: bool) -> float:
 def _spread(x: list[float]) -> dict[str, float | None]:
     """p50, p95, max of ``x`` (inf counts as the largest value; an infinite result is None)."""
     a = np.asarray(x, dtype=float)
-    vals = {"p50": np.percentile(a, 50, method="higher"),
-            "p95": np.percentile(a, 95, method="higher"), "max": a.max()}
+    vals = {
+        "p50": np.percentile(a, 50, method="higher"),
+        "p95": np.percentile(a, 95, method="higher"),
+        "max": a.max(),
+    }
     return {k: float(v) if math.isfinite(v) else None for k, v in vals.items()}
 
 
@@ -196,31 +202,50 @@ def envelopes(nom: Nominal, traces: list[dict[str, np.ndarray]]) -> dict[str, An
     t2 = s2.t + mo.t[-1]
     tip = np.stack([tr["tip2"] for tr in traces])
     return {
-        "stage1": {"t": mo.t[::DECIMATE].tolist(),
-                   "trunk_rad": _band(np.stack([tr["trunk1"] for tr in traces])),
-                   "trunk_plan_rad": (mo.q @ A)[::DECIMATE].tolist()},
-        "stage2": {"t": t2.tolist(), "tip_x_m": _band(tip[..., 0]), "tip_z_m": _band(tip[..., 1]),
-                   "theta4_rad": _band(np.stack([tr["theta4_2"] for tr in traces])),
-                   "tip_plan_m": s2.tip_desired.tolist(), "theta4_plan_rad": s2.q[:, 0].tolist()},
+        "stage1": {
+            "t": mo.t[::DECIMATE].tolist(),
+            "trunk_rad": _band(np.stack([tr["trunk1"] for tr in traces])),
+            "trunk_plan_rad": (mo.q @ A)[::DECIMATE].tolist(),
+        },
+        "stage2": {
+            "t": t2.tolist(),
+            "tip_x_m": _band(tip[..., 0]),
+            "tip_z_m": _band(tip[..., 1]),
+            "theta4_rad": _band(np.stack([tr["theta4_2"] for tr in traces])),
+            "tip_plan_m": s2.tip_desired.tolist(),
+            "theta4_plan_rad": s2.q[:, 0].tolist(),
+        },
     }
 
 
-def worst_run(nom: Nominal, st: RobustnessSettings, runs: list[dict[str, Any]],
-              loop: str = "closed_loop") -> dict[str, Any]:
+def worst_run(
+    nom: Nominal, st: RobustnessSettings, runs: list[dict[str, Any]], loop: str = "closed_loop"
+) -> dict[str, Any]:
     """The run of ``loop`` with the largest tip error (a diverged one first), rolled out again
     (deterministic per seed) for its efforts against the bounds: stage 1 every ``DECIMATE``-th
     tick (7 actuators), stage 2 (τ5, f6)."""
-    key = [math.inf if r[loop]["tip_error_max_m"] is None else r[loop]["tip_error_max_m"]
-           for r in runs]
+    key = [
+        math.inf if r[loop]["tip_error_max_m"] is None else r[loop]["tip_error_max_m"] for r in runs
+    ]
     i = int(np.argmax(key))
-    r1, r2 = _rollouts(nom, _plant(nom, st, runs[i]["index"]), st.perturbation, st.criteria,
-                       loop == "closed_loop")
+    r1, r2 = _rollouts(
+        nom, _plant(nom, st, runs[i]["index"]), st.perturbation, st.criteria, loop == "closed_loop"
+    )
     return {
-        "index": runs[i]["index"], "loop": loop,
-        "stage1": {"t": r1.t[:-1][::DECIMATE].tolist(), "names": list(ACTUATOR_NAMES),
-                   "effort": r1.u[::DECIMATE].tolist(), "bound": nom.bound1.tolist()},
-        "stage2": {"t": r2.t[:-1].tolist(), "names": ["tau5", "f6"], "effort": r2.u.tolist(),
-                   "bound": nom.lqr.bound.tolist()},
+        "index": runs[i]["index"],
+        "loop": loop,
+        "stage1": {
+            "t": r1.t[:-1][::DECIMATE].tolist(),
+            "names": list(ACTUATOR_NAMES),
+            "effort": r1.u[::DECIMATE].tolist(),
+            "bound": nom.bound1.tolist(),
+        },
+        "stage2": {
+            "t": r2.t[:-1].tolist(),
+            "names": ["tau5", "f6"],
+            "effort": r2.u.tolist(),
+            "bound": nom.lqr.bound.tolist(),
+        },
     }
 
 
@@ -246,9 +271,9 @@ def robustness(
     if not nom.feasible:
         out["nominal"]["message"] = (
             "the nominal plan is not feasible, so robustness is not meaningful: "
-            + "; ".join(nom.reasons))
-        out.update(open_loop=None, closed_loop=None, largest_push_n_s=None, worst_run=None,
-                   runs=[])
+            + "; ".join(nom.reasons)
+        )
+        out.update(open_loop=None, closed_loop=None, largest_push_n_s=None, worst_run=None, runs=[])
         return out
     done = []
     for i, run in enumerate(map(run_sample, [(sc, st, i) for i in range(st.samples)])):

@@ -17,7 +17,8 @@ FAST: dict[str, Any] = {"sampling": {"rate_hz": 200.0}}
 #: For tests that replace ``services.analyze``: the app computes its analyses in its own
 #: threads (the worker processes would run the real one).
 in_threads = pytest.mark.parametrize(
-    "settings", [Settings(compute_timeout_s=120.0, compute_processes=False)], ids=["threads"])
+    "settings", [Settings(compute_timeout_s=120.0, compute_processes=False)], ids=["threads"]
+)
 
 
 def fast(**groups: dict[str, Any]) -> dict[str, Any]:

@@ -25,8 +25,7 @@ def test_analysis_is_the_engine_result(client: TestClient, empty_cache: None) ->
     assert r.headers["content-type"] == "application/json"
     result = r.json()
     AnalysisOut.model_validate(result)
-    assert set(result) == {"scenario", "mobility", "paper", "stage1", "stage2", "region",
-                           "summary"}
+    assert set(result) == {"scenario", "mobility", "paper", "stage1", "stage2", "region", "summary"}
     expected = orjson.loads(orjson.dumps(analyze(scenario_from_dict(body)).to_dict()))
     assert without_timing(result) == without_timing(expected)
     assert result["scenario"]["gait"]["v"] == 0.32
@@ -45,8 +44,9 @@ def test_cache_hit_and_server_timing(client: TestClient, empty_cache: None) -> N
     second = client.post("/api/v1/analysis", json=body)
     # the same scenario spelled differently (a default written out, ints for floats) is the
     # same canonical key
-    third = client.post("/api/v1/analysis",
-                        json={"gait": {"v": 0.29, "d": 0.27}, "sampling": {"rate_hz": 200}})
+    third = client.post(
+        "/api/v1/analysis", json={"gait": {"v": 0.29, "d": 0.27}, "sampling": {"rate_hz": 200}}
+    )
     assert first.headers["x-cache"] == "miss"
     assert second.headers["x-cache"] == "hit" and third.headers["x-cache"] == "hit"
     assert first.content == second.content == third.content
@@ -70,8 +70,10 @@ def test_decimate_keeps_every_nth_and_the_last(client: TestClient, step: int) ->
     full = client.post("/api/v1/analysis", json=fast()).json()
     thin = client.post(f"/api/v1/analysis?decimate={step}", json=fast()).json()
     AnalysisOut.model_validate(thin)
-    for group, key, series in (("stage1", "t", ("t", "q", "tau", "cond", "com")),
-                               ("stage2", "t", ("t", "s", "q", "f6", "tip_simulated"))):
+    for group, key, series in (
+        ("stage1", "t", ("t", "q", "tau", "cond", "com")),
+        ("stage2", "t", ("t", "s", "q", "f6", "tip_simulated")),
+    ):
         n = len(full[group][key])
         idx = list(range(0, n, step))
         if idx[-1] != n - 1:
@@ -83,7 +85,8 @@ def test_decimate_keeps_every_nth_and_the_last(client: TestClient, step: int) ->
     assert len(force) == len(thin["stage1"]["t"])
     phase_n = len(full["stage2"]["phase"]["s"])
     assert len(thin["stage2"]["phase"]["w"]) == len(range(0, phase_n, step)) + (
-        (phase_n - 1) % step != 0)
+        (phase_n - 1) % step != 0
+    )
     # short lists are left alone
     assert thin["stage2"]["q_legs"] == full["stage2"]["q_legs"]
     assert thin["stage1"]["joint_names"] == full["stage1"]["joint_names"]
@@ -95,16 +98,22 @@ def test_decimate_one_is_the_full_result() -> None:
     assert decimate_result(result, 1) is result
 
 
-@pytest.mark.parametrize(("scenario", "code", "reason"), [
-    ({"gait": {"spline_ends": "clamped"}}, "singular_time_scaling", "singular"),
-    ({"bounds": {"f6_max": 50.0}}, "f6_bound", "no feasible sdot0"),
-    ({"options": {"sdot0": 100.0}}, "sdot0_outside_interval", "outside the feasible"),
-])
-def test_infeasible_design_is_a_normal_answer(client: TestClient, scenario: dict, code: str,
-                                              reason: str) -> None:
+@pytest.mark.parametrize(
+    ("scenario", "code", "reason"),
+    [
+        ({"gait": {"spline_ends": "clamped"}}, "singular_time_scaling", "singular"),
+        ({"bounds": {"f6_max": 50.0}}, "f6_bound", "no feasible sdot0"),
+        ({"options": {"sdot0": 100.0}}, "sdot0_outside_interval", "outside the feasible"),
+    ],
+)
+def test_infeasible_design_is_a_normal_answer(
+    client: TestClient, scenario: dict, code: str, reason: str
+) -> None:
     """The paper's scope (legs welded), where these are the reasons."""
-    scenario = {**scenario, "options": {**scenario.get("options", {}),
-                                        "stage2_contacts": "legs_welded"}}
+    scenario = {
+        **scenario,
+        "options": {**scenario.get("options", {}), "stage2_contacts": "legs_welded"},
+    }
     for step in (1, 10):
         r = client.post(f"/api/v1/analysis?decimate={step}", json=fast(**scenario))
         assert r.status_code == 200

@@ -18,8 +18,9 @@ LIGHT = {"sampling": {"rate_hz": 200}}
 GZIP, IDENTITY = {"Accept-Encoding": "gzip"}, {"Accept-Encoding": "identity"}
 
 
-def _raw(client: TestClient, method: str, path: str, headers: dict, status: int = 200,
-         **kw) -> tuple[dict, bytes]:
+def _raw(
+    client: TestClient, method: str, path: str, headers: dict, status: int = 200, **kw
+) -> tuple[dict, bytes]:
     """Headers and the bytes on the wire (httpx would inflate ``.content``)."""
     with client.stream(method, path, headers=headers, **kw) as r:
         assert r.status_code == status, r.read()

@@ -16,13 +16,16 @@ from app import services
 from engine.params import scenario_from_dict
 from engine.pipeline import analyze
 
-SCENARIOS = [fast(gait={"v": 0.26 + 0.005 * i}, bounds={"f6_max": 2000.0 + 50 * i})
-             for i in range(16)]
+SCENARIOS = [
+    fast(gait={"v": 0.26 + 0.005 * i}, bounds={"f6_max": 2000.0 + 50 * i}) for i in range(16)
+]
 
 
 def test_parallel_analyses_equal_sequential(client: TestClient, empty_cache: None) -> None:
-    sequential = [without_timing(orjson.loads(orjson.dumps(
-        analyze(scenario_from_dict(body)).to_dict()))) for body in SCENARIOS]
+    sequential = [
+        without_timing(orjson.loads(orjson.dumps(analyze(scenario_from_dict(body)).to_dict())))
+        for body in SCENARIOS
+    ]
     start = threading.Barrier(len(SCENARIOS))
 
     def call(body: dict[str, Any]) -> Any:
@@ -40,8 +43,9 @@ def test_parallel_analyses_equal_sequential(client: TestClient, empty_cache: Non
 
 
 @in_threads
-def test_identical_requests_in_flight_compute_once(client: TestClient, empty_cache: None,
-                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+def test_identical_requests_in_flight_compute_once(
+    client: TestClient, empty_cache: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
     calls = []
     real = services.analyze
 
@@ -65,8 +69,9 @@ def test_identical_requests_in_flight_compute_once(client: TestClient, empty_cac
 
 
 @in_threads
-def test_an_error_in_flight_reaches_every_waiter(client: TestClient, empty_cache: None,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_an_error_in_flight_reaches_every_waiter(
+    client: TestClient, empty_cache: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
     start = threading.Barrier(4)
     body = fast(gait={"v": 0.355})
 

@@ -52,27 +52,35 @@ def test_scenario_changes_the_model(client: TestClient) -> None:
     light = post(client, q=Q.tolist())
     heavy = post(client, q=Q.tolist(), scenario={"crutch": {"M6": 8.0}})
     assert not np.allclose(light["M"], heavy["M"])
-    expected = dynamics.terms(full_model(scenario_from_dict({"crutch": {"M6": 8.0}})), Q,
-                              np.zeros(9))[0][0]
+    expected = dynamics.terms(
+        full_model(scenario_from_dict({"crutch": {"M6": 8.0}})), Q, np.zeros(9)
+    )[0][0]
     np.testing.assert_allclose(heavy["M"], expected, rtol=1e-12)
 
 
-@pytest.mark.parametrize(("body", "loc", "words"), [
-    ({"q": [0.1] * 8}, ["body", "q"], "got shape [8]"),
-    ({"q": [[0.1] * 9, [0.1] * 8]}, ["body", "q"], "same length"),
-    ({"q": [[0.1] * 10] * 2}, ["body", "q"], "got shape [2, 10]"),
-    ({"q": []}, ["body", "q"], "got shape [0]"),
-    ({"q": [0.1] * 9, "qd": [0.1] * 8}, ["body", "qd"], "shape of q [9]"),
-    ({"q": [[0.1] * 9] * 2, "qdd": [[0.1] * 9] * 3}, ["body", "qdd"], "shape of q [2, 9]"),
-    ({"q": [0.1] * 9, "qd": [[0.1] * 9]}, ["body", "qd"], "shape of q [9]"),
-    ({"q": "x"}, ["body", "q"], "valid list"),
-    ({"q": [0.1] * 9, "scenario": {"gait": {"d": -1}}}, ["body", "scenario", "gait", "d"],
-     "must be positive"),
-    ({"qd": [0.1] * 9}, ["body", "q"], "Field required"),
-    ({"q": [1e300] * 9, "qd": [1e300] * 9}, ["body"], "overflow"),
-])
-def test_shape_and_value_errors_are_422(client: TestClient, body: dict, loc: list,
-                                        words: str) -> None:
+@pytest.mark.parametrize(
+    ("body", "loc", "words"),
+    [
+        ({"q": [0.1] * 8}, ["body", "q"], "got shape [8]"),
+        ({"q": [[0.1] * 9, [0.1] * 8]}, ["body", "q"], "same length"),
+        ({"q": [[0.1] * 10] * 2}, ["body", "q"], "got shape [2, 10]"),
+        ({"q": []}, ["body", "q"], "got shape [0]"),
+        ({"q": [0.1] * 9, "qd": [0.1] * 8}, ["body", "qd"], "shape of q [9]"),
+        ({"q": [[0.1] * 9] * 2, "qdd": [[0.1] * 9] * 3}, ["body", "qdd"], "shape of q [2, 9]"),
+        ({"q": [0.1] * 9, "qd": [[0.1] * 9]}, ["body", "qd"], "shape of q [9]"),
+        ({"q": "x"}, ["body", "q"], "valid list"),
+        (
+            {"q": [0.1] * 9, "scenario": {"gait": {"d": -1}}},
+            ["body", "scenario", "gait", "d"],
+            "must be positive",
+        ),
+        ({"qd": [0.1] * 9}, ["body", "q"], "Field required"),
+        ({"q": [1e300] * 9, "qd": [1e300] * 9}, ["body"], "overflow"),
+    ],
+)
+def test_shape_and_value_errors_are_422(
+    client: TestClient, body: dict, loc: list, words: str
+) -> None:
     r = client.post("/api/v1/dynamics", json=body)
     assert r.status_code == 422, r.text
     it = r.json()["detail"][0]

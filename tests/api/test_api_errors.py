@@ -32,38 +32,78 @@ def only(r: Any, status: int = 422) -> dict[str, Any]:
     return items[0]
 
 
-@pytest.mark.parametrize(("body", "loc", "kind", "words"), [
-    ({"gait": {"d": "0.3"}}, ["body", "gait", "d"], "float_type", "valid number, got '0.3'"),
-    ({"gait": {"d": True}}, ["body", "gait", "d"], "float_type", "valid number"),
-    ({"gait": {"k": 1.5}}, ["body", "gait", "k"], "int_type", "valid integer"),
-    ({"gait": {"d": -0.1}}, ["body", "gait", "d"], "parameter_error", "must be positive"),
-    ({"body": {"M1": 0}}, ["body", "body", "M1"], "parameter_error", "must be positive"),
-    ({"friction": {"mu_foot": 7.0}}, ["body", "friction", "mu_foot"], "parameter_error",
-     "must lie in (0.0, 5.0]"),
-    ({"gait": {"td_fraction": 0.95}}, ["body", "gait", "td_fraction"], "parameter_error",
-     "must lie in [0.0, 0.9]"),
-    ({"body": {"motor_masses": [0.2] * 8}}, ["body", "body", "motor_masses"],
-     "parameter_error", "needs 9 values"),
-    ({"body": {"com_fractions": [0.5] * 6 + [1.5]}}, ["body", "body", "com_fractions", 6],
-     "parameter_error", "must lie in [0.0, 1.0]"),
-    ({"gait": {"dd": 1}}, ["body", "gait", "dd"], "extra_forbidden", "unknown field 'dd'"),
-    ({"gaits": {}}, ["body", "gaits"], "extra_forbidden", "known: body, crutch, gait"),
-    ({"gait": {"spline_ends": "cubic"}}, ["body", "gait", "spline_ends"], "literal_error",
-     "'natural' or 'clamped'"),
-    ({"options": {"sdot0": "fast"}}, ["body", "options", "sdot0"], "literal_error",
-     "valid number"),
-    ({"gait": 3}, ["body", "gait"], "model_attributes_type", "got 3"),
-    ([1, 2], ["body"], "model_attributes_type", "valid dictionary"),
-    ({"sampling": {"rate_hz": 20000.0}}, ["body", "sampling", "rate_hz"], "parameter_error",
-     "allowed 20..20000"),
-    ({"sampling": {"rate_hz": 5.0}}, ["body", "sampling", "rate_hz"], "parameter_error",
-     "[10.0, 20000.0]"),
-    ({"crutch": {"L6": 0.85}}, ["body"], "reachability_error",
-     "crutch tip (stage 1)"),  # found during the analysis, still a 422
-    ({"gait": {"d": 2.0}}, ["body", "gait", "d"], "parameter_error", "two legs"),
-])
-def test_bad_values_are_422_at_the_field(client: TestClient, body: Any, loc: list,
-                                         kind: str, words: str) -> None:
+@pytest.mark.parametrize(
+    ("body", "loc", "kind", "words"),
+    [
+        ({"gait": {"d": "0.3"}}, ["body", "gait", "d"], "float_type", "valid number, got '0.3'"),
+        ({"gait": {"d": True}}, ["body", "gait", "d"], "float_type", "valid number"),
+        ({"gait": {"k": 1.5}}, ["body", "gait", "k"], "int_type", "valid integer"),
+        ({"gait": {"d": -0.1}}, ["body", "gait", "d"], "parameter_error", "must be positive"),
+        ({"body": {"M1": 0}}, ["body", "body", "M1"], "parameter_error", "must be positive"),
+        (
+            {"friction": {"mu_foot": 7.0}},
+            ["body", "friction", "mu_foot"],
+            "parameter_error",
+            "must lie in (0.0, 5.0]",
+        ),
+        (
+            {"gait": {"td_fraction": 0.95}},
+            ["body", "gait", "td_fraction"],
+            "parameter_error",
+            "must lie in [0.0, 0.9]",
+        ),
+        (
+            {"body": {"motor_masses": [0.2] * 8}},
+            ["body", "body", "motor_masses"],
+            "parameter_error",
+            "needs 9 values",
+        ),
+        (
+            {"body": {"com_fractions": [0.5] * 6 + [1.5]}},
+            ["body", "body", "com_fractions", 6],
+            "parameter_error",
+            "must lie in [0.0, 1.0]",
+        ),
+        ({"gait": {"dd": 1}}, ["body", "gait", "dd"], "extra_forbidden", "unknown field 'dd'"),
+        ({"gaits": {}}, ["body", "gaits"], "extra_forbidden", "known: body, crutch, gait"),
+        (
+            {"gait": {"spline_ends": "cubic"}},
+            ["body", "gait", "spline_ends"],
+            "literal_error",
+            "'natural' or 'clamped'",
+        ),
+        (
+            {"options": {"sdot0": "fast"}},
+            ["body", "options", "sdot0"],
+            "literal_error",
+            "valid number",
+        ),
+        ({"gait": 3}, ["body", "gait"], "model_attributes_type", "got 3"),
+        ([1, 2], ["body"], "model_attributes_type", "valid dictionary"),
+        (
+            {"sampling": {"rate_hz": 20000.0}},
+            ["body", "sampling", "rate_hz"],
+            "parameter_error",
+            "allowed 20..20000",
+        ),
+        (
+            {"sampling": {"rate_hz": 5.0}},
+            ["body", "sampling", "rate_hz"],
+            "parameter_error",
+            "[10.0, 20000.0]",
+        ),
+        (
+            {"crutch": {"L6": 0.85}},
+            ["body"],
+            "reachability_error",
+            "crutch tip (stage 1)",
+        ),  # found during the analysis, still a 422
+        ({"gait": {"d": 2.0}}, ["body", "gait", "d"], "parameter_error", "two legs"),
+    ],
+)
+def test_bad_values_are_422_at_the_field(
+    client: TestClient, body: Any, loc: list, kind: str, words: str
+) -> None:
     it = only(client.post("/api/v1/analysis", json=body))
     assert it["loc"] == loc
     assert it["type"] == kind
@@ -73,45 +113,60 @@ def test_bad_values_are_422_at_the_field(client: TestClient, body: Any, loc: lis
 @pytest.mark.parametrize("token", ["NaN", "Infinity", "-Infinity"])
 def test_non_finite_numbers_are_422(client: TestClient, token: str) -> None:
     raw = f'{{"gait": {{"d": {token}}}}}'.encode()
-    it = only(client.post("/api/v1/analysis", content=raw,
-                          headers={"content-type": "application/json"}))
+    it = only(
+        client.post("/api/v1/analysis", content=raw, headers={"content-type": "application/json"})
+    )
     assert it["loc"] == ["body", "gait", "d"] and it["type"] == "finite_number"
 
 
 def test_several_errors_are_all_reported(client: TestClient) -> None:
-    items = detail(client.post("/api/v1/analysis",
-                               json={"gait": {"d": "x", "v": None}, "bounds": {"f6": 1}}))
-    assert {tuple(i["loc"]) for i in items} == {("body", "gait", "d"), ("body", "gait", "v"),
-                                                 ("body", "bounds", "f6")}
+    items = detail(
+        client.post("/api/v1/analysis", json={"gait": {"d": "x", "v": None}, "bounds": {"f6": 1}})
+    )
+    assert {tuple(i["loc"]) for i in items} == {
+        ("body", "gait", "d"),
+        ("body", "gait", "v"),
+        ("body", "bounds", "f6"),
+    }
 
 
 @pytest.mark.parametrize("raw", [b'{"gait": ', b"{'gait': {}}", b"not json", b'{"a": 1,}'])
 def test_malformed_json_is_422(client: TestClient, raw: bytes) -> None:
-    it = only(client.post("/api/v1/analysis", content=raw,
-                          headers={"content-type": "application/json"}))
+    it = only(
+        client.post("/api/v1/analysis", content=raw, headers={"content-type": "application/json"})
+    )
     assert it["loc"] == ["body"] and it["type"] == "json_invalid"
     assert it["msg"].startswith("malformed JSON: ")
 
 
 def test_body_without_json_content_type_is_422(client: TestClient) -> None:
-    it = only(client.post("/api/v1/analysis", content=b'{"gait": {}}',
-                          headers={"content-type": "text/plain"}))
+    it = only(
+        client.post(
+            "/api/v1/analysis", content=b'{"gait": {}}', headers={"content-type": "text/plain"}
+        )
+    )
     assert "Content-Type: application/json" in it["msg"]
 
 
 def test_oversized_body_is_413(client: TestClient) -> None:
     limit = client.app.state.settings.max_body_bytes
     big = json.dumps({"gait": {"d": 0.27}, "pad": "x" * limit}).encode()
-    it = only(client.post("/api/v1/analysis", content=big,
-                          headers={"content-type": "application/json"}), 413)
+    it = only(
+        client.post("/api/v1/analysis", content=big, headers={"content-type": "application/json"}),
+        413,
+    )
     assert it["type"] == "body_too_large" and str(limit) in it["msg"]
 
     def chunks():  # no Content-Length: the limit holds for a streamed body too
         for _ in range(limit // 1000 + 2):
             yield b" " * 1000
 
-    it = only(client.post("/api/v1/dynamics", content=chunks(),
-                          headers={"content-type": "application/json"}), 413)
+    it = only(
+        client.post(
+            "/api/v1/dynamics", content=chunks(), headers={"content-type": "application/json"}
+        ),
+        413,
+    )
     assert it["type"] == "body_too_large"
 
 
@@ -119,8 +174,12 @@ def test_body_just_under_the_limit_is_read(client: TestClient) -> None:
     limit = client.app.state.settings.max_body_bytes
     body = json.dumps(fast())
     padded = body + " " * (limit - len(body))
-    assert client.post("/api/v1/analysis", content=padded,
-                       headers={"content-type": "application/json"}).status_code == 200
+    assert (
+        client.post(
+            "/api/v1/analysis", content=padded, headers={"content-type": "application/json"}
+        ).status_code
+        == 200
+    )
 
 
 def test_unreachable_geometry_says_which_target_when_and_how_far(client: TestClient) -> None:
@@ -150,8 +209,9 @@ def test_unknown_paths_and_methods_have_the_error_body(client: TestClient) -> No
 
 
 @in_threads
-def test_engine_value_error_is_422(client: TestClient, monkeypatch: pytest.MonkeyPatch,
-                                   empty_cache: None) -> None:
+def test_engine_value_error_is_422(
+    client: TestClient, monkeypatch: pytest.MonkeyPatch, empty_cache: None
+) -> None:
     def broken(sc: Any) -> Any:
         raise ValueError("crutch length became negative")
 
@@ -161,9 +221,9 @@ def test_engine_value_error_is_422(client: TestClient, monkeypatch: pytest.Monke
 
 
 @in_threads
-def test_a_bug_is_a_500_with_the_error_body(lenient_client: TestClient,
-                                            monkeypatch: pytest.MonkeyPatch,
-                                            empty_cache: None) -> None:
+def test_a_bug_is_a_500_with_the_error_body(
+    lenient_client: TestClient, monkeypatch: pytest.MonkeyPatch, empty_cache: None
+) -> None:
     def broken(sc: Any) -> Any:
         raise KeyError("oops")
 
@@ -191,8 +251,7 @@ def test_compute_time_limit_is_503(monkeypatch: pytest.MonkeyPatch, empty_cache:
         assert r.status_code == 200 and r.headers["x-cache"] == "hit"
 
 
-def test_feature_not_installed_is_501(client: TestClient, monkeypatch: pytest.MonkeyPatch
-                                      ) -> None:
+def test_feature_not_installed_is_501(client: TestClient, monkeypatch: pytest.MonkeyPatch) -> None:
     def missing(name: str, what: str) -> Any:
         raise services.Unavailable(f"{what} is not available: {name} is not installed")
 
@@ -204,6 +263,11 @@ def test_feature_not_installed_is_501(client: TestClient, monkeypatch: pytest.Mo
 
 
 def test_json_body_that_is_not_utf8_is_422(client: TestClient) -> None:
-    it = only(client.post("/api/v1/analysis", content=b'{"gait": "\xff\xfe"}',
-                          headers={"content-type": "application/json"}))
+    it = only(
+        client.post(
+            "/api/v1/analysis",
+            content=b'{"gait": "\xff\xfe"}',
+            headers={"content-type": "application/json"},
+        )
+    )
     assert it["type"] == "json_invalid" and "UTF-8" in it["msg"]

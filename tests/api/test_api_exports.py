@@ -15,8 +15,17 @@ from fastapi.testclient import TestClient
 
 from app import exports
 
-JOINTS = ["theta1l", "theta2l", "theta3l", "theta4", "theta5", "d6", "theta3r", "theta2r",
-          "theta1r"]
+JOINTS = [
+    "theta1l",
+    "theta2l",
+    "theta3l",
+    "theta4",
+    "theta5",
+    "d6",
+    "theta3r",
+    "theta2r",
+    "theta1r",
+]
 
 
 def download(client: TestClient, fmt: str, body: dict) -> tuple[bytes, str]:
@@ -53,13 +62,30 @@ def test_csv_zip_tables_with_header_and_units(client: TestClient, result: dict) 
     raw, media = download(client, "csv", fast())
     assert media == "application/zip"
     zf = zipfile.ZipFile(io.BytesIO(raw))
-    assert set(zf.namelist()) == {"stage1.csv", "stage2.csv", "region.csv",
-                                  "region_inequalities.csv", "summary.json", "scenario.json"}
+    assert set(zf.namelist()) == {
+        "stage1.csv",
+        "stage2.csv",
+        "region.csv",
+        "region_inequalities.csv",
+        "summary.json",
+        "scenario.json",
+    }
     names, units, s1 = read_csv(zf.read("stage1.csv").decode())
-    expected = (["t"] + [f"{k}_{j}" for k in ("q", "qd", "qdd", "tau") for j in JOINTS]
-                + ["crutch_force_tangential", "crutch_force_normal", "foot_force_tangential",
-                   "foot_force_normal", "friction_ratio_crutch", "friction_ratio_foot", "cond",
-                   "com_x", "com_z"])
+    expected = (
+        ["t"]
+        + [f"{k}_{j}" for k in ("q", "qd", "qdd", "tau") for j in JOINTS]
+        + [
+            "crutch_force_tangential",
+            "crutch_force_normal",
+            "foot_force_tangential",
+            "foot_force_normal",
+            "friction_ratio_crutch",
+            "friction_ratio_foot",
+            "cond",
+            "com_x",
+            "com_z",
+        ]
+    )
     assert names == expected
     unit = dict(zip(names, units, strict=True))
     assert unit["t"] == "s" and unit["q_theta2l"] == "rad" and unit["q_d6"] == "m"
@@ -70,9 +96,10 @@ def test_csv_zip_tables_with_header_and_units(client: TestClient, result: dict) 
     assert s1.shape[0] == len(s1r["t"])
     np.testing.assert_array_equal(s1[:, 0], s1r["t"])
     np.testing.assert_array_equal(s1[:, 1:10], s1r["q"])
-    np.testing.assert_array_equal(s1[:, names.index("tau_theta1l"):][:, :9], s1r["tau"])
-    np.testing.assert_array_equal(s1[:, names.index("crutch_force_normal")],
-                                  s1r["crutch_force"]["normal"])
+    np.testing.assert_array_equal(s1[:, names.index("tau_theta1l") :][:, :9], s1r["tau"])
+    np.testing.assert_array_equal(
+        s1[:, names.index("crutch_force_normal")], s1r["crutch_force"]["normal"]
+    )
 
     names, units, s2 = read_csv(zf.read("stage2.csv").decode())
     assert names[:4] == ["t", "s", "sdot", "sddot"] and "f6" in names and "tau5" in names
@@ -105,7 +132,7 @@ def parse_mot(text: str) -> tuple[dict[str, str], list[str], np.ndarray]:
     header = dict(line.split("=", 1) for line in lines[1:end] if "=" in line)
     header["name"] = lines[0]
     columns = lines[end + 1].split("\t")
-    data = np.array([[float(x) for x in line.split("\t")] for line in lines[end + 2:]])
+    data = np.array([[float(x) for x in line.split("\t")] for line in lines[end + 2 :]])
     return header, columns, data
 
 
@@ -127,9 +154,11 @@ def test_mot_is_an_opensim_motion(client: TestClient, result: dict) -> None:
     # stage 2: the legs frozen at q_legs, θ4 θ5 d6 from stage 2
     legs = np.array(result["stage2"]["q_legs"])
     frozen = [0, 1, 2, 6, 7, 8]
-    np.testing.assert_allclose(data[n1:, [1 + i for i in frozen]],
-                               np.tile(np.degrees(legs[frozen]), (data.shape[0] - n1, 1)),
-                               atol=1e-7)
+    np.testing.assert_allclose(
+        data[n1:, [1 + i for i in frozen]],
+        np.tile(np.degrees(legs[frozen]), (data.shape[0] - n1, 1)),
+        atol=1e-7,
+    )
     q2 = np.array(result["stage2"]["q"])[1:]
     np.testing.assert_allclose(data[n1:, 4:6], np.degrees(q2[:, :2]), atol=1e-7)
     np.testing.assert_allclose(data[n1:, 6], q2[:, 2], atol=1e-7)

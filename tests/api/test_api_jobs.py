@@ -19,8 +19,7 @@ from app.config import Settings
 from app.main import create_app
 
 #: A grid whose points take ~20 ms each: long enough to cancel while it runs.
-LONG = {"scenario": fast(), "params": [{"path": "gait.v", "start": 0.26, "stop": 0.34,
-                                        "num": 400}]}
+LONG = {"scenario": fast(), "params": [{"path": "gait.v", "start": 0.26, "stop": 0.34, "num": 400}]}
 
 
 @pytest.fixture
@@ -56,9 +55,13 @@ def no_timing(summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def test_points_equal_single_analyses(client: TestClient) -> None:
-    body = {"scenario": fast(), "params": [
-        {"path": "gait.d", "start": 0.25, "stop": 0.29, "num": 3},
-        {"path": "bounds.tau5_max", "values": [1000.0, 4100.0]}]}
+    body = {
+        "scenario": fast(),
+        "params": [
+            {"path": "gait.d", "start": 0.25, "stop": 0.29, "num": 3},
+            {"path": "bounds.tau5_max", "values": [1000.0, 4100.0]},
+        ],
+    }
     r = client.post("/api/v1/sweeps", json=body)
     assert r.json()["total"] == 6 and r.json()["kind"] == "sweep"
     job = wait_done(client, r.json()["id"])
@@ -68,8 +71,9 @@ def test_points_equal_single_analyses(client: TestClient) -> None:
     assert [p["index"] for p in points] == list(range(6))
     for p, (d, tau) in zip(points, grid, strict=True):
         assert p["values"] == {"gait.d": d, "bounds.tau5_max": tau}
-        single = client.post("/api/v1/analysis", json=fast(gait={"d": d},
-                                                           bounds={"tau5_max": tau})).json()
+        single = client.post(
+            "/api/v1/analysis", json=fast(gait={"d": d}, bounds={"tau5_max": tau})
+        ).json()
         assert no_timing(p["summary"]) == no_timing(single["summary"])
     limits = job["result"]["summary"]["limits"]
     assert sum(limits.values()) == 6
@@ -88,13 +92,20 @@ def test_points_equal_single_analyses(client: TestClient) -> None:
     rows = list(csv.DictReader(io.StringIO(client.get(f"/api/v1/sweeps/{job['id']}/csv").text)))
     assert len(rows) == 6 and float(rows[5]["gait.d"]) == pytest.approx(0.29)
     assert float(rows[1]["stage1_peak.tau5"]) == pytest.approx(
-        points[1]["summary"]["stage1_peak"]["tau5"], rel=1e-15)
+        points[1]["summary"]["stage1_peak"]["tau5"], rel=1e-15
+    )
 
 
 def test_a_failing_point_is_reported_and_the_rest_complete(client: TestClient) -> None:
-    body = {"scenario": fast(), "scenarios": [{"gait": {"d": 0.27}}, {"body": {"L1": 0.1}},
-                                              {"gait": {"td_fraction": 0.95}}],
-            "fields": ["mu_crutch", "stage2_feasible"]}
+    body = {
+        "scenario": fast(),
+        "scenarios": [
+            {"gait": {"d": 0.27}},
+            {"body": {"L1": 0.1}},
+            {"gait": {"td_fraction": 0.95}},
+        ],
+        "fields": ["mu_crutch", "stage2_feasible"],
+    }
     job = wait_done(client, submit(client, body))
     assert job["status"] == "done" and job["done"] == 3
     ok, unreachable, invalid = job["result"]["items"]
@@ -132,29 +143,58 @@ def test_a_sweep_survives_a_restart(settings: Settings) -> None:
         assert again["status"] == "done" and again["result"] == finished["result"]
         lost = c.get(f"/api/v1/jobs/{running}").json()
         assert lost["status"] == "failed" and "server stopped" in lost["error"]
-        assert [j["id"] for j in c.get("/api/v1/jobs").json()["jobs"]] == [running,
-                                                                          finished["id"]]
+        assert [j["id"] for j in c.get("/api/v1/jobs").json()["jobs"]] == [running, finished["id"]]
 
 
-@pytest.mark.parametrize(("body", "loc", "says"), [
-    ({"params": [{"path": "gait.d", "start": 0.2, "stop": 0.3, "num": 0}]},
-     ["body", "params", 0, "num"], "greater than or equal to 1"),
-    ({"params": [{"path": "gait.d", "values": [0.2]},
-                 {"path": "gait.v", "start": -1, "stop": 1, "num": 2, "spacing": "log"}]},
-     ["body", "params", 1, "start"], "positive for log spacing"),
-    ({"params": [{"path": "body.motor_masses.9", "values": [1.0]}]},
-     ["body", "params", 0, "path"], "INDEX in 0..8"),
-    ({"params": [{"path": "gait.d", "start": 0.2, "stop": 0.3, "num": 200},
-                 {"path": "gait.v", "start": 0.2, "stop": 0.3, "num": 200}]},
-     ["body", "params"], "at most 20000"),
-    ({"scenario": {"gait": {"d": -1}}, "params": [{"path": "gait.v", "values": [0.3]}]},
-     ["body", "scenario", "gait", "d"], "must be positive"),
-    ({"params": [{"path": "gait.d", "values": [0.3]}], "fields": ["nope"]},
-     ["body", "fields", 0], "unknown summary key"),
-    ({}, ["body", "params"], "either params"),
-])
-def test_bad_requests_are_422_naming_the_field(client: TestClient, body: dict, loc: list,
-                                              says: str) -> None:
+@pytest.mark.parametrize(
+    ("body", "loc", "says"),
+    [
+        (
+            {"params": [{"path": "gait.d", "start": 0.2, "stop": 0.3, "num": 0}]},
+            ["body", "params", 0, "num"],
+            "greater than or equal to 1",
+        ),
+        (
+            {
+                "params": [
+                    {"path": "gait.d", "values": [0.2]},
+                    {"path": "gait.v", "start": -1, "stop": 1, "num": 2, "spacing": "log"},
+                ]
+            },
+            ["body", "params", 1, "start"],
+            "positive for log spacing",
+        ),
+        (
+            {"params": [{"path": "body.motor_masses.9", "values": [1.0]}]},
+            ["body", "params", 0, "path"],
+            "INDEX in 0..8",
+        ),
+        (
+            {
+                "params": [
+                    {"path": "gait.d", "start": 0.2, "stop": 0.3, "num": 200},
+                    {"path": "gait.v", "start": 0.2, "stop": 0.3, "num": 200},
+                ]
+            },
+            ["body", "params"],
+            "at most 20000",
+        ),
+        (
+            {"scenario": {"gait": {"d": -1}}, "params": [{"path": "gait.v", "values": [0.3]}]},
+            ["body", "scenario", "gait", "d"],
+            "must be positive",
+        ),
+        (
+            {"params": [{"path": "gait.d", "values": [0.3]}], "fields": ["nope"]},
+            ["body", "fields", 0],
+            "unknown summary key",
+        ),
+        ({}, ["body", "params"], "either params"),
+    ],
+)
+def test_bad_requests_are_422_naming_the_field(
+    client: TestClient, body: dict, loc: list, says: str
+) -> None:
     r = client.post("/api/v1/sweeps", json=body)
     assert r.status_code == 422
     item = r.json()["detail"][0]

@@ -28,16 +28,26 @@ def test_presets(client: TestClient) -> None:
         assert p["scenario"] == scenario_to_dict(PRESETS[p["name"]]())
         assert p["description"]
     tight = next(p for p in body["presets"] if p["name"] == "tight-bounds")
-    assert tight["scenario"]["bounds"] == {"tau5_max": 1025.0, "f6_max": 675.0,
-                                           "leg_torque_max": None}
+    assert tight["scenario"]["bounds"] == {
+        "tau5_max": 1025.0,
+        "f6_max": 675.0,
+        "leg_torque_max": None,
+    }
 
 
 def test_openapi_is_a_manual(client: TestClient) -> None:
     spec = client.get("/openapi.json").json()
     paths = spec["paths"]
-    for path in ("/api/v1/health", "/api/v1/scenario/default", "/api/v1/scenario/presets",
-                 "/api/v1/analysis", "/api/v1/dynamics", "/api/v1/model", "/api/v1/export",
-                 "/api/v1/verify"):
+    for path in (
+        "/api/v1/health",
+        "/api/v1/scenario/default",
+        "/api/v1/scenario/presets",
+        "/api/v1/analysis",
+        "/api/v1/dynamics",
+        "/api/v1/model",
+        "/api/v1/export",
+        "/api/v1/verify",
+    ):
         assert path in paths, path
     gait = spec["components"]["schemas"]["GaitIn"]
     assert gait.get("additionalProperties") is False
@@ -48,7 +58,6 @@ def test_openapi_is_a_manual(client: TestClient) -> None:
     assert "Unit: Hz" in rate["description"] and "[10, 20000]" in rate["description"]
     # the error body is documented on the POST endpoints
     assert "422" in paths["/api/v1/analysis"]["post"]["responses"]
-
 
 
 def test_docs_work_offline(client: TestClient) -> None:

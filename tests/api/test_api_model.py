@@ -22,8 +22,9 @@ def test_model_files_load_in_mujoco(client: TestClient, fmt: str, root: str) -> 
 
 def test_model_follows_the_scenario(client: TestClient) -> None:
     light = mujoco.MjModel.from_xml_string(client.post("/api/v1/model?format=mjcf").text)
-    heavy = mujoco.MjModel.from_xml_string(client.post(
-        "/api/v1/model?format=mjcf", json={"body": {"M4": 15.0}}).text)
+    heavy = mujoco.MjModel.from_xml_string(
+        client.post("/api/v1/model?format=mjcf", json={"body": {"M4": 15.0}}).text
+    )
     assert heavy.body_mass.sum() == pytest.approx(light.body_mass.sum() + 10.0)
 
 

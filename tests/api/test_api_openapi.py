@@ -23,8 +23,9 @@ def test_operation_ids_are_unique_lower_camel_case_names() -> None:
     assert len(set(ids)) == len(ids)
     for i in ids:
         assert re.fullmatch(r"(get|post|put|delete)[A-Z][A-Za-z]*", i), i
-    by_path = {p: {m: op["operationId"] for m, op in ops.items()}
-               for p, ops in SPEC["paths"].items()}
+    by_path = {
+        p: {m: op["operationId"] for m, op in ops.items()} for p, ops in SPEC["paths"].items()
+    }
     assert by_path["/api/v1/analysis"] == {"post": "postAnalysis"}
     assert by_path["/api/v1/scenario/default"] == {"get": "getDefaultScenario"}
 
@@ -42,8 +43,11 @@ def _ranged(group_suffix: str) -> list[tuple[str, str, dict[str, Any]]]:
     out = []
     for group in FIELD_DOCS:
         props = schemas[group.capitalize() + group_suffix]["properties"]
-        out += [(group, name, {k: p[k] for k in KEYWORDS if k in p})
-                for name, p in props.items() if any(k in p for k in KEYWORDS)]
+        out += [
+            (group, name, {k: p[k] for k in KEYWORDS if k in p})
+            for name, p in props.items()
+            if any(k in p for k in KEYWORDS)
+        ]
     return out
 
 
@@ -52,11 +56,16 @@ RANGED = _ranged("In")
 
 def test_every_documented_range_is_in_the_schema() -> None:
     """In and Out schemas carry each FieldDoc lo/hi as a JSON Schema keyword."""
-    expected = {(g, f) for g, docs in FIELD_DOCS.items() for f, d in docs.items()
-                if d.lo is not None or d.hi is not None}
+    expected = {
+        (g, f)
+        for g, docs in FIELD_DOCS.items()
+        for f, d in docs.items()
+        if d.lo is not None or d.hi is not None
+    }
     assert {(g, f) for g, f, _ in RANGED} == expected
     assert {(g, f, tuple(sorted(k))) for g, f, k in _ranged("Out")} == {
-        (g, f, tuple(sorted(k))) for g, f, k in RANGED}
+        (g, f, tuple(sorted(k))) for g, f, k in RANGED
+    }
     assert len(expected) >= 30
     for group, name, kw in RANGED:
         doc = FIELD_DOCS[group][name]
@@ -76,15 +85,17 @@ def _rejection(client: TestClient, group: str, name: str, value: float) -> str |
     return re.sub(r", got .*$", "", msgs[0]) if msgs else None
 
 
-@pytest.mark.parametrize(("group", "name", "kw"), RANGED,
-                         ids=[f"{g}.{f}" for g, f, _ in RANGED])
-def test_schema_ranges_are_what_the_service_enforces(client: TestClient, group: str,
-                                                     name: str, kw: dict[str, Any]) -> None:
+@pytest.mark.parametrize(("group", "name", "kw"), RANGED, ids=[f"{g}.{f}" for g, f, _ in RANGED])
+def test_schema_ranges_are_what_the_service_enforces(
+    client: TestClient, group: str, name: str, kw: dict[str, Any]
+) -> None:
     """At an exclusive bound, or one step past an inclusive one, the answer is 422 naming the
     field; one step inside an exclusive bound, or on an inclusive one, not for that reason (a
     check that depends on other fields may still name it: gait.d = 3 m against 0.8 m legs)."""
-    integer = SPEC["components"]["schemas"][group.capitalize() + "In"]["properties"][name][
-        "type"] == "integer"
+    integer = (
+        SPEC["components"]["schemas"][group.capitalize() + "In"]["properties"][name]["type"]
+        == "integer"
+    )
     for key, edge in kw.items():
         outward = -1 if "inimum" in key else +1
         step = 1 if integer else 1e-9 * max(1.0, abs(edge))

@@ -16,7 +16,8 @@ from engine.model import full_model
 from engine.params import JOINT_NAMES, Scenario
 
 osim = pytest.importorskip(
-    "opensim", reason="the opensim package (pip install opensim, ~72 MB) is not installed")
+    "opensim", reason="the opensim package (pip install opensim, ~72 MB) is not installed"
+)
 
 LIGHT = {"sampling": {"rate_hz": 100}}
 
@@ -56,7 +57,8 @@ def _u_index(m) -> list[int]:
 
 
 def test_the_mot_columns_are_its_coordinates_and_the_motion_plays(
-        client: TestClient, model, tmp_path: Path) -> None:
+    client: TestClient, model, tmp_path: Path
+) -> None:
     r = client.post("/api/v1/export?format=mot", json=LIGHT)
     assert r.status_code == 200
     mot = tmp_path / "motion.mot"
@@ -77,8 +79,9 @@ def test_the_mot_columns_are_its_coordinates_and_the_motion_plays(
         model.realizePosition(s)
         loc = tip.getLocationInGround(s)
         x, z = kinematics.positions(fm, q[None])[0][fm.point_names.index("tip")]
-        np.testing.assert_allclose([loc.get(0), loc.get(1), loc.get(2)], [x, z, 0.0],
-                                   atol=1e-7)  # the .mot's 8 decimals of degrees
+        np.testing.assert_allclose(
+            [loc.get(0), loc.get(1), loc.get(2)], [x, z, 0.0], atol=1e-7
+        )  # the .mot's 8 decimals of degrees
 
 
 def test_inverse_dynamics_equals_the_api_open_chain_tau(client: TestClient, model) -> None:
@@ -89,8 +92,10 @@ def test_inverse_dynamics_equals_the_api_open_chain_tau(client: TestClient, mode
     q = rng.uniform(-np.pi, np.pi, (n, 9))
     q[:, 5] = rng.uniform(0.5, 1.2, n)
     qd, qdd = rng.normal(0, 2, (n, 9)), rng.normal(0, 5, (n, 9))
-    r = client.post("/api/v1/dynamics", json={"q": q.tolist(), "qd": qd.tolist(),
-                                              "qdd": qdd.tolist(), "scenario": LIGHT})
+    r = client.post(
+        "/api/v1/dynamics",
+        json={"q": q.tolist(), "qd": qd.tolist(), "qdd": qdd.tolist(), "scenario": LIGHT},
+    )
     assert r.status_code == 200
     tau = np.array(r.json()["tau"])
     solver = osim.InverseDynamicsSolver(model)
@@ -106,5 +111,4 @@ def test_inverse_dynamics_equals_the_api_open_chain_tau(client: TestClient, mode
     peak = np.abs(tau).max(axis=0)
     assert np.all(np.abs(got - tau) <= 1e-6 * peak), np.abs(got - tau).max(axis=0) / peak
     # the API's τ is the engine's (a guard that the comparison is with the open chain)
-    np.testing.assert_allclose(evaluate(Scenario(), q, qd, qdd)[3], tau, rtol=1e-12,
-                               atol=1e-9)
+    np.testing.assert_allclose(evaluate(Scenario(), q, qd, qdd)[3], tau, rtol=1e-12, atol=1e-9)

@@ -22,16 +22,24 @@ from engine.params import Scenario
 GROUPS = {f.name: typing.get_type_hints(Scenario)[f.name] for f in dataclasses.fields(Scenario)}
 DEFAULTS = Scenario()
 
-_junk = st.one_of(st.none(), st.booleans(), st.text(max_size=5), st.integers(-10, 10),
-                  st.lists(st.floats(allow_nan=False), max_size=3), st.just({}))
+_junk = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.text(max_size=5),
+    st.integers(-10, 10),
+    st.lists(st.floats(allow_nan=False), max_size=3),
+    st.just({}),
+)
 
 
 def _near(default: float) -> st.SearchStrategy[float]:
     """Values around the default, across zero and far out of range."""
     scale = abs(default) or 1.0
-    return st.one_of(st.floats(-3 * scale, 3 * scale, allow_nan=False),
-                     st.sampled_from([0.0, -scale, 10 * scale, 1e6, -1e-9, 1e-12]),
-                     st.floats(allow_nan=True, allow_infinity=True))
+    return st.one_of(
+        st.floats(-3 * scale, 3 * scale, allow_nan=False),
+        st.sampled_from([0.0, -scale, 10 * scale, 1e6, -1e-9, 1e-12]),
+        st.floats(allow_nan=True, allow_infinity=True),
+    )
 
 
 def _plausible(default: float) -> st.SearchStrategy[float]:
@@ -81,8 +89,9 @@ def scenarios(draw: st.DrawFn) -> dict[str, Any]:
 
 @pytest.fixture(scope="module")
 def api() -> Iterator[TestClient]:
-    with TestClient(create_app(Settings(compute_timeout_s=120.0)),
-                    raise_server_exceptions=False) as c:
+    with TestClient(
+        create_app(Settings(compute_timeout_s=120.0)), raise_server_exceptions=False
+    ) as c:
         yield c
 
 
@@ -102,8 +111,11 @@ def _check(r: Any) -> None:
         assert errors and all(e.loc[:1] == ["body"] and e.msg for e in errors)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                 HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 @given(body=scenarios())
 def test_generated_scenarios_never_5xx(api: TestClient, body: dict[str, Any]) -> None:
     r = post(api, "/api/v1/analysis?decimate=5", body)
@@ -111,8 +123,11 @@ def test_generated_scenarios_never_5xx(api: TestClient, body: dict[str, Any]) ->
     _check(r)
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                 HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 @given(body=scenarios(), fmt=st.sampled_from(["csv", "mot", "json"]))
 def test_generated_exports_never_5xx(api: TestClient, body: dict[str, Any], fmt: str) -> None:
     r = post(api, f"/api/v1/export?format={fmt}", body)
@@ -123,11 +138,16 @@ _numbers = st.floats(-1e3, 1e3, allow_nan=False)
 _rows = st.lists(st.lists(_numbers, min_size=8, max_size=10), min_size=0, max_size=4)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                 HealthCheck.function_scoped_fixture])
-@given(q=st.one_of(st.lists(_numbers, min_size=8, max_size=10), _rows, _junk),
-       qd=st.one_of(st.none(), st.lists(_numbers, min_size=9, max_size=9), _rows),
-       scenario=st.one_of(st.none(), scenarios()))
+@settings(
+    max_examples=40,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(
+    q=st.one_of(st.lists(_numbers, min_size=8, max_size=10), _rows, _junk),
+    qd=st.one_of(st.none(), st.lists(_numbers, min_size=9, max_size=9), _rows),
+    scenario=st.one_of(st.none(), scenarios()),
+)
 def test_generated_dynamics_never_5xx(api: TestClient, q: Any, qd: Any, scenario: Any) -> None:
     body = {"q": q, "qd": qd, "scenario": scenario}
     r = post(api, "/api/v1/dynamics", body)

@@ -18,8 +18,11 @@ from app.schemas.scenario import FIELD_DOCS
 from engine.params import Scenario
 
 #: Legs welded (the paper's scope), where stage 2 has a trajectory: every figure has data.
-SCENARIO = {"gait": {"d": 0.28}, "sampling": {"rate_hz": 500.0},
-            "options": {"stage2_contacts": "legs_welded"}}
+SCENARIO = {
+    "gait": {"d": 0.28},
+    "sampling": {"rate_hz": 500.0},
+    "options": {"stage2_contacts": "legs_welded"},
+}
 
 
 class Page(HTMLParser):
@@ -86,8 +89,9 @@ def test_html_report_holds_every_figure_with_the_analysis_numbers(html_report):
     # The figures' data are embedded (plotly.js inline, then one JSON of all specs) and are
     # the analysis' own numbers.
     specs_js = page.scripts[-1]
-    specs = json.loads(re.search(r"const specs = (\{.*?\});\n", specs_js, re.S).group(1)
-                       .replace("<\\/", "</"))
+    specs = json.loads(
+        re.search(r"const specs = (\{.*?\});\n", specs_js, re.S).group(1).replace("<\\/", "</")
+    )
     result = services.analysis_dict(services.resolve_scenario(SCENARIO))
     for fid in report.REPORT_FIGURES:
         want = figures.PANELS[fid](result, 600)
@@ -104,7 +108,7 @@ def test_html_report_is_self_contained_with_verdicts_inputs_and_options(html_rep
     assert not re.search(r"<script[^>]+src=", text)
     result = services.analysis_dict(services.resolve_scenario(SCENARIO))
     shown = figures.verdicts(result)  # the page's strip first, in its order
-    assert [v["id"] for v in shown] == page.verdicts[:len(shown)]
+    assert [v["id"] for v in shown] == page.verdicts[: len(shown)]
     for v in shown:
         assert v["reason"].replace("&", "&amp;") in text.replace("&#x27;", "'")
     for group, fields in FIELD_DOCS.items():
@@ -120,9 +124,11 @@ def test_html_report_is_self_contained_with_verdicts_inputs_and_options(html_rep
 
 def test_new_summary_verdicts_appear_in_the_report():
     result = dict(services.analysis_dict(Scenario()))
-    result["summary"] = {**result["summary"], "gait_feasible": False,
-                         "gait_reason": {"code": "knee", "text": "the knee cannot clear",
-                                         "detail": "by 12 mm"}}
+    result["summary"] = {
+        **result["summary"],
+        "gait_feasible": False,
+        "gait_reason": {"code": "knee", "text": "the knee cannot clear", "detail": "by 12 mm"},
+    }
     rows = {r["id"]: r for r in report.verdict_rows(result)}
     assert rows["gait_feasible"]["ok"] is False
     assert rows["gait_feasible"]["reason"] == "the knee cannot clear — by 12 mm"
@@ -178,15 +184,17 @@ def test_report_with_the_mujoco_verification_summary(client):
     assert r.status_code == 200, r.text
     ver = services.verification_dict(services.verification(services.resolve_scenario(SCENARIO)))
     text = r.text
-    assert ("MuJoCo verification passed." if ver["passed"] else "MuJoCo verification FAILED.") \
-        in text
+    assert (
+        "MuJoCo verification passed." if ver["passed"] else "MuJoCo verification FAILED."
+    ) in text
     for check in ver["checks"]:
         assert f"<td>{html.escape(check['name'], quote=True)}</td>" in text
     assert "Not run for this report" not in text
     # A report with the verification is another report: another digest.
     plain = client.post("/api/v1/report?format=html", json=SCENARIO).text
     assert re.search(r"<title>(.*?)</title>", plain).group(1) != re.search(
-        r"<title>(.*?)</title>", text).group(1)
+        r"<title>(.*?)</title>", text
+    ).group(1)
 
 
 def test_figure_csv_has_every_sample_of_the_analysis(client):
@@ -203,7 +211,11 @@ def test_figure_csv_has_every_sample_of_the_analysis(client):
     crutch = [row for row in rows if row["trace"] == "crutch tip λn"]
     assert len(crutch) == len(s1["t"])  # full resolution, not the page's decimation
     np.testing.assert_allclose([float(x["x"]) for x in crutch], s1["t"], rtol=1e-5, atol=1e-9)
-    np.testing.assert_allclose([float(x["y"]) for x in crutch],
-                               np.asarray(s1["crutch_force"]["normal"]), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        [float(x["y"]) for x in crutch],
+        np.asarray(s1["crutch_force"]["normal"]),
+        rtol=1e-5,
+        atol=1e-6,
+    )
     assert crutch[0]["y_axis"].endswith("[N]")
     assert client.post("/api/v1/figures/fig99/csv", json={}).status_code == 422

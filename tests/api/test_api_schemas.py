@@ -39,12 +39,15 @@ def test_partial_defaults_are_the_engine_defaults() -> None:
     ScenarioOut.model_validate(scenario_to_dict(Scenario()))
 
 
-_RANGED = [(g, f, d) for g, docs in FIELD_DOCS.items() for f, d in docs.items()
-           if d.lo is not None and d.type is None]
+_RANGED = [
+    (g, f, d)
+    for g, docs in FIELD_DOCS.items()
+    for f, d in docs.items()
+    if d.lo is not None and d.type is None
+]
 
 
-@pytest.mark.parametrize(("group", "name", "doc"), _RANGED,
-                         ids=[f"{g}.{f}" for g, f, _ in _RANGED])
+@pytest.mark.parametrize(("group", "name", "doc"), _RANGED, ids=[f"{g}.{f}" for g, f, _ in _RANGED])
 def test_documented_ranges_are_the_engine_ranges(group: str, name: str, doc: Any) -> None:
     """Just outside a documented bound the engine rejects the field by name; on a closed bound
     (or just inside an open one) it does not reject this field (another field whose range
@@ -68,16 +71,27 @@ def test_documented_ranges_are_the_engine_ranges(group: str, name: str, doc: Any
 
 
 def test_schema_rejects_what_json_types_cannot_be() -> None:
-    for bad in ({"gait": {"d": "0.3"}}, {"gait": {"d": True}}, {"gait": {"k": 1.5}},
-                {"gait": {"d": math.nan}}, {"gait": {"d": math.inf}}, {"gait": {"x": 1}},
-                {"x": {}}, {"options": {"include_foot_weight": 1}},
-                {"gait": {"spline_ends": "cubic"}}, {"body": {"motor_masses": 0.2}}):
+    for bad in (
+        {"gait": {"d": "0.3"}},
+        {"gait": {"d": True}},
+        {"gait": {"k": 1.5}},
+        {"gait": {"d": math.nan}},
+        {"gait": {"d": math.inf}},
+        {"gait": {"x": 1}},
+        {"x": {}},
+        {"options": {"include_foot_weight": 1}},
+        {"gait": {"spline_ends": "cubic"}},
+        {"body": {"motor_masses": 0.2}},
+    ):
         with pytest.raises(ValidationError):
             ScenarioIn.model_validate(bad)
-    ok = ScenarioIn.model_validate({"gait": {"d": 1, "crutch_lift": None},
-                                    "options": {"sdot0": 1.5}})
-    assert ok.model_dump(exclude_unset=True) == {"gait": {"d": 1.0, "crutch_lift": None},
-                                                 "options": {"sdot0": 1.5}}
+    ok = ScenarioIn.model_validate(
+        {"gait": {"d": 1, "crutch_lift": None}, "options": {"sdot0": 1.5}}
+    )
+    assert ok.model_dump(exclude_unset=True) == {
+        "gait": {"d": 1.0, "crutch_lift": None},
+        "options": {"sdot0": 1.5},
+    }
 
 
 def _keys_documented(data: dict[str, Any], model: type[BaseModel], where: str) -> list[str]:
@@ -87,15 +101,16 @@ def _keys_documented(data: dict[str, Any], model: type[BaseModel], where: str) -
     missing += [f"{where}.{k} (schema only)" for k in fields if k not in data]
     for key, f in fields.items():
         sub = f.annotation
-        if isinstance(sub, type) and issubclass(sub, BaseModel) and isinstance(data.get(key),
-                                                                               dict):
+        if isinstance(sub, type) and issubclass(sub, BaseModel) and isinstance(data.get(key), dict):
             missing += _keys_documented(data[key], sub, f"{where}.{key}")
     return missing
 
 
-@pytest.mark.parametrize("scenario", [{}, {"bounds": {"f6_max": 50.0}},
-                                      {"gait": {"spline_ends": "clamped"}}],
-                         ids=["default", "infeasible-bounds", "singular"])
+@pytest.mark.parametrize(
+    "scenario",
+    [{}, {"bounds": {"f6_max": 50.0}}, {"gait": {"spline_ends": "clamped"}}],
+    ids=["default", "infeasible-bounds", "singular"],
+)
 def test_result_contract_is_documented(scenario: dict[str, Any]) -> None:
     """Every key of the engine's result dict is in AnalysisOut and vice versa; it validates."""
     from engine.params import scenario_from_dict

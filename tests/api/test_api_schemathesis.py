@@ -28,11 +28,22 @@ TIMEOUT_S = SETTINGS.compute_timeout_s + 10
 #: (sweeps, design, fixes, robustness) would keep computing after its answer: their own tests
 #: cover them (test_api_verify.py, test_api_report.py, test_api_jobs.py, test_api_studies.py).
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(
-    path=["/api/v1/verify", "/api/v1/report", "/api/v1/sweeps", "/api/v1/design",
-          "/api/v1/fixes", "/api/v1/robustness"])
+    path=[
+        "/api/v1/verify",
+        "/api/v1/report",
+        "/api/v1/sweeps",
+        "/api/v1/design",
+        "/api/v1/fixes",
+        "/api/v1/robustness",
+    ]
+)
 
-CHECKS = [checks.not_a_server_error, checks.status_code_conformance,
-          checks.content_type_conformance, checks.response_schema_conformance]
+CHECKS = [
+    checks.not_a_server_error,
+    checks.status_code_conformance,
+    checks.content_type_conformance,
+    checks.response_schema_conformance,
+]
 
 
 def _light(case: Any) -> None:
@@ -50,9 +61,15 @@ def _light(case: Any) -> None:
 
 
 @schema.parametrize()
-@settings(max_examples=30, deadline=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
-                                 HealthCheck.data_too_large])
+@settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.filter_too_much,
+        HealthCheck.data_too_large,
+    ],
+)
 def test_api_conforms_to_its_schema(case: Any) -> None:
     _light(case)
     case.call_and_validate(checks=CHECKS, timeout=TIMEOUT_S)

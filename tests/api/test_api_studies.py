@@ -20,11 +20,15 @@ from app.main import create_app
 
 #: The paper's body with friction a real crutch tip and shoe can have, legs welded: the
 #: paper's plan slips at the crutch in stage 1 (it needs μ 1.31), so there is something to fix.
-GRIPPY = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6},
-          "options": {"stage2_contacts": "legs_welded"}}
+GRIPPY = {
+    "friction": {"mu_crutch": 0.8, "mu_foot": 0.6},
+    "options": {"stage2_contacts": "legs_welded"},
+}
 #: Nominally feasible (stage 1 holds with μ 2.5, stage 2 welded): robustness means something.
-FEASIBLE = {"friction": {"mu_crutch": 2.5, "mu_foot": 0.6},
-            "options": {"stage2_contacts": "legs_welded"}}
+FEASIBLE = {
+    "friction": {"mu_crutch": 2.5, "mu_foot": 0.6},
+    "options": {"stage2_contacts": "legs_welded"},
+}
 
 
 @pytest.fixture
@@ -69,8 +73,13 @@ def test_fixes_job_is_the_nearest_fixes(client: TestClient) -> None:
 
 
 def test_robustness_job_is_the_monte_carlo(client: TestClient) -> None:
-    body = {"scenario": FEASIBLE, "samples": 2, "seed": 5, "push_search": False,
-            "perturbation": {"mass_error": 0.05}}
+    body = {
+        "scenario": FEASIBLE,
+        "samples": 2,
+        "seed": 5,
+        "push_search": False,
+        "perturbation": {"mass_error": 0.05},
+    }
     job = run_job(client, "robustness", body)
     result = job["result"]["summary"]
     expected = robustness.plain(robustness.run_robustness(robustness.validate(body)[1]))
@@ -81,16 +90,24 @@ def test_robustness_job_is_the_monte_carlo(client: TestClient) -> None:
     assert [i["perturbation"] for i in items] == [r["perturbation"] for r in result["runs"]]
 
 
-@pytest.mark.parametrize(("route", "body", "loc"), [
-    ("design", {"budget": 0}, ["body", "budget"]),
-    ("design", {"free": [{"path": "gait.nope", "lo": 0, "hi": 1}]}, ["body", "free", 0, "path"]),
-    ("fixes", {"fields": ["body.nope"]}, ["body", "fields", 0]),
-    ("robustness", {"samples": 0}, ["body", "samples"]),
-    ("robustness", {"perturbation": {"mass_eror": 0.1}}, ["body", "perturbation", "mass_eror"]),
-])
-def test_bad_requests_are_422_naming_the_field(client: TestClient, route: str,
-                                               body: dict[str, Any], loc: list) -> None:
+@pytest.mark.parametrize(
+    ("route", "body", "loc"),
+    [
+        ("design", {"budget": 0}, ["body", "budget"]),
+        (
+            "design",
+            {"free": [{"path": "gait.nope", "lo": 0, "hi": 1}]},
+            ["body", "free", 0, "path"],
+        ),
+        ("fixes", {"fields": ["body.nope"]}, ["body", "fields", 0]),
+        ("robustness", {"samples": 0}, ["body", "samples"]),
+        ("robustness", {"perturbation": {"mass_eror": 0.1}}, ["body", "perturbation", "mass_eror"]),
+    ],
+)
+def test_bad_requests_are_422_naming_the_field(
+    client: TestClient, route: str, body: dict[str, Any], loc: list
+) -> None:
     r = client.post(f"/api/v1/{route}", json=body)
     assert r.status_code == 422, r.text
-    assert any(d["loc"][:len(loc)] == loc for d in r.json()["detail"]), r.json()
+    assert any(d["loc"][: len(loc)] == loc for d in r.json()["detail"]), r.json()
     assert client.get("/api/v1/jobs").json()["jobs"] == []

@@ -16,8 +16,9 @@ def test_verify_report(client: TestClient) -> None:
     assert r.status_code == 200, r.text
     report = r.json()
     assert report["passed"] is True
-    assert report["checks"] and all({"name", "error", "tol", "passed"} <= set(c)
-                                    for c in report["checks"])
+    assert report["checks"] and all(
+        {"name", "error", "tol", "passed"} <= set(c) for c in report["checks"]
+    )
     assert report["passed"] == all(c["passed"] for c in report["checks"])
     assert "PASSED" in report["table"]
 

@@ -36,8 +36,10 @@ def wf(tmp_path: Path) -> Iterator[TestClient]:
 
 
 def test_patient_fills_the_body_from_de_leva(wf):
-    r = wf.post("/api/v1/scenario/patient", json={
-        "height_m": 1.75, "mass_kg": 75, "sex": "male", "device": {"thigh": 1.2}})
+    r = wf.post(
+        "/api/v1/scenario/patient",
+        json={"height_m": 1.75, "mass_kg": 75, "sex": "male", "device": {"thigh": 1.2}},
+    )
     assert r.status_code == 200, r.text
     out = r.json()
     body = out["scenario"]["body"]
@@ -57,17 +59,21 @@ def test_patient_fills_the_body_from_de_leva(wf):
     assert_allclose(a.json()["summary"]["total_mass_kg"], 75 + 2 * 1.2 + 1.8 + 8.0, rtol=1e-12)
 
 
-@pytest.mark.parametrize(("patch", "loc"), [
-    ({"height_m": 0.95}, ["body", "height_m"]),
-    ({"height_m": 2.4}, ["body", "height_m"]),
-    ({"mass_kg": 15}, ["body", "mass_kg"]),
-    ({"mass_kg": 260}, ["body", "mass_kg"]),
-    ({"sex": "unknown"}, ["body", "sex"]),
-    ({"device": {"trunk": -2}}, ["body", "device", "trunk"]),
-])
+@pytest.mark.parametrize(
+    ("patch", "loc"),
+    [
+        ({"height_m": 0.95}, ["body", "height_m"]),
+        ({"height_m": 2.4}, ["body", "height_m"]),
+        ({"mass_kg": 15}, ["body", "mass_kg"]),
+        ({"mass_kg": 260}, ["body", "mass_kg"]),
+        ({"sex": "unknown"}, ["body", "sex"]),
+        ({"device": {"trunk": -2}}, ["body", "device", "trunk"]),
+    ],
+)
 def test_patient_errors_name_the_field(wf, patch, loc):
-    r = wf.post("/api/v1/scenario/patient",
-                json={"height_m": 1.7, "mass_kg": 70, "sex": "female", **patch})
+    r = wf.post(
+        "/api/v1/scenario/patient", json={"height_m": 1.7, "mass_kg": 70, "sex": "female", **patch}
+    )
     assert r.status_code == 422
     assert r.json()["detail"][0]["loc"] == loc
 
@@ -103,13 +109,15 @@ def test_saved_scenario_is_validated_like_an_analysis(wf):
 
 def test_saved_scenarios_survive_a_restart(tmp_path):
     with make_client(tmp_path) as c:
-        sid = c.post("/api/v1/scenarios", json={
-            "name": "kept", "scenario": {"bounds": {"tau5_max": 900.0}}}).json()["id"]
+        sid = c.post(
+            "/api/v1/scenarios", json={"name": "kept", "scenario": {"bounds": {"tau5_max": 900.0}}}
+        ).json()["id"]
         close_store(c)
     with make_client(tmp_path) as c:  # a new app, a new store on the same database file
         assert [x["id"] for x in c.get("/api/v1/scenarios").json()] == [sid]
         assert c.get(f"/api/v1/scenarios/{sid}").json()["scenario"] == {
-            "bounds": {"tau5_max": 900.0}}
+            "bounds": {"tau5_max": 900.0}
+        }
         close_store(c)
 
 
@@ -121,12 +129,21 @@ def test_token_required_for_writes_when_set(tmp_path):
         body = {"name": "x"}
         r = c.post("/api/v1/scenarios", json=body)
         assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
-        assert c.post("/api/v1/scenarios", json=body,
-                      headers={"Authorization": "Bearer wrong"}).status_code == 401
-        assert c.post("/api/v1/scenarios", json=body,
-                      headers={"Authorization": "Basic s3cret-token"}).status_code == 401
-        ok = c.post("/api/v1/scenarios", json=body,
-                    headers={"Authorization": "Bearer s3cret-token"})
+        assert (
+            c.post(
+                "/api/v1/scenarios", json=body, headers={"Authorization": "Bearer wrong"}
+            ).status_code
+            == 401
+        )
+        assert (
+            c.post(
+                "/api/v1/scenarios", json=body, headers={"Authorization": "Basic s3cret-token"}
+            ).status_code
+            == 401
+        )
+        ok = c.post(
+            "/api/v1/scenarios", json=body, headers={"Authorization": "Bearer s3cret-token"}
+        )
         assert ok.status_code == 201
         sid = ok.json()["id"]
         assert c.delete(f"/api/v1/scenarios/{sid}").status_code == 401
@@ -145,8 +162,12 @@ def test_non_loopback_without_token_is_read_only(tmp_path):
         assert c.post("/api/v1/analysis?decimate=100", json={}).status_code == 200
         close_store(c)
     with make_client(tmp_path, host="0.0.0.0", api_token="t") as c:  # a token opens it
-        assert c.post("/api/v1/scenarios", json={"name": "x"},
-                      headers={"Authorization": "Bearer t"}).status_code == 201
+        assert (
+            c.post(
+                "/api/v1/scenarios", json={"name": "x"}, headers={"Authorization": "Bearer t"}
+            ).status_code
+            == 201
+        )
         close_store(c)
     with make_client(tmp_path, host="::1") as c:  # any loopback bind is writable
         assert c.post("/api/v1/scenarios", json={"name": "y"}).status_code == 201
@@ -178,8 +199,10 @@ def test_compare_equals_single_analyses(wf):
         y = [v for v in got["panels"]["fig8"]["data"][0]["y"] if v is not None]
         assert_allclose(min(y), single["summary"]["lambda_n_min"], rtol=1e-3, atol=1e-6)
     # the scenarios do differ where they should
-    assert out["scenarios"][1]["summary"]["total_mass_kg"] > out["scenarios"][0]["summary"][
-        "total_mass_kg"]
+    assert (
+        out["scenarios"][1]["summary"]["total_mass_kg"]
+        > out["scenarios"][0]["summary"]["total_mass_kg"]
+    )
 
 
 def test_compare_limits_and_unknown_id(wf):

@@ -68,8 +68,18 @@ def test_bench_browser_repeats_and_pools(tmp_path: Path) -> None:
         pytest.skip(f"no chromium at {CHROMIUM}")
     out = tmp_path / "pooled.json"
     run = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "bench_browser.py"), "--changes", "2",
-         "--probe", "1", "--repeat", "2", "--out", str(out)],
+        [
+            sys.executable,
+            str(ROOT / "bench" / "bench_browser.py"),
+            "--changes",
+            "2",
+            "--probe",
+            "1",
+            "--repeat",
+            "2",
+            "--out",
+            str(out),
+        ],
         capture_output=True,
         text=True,
         timeout=300,

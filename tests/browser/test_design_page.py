@@ -10,15 +10,20 @@ from browser_helpers import Console, open_app
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-WELDED = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6},
-          "options": {"stage2_contacts": "legs_welded"}}
+WELDED = {
+    "friction": {"mu_crutch": 0.8, "mu_foot": 0.6},
+    "options": {"stage2_contacts": "legs_welded"},
+}
 
 
 def test_find_a_feasible_step_and_use_it(page, live, artifacts):
     console = Console(page)
     open_app(page, live)
-    page.evaluate("""(w) => window.exo.load({...window.exo.values, friction: w.friction,
-        options: {...window.exo.values.options, ...w.options}})""", WELDED)
+    page.evaluate(
+        """(w) => window.exo.load({...window.exo.values, friction: w.friction,
+        options: {...window.exo.values.options, ...w.options}})""",
+        WELDED,
+    )
     page.wait_for_function("() => window.exo.idle()")
     page.get_by_test_id("design-open").click()
     panel = page.get_by_test_id("design-panel")
@@ -26,15 +31,21 @@ def test_find_a_feasible_step_and_use_it(page, live, artifacts):
     # The default free fields with their ranges are filled in.
     rows = panel.locator("tbody tr[data-path]")
     assert rows.evaluate_all("rs => rs.map(r => r.dataset.path)") == [
-        "gait.lean", "gait.crutch_lift", "gait.H_ao", "gait.td_fraction"]
+        "gait.lean",
+        "gait.crutch_lift",
+        "gait.H_ao",
+        "gait.td_fraction",
+    ]
     assert page.get_by_label("gait.lean high").input_value() == "0.4"
     page.get_by_test_id("design-budget").fill("12")
     page.get_by_test_id("design-run").click()
     page.get_by_test_id("design-use").wait_for(timeout=120_000)
     result = page.evaluate("window.exoDesign.result")
     assert result["evaluations"] == len(result["history"]) <= 12
-    assert page.evaluate("document.querySelector('[data-testid=design-progress]').value") \
+    assert (
+        page.evaluate("document.querySelector('[data-testid=design-progress]').value")
         == result["evaluations"]
+    )
     text = page.get_by_test_id("design-result").inner_text()
     if result["feasible"]:
         assert "Feasible step found" in text

@@ -27,19 +27,26 @@ def test_reason_toggle_table_and_apply(page, live, artifacts):
 
     def post_fixes(route):
         posted.append(json.loads(route.request.post_data))
-        route.fulfill(status=202, content_type="application/json",
-                      body=json.dumps({"id": "j1", "kind": "fixes", "total": 1,
-                                       "status": "queued"}))
+        route.fulfill(
+            status=202,
+            content_type="application/json",
+            body=json.dumps({"id": "j1", "kind": "fixes", "total": 1, "status": "queued"}),
+        )
 
     polls = []
 
     def get_job(route):
         polls.append(route.request.url)
         done = len(polls) > 1  # running at the first poll, then done
-        job = {"id": "j1", "kind": "fixes", "status": "done" if done else "running",
-               "done": int(done), "total": 1, "error": None,
-               "result": {"offset": 0, "limit": 1, "summary": summary if done else None,
-                          "items": []}}
+        job = {
+            "id": "j1",
+            "kind": "fixes",
+            "status": "done" if done else "running",
+            "done": int(done),
+            "total": 1,
+            "error": None,
+            "result": {"offset": 0, "limit": 1, "summary": summary if done else None, "items": []},
+        }
         route.fulfill(status=200, content_type="application/json", body=json.dumps(job))
 
     page.route("**/api/v1/fixes", post_fixes)

@@ -12,9 +12,7 @@ from browser_helpers import assert_drawn_alike, drawn, open_app
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 PANELS = ("fig7", "fig8", "fig9", "fig11", "fig12", "phase")
-DATA_ONLY = (
-    "{transition: {duration: 0}, frame: {duration: 0, redraw: false}, mode: 'immediate'}"
-)
+DATA_ONLY = "{transition: {duration: 0}, frame: {duration: 0, redraw: false}, mode: 'immediate'}"
 
 # Two subplots; lines, a gap, a "tonexty" band, a "toself" polygon, markers with labels (one
 # empty), a trace hidden in the legend. Fixed ranges, as the page gives its panels.
@@ -23,15 +21,28 @@ FIGURE = {
         {"mode": "lines", "x": [0, 1, 2, 3, 4, 5], "y": [1, 2, 1, 3, 2, 4]},
         {"mode": "lines", "x": [0, 1, 2, 3, 4, 5], "y": [2, 3, 3, 4, 4, 5], "fill": "tonexty"},
         {"mode": "lines", "x": [1, 2, 2, 1, 1], "y": [6, 6, 7, 7, 6], "fill": "toself"},
-        {"mode": "markers+text", "x": [1, 3, 4], "y": [8, 8.5, 8], "text": ["a", "", "c"],
-         "textposition": "top center"},
-        {"mode": "lines", "x": [0, 1, 2, None, 3, 4], "y": [1, 2, 3, None, 2, 1],
-         "xaxis": "x2", "yaxis": "y2"},
+        {
+            "mode": "markers+text",
+            "x": [1, 3, 4],
+            "y": [8, 8.5, 8],
+            "text": ["a", "", "c"],
+            "textposition": "top center",
+        },
+        {
+            "mode": "lines",
+            "x": [0, 1, 2, None, 3, 4],
+            "y": [1, 2, 3, None, 2, 1],
+            "xaxis": "x2",
+            "yaxis": "y2",
+        },
         {"mode": "lines", "x": [0, 5], "y": [0, 0], "visible": "legendonly"},
     ],
     "layout": {
-        "width": 600, "height": 400, "showlegend": False,
-        "xaxis": {"range": [0, 5], "domain": [0, 0.45]}, "yaxis": {"range": [0, 10]},
+        "width": 600,
+        "height": 400,
+        "showlegend": False,
+        "xaxis": {"range": [0, 5], "domain": [0, 0.45]},
+        "yaxis": {"range": [0, 10]},
         "xaxis2": {"range": [0, 5], "domain": [0.55, 1], "anchor": "y2"},
         "yaxis2": {"range": [0, 4], "anchor": "x2"},
     },
@@ -148,10 +159,25 @@ def test_other_trace_types_are_left_to_plotly(page, live):
 
 # A centred note (as the page's "stage 2 infeasible" ones) and a left-anchored title.
 NOTES = [
-    {"text": "<b>(a) title</b>", "x": 0, "y": 1, "xref": "paper", "yref": "paper",
-     "xanchor": "left", "yanchor": "bottom", "showarrow": False},
-    {"text": "Stage 2 infeasible: needs 1.312 1/s", "x": 0.5, "y": 0.5, "xref": "paper",
-     "yref": "paper", "showarrow": False, "font": {"size": 13, "color": "#b42318"}},
+    {
+        "text": "<b>(a) title</b>",
+        "x": 0,
+        "y": 1,
+        "xref": "paper",
+        "yref": "paper",
+        "xanchor": "left",
+        "yanchor": "bottom",
+        "showarrow": False,
+    },
+    {
+        "text": "Stage 2 infeasible: needs 1.312 1/s",
+        "x": 0.5,
+        "y": 0.5,
+        "xref": "paper",
+        "yref": "paper",
+        "showarrow": False,
+        "font": {"size": 13, "color": "#b42318"},
+    },
 ]
 
 _NOTE_DRAWN = """(i) => {
@@ -174,8 +200,10 @@ def _note(page, i: int, text: str) -> bool:
     ("old", "new"),
     [
         (None, "Stage 2 infeasible: ṡ0 ≥ 1.299 1/s but f6 <= f6_max needs ṡ0 ≤ 1.2 1/s, longer"),
-        ("Stage 2 infeasible: w > 0 needs ṡ0 ≥ 1.3 1/s<br>but f6 ≤ f6_max needs ṡ0 ≤ 1.2 1/s",
-         "Stage 2 infeasible: w > 0 needs ṡ0 ≥ 1.35 1/s<br>but τ5 ≤ τ5_max needs ṡ0 ≤ 1.1 1/s"),
+        (
+            "Stage 2 infeasible: w > 0 needs ṡ0 ≥ 1.3 1/s<br>but f6 ≤ f6_max needs ṡ0 ≤ 1.2 1/s",
+            "Stage 2 infeasible: w > 0 needs ṡ0 ≥ 1.35 1/s<br>but τ5 ≤ τ5_max needs ṡ0 ≤ 1.1 1/s",
+        ),
     ],
     ids=["one line", "two lines"],
 )
@@ -189,9 +217,7 @@ def test_a_new_note_text_is_where_plotly_draws_it(page, live, old, new):
     assert _note(page, 1, new), page.evaluate("window.exoPaths.why()")
     mine = page.evaluate(_NOTE_DRAWN, 1)
     assert page.evaluate("document.getElementById('synthetic').layout.annotations[1].text") == new
-    page.evaluate(
-        "(t) => Plotly.relayout('synthetic', {'annotations[1].text': t})", new
-    )
+    page.evaluate("(t) => Plotly.relayout('synthetic', {'annotations[1].text': t})", new)
     plotly = page.evaluate(_NOTE_DRAWN, 1)
     assert [m["text"] for m in mine] == [p["text"] for p in plotly] == new.split("<br>")
     for m, p in zip(mine, plotly, strict=True):
@@ -210,8 +236,9 @@ def test_a_new_note_text_is_where_plotly_draws_it(page, live, old, new):
         (1, "needs 1.3 1/s<br>but 1.2", {}, "annotation lines: 1 → 2"),
     ],
 )
-def test_a_note_it_cannot_redraw_is_left_to_plotly_untouched(page, live, index, text, change,
-                                                             reason):
+def test_a_note_it_cannot_redraw_is_left_to_plotly_untouched(
+    page, live, index, text, change, reason
+):
     _open_bare(page, live)
     _plot(page, {**FIGURE, "layout": {**FIGURE["layout"], "annotations": NOTES}})
     if change:
@@ -260,7 +287,9 @@ def test_the_app_panels_drawn_by_the_page_match_plotly(page, live):
     for value in (5.2, 5.4, 5.6, 7.0, 8.0):
         modes = _change(page, value)
         assert sum(m in ("paths", "range") for m in modes.values()) >= 5, (
-            modes, page.evaluate("window.exo.panelRefusals"))
+            modes,
+            page.evaluate("window.exo.panelRefusals"),
+        )
         for panel in PANELS:
             if modes[panel] not in ("paths", "range"):
                 continue

@@ -45,7 +45,7 @@ def test_sweep_runs_shows_progress_and_loads_a_cell(page, live, artifacts):
     assert np.allclose(trace["y"], np.linspace(0.24, 0.3, 4)) and trace["x"] == [100, 2100, 4100]
     points = page.evaluate("window.exoSweep.points")
     assert [p["index"] for p in points] == list(range(12))
-    labels = [[p["limit"] or "feasible" for p in points[i * 3:i * 3 + 3]] for i in range(4)]
+    labels = [[p["limit"] or "feasible" for p in points[i * 3 : i * 3 + 3]] for i in range(4)]
     assert trace["text"] == labels
     ticks = page.evaluate("document.getElementById('plot-sweep').data[0].colorbar.ticktext")
     assert set(ticks) == {c for row in labels for c in row}
@@ -77,6 +77,8 @@ def test_sweep_runs_shows_progress_and_loads_a_cell(page, live, artifacts):
     # a bad range is reported at the field (Chromium logs the 422), no job starts
     page.get_by_test_id("sweep-num-0").fill("0")
     page.get_by_test_id("sweep-run").click()
-    page.wait_for_function("() => document.querySelector('[data-testid=sweep-error]')"
-                           ".textContent.includes('params.0.num')")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=sweep-error]')"
+        ".textContent.includes('params.0.num')"
+    )
     assert page.evaluate("window.exoSweep.status") == "done"

@@ -35,7 +35,8 @@ def choose(page, path: str, value: str) -> None:
 
 def analysis(live, scenario: dict) -> dict:
     req = urllib.request.Request(
-        f"{live.url}/api/v1/analysis", data=json.dumps(scenario).encode(),
+        f"{live.url}/api/v1/analysis",
+        data=json.dumps(scenario).encode(),
         headers={"Content-Type": "application/json"},
     )
     with urllib.request.urlopen(req) as r:

@@ -41,8 +41,9 @@ def test_patient_group_fills_body(page, live):
     # Body-mass normalisation: fig. 7's torques divided by the patient's 60 kg.
     raw = page.evaluate("Array.from(document.getElementById('plot-fig7').data[0].y)")
     page.get_by_test_id("normalise").check()
-    page.wait_for_function("() => document.getElementById('plot-fig7').layout.yaxis.title.text"
-                           ".includes('N·m/kg')")
+    page.wait_for_function(
+        "() => document.getElementById('plot-fig7').layout.yaxis.title.text.includes('N·m/kg')"
+    )
     per_kg = page.evaluate("Array.from(document.getElementById('plot-fig7').data[0].y)")
     assert_allclose([v / 60.0 for v in raw], per_kg, rtol=1e-9)
     assert "60" in page.get_by_test_id("normalise-basis").inner_text()
@@ -125,7 +126,8 @@ def test_save_open_rename_delete_and_compare_two(page, live):
         groups = {n.split(":")[0] for n in names}
         assert groups == {"current", "heavier trunk"}, (fid, names)
         colors = page.evaluate(
-            f"[...new Set(document.getElementById('compare-{fid}').data.map(t => t.line.color))]")
+            f"[...new Set(document.getElementById('compare-{fid}').data.map(t => t.line.color))]"
+        )
         assert len(colors) == 2
     # The overlay carries each scenario's own numbers: fig. 8's crutch minimum per scenario.
     mins = page.evaluate("""() => {

@@ -91,8 +91,6 @@ def container_logs(name: str) -> str:
     return "\n".join((proc.stdout + proc.stderr).splitlines()[-40:])
 
 
-
-
 def build_base(log: Path) -> float:
     """Make the Debian 12 base image (kept between runs); return the seconds it took."""
     return run_logged(["bash", str(HERE / "build_base.sh"), BASE_IMAGE], log, 900)

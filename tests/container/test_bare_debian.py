@@ -53,10 +53,22 @@ def debian(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Path
     logs = tmp_path_factory.mktemp("bare-debian")
     build_base(logs / "base.log")
     name = f"exocrutch-bare-{uuid.uuid4().hex[:8]}"
-    run = ["run", "--detach", "--name", name, "--network", "host",
-           "-v", f"{ROOT}:/src:ro", "-e", "DEBIAN_FRONTEND=noninteractive"]
-    for cache, mount in ((Path.home() / ".cache/pip", "/root/.cache/pip"),
-                          (Path("/var/cache/apt/archives"), "/var/cache/apt/archives")):
+    run = [
+        "run",
+        "--detach",
+        "--name",
+        name,
+        "--network",
+        "host",
+        "-v",
+        f"{ROOT}:/src:ro",
+        "-e",
+        "DEBIAN_FRONTEND=noninteractive",
+    ]
+    for cache, mount in (
+        (Path.home() / ".cache/pip", "/root/.cache/pip"),
+        (Path("/var/cache/apt/archives"), "/var/cache/apt/archives"),
+    ):
         if cache.is_dir():
             run += ["-v", f"{cache}:{mount}"]
     if (ca := host_ca_bundle()) is not None:
@@ -74,8 +86,9 @@ def debian(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Path
         podman("rm", "--force", "--time", "5", name, timeout_s=900)  # vfs: a full copy to delete
 
 
-def inside(name: str, script: str, log: Path,
-           timeout_s: float = 120) -> subprocess.CompletedProcess:
+def inside(
+    name: str, script: str, log: Path, timeout_s: float = 120
+) -> subprocess.CompletedProcess:
     """Run ``script`` with bash in the container, its output in ``log``."""
     proc = podman("exec", name, "bash", "-c", script, timeout_s=timeout_s)
     log.write_text(proc.stdout + proc.stderr)
@@ -87,9 +100,15 @@ def test_run_command_serves_the_page_then_test_command_passes(debian, free_port)
     name, logs = debian
     api, scene = free_port(), free_port()
     start = time.monotonic()
-    podman("exec", "--detach", name, "bash", "-c",
-           f"cd {CHECKOUT} && bash scripts/run.sh --port {api} --viser-port {scene} "
-           "> /root/run.log 2>&1")
+    podman(
+        "exec",
+        "--detach",
+        name,
+        "bash",
+        "-c",
+        f"cd {CHECKOUT} && bash scripts/run.sh --port {api} --viser-port {scene} "
+        "> /root/run.log 2>&1",
+    )
     base = f"http://127.0.0.1:{api}"
     deadline = start + 900
     while True:
@@ -109,8 +128,13 @@ def test_run_command_serves_the_page_then_test_command_passes(debian, free_port)
     assert status == 200 and b'"summary"' in body
 
     start = time.monotonic()
-    tests = inside(name, f"cd {CHECKOUT} && EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh "
-                   f"-p no:cacheprovider {' '.join(SMOKE)}", logs / "test.log", timeout_s=1500)
+    tests = inside(
+        name,
+        f"cd {CHECKOUT} && EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh "
+        f"-p no:cacheprovider {' '.join(SMOKE)}",
+        logs / "test.log",
+        timeout_s=1500,
+    )
     test_s = time.monotonic() - start
     assert tests.returncode == 0, f"scripts/test.sh exited {tests.returncode}:\n{tests.stdout}"
     log = (logs / "test.log").read_text()
@@ -125,13 +149,15 @@ def test_every_shared_library_is_found(debian) -> None:
     the system, so a name found inside the venv does not count as missing."""
     name, logs = debian
     # After the test above has installed everything; alone, install the test lock first.
-    script = (f"cd {CHECKOUT} && {{ [ -x /usr/bin/chromium ] && [ -x .venv/bin/playwright ] || "
-              "EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh --co -q tests/test_lock.py; } "
-              ">/dev/null && { find .venv -name '*.so*' -type f; "
-              "find .venv -path '*playwright/driver/node' -type f; "
-              "ls /usr/lib/chromium/chromium; } | sort -u | xargs -n1 ldd 2>/dev/null "
-              "| awk '/not found/ {print \"missing\", $1}' | sort -u; "
-              "find .venv -type f -name '*.so*' -printf 'bundled %f\\n'")
+    script = (
+        f"cd {CHECKOUT} && {{ [ -x /usr/bin/chromium ] && [ -x .venv/bin/playwright ] || "
+        "EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh --co -q tests/test_lock.py; } "
+        ">/dev/null && { find .venv -name '*.so*' -type f; "
+        "find .venv -path '*playwright/driver/node' -type f; "
+        "ls /usr/lib/chromium/chromium; } | sort -u | xargs -n1 ldd 2>/dev/null "
+        "| awk '/not found/ {print \"missing\", $1}' | sort -u; "
+        "find .venv -type f -name '*.so*' -printf 'bundled %f\\n'"
+    )
     proc = inside(name, script, logs / "ldd.log", timeout_s=1500)
     assert proc.returncode == 0, proc.stdout
     lines = (logs / "ldd.log").read_text().splitlines()

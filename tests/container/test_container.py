@@ -113,7 +113,8 @@ def test_analysis_of_defaults_has_summary(server: tuple[str, str]) -> None:
 def test_pdf_report_is_printed_in_the_image(server: tuple[str, str]) -> None:
     """Chromium is a runtime dependency of the image (PDF reports)."""
     name, base = server
-    status, content_type, body = http("POST", f"{base}/api/v1/report?format=pdf", body=b"{}",
-                                      timeout_s=300)
+    status, content_type, body = http(
+        "POST", f"{base}/api/v1/report?format=pdf", body=b"{}", timeout_s=300
+    )
     assert status == 200, f"{status}: {body[:300]!r}\n{container_logs(name)}"
     assert (content_type, body[:5]) == ("application/pdf", b"%PDF-")

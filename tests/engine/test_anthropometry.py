@@ -29,8 +29,9 @@ def human_total(segs) -> float:
 
 
 @settings(max_examples=40, deadline=None)
-@given(height=st.floats(1.0, 2.3), mass=st.floats(20.0, 250.0),
-       sex=st.sampled_from(["male", "female"]))
+@given(
+    height=st.floats(1.0, 2.3), mass=st.floats(20.0, 250.0), sex=st.sampled_from(["male", "female"])
+)
 def test_human_masses_sum_to_the_body_mass(height, mass, sex):
     segs = segments(Patient(height, mass, sex))
     assert_allclose(human_total(segs), mass, rtol=1e-12)
@@ -45,8 +46,10 @@ def test_table_percentages_cover_the_whole_body():
 def test_mass_fractions_of_the_legs_are_de_levas():
     # The numbers for males (thigh 14.16 %, shank 4.33 %, foot 1.37 %), females from
     # Table 4 (14.78 %, 4.81 %, 1.29 %) rescaled by 100 / 99.99.
-    for sex, pct, total in (("male", (14.16, 4.33, 1.37), 100.0),
-                            ("female", (14.78, 4.81, 1.29), 99.99)):
+    for sex, pct, total in (
+        ("male", (14.16, 4.33, 1.37), 100.0),
+        ("female", (14.78, 4.81, 1.29), 99.99),
+    ):
         seg = {s.name: s for s in segments(Patient(1.7, 70.0, sex))}
         got = [seg[n].human_kg / 70.0 * 100 for n in ("thigh", "shank", "foot")]
         assert_allclose(got, [p * 100 / total for p in pct], rtol=1e-9)
@@ -57,8 +60,9 @@ def test_thigh_shank_mass_ratio_per_sex(sex, ratio):
     seg = {s.name: s for s in segments(Patient(1.68, 64.0, sex))}
     assert_allclose(seg["thigh"].human_kg / seg["shank"].human_kg, ratio, rtol=1e-12)
     # The sexes differ (3.27 against 3.07): the builder must pick the patient's table.
-    other = {s.name: s for s in segments(Patient(1.68, 64.0, "female" if sex == "male"
-                                                 else "male"))}
+    other = {
+        s.name: s for s in segments(Patient(1.68, 64.0, "female" if sex == "male" else "male"))
+    }
     assert abs(other["thigh"].human_kg / other["shank"].human_kg - ratio) > 0.15
 
 
@@ -70,8 +74,11 @@ def test_lengths_at_the_reference_stature_are_the_table_lengths(sex):
     assert_allclose(seg["thigh"].length_m, t["thigh"].length_mm / 1e3, rtol=1e-12)
     assert_allclose(seg["shank"].length_m, t["shank"].length_mm / 1e3, rtol=1e-12)
     assert_allclose(seg["pelvis"].length_m, t["lower_trunk"].length_mm / 1e3, rtol=1e-12)
-    assert_allclose(seg["trunk"].length_m,
-                    (t["upper_trunk"].length_mm + t["middle_trunk"].length_mm) / 1e3, rtol=1e-12)
+    assert_allclose(
+        seg["trunk"].length_m,
+        (t["upper_trunk"].length_mm + t["middle_trunk"].length_mm) / 1e3,
+        rtol=1e-12,
+    )
     # Lengths scale with the height, masses do not depend on it.
     taller = {s.name: s for s in segments(Patient(1.1 * h, 70.0, sex))}
     for name in seg:
@@ -111,19 +118,23 @@ def test_device_masses_are_added_apart_and_shift_the_centre_toward_mid_length():
 def test_patient_scenario_keeps_the_rest_of_the_base_and_analyses():
     sc = patient_scenario(Patient(1.62, 60.0, "female"))
     assert dataclasses.replace(sc, body=Body()) == dataclasses.replace(
-        patient_scenario(Patient(1.9, 90.0, "male")), body=Body())
+        patient_scenario(Patient(1.9, 90.0, "male")), body=Body()
+    )
     assert_allclose(sc.total_mass, 60.0 + sum(Body().motor_masses) + 8.0, rtol=1e-12)
     result = analyze(sc)
     assert_allclose(result.to_dict()["summary"]["total_mass_kg"], sc.total_mass, rtol=1e-12)
 
 
-@pytest.mark.parametrize(("kwargs", "field"), [
-    ({"height_m": 0.99, "mass_kg": 70, "sex": "male"}, "height_m"),
-    ({"height_m": 2.31, "mass_kg": 70, "sex": "male"}, "height_m"),
-    ({"height_m": 1.7, "mass_kg": 19.9, "sex": "male"}, "mass_kg"),
-    ({"height_m": 1.7, "mass_kg": 250.1, "sex": "male"}, "mass_kg"),
-    ({"height_m": 1.7, "mass_kg": 70, "sex": "other"}, "sex"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"height_m": 0.99, "mass_kg": 70, "sex": "male"}, "height_m"),
+        ({"height_m": 2.31, "mass_kg": 70, "sex": "male"}, "height_m"),
+        ({"height_m": 1.7, "mass_kg": 19.9, "sex": "male"}, "mass_kg"),
+        ({"height_m": 1.7, "mass_kg": 250.1, "sex": "male"}, "mass_kg"),
+        ({"height_m": 1.7, "mass_kg": 70, "sex": "other"}, "sex"),
+    ],
+)
 def test_patient_inputs_out_of_range_name_the_field(kwargs, field):
     with pytest.raises(ParameterError) as exc:
         Patient(**kwargs)

@@ -28,8 +28,9 @@ from engine.params import Friction, Options, Scenario
 from engine.pipeline import analyze
 from engine.stage1 import ACTUATED, E
 
-FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6),
-              options=Options(stage2_contacts="legs_welded"))  # the paper's scope (welded legs)
+FEASIBLE = Scenario(
+    friction=Friction(mu_crutch=2.5, mu_foot=0.6), options=Options(stage2_contacts="legs_welded")
+)  # the paper's scope (welded legs)
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +54,11 @@ def test_chain_terms_equal_batched_dynamics(an, which):
         np.testing.assert_allclose(M, Me[0], atol=1e-12 * scale)
         np.testing.assert_allclose(h, Be[0] + Ge[0], atol=1e-12 * np.abs(Be + Ge).max())
         np.testing.assert_allclose(W, kinematics.jacobians(model, q, tip)[0, 0], atol=1e-14)
-        np.testing.assert_allclose(Wd, kinematics.bias_accelerations(model, q, qd, tip)[0, 0],
-                                   atol=1e-12 * (1 + np.abs(Wd).max()))
+        np.testing.assert_allclose(
+            Wd,
+            kinematics.bias_accelerations(model, q, qd, tip)[0, 0],
+            atol=1e-12 * (1 + np.abs(Wd).max()),
+        )
 
 
 def test_constrained_effort_reproduces_eq21_and_respects_the_constraint(an):
@@ -175,18 +179,22 @@ def test_time_invariant_limits_are_the_algebraic_riccati_solutions():
 def test_zero_gain_is_the_feedforward(lqr, an):
     s2 = an.stage2
     u = np.stack([s2.tau5, s2.f6], axis=1)
-    off = tvlqr(an.setup.model, s2.t, s2.q, s2.qd, u, Stage2Weights(gain=0.0),
-                np.array([4100, 2700.0]))
+    off = tvlqr(
+        an.setup.model, s2.t, s2.q, s2.qd, u, Stage2Weights(gain=0.0), np.array([4100, 2700.0])
+    )
     x = off.x0[10] + 0.1
     np.testing.assert_array_equal(off(10, x), off.u0[10])
     assert np.abs(lqr(10, x) - lqr.u0[10]).max() > 1.0
 
 
-@pytest.mark.parametrize("make, field", [
-    (lambda: Stage1Gains(omega=-1.0), "control.stage1.omega"),
-    (lambda: Stage2Weights(tau5_scale=0.0), "control.stage2.tau5_scale"),
-    (lambda: ControlSettings(rate_hz=50.0), "control.rate_hz"),
-])
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda: Stage1Gains(omega=-1.0), "control.stage1.omega"),
+        (lambda: Stage2Weights(tau5_scale=0.0), "control.stage2.tau5_scale"),
+        (lambda: ControlSettings(rate_hz=50.0), "control.rate_hz"),
+    ],
+)
 def test_settings_are_validated_by_name(make, field):
     with pytest.raises(ParameterError) as exc:
         make()
@@ -197,8 +205,10 @@ def test_control_and_settings_import_no_mujoco_nor_an_executor():
     """The controllers and the robustness settings are engine code (numpy + scipy: no MuJoCo,
     no executor); the CLI loads MuJoCo and dask only when a command needs them (its sweep,
     design and fixes commands do use local worker processes)."""
-    code = ("import sys, engine.control, engine.perturbation; "
-            "bad = {'mujoco', 'concurrent.futures.process', 'distributed'} & set(sys.modules); "
-            "assert not bad, bad; import app.cli; "
-            "bad = {'mujoco', 'distributed'} & set(sys.modules); assert not bad, bad")
+    code = (
+        "import sys, engine.control, engine.perturbation; "
+        "bad = {'mujoco', 'concurrent.futures.process', 'distributed'} & set(sys.modules); "
+        "assert not bad, bad; import app.cli; "
+        "bad = {'mujoco', 'distributed'} & set(sys.modules); assert not bad, bad"
+    )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

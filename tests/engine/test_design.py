@@ -31,8 +31,13 @@ WHOLE_BODY = {
 }
 WHOLE_BODY_STEP = {
     **WHOLE_BODY,
-    "gait": {**WHOLE_BODY["gait"], "lean": 0.071, "crutch_lift": 0.05, "H_ao": 0.246,
-             "td_fraction": 0.003},
+    "gait": {
+        **WHOLE_BODY["gait"],
+        "lean": 0.071,
+        "crutch_lift": 0.05,
+        "H_ao": 0.246,
+        "td_fraction": 0.003,
+    },
 }
 #: Ranges around that step: the feasible set is a thin sliver (the margins there are ~1e-4:
 #: lift-off, stage-1 crutch friction and the ṡ0 band all nearly bind), so wide ranges need

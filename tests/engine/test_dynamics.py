@@ -20,8 +20,11 @@ EPS = np.finfo(float).eps
 SC = Scenario()
 FULL = full_model(SC)
 REDUCED = reduced_model(SC, np.array([0.05, 0.9]), 0.1)
-MODELS = {"full": FULL, "reduced": REDUCED,
-          "midway": full_model(scenario_from_dict({"crutch": {"rod_com": "midway"}}))}
+MODELS = {
+    "full": FULL,
+    "reduced": REDUCED,
+    "midway": full_model(scenario_from_dict({"crutch": {"rod_com": "midway"}})),
+}
 
 
 def random_state(model: ChainModel, rng: np.random.Generator, n: int = 6):
@@ -56,8 +59,11 @@ def momentum_literal(model: ChainModel, q: np.ndarray, qd: np.ndarray, i: int) -
     """∂T/∂q̇_i by polarisation, exact because T is a quadratic form in q̇:
     T(q̇ + e_i) − T(q̇) − T(e_i) = e_iᵀ M q̇."""
     e_i = np.eye(model.ndof)[i]
-    return float(kinetic_literal(model, q, qd + e_i)[0] - kinetic_literal(model, q, qd)[0]
-                 - kinetic_literal(model, q, e_i)[0])
+    return float(
+        kinetic_literal(model, q, qd + e_i)[0]
+        - kinetic_literal(model, q, qd)[0]
+        - kinetic_literal(model, q, e_i)[0]
+    )
 
 
 def potential_literal(model: ChainModel, q: np.ndarray) -> np.ndarray:
@@ -94,8 +100,9 @@ def test_inverse_dynamics_identities(name: str) -> None:
     np.testing.assert_allclose(dyn.bias_forces(model, q, qd), B, **tol)
     np.testing.assert_allclose(dyn.bias_forces(model, q, zero), 0.0, **tol)
     np.testing.assert_allclose(dyn.mass_matrix(model, q), M, **tol)
-    np.testing.assert_allclose(dyn.inverse_dynamics(model, q, qd, qdd),
-                               np.einsum("nij,nj->ni", M, qdd) + B + G, **tol)
+    np.testing.assert_allclose(
+        dyn.inverse_dynamics(model, q, qd, qdd), np.einsum("nij,nj->ni", M, qdd) + B + G, **tol
+    )
     # B is quadratic in q̇: B(q, 2q̇) = 4 B(q, q̇).
     np.testing.assert_allclose(dyn.bias_forces(model, q, 2 * qd), 4 * B, **tol)
 
@@ -112,16 +119,20 @@ def test_forward_of_inverse_dynamics_is_identity(name: str) -> None:
 
 def test_kinetic_energy_and_momentum_helpers() -> None:
     q, qd, _ = random_state(FULL, np.random.default_rng(4))
-    np.testing.assert_allclose(dyn.kinetic_energy(FULL, q, qd), kinetic_literal(FULL, q, qd),
-                               rtol=1e-13)
-    np.testing.assert_allclose(dyn.potential_energy(FULL, q), potential_literal(FULL, q),
-                               rtol=1e-13)
+    np.testing.assert_allclose(
+        dyn.kinetic_energy(FULL, q, qd), kinetic_literal(FULL, q, qd), rtol=1e-13
+    )
+    np.testing.assert_allclose(
+        dyn.potential_energy(FULL, q), potential_literal(FULL, q), rtol=1e-13
+    )
     c, cd = dyn.centre_of_mass(FULL, q, qd)
     m = FULL.mass
-    np.testing.assert_allclose(c, np.einsum("p,npc->nc", m, kin.positions(FULL, q)) / m.sum(),
-                               rtol=1e-13)
-    np.testing.assert_allclose(cd, np.einsum("p,npc->nc", m, kin.velocities(FULL, q, qd))
-                               / m.sum(), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(
+        c, np.einsum("p,npc->nc", m, kin.positions(FULL, q)) / m.sum(), rtol=1e-13
+    )
+    np.testing.assert_allclose(
+        cd, np.einsum("p,npc->nc", m, kin.velocities(FULL, q, qd)) / m.sum(), rtol=1e-12, atol=1e-14
+    )
     np.testing.assert_allclose(dyn.centre_of_mass(FULL, q), c, rtol=0, atol=0)
 
 
@@ -145,19 +156,44 @@ def test_eq15_against_derivatives_of_the_energies(name: str) -> None:
         unit = np.eye(n)
         # M by polarisation of T(q, ·).
         T = [kinetic_literal(model, q, u)[0] for u in unit]
-        Mfd = np.array([[kinetic_literal(model, q, unit[i] + unit[j])[0] - T[i] - T[j]
-                         for j in range(n)] for i in range(n)])
+        Mfd = np.array(
+            [
+                [kinetic_literal(model, q, unit[i] + unit[j])[0] - T[i] - T[j] for j in range(n)]
+                for i in range(n)
+            ]
+        )
         np.testing.assert_allclose(M, Mfd, rtol=0, atol=1e-12 * np.abs(M).max())
         # (∂²T/∂q̇_i∂q_j) q̇_j is the derivative of ∂T/∂q̇_i along q̇ (a directional derivative).
-        dpdq_qd = np.array([(momentum_literal(model, q + h * qd, qd, i)
-                             - momentum_literal(model, q - h * qd, qd, i)) / (2 * h)
-                            for i in range(n)])
-        dTdq = np.array([(kinetic_literal(model, q + h * unit[i], qd)[0]
-                          - kinetic_literal(model, q - h * unit[i], qd)[0]) / (2 * h)
-                         for i in range(n)])
-        dVdq = np.array([(potential_literal(model, q + h * unit[i])[0]
-                          - potential_literal(model, q - h * unit[i])[0]) / (2 * h)
-                         for i in range(n)])
+        dpdq_qd = np.array(
+            [
+                (
+                    momentum_literal(model, q + h * qd, qd, i)
+                    - momentum_literal(model, q - h * qd, qd, i)
+                )
+                / (2 * h)
+                for i in range(n)
+            ]
+        )
+        dTdq = np.array(
+            [
+                (
+                    kinetic_literal(model, q + h * unit[i], qd)[0]
+                    - kinetic_literal(model, q - h * unit[i], qd)[0]
+                )
+                / (2 * h)
+                for i in range(n)
+            ]
+        )
+        dVdq = np.array(
+            [
+                (
+                    potential_literal(model, q + h * unit[i])[0]
+                    - potential_literal(model, q - h * unit[i])[0]
+                )
+                / (2 * h)
+                for i in range(n)
+            ]
+        )
         s = force_scale(model, q, qd, 0 * qd) * (1 + np.abs(qd).max()) ** 3
         tol = 10 * s * (h**2 / 6 + 4 * EPS / h)
         np.testing.assert_allclose(B, dpdq_qd - dTdq, rtol=0, atol=tol)
@@ -183,17 +219,25 @@ def test_energy_balance_along_forward_dynamics(name: str) -> None:
         return amp * np.sin(freq * t) - 2.0 * qd  # a drive and a damper
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        q, qd = x[:n], x[n:2 * n]
+        q, qd = x[:n], x[n : 2 * n]
         tau = torque(t, qd)
         qdd = dyn.forward_dynamics(model, q, qd, tau)[0]
         return np.concatenate([qd, qdd, [qd @ tau]])
 
     rtol, atol = 1e-10, 1e-12
     t_end = 0.4
-    sol = solve_ivp(rhs, (0.0, t_end), np.concatenate([q0, qd0, [0.0]]), method="DOP853",
-                    rtol=rtol, atol=atol, dense_output=False, t_eval=np.linspace(0, t_end, 9))
+    sol = solve_ivp(
+        rhs,
+        (0.0, t_end),
+        np.concatenate([q0, qd0, [0.0]]),
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
+        dense_output=False,
+        t_eval=np.linspace(0, t_end, 9),
+    )
     assert sol.success, sol.message
-    q, qd, work = sol.y[:n].T, sol.y[n:2 * n].T, sol.y[2 * n]
+    q, qd, work = sol.y[:n].T, sol.y[n : 2 * n].T, sol.y[2 * n]
     energy = dyn.kinetic_energy(model, q, qd) + dyn.potential_energy(model, q)
     change = energy - energy[0]
     scale = np.abs(energy).max() + np.abs(work).max() + 1.0
@@ -208,8 +252,14 @@ def test_energy_is_conserved_without_torque() -> None:
     def rhs(t: float, x: np.ndarray) -> np.ndarray:
         return np.concatenate([x[3:], dyn.forward_dynamics(model, x[:3], x[3:], np.zeros(3))[0]])
 
-    sol = solve_ivp(rhs, (0.0, 0.6), np.concatenate([q0, [0.5, 1.0, -0.2]]), method="DOP853",
-                    rtol=1e-11, atol=1e-12)
+    sol = solve_ivp(
+        rhs,
+        (0.0, 0.6),
+        np.concatenate([q0, [0.5, 1.0, -0.2]]),
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-12,
+    )
     q, qd = sol.y[:3].T, sol.y[3:].T
     energy = dyn.kinetic_energy(model, q, qd) + dyn.potential_energy(model, q)
     assert np.ptp(energy) <= 1e-8 * np.abs(energy).max()
@@ -220,19 +270,26 @@ def test_energy_is_conserved_without_torque() -> None:
 # Closed-form cases built as ChainModel instances directly
 
 
-def chain(A, L, D, mass, inertia=None, body_dir=None, prismatic=-1, g=9.81,
-          phi0=None) -> ChainModel:
+def chain(
+    A, L, D, mass, inertia=None, body_dir=None, prismatic=-1, g=9.81, phi0=None
+) -> ChainModel:
     A = np.atleast_2d(np.array(A, dtype=float))
     L = np.atleast_2d(np.array(L, dtype=float))
     P = L.shape[0]
     return ChainModel(
         joint_names=tuple(f"q{i}" for i in range(A.shape[1])),
-        point_names=tuple(f"p{i}" for i in range(P)), base=np.zeros(2), A=A,
-        phi0=np.zeros(A.shape[0]) if phi0 is None else np.asarray(phi0, dtype=float), L=L,
-        D=np.atleast_2d(np.array(D, dtype=float)), mass=np.asarray(mass, dtype=float),
+        point_names=tuple(f"p{i}" for i in range(P)),
+        base=np.zeros(2),
+        A=A,
+        phi0=np.zeros(A.shape[0]) if phi0 is None else np.asarray(phi0, dtype=float),
+        L=L,
+        D=np.atleast_2d(np.array(D, dtype=float)),
+        mass=np.asarray(mass, dtype=float),
         inertia=np.zeros(P) if inertia is None else np.asarray(inertia, dtype=float),
         body_dir=-np.ones(P, dtype=int) if body_dir is None else np.asarray(body_dir),
-        prismatic=prismatic, gravity=g)
+        prismatic=prismatic,
+        gravity=g,
+    )
 
 
 angles = arrays(float, 2, elements=st.floats(-3.1, 3.1))
@@ -240,8 +297,13 @@ rates = arrays(float, 2, elements=st.floats(-4, 4))
 
 
 @settings(max_examples=50, deadline=None)
-@given(th=st.floats(-3.1, 3.1), thd=st.floats(-4, 4), thdd=st.floats(-10, 10),
-       m=st.floats(0.1, 10), ell=st.floats(0.1, 2))
+@given(
+    th=st.floats(-3.1, 3.1),
+    thd=st.floats(-4, 4),
+    thdd=st.floats(-10, 10),
+    m=st.floats(0.1, 10),
+    ell=st.floats(0.1, 2),
+)
 def test_single_pendulum(th, thd, thdd, m, ell) -> None:
     """Point mass m at ℓ from the pivot, angle θ from the upward vertical: M = mℓ²,
     B = 0, V = mgℓ cos θ → G = −mgℓ sin θ; a uniform rod (centre at ℓ/2, I = mℓ²/12) gives
@@ -253,21 +315,30 @@ def test_single_pendulum(th, thd, thdd, m, ell) -> None:
     np.testing.assert_allclose(B, [0.0], atol=1e-13 * m * ell**2 * (1 + thd**2))
     np.testing.assert_allclose(G, [-m * g * ell * np.sin(th)], rtol=1e-12, atol=1e-12 * m * ell)
     tau = dyn.inverse_dynamics(point, [th], [thd], [thdd])[0, 0]
-    assert tau == pytest.approx(m * ell**2 * thdd - m * g * ell * np.sin(th), rel=1e-12,
-                                abs=1e-11 * m * ell * (g + ell * abs(thdd)))
+    assert tau == pytest.approx(
+        m * ell**2 * thdd - m * g * ell * np.sin(th),
+        rel=1e-12,
+        abs=1e-11 * m * ell * (g + ell * abs(thdd)),
+    )
     rod = chain([[1.0]], [[ell / 2]], [[0.0]], [m], inertia=[m * ell**2 / 12], body_dir=[0])
     M, B, G = (x[0] for x in dyn.terms(rod, [th], [thd]))
     np.testing.assert_allclose(M, [[m * ell**2 / 3]], rtol=1e-13)
-    np.testing.assert_allclose(G, [-m * g * ell / 2 * np.sin(th)], rtol=1e-12,
-                               atol=1e-12 * m * ell)
+    np.testing.assert_allclose(G, [-m * g * ell / 2 * np.sin(th)], rtol=1e-12, atol=1e-12 * m * ell)
     hanging = chain([[1.0]], [[ell]], [[0.0]], [m], phi0=[np.pi])  # θ = 0 hangs down
     G = dyn.gravity_forces(hanging, [th])[0]
     np.testing.assert_allclose(G, [m * g * ell * np.sin(th)], rtol=1e-12, atol=1e-12 * m * ell)
 
 
 @settings(max_examples=50, deadline=None)
-@given(th=angles, thd=rates, thdd=arrays(float, 2, elements=st.floats(-10, 10)),
-       m1=st.floats(0.1, 10), m2=st.floats(0.1, 10), l1=st.floats(0.1, 2), l2=st.floats(0.1, 2))
+@given(
+    th=angles,
+    thd=rates,
+    thdd=arrays(float, 2, elements=st.floats(-10, 10)),
+    m1=st.floats(0.1, 10),
+    m2=st.floats(0.1, 10),
+    l1=st.floats(0.1, 2),
+    l2=st.floats(0.1, 2),
+)
 def test_double_pendulum(th, thd, thdd, m1, m2, l1, l2) -> None:
     """Point masses m1 at l1 e(θ1) and m2 at l1 e(θ1) + l2 e(θ1 + θ2) (relative angles):
     M11 = (m1+m2)l1² + m2l2² + 2m2l1l2 cos θ2, M12 = m2l2² + m2l1l2 cos θ2, M22 = m2l2²;
@@ -277,24 +348,43 @@ def test_double_pendulum(th, thd, thdd, m1, m2, l1, l2) -> None:
     model = chain([[1, 0], [1, 1]], [[l1, 0], [l1, l2]], np.zeros((2, 2)), [m1, m2])
     M, B, G = (x[0] for x in dyn.terms(model, th, thd))
     c2, s2 = np.cos(th[1]), np.sin(th[1])
-    M_ref = np.array([[(m1 + m2) * l1**2 + m2 * l2**2 + 2 * m2 * l1 * l2 * c2,
-                       m2 * l2**2 + m2 * l1 * l2 * c2],
-                      [m2 * l2**2 + m2 * l1 * l2 * c2, m2 * l2**2]])
+    M_ref = np.array(
+        [
+            [
+                (m1 + m2) * l1**2 + m2 * l2**2 + 2 * m2 * l1 * l2 * c2,
+                m2 * l2**2 + m2 * l1 * l2 * c2,
+            ],
+            [m2 * l2**2 + m2 * l1 * l2 * c2, m2 * l2**2],
+        ]
+    )
     hh = m2 * l1 * l2 * s2
     B_ref = np.array([-hh * (2 * thd[0] * thd[1] + thd[1] ** 2), hh * thd[0] ** 2])
-    G_ref = np.array([-(m1 + m2) * g * l1 * np.sin(th[0]) - m2 * g * l2 * np.sin(th.sum()),
-                      -m2 * g * l2 * np.sin(th.sum())])
+    G_ref = np.array(
+        [
+            -(m1 + m2) * g * l1 * np.sin(th[0]) - m2 * g * l2 * np.sin(th.sum()),
+            -m2 * g * l2 * np.sin(th.sum()),
+        ]
+    )
     s = (m1 + m2) * (l1 + l2) ** 2 * (1 + np.abs(thd).max() ** 2 + np.abs(thdd).max()) + 1
     np.testing.assert_allclose(M, M_ref, rtol=0, atol=1e-13 * s)
     np.testing.assert_allclose(B, B_ref, rtol=0, atol=1e-13 * s)
     np.testing.assert_allclose(G, G_ref, rtol=0, atol=1e-13 * s * g)
-    np.testing.assert_allclose(dyn.inverse_dynamics(model, th, thd, thdd)[0],
-                               M_ref @ thdd + B_ref + G_ref, rtol=0, atol=1e-12 * s * g)
+    np.testing.assert_allclose(
+        dyn.inverse_dynamics(model, th, thd, thdd)[0],
+        M_ref @ thdd + B_ref + G_ref,
+        rtol=0,
+        atol=1e-12 * s * g,
+    )
 
 
 @settings(max_examples=50, deadline=None)
-@given(th=st.floats(-3.1, 3.1), r=st.floats(0.1, 2), thd=st.floats(-4, 4), rd=st.floats(-4, 4),
-       m=st.floats(0.1, 10))
+@given(
+    th=st.floats(-3.1, 3.1),
+    r=st.floats(0.1, 2),
+    thd=st.floats(-4, 4),
+    rd=st.floats(-4, 4),
+    m=st.floats(0.1, 10),
+)
 def test_revolute_prismatic_slider(th, r, thd, rd, m) -> None:
     """A mass m at distance r (prismatic) along a rod at angle θ, p = r e(θ):
     M = diag(mr², m), B = (2mrṙθ̇, −mrθ̇²), G = (−mgr sin θ, mg cos θ)."""
@@ -303,10 +393,10 @@ def test_revolute_prismatic_slider(th, r, thd, rd, m) -> None:
     M, B, G = (x[0] for x in dyn.terms(model, [th, r], [thd, rd]))
     s = m * (1 + r) ** 2 * (1 + thd**2 + rd**2) + 1
     np.testing.assert_allclose(M, np.diag([m * r**2, m]), rtol=0, atol=1e-13 * s)
-    np.testing.assert_allclose(B, [2 * m * r * rd * thd, -m * r * thd**2], rtol=0,
-                               atol=1e-13 * s)
-    np.testing.assert_allclose(G, [-m * g * r * np.sin(th), m * g * np.cos(th)], rtol=0,
-                               atol=1e-13 * s * g)
+    np.testing.assert_allclose(B, [2 * m * r * rd * thd, -m * r * thd**2], rtol=0, atol=1e-13 * s)
+    np.testing.assert_allclose(
+        G, [-m * g * r * np.sin(th), m * g * np.cos(th)], rtol=0, atol=1e-13 * s * g
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -314,9 +404,11 @@ def test_revolute_prismatic_slider(th, r, thd, rd, m) -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(q=arrays(float, 9, elements=st.floats(-1.5, 1.5)),
-       qd=arrays(float, 9, elements=st.floats(-3, 3)),
-       qdd=arrays(float, 9, elements=st.floats(-10, 10)))
+@given(
+    q=arrays(float, 9, elements=st.floats(-1.5, 1.5)),
+    qd=arrays(float, 9, elements=st.floats(-3, 3)),
+    qdd=arrays(float, 9, elements=st.floats(-10, 10)),
+)
 def test_full_model_properties(q, qd, qdd) -> None:
     M, B, G = (x[0] for x in dyn.terms(FULL, q, qd))
     assert np.allclose(M, M.T, rtol=0, atol=1e-13 * np.abs(M).max())
@@ -345,8 +437,10 @@ def test_fast_dynamics_equal_the_plain_sums(name: str) -> None:
     m = model.mass[idx]
     J = kin.jacobians(model, q, idx)
     bias = kin.bias_accelerations(model, q, qd, idx)
-    rot = sum(model.inertia[j] * np.outer(model.A[model.body_dir[j]], model.A[model.body_dir[j]])
-              for j in np.flatnonzero(model.inertia))
+    rot = sum(
+        model.inertia[j] * np.outer(model.A[model.body_dir[j]], model.A[model.body_dir[j]])
+        for j in np.flatnonzero(model.inertia)
+    )
     M = np.einsum("p,npci,npcj->nij", m, J, J) + rot
     B = np.einsum("p,npci,npc->ni", m, J, bias)
     G = model.gravity * np.einsum("p,npi->ni", m, J[:, :, 1, :])

@@ -44,8 +44,15 @@ def _swing(a, sdot0: float) -> tuple[bool, float]:
 
     reach.terminal = stall.terminal = True
     stall.direction = -1
-    sol = solve_ivp(rhs, (0, 50.0), [grid[0], sdot0], events=(reach, stall), rtol=1e-10,
-                    atol=1e-12, dense_output=True)
+    sol = solve_ivp(
+        rhs,
+        (0, 50.0),
+        [grid[0], sdot0],
+        events=(reach, stall),
+        rtol=1e-10,
+        atol=1e-12,
+        dense_output=True,
+    )
     tt = np.linspace(0, sol.t[-1], 4001)
     s, sd = sol.sol(tt)
     s = np.clip(s, grid[0], grid[-1])

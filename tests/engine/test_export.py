@@ -174,8 +174,9 @@ def urdf_link_poses(text: str, q: dict[str, float]) -> dict[str, tuple[np.ndarra
     return poses
 
 
-def _collision_world(text: str, q: dict[str, float]) -> dict[str, tuple[str, np.ndarray,
-                                                                       np.ndarray, list]]:
+def _collision_world(
+    text: str, q: dict[str, float]
+) -> dict[str, tuple[str, np.ndarray, np.ndarray, list]]:
     """Each collision's (shape, world centre, world rotation, size) at ``q``."""
     poses = urdf_link_poses(text, q)
     out = {}
@@ -204,9 +205,15 @@ def test_urdf_collisions_sit_on_the_kinematic_soles_and_tip(pose: str):
     cols = _collision_world(to_urdf(sc), dict(zip(JOINT_NAMES, q, strict=True)))
     assert set(cols) == {"stance_foot_sole", "foot_r_sole", "crutch_tip_contact"}
     b = sc.body
-    soles = {"stance_foot_sole": (np.zeros(3), np.array([b.l_af, 0, 0]),
-                                  np.array([-b.l_ab, 0, 0]), np.array([0, 0, b.L0])),
-             "foot_r_sole": (at["sole_r"], at["toe_r"], at["heel_r"], at["ankle_r"])}
+    soles = {
+        "stance_foot_sole": (
+            np.zeros(3),
+            np.array([b.l_af, 0, 0]),
+            np.array([-b.l_ab, 0, 0]),
+            np.array([0, 0, b.L0]),
+        ),
+        "foot_r_sole": (at["sole_r"], at["toe_r"], at["heel_r"], at["ankle_r"]),
+    }
     for name, (sole, toe, heel, ankle) in soles.items():
         shape, centre, R, (sx, sy, sz) = cols[name]
         assert shape == "box" and sy == pytest.approx(0.10)
@@ -529,8 +536,12 @@ def osim_body_poses(text: str, q: dict[str, float]) -> dict[str, tuple[np.ndarra
 
 
 def test_osim_coordinates_masses_and_inertias_are_the_urdfs():
-    sc = Scenario(body=Body(com_fractions=(0.3, 0.4, 0.6, 0.45, 0.55, 0.35, 0.65),
-                            motor_masses=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)))
+    sc = Scenario(
+        body=Body(
+            com_fractions=(0.3, 0.4, 0.6, 0.45, 0.55, 0.35, 0.65),
+            motor_masses=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9),
+        )
+    )
     model = ET.fromstring(to_osim(sc)).find("Model")
     coords = [c.get("name") for c in model.iter("Coordinate")]
     assert coords == list(JOINT_NAMES)
@@ -563,13 +574,20 @@ def test_osim_frames_reproduce_the_kinematics(seed: int):
     fm = full_model(sc)
     pts = dict(zip(fm.point_names, kinematics.positions(fm, q[None])[0], strict=True))
     model = ET.fromstring(text).find("Model")
-    origin = {"shank_l": "ankle_l", "thigh_l": "knee_l", "pelvis": "hip", "trunk": "lowback",
-              "crutch_tube": "shoulder", "crutch_rod": "tip", "thigh_r": "hip",
-              "shank_r": "knee_r", "foot_r": "ankle_r"}
+    origin = {
+        "shank_l": "ankle_l",
+        "thigh_l": "knee_l",
+        "pelvis": "hip",
+        "trunk": "lowback",
+        "crutch_tube": "shoulder",
+        "crutch_rod": "tip",
+        "thigh_r": "hip",
+        "shank_r": "knee_r",
+        "foot_r": "ankle_r",
+    }
     for body, point in origin.items():
         R, p = poses[f"/bodyset/{body}"]
-        np.testing.assert_allclose(p, [pts[point][0], pts[point][1], 0.0], atol=1e-12,
-                                   err_msg=body)
+        np.testing.assert_allclose(p, [pts[point][0], pts[point][1], 0.0], atol=1e-12, err_msg=body)
         assert abs(np.linalg.det(R) - 1) < 1e-12 and abs(R[2, 2] - 1) < 1e-12  # planar
     R, p = poses["/bodyset/foot_r"]  # the last body's orientation: its toe and heel
     b = sc.body
@@ -577,5 +595,6 @@ def test_osim_frames_reproduce_the_kinematics(seed: int):
         np.testing.assert_allclose(p + R @ [x, -b.L0, 0.0], [*pts[point], 0.0], atol=1e-12)
     marker = model.find("MarkerSet/objects/Marker")
     R, p = poses[marker.find("socket_parent_frame").text]
-    np.testing.assert_allclose(p + R @ _floats(marker.find("location")),
-                               [pts["tip"][0], pts["tip"][1], 0.0], atol=1e-12)
+    np.testing.assert_allclose(
+        p + R @ _floats(marker.find("location")), [pts["tip"][0], pts["tip"][1], 0.0], atol=1e-12
+    )

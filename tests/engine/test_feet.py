@@ -152,9 +152,14 @@ def test_passive_closed_form_on_random_wrenches():
         geo = feet.FeetGeometry(
             rear=np.array([0.0, rng.uniform(0.05, 0.12)]),
             front=np.array([rng.uniform(0.15, 0.4), rng.uniform(0.03, 0.2)]),
-            p_ff=np.array([rng.uniform(0.1, 0.5), 0.05]), m_f=0.2, W_r=rng.uniform(0, 5),
-            arch=np.arange(0), l_ab=rng.uniform(0.02, 0.08), l_af=rng.uniform(0.08, 0.2),
-            mu=rng.uniform(0.1, 1.5), g=9.81,
+            p_ff=np.array([rng.uniform(0.1, 0.5), 0.05]),
+            m_f=0.2,
+            W_r=rng.uniform(0, 5),
+            arch=np.arange(0),
+            l_ab=rng.uniform(0.02, 0.08),
+            l_af=rng.uniform(0.08, 0.2),
+            mu=rng.uniform(0.1, 1.5),
+            g=9.81,
         )
         geo = dataclasses.replace(geo, p_ff=np.array([geo.front[0] + 0.03, 0.05]))
         P = rng.normal(size=(300, 3)) * [20, 20, 5]
@@ -175,8 +180,16 @@ def test_locked_cwc_faces_hold_every_generator_and_reject_outside():
     non-negative combination of the generators (nnls); the cone equals the closed form of
     collinear contacts: |Fx| ≤ μFz and the pressure centre between the extreme points."""
     geo = feet.FeetGeometry(
-        rear=np.array([0.0, 0.1]), front=np.array([0.25, 0.11]), p_ff=np.array([0.26, 0.06]),
-        m_f=0.2, W_r=3.9, arch=np.arange(0), l_ab=0.05, l_af=0.15, mu=0.3, g=9.81,
+        rear=np.array([0.0, 0.1]),
+        front=np.array([0.25, 0.11]),
+        p_ff=np.array([0.26, 0.06]),
+        m_f=0.2,
+        W_r=3.9,
+        arch=np.arange(0),
+        l_ab=0.05,
+        l_af=0.15,
+        mu=0.3,
+        g=9.81,
     )
     pts = feet.contact_points(geo)
     G = feet.cwc_generators(pts, geo.mu, geo.rear)
@@ -201,8 +214,11 @@ def test_locked_cwc_faces_hold_every_generator_and_reject_outside():
 
 
 def test_whole_body_interval_is_inside_the_welded_one(ballast):
-    for sc in (BALLAST, _opts(BALLAST, stage2_ankles="locked"),
-               dataclasses.replace(BALLAST, body=dataclasses.replace(BALLAST.body, M3=35.0))):
+    for sc in (
+        BALLAST,
+        _opts(BALLAST, stage2_ankles="locked"),
+        dataclasses.replace(BALLAST, body=dataclasses.replace(BALLAST.body, M3=35.0)),
+    ):
         s2 = analyze(sc).stage2
         if s2.interval.feasible:
             assert s2.welded.lo <= s2.interval.lo <= s2.interval.hi <= s2.welded.hi
@@ -235,8 +251,15 @@ def test_paper_defaults_are_infeasible_with_the_feet(paper):
     assert d["summary"]["gait_feasible"] is False
     assert d["summary"]["gait_reason"]["code"] == "crutch_slip_stage1"  # μ_crutch 0.2878
     assert d["stage2"]["reason"] == {**s2.reason.to_dict()}
-    assert set(d["stage2"]["feet"]) >= {"t", "total_fx", "total_fz", "rear", "front", "min_fz_N",
-                                        "max_friction_ratio"}
+    assert set(d["stage2"]["feet"]) >= {
+        "t",
+        "total_fx",
+        "total_fz",
+        "rear",
+        "front",
+        "min_fz_N",
+        "max_friction_ratio",
+    }
     assert d["stage2"]["feet"]["t"] == d["stage2"]["t"]
 
 
@@ -355,8 +378,11 @@ def test_every_reason_code_is_listed_in_model_md(paper, ballast):
     assert listed == set(CODES)
     for a in (paper, ballast):
         d = a.to_dict()
-        for r in (d["stage2"]["reason"], d["summary"]["gait_reason"],
-                  *d["stage2"]["interval_limits"].values()):
+        for r in (
+            d["stage2"]["reason"],
+            d["summary"]["gait_reason"],
+            *d["stage2"]["interval_limits"].values(),
+        ):
             assert r is None or r["code"] in CODES
 
 

@@ -44,8 +44,9 @@ def heavy():
         calls.append(len(tasks))
         return map(fn, tasks)
 
-    fixes = nearest_fixes(HEAVY, recording_map, ["bounds.f6_max", "body.M4", "gait.td_fraction"],
-                          grid=6)
+    fixes = nearest_fixes(
+        HEAVY, recording_map, ["bounds.f6_max", "body.M4", "gait.td_fraction"], grid=6
+    )
     return fixes, calls
 
 
@@ -102,8 +103,7 @@ def test_whole_step_fix_makes_the_step_feasible():
         short = f.value - 0.01 * (f.value - f.current)
         assert "foot_slip" in _failing(_set(FOOT_SLIPS, f.path, short)), f
     out = fixes_dict(fixes)["fixes"][0]
-    assert set(out) == {"path", "current", "value", "direction", "range", "condition",
-                        "whole_step"}
+    assert set(out) == {"path", "current", "value", "direction", "range", "condition", "whole_step"}
 
 
 def test_a_feasible_step_has_no_fixes():

@@ -17,8 +17,11 @@ EPS = np.finfo(float).eps
 SC = Scenario()
 FULL = full_model(SC)
 REDUCED = reduced_model(SC, np.array([0.05, 0.9]), 0.1)
-MODELS = {"full": FULL, "reduced": REDUCED,
-          "midway": full_model(scenario_from_dict({"crutch": {"rod_com": "midway"}}))}
+MODELS = {
+    "full": FULL,
+    "reduced": REDUCED,
+    "midway": full_model(scenario_from_dict({"crutch": {"rod_com": "midway"}})),
+}
 
 
 def random_q(model: ChainModel, rng: np.random.Generator, n: int = 8) -> np.ndarray:
@@ -37,8 +40,11 @@ def fd_scale(model: ChainModel, q: np.ndarray, u: np.ndarray, order: int) -> np.
     i = model.prismatic
     d6 = np.abs(q[:, i]) if i >= 0 else np.zeros(len(q))
     ud6 = np.abs(u[:, i]) if i >= 0 else np.zeros(len(q))
-    ell = (np.abs(model.L)[None] + np.abs(model.D)[None] * d6[:, None, None]
-           + order * np.abs(model.D)[None] * ud6[:, None, None])  # (N, P, K)
+    ell = (
+        np.abs(model.L)[None]
+        + np.abs(model.D)[None] * d6[:, None, None]
+        + order * np.abs(model.D)[None] * ud6[:, None, None]
+    )  # (N, P, K)
     rate = np.maximum(1.0, np.abs(u @ model.A.T))  # (N, K)
     return np.einsum("npk,nk->np", ell, rate**order)[..., None]
 
@@ -57,11 +63,21 @@ def eq14_tip(q: np.ndarray, sc: Scenario) -> np.ndarray:
     """Eq. (14) literally; the ground point (x0, z0) is under the stance ankle (A8)."""
     t1, t2, t3, t4, t5, d6 = (q[:, i] for i in range(6))
     b, c = sc.body, sc.crutch
-    x = (b.L1 * np.sin(t1) + b.L2 * np.sin(t1 - t2) + b.L3 * np.sin(t1 - (t2 + t3))
-         + b.L4 * np.sin(t1 + t4 - (t2 + t3)) + (c.L5 + d6) * np.sin(t1 + t4 + t5 - (t2 + t3)))
-    z = (b.L1 * np.cos(t1) + b.L2 * np.cos(t1 - t2) + b.L3 * np.cos(t1 - (t2 + t3))
-         + b.L4 * np.cos(t1 + t4 - (t2 + t3)) + (c.L5 + d6) * np.cos(t1 + t4 + t5 - (t2 + t3))
-         + b.L0)
+    x = (
+        b.L1 * np.sin(t1)
+        + b.L2 * np.sin(t1 - t2)
+        + b.L3 * np.sin(t1 - (t2 + t3))
+        + b.L4 * np.sin(t1 + t4 - (t2 + t3))
+        + (c.L5 + d6) * np.sin(t1 + t4 + t5 - (t2 + t3))
+    )
+    z = (
+        b.L1 * np.cos(t1)
+        + b.L2 * np.cos(t1 - t2)
+        + b.L3 * np.cos(t1 - (t2 + t3))
+        + b.L4 * np.cos(t1 + t4 - (t2 + t3))
+        + (c.L5 + d6) * np.cos(t1 + t4 + t5 - (t2 + t3))
+        + b.L0
+    )
     return np.stack([x, z], axis=1)
 
 
@@ -108,12 +124,21 @@ def test_all_joint_positions_written_out() -> None:
     foot = pelvis + t3r + t2r - t1r
     sole_r = ankle_r - b.L0 * e(foot)
     toe_r = sole_r + b.l_af * np.stack([np.cos(foot), -np.sin(foot)], axis=1)
-    expected = {"knee_l": knee, "hip": hip, "lowback": lowback, "shoulder": shoulder,
-                "tip": tip, "knee_r": knee_r, "ankle_r": ankle_r, "sole_r": sole_r,
-                "toe_r": toe_r, "tube_end": shoulder + c.L5 * e(crutch),
-                "rod_com": shoulder + (c.L5 + d6 - c.L6 / 2)[:, None] * e(crutch),
-                "pelvis_com": hip + b.L3 / 2 * e(pelvis),
-                "thigh_r_com": hip - b.L2 / 2 * e(pelvis + t3r)}
+    expected = {
+        "knee_l": knee,
+        "hip": hip,
+        "lowback": lowback,
+        "shoulder": shoulder,
+        "tip": tip,
+        "knee_r": knee_r,
+        "ankle_r": ankle_r,
+        "sole_r": sole_r,
+        "toe_r": toe_r,
+        "tube_end": shoulder + c.L5 * e(crutch),
+        "rod_com": shoulder + (c.L5 + d6 - c.L6 / 2)[:, None] * e(crutch),
+        "pelvis_com": hip + b.L3 / 2 * e(pelvis),
+        "thigh_r_com": hip - b.L2 / 2 * e(pelvis + t3r),
+    }
     p = kin.positions(FULL, q)
     for name, value in expected.items():
         np.testing.assert_allclose(p[:, FULL.index(name)], value, atol=1e-14, err_msg=name)
@@ -147,8 +172,9 @@ def test_reduced_model_is_the_upper_body_of_the_full_model() -> None:
         red = reduced_model(SC, base, kin.link_angles(FULL, q[i])[0, 2])
         red_p = kin.positions(red, q[i, 3:6])[0]
         for name in red.point_names:
-            np.testing.assert_allclose(red_p[red.index(name)], full_p[i, FULL.index(name)],
-                                       atol=1e-14, err_msg=name)
+            np.testing.assert_allclose(
+                red_p[red.index(name)], full_p[i, FULL.index(name)], atol=1e-14, err_msg=name
+            )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -178,9 +204,11 @@ def test_bias_acceleration_matches_derivative_of_jacobian(name: str) -> None:
     q = random_q(model, rng, 8)
     qd = rng.uniform(-2, 2, q.shape)
     h = 1e-5
-    fd = np.einsum("npci,ni->npc",
-                   (kin.jacobians(model, q + h * qd) - kin.jacobians(model, q - h * qd)) / (2 * h),
-                   qd)
+    fd = np.einsum(
+        "npci,ni->npc",
+        (kin.jacobians(model, q + h * qd) - kin.jacobians(model, q - h * qd)) / (2 * h),
+        qd,
+    )
     tol = central_tol(h, fd_scale(model, q, qd, 3))
     err = np.abs(kin.bias_accelerations(model, q, qd) - fd)
     assert np.all(err <= tol), f"worst {err.max():.2e}"
@@ -206,8 +234,10 @@ def test_velocities_and_accelerations_along_a_trajectory() -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(q=arrays(float, 9, elements=st.floats(-1.5, 1.5)),
-       qd=arrays(float, 9, elements=st.floats(-3, 3)))
+@given(
+    q=arrays(float, 9, elements=st.floats(-1.5, 1.5)),
+    qd=arrays(float, 9, elements=st.floats(-3, 3)),
+)
 def test_tip_velocity_property(q: np.ndarray, qd: np.ndarray) -> None:
     """W q̇ is the time derivative of eq. (14) along q + q̇t for any state."""
     h = 1e-6
@@ -231,15 +261,21 @@ def test_point_selection_and_batching_agree() -> None:
     # between releases: equal to a few ulps of the magnitudes summed (positions ~1 m,
     # Jacobian entries ~1 m, bias accelerations ~|qd|^2 m), not bit for bit.
     eps = np.finfo(float).eps
-    pairs = [(kin.positions(FULL, q, idx), kin.positions(FULL, q)[:, idx], 1.0),
-             (kin.jacobians(FULL, q, idx), kin.jacobians(FULL, q)[:, idx], 1.0),
-             (kin.bias_accelerations(FULL, q, qd, idx), kin.bias_accelerations(FULL, q, qd)[:, idx],
-              float(np.max(np.sum(qd**2, axis=1))))]
+    pairs = [
+        (kin.positions(FULL, q, idx), kin.positions(FULL, q)[:, idx], 1.0),
+        (kin.jacobians(FULL, q, idx), kin.jacobians(FULL, q)[:, idx], 1.0),
+        (
+            kin.bias_accelerations(FULL, q, qd, idx),
+            kin.bias_accelerations(FULL, q, qd)[:, idx],
+            float(np.max(np.sum(qd**2, axis=1))),
+        ),
+    ]
     for picked, whole, scale in pairs:
         np.testing.assert_allclose(picked, whole, rtol=0, atol=16 * 9 * eps * scale)
     for i in range(5):  # one sample (n,) gives the same row as the batch
-        np.testing.assert_allclose(kin.jacobians(FULL, q[i])[0], kin.jacobians(FULL, q)[i],
-                                   rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            kin.jacobians(FULL, q[i])[0], kin.jacobians(FULL, q)[i], rtol=0, atol=1e-15
+        )
 
 
 def test_bad_shapes_name_the_argument() -> None:
@@ -261,8 +297,9 @@ def plain_terms(model: ChainModel, q: np.ndarray):
     phi = q @ model.A.T + model.phi0
     e_ = np.stack([np.sin(phi), np.cos(phi)], axis=-1)
     n_ = np.stack([np.cos(phi), -np.sin(phi)], axis=-1)
-    ell = model.L[None] + model.D[None] * (q[:, model.prismatic, None, None]
-                                           if model.prismatic >= 0 else 0.0)
+    ell = model.L[None] + model.D[None] * (
+        q[:, model.prismatic, None, None] if model.prismatic >= 0 else 0.0
+    )
     return ell, e_, n_
 
 
@@ -286,22 +323,38 @@ def test_fast_kinematics_equal_the_plain_sums(name: str) -> None:
     acc = np.einsum("npci,ni->npc", J, qdd) + bias
     trig = kin.direction_trig(model, q)
     P = len(model.point_names)
-    for pts in (None, [model.index("tip")] if "tip" in model.point_names else [P - 1],
-                [0], list(range(0, P, 3)), model.massive):
+    for pts in (
+        None,
+        [model.index("tip")] if "tip" in model.point_names else [P - 1],
+        [0],
+        list(range(0, P, 3)),
+        model.massive,
+    ):
         sel = slice(None) if pts is None else pts
         for t in (None, trig):
-            got = {"positions": kin.positions(model, q, pts, trig=t),
-                   "jacobians": kin.jacobians(model, q, pts, trig=t),
-                   "bias": kin.bias_accelerations(model, q, qd, pts, trig=t),
-                   "velocities": kin.velocities(model, q, qd, pts, trig=t),
-                   "accelerations": kin.accelerations(model, q, qd, qdd, pts, trig=t)}
-            ref = {"positions": p[:, sel], "jacobians": J[:, sel], "bias": bias[:, sel],
-                   "velocities": vel[:, sel], "accelerations": acc[:, sel]}
+            got = {
+                "positions": kin.positions(model, q, pts, trig=t),
+                "jacobians": kin.jacobians(model, q, pts, trig=t),
+                "bias": kin.bias_accelerations(model, q, qd, pts, trig=t),
+                "velocities": kin.velocities(model, q, qd, pts, trig=t),
+                "accelerations": kin.accelerations(model, q, qd, qdd, pts, trig=t),
+            }
+            ref = {
+                "positions": p[:, sel],
+                "jacobians": J[:, sel],
+                "bias": bias[:, sel],
+                "velocities": vel[:, sel],
+                "accelerations": acc[:, sel],
+            }
             for key, value in got.items():
                 np.testing.assert_allclose(value, ref[key], rtol=0, atol=1e-13, err_msg=key)
             mp = kin.motion_of_points(model, q, qd, qdd, pts, trig=t)
             for value, key in zip(mp, ("positions", "velocities", "accelerations"), strict=True):
                 np.testing.assert_allclose(value, ref[key], rtol=0, atol=1e-13, err_msg=key)
         f = rng.normal(size=(12, P, 2))[:, sel]
-        np.testing.assert_allclose(kin.generalised_forces(model, q, f, pts),
-                                   np.einsum("npci,npc->ni", J[:, sel], f), rtol=0, atol=1e-13)
+        np.testing.assert_allclose(
+            kin.generalised_forces(model, q, f, pts),
+            np.einsum("npci,npc->ni", J[:, sel], f),
+            rtol=0,
+            atol=1e-13,
+        )

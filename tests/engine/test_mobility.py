@@ -90,7 +90,8 @@ def test_stage_contents() -> None:
 def test_to_dict_is_json_and_carries_the_contract_keys() -> None:
     rows = json.loads(json.dumps(mobility_table()))
     assert [(r["stage"], r["n"], r["p"], r["dof"], r["actuated"], r["class"]) for r in rows] == [
-        (s, n, p, m, a, c) for s, n, p, m, a, c in PAPER]
+        (s, n, p, m, a, c) for s, n, p, m, a, c in PAPER
+    ]
     for r, s in zip(rows, STAGES, strict=True):
         assert r == s.to_dict()
         assert r["d"] == 3 and len(r["f"]) == r["p"] and len(r["links"]) == r["n"]
@@ -102,17 +103,22 @@ def test_stage_mobility_is_frozen() -> None:
         STAGES[0].stage = 4  # type: ignore[misc]
 
 
-@pytest.mark.parametrize(("call", "field"), [
-    (lambda: grubler(-1, 2), "mobility.n"),
-    (lambda: grubler(4, 4.0), "mobility.p"),
-    (lambda: grubler(4, 4, d=2), "mobility.d"),
-    (lambda: grubler(4, 4, f=(1, 1, 1)), "mobility.f"),
-    (lambda: grubler(4, 4, f=(1, 1, 1, 0)), "mobility.f[3]"),
-    (lambda: grubler(4, 4, f=(1, 1, 1, 4)), "mobility.f[3]"),
-    (lambda: stage_mobility(4), "stage"),
-    (lambda: StageMobility(1, "x", ("ground", "a"), ("j",), (1,), ("k",)),
-     "mobility.actuated_joints"),
-])
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda: grubler(-1, 2), "mobility.n"),
+        (lambda: grubler(4, 4.0), "mobility.p"),
+        (lambda: grubler(4, 4, d=2), "mobility.d"),
+        (lambda: grubler(4, 4, f=(1, 1, 1)), "mobility.f"),
+        (lambda: grubler(4, 4, f=(1, 1, 1, 0)), "mobility.f[3]"),
+        (lambda: grubler(4, 4, f=(1, 1, 1, 4)), "mobility.f[3]"),
+        (lambda: stage_mobility(4), "stage"),
+        (
+            lambda: StageMobility(1, "x", ("ground", "a"), ("j",), (1,), ("k",)),
+            "mobility.actuated_joints",
+        ),
+    ],
+)
 def test_invalid_input_names_the_field(call, field: str) -> None:
     with pytest.raises(ParameterError) as info:
         call()

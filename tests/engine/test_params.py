@@ -243,19 +243,23 @@ def test_partial_dict_merges_onto_base() -> None:
 
 @settings(max_examples=40, deadline=None)
 @given(
-    L1=st.floats(0.3, 0.5), M3=st.floats(1.0, 20.0),
+    L1=st.floats(0.3, 0.5),
+    M3=st.floats(1.0, 20.0),
     d=st.floats(0.13, 0.4),  # L_ao = 0.25 must lie in [−2d, 2d]
-    td=st.floats(0.0, 0.5), ends=st.sampled_from(["natural", "clamped"]),
+    td=st.floats(0.0, 0.5),
+    ends=st.sampled_from(["natural", "clamped"]),
     lift=st.one_of(st.none(), st.floats(0.01, 0.3)),
     motors=st.lists(st.floats(0.0, 1.0), min_size=9, max_size=9),
     sdot0=st.one_of(st.sampled_from(["lowest", "mid", "highest"]), st.floats(0.1, 10.0)),
 )
 def test_round_trip_property(L1, M3, d, td, ends, lift, motors, sdot0) -> None:
-    sc = scenario_from_dict({
-        "body": {"L1": L1, "M3": M3, "motor_masses": motors},
-        "gait": {"d": d, "td_fraction": td, "spline_ends": ends, "crutch_lift": lift},
-        "options": {"sdot0": sdot0},
-    })
+    sc = scenario_from_dict(
+        {
+            "body": {"L1": L1, "M3": M3, "motor_masses": motors},
+            "gait": {"d": d, "td_fraction": td, "spline_ends": ends, "crutch_lift": lift},
+            "options": {"sdot0": sdot0},
+        }
+    )
     again = scenario_from_dict(json.loads(json.dumps(scenario_to_dict(sc))))
     assert again == sc
     assert scenario_to_dict(again) == scenario_to_dict(sc)

@@ -22,7 +22,8 @@ from engine.planning import (
 EPS = np.finfo(float).eps
 
 knots_st = st.tuples(st.floats(-5, 5), st.floats(0.05, 3), st.floats(0.05, 3)).map(
-    lambda a: (a[0], a[0] + a[1], a[0] + a[1] + a[2]))
+    lambda a: (a[0], a[0] + a[1], a[0] + a[1] + a[2])
+)
 values_st = st.tuples(*[st.floats(-2, 2)] * 3)
 ends_st = st.sampled_from(["natural", "clamped"])
 
@@ -81,9 +82,11 @@ def test_c2_at_the_middle_knot(knots, values, ends) -> None:
     t1 = knots[1]
     eps = 1e-3 * (knots[1] - knots[0])
     y, yd, ydd = s(t1 - eps * np.arange(1, 5))
-    left = (4 * y[0] - 6 * y[1] + 4 * y[2] - y[3],
-            3 * yd[0] - 3 * yd[1] + yd[2],
-            2 * ydd[0] - ydd[1])
+    left = (
+        4 * y[0] - 6 * y[1] + 4 * y[2] - y[3],
+        3 * yd[0] - 3 * yd[1] + yd[2],
+        2 * ydd[0] - ydd[1],
+    )
     right = [a[0] for a in s(np.array([t1]))]
     h = min(knots[1] - knots[0], knots[2] - knots[1])
     scale = max(1.0, max(map(abs, values)))
@@ -137,9 +140,13 @@ def test_paper_eq5_system_for_the_ankle_angle() -> None:
     a23 = 1 / (Tc - Tm)
     a33 = 2 / (Tc - Tm)
     A = np.array([[a11, a12, 0], [a12, a22, a23], [0, a23, a33]])
-    e = np.array([3 * (-0.5 * qb) / (Tm - Td) ** 2,
-                  3 * (-0.5 * qb / (Tm - Td) ** 2 - (qf + 0.5 * qb) / (Tc - Tm) ** 2),
-                  -3 * (qf + 0.5 * qb) / (Tc - Tm) ** 2])
+    e = np.array(
+        [
+            3 * (-0.5 * qb) / (Tm - Td) ** 2,
+            3 * (-0.5 * qb / (Tm - Td) ** 2 - (qf + 0.5 * qb) / (Tc - Tm) ** 2),
+            -3 * (qf + 0.5 * qb) / (Tc - Tm) ** 2,
+        ]
+    )
     c = np.linalg.solve(A, e)
     tha = plan_stage1(sc).tha
     np.testing.assert_allclose(tha.slopes(), c, rtol=1e-13)
@@ -181,8 +188,9 @@ def test_rest_to_rest_cubic(t0, T, y0, y1) -> None:
     np.testing.assert_allclose(y, [y0, 0.5 * (y0 + y1), y1], atol=20 * EPS * scale)
     np.testing.assert_allclose(yd[[0, 2]], 0.0, atol=20 * EPS * scale / T)
     np.testing.assert_allclose(yd[1], 1.5 * (y1 - y0) / T, atol=20 * EPS * scale / T)
-    np.testing.assert_allclose(ydd[[0, 2]], [6 * (y1 - y0) / T**2, -6 * (y1 - y0) / T**2],
-                               atol=50 * EPS * scale / T**2)
+    np.testing.assert_allclose(
+        ydd[[0, 2]], [6 * (y1 - y0) / T**2, -6 * (y1 - y0) / T**2], atol=50 * EPS * scale / T**2
+    )
     # Finite differences: y'''= −12Δy/T³ is constant, y'''' = 0.
     h = 1e-4 * T
     t = np.linspace(t0 + 2 * h, t0 + T - 2 * h, 25)
@@ -200,8 +208,9 @@ def test_stage1_window_eq4() -> None:
     """t0 = (k−1)T_c + T_d, t1 = (k−1)T_c + T_m, t2 = k·T_c."""
     np.testing.assert_allclose(stage1_window(Scenario()), (0.36, 1.08, 1.8), atol=1e-14)
     sc = scenario_from_dict({"gait": {"k": 3}})
-    np.testing.assert_allclose(stage1_window(sc), (2 * 1.8 + 0.36, 2 * 1.8 + 1.08, 3 * 1.8),
-                               atol=1e-13)
+    np.testing.assert_allclose(
+        stage1_window(sc), (2 * 1.8 + 0.36, 2 * 1.8 + 1.08, 3 * 1.8), atol=1e-13
+    )
 
 
 def test_stage1_knot_values_eq4_eq7() -> None:
@@ -209,8 +218,11 @@ def test_stage1_knot_values_eq4_eq7() -> None:
     sc = Scenario()
     b, g, p = sc.body, sc.gait, plan_stage1(sc)
     d, qb, qf = g.d, g.q_b, g.q_f
-    xa = (-d + b.L0 * np.sin(qb) + b.l_af * (1 - np.cos(qb)), -d + g.L_ao,
-          d - b.L0 * np.sin(qf) - b.l_ab * (1 - np.cos(qf)))
+    xa = (
+        -d + b.L0 * np.sin(qb) + b.l_af * (1 - np.cos(qb)),
+        -d + g.L_ao,
+        d - b.L0 * np.sin(qf) - b.l_ab * (1 - np.cos(qf)),
+    )
     za = (b.l_af * np.sin(qb) + b.L0 * np.cos(qb), g.H_ao, b.L0 * np.cos(qf) + b.l_ab * np.sin(qf))
     knots = np.array(stage1_window(sc))
     np.testing.assert_allclose(p.xa(knots)[0], xa, atol=1e-15)
@@ -262,8 +274,15 @@ def test_stage1_plan_derivatives_match_finite_differences(ends: str) -> None:
     p = plan_stage1(sc)
     h = 1e-5
     t = fd_points(stage1_window(sc), h)
-    prims = {"xa": p.xa, "za": p.za, "tha": p.tha, "th4": p.th4, "thsa": p.theta_sa,
-             "hip_x": lambda t: p.hip(t)[0], "hip_z": lambda t: p.hip(t)[1]}
+    prims = {
+        "xa": p.xa,
+        "za": p.za,
+        "tha": p.tha,
+        "th4": p.th4,
+        "thsa": p.theta_sa,
+        "hip_x": lambda t: p.hip(t)[0],
+        "hip_z": lambda t: p.hip(t)[1],
+    }
     for name, f in prims.items():
         y, yd, ydd = f(t)
         yp, ypd, _ = f(t + h)
@@ -321,9 +340,11 @@ def test_swing_ankle_apex_of_the_paper_is_above_the_knot() -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(values=st.tuples(*[st.floats(-1.0, 1.0)] * 3), h=st.tuples(st.floats(0.05, 2.0),
-                                                                  st.floats(0.05, 2.0)),
-       ends=st.sampled_from(["natural", "clamped"]))
+@given(
+    values=st.tuples(*[st.floats(-1.0, 1.0)] * 3),
+    h=st.tuples(st.floats(0.05, 2.0), st.floats(0.05, 2.0)),
+    ends=st.sampled_from(["natural", "clamped"]),
+)
 def test_spline_maximum_is_the_dense_maximum(values, h, ends) -> None:
     spline = ThreeKnotSpline((0.0, h[0], h[0] + h[1]), values, ends)
     _, y = spline.maximum()

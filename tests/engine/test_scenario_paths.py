@@ -17,17 +17,20 @@ def test_paths_name_fields_and_list_elements() -> None:
     assert str(parse_path("body.com_fractions.6")) == "body.com_fractions.6"
 
 
-@pytest.mark.parametrize(("text", "says"), [
-    ("gait", "GROUP.FIELD"),
-    ("gait.d.x.y", "GROUP.FIELD"),
-    ("legs.d", "unknown group 'legs'"),
-    ("gait.speed", "unknown field 'speed' of gait"),
-    ("body.motor_masses", "has 9 values"),
-    ("body.motor_masses.9", "INDEX in 0..8"),
-    ("body.com_fractions.-1", "INDEX in 0..6"),
-    ("gait.d.0", "a single value, not a list"),
-    (3, "must be a string"),
-])
+@pytest.mark.parametrize(
+    ("text", "says"),
+    [
+        ("gait", "GROUP.FIELD"),
+        ("gait.d.x.y", "GROUP.FIELD"),
+        ("legs.d", "unknown group 'legs'"),
+        ("gait.speed", "unknown field 'speed' of gait"),
+        ("body.motor_masses", "has 9 values"),
+        ("body.motor_masses.9", "INDEX in 0..8"),
+        ("body.com_fractions.-1", "INDEX in 0..6"),
+        ("gait.d.0", "a single value, not a list"),
+        (3, "must be a string"),
+    ],
+)
 def test_bad_paths_name_the_field_and_why(text: object, says: str) -> None:
     with pytest.raises(ParameterError) as info:
         parse_path(text, "params[1].path")  # type: ignore[arg-type]

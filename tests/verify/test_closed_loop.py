@@ -28,8 +28,9 @@ from engine.verify.closed_loop import (  # noqa: E402
 from engine.verify.robustness import RobustnessSettings, robustness, run_sample  # noqa: E402
 
 #: The paper's defaults need μ 1.31 at the crutch in stage 1; with these it is feasible.
-FEASIBLE = Scenario(friction=Friction(mu_crutch=2.5, mu_foot=0.6),
-              options=Options(stage2_contacts="legs_welded"))  # the paper's scope (welded legs)
+FEASIBLE = Scenario(
+    friction=Friction(mu_crutch=2.5, mu_foot=0.6), options=Options(stage2_contacts="legs_welded")
+)  # the paper's scope (welded legs)
 NO_FEEDBACK = ControlSettings(stage1=Stage1Gains(omega=0.0), stage2=Stage2Weights(gain=0.0))
 CR = Criteria()
 FIVE_DEG = math.radians(5.0)
@@ -106,8 +107,7 @@ def test_five_degree_trunk_error_stage2_lands_closed_loop_only(nom):
     closed = _run(nom, pert, 2)
     assert closed.success, closed.failed
     assert closed.metrics["landing_error_m"] < 0.1 * CR.landing_tol
-    for off in (_run(nom, pert, 2, closed=False),
-                _run(nominal(FEASIBLE, NO_FEEDBACK), pert, 2)):
+    for off in (_run(nom, pert, 2, closed=False), _run(nominal(FEASIBLE, NO_FEEDBACK), pert, 2)):
         assert not off.success
         assert off.metrics["trunk_error_max_rad"] > CR.trunk_tol
 
@@ -123,9 +123,18 @@ def test_push_in_stage1_is_recovered_closed_loop_only(nom):
 
 
 SETTINGS = RobustnessSettings(
-    samples=2, seed=7, push_search=False,
-    perturbation=Perturbation(mass_error=0.1, length_error=0.01, com_error=0.05,
-                              friction_error=0.01, noise=1e-4, initial_error=0.002))
+    samples=2,
+    seed=7,
+    push_search=False,
+    perturbation=Perturbation(
+        mass_error=0.1,
+        length_error=0.01,
+        com_error=0.05,
+        friction_error=0.01,
+        noise=1e-4,
+        initial_error=0.002,
+    ),
+)
 
 
 @pytest.mark.slow

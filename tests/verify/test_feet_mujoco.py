@@ -45,8 +45,11 @@ def mujoco_feet_wrench(sc: Scenario, q: np.ndarray, qd: np.ndarray, qdd: np.ndar
     "sc",
     [
         Scenario(),
-        Scenario(body=Body(M3=50.0, M4=3.0), crutch=Crutch(M5=1.5, M6=1.5),
-                 gait=Gait(lean=0.1, crutch_lift=0.02)),
+        Scenario(
+            body=Body(M3=50.0, M4=3.0),
+            crutch=Crutch(M5=1.5, M6=1.5),
+            gait=Gait(lean=0.1, crutch_lift=0.02),
+        ),
     ],
     ids=["paper", "ballast"],
 )

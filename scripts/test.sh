@@ -13,8 +13,9 @@ source scripts/lib.sh
 ensure_apt_packages $(test_apt_packages)
 ensure_venv requirements-test.lock
 
-echo "== ruff check ."
+echo "== ruff check . && ruff format --check ."
 .venv/bin/ruff check .
+.venv/bin/ruff format --check .
 
 echo "== pytest"
 marks=()

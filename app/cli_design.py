@@ -15,19 +15,17 @@ input, naming the option; 130 when interrupted.
 from __future__ import annotations
 
 import argparse
-import builtins
-import os
 import signal
 import sys
 import threading
-from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
 from contextlib import ExitStack
 from typing import Any
 
 import orjson
 
-from engine.design import MapFn, design
+from app.executors import batch_map
+from engine.design import design
 from engine.errors import ParameterError
 
 
@@ -54,28 +52,6 @@ def _where(field: str, raw: list[str]) -> str:
         if i < len(raw):
             return f"--free {raw[i]}" + (f": {rest}" if rest else "")
     return {"budget": "--budget", "seed": "--seed", "time_limit": "--time-limit"}.get(field, field)
-
-
-def _dask_map(address: str, stack: ExitStack) -> MapFn:
-    from dask.distributed import Client
-
-    client = stack.enter_context(Client(address))
-
-    def run(fn: Callable[[Any], Any], tasks: Any) -> Iterator[Any]:
-        return iter(client.gather(client.map(fn, list(tasks), pure=False)))
-
-    return run
-
-
-def _map(args: argparse.Namespace, stack: ExitStack) -> MapFn:
-    """A dask cluster's map (``--scheduler``), ``K`` local processes, or in-process for K = 1."""
-    address = args.scheduler or os.environ.get("EXOCRUTCH_DASK_SCHEDULER")
-    if address:
-        return _dask_map(address, stack)
-    workers = args.workers or os.cpu_count() or 1
-    if workers == 1:
-        return builtins.map
-    return stack.enter_context(ProcessPoolExecutor(workers)).map
 
 
 def cmd_design(args: argparse.Namespace) -> int:
@@ -108,7 +84,7 @@ def cmd_design(args: argparse.Namespace) -> int:
             result = design(
                 sc,
                 free,
-                map=_map(args, stack),
+                map=stack.enter_context(batch_map(args.workers, args.scheduler, stop.is_set)),
                 budget=args.budget,
                 seed=args.seed,
                 time_limit=args.time_limit,

@@ -12,15 +12,13 @@ whole-step fixes first. Exit status 2 on bad input, naming the option.
 from __future__ import annotations
 
 import argparse
-import multiprocessing
-import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import orjson
 
+from app.executors import batch_map
 from engine.errors import ParameterError
 from engine.fixes import fixes_dict, nearest_fixes
 
@@ -37,17 +35,15 @@ def cmd_fixes(args: argparse.Namespace) -> int:
         raise _input_error("--fields", exc.reason) from exc
     if args.workers is not None and args.workers < 1:
         raise _input_error("--workers", f"must be at least 1, got {args.workers}")
-    workers = args.workers or os.cpu_count() or 1
     bar = None
     if sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(unit="analysis", file=sys.stderr, desc="fixes")
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(workers, mp_context=context) as pool:
+    with batch_map(args.workers) as pool_map:
 
         def counted(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
-            for result in pool.map(fn, tasks):
+            for result in pool_map(fn, tasks):
                 if bar is not None:
                     bar.update(1)
                 yield result

@@ -111,7 +111,8 @@ def arguments(
 def run(args: argparse.Namespace) -> int:
     """Run the Monte Carlo; 0 done, 1 when the nominal plan is infeasible."""
     from .cli import InputError, load_scenario
-    from .robustness import dask_map, local_map, run_robustness
+    from .executors import batch_map
+    from .robustness import run_robustness
 
     sc = load_scenario(args.scenario, args.set, args.preset)
     request = {
@@ -131,7 +132,6 @@ def run(args: argparse.Namespace) -> int:
     }
     if args.workers < 1:
         raise InputError([item(["workers"], "must be at least 1", "input_error")])
-    mapper = dask_map(args.scheduler) if args.scheduler else local_map(args.workers)
     bar = tqdm(
         total=args.samples + (0 if args.no_push_search else 1),
         unit="run",
@@ -143,7 +143,8 @@ def run(args: argparse.Namespace) -> int:
         bar.update(done - bar.n)
 
     try:
-        result = run_robustness(request, mapper, progress)
+        with batch_map(args.workers, args.scheduler) as mapper:
+            result = run_robustness(request, mapper, progress)
     except ParameterError as exc:
         raise InputError(parameter_items(exc, ())) from exc
     finally:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
 import sys
 import threading
@@ -24,7 +23,7 @@ from typing import Any
 
 import orjson
 
-from app.executors import DaskCluster, Executor, LocalProcesses, chunk_size, ordered_map
+from app.executors import chunk_size, executor_from, ordered_map
 from app.sweeps import points_csv
 from engine.errors import ParameterError
 from engine.sweep import plan_sweep, run_sweep
@@ -74,13 +73,6 @@ def _where(field: str, raw: list[str]) -> str:
     )
 
 
-def _executor(args: argparse.Namespace) -> Executor:
-    address = args.scheduler or os.environ.get("EXOCRUTCH_DASK_SCHEDULER")
-    if address:
-        return DaskCluster(address)
-    return LocalProcesses(args.workers)
-
-
 def cmd_sweep(args: argparse.Namespace) -> int:
     from app.cli import _input_error, _write, load_scenario
 
@@ -100,7 +92,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise _input_error(_where(exc.field, args.param), exc.reason) from exc
     if args.workers is not None and args.workers < 1:
         raise _input_error("--workers", f"must be at least 1, got {args.workers}")
-    executor = _executor(args)
+    executor = executor_from(args.workers, args.scheduler)
     stop = threading.Event()
     bar = None
     if sys.stderr.isatty():

@@ -5,14 +5,17 @@ threads are never forked); ``DaskCluster(address)`` a ``distributed.Client`` of 
 (``dask scheduler`` / ``dask worker tcp://…``; the workers need ExoCrutch installed from the
 same lock, since only the function's name and its plain-data arguments travel).
 
-``ordered_map(executor, cancelled)`` is the ``map`` the engine's batch functions take: results
-in input order, at most a small window of tasks in flight (so a single analysis submitted
-meanwhile waits for one chunk per worker, not the whole sweep), and it stops within
-``POLL_S`` once ``cancelled()`` is true, cancelling what has not started.
+``executor_from(workers, scheduler)`` picks one of the two the way every command does, and
+``batch_map(...)`` gives a command its ``map`` on it. ``ordered_map(executor, cancelled)`` is
+the ``map`` the engine's batch functions take: results in input order, at most a small window
+of tasks in flight (so a single analysis submitted meanwhile waits for one chunk per worker,
+not the whole sweep), and it stops within ``POLL_S`` once ``cancelled()`` is true, cancelling
+what has not started.
 """
 
 from __future__ import annotations
 
+import builtins
 import multiprocessing
 import os
 import threading
@@ -21,6 +24,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from typing import Any, Protocol
 
 #: How often [s] a waiting map looks at its cancel flag.
@@ -100,6 +104,31 @@ class DaskCluster:
 
     def shutdown(self) -> None:
         self.client.close()
+
+
+def executor_from(workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The dask cluster at ``scheduler`` (else ``EXOCRUTCH_DASK_SCHEDULER``) if one is named,
+    else ``workers`` local processes (default: the number of cores)."""
+    address = scheduler or os.environ.get("EXOCRUTCH_DASK_SCHEDULER")
+    return DaskCluster(address) if address else LocalProcesses(workers)
+
+
+@contextmanager
+def batch_map(
+    workers: int | None = None,
+    scheduler: str | None = None,
+    cancelled: Callable[[], bool] = lambda: False,
+) -> Iterator[Callable[[Callable[[Any], Any], Iterable[Any]], Iterator[Any]]]:
+    """The ``map`` a command hands the engine: ``ordered_map`` on ``executor_from(workers,
+    scheduler)``, shut down on exit; ``builtins.map`` in this process for one local worker."""
+    if workers == 1 and not (scheduler or os.environ.get("EXOCRUTCH_DASK_SCHEDULER")):
+        yield builtins.map
+        return
+    executor = executor_from(workers, scheduler)
+    try:
+        yield ordered_map(executor, cancelled)
+    finally:
+        executor.shutdown()
 
 
 def chunk_size(points: int, workers: int) -> int:

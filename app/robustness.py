@@ -5,15 +5,14 @@
 ``request`` is plain JSON: ``scenario`` (partial, merged onto ``preset`` or the paper's) plus the
 settings of ``engine.verify.robustness.RobustnessSettings`` (``samples``, ``seed``,
 ``perturbation``, ``control``, ``criteria``, ``push_search``, ``push_max``, ``push_tol``).
-``map`` runs the samples (``builtins.map``, ``local_map(workers)``, ``dask_map(address)`` or the
-job runner's); ``progress(done, total)`` is called as samples finish.
+``map`` runs the samples (``builtins.map``, ``app.executors.batch_map``'s or the job runner's);
+``progress(done, total)`` is called as samples finish.
 """
 
 from __future__ import annotations
 
 import builtins
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import orjson
@@ -54,32 +53,6 @@ def run_robustness(
     bad input) and run the analysis; returns its JSON result."""
     sc, settings, _ = _resolve(request)
     return robustness(sc, settings, map, progress)
-
-
-def local_map(workers: int) -> Map:
-    """``map`` over ``workers`` local processes (``builtins.map`` for one), results in order."""
-    if workers <= 1:
-        return builtins.map
-
-    def pool_map(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            yield from pool.map(fn, tasks)
-
-    return pool_map
-
-
-def dask_map(address: str) -> Map:
-    """``map`` on the dask scheduler at ``address`` (the workers need this package installed);
-    results in order. To be replaced by the batch runner's map when it lands."""
-
-    def client_map(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
-        from distributed import Client
-
-        with Client(address) as client:
-            for future in client.map(fn, list(tasks), pure=False):
-                yield future.result()
-
-    return client_map
 
 
 def validate(request: Any) -> tuple[int, dict[str, Any]]:

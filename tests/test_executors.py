@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from app.executors import DaskCluster, LocalProcesses, chunk_size, ordered_map
+from app.executors import DaskCluster, LocalProcesses, batch_map, chunk_size, ordered_map
 from engine.params import Sampling, Scenario
 from engine.sweep import plan_sweep, run_sweep
 
@@ -49,7 +49,17 @@ def test_worker_processes_give_the_serial_points(serial: list[dict[str, Any]]) -
     assert [p["limit"] == "error" for p in serial] == [False] * 3 + [True, False, False]
 
 
-def test_dask_local_cluster_gives_the_same_points(serial: list[dict[str, Any]]) -> None:
+def test_batch_map_runs_in_process_for_one_worker_and_in_order_on_processes(monkeypatch) -> None:
+    monkeypatch.delenv("EXOCRUTCH_DASK_SCHEDULER", raising=False)
+    with batch_map(1) as m:
+        assert m is map
+    with batch_map(2) as m:
+        assert m.workers == 2 and list(m(abs, [-3, 2, -1, 5])) == [3, 2, 1, 5]
+
+
+def test_dask_local_cluster_gives_the_same_points(
+    serial: list[dict[str, Any]], monkeypatch: pytest.MonkeyPatch
+) -> None:
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
@@ -60,6 +70,10 @@ def test_dask_local_cluster_gives_the_same_points(serial: list[dict[str, Any]]) 
             got = run_sweep(plan_sweep(FAST, GRID), ordered_map(ex), chunk_size=2)
         finally:
             ex.shutdown()
+        # the variable names the scheduler for every command, even with one local worker
+        monkeypatch.setenv("EXOCRUTCH_DASK_SCHEDULER", cluster.scheduler_address)
+        with batch_map(1) as m:
+            assert m is not map and list(m(abs, [-3, 2, -1])) == [3, 2, 1]
     assert no_timing(got) == serial
 
 

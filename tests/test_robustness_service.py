@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.robustness import local_map, run_robustness
+from app.robustness import run_robustness
 from engine.errors import ParameterError
 
 
@@ -35,20 +35,3 @@ def test_preset_and_scenario_reach_the_analysis():
     out = run_robustness({"scenario": {"friction": {"mu_crutch": 4.0}, **welded}})
     assert [r for r in out["nominal"]["reasons"] if "crutch" in r] == []
     assert any("stance foot" in r for r in out["nominal"]["reasons"])
-
-
-def test_local_map_keeps_order():
-    m = local_map(2)
-    assert list(m(abs, [-3, 2, -1])) == [3, 2, 1]
-    assert local_map(1) is map
-
-
-@pytest.mark.slow
-def test_dask_map_keeps_order_on_a_scheduler():
-    distributed = pytest.importorskip("distributed")
-    from app.robustness import dask_map
-
-    with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
-    ) as cluster:
-        assert list(dask_map(cluster.scheduler_address)(abs, [-3, 2, -1])) == [3, 2, 1]

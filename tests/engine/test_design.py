@@ -16,6 +16,7 @@ from engine.errors import ParameterError, ReachabilityError
 from engine.margin import band, margin
 from engine.params import Scenario, scenario_from_dict
 from engine.pipeline import analyze
+from engine.verify.feet import simulate_feet, verify_feet
 
 REALISTIC = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6}}
 WELDED = {**REALISTIC, "options": {"stage2_contacts": "legs_welded"}}
@@ -102,6 +103,16 @@ def test_whole_body_feasible_step_found_where_one_exists():
     a = check_answer(result)
     assert a.stage2.feasible and a.stage2.executable and a.stage2.contacts == "whole_body"
     assert a.stage2.feet.min_fz >= 0
+    # MuJoCo with real foot contacts and free legs, driven by the returned step's torques
+    # (engine.verify.feet): no sole point lifts or slides, both feet push all the way, and
+    # MuJoCo's verdict is the engine's. (Its per-sample force rows are not asserted here: on
+    # this 0.21 s swing the 36 kg pelvis rings on the soft contacts past the replay's 40 τ
+    # settling time, ~20 N of Fx at 0.03 s, gone by 0.04 s.)
+    replay = simulate_feet(result.scenario, a)
+    assert replay.first_event() is None and replay.down.all()
+    assert min(replay.force[f][:, 1].min() for f in ("rear", "front")) > 0
+    verdict = verify_feet(result.scenario, a).checks[0]
+    assert verdict.name.startswith("feet: MuJoCo's verdict") and verdict.passed
 
 
 def test_no_feasible_step_reports_the_closest_and_what_it_violates():

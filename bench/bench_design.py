@@ -3,9 +3,9 @@ and a 4-parameter design for a 75 kg patient (target: ≤ 60 s on this machine).
 
     .venv/bin/python bench/bench_design.py [--points 24] [--workers 2] [--budget 300]
 
-The 75 kg patient: until the patient builder lands, the paper's segment masses M0…M4 scaled by
-one factor so that the patient's segments (both legs, pelvis, trunk) weigh 75 kg; crutch and
-motors as in the paper; friction μ_crutch 0.8, μ_foot 0.6; stage 2 with the feet
+The 75 kg patient: the patient builder's "male 1.75 m 75 kg" (``engine.anthropometry``: segment
+lengths, masses and centres from the tables; crutch and motors as in the paper); friction
+μ_crutch 0.8, μ_foot 0.6; stage 2 with the feet
 (``whole_body``) and, for comparison, legs welded. Prints absolute times and the ratio
 against the serial run measured in the same run.
 """
@@ -13,27 +13,23 @@ against the serial run measured in the same run.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from scipy.stats import qmc
 
+from app.executors import LocalProcesses, ordered_map
+from engine.anthropometry import PATIENT_PRESETS, Patient, patient_scenario
 from engine.design import DEFAULT_FREE, design, evaluate, resolve_defaults
-from engine.params import Body, Scenario, scenario_from_dict, scenario_to_dict
+from engine.params import Scenario, scenario_from_dict, scenario_to_dict
 
 REALISTIC = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6}}
 
 
 def patient_75kg(contacts: str) -> Scenario:
-    """The paper's body with its segment masses scaled to a 75 kg patient (stand-in)."""
-    b = Body()
-    patient = 2 * (b.M0 + b.M1 + b.M2) + b.M3 + b.M4
-    k = 75.0 / patient
-    body = dataclasses.replace(b, **{m: k * getattr(b, m) for m in ("M0", "M1", "M2", "M3", "M4")})
-    sc = scenario_from_dict({**REALISTIC, "options": {"stage2_contacts": contacts}})
-    return dataclasses.replace(sc, body=body)
+    """The builder's 1.75 m, 75 kg man on the paper's device, realistic friction."""
+    base = scenario_from_dict({**REALISTIC, "options": {"stage2_contacts": contacts}})
+    return patient_scenario(Patient(**PATIENT_PRESETS["male 1.75 m 75 kg"]), base=base)
 
 
 def tasks(sc: Scenario, n: int) -> list:
@@ -61,9 +57,11 @@ def main() -> None:
     work = tasks(sc, args.points)
     rate(map, work[:2])  # warm-up: imports, caches
     serial, a = rate(map, work)
-    with ProcessPoolExecutor(args.workers) as ex:
-        list(ex.map(evaluate, work[: args.workers]))  # start the workers
-        pooled, b = rate(ex.map, work)
+    pool = LocalProcesses(args.workers)
+    pmap = ordered_map(pool)
+    try:
+        list(pmap(evaluate, work[: args.workers]))  # start the workers
+        pooled, b = rate(pmap, work)
         assert a == b, "the pool's results differ from the serial ones"
         print(
             f"evaluations/s on the paper's body, {args.points} LHS points of the default "
@@ -73,7 +71,7 @@ def main() -> None:
         for contacts in ("whole_body", "legs_welded"):
             patient = patient_75kg(contacts)
             t0 = time.perf_counter()
-            r = design(patient, map=ex.map, budget=args.budget, seed=0)
+            r = design(patient, map=pmap, budget=args.budget, seed=0)
             dt = time.perf_counter() - t0
             values = ", ".join(f"{f.path} {v:.4g}" for f, v in zip(r.free, r.values, strict=True))
             print(
@@ -82,6 +80,8 @@ def main() -> None:
                 f"stopped: {r.stopped}); feasible {r.feasible}, margin {r.margin:.4g}, "
                 f"binding {r.binding.code}; {values}"
             )
+    finally:
+        pool.shutdown()
 
 
 if __name__ == "__main__":

@@ -8,12 +8,15 @@ clean clone of this repository (its committed state). Inside it, as root:
 2. ``bash scripts/test.sh <smoke subset>`` installs the Debian packages and
    ``requirements-test.lock`` and runs the lock check plus one engine, one API and one browser
    test (the whole suite runs once, on the host; a second full run would double CI's time).
+   ``EXOCRUTCH_BARE_DEBIAN_SUITE=full`` runs the whole suite there instead (by hand, not in CI:
+   ~30 min more; the container tests themselves excepted, podman does not nest here).
 3. Every shared library that the venv's compiled modules, Playwright's node driver and Chromium
    load is found (``ldd``): the apt list in ``scripts/lib.sh`` is complete.
 
 The host's pip and apt download caches are mounted to save downloads; they change no version.
 """
 
+import os
 import re
 import shutil
 import subprocess
@@ -33,7 +36,9 @@ from container_helpers import (
     podman,
 )
 
-pytestmark = [pytest.mark.container, pytest.mark.slow, pytest.mark.timeout(2400)]
+#: "full": the whole suite in the container instead of SMOKE (module doc).
+FULL = os.environ.get("EXOCRUTCH_BARE_DEBIAN_SUITE") == "full"
+pytestmark = [pytest.mark.container, pytest.mark.slow, pytest.mark.timeout(7200 if FULL else 2400)]
 
 SMOKE = [
     "tests/test_lock.py",
@@ -131,16 +136,18 @@ def test_run_command_serves_the_page_then_test_command_passes(debian, free_port)
     tests = inside(
         name,
         f"cd {CHECKOUT} && EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh "
-        f"-p no:cacheprovider {' '.join(SMOKE)}",
+        f"-p no:cacheprovider {'' if FULL else ' '.join(SMOKE)}",
         logs / "test.log",
-        timeout_s=1500,
+        timeout_s=6000 if FULL else 1500,
     )
     test_s = time.monotonic() - start
     assert tests.returncode == 0, f"scripts/test.sh exited {tests.returncode}:\n{tests.stdout}"
     log = (logs / "test.log").read_text()
     summary = re.findall(r"^=*\s*(\d+ passed.*)$", log, flags=re.M)
     assert summary and "skipped" not in summary[-1], tests.stdout  # the browser test ran
-    print(f"\nbare Debian: run.sh until healthy {run_s:.0f} s, test.sh smoke {test_s:.0f} s")
+    suite = "whole suite" if FULL else "smoke"
+    print(f"\nbare Debian: run.sh until healthy {run_s:.0f} s, test.sh {suite} {test_s:.0f} s")
+    print(summary[-1])
 
 
 def test_every_shared_library_is_found(debian) -> None:

@@ -9,7 +9,7 @@ done/total and the finished items in that range), cancelled (``DELETE /jobs/{id}
 from __future__ import annotations
 
 import threading
-from functools import partial
+from functools import cache, partial
 from typing import Annotated, Any
 
 from fastapi import APIRouter, FastAPI, Path, Query, Request
@@ -29,17 +29,13 @@ from .deps import ComputeDep, SettingsDep, cached_analysis
 from .errors import ApiError, engine_errors, item, responses
 
 router = APIRouter(tags=["jobs"])
-_PROCESSES: dict[int, LocalProcesses] = {}
-_LOCK = threading.Lock()
 
 
+@cache
 def local_processes(workers: int) -> LocalProcesses:
     """The worker processes of this server (one pool per count, shared by the apps of one
-    process, e.g. test clients; they end with the process)."""
-    with _LOCK:
-        if workers not in _PROCESSES:
-            _PROCESSES[workers] = LocalProcesses(workers)
-        return _PROCESSES[workers]
+    process, e.g. test clients; they end with the process). Called while apps are set up."""
+    return LocalProcesses(workers)
 
 
 def install(app: FastAPI, settings: Settings) -> None:

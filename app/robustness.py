@@ -49,11 +49,12 @@ def run_robustness(
     request: dict[str, Any],
     map: Map = builtins.map,  # an executor's map, named as the builtin
     progress: Progress | None = None,
+    stopped: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
     """Resolve the scenario and settings of ``request`` (``ParameterError`` naming the field on
-    bad input) and run the analysis; returns its JSON result."""
+    bad input) and run the analysis; returns its JSON result (``stopped``: as the engine's)."""
     sc, settings, _ = _resolve(request)
-    return robustness(sc, settings, map, progress)
+    return robustness(sc, settings, map, progress, stopped)
 
 
 def local_map(workers: int) -> Map:
@@ -100,7 +101,8 @@ def run(
     cancelled: Callable[[], bool],
 ) -> dict[str, Any]:
     """Run the analysis on the job runner's ``map``; each sampled plant's runs are stored as
-    the job's item ``index`` as it finishes (without the traces), the result is the summary."""
+    the job's item ``index`` as it finishes (without the traces), the result is the summary
+    (of the runs finished before a cancel, without the worst run and the push search)."""
 
     def reporting_map(fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
         for out in map(fn, tasks):
@@ -108,7 +110,7 @@ def run(
                 progress({out["index"]: plain({k: v for k, v in out.items() if k != "traces"})})
             yield out
 
-    return plain(run_robustness(request, reporting_map))
+    return plain(run_robustness(request, reporting_map, stopped=cancelled))
 
 
 def plain(value: Any) -> Any:

@@ -52,3 +52,23 @@ def test_dask_map_keeps_order_on_a_scheduler():
         n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
     ) as cluster:
         assert list(dask_map(cluster.scheduler_address)(abs, [-3, 2, -1])) == [3, 2, 1]
+
+
+def test_a_map_that_ends_early_summarises_the_finished_runs():
+    """A cancelled job's map stops yielding: the summary covers the runs it gave (their success
+    rate is theirs alone), the worst run and push search are skipped once ``stopped``."""
+    feasible = {
+        "friction": {"mu_crutch": 2.5, "mu_foot": 0.6},
+        "options": {"stage2_contacts": "legs_welded"},
+    }
+
+    def first_only(fn, tasks):
+        return map(fn, list(tasks)[:1])
+
+    request = {"scenario": feasible, "samples": 3, "seed": 1, "push_search": True}
+    out = run_robustness(request, first_only, stopped=lambda: True)
+    assert out["completed"] == 1 and [r["index"] for r in out["runs"]] == [0]
+    assert out["closed_loop"]["success_rate"] == float(out["runs"][0]["closed_loop"]["success"])
+    assert out["worst_run"] is None and out["largest_push_n_s"] is None
+    none = run_robustness(request, lambda fn, tasks: iter(()), stopped=lambda: True)
+    assert none["completed"] == 0 and none["closed_loop"] is None and none["runs"] == []

@@ -65,6 +65,7 @@ _ASSETS = {
     "fixes.js": "application/javascript",
     "design.js": "application/javascript",
     "sweep.js": "application/javascript",
+    "robustness.js": "application/javascript",
     "workflow.js": "application/javascript",
     "compare.js": "application/javascript",
     "app.css": "text/css",

@@ -254,9 +254,12 @@ def robustness(
     settings: RobustnessSettings,
     map: Map = builtins.map,  # the caller's executor, named as the builtin
     progress: Progress | None = None,
+    stopped: Callable[[], bool] | None = None,
 ) -> dict[str, Any]:
     """The robustness analysis of ``sc`` (module doc); ``progress(done, total)`` after each
-    sample (the push bisection counts as the last step)."""
+    sample (the push bisection counts as the last step). A ``map`` may end early (a cancelled
+    job): the summary then covers the ``completed`` runs, and once ``stopped()`` is true the
+    worst run and the push search are skipped (None)."""
     st = settings
     nom = nominal(sc, st.control)
     total = st.samples + (1 if st.push_search else 0)
@@ -283,11 +286,18 @@ def robustness(
     done.sort(key=lambda r: r["index"])  # a map may deliver out of order (e.g. as completed)
     traces = [r.pop("traces") for r in done]
     runs = done
+    out["completed"] = len(runs)
+    out.update(open_loop=None, closed_loop=None, worst_run=None, largest_push_n_s=None)
+    if not runs:
+        out["runs"] = []
+        return out
     for loop in ("open_loop", "closed_loop"):
         out[loop] = summary(runs, loop)
         out[loop]["envelopes"] = envelopes(nom, [tr[loop] for tr in traces])
+    if stopped is not None and stopped():
+        out["runs"] = runs
+        return out
     out["worst_run"] = worst_run(nom, st, runs)
-    out["largest_push_n_s"] = None
     if st.push_search:
         out["largest_push_n_s"] = {
             "closed_loop": largest_push(nom, st, True),

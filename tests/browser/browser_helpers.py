@@ -59,6 +59,17 @@ def scene_frame(page):
     return page.frame_locator("iframe#scene")
 
 
+def load_friction_options(page, patch: dict) -> None:
+    """Show the page's scenario with ``patch``'s ``friction`` and ``options`` (merged onto the
+    options) in the main view and wait until it is analysed."""
+    page.evaluate(
+        """(w) => window.exo.load({...window.exo.values, friction: w.friction,
+        options: {...window.exo.values.options, ...w.options}})""",
+        patch,
+    )
+    page.wait_for_function("() => window.exo.idle()")
+
+
 def dismiss_scene_notices(page) -> None:
     """Close viser's 'software WebGL' notice (headless chromium renders WebGL in software)."""
     frame = scene_frame(page)

@@ -6,7 +6,7 @@ loading the scenario into the main view."""
 from __future__ import annotations
 
 import pytest
-from browser_helpers import Console, open_app
+from browser_helpers import Console, load_friction_options, open_app
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -19,12 +19,7 @@ WELDED = {
 def test_find_a_feasible_step_and_use_it(page, live, artifacts):
     console = Console(page)
     open_app(page, live)
-    page.evaluate(
-        """(w) => window.exo.load({...window.exo.values, friction: w.friction,
-        options: {...window.exo.values.options, ...w.options}})""",
-        WELDED,
-    )
-    page.wait_for_function("() => window.exo.idle()")
+    load_friction_options(page, WELDED)
     page.get_by_test_id("design-open").click()
     panel = page.get_by_test_id("design-panel")
     assert panel.is_visible()

@@ -94,13 +94,30 @@ class Stage2Weights:
 
 
 @dataclass(frozen=True)
+class LegGains:
+    """Stage 2 with the feet on the ground (``options.stage2_contacts = "whole_body"``, MODEL.md
+    N-C8): the knees and hips get the whole-body plan's leg torques (``stage2.feet.leg_tau``) as
+    feedforward at the control rate, and a joint servo about the frozen pose at the physics rate
+    (the drive's inner loop): stiffness ω²·m_i, damping 2ζω·m_i with m_i the joint's diagonal
+    entry of the nominal mass matrix there. ``omega`` [rad/s] (0 = feedforward only), ``zeta``."""
+
+    omega: float = 20.0
+    zeta: float = 1.0
+
+    def __post_init__(self) -> None:
+        _nonnegative("control.legs.omega", self.omega)
+        _nonnegative("control.legs.zeta", self.zeta)
+
+
+@dataclass(frozen=True)
 class ControlSettings:
     """``rate_hz``: the controller's update rate (the physics steps several times per period);
-    ``stage1`` gains, ``stage2`` weights."""
+    ``stage1`` gains, ``stage2`` weights, ``legs`` (the whole-body stage 2's leg hold)."""
 
     rate_hz: float = 1000.0
     stage1: Stage1Gains = Stage1Gains()
     stage2: Stage2Weights = Stage2Weights()
+    legs: LegGains = LegGains()
 
     def __post_init__(self) -> None:
         _positive("control.rate_hz", self.rate_hz)

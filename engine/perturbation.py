@@ -9,7 +9,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from .control import ControlSettings, Stage1Gains, Stage2Weights
+from .control import ControlSettings, LegGains, Stage1Gains, Stage2Weights
 from .errors import ParameterError
 from .params import _in_range
 
@@ -73,9 +73,11 @@ class Criteria:
     """Success thresholds. Stage 1: the tip slides at most ``slip_tol`` [m] and rises at most
     ``lift_tol`` [m] (no slip, no lift). Stage 2: the tip lands within ``landing_tol`` [m] of
     the planned point and never dips below the ground by more than ``clearance_tol`` [m]. Both:
-    the trunk angle stays within ``trunk_tol`` [rad] of its plan. A rollout whose joint error
-    exceeds ``abort_error`` [rad, m] is stopped (it has diverged). Saturated inputs are not a
-    failure: their share of time is reported."""
+    the trunk angle stays within ``trunk_tol`` [rad] of its plan. With the feet on the ground
+    (whole-body stage 2) no sole point rises more than ``foot_lift_tol`` [m] or slides more than
+    ``foot_slide_tol`` [m] (``engine.verify.feet``'s LIFT_TOL, SLIDE_TOL). A rollout whose
+    joint error exceeds ``abort_error`` [rad, m] is stopped (it has diverged). Saturated
+    inputs are not a failure: their share of time is reported."""
 
     slip_tol: float = 0.005
     lift_tol: float = 0.002
@@ -83,6 +85,8 @@ class Criteria:
     clearance_tol: float = 0.002
     trunk_tol: float = 0.1
     abort_error: float = 1.0
+    foot_lift_tol: float = 1e-3
+    foot_slide_tol: float = 1e-4
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -152,4 +156,5 @@ _NESTED = {
     (RobustnessSettings, "criteria"): Criteria,
     (ControlSettings, "stage1"): Stage1Gains,
     (ControlSettings, "stage2"): Stage2Weights,
+    (ControlSettings, "legs"): LegGains,
 }

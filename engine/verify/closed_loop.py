@@ -7,11 +7,16 @@ controllers of ``engine.control`` use the nominal model. Scope: the paper's (leg
 * stage 1: the stance foot is the fixed root; the crutch tip touches the ground through the
   exported sphere–plane contact (friction ``friction.mu_crutch``, implicitfast, ≤ 0.2 ms steps);
   slip and lift-off are measured from the tip's motion;
-* stage 2: legs and pelvis welded at the planned stage-1 final pose (A22), contacts off; the tip
-  must stay above the ground and land at the planned point.
+* stage 2, scope ``"legs_welded"``: legs and pelvis welded at the planned stage-1 final pose
+  (A22), contacts off; the tip must stay above the ground and land at the planned point;
+* stage 2, scope ``"whole_body"`` (``options.stage2_contacts`` of the scenario): the free-legged
+  plant of ``engine.verify.feet`` (root at the rear foot, soles on the floor through MuJoCo
+  contacts, settled first), the knees and hips driven by the whole-body plan's leg torques plus
+  PD on the frozen pose (``control.LegGains``, MODEL.md N-C8, in both loops: open vs closed
+  compares the crutch's control); success also needs the feet down (no sole point rises more
+  than ``criteria.foot_lift_tol`` or slides more than ``foot_slide_tol``).
 
-Feet contacts (the whole-body stage-2 model) would be a further ``Scope``; only
-``"legs_welded"`` exists now. The controller runs once per control period (``rate_hz``) on a
+The controller runs once per control period (``rate_hz``) on a
 measurement delayed by ``delay`` and corrupted by Gaussian noise; the physics takes
 ``mj_step(..., nstep)`` steps between updates (a Python call per 0.1 ms step would cost
 ~30 µs each). Each stage is its own rollout from its planned initial state (plus the sampled
@@ -34,15 +39,20 @@ from .. import dynamics, kinematics
 from ..control import TVLQR, ControlSettings, Stage1Controller, tvlqr
 from ..errors import ParameterError
 from ..export import ACTUATOR_NAMES, STAGE2_JOINTS, TIP_RADIUS
+from ..feet import HELD_JOINTS, LEG_JOINT_NAMES
 from ..model import ChainModel, full_model, reduced_model
 from ..params import JOINT_NAMES, Scenario
 from ..perturbation import Criteria, Perturbation
 from ..pipeline import analyze
 from ..stage1 import Stage1Result, crutch_ik, sc_tip
 from ..stage2 import Stage2Result
+from . import feet
 from .mj import addresses, full_mass_matrix, load
 
-Scope = Literal["legs_welded"]
+Scope = Literal["legs_welded", "whole_body"]
+#: The whole-body stage 2's measured joints and driven actuators (knees and hips, then the crutch).
+FEET_JOINTS = (*HELD_JOINTS, *STAGE2_JOINTS)
+FEET_ACTUATORS = ("tau2l", "tau3l", "tau3r", "tau2r", "tau5", "f6")
 #: Largest physics step [s]: the tip contact's time constant (0.5 ms) is 2.5 steps (MuJoCo asks
 #: for ≥ 2). Against 0.1 ms (the export's default) the stage-1 metrics agree to 3 digits
 #: (zero perturbation, 5° trunk error, a sampled plant) at half the cost.
@@ -56,7 +66,10 @@ class Nominal:
     """The plan at the control rate and the controllers' data, from the nominal scenario:
     ``feasible`` and ``reasons`` (why not), ``stage1`` (eq. 21 at the ticks), ``stage2`` (the
     time-scaled trajectory), ``lqr`` (None when stage 2 is infeasible), the 7 stage-1 bounds,
-    the joint-friction scale (9,) and the frozen legs (3,)."""
+    the joint-friction scale (9,) and the frozen legs (3,); the stage-2 ``scope``, and for
+    ``"whole_body"`` the stage-1 final pose ``q_final`` (9,), the knee and hip feedforward
+    ``leg_ff`` (K, 4) (held intervals' midpoints) and the joint servos' ``leg_kp`` [N·m/rad],
+    ``leg_kd`` [N·m·s/rad] (4,)."""
 
     scenario: Scenario
     control: ControlSettings
@@ -68,6 +81,11 @@ class Nominal:
     bound1: np.ndarray
     friction_scale: np.ndarray
     legs: np.ndarray
+    scope: Scope = "legs_welded"
+    q_final: np.ndarray | None = None
+    leg_ff: np.ndarray | None = None
+    leg_kp: np.ndarray | None = None
+    leg_kd: np.ndarray | None = None
 
     @property
     def period(self) -> float:
@@ -100,15 +118,13 @@ def feasibility(sc: Scenario, s1: Stage1Result, s2: Stage2Result) -> tuple[str, 
 
 
 @lru_cache(maxsize=4)
-def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded") -> Nominal:
+def nominal(sc: Scenario, control: ControlSettings) -> Nominal:
     """The nominal plan sampled at ``control.rate_hz`` and the stage-2 TVLQR (cached per
-    process: every Monte-Carlo sample of one request shares it)."""
-    if getattr(sc.options, "stage2_contacts", "legs_welded") != "legs_welded" or (
-        scope != "legs_welded"
-    ):
-        raise ParameterError(
-            "options.stage2_contacts", "the robustness plant supports the legs-welded scope only"
-        )
+    process: every Monte-Carlo sample of one request shares it); the stage-2 plant's scope is
+    the scenario's ``options.stage2_contacts``."""
+    scope = sc.options.stage2_contacts
+    if scope not in ("legs_welded", "whole_body"):
+        raise ParameterError("options.stage2_contacts", f"no robustness plant for {scope!r}")
     sc = dataclasses.replace(sc, sampling=dataclasses.replace(sc.sampling, rate_hz=control.rate_hz))
     an = analyze(sc)
     s1, s2 = an.stage1, an.stage2
@@ -123,7 +139,24 @@ def nominal(sc: Scenario, control: ControlSettings, scope: Scope = "legs_welded"
             an.setup.model, s2.t, s2.q, s2.qd, u, control.stage2, np.array([b.tau5_max, b.f6_max])
         )
     why = feasibility(sc, s1, s2)
-    return Nominal(sc, control, not why, why, s1, s2, lqr, bound1, scale, mo.q[-1, :3].copy())
+    nom = Nominal(sc, control, not why, why, s1, s2, lqr, bound1, scale, mo.q[-1, :3].copy())
+    if scope == "whole_body" and s2.feasible and s2.feet is not None:
+        q_final = np.asarray(an.setup.q_full_final, dtype=float)
+        legs = [JOINT_NAMES.index(j) for j in HELD_JOINTS]
+        M_ll = np.diag(dynamics.mass_matrix(an.model, q_final[None])[0])[legs]
+        g = control.legs
+        ff = s2.feet.leg_tau[:, [LEG_JOINT_NAMES.index(j) for j in HELD_JOINTS]]
+        nom = dataclasses.replace(
+            nom,
+            scope=scope,
+            q_final=q_final,
+            leg_ff=np.vstack([0.5 * (ff[:-1] + ff[1:]), ff[-1:]]),
+            leg_kp=g.omega**2 * M_ll,
+            leg_kd=2 * g.zeta * g.omega * M_ll,
+        )
+    elif scope == "whole_body":
+        nom = dataclasses.replace(nom, scope=scope)
+    return nom
 
 
 class NominalTerms:
@@ -225,8 +258,10 @@ def sample_plant(nom: Nominal, pert: Perturbation, rng: np.random.Generator | No
 @dataclass(frozen=True)
 class Rollout:
     """One stage's rollout: ticks ``t`` (K,), joints ``q`` (K, n), the ``tip`` (K, 2), the
-    applied efforts ``u`` (K − 1, m), ``metrics`` (floats), ``failed`` (criteria names) and
-    ``success``. After an abort (diverged), q and tip are NaN."""
+    applied efforts ``u`` (K − 1, m) of the actuators ``names`` with their ``bound`` (m,),
+    ``metrics`` (floats), ``failed`` (criteria names), ``success`` and ``extra`` series (the
+    whole-body stage 2: the ground's force on each foot ``feet_force`` (K, 2, 2), feet rear,
+    front × (x, z) [N]). After an abort (diverged), q, tip and the series are NaN."""
 
     stage: int
     closed: bool
@@ -236,6 +271,9 @@ class Rollout:
     u: np.ndarray
     metrics: dict[str, float]
     failed: tuple[str, ...]
+    names: tuple[str, ...] = ACTUATOR_NAMES
+    bound: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -269,18 +307,27 @@ def _simulate(
     seed: int,
     ref_q: np.ndarray,
     abort: float,
+    *,
+    max_step: float = MAX_STEP,
+    settled: bool = False,
+    observe: Any = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The control loop: at each tick the law sees the delayed, noisy state and its output is
-    held for ``nstep`` physics steps. Returns q (K, n) (NaN after an abort) and u (K − 1, m)."""
+    held for ``nstep`` physics steps of at most ``max_step``. The start is (q0, q̇0) with every
+    other coordinate 0, or (``settled``) the data's state with q̇0 written over the joints'
+    rates. ``observe(k)`` (optional) runs at every tick after the state is read; True stops
+    the rollout. Returns q (K, n) (NaN after an abort) and u (K − 1, m)."""
     qa, va = addresses(model, joints)
     act = [model.actuator(n).id for n in actuators]
     trunk = model.body("trunk").id
     dt = float(t[1] - t[0])
-    nstep = max(1, math.ceil(dt / MAX_STEP - 1e-9))
+    nstep = max(1, math.ceil(dt / max_step - 1e-9))
     model.opt.timestep = dt / nstep
-    data.qpos[:] = 0.0
-    data.qvel[:] = 0.0
-    data.qpos[qa], data.qvel[va] = q0, qd0
+    if not settled:
+        data.qpos[:] = 0.0
+        data.qvel[:] = 0.0
+        data.qpos[qa] = q0
+    data.qvel[va] = qd0
     mujoco.mj_forward(model, data)
     K, n = len(t), len(joints)
     q = np.full((K, n), np.nan)
@@ -293,9 +340,10 @@ def _simulate(
     bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
     for k in range(K):
         q[k], qd[k] = data.qpos[qa], data.qvel[va]
+        stop = observe is not None and observe(k)
         if k == K - 1:
             break
-        if data.warning[bad].number or not np.abs(q[k] - ref_q[k]).max() <= abort:  # or NaN
+        if stop or data.warning[bad].number or not np.abs(q[k] - ref_q[k]).max() <= abort:
             q[k:], qd[k:] = np.nan, np.nan
             break
         j = max(k - lag, 0)
@@ -393,18 +441,19 @@ def rollout_stage1(
         failed.append("lift")
     if not m["trunk_error_max_rad"] <= criteria.trunk_tol:
         failed.append("trunk")
-    return Rollout(1, closed, mo.t, q, tips, u, m, tuple(failed))
+    return Rollout(1, closed, mo.t, q, tips, u, m, tuple(failed), ACTUATOR_NAMES, nom.bound1)
 
 
 def rollout_stage2(
     nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria, closed: bool
 ) -> Rollout:
-    """Stage 2 on the plant (legs welded at the planned stage-1 final pose, contacts off):
-    closed loop (TVLQR) or open loop (u0(t)); from the planned (q(s0), q′(s0)ṡ0) plus the
-    plant's error."""
+    """Stage 2 on the plant of the nominal's scope (module doc): closed loop (TVLQR) or open
+    loop (u0(t)); from the planned (q(s0), q′(s0)ṡ0) plus the plant's error."""
     s2, lqr = nom.stage2, nom.lqr
     if lqr is None:
         raise ValueError("stage 2 is infeasible: no trajectory to track")
+    if nom.scope == "whole_body":
+        return _rollout_stage2_feet(nom, plant, pert, criteria, closed)
     sc = plant.scenario
     model, data = load(sc, frozen_legs=nom.legs, integrator="RK4")
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
@@ -421,13 +470,7 @@ def rollout_stage2(
             return lqr.u0[k]
 
     pm = _reduced(sc, nom)
-    q0 = s2.q[0] + plant.initial2
-    z = np.zeros((1, 3))
-    tip0 = s2.tip_desired[:1]
-    th5, d6 = crutch_ik(
-        pm, (q0[None], z, z), (tip0, tip0 * 0, tip0 * 0), sc, pm.index("shoulder"), 0
-    )
-    q0[1], q0[2] = th5[0][0], d6[0][0]  # the tip leaves from its planned ground point
+    q0 = _stage2_start(nom, plant, pm)
     q, u = _simulate(
         model,
         data,
@@ -445,17 +488,39 @@ def rollout_stage2(
     )
     tips = kinematics.positions(pm, np.nan_to_num(q), np.array([pm.index("tip")]))[:, 0]
     tips[np.isnan(q[:, 0])] = np.nan
+    m, failed = _stage2_metrics(nom, q[:, 0], tips, criteria)
+    m.update(_effort_metrics(u, lqr.bound, ("tau5", "f6")))
+    return Rollout(2, closed, s2.t + t0, q, tips, u, m, failed, ("tau5", "f6"), lqr.bound)
+
+
+def _stage2_start(nom: Nominal, plant: Plant, pm: ChainModel) -> np.ndarray:
+    """(θ4, θ5, d6) at the swing's start: the plan's plus the plant's error, with θ5, d6
+    re-solved so the tip leaves from its planned ground point on the plant's geometry ``pm``."""
+    s2, sc = nom.stage2, plant.scenario
+    q0 = s2.q[0] + plant.initial2
+    z = np.zeros((1, 3))
+    tip0 = s2.tip_desired[:1]
+    th5, d6 = crutch_ik(
+        pm, (q0[None], z, z), (tip0, tip0 * 0, tip0 * 0), sc, pm.index("shoulder"), 0
+    )
+    q0[1], q0[2] = th5[0][0], d6[0][0]
+    return q0
+
+
+def _stage2_metrics(
+    nom: Nominal, theta4: np.ndarray, tips: np.ndarray, criteria: Criteria
+) -> tuple[dict[str, float], tuple[str, ...]]:
+    """Stage 2's tip and trunk metrics and failed criteria from θ4 (K,) and the tip (K, 2)."""
+    s2 = nom.stage2
     err = np.hypot(*(tips - s2.tip_desired).T)
-    trunk = np.abs(q[:, 0] - s2.q[:, 0])
     m = {
         "tip_error_max_m": _nanmax(err),
         "landing_error_m": float(err[-1]),
         "clearance_min_m": float(np.nanmin(tips[:, 1])) if np.isfinite(tips).any() else math.nan,
-        "trunk_error_max_rad": _nanmax(trunk),
-        **_effort_metrics(u, lqr.bound, ("tau5", "f6")),
+        "trunk_error_max_rad": _nanmax(np.abs(theta4 - s2.q[:, 0])),
     }
     failed = []
-    if np.isnan(q[-1, 0]):
+    if np.isnan(theta4[-1]):
         failed.append("diverged")
     if not m["landing_error_m"] <= criteria.landing_tol:
         failed.append("landing")
@@ -463,7 +528,102 @@ def rollout_stage2(
         failed.append("clearance")
     if not m["trunk_error_max_rad"] <= criteria.trunk_tol:
         failed.append("trunk")
-    return Rollout(2, closed, s2.t + t0, q, tips, u, m, tuple(failed))
+    return m, tuple(failed)
+
+
+def _rollout_stage2_feet(
+    nom: Nominal, plant: Plant, pert: Perturbation, criteria: Criteria, closed: bool
+) -> Rollout:
+    """Stage 2 on the free-legged plant with foot contacts (``feet.feet_model`` of the plant's
+    scenario, settled at the swing's start pose, knees and hips not held by equalities): the
+    crutch by TVLQR (closed) or u0 (open), the knees and hips by the plan's leg torques + PD on
+    the frozen pose (both loops; N-C8). The tip is MuJoCo's site; the feet are measured at every
+    tick (``feet.sole_state``)."""
+    s2, lqr, sc = nom.stage2, nom.lqr, plant.scenario
+    assert lqr is not None and nom.q_final is not None and nom.leg_ff is not None
+    q_start = nom.q_final.copy()
+    q_start[3:6] = _stage2_start(nom, plant, _reduced(sc, nom))
+    fm = feet.feet_model(sc, nom.q_final, q_start, hold_legs=False)
+    model, data = fm.model, fm.data
+    _, va = addresses(model)
+    model.dof_frictionloss[va] = plant.friction
+    legs = [JOINT_NAMES.index(j) for j in HELD_JOINTS]
+    q_legs = nom.q_final[legs]
+    # The joint servo of each knee and hip: a spring–damper about the frozen pose at the physics
+    # rate (MuJoCo's passive joint stiffness and damping), the plan's torques as feedforward.
+    ids = [model.joint(j).id for j in HELD_JOINTS]
+    qa_l, va_l = addresses(model, HELD_JOINTS)
+    model.jnt_stiffness[ids] = nom.leg_kp
+    model.qpos_spring[qa_l] = q_legs
+    model.dof_damping[va_l] = nom.leg_kd
+    ff = nom.leg_ff
+    bound = np.concatenate([np.full(4, nom.scenario.bounds.tau5_max), lqr.bound])
+
+    def law(k: int, q: np.ndarray, qd: np.ndarray, j: int) -> np.ndarray:
+        crutch = lqr(k, np.concatenate([q[4:], qd[4:]]), j) if closed else lqr.u0[k]
+        return np.concatenate([ff[k], crutch])
+
+    K = len(s2.t)
+    tips = np.full((K, 2), np.nan)
+    force = np.full((K, 2, 2), np.nan)
+    lift, slide = np.full(K, np.nan), np.full(K, np.nan)
+    tip_id = model.site("crutch_tip").id
+
+    def observe(k: int) -> bool:
+        mujoco.mj_forward(model, data)
+        fk, _, lk, sk = feet.sole_state(fm)
+        force[k] = [fk[f] for f in feet.FEET]
+        lift[k], slide[k] = max(lk.values()), max(sk.values())
+        tips[k] = data.site_xpos[tip_id][[0, 2]]
+        return lift[k] > feet.STOP_LIFT  # the body is falling
+
+    ref = np.column_stack([np.tile(q_legs, (K, 1)), s2.q])
+    t0 = float(nom.stage1.motion.t[-1])
+    q, u = _simulate(
+        model,
+        data,
+        FEET_JOINTS,
+        FEET_ACTUATORS,
+        q_start[[JOINT_NAMES.index(j) for j in FEET_JOINTS]],
+        np.concatenate([np.zeros(4), s2.qd[0]]),
+        s2.t,
+        law,
+        _push_force(nom, pert, s2.t + t0),
+        pert,
+        plant.noise_seed + 1,
+        ref,
+        criteria.abort_error,
+        max_step=feet.MAX_STEP,
+        settled=True,
+        observe=observe,
+    )
+    gone = np.isnan(q[:, 0])
+    tips[gone], force[gone], lift[gone], slide[gone] = np.nan, np.nan, np.nan, np.nan
+    m, failed = _stage2_metrics(nom, q[:, 4], tips, criteria)
+    m.update(
+        feet_lift_max_m=_nanmax(lift),
+        feet_slide_max_m=_nanmax(slide),
+        feet_fz_min_n=float(np.nanmin(force[..., 1])) if (~gone).any() else math.nan,
+        **_effort_metrics(u, bound, FEET_ACTUATORS),
+    )
+    extra = []
+    if not m["feet_lift_max_m"] <= criteria.foot_lift_tol:
+        extra.append("feet_lift")
+    if not m["feet_slide_max_m"] <= criteria.foot_slide_tol:
+        extra.append("feet_slide")
+    return Rollout(
+        2,
+        closed,
+        s2.t + t0,
+        q,
+        tips,
+        u,
+        m,
+        failed + tuple(extra),
+        FEET_ACTUATORS,
+        bound,
+        {"feet_force": force},
+    )
 
 
 def _reduced(sc: Scenario, nom: Nominal) -> ChainModel:

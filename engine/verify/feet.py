@@ -212,23 +212,33 @@ class FeetReplay:
         return best
 
 
-def simulate_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> FeetReplay:
-    """Replay ``an.stage2`` (it must have a trajectory) with free legs and foot contacts."""
-    s2 = an.stage2
-    if not s2.has_trajectory or s2.feet is None:
-        raise ValueError("simulate_feet: stage 2 has no trajectory to replay")
-    q_legs = np.asarray(an.setup.q_full_final, dtype=float)
-    q0 = q_legs.copy()
-    q0[3:6] = s2.q[0]
+@dataclass(frozen=True)
+class FeetModel:
+    """The free-legged stage-2 plant after settling on its soles (``feet_model``): MuJoCo's
+    ``model`` and ``data``, the sole geoms ``gid`` (name → id), ``foot_of`` (geom id → foot)
+    and each sole point's x after settling ``x0`` (name → m)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    gid: dict[str, int]
+    foot_of: dict[int, str]
+    x0: dict[str, float]
+
+
+def feet_model(
+    sc: Scenario,
+    q_legs: np.ndarray,
+    q0: np.ndarray,
+    *,
+    max_step: float = MAX_STEP,
+    hold_legs: bool = True,
+) -> FeetModel:
+    """``feet_mjcf(sc, q_legs, q0)`` settled on its soles for ``SETTLE_S`` with every joint held
+    at ``q0`` (9,), then released; ``hold_legs`` keeps the knees and hips held by their joint
+    equalities (the replay's stiff hold; off: the caller drives them). Velocities are zero."""
     model = mujoco.MjModel.from_xml_string(feet_mjcf(sc, q_legs, q0))
     data = mujoco.MjData(model)
-    qa, va = addresses(model, JOINT_NAMES)
-    ra, _ = addresses(model, ROOT)
-    act = {n: model.actuator(n).id for n in ("tau5", "f6", "tau2l", "tau3l", "tau3r", "tau2r")}
-    held_act = [act[n] for n in ("tau2l", "tau3l", "tau3r", "tau2r")]
-    t = np.asarray(s2.t, dtype=float)
-    ff_cols = [LEG_JOINT_NAMES.index(j) for j in HELD]
-    u = CubicSpline(t, np.column_stack([s2.tau5, s2.f6, s2.feet.leg_tau[:, ff_cols]]))
+    qa, _ = addresses(model, JOINT_NAMES)
     holds = [model.equality(f"hold_{j}").id for j in JOINT_NAMES]
     data.qpos[:] = 0.0
     data.qvel[:] = 0.0
@@ -238,21 +248,68 @@ def simulate_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> 
     for _ in range(math.ceil(SETTLE_S / max_step)):
         mujoco.mj_step(model, data)
     data.eq_active[holds] = 0
-    data.eq_active[[model.equality(f"hold_{j}").id for j in HELD]] = 1  # knees and hips
+    if hold_legs:
+        data.eq_active[[model.equality(f"hold_{j}").id for j in HELD]] = 1  # knees and hips
     data.qvel[:] = 0.0
-    data.qvel[va[3:6]] = s2.qd[0]
     gid = {f"{f}_{p}": model.geom(f"{f}_{p}").id for f in FEET for p in ("heel", "toe")}
-    foot_of = {v: k.split("_")[0] for k, v in gid.items()}
-    tip_id = model.site("crutch_tip").id
     mujoco.mj_kinematics(model, data)
-    x0 = {k: data.geom_xpos[v][0] for k, v in gid.items()}
+    x0 = {k: float(data.geom_xpos[v][0]) for k, v in gid.items()}
+    return FeetModel(model, data, gid, {v: k.split("_")[0] for k, v in gid.items()}, x0)
+
+
+def sole_state(fm: FeetModel) -> tuple[dict[str, np.ndarray], dict[str, float], dict, dict]:
+    """At ``fm.data``'s current state (after ``mj_forward``): per foot the ground's force on it
+    (x, z) [N] (sum over its contacts, ``mj_contactForce``), its moment about the world origin
+    Σ x·Fz [N·m], its largest sole-point rise and |slide| since settling [m]."""
+    model, data = fm.model, fm.data
+    force = {f: np.zeros(2) for f in FEET}
+    mom = {f: 0.0 for f in FEET}
+    f6buf = np.zeros(6)
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g = c.geom2 if c.geom2 in fm.foot_of else c.geom1 if c.geom1 in fm.foot_of else None
+        if g is None:
+            continue
+        mujoco.mj_contactForce(model, data, i, f6buf)
+        F = c.frame.reshape(3, 3).T @ f6buf[:3]  # geom1 on geom2, world frame
+        F = F if g == c.geom2 else -F
+        f = fm.foot_of[g]
+        force[f] += F[[0, 2]]
+        mom[f] += c.pos[0] * F[2]
+    lift = {f: 0.0 for f in FEET}
+    slide = {f: 0.0 for f in FEET}
+    for name, gi in fm.gid.items():
+        f = fm.foot_of[gi]
+        lift[f] = max(lift[f], float(data.geom_xpos[gi][2]) - FOOT_RADIUS)
+        slide[f] = max(slide[f], abs(float(data.geom_xpos[gi][0]) - fm.x0[name]))
+    return force, mom, lift, slide
+
+
+def simulate_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> FeetReplay:
+    """Replay ``an.stage2`` (it must have a trajectory) with free legs and foot contacts."""
+    s2 = an.stage2
+    if not s2.has_trajectory or s2.feet is None:
+        raise ValueError("simulate_feet: stage 2 has no trajectory to replay")
+    q_legs = np.asarray(an.setup.q_full_final, dtype=float)
+    q0 = q_legs.copy()
+    q0[3:6] = s2.q[0]
+    fm = feet_model(sc, q_legs, q0, max_step=max_step)
+    model, data = fm.model, fm.data
+    _, va = addresses(model, JOINT_NAMES)
+    ra, _ = addresses(model, ROOT)
+    act = {n: model.actuator(n).id for n in ("tau5", "f6", "tau2l", "tau3l", "tau3r", "tau2r")}
+    held_act = [act[n] for n in ("tau2l", "tau3l", "tau3r", "tau2r")]
+    t = np.asarray(s2.t, dtype=float)
+    ff_cols = [LEG_JOINT_NAMES.index(j) for j in HELD]
+    u = CubicSpline(t, np.column_stack([s2.tau5, s2.f6, s2.feet.leg_tau[:, ff_cols]]))
+    data.qvel[va[3:6]] = s2.qd[0]
+    tip_id = model.site("crutch_tip").id
     K = t.size
     force = {f: np.zeros((K, 2)) for f in FEET}
     cop = {f: np.full(K, np.nan) for f in FEET}
     lift = {f: np.zeros(K) for f in FEET}
     slide = {f: np.zeros(K) for f in FEET}
     pitch, tip = np.zeros(K), np.zeros((K, 2))
-    f6buf = np.zeros(6)
 
     def control(tm: float) -> None:
         v = u(tm)
@@ -262,25 +319,11 @@ def simulate_feet(sc: Scenario, an: Analysis, *, max_step: float = MAX_STEP) -> 
     def record(k: int) -> None:
         control(t[k])
         mujoco.mj_forward(model, data)
-        mom = {f: 0.0 for f in FEET}
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g = c.geom2 if c.geom2 in foot_of else c.geom1 if c.geom1 in foot_of else None
-            if g is None:
-                continue
-            mujoco.mj_contactForce(model, data, i, f6buf)
-            F = c.frame.reshape(3, 3).T @ f6buf[:3]  # geom1 on geom2, world frame
-            F = F if g == c.geom2 else -F
-            f = foot_of[g]
-            force[f][k] += F[[0, 2]]
-            mom[f] += c.pos[0] * F[2]
+        fk, mom, lk, sk = sole_state(fm)
         for f in FEET:
-            if force[f][k, 1] > 0:
-                cop[f][k] = mom[f] / force[f][k, 1]
-        for name, gi in gid.items():
-            f = foot_of[gi]
-            lift[f][k] = max(lift[f][k], data.geom_xpos[gi][2] - FOOT_RADIUS)
-            slide[f][k] = max(slide[f][k], abs(data.geom_xpos[gi][0] - x0[name]))
+            force[f][k], lift[f][k], slide[f][k] = fk[f], lk[f], sk[f]
+            if fk[f][1] > 0:
+                cop[f][k] = mom[f] / fk[f][1]
         pitch[k] = data.qpos[ra[2]]
         tip[k] = data.site_xpos[tip_id][[0, 2]]
 

@@ -223,7 +223,7 @@ def worst_run(
 ) -> dict[str, Any]:
     """The run of ``loop`` with the largest tip error (a diverged one first), rolled out again
     (deterministic per seed) for its efforts against the bounds: stage 1 every ``DECIMATE``-th
-    tick (7 actuators), stage 2 (τ5, f6)."""
+    tick (7 actuators), stage 2 (τ5, f6; whole body: the knees and hips first)."""
     key = [
         math.inf if r[loop]["tip_error_max_m"] is None else r[loop]["tip_error_max_m"] for r in runs
     ]
@@ -242,9 +242,9 @@ def worst_run(
         },
         "stage2": {
             "t": r2.t[:-1].tolist(),
-            "names": ["tau5", "f6"],
+            "names": list(r2.names),
             "effort": r2.u.tolist(),
-            "bound": nom.lqr.bound.tolist(),
+            "bound": r2.bound.tolist(),
         },
     }
 

@@ -71,7 +71,7 @@ def main() -> None:
     n = args.rollouts
     print(
         f"{n} closed-loop rollouts of both stages; {os.cpu_count()} CPUs, "
-        f"load {os.getloadavg()[0]:.1f}"
+        f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}"
     )
     serial, out1 = run(n, 1)
     par, outk = run(n, args.workers)
@@ -83,6 +83,7 @@ def main() -> None:
     )
     print(f"{args.workers} workers : {par:7.2f} s  {n / par:6.2f} rollouts/s")
     print(f"speed-up  : {serial / par:7.2f} x   (target >= 1.7 on 2 workers)")
+    print(f"load average at the end: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
     print(
         f"200 rollouts, extrapolated: serial {200 * serial / n:.0f} s, "
         f"{args.workers} workers {200 * par / n:.0f} s (target <= 60 s); "

@@ -220,12 +220,13 @@ class Stage1Controller:
     ) -> None:
         self.terms = terms or ChainTerms(model)  # any evaluator of the nominal (M, h, W, Ẇq̇)
         self.ref, self.gains, self.bound = ref, gains, np.asarray(bound, dtype=float)
+        self.kp, self.kd = gains.kp, gains.kd
         # The effort is held over [t_k, t_k+1): the reference acceleration at its midpoint.
         self.qdd_mid = np.vstack([0.5 * (ref.qdd[:-1] + ref.qdd[1:]), ref.qdd[-1:]])
 
     def __call__(self, k: int, q: np.ndarray, qd: np.ndarray, j: int | None = None) -> np.ndarray:
-        g, j = self.gains, k if j is None else j
-        a = self.qdd_mid[k] + g.kd * (self.ref.qd[j] - qd) + g.kp * (self.ref.q[j] - q)
+        j = k if j is None else j
+        a = self.qdd_mid[k] + self.kd * (self.ref.qd[j] - qd) + self.kp * (self.ref.q[j] - q)
         tau, _, _ = constrained_effort(*self.terms(q, qd), a)
         return np.minimum(np.maximum(tau, -self.bound), self.bound)
 

@@ -174,6 +174,7 @@ class NominalTerms:
         self.body = int(self.model.site_bodyid[self.site])
         nv = self.model.nv
         self.jac, self.jdot = np.zeros((3, nv)), np.zeros((3, nv))
+        self.M = np.zeros((nv, nv))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, ...]:
         m, d = self.model, self.data
@@ -183,7 +184,7 @@ class NominalTerms:
         mujoco.mj_jacSite(m, d, self.jac, None, self.site)
         mujoco.mj_jacDot(m, d, self.jdot, None, d.site_xpos[self.site], self.body)
         return (
-            full_mass_matrix(m, d),
+            full_mass_matrix(m, d, self.M).copy(),
             d.qfrc_bias.copy(),
             self.jac[::2].copy(),
             self.jdot[::2] @ qd,
@@ -318,7 +319,7 @@ def _simulate(
     rates. ``observe(k)`` (optional) runs at every tick after the state is read; True stops
     the rollout. Returns q (K, n) (NaN after an abort) and u (K − 1, m)."""
     qa, va = addresses(model, joints)
-    act = [model.actuator(n).id for n in actuators]
+    act = _index([model.actuator(n).id for n in actuators])
     trunk = model.body("trunk").id
     dt = float(t[1] - t[0])
     nstep = max(1, math.ceil(dt / max_step - 1e-9))
@@ -332,14 +333,16 @@ def _simulate(
     K, n = len(t), len(joints)
     q = np.full((K, n), np.nan)
     qd = np.full((K, n), np.nan)
-    u = np.zeros((K - 1, len(act)))
+    u = np.zeros((K - 1, len(actuators)))
     lag = int(round(pert.delay / dt))
     rng = np.random.default_rng(seed)
     noise = rng.normal(0.0, 1.0, (K, 2, n)) * pert.noise
     noise[:, 1] *= pert.rate_noise
     bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    qi, vi = _index(qa), _index(va)
+    force = data.xfrc_applied[trunk]
     for k in range(K):
-        q[k], qd[k] = data.qpos[qa], data.qvel[va]
+        q[k], qd[k] = data.qpos[qi], data.qvel[vi]
         stop = observe is not None and observe(k)
         if k == K - 1:
             break
@@ -349,9 +352,18 @@ def _simulate(
         j = max(k - lag, 0)
         u[k] = law(k, q[j] + noise[k, 0], qd[j] + noise[k, 1], j)
         data.ctrl[act] = u[k]
-        data.xfrc_applied[trunk, 0] = push[k]
+        force[0] = push[k]
         mujoco.mj_step(model, data, nstep=nstep)
     return q, u
+
+
+def _index(ids: Any) -> slice | list[int]:
+    """A slice for contiguous ascending ``ids`` (numpy views, no fancy-index copy per tick),
+    else the list."""
+    ids = [int(i) for i in ids]
+    if ids and ids == list(range(ids[0], ids[0] + len(ids))):
+        return slice(ids[0], ids[0] + len(ids))
+    return ids
 
 
 def _effort_metrics(u: np.ndarray, bound: np.ndarray, names: tuple[str, ...]) -> dict:

@@ -33,9 +33,12 @@ def addresses(
     )
 
 
-def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Dense M (nv, nv) from MuJoCo's sparse inertia (after ``mj_forward``/``mj_crb``)."""
-    out = np.zeros((model.nv, model.nv))
+def full_mass_matrix(
+    model: mujoco.MjModel, data: mujoco.MjData, out: np.ndarray | None = None
+) -> np.ndarray:
+    """Dense M (nv, nv) from MuJoCo's sparse inertia (after ``mj_forward``/``mj_crb``), written
+    into ``out`` when given (a controller's hot path reuses one array)."""
+    out = np.zeros((model.nv, model.nv)) if out is None else out
     try:
         mujoco.mj_fullM(model, data, out)  # MuJoCo ≥ 4: (m, d, dst)
     except TypeError:

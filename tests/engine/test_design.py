@@ -4,8 +4,10 @@ Every answer is checked by a separate ``analyze`` of the returned scenario: its 
 (``summary.gait_feasible``) and its margin, computed afresh, must be the designer's.
 """
 
+import json
 import math
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
@@ -20,25 +22,14 @@ from engine.verify.feet import simulate_feet, verify_feet
 
 REALISTIC = {"friction": {"mu_crutch": 0.8, "mu_foot": 0.6}}
 WELDED = {**REALISTIC, "options": {"stage2_contacts": "legs_welded"}}
-#: A body on which steps with the feet on the ground exist (found by our own search, 500
-#: evaluations of differential evolution over masses and plan; issue 18): heavy pelvis, light
-#: trunk and crutch, short step.
+#: A body on which steps with the feet on the ground exist, and one such step (tests/data).
+WHOLE_BODY_STEP = json.loads(
+    (Path(__file__).parents[1] / "data" / "whole_body_step.json").read_text()
+)["scenario"]
+PLAN_FIELDS = ("lean", "crutch_lift", "H_ao", "td_fraction")
 WHOLE_BODY = {
-    **REALISTIC,
-    "body": {"M3": 35.887, "M4": 6.921},
-    "crutch": {"M5": 2.807, "M6": 3.841},
-    "gait": {"crutch_fraction": 0.258, "d": 0.207},
-    "sampling": {"rate_hz": 200.0},
-}
-WHOLE_BODY_STEP = {
-    **WHOLE_BODY,
-    "gait": {
-        **WHOLE_BODY["gait"],
-        "lean": 0.071,
-        "crutch_lift": 0.05,
-        "H_ao": 0.246,
-        "td_fraction": 0.003,
-    },
+    **WHOLE_BODY_STEP,
+    "gait": {k: v for k, v in WHOLE_BODY_STEP["gait"].items() if k not in PLAN_FIELDS},
 }
 #: Ranges around that step: the feasible set is a thin sliver (the margins there are ~1e-4:
 #: lift-off, stage-1 crutch friction and the ṡ0 band all nearly bind), so wide ranges need

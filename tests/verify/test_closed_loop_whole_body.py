@@ -7,12 +7,15 @@ the forces the engine planned (absent contacts would carry nothing); the leg ser
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from engine.control import ControlSettings, LegGains
-from engine.params import Friction
+from engine.params import Friction, scenario_from_dict
+from engine.perturbation import settings_from_dict
 from engine.pipeline import analyze
 
 pytest.importorskip("mujoco")
@@ -27,13 +30,17 @@ from engine.verify.closed_loop import (  # noqa: E402
     rollout_stage2,
     sample_plant,
 )
+from engine.verify.robustness import robustness  # noqa: E402
 
 #: Stage 2 keeps both feet down (test_feet_replay_mujoco.BALLAST, MODEL.md N15) at the friction
 #: the closed-loop tests use; its stage 1 loses crutch contact, so the Monte Carlo refuses it:
-#: the stage-2 rollout is tested alone. No random search (60 plans) nor ``engine.design`` (400
-#: evaluations) found a whole-body plan feasible in both stages.
+#: its stage-2 rollout is tested alone. The whole step (both stages) on the feet: WHOLE_STEP.
 BALLAST = dataclasses.replace(_BALLAST, friction=Friction(mu_crutch=2.5, mu_foot=0.6))
 CR = Criteria()
+#: A plan feasible in both stages with the feet on the ground (tests/data, found by the designer).
+WHOLE_STEP = json.loads((Path(__file__).parents[1] / "data" / "whole_body_step.json").read_text())[
+    "scenario"
+]
 
 
 @pytest.fixture(scope="module")
@@ -121,3 +128,24 @@ def test_settings_reach_the_leg_servo():
     base = nominal(BALLAST, ControlSettings())
     np.testing.assert_allclose(nom.leg_kp, base.leg_kp / 4, rtol=1e-12)
     np.testing.assert_allclose(nom.leg_kd, base.leg_kd / 4, rtol=1e-12)
+
+
+def test_the_whole_step_on_the_feet_closed_loop_holds_open_loop_falls():
+    """Both stages of a whole-body plan (WHOLE_STEP) on unperturbed MuJoCo plants with the
+    default 5 ms delay: the Monte Carlo accepts it (nominally feasible); closed loop the crutch
+    tip holds and lands, the trunk follows its plan and both feet stay down pushing; open loop
+    stage 1 diverges (the plan is open-loop unstable)."""
+    zero = {k: 0.0 for k in ("mass_error", "length_error", "com_error", "friction_error")}
+    settings = settings_from_dict(
+        {"samples": 1, "seed": 1, "push_search": False, "perturbation": {**zero, "noise": 0.0}}
+    )
+    out = robustness(scenario_from_dict(WHOLE_STEP), settings, map)
+    assert out["nominal"] == {"feasible": True, "reasons": []}
+    (run,) = out["runs"]
+    closed, opened = run["closed_loop"], run["open_loop"]
+    assert closed["success"], closed["failed"]
+    s2 = closed["stage2"]
+    assert s2["feet_lift_max_m"] < feet.LIFT_TOL and s2["feet_slide_max_m"] < feet.SLIDE_TOL
+    assert s2["feet_fz_min_n"] > 0 and closed["tip_error_max_m"] < 1e-4
+    assert closed["trunk_error_max_rad"] < 1e-3
+    assert not opened["success"] and "stage1.diverged" in opened["failed"]

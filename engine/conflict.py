@@ -30,6 +30,7 @@ from .stage2 import (
     Affine,
     Bound,
     Coefficients,
+    GridSolution,
     Limit,
     Stage2Result,
     Stage2Setup,
@@ -37,8 +38,6 @@ from .stage2 import (
     actuator_bounds,
     band,
     coefficients,
-    exact_interval,
-    feet_bounds,
     time_law,
 )
 
@@ -125,27 +124,23 @@ def _trajectory(
 
 
 def conflict(
-    sc: Scenario, setup: Stage2Setup, full: ChainModel, s2: Stage2Result
+    sc: Scenario, setup: Stage2Setup, full: ChainModel, s2: Stage2Result, on_grid: GridSolution
 ) -> Conflict | None:
     """The conflict of ``s2`` when its interval is empty with two finite contradicting ends on a
     regular path; None otherwise (feasible, singular, or a constraint violated for every
     ṡ0 > 0). Under ``whole_body`` with the legs-welded interval empty too, the conflict is the
-    welded one's: the plan cannot be timed even on welded legs, the feet come second."""
+    welded one's: the plan cannot be timed even on welded legs, the feet come second. Built on
+    the grid solution ``s2`` came from (``engine.stage2.stage2_solution``)."""
     feet = sc.options.stage2_contacts == "whole_body" and s2.welded.feasible
     iv = s2.interval if feet or sc.options.stage2_contacts == "legs_welded" else s2.welded
     if iv.feasible or iv.lo_limit is None or iv.hi_limit is None or iv.singular_s is not None:
         return None
-    co_grid = s2.grid_s
-    path = setup.path(co_grid, sc)
-    co = coefficients(setup.model, path)
-    bounds_ = (sc.bounds.tau5_max, sc.bounds.f6_max)
-    _, aff = exact_interval(co, bounds_)
+    co, aff = on_grid.co, on_grid.aff
     if aff is None or aff.saddle is not None:
         return None
-    fams = actuator_bounds(aff, bounds_)
+    fams = actuator_bounds(aff, (sc.bounds.tau5_max, sc.bounds.f6_max))
     if feet:
-        geo = feet_mod.geometry(sc, full, setup.q_full_final)
-        fams = fams + feet_bounds(sc, setup.model, geo, path, co, aff)
+        fams = fams + on_grid.feet
     (lo, b_lo), (hi, b_hi) = _ends(fams)
     if b_lo is None or b_hi is None or not math.isfinite(hi) or lo <= hi:
         return None

@@ -140,7 +140,7 @@ def evaluate(task: tuple[dict[str, Any], tuple[str, ...], tuple[float, ...]]) ->
     ``UNREACHABLE`` − e/(e + 0.1) or ``INVALID`` (module-level: it runs in worker processes)."""
     data, paths, values = task
     try:
-        m = margin(analyze(scenario_from_dict(_with(data, paths, values)), open_loop=False))
+        m = margin(analyze(scenario_from_dict(_with(data, paths, values)), parts=()))
     except ReachabilityError as exc:
         e = max(exc.excess, 0.0)
         return UNREACHABLE - e / (e + 0.1), reason("plan_unreachable", str(exc)).to_dict()

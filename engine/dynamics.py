@@ -34,23 +34,31 @@ from .kinematics import (
     positions,
     velocities,
 )
-from .model import ChainModel
+from .model import ChainModel, memo
 
 
 def mass_moments(model: ChainModel) -> tuple[np.ndarray, np.ndarray]:
     """(Γ, μ) of the massive points: Γ = Σ_j M_j LD_jᵀ LD_j (K + k, K + k) and
     μ = Σ_j M_j LD_j (K + k,), with LD_j = [L_j | D_j,k] (``kinematics.lengths``)."""
-    idx = model.massive
-    LD = lengths(model, idx)
-    m = model.mass[idx]
-    return LD.T @ (m[:, None] * LD), LD.T @ m
+
+    def make() -> tuple[np.ndarray, np.ndarray]:
+        idx = model.massive
+        LD = lengths(model, idx)
+        m = model.mass[idx]
+        return LD.T @ (m[:, None] * LD), LD.T @ m
+
+    return memo(model, "mass_moments", make)
 
 
 def direction_inertia(model: ChainModel) -> np.ndarray:
     """Σ of the rotational inertias I_j of the bodies turning with each direction (K,), so that
     Σ_j I_j A_jᵀ A_j = Aᵀ diag(·) A (eq. 17)."""
-    j = np.flatnonzero(model.inertia > 0)
-    return np.bincount(model.body_dir[j], weights=model.inertia[j], minlength=model.A.shape[0])
+
+    def make() -> np.ndarray:
+        j = np.flatnonzero(model.inertia > 0)
+        return np.bincount(model.body_dir[j], weights=model.inertia[j], minlength=model.A.shape[0])
+
+    return memo(model, "direction_inertia", make)
 
 
 def _setup(model: ChainModel, q: np.ndarray, trig: Trig | None):

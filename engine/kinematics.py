@@ -29,7 +29,7 @@ import dataclasses
 
 import numpy as np
 
-from .model import ChainModel
+from .model import ChainModel, memo
 
 Trig = tuple[np.ndarray, np.ndarray]
 
@@ -54,14 +54,22 @@ def stretched(model: ChainModel) -> np.ndarray:
     """Indices of the directions whose length terms d6 changes (non-zero columns of D), (k,)."""
     if model.prismatic < 0:
         return np.arange(0)
-    return np.flatnonzero(model.D.any(axis=0))
+    return memo(model, "stretched", lambda: np.flatnonzero(model.D.any(axis=0)))
+
+
+def _key(points) -> tuple[int, ...] | None:
+    return None if points is None else tuple(np.atleast_1d(points).tolist())
 
 
 def lengths(model: ChainModel, points: np.ndarray | None = None) -> np.ndarray:
     """[L | D_k] of the selected points (P, K + k): the constant coefficients of every point
-    quantity in the direction terms (module docstring)."""
+    quantity in the direction terms (module docstring); read-only."""
     idx = slice(None) if points is None else points
-    return np.hstack([model.L[idx], model.D[idx][:, stretched(model)]])
+    return memo(
+        model,
+        ("lengths", _key(points)),
+        lambda: np.hstack([model.L[idx], model.D[idx][:, stretched(model)]]),
+    )
 
 
 def direction_terms(
@@ -123,23 +131,29 @@ def _prepare(model: ChainModel, q: np.ndarray, trig: Trig | None, points=None):
     (the shoulder 4 of the 9 directions, the tip 5), so its sums are that much shorter."""
     q = as_samples("q", q, model.ndof)
     if points is not None:
-        idx = np.atleast_1d(np.arange(len(model.point_names))[points])
-        L, D = model.L[idx], model.D[idx]
-        used = np.flatnonzero(L.any(axis=0) | D.any(axis=0)) if L.any() or D.any() else [0]
-        model = dataclasses.replace(
-            model,
-            point_names=tuple(model.point_names[i] for i in idx),
-            A=model.A[used],
-            phi0=model.phi0[used],
-            L=L[:, used],
-            D=D[:, used],
-            mass=model.mass[idx],
-            inertia=model.inertia[idx],
-            body_dir=np.full(idx.size, -1),
-        )
+        model, used = memo(model, ("subset", _key(points)), lambda: _subset(model, points))
         if trig is not None:
             trig = (trig[0][:, used], trig[1][:, used])
     return model, q, direction_trig(model, q) if trig is None else trig
+
+
+def _subset(model: ChainModel, points) -> tuple[ChainModel, np.ndarray]:
+    """The model of the selected points alone and the directions they use (``_prepare``)."""
+    idx = np.atleast_1d(np.arange(len(model.point_names))[points])
+    L, D = model.L[idx], model.D[idx]
+    used = np.flatnonzero(L.any(axis=0) | D.any(axis=0)) if L.any() or D.any() else np.zeros(1, int)
+    sub = dataclasses.replace(
+        model,
+        point_names=tuple(model.point_names[i] for i in idx),
+        A=model.A[used],
+        phi0=model.phi0[used],
+        L=L[:, used],
+        D=D[:, used],
+        mass=model.mass[idx],
+        inertia=model.inertia[idx],
+        body_dir=np.full(idx.size, -1),
+    )
+    return sub, used
 
 
 def positions(

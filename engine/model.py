@@ -18,8 +18,10 @@ Full model (eq. 1 order θ1l θ2l θ3l θ4 θ5 d6 θ3r θ2r θ1r; q[0:3] stance 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -69,10 +71,15 @@ class ChainModel:
         """Row of the point called ``name``."""
         return self.point_names.index(name)
 
-    @property
+    @cached_property
     def massive(self) -> np.ndarray:
         """Indices of points that carry mass."""
-        return np.flatnonzero(self.mass > 0)
+        return _frozen(np.flatnonzero(self.mass > 0))
+
+    @cached_property
+    def memo(self) -> dict:
+        """Constant arrays derived from the model, by key (``memo(model, key, make)``)."""
+        return {}
 
     @cached_property
     def rotational_inertia(self) -> np.ndarray:
@@ -83,6 +90,25 @@ class ChainModel:
             a = self.A[self.body_dir[p]]
             out += self.inertia[p] * np.outer(a, a)
         return out
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def memo(model: ChainModel, key: object, make: Callable[[], Any]) -> Any:
+    """``make()`` once per model and ``key``: the model is immutable, so what is derived from it
+    alone (lengths, mass moments, the restriction to some points) is computed once. Arrays come
+    back read-only (they are shared)."""
+    store = model.memo
+    if key not in store:
+        value = make()
+        for a in value if isinstance(value, tuple) else (value,):
+            if isinstance(a, np.ndarray):
+                _frozen(a)
+        store[key] = value
+    return store[key]
 
 
 class _Builder:

@@ -7,6 +7,7 @@ contract the REST API and the browser app serve.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -14,23 +15,33 @@ from .conflict import conflict
 from .model import full_model
 from .params import Scenario
 from .region import region_analysis
-from .results import Analysis
+from .results import ALL_PARTS, PARTS, Analysis
 from .stage1 import stage1_analysis
-from .stage2 import stage2_analysis, stage2_setup
+from .stage2 import stage2_setup, stage2_solution
 
 
-def analyze(sc: Scenario, *, open_loop: bool = True) -> Analysis:
+def analyze(sc: Scenario, *, parts: Iterable[str] = ALL_PARTS) -> Analysis:
     """Stage 1 (eqs. 19–22), stage 2 (eqs. 23–29, with the feet under ``whole_body``) and the
-    separation region (eqs. 30–32); ``open_loop=False`` skips stage 2's open-loop check of
-    eq. (29) (``stage2_analysis``; no verdict depends on it)."""
+    separation region (eqs. 30–32), with the optional ``parts`` (``engine.results.PARTS``: the
+    eq. (29) simulation, the conflict drawing, the consistency raster, the details; default all
+    of them, the full result). No verdict and no summary key outside ``SUMMARY_NEEDS`` depends
+    on them; a part left out is computed nowhere else, so every value is the same either way.
+    Raises ``ValueError`` naming an unknown part."""
+    parts = frozenset(parts)
+    if not parts <= ALL_PARTS:
+        unknown = ", ".join(sorted(parts - ALL_PARTS))
+        raise ValueError(f"unknown analysis parts: {unknown}; known: {', '.join(PARTS)}")
+    details = "details" in parts
     clock = time.perf_counter
     t0 = clock()
     model = full_model(sc)
-    s1 = stage1_analysis(sc, model=model)
+    s1 = stage1_analysis(sc, model=model, details=details)
     t1 = clock()
     setup = stage2_setup(sc, s1.motion.q[-1], model, s1.motion.qd[-1])
-    s2 = stage2_analysis(sc, setup, model, open_loop=open_loop)
-    clash = conflict(sc, setup, model, s2)
+    s2, on_grid = stage2_solution(
+        sc, setup, model, open_loop="simulation" in parts, details=details
+    )
+    clash = conflict(sc, setup, model, s2, on_grid) if "conflict" in parts else None
     t2 = clock()
     rest = np.zeros(3)
     if s2.has_trajectory:
@@ -45,7 +56,15 @@ def analyze(sc: Scenario, *, open_loop: bool = True) -> Analysis:
         qd0, point, segment = rest, None, None
     box = (sc.bounds.tau5_max, sc.bounds.f6_max)
     region = region_analysis(
-        setup.model, q0, qd0, sc.friction.mu_crutch, box, point, segment, sc.options.region_velocity
+        setup.model,
+        q0,
+        qd0,
+        sc.friction.mu_crutch,
+        box,
+        point,
+        segment,
+        sc.options.region_velocity,
+        raster="raster" in parts,
     )
     t3 = clock()
     timing = {
@@ -63,4 +82,5 @@ def analyze(sc: Scenario, *, open_loop: bool = True) -> Analysis:
         region=region,
         timing_ms=timing,
         conflict=clash,
+        parts=parts,
     )

@@ -117,10 +117,11 @@ def _contact_terms(model: ChainModel, q0: np.ndarray, qd0: np.ndarray):
 
 
 def separation_inequalities(
-    model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float
+    model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float, *, terms: tuple | None = None
 ) -> tuple[list[Inequality], list[str]]:
-    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6); also the degenerate modes."""
-    Minv, BG, W, Wdqd, E = _contact_terms(model, q0, qd0)
+    """Eqs. (30)–(31) at (q0, q̇0) as inequalities in (τ5, f6); also the degenerate modes.
+    ``terms``: ``_contact_terms(model, q0, qd0)`` if already computed."""
+    Minv, BG, W, Wdqd, E = terms or _contact_terms(model, q0, qd0)
     out: list[Inequality] = []
     # Eq. (30): Λ = (W M⁻¹ Wᵀ)⁻¹ (W M⁻¹ (B + G − F) − Ẇq̇); take the normal row.
     r = np.linalg.solve(W @ Minv @ W.T, np.eye(2))[1]
@@ -141,9 +142,12 @@ def separation_inequalities(
     return out, degenerate
 
 
-def contact_modes(model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float) -> ContactModes:
-    """Affine maps (τ5, f6) → Λ (eq. 30), slip λ_n (eq. 31) and the slip tip acceleration."""
-    Minv, BG, W, Wdqd, E = _contact_terms(model, q0, qd0)
+def contact_modes(
+    model: ChainModel, q0: np.ndarray, qd0: np.ndarray, mu: float, *, terms: tuple | None = None
+) -> ContactModes:
+    """Affine maps (τ5, f6) → Λ (eq. 30), slip λ_n (eq. 31) and the slip tip acceleration;
+    ``terms`` as in ``separation_inequalities``."""
+    Minv, BG, W, Wdqd, E = terms or _contact_terms(model, q0, qd0)
     Kinv = np.linalg.inv(W @ Minv @ W.T)
     lam_k = -Kinv @ W @ Minv @ E  # (2, 2): rows λ_t, λ_n; columns τ5, f6
     lam_0 = Kinv @ (W @ Minv @ BG - Wdqd)
@@ -199,14 +203,20 @@ def region_analysis(
     segment: np.ndarray | None,
     velocity: str,
     grid: int = 61,
+    *,
+    raster: bool = True,
 ) -> RegionResult:
     """Eq. (32) region, the time-scaling point and whether it guarantees lift-off; also the
-    mode-consistency map on a ``grid`` × ``grid`` raster of the bound box."""
-    ineqs, degenerate = separation_inequalities(model, q0, qd0, mu)
+    mode-consistency map on a ``grid`` × ``grid`` raster of the bound box (``raster=False``:
+    without it, ``grid_*`` None; the point's modes are computed either way)."""
+    terms = _contact_terms(model, q0, qd0)
+    ineqs, degenerate = separation_inequalities(model, q0, qd0, mu, terms=terms)
     poly = permissible_region(ineqs, box)
-    modes = contact_modes(model, q0, qd0, mu)
-    gt, gf = np.linspace(-box[0], box[0], grid), np.linspace(-box[1], box[1], grid)
-    T5, F6 = np.meshgrid(gt, gf)
+    modes = contact_modes(model, q0, qd0, mu, terms=terms)
+    gt = gf = separates = None
+    if raster:
+        gt, gf = np.linspace(-box[0], box[0], grid), np.linspace(-box[1], box[1], grid)
+        separates = modes.separates(*np.meshgrid(gt, gf))
     inside = point_modes = None
     if point is not None:
         inside = bool(
@@ -227,6 +237,6 @@ def region_analysis(
         modes,
         gt,
         gf,
-        modes.separates(T5, F6),
+        separates,
         point_modes,
     )

@@ -10,6 +10,7 @@ a Python float per sample.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,10 +28,35 @@ from .region import RegionResult
 from .stage1 import Stage1Result
 from .stage2 import Interval, Stage2Result, Stage2Setup
 
+#: The optional parts of an analysis (``engine.pipeline.analyze(sc, parts=…)``): a single
+#: analysis computes every one; a sweep only those that a summary key it keeps needs
+#: (``SUMMARY_NEEDS``). No verdict depends on any of them.
+PARTS: dict[str, str] = {
+    "simulation": "eq. (29): stage 2's open-loop forward simulation (stage2.tip_simulated, "
+    "theta4_simulated and their errors)",
+    "conflict": "N20: an infeasible stage 2's contradicting ends drawn (stage2.conflict)",
+    "raster": "N13: Coulomb mode consistency on a raster of the bound box "
+    "(region.consistency.separates; the time-scaling point's modes are always computed)",
+    "details": "arrays only the full result shows: the phase-plane band edges (stage2.phase), "
+    "the tip paths, the stage 1 → 2 transition, cond(Ẽ), the centre of mass and the tip residual "
+    "of stage 1",
+}
+ALL_PARTS = frozenset(PARTS)
+
+#: The summary keys that need an optional part (``PARTS``); every other key is computed by
+#: every analysis. A summary leaves out a key whose parts were not computed.
+SUMMARY_NEEDS: dict[str, frozenset[str]] = {"tip_error_max_m": frozenset({"simulation"})}
+
+
+def parts_for(keys: Iterable[str]) -> frozenset[str]:
+    """The optional parts that the summary ``keys`` need (``SUMMARY_NEEDS``)."""
+    return frozenset().union(*(SUMMARY_NEEDS.get(k, frozenset()) for k in keys))
+
 
 @dataclass(frozen=True)
 class Analysis:
-    """The whole analysis of one scenario (``engine.pipeline.analyze``); ``timing_ms`` per part."""
+    """The whole analysis of one scenario (``engine.pipeline.analyze``); ``timing_ms`` per part;
+    ``parts`` the optional parts computed (``PARTS``; the full result needs every one)."""
 
     scenario: Scenario
     model: ChainModel
@@ -40,6 +66,7 @@ class Analysis:
     region: RegionResult
     timing_ms: dict[str, float]
     conflict: Conflict | None = None  # an infeasible stage 2's contradicting ends (N20)
+    parts: frozenset[str] = ALL_PARTS
 
     def to_dict(self, arrays: bool = False) -> dict:
         """The result JSON contract (plain lists and floats; non-finite values become None);
@@ -140,7 +167,11 @@ def _forces(f: np.ndarray) -> dict[str, Any]:
 
 
 def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
-    """The full result; see the module docstring for names, units and ``arrays``."""
+    """The full result; see the module docstring for names, units and ``arrays``. Raises
+    ``ValueError`` for an analysis without every optional part (``PARTS``)."""
+    if a.parts != ALL_PARTS:
+        missing = ", ".join(sorted(ALL_PARTS - a.parts))
+        raise ValueError(f"the full result needs every part of the analysis; missing: {missing}")
     sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
     m = s1.motion
     iv, wd = s2.interval, s2.welded
@@ -252,13 +283,14 @@ def _ankle_apex(sc: Scenario) -> dict[str, float]:
 
 def summary_dict(a: Analysis) -> dict[str, Any]:
     """The ``summary`` of the result: verdicts and scalars only (what a sweep keeps per point);
-    the same values ``analysis_to_dict`` carries, built without the arrays."""
+    the same values ``analysis_to_dict`` carries, built without the arrays. A key whose parts
+    ``a`` did not compute (``SUMMARY_NEEDS``) is left out."""
     sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
     iv, wd = s2.interval, s2.welded
     interval = [iv.lo, iv.hi] if iv.feasible else None
     welded = [wd.lo, wd.hi] if wd.feasible else None
     gait = gait_verdict(a)
-    return _plain(
+    out = _plain(
         {
             "mu_crutch": s1.mu_crutch,
             "mu_foot": s1.mu_foot,
@@ -292,3 +324,4 @@ def summary_dict(a: Analysis) -> dict[str, Any]:
             "timing_ms": a.timing_ms,
         }
     )
+    return {k: v for k, v in out.items() if SUMMARY_NEEDS.get(k, frozenset()) <= a.parts}

@@ -172,9 +172,15 @@ def friction_ratio(force: np.ndarray) -> np.ndarray:
 
 
 def stage1_analysis(
-    sc: Scenario, motion: Motion | None = None, model: ChainModel | None = None
+    sc: Scenario,
+    motion: Motion | None = None,
+    model: ChainModel | None = None,
+    *,
+    details: bool = True,
 ) -> Stage1Result:
     """Eqs. (19)–(22): [τ; Λ] = Ẽ⁻¹(M q̈ + B + G) with Ẽ = [E Wᵀ], W = ∂r_c/∂q (eq. 14).
+    ``details=False`` leaves out what no verdict needs: ``cond``, ``com`` and ``tip_residual``
+    are then empty.
 
     Eq. (21) is solved through the structure of Ẽ: the rows of E at the passive joints θ1l and
     θ4 are zero, so those two rows of eq. (20) alone fix the crutch force, W_pᵀ Λ = h_p
@@ -208,14 +214,20 @@ def stage1_analysis(
     ratio = {k: v / smallest for k, v in peak.items()}
     ratio["tau5"] = peak["tau5"] / sc.bounds.tau5_max
     ratio["f6"] = peak["f6"] / sc.bounds.f6_max
-    tip_pos = kinematics.positions(model, q, tip, trig=trig)[:, 0]
+    extra = {"cond": np.zeros(0), "tip_residual": np.zeros(0), "com": np.zeros((0, 2))}
+    if details:
+        tip_pos = kinematics.positions(model, q, tip, trig=trig)[:, 0]
+        extra = {
+            "cond": extended_condition(W),
+            "tip_residual": np.hypot(*(tip_pos - np.array(sc_tip(sc))).T),
+            "com": dynamics.centre_of_mass(model, q, trig=trig),
+        }
     return Stage1Result(
         motion=motion,
         tau=tau,
         actuators=act,
         crutch_force=lam,
         foot_force=foot,
-        cond=extended_condition(W),
         friction_crutch=fc,
         friction_foot=ff,
         mu_crutch=float(fc.max()),
@@ -225,8 +237,7 @@ def stage1_analysis(
         contact_ok=bool(lam[:, 1].min() > 0 and foot[:, 1].min() > 0),
         peak=peak,
         peak_ratio=ratio,
-        tip_residual=np.hypot(*(tip_pos - np.array(sc_tip(sc))).T),
-        com=dynamics.centre_of_mass(model, q, trig=trig),
+        **extra,
     )
 
 

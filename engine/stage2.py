@@ -674,6 +674,19 @@ def transition(
 
 
 @dataclass(frozen=True)
+class GridSolution:
+    """Stage 2 on its path grid, kept for what is built on it (``engine.conflict``): the
+    ``path``, its ``coefficients`` ``co``, the legs-welded solution ``aff`` of eq. (27) (None on a
+    singular path without a saddle) and the feet's bounds (``feet_bounds``; empty unless
+    ``whole_body`` with ``aff``)."""
+
+    path: Path
+    co: Coefficients
+    aff: Affine | None
+    feet: list[Bound]
+
+
+@dataclass(frozen=True)
 class Stage2Result:
     """Stage-2 outcome. ``feasible``/``reason`` (a ``Reason``) under the contact model
     ``contacts`` (options.stage2_contacts); ``interval`` the ṡ0 interval under that model and
@@ -915,13 +928,34 @@ def _timed(iv: Interval, aff: Affine | None, s: np.ndarray) -> Interval:
 
 
 def stage2_analysis(
-    sc: Scenario, setup: Stage2Setup, full: ChainModel | None = None, *, open_loop: bool = True
+    sc: Scenario,
+    setup: Stage2Setup,
+    full: ChainModel | None = None,
+    *,
+    open_loop: bool = True,
+    details: bool = True,
 ) -> Stage2Result:
+    """``stage2_solution`` without its grid solution."""
+    return stage2_solution(sc, setup, full, open_loop=open_loop, details=details)[0]
+
+
+def stage2_solution(
+    sc: Scenario,
+    setup: Stage2Setup,
+    full: ChainModel | None = None,
+    *,
+    open_loop: bool = True,
+    details: bool = True,
+) -> tuple[Stage2Result, GridSolution]:
     """Exact (or shooting) ṡ0 interval — legs welded (A22) and, under ``whole_body``, with the
     feet's contact wrench cone (N15–N16) — the chosen time law, eq. (25) efforts, eq. (29), the
-    feet report and the stage 1 → 2 transition. ``open_loop=False`` skips eq. (29)'s open-loop
-    simulation (a check of the time law, no part of any verdict: the designer's evaluations;
-    ``tip_simulated``, ``theta4_simulated`` are NaN and their errors None)."""
+    feet report and the stage 1 → 2 transition. Neither of the two optional parts is part of any
+    verdict: ``open_loop=False`` skips eq. (29)'s open-loop simulation (a check of the time law;
+    ``tip_simulated``, ``theta4_simulated`` are NaN and their errors None), ``details=False``
+    the arrays only the full result shows (the phase-plane band edges, ``w_chosen``, the tip
+    paths ``tip_desired`` and ``tip_nominal`` unless the simulation needs the first, the
+    ``transition``: empty or None). Also returns the ``GridSolution`` it built on (for
+    ``engine.conflict``)."""
     full = full or full_model(sc)
     model = setup.model
     opt = sc.options
@@ -953,6 +987,7 @@ def stage2_analysis(
         "grid_s": grid,
         "robust": interval.robust if interval.feasible else None,
     }
+    on_grid = GridSolution(path, co, aff, feet_b)
     sdot0, why = choose_sdot0(interval, choice)
     scope = opt.stage2_contacts
     feasible = sdot0 is not None
@@ -960,7 +995,7 @@ def stage2_analysis(
         sdot0, _ = choose_sdot0(welded, choice)  # N15: show what the plan demands
         scope = "legs_welded"
     if sdot0 is None or aff is None:
-        return Stage2Result(feasible=False, reason=why, **common)
+        return Stage2Result(feasible=False, reason=why, **common), on_grid
     w0 = sdot0**2
     t, s, sdot, duration = time_law(co, aff, w0, sc.sampling.rate_hz)
     p = setup.path(s, sc)
@@ -974,12 +1009,15 @@ def stage2_analysis(
     qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
     tau = pc.a * sddot[:, None] + pc.b * w[:, None] + pc.c  # eq. (25)
     tip_idx = np.array([model.index("tip")])
-    tip_desired = kinematics.positions(model, p.q, tip_idx)[:, 0]
-    nominal = np.clip(t, setup.plan.s0, setup.plan.sf)
-    tip_nominal = np.stack([setup.plan.xc(nominal)[0], setup.plan.zc(nominal)[0]], axis=1)
-    tau_in = tau.copy()
-    tau_in[:, 0] = 0.0  # the passive lower-back joint
+    tip_desired = tip_nominal = np.zeros((0, 2))
+    if open_loop or details:
+        tip_desired = kinematics.positions(model, p.q, tip_idx)[:, 0]
+    if details:
+        nominal = np.clip(t, setup.plan.s0, setup.plan.sf)
+        tip_nominal = np.stack([setup.plan.xc(nominal)[0], setup.plan.zc(nominal)[0]], axis=1)
     if open_loop:
+        tau_in = tau.copy()
+        tau_in[:, 0] = 0.0  # the passive lower-back joint
         sim_q = simulate(model, t, tau_in, p.q[0], qd[0]).q
         tip_sim = kinematics.positions(model, np.nan_to_num(sim_q), tip_idx)[:, 0]
         err = np.hypot(*(tip_sim - tip_desired).T)
@@ -1005,18 +1043,20 @@ def stage2_analysis(
     elif feasible:
         why = interval.reason
     jump = None
-    if setup.qd_full_final is not None:
+    if details and setup.qd_full_final is not None:
         after = np.zeros(9)
         after[3:6] = qd[0]
         tip_v = kinematics.velocities(model, p.q[-1], qd[-1], tip_idx)[0, 0]
         jump = transition(full, setup.q_full_final, setup.qd_full_final, after, tip_v)
-    if stacked is None:
-        stacked = _stacked(actuator_bounds(aff, bounds), grid.size)
-    lower, upper = band(*stacked, aff)
-    n_act = len(stacked[0]) - len(feet_b)
-    feet_lo, feet_hi = (
-        band(stacked[0][n_act:], stacked[1][n_act:], aff) if feet_b else (np.zeros(0),) * 2
-    )
+    lower = upper = feet_lo = feet_hi = w_chosen = np.zeros(0)
+    if details:
+        if stacked is None:
+            stacked = _stacked(actuator_bounds(aff, bounds), grid.size)
+        lower, upper = band(*stacked, aff)
+        n_act = len(stacked[0]) - len(feet_b)
+        if feet_b:
+            feet_lo, feet_hi = band(stacked[0][n_act:], stacked[1][n_act:], aff)
+        w_chosen = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
     return Stage2Result(
         feasible=feasible,
         reason=why,
@@ -1044,13 +1084,13 @@ def stage2_analysis(
         w_upper=upper,
         feet_lower=feet_lo,
         feet_upper=feet_hi,
-        w_chosen=np.maximum(aff.alpha * w0 + aff.beta, 0.0),
+        w_chosen=w_chosen,
         P0=aff.P[0],
         Q0=aff.Q[0],
         feet=report,
         transition=jump,
         **common,
-    )
+    ), on_grid
 
 
 def _narrow(iv: Interval, other: Interval) -> Interval:

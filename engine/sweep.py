@@ -27,7 +27,7 @@ from .errors import ParameterError, ReachabilityError
 from .params import Scenario, scenario_from_dict, scenario_to_dict
 from .paths import Path, parse_path, set_path
 from .pipeline import analyze
-from .results import summary_dict
+from .results import ALL_PARTS, SUMMARY_NEEDS, parts_for, summary_dict
 
 #: Most points one sweep may have, and most axes of a grid.
 MAX_POINTS, MAX_AXES = 20000, 3
@@ -97,7 +97,7 @@ def make_axis(spec: dict[str, Any], where: str = "params[0]") -> Axis:
 class SweepPlan:
     """The points of a sweep: a grid over ``axes`` (first axis slowest) or the explicit
     ``scenarios``, each merged onto ``base`` (a complete scenario dict); ``fields`` the summary
-    keys kept per point (``None``: all)."""
+    keys kept per point (``None``: ``default_fields``)."""
 
     base: dict[str, Any]
     axes: tuple[Axis, ...] = ()
@@ -154,8 +154,15 @@ def flatten(data: dict[str, Any]) -> dict[str, Any]:
 
 @functools.cache
 def summary_fields() -> tuple[str, ...]:
-    """The keys of a point's summary (those of the paper's scenario, coarsely sampled)."""
+    """The keys a point's summary can carry (those of the paper's scenario, coarsely sampled)."""
     return tuple(summary_dict(analyze(scenario_from_dict({"sampling": {"rate_hz": 100.0}}))))
+
+
+def default_fields() -> tuple[str, ...]:
+    """The keys a point carries when the sweep names no ``fields``: every summary key but those
+    that need an optional part of the analysis (``engine.results.SUMMARY_NEEDS``: the eq. (29)
+    simulation's ``tip_error_max_m``), which a sweep leaves out to be fast unless asked."""
+    return tuple(k for k in summary_fields() if k not in SUMMARY_NEEDS)
 
 
 def plan_sweep(
@@ -233,10 +240,12 @@ def evaluate(
     data: dict[str, Any], fields: Sequence[str] | None = None, full: bool = False
 ) -> dict[str, Any]:
     """One point: ``{"feasible", "limit", "summary", "error"}`` (+ ``"result"``, the whole
-    result dict, if ``full``). A failing point has ``error = {"type", "field", "message"}``
-    and ``limit = "error"``."""
+    result dict, if ``full``). The summary has the keys ``fields`` (default ``default_fields``);
+    the analysis computes only the optional parts those need (``parts_for``), unless ``full``.
+    A failing point has ``error = {"type", "field", "message"}`` and ``limit = "error"``."""
+    parts = ALL_PARTS if full else parts_for(fields or ())
     try:
-        a = analyze(scenario_from_dict(data))
+        a = analyze(scenario_from_dict(data), parts=parts)
     except Exception as exc:  # a failing point is a value, never an abort
         return {"feasible": None, "limit": "error", "summary": None, "error": _error(exc)}
     summary = summary_dict(a)
@@ -307,6 +316,7 @@ __all__ = [
     "MAX_POINTS",
     "Axis",
     "SweepPlan",
+    "default_fields",
     "evaluate",
     "evaluate_chunk",
     "limiting_constraint",

@@ -11,8 +11,14 @@ import pytest
 from engine.errors import ParameterError, ReachabilityError
 from engine.params import Sampling, Scenario
 from engine.pipeline import analyze
-from engine.results import summary_dict
-from engine.sweep import MAX_POINTS, limiting_constraint, plan_sweep, run_sweep
+from engine.results import SUMMARY_NEEDS, summary_dict
+from engine.sweep import (
+    MAX_POINTS,
+    default_fields,
+    limiting_constraint,
+    plan_sweep,
+    run_sweep,
+)
 
 FAST = Scenario(sampling=Sampling(rate_hz=200.0, stage2_grid=401))
 
@@ -50,8 +56,12 @@ def test_points_equal_single_analyses_in_grid_order() -> None:
             body=dataclasses.replace(FAST.body, motor_masses=tuple(masses)),
         )
         single = analyze(sc).to_dict()["summary"]
-        # the same computation: every field equal bit for bit, timing excepted
-        assert _without_timing(p["summary"]) == _without_timing(single)
+        # the same computation: every field a point carries equal bit for bit, timing excepted;
+        # by default it leaves out those that need the eq. (29) simulation
+        assert set(p["summary"]) == set(default_fields()) == set(single) - set(SUMMARY_NEEDS)
+        assert _without_timing(p["summary"]) == {
+            k: v for k, v in _without_timing(single).items() if k in p["summary"]
+        }
         assert p["error"] is None and p["limit"] == limiting_constraint(single)
 
 

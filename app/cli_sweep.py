@@ -27,7 +27,8 @@ import orjson
 from app.executors import DaskCluster, Executor, LocalProcesses, chunk_size, ordered_map
 from app.sweeps import points_csv
 from engine.errors import ParameterError
-from engine.sweep import plan_sweep, run_sweep
+from engine.results import SUMMARY_NEEDS
+from engine.sweep import default_fields, left_out, plan_sweep, run_sweep
 
 
 def parse_param(text: str) -> dict[str, Any]:
@@ -141,6 +142,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 for p in points
                 if p is not None
             ],
+            "fields": list(plan.fields or default_fields()),
+            "left_out": left_out(plan.fields),
             "workers": executor.workers,
             "elapsed_s": elapsed,
         }
@@ -176,7 +179,12 @@ def arguments(
         metavar="PATH",
         help="space this --param's values logarithmically (positive bounds)",
     )
-    p.add_argument("--fields", metavar="KEY,...", help="summary keys kept per point (default: all)")
+    p.add_argument(
+        "--fields",
+        metavar="KEY,...",
+        help="summary keys kept per point (default: all but those that need an optional part "
+        f"of the analysis: {', '.join(SUMMARY_NEEDS)})",
+    )
     p.add_argument(
         "--workers",
         type=int,

@@ -17,7 +17,7 @@ from app import jobs
 from app.executors import chunk_size
 from engine.errors import ParameterError
 from engine.params import Scenario, scenario_from_dict
-from engine.sweep import SweepPlan, plan_sweep, run_sweep
+from engine.sweep import SweepPlan, default_fields, left_out, plan_sweep, run_sweep
 
 
 def _base(data: Any) -> Scenario:
@@ -51,7 +51,9 @@ def validate(request: dict[str, Any]) -> tuple[int, dict[str, Any]]:
 def run(
     request: dict[str, Any], map: jobs.MapFn, progress: jobs.Progress, cancelled: jobs.Cancelled
 ) -> dict[str, Any]:
-    """Evaluate every point; the summary counts the points by limiting constraint."""
+    """Evaluate every point; the summary counts the points by limiting constraint and names the
+    summary keys the points carry (``fields``) and those left out (``left_out``: key → the
+    optional parts of the analysis it needs; name it in ``fields`` to compute it)."""
     p = plan(request)
     workers = getattr(map, "workers", 1)
     t0 = time.perf_counter()
@@ -65,6 +67,8 @@ def run(
         "points": len(p),
         "done": sum(pt is not None for pt in points),
         "limits": limits,
+        "fields": list(p.fields or default_fields()),
+        "left_out": left_out(p.fields),
         "workers": workers,
         "elapsed_s": time.perf_counter() - t0,
     }

@@ -215,6 +215,13 @@ def plan_sweep(
     return plan
 
 
+def left_out(fields: Sequence[str] | None) -> dict[str, list[str]]:
+    """The summary keys a sweep with ``fields`` leaves out because they need an optional part
+    of the analysis, each with those parts (``engine.results.SUMMARY_NEEDS``)."""
+    kept = set(default_fields() if fields is None else fields)
+    return {k: sorted(v) for k, v in SUMMARY_NEEDS.items() if k not in kept}
+
+
 def limiting_constraint(summary: dict[str, Any]) -> str | None:
     """The code of what limits the step (``summary.gait_reason.code``, ``engine.reasons``),
     ``None`` when the whole step is feasible."""
@@ -319,6 +326,7 @@ __all__ = [
     "default_fields",
     "evaluate",
     "evaluate_chunk",
+    "left_out",
     "limiting_constraint",
     "make_axis",
     "plan_sweep",

@@ -19,6 +19,7 @@ import pytest
 
 from engine.params import scenario_from_dict
 from engine.pipeline import analyze
+from engine.results import SUMMARY_NEEDS
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--set", "sampling.rate_hz=200"]
@@ -50,6 +51,7 @@ def test_json_points_in_grid_order_equal_single_analyses() -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["workers"] == 2 and out["elapsed_s"] > 0
+    assert out["left_out"] == {"tip_error_max_m": ["simulation"]}
     ds = np.linspace(0.25, 0.29, 3).tolist()
     assert out["params"] == [
         {"path": "gait.d", "values": ds},
@@ -68,7 +70,8 @@ def test_json_points_in_grid_order_equal_single_analyses() -> None:
                 "bounds": {"f6_max": p["values"]["bounds.f6_max"]},
             }
         )
-        assert no_timing(p["summary"]) == no_timing(analyze(sc).to_dict()["summary"])
+        want = no_timing(analyze(sc).to_dict()["summary"])
+        assert no_timing(p["summary"]) == {k: v for k, v in want.items() if k not in SUMMARY_NEEDS}
         assert p["error"] is None
 
 

@@ -6,6 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from engine.results import SUMMARY_NEEDS
 from engine.sweep import MAX_AXES, MAX_POINTS
 
 from .scenario import ScenarioIn
@@ -51,7 +52,11 @@ class SweepIn(BaseModel):
         description="Partial scenarios instead of params.",
     )
     fields: list[str] | None = Field(
-        None, description="Summary keys kept per point (default: all of them)."
+        None,
+        description="Summary keys kept per point. Default: every key but those that need an "
+        "optional part of the analysis, left out to be fast: "
+        + "; ".join(f"{k} ({', '.join(sorted(v))})" for k, v in SUMMARY_NEEDS.items())
+        + ". Name one to compute it (engine.results.SUMMARY_NEEDS).",
     )
 
 

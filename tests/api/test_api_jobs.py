@@ -17,6 +17,7 @@ from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
+from engine.results import SUMMARY_NEEDS
 
 #: A grid whose points take ~20 ms each: long enough to cancel while it runs.
 LONG = {"scenario": fast(), "params": [{"path": "gait.v", "start": 0.26, "stop": 0.34, "num": 400}]}
@@ -54,6 +55,19 @@ def no_timing(summary: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in summary.items() if k != "timing_ms"}
 
 
+def test_fields_that_need_the_simulation_are_computed_when_asked(client: TestClient) -> None:
+    keys = ["tip_error_max_m", "gait_feasible", "stage2_trajectory_scope"]
+    body = {"scenario": fast(), "params": [{"path": "gait.d", "values": [0.25, 0.28]}]}
+    job = wait_done(client, submit(client, body | {"fields": keys}))
+    assert job["result"]["summary"]["left_out"] == {}
+    for p in job["result"]["items"]:
+        single = client.post(
+            "/api/v1/analysis", json=fast(gait={"d": p["values"]["gait.d"]})
+        ).json()
+        assert p["summary"] == {k: single["summary"][k] for k in keys}
+        assert p["summary"]["tip_error_max_m"] > 0  # the stage-2 trajectory was simulated
+
+
 def test_points_equal_single_analyses(client: TestClient) -> None:
     body = {
         "scenario": fast(),
@@ -74,7 +88,12 @@ def test_points_equal_single_analyses(client: TestClient) -> None:
         single = client.post(
             "/api/v1/analysis", json=fast(gait={"d": d}, bounds={"tau5_max": tau})
         ).json()
-        assert no_timing(p["summary"]) == no_timing(single["summary"])
+        # every field a point carries equals the single analysis's; by default it leaves out
+        # those that need the eq. (29) simulation (engine.results.SUMMARY_NEEDS)
+        want = no_timing(single["summary"])
+        assert no_timing(p["summary"]) == {k: v for k, v in want.items() if k not in SUMMARY_NEEDS}
+    assert job["result"]["summary"]["left_out"] == {"tip_error_max_m": ["simulation"]}
+    assert "tip_error_max_m" not in job["result"]["summary"]["fields"]
     limits = job["result"]["summary"]["limits"]
     assert sum(limits.values()) == 6
     # paging: the items in [offset, offset + limit)
@@ -84,9 +103,12 @@ def test_points_equal_single_analyses(client: TestClient) -> None:
     pt = client.get(f"/api/v1/sweeps/{job['id']}/points/3").json()
     assert pt["values"] == points[3]["values"]
     again = client.post("/api/v1/analysis", json=pt["scenario"]).json()
-    assert no_timing(again["summary"]) == no_timing(points[3]["summary"])
+    assert {k: v for k, v in no_timing(again["summary"]).items() if k not in SUMMARY_NEEDS} == (
+        no_timing(points[3]["summary"])
+    )
     full = client.get(f"/api/v1/sweeps/{job['id']}/points/3", params={"full": True}).json()
-    assert no_timing(full["result"]["summary"]) == no_timing(points[3]["summary"])
+    # the full result of a point has every part: the point's keys and those it left out
+    assert no_timing(full["result"]["summary"]) == no_timing(again["summary"])
     assert len(full["result"]["stage1"]["t"]) == len(again["stage1"]["t"])
     # the CSV: one row per point, nested keys flattened with dots
     rows = list(csv.DictReader(io.StringIO(client.get(f"/api/v1/sweeps/{job['id']}/csv").text)))

@@ -954,8 +954,8 @@ def stage2_solution(
     ``tip_simulated``, ``theta4_simulated`` are NaN and their errors None), ``details=False``
     the arrays only the full result shows (the phase-plane band edges, ``w_chosen``, the tip
     paths ``tip_desired`` and ``tip_nominal`` unless the simulation needs the first, the
-    ``transition``: empty or None). Also returns the ``GridSolution`` it built on (for
-    ``engine.conflict``)."""
+    ``transition``: empty or None) and the interval limits' times ``Limit.t`` (None). Also
+    returns the ``GridSolution`` it built on (for ``engine.conflict``)."""
     full = full or full_model(sc)
     model = setup.model
     opt = sc.options
@@ -978,7 +978,8 @@ def stage2_solution(
             interval = interval_of(co, aff, all_b, stacked)
             if opt.method == "shooting" and interval.feasible and welded.feasible:
                 interval = _narrow(interval, welded)
-        welded, interval = _timed(welded, aff, grid), _timed(interval, aff, grid)
+        if details:  # the limits' times: only the full result's interval limits show them
+            welded, interval = _timed(welded, aff, grid), _timed(interval, aff, grid)
     choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
     common = {
         "interval": interval,

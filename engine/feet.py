@@ -476,11 +476,20 @@ def feet_report(
     qd: np.ndarray,
     qdd: np.ndarray,
     leg_torque_max: float | None,
+    *,
+    legs: bool = True,
 ) -> FeetReport:
-    """The report for the arch wrench ``arch`` (K, 3) along the motion q, q̇, q̈ (K, 3)."""
+    """The report for the arch wrench ``arch`` (K, 3) along the motion q, q̇, q̈ (K, 3);
+    ``legs=False`` (only without a ``leg_torque_max``: nothing is checked against them) leaves
+    out the leg torques (``leg_tau`` (0, 6), ``leg_peak`` empty)."""
+    if not legs and leg_torque_max is not None:
+        raise ValueError("the leg torques are needed to check leg_torque_max")
     sp = split(geo, arch)
-    tau = leg_torques(full, geo, q, qd, qdd, sp)[:, list(LEG_JOINTS)]
-    peak = {n: float(np.abs(tau[:, i]).max()) for i, n in enumerate(LEG_JOINT_NAMES)}
+    tau = np.zeros((0, len(LEG_JOINTS)))
+    peak: dict[str, float] = {}
+    if legs:
+        tau = leg_torques(full, geo, q, qd, qdd, sp)[:, list(LEG_JOINTS)]
+        peak = {n: float(np.abs(tau[:, i]).max()) for i, n in enumerate(LEG_JOINT_NAMES)}
     return FeetReport(
         sp,
         float(min(sp.rear_fz.min(), sp.front_fz.min())),

@@ -38,8 +38,9 @@ PARTS: dict[str, str] = {
     "raster": "N13: Coulomb mode consistency on a raster of the bound box "
     "(region.consistency.separates; the time-scaling point's modes are always computed)",
     "details": "what only the full result shows: the phase-plane band edges (stage2.phase), "
-    "the tip paths, the stage 1 → 2 transition, the times of the ṡ0 interval's limits, cond(Ẽ), "
-    "the centre of mass and the tip residual of stage 1",
+    "the tip paths, the stage 1 → 2 transition, the times of the ṡ0 interval's limits, the leg "
+    "torques of the feet report unless bounds.leg_torque_max is set, cond(Ẽ), the centre of "
+    "mass and the tip residual of stage 1",
 }
 ALL_PARTS = frozenset(PARTS)
 

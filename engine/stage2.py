@@ -954,7 +954,8 @@ def stage2_solution(
     ``tip_simulated``, ``theta4_simulated`` are NaN and their errors None), ``details=False``
     the arrays only the full result shows (the phase-plane band edges, ``w_chosen``, the tip
     paths ``tip_desired`` and ``tip_nominal`` unless the simulation needs the first, the
-    ``transition``: empty or None) and the interval limits' times ``Limit.t`` (None). Also
+    ``transition``: empty or None), the interval limits' times ``Limit.t`` (None) and, without a
+    ``bounds.leg_torque_max``, the feet report's leg torques. Also
     returns the ``GridSolution`` it built on (for ``engine.conflict``)."""
     full = full or full_model(sc)
     model = setup.model
@@ -1028,8 +1029,9 @@ def stage2_solution(
         sim_q, tip_sim = np.full_like(p.q, np.nan), np.full_like(tip_desired, np.nan)
         tip_error = theta4_error = None
     wr = feet_mod.arch_wrench(model, geo, p.q, p.dq, p.ddq)
+    legs = details or sc.bounds.leg_torque_max is not None  # the leg torques: shown or checked
     report = feet_mod.feet_report(
-        full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max
+        full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max, legs=legs
     )
     executable = feasible and scope == opt.stage2_contacts
     if executable and report.leg_torque_ok is False:

@@ -101,6 +101,9 @@ def test_the_parts_left_out_are_not_computed() -> None:
     assert np.isfinite(full.stage2.tip_simulated).all() and lean.stage2.tip_error_max is None
     assert full.stage2.w_upper.size and not lean.stage2.w_upper.size
     assert full.stage1.cond.size and not lean.stage1.cond.size
+    assert full.stage2.feet.leg_tau.size and not lean.stage2.feet.leg_tau.size  # no bound set
+    bounded = analyze(_scenario(REGIMES["leg_torque"]), parts=())
+    assert bounded.stage2.feet.leg_peak  # bounds.leg_torque_max set: checked, so computed
     # what every verdict reads is there and the same
     assert lean.stage2.feet is not None and lean.region.point_modes == full.region.point_modes
     assert lean.gait_reason == full.gait_reason

@@ -34,10 +34,10 @@ from .stage2 import (
     Limit,
     Stage2Result,
     Stage2Setup,
-    _stacked,
     actuator_bounds,
     band,
     coefficients,
+    stacked_bounds,
     time_law,
 )
 
@@ -144,8 +144,8 @@ def conflict(
     (lo, b_lo), (hi, b_hi) = _ends(fams)
     if b_lo is None or b_hi is None or not math.isfinite(hi) or lo <= hi:
         return None
-    lower = band(*_stacked([b_lo], co.s.size), aff)[0]
-    upper = band(*_stacked([b_hi], co.s.size), aff)[1]
+    lower = band(*stacked_bounds([b_lo], co.s.size), aff)[0]
+    upper = band(*stacked_bounds([b_hi], co.s.size), aff)[1]
     w = np.maximum(aff.alpha * lo + aff.beta, 0.0)
     over = np.flatnonzero(w > upper)
     crossing = (float(co.s[over[0]]), float(w[over[0]])) if over.size else None

@@ -318,7 +318,7 @@ def actuator_bounds(aff: Affine, bounds: tuple[float, float]) -> list[Bound]:
     return out
 
 
-def _stacked(
+def stacked_bounds(
     bounds: list[Bound], n: int, skip: tuple[int, ...] = ()
 ) -> tuple[np.ndarray, np.ndarray]:
     """P, R of the bounds as (B, n) arrays; samples before a bound's ``start`` and in ``skip``
@@ -338,10 +338,10 @@ def intersect(
 ) -> Interval:
     """The exact ṡ0 interval of a set of ``Bound`` on the path grid ``s`` (K,): each sample's
     P·w0 ≤ R is an upper (P > 0) or a lower (P < 0) bound on w0, or holds or fails for all w0
-    (P = 0); samples ``skip`` are left out (``stacked``: ``_stacked(bounds, K, skip)`` if already
-    formed). The limits name the binding constraint and where (``t`` is filled in later)."""
+    (P = 0); samples ``skip`` are left out (``stacked``: ``stacked_bounds(bounds, K, skip)`` if
+    already formed). The limits name the binding constraint and where (``t`` is filled in later)."""
     span = s[-1] - s[0]
-    P, R = stacked if stacked is not None else _stacked(bounds, s.size, skip)
+    P, R = stacked if stacked is not None else stacked_bounds(bounds, s.size, skip)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = R / P
     lo: tuple[float, Bound | None, int] = (0.0, None, 0)
@@ -899,7 +899,8 @@ def feet_bounds(
 
 def band(P: np.ndarray, R: np.ndarray, aff: Affine) -> tuple[np.ndarray, np.ndarray]:
     """The phase-plane band [w_lower, w_upper] (K,) of stacked bounds P·w0 ≤ R (B, K)
-    (``_stacked``): at each sample the w0 bounds mapped through w = α w0 + β (α > 0), w ≥ 0."""
+    (``stacked_bounds``): at each sample the w0 bounds mapped through w = α w0 + β (α > 0),
+    w ≥ 0."""
     with np.errstate(divide="ignore", invalid="ignore"):
         w = aff.alpha * (R / P) + aff.beta
     lo = np.maximum(np.where(P < 0, w, 0.0).max(axis=0, initial=0.0), 0.0)
@@ -975,7 +976,7 @@ def stage2_solution(
         if opt.stage2_contacts == "whole_body":
             feet_b = feet_bounds(sc, model, geo, path, co, aff)
             all_b = actuator_bounds(aff, bounds) + feet_b
-            stacked = _stacked(all_b, grid.size)
+            stacked = stacked_bounds(all_b, grid.size)
             interval = interval_of(co, aff, all_b, stacked)
             if opt.method == "shooting" and interval.feasible and welded.feasible:
                 interval = _narrow(interval, welded)
@@ -1054,7 +1055,7 @@ def stage2_solution(
     lower = upper = feet_lo = feet_hi = w_chosen = np.zeros(0)
     if details:
         if stacked is None:
-            stacked = _stacked(actuator_bounds(aff, bounds), grid.size)
+            stacked = stacked_bounds(actuator_bounds(aff, bounds), grid.size)
         lower, upper = band(*stacked, aff)
         n_act = len(stacked[0]) - len(feet_b)
         if feet_b:

@@ -4,8 +4,8 @@ Each panel has two forms built from the same code:
 
 * ``*_spec(result, max_points=None) -> dict``: the plain Plotly JSON (``data`` + ``layout``);
   cheap to build (no plotly validation) and what the browser page renders with plotly.js;
-* ``*_figure(result, ...) -> go.Figure``: the same spec wrapped in a validated figure, for
-  notebooks, exports and tests.
+* ``figure(name, result, ...) -> go.Figure``: the same spec wrapped in a validated figure, for
+  notebooks, exports and tests (``spec(name, result, ...)`` gives the plain form by name).
 
 ``max_points`` decimates every time series to at most that many samples (first and last kept);
 the full-resolution arrays are ~1.5 MB of JSON, a few hundred points per trace draw the same
@@ -96,7 +96,7 @@ def _arr(x: Any) -> np.ndarray:
     return a.astype(float)
 
 
-def _has(x: Any) -> bool:
+def has_samples(x: Any) -> bool:
     """A result-dict value holding samples: a non-empty list or array (not None)."""
     return x is not None and len(x) > 0
 
@@ -283,7 +283,7 @@ def _two_lines(text: str, chars: int = NOTE_CHARS) -> str:
     return text[:i] + "<br>" + text[i + 1 :]
 
 
-def _reason_text(reason: dict | str | None) -> str:
+def reason_text(reason: dict | str | None) -> str:
     """The technical sentence of a result reason ``{code, text, detail}`` (engine.reasons)."""
     if isinstance(reason, dict):
         return str(reason.get("detail") or reason.get("text") or reason.get("code") or "")
@@ -292,7 +292,7 @@ def _reason_text(reason: dict | str | None) -> str:
 
 def _infeasible_note(reason: dict | str) -> dict:
     """The note of a panel that stage 2 leaves empty: why it is infeasible."""
-    return _empty_note(_two_lines(_plotly_text(f"Stage 2 infeasible: {_reason_text(reason)}")))
+    return _empty_note(_two_lines(_plotly_text(f"Stage 2 infeasible: {reason_text(reason)}")))
 
 
 def _empty_note(text: str) -> dict:
@@ -311,12 +311,12 @@ def _time_cursor(*axes: tuple[str, str]) -> list[dict]:
     return [{"kind": "t", "xaxis": xa, "yaxis": ya} for xa, ya in axes]
 
 
-def _has_trajectory(s2: dict) -> bool:
+def has_trajectory(s2: dict) -> bool:
     """Stage 2 carries a trajectory: feasible, or shown at the legs-welded ṡ0 (N15)."""
-    return s2.get("trajectory_scope") is not None and _has(s2.get("t"))
+    return s2.get("trajectory_scope") is not None and has_samples(s2.get("t"))
 
 
-def _executable(s2: dict) -> bool:
+def executable(s2: dict) -> bool:
     """The shown stage-2 trajectory can be carried out with the chosen contacts."""
     return bool(s2.get("executable", s2.get("feasible")))
 
@@ -324,7 +324,7 @@ def _executable(s2: dict) -> bool:
 def _conflict_trajectory(s2: dict) -> dict | None:
     """``stage2.conflict`` when it carries the closest infeasible ṡ0's trajectory (issue 21)."""
     c = s2.get("conflict")
-    return c if c and _has(c.get("t")) and not _has_trajectory(s2) else None
+    return c if c and has_samples(c.get("t")) and not has_trajectory(s2) else None
 
 
 #: The "not executable" banner's look (figs. 11, the feet panel): bold-sized red, top centre.
@@ -337,12 +337,12 @@ def _not_executable_note(s2: dict) -> dict | None:
     the shown trajectory is executable or there is none."""
     reason = s2.get("reason") or {}
     plain = reason.get("text", "") if isinstance(reason, dict) else str(reason)
-    if _has_trajectory(s2):
-        if _executable(s2):
+    if has_trajectory(s2):
+        if executable(s2):
             return None
-        what = f"shown at the legs-welded ṡ0 = {_fmt(s2.get('sdot0'))} 1/s"
+        what = f"shown at the legs-welded ṡ0 = {fmt(s2.get('sdot0'))} 1/s"
     elif _conflict_trajectory(s2) is not None:
-        what = f"shown at the ṡ0 closest to feasible, {_fmt(s2['conflict']['sdot0'])} 1/s"
+        what = f"shown at the ṡ0 closest to feasible, {fmt(s2['conflict']['sdot0'])} 1/s"
     else:
         return None
     # Plain, centred and unboxed, so the page can rewrite its numbers in place (paths.js note).
@@ -361,7 +361,7 @@ def _not_executable_note(s2: dict) -> dict | None:
     }
 
 
-def _fmt(v: Any, digits: int = 4, unit: str = "") -> str:
+def fmt(v: Any, digits: int = 4, unit: str = "") -> str:
     if v is None:
         return "—"
     if isinstance(v, bool):
@@ -460,11 +460,6 @@ def torque_spec(r: dict, max_points: int | None = None, show_bounds: bool = Fals
     return {"data": data, "layout": lay}
 
 
-def torque_figure(r: dict, max_points: int | None = None, show_bounds: bool = False) -> go.Figure:
-    """Fig. 7 as a validated ``go.Figure``."""
-    return go.Figure(torque_spec(r, max_points, show_bounds))
-
-
 # ----------------------------------------------------------------------------- fig. 8
 
 
@@ -499,7 +494,7 @@ def normal_force_spec(r: dict, max_points: int | None = None) -> Spec:
                 "mode": "markers+text",
                 "x": [float(t_all[k])],
                 "y": [float(cn[k])],
-                "text": [f"min {_fmt(float(cn[k]), 4, 'N')}"],
+                "text": [f"min {fmt(float(cn[k]), 4, 'N')}"],
                 "textposition": "top right",
                 "textfont": {"size": 11, "color": COLORS["crutch"]},
                 "marker": {"size": 8, "color": COLORS["crutch"], "symbol": "triangle-up"},
@@ -515,11 +510,6 @@ def normal_force_spec(r: dict, max_points: int | None = None) -> Spec:
         meta={"cursor": _time_cursor(("x", "y")), "tight": ["xaxis"]},
     )
     return {"data": data, "layout": lay}
-
-
-def normal_force_figure(r: dict, max_points: int | None = None) -> go.Figure:
-    """Fig. 8 as a validated ``go.Figure``."""
-    return go.Figure(normal_force_spec(r, max_points))
 
 
 # ----------------------------------------------------------------------------- fig. 9
@@ -589,11 +579,6 @@ def friction_spec(r: dict, max_points: int | None = None) -> Spec:
     return {"data": data, "layout": lay}
 
 
-def friction_figure(r: dict, max_points: int | None = None) -> go.Figure:
-    """Fig. 9 as a validated ``go.Figure``."""
-    return go.Figure(friction_spec(r, max_points))
-
-
 # ----------------------------------------------------------------------------- fig. 11
 
 _GRID2 = {  # 2 × 2 subplot domains: (x domain, y domain)
@@ -660,7 +645,7 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
     ]
     cursor: list[dict] = []
     clash = _conflict_trajectory(s2)
-    if _has_trajectory(s2) and t:
+    if has_trajectory(s2) and t:
         sdot = _arr(s2["sdot"])
         data.append(
             _line(t, _list(sdot[i]), "ṡ", "#1f77b4", hover="ṡ: %{y:.4g} 1/s<extra></extra>")
@@ -821,11 +806,6 @@ def stage2_spec(r: dict, max_points: int | None = None) -> Spec:
     return {"data": data, "layout": lay}
 
 
-def stage2_figure(r: dict, max_points: int | None = None) -> go.Figure:
-    """Fig. 11 as a validated ``go.Figure``."""
-    return go.Figure(stage2_spec(r, max_points))
-
-
 # ----------------------------------------------------------------------------- the feet
 
 _GRID3 = {1: [0.0, 0.28], 2: [0.36, 0.64], 3: [0.72, 1.0]}  # 1 × 3 subplot x domains
@@ -846,7 +826,7 @@ def feet_spec(r: dict, max_points: int | None = None) -> Spec:
     trajectory, the closest infeasible ṡ0's feet (``stage2.conflict``, issue 21), marked."""
     s2, sc = r["stage2"], r["scenario"]
     clash = _conflict_trajectory(s2)
-    ft = s2.get("feet") if _has_trajectory(s2) else (clash or {}).get("feet")
+    ft = s2.get("feet") if has_trajectory(s2) else (clash or {}).get("feet")
     mu = sc["friction"]["mu_foot"]
     b = sc["body"]
     data: list[dict] = []
@@ -856,7 +836,7 @@ def feet_spec(r: dict, max_points: int | None = None) -> Spec:
         _subtitle("(c) rear centre of pressure", 0.72, 1.0),
     ]
     cursor: list[dict] = []
-    if ft and _has(ft.get("t")):
+    if ft and has_samples(ft.get("t")):
         tt = _arr(ft["t"])
         i = _idx(tt.size, max_points)
         t = _list(tt[i])
@@ -956,11 +936,6 @@ def feet_spec(r: dict, max_points: int | None = None) -> Spec:
     return {"data": data, "layout": lay}
 
 
-def feet_figure(r: dict, max_points: int | None = None) -> go.Figure:
-    """The feet panel as a validated ``go.Figure``."""
-    return go.Figure(feet_spec(r, max_points))
-
-
 # ----------------------------------------------------------------------------- fig. 12
 
 
@@ -998,7 +973,7 @@ def region_spec(r: dict, max_points: int | None = None) -> Spec:  # noqa: ARG001
             }
         )
     seg = rg.get("segment")
-    if _has(seg):
+    if has_samples(seg):
         s = _arr(seg).reshape(-1, 2)
         data.append(
             _line(
@@ -1040,11 +1015,6 @@ def region_spec(r: dict, max_points: int | None = None) -> Spec:  # noqa: ARG001
         yaxis=_axis("f6 [N]"),
     )
     return {"data": data, "layout": lay}
-
-
-def region_figure(r: dict, max_points: int | None = None) -> go.Figure:
-    """Fig. 12 as a validated ``go.Figure``."""
-    return go.Figure(region_spec(r, max_points))
 
 
 # ----------------------------------------------------------------------------- phase plane
@@ -1099,13 +1069,13 @@ def _conflict_traces(
         (
             lo["s"],
             w_lo,
-            f"needs ṡ0 ≥ {_fmt(c['sdot0_lo'])} 1/s ({_plotly_text(lo['constraint'])})",
+            f"needs ṡ0 ≥ {fmt(c['sdot0_lo'])} 1/s ({_plotly_text(lo['constraint'])})",
             "circle",
         )
     ]
     # always drawn (no crossing: no point), so the panel's structure does not change with it
     xs, xw = c.get("crossing") or (None, None)
-    allowed = _fmt(c.get("sdot0_hi"))
+    allowed = fmt(c.get("sdot0_hi"))
     pts.append(
         (
             xs,
@@ -1151,7 +1121,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
     ann: list[dict] = []
     cursor: list[dict] = []
     ymax = None
-    if s.size and _has(ph.get("w_lower")):
+    if s.size and has_samples(ph.get("w_lower")):
         lo, up, w = _arr(ph["w_lower"]), _arr(ph["w_upper"]), _arr(ph["w"])
         ref = np.nanmax(np.concatenate([w[np.isfinite(w)], lo[np.isfinite(lo)], [1e-9]]))
         ymax = float(2.0 * ref)
@@ -1216,7 +1186,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                     }
                 )
         fl, fu = ph.get("feet_lower"), ph.get("feet_upper")
-        if s2.get("contacts") == "whole_body" and _has(fl) and _has(fu):
+        if s2.get("contacts") == "whole_body" and has_samples(fl) and has_samples(fu):
             fl_c = np.minimum(_arr(fl), cap)
             fu_a = _arr(fu)
             fu_c = np.where(np.isfinite(fu_a), np.minimum(fu_a, cap), np.nan)
@@ -1237,7 +1207,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                         hover=f"{name}: %{{y:.4g}} 1/s²<extra></extra>",
                     )
                 )
-        if _has_trajectory(s2) and _has(s2.get("s")):
+        if has_trajectory(s2) and has_samples(s2.get("s")):
             j = _idx(len(s2["t"]), max_points)
             cursor = [
                 {
@@ -1249,7 +1219,7 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
                 }
             ]
     c = s2.get("conflict")
-    if c and _has(c.get("s")):  # its own scale caps the edges; the page ranges the axis
+    if c and has_samples(c.get("s")):  # its own scale caps the edges; the page ranges the axis
         _conflict_traces(c, data, ymax, max_points)
     if not s2["feasible"]:
         ann.append({**_infeasible_note(s2["reason"]), "y": 0.9})
@@ -1268,192 +1238,9 @@ def phase_spec(r: dict, max_points: int | None = None) -> Spec:
     return {"data": data, "layout": lay}
 
 
-def phase_figure(r: dict, max_points: int | None = None) -> go.Figure:
-    """The phase plane as a validated ``go.Figure``."""
-    return go.Figure(phase_spec(r, max_points))
-
-
-# ----------------------------------------------------------------------------- tables
-
-
-def verdicts(r: dict) -> list[dict]:
-    """The summary strip: each verdict with ``ok`` (True/False/None = not evaluated), a short
-    ``title`` and its ``reason`` in numbers."""
-    sm, sc = r["summary"], r["scenario"]
-    fr = sc["friction"]
-    iv = sm.get("sdot0_interval")
-    gait = sm.get("gait_reason")
-    out = [
-        {  # issue 16 item 5: one verdict for the step, plain first, the detail behind a toggle
-            "id": "whole_step",
-            "title": "Whole step",
-            "ok": sm.get("gait_feasible"),
-            "reason": gait["text"] if gait else "Every condition of stage 1 and stage 2 holds.",
-            "detail": gait["detail"] if gait else None,
-            "code": gait["code"] if gait else None,
-        },
-        {
-            "id": "contact",
-            "title": "Contact maintained (stage 1)",
-            "ok": sm["contact_ok"],
-            "reason": f"min λn crutch {_fmt(sm['lambda_n_min'], 4, 'N')}, "
-            f"foot {_fmt(sm['foot_normal_min'], 4, 'N')}",
-        },
-        {
-            "id": "slip_crutch",
-            "title": "No slip at crutch tip",
-            "ok": sm["no_slip_crutch"],
-            "reason": f"needs μ ≥ {_fmt(sm['mu_crutch'])}, you have μ = {_fmt(fr['mu_crutch'])}",
-        },
-        {
-            "id": "slip_foot",
-            "title": "No slip at stance foot",
-            "ok": sm["no_slip_foot"],
-            "reason": f"needs μ ≥ {_fmt(sm['mu_foot'])}, you have μ = {_fmt(fr['mu_foot'])}",
-        },
-    ]
-    if sm["stage2_feasible"]:
-        reason = (
-            (
-                f"ṡ0 ∈ [{_fmt(iv[0])}, {_fmt(iv[1])}] 1/s; chosen {_fmt(sm['sdot0'])} 1/s, "
-                f"swing {_fmt(sm['stage2_duration_s'], 3, 's')}"
-            )
-            if iv
-            else "feasible"
-        )
-    else:
-        reason = _reason_text(sm.get("stage2_reason")) or "infeasible"
-    contacts = sm.get("stage2_contacts", "legs_welded")
-    model = (
-        f"whole body, {sc['options'].get('stage2_ankles', 'passive')} ankles"
-        if contacts == "whole_body"
-        else "legs welded, the paper's scope"
-    )
-    out.append(
-        {
-            "id": "stage2",
-            "title": f"Stage 2 feasible ({model})",
-            "ok": sm["stage2_feasible"],
-            "reason": reason,
-            "contacts": contacts,
-        }
-    )
-    inside = sm.get("region_inside")
-    rg = r["region"]
-    if inside is None:
-        why = "not evaluated (no stage-2 time law)"
-    elif rg.get("point"):
-        why = (
-            f"(τ5, f6) at t0 = ({_fmt(rg['point'][0])} N·m, {_fmt(rg['point'][1])} N) is "
-            f"{'inside' if inside else 'outside'} the region"
-        )
-    else:
-        why = "inside" if inside else "outside"
-    out.append({"id": "liftoff", "title": "Lift-off guaranteed", "ok": inside, "reason": why})
-    return out
-
-
-def paper_rows(r: dict) -> list[dict]:
-    """The paper's reported values beside ours: quantity, paper, ours, agreement."""
-    p, sm, s1 = r["paper"], r["summary"], r["stage1"]
-    ratio = sm.get("stage1_peak_ratio") or {}
-    peak_frac = max(ratio.values()) if ratio else None
-
-    def close(a: Any, b: Any, rel: float = 0.05) -> bool | None:
-        if a is None or b is None:
-            return None
-        return abs(a - b) <= rel * max(abs(a), abs(b), 1e-12)
-
-    within = None
-    if r["stage2"]["feasible"]:
-        b = r["scenario"]["bounds"]
-        tau5, f6 = _arr(r["stage2"]["tau5"]), _arr(r["stage2"]["f6"])
-        within = bool(
-            np.nanmax(np.abs(tau5)) <= b["tau5_max"] * (1 + 1e-9)
-            and np.nanmax(np.abs(f6)) <= b["f6_max"] * (1 + 1e-9)
-        )
-    rows = [
-        {
-            "quantity": "critical μ, crutch tip (eq. 22)",
-            "paper": p["mu_crutch"],
-            "ours": sm["mu_crutch"],
-            "match": close(p["mu_crutch"], sm["mu_crutch"]),
-        },
-        {
-            "quantity": "critical μ, stance foot (eq. 22)",
-            "paper": p["mu_foot"],
-            "ours": sm["mu_foot"],
-            "match": close(p["mu_foot"], sm["mu_foot"]),
-        },
-        {
-            "quantity": "λn > 0 throughout stage 1 (fig. 8)",
-            "paper": p["lambda_n_positive"],
-            "ours": s1["contact_ok"],
-            "match": p["lambda_n_positive"] == s1["contact_ok"],
-        },
-        {
-            "quantity": "stage-1 peak / bound (fig. 7)",
-            "paper": f"< {p['stage1_peak_fraction_of_smallest_bound']}",
-            "ours": peak_frac,
-            "match": None
-            if peak_frac is None
-            else peak_frac < p["stage1_peak_fraction_of_smallest_bound"],
-        },
-        {
-            "quantity": "stage 2 within bounds (fig. 11c)",
-            "paper": p["stage2_within_bounds"],
-            "ours": within,
-            "match": None if within is None else within == p["stage2_within_bounds"],
-        },
-        {  # the paper welds the legs (A22): it does not ask whether the feet can carry stage 2
-            "quantity": "stage 2 feasible with the feet on the ground",
-            "paper": "not analysed (legs welded)",
-            "ours": sm["stage2_feasible"] if sm.get("stage2_contacts") == "whole_body" else None,
-            "match": None,
-        },
-        {
-            "quantity": "lift-off point inside region (fig. 12)",
-            "paper": p["region_inside"],
-            "ours": sm["region_inside"],
-            "match": None
-            if sm["region_inside"] is None
-            else sm["region_inside"] == p["region_inside"],
-        },
-    ]
-    ours = {m["stage"]: m for m in r["mobility"]}
-    for m in p["mobility"]:
-        o = ours.get(m["stage"], {})
-        rows.append(
-            {
-                "quantity": f"mobility stage {m['stage']}: dof / actuated (eq. 2)",
-                "paper": f"{m['dof']} / {m['actuated']}",
-                "ours": f"{o.get('dof')} / {o.get('actuated')}",
-                "match": o.get("dof") == m["dof"] and o.get("actuated") == m["actuated"],
-            }
-        )
-    for row in rows:
-        row["paper"] = _fmt(row["paper"])
-        row["ours"] = _fmt(row["ours"])
-    return rows
-
-
-def mobility_rows(r: dict) -> list[dict]:
-    """Eq. (2) per movement stage: links n, joints p, mobility, actuated, class."""
-    return [
-        {
-            "stage": m["stage"],
-            "n": m["n"],
-            "p": m["p"],
-            "dof": m["dof"],
-            "actuated": m["actuated"],
-            "class": m["class"],
-        }
-        for m in r["mobility"]
-    ]
-
-
 # ----------------------------------------------------------------------------- all panels
 
+#: Every panel by name: its spec builder ``(result, max_points=None, **options) -> Spec``.
 PANELS = {
     "fig7": torque_spec,
     "fig8": normal_force_spec,
@@ -1464,43 +1251,18 @@ PANELS = {
     "phase": phase_spec,
 }
 
-FIGURES = {
-    "fig7": torque_figure,
-    "fig8": normal_force_figure,
-    "fig9": friction_figure,
-    "fig11": stage2_figure,
-    "feet": feet_figure,
-    "fig12": region_figure,
-    "phase": phase_figure,
-}
+
+def spec(name: str, r: dict, **options: Any) -> Spec:
+    """The plain Plotly JSON of panel ``name`` (a key of ``PANELS``) for result ``r``;
+    ``options`` go to its builder (``max_points``; ``show_bounds`` for fig. 7). An unknown
+    ``name`` raises ``ValueError`` listing the known ones."""
+    try:
+        build = PANELS[name]
+    except KeyError:
+        raise ValueError(f"unknown figure {name!r}; known: {', '.join(PANELS)}") from None
+    return build(r, **options)
 
 
-def timeline(r: dict) -> dict:
-    """Playback span: stage 1 from its first sample, stage 2 (if it has a trajectory, N15) to
-    its last [s]; ``stage2_executable`` False marks a trajectory that cannot be carried out."""
-    t1 = r["stage1"]["t"]
-    s2 = r["stage2"]
-    t2 = s2["t"] if _has_trajectory(s2) else []
-    start = float(t1[0]) if _has(t1) else 0.0
-    split = float(t1[-1]) if _has(t1) else 0.0
-    end = float(t2[-1]) if _has(t2) else split
-    return {
-        "start": start,
-        "stage2_start": split,
-        "end": end,
-        "stage2_feasible": bool(s2["feasible"]),
-        "stage2_executable": _executable(s2) if _has_trajectory(s2) else None,
-    }
-
-
-def page_payload(r: dict, max_points: int = 400) -> dict:
-    """Everything the page draws for one result: panels, verdicts, tables, the timeline."""
-    return {
-        "panels": {k: f(r, max_points) for k, f in PANELS.items()},
-        "verdicts": verdicts(r),
-        "paper": paper_rows(r),
-        "mobility": mobility_rows(r),
-        "timeline": timeline(r),
-        "scenario": r["scenario"],
-        "summary": {k: v for k, v in r["summary"].items() if k != "stage1_peak_ratio"},
-    }
+def figure(name: str, r: dict, **options: Any) -> go.Figure:
+    """Panel ``name`` as a validated ``go.Figure``: ``go.Figure(spec(name, r, **options))``."""
+    return go.Figure(spec(name, r, **options))

@@ -25,6 +25,7 @@ from typing import Any
 import orjson
 
 from app import figures
+from app import page as view
 from app.config import VERSION
 from app.schemas.scenario import FIELD_DOCS
 
@@ -50,9 +51,17 @@ OPTIONS = (
     "sampling.rate_hz",
     "sampling.stage2_grid",
 )
-#: Summary entries already shown by ``figures.verdicts``; other yes/no entries of the summary
-#: (e.g. a verdict added later) are listed after them, with their ``<name>_reason``.
-_SHOWN = {"contact_ok", "no_slip_crutch", "no_slip_foot", "stage2_feasible", "region_inside"}
+#: Summary entries already shown by ``page.verdicts`` (``stage2_within_bounds``: by
+#: ``page.paper_rows``); other yes/no entries of the summary (e.g. a verdict added later) are
+#: listed after them, with their ``<name>_reason``.
+_SHOWN = {
+    "contact_ok",
+    "no_slip_crutch",
+    "no_slip_foot",
+    "stage2_feasible",
+    "stage2_within_bounds",
+    "region_inside",
+}
 
 
 class PdfUnavailable(RuntimeError):
@@ -100,7 +109,7 @@ def _reason_text(reason: Any) -> str:
 
 def verdict_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
     """The page's verdicts, then every other yes/no entry of the summary with its reason."""
-    rows = figures.verdicts(result)
+    rows = view.verdicts(result)
     sm = result["summary"]
     for key, value in sm.items():
         if (
@@ -245,13 +254,13 @@ def report_html(
         ["quantity", "paper", "ours", "agrees"],
         [
             [_e(r["quantity"]), _e(r["paper"]), _e(r["ours"]), _e(_fmt(r["match"]))]
-            for r in figures.paper_rows(result)
+            for r in view.paper_rows(result)
         ],
     )
     specs = {}
     sections = []
     for fid in REPORT_FIGURES:
-        spec = figures.PANELS[fid](result, 600)
+        spec = figures.spec(fid, result, max_points=600)
         spec["layout"].update(width=PRINT_WIDTH, autosize=False)
         specs[fid] = spec
         title = spec["layout"].get("title", {}).get("text", fid)

@@ -250,6 +250,19 @@ def _ankle_apex(sc: Scenario) -> dict[str, float]:
     return {"t_s": t, "z_m": z}
 
 
+def within_bounds(s2: Stage2Result, sc: Scenario) -> bool | None:
+    """Stage 2's actuator efforts stay within their bounds (A19, the paper's fig. 11c claim):
+    max |τ5| ≤ ``bounds.tau5_max`` and max |f6| ≤ ``bounds.f6_max``, to a relative 1e-9 (the
+    time law meets its bounds to rounding); None when stage 2 is infeasible."""
+    if not s2.feasible:
+        return None
+    b, rel = sc.bounds, 1 + 1e-9
+    return bool(
+        np.nanmax(np.abs(s2.tau5)) <= b.tau5_max * rel
+        and np.nanmax(np.abs(s2.f6)) <= b.f6_max * rel
+    )
+
+
 def summary_dict(a: Analysis) -> dict[str, Any]:
     """The ``summary`` of the result: verdicts and scalars only (what a sweep keeps per point);
     the same values ``analysis_to_dict`` carries, built without the arrays."""
@@ -283,6 +296,7 @@ def summary_dict(a: Analysis) -> dict[str, Any]:
             "feet_max_friction_ratio": s2.feet.max_friction_ratio if s2.feet is not None else None,
             "sdot0": s2.sdot0,
             "stage2_duration_s": s2.duration,
+            "stage2_within_bounds": within_bounds(s2, sc),
             "region_inside": rg.inside,
             "liftoff_by_consistency": None
             if rg.point_modes is None

@@ -1,5 +1,6 @@
-"""The Plotly figure builders (app.figures): valid figures for feasible and infeasible
-scenarios, units on every axis, decimation, the page payload's size and content."""
+"""The Plotly figure builders (app.figures) and the page's view data (app.page): valid figures
+for feasible and infeasible scenarios, units on every axis, decimation, the page payload's size
+and content."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import plotly.graph_objects as go
 import pytest
 
 from app import figures as F
+from app import page as P
 from app.services import CACHE, analysis_dict, resolve_scenario
 
 #: The paper's scope (legs welded, A22): stage 2 feasible, so every panel draws a trajectory.
@@ -34,9 +36,9 @@ def _axes(fig: go.Figure) -> list:
     return [lay[k] for k in lay if k.startswith(("xaxis", "yaxis"))]
 
 
-@pytest.mark.parametrize("name", list(F.FIGURES))
+@pytest.mark.parametrize("name", list(F.PANELS))
 def test_every_figure_is_valid_with_units(paper, name):
-    fig = F.FIGURES[name](paper, 300)
+    fig = F.figure(name, paper, max_points=300)
     assert isinstance(fig, go.Figure)
     assert fig.layout.title.text
     assert len(fig.data) >= 2
@@ -46,9 +48,9 @@ def test_every_figure_is_valid_with_units(paper, name):
     json.loads(fig.to_json())  # serialisable
 
 
-@pytest.mark.parametrize("name", list(F.FIGURES))
+@pytest.mark.parametrize("name", list(F.PANELS))
 def test_infeasible_stage2_still_draws(infeasible, name):
-    fig = F.FIGURES[name](infeasible, 300)
+    fig = F.figure(name, infeasible, max_points=300)
     assert isinstance(fig, go.Figure)
     if name in ("fig11", "phase"):
         notes = " ".join(a.text for a in fig.layout.annotations)
@@ -63,7 +65,9 @@ def test_infeasible_notes_read_as_plotly_draws_them(infeasible):
     assert "<=" in reason or ">=" in reason  # the engine's ASCII text
     for name in ("fig11", "phase"):
         (note,) = [
-            a for a in F.FIGURES[name](infeasible, 300).layout.annotations if "infeasible" in a.text
+            a
+            for a in F.figure(name, infeasible, max_points=300).layout.annotations
+            if "infeasible" in a.text
         ]
         lines = note.text.split("<br>")
         assert len(lines) == (2 if len(note.text) > F.NOTE_CHARS else 1), lines
@@ -180,23 +184,62 @@ def test_phase_plane_band_and_limits(paper):
 
 def test_verdicts_have_reasons(paper, infeasible):
     for r in (paper, infeasible):
-        v = {x["id"]: x for x in F.verdicts(r)}
+        v = {x["id"]: x for x in P.verdicts(r)}
         assert set(v) == {"whole_step", "contact", "slip_crutch", "slip_foot", "stage2", "liftoff"}
         assert all(x["reason"] for x in v.values())
-        assert F.verdicts(r)[0]["id"] == "whole_step"  # the strip starts with the whole step
-    v = {x["id"]: x for x in F.verdicts(infeasible)}
+        assert P.verdicts(r)[0]["id"] == "whole_step"  # the strip starts with the whole step
+    v = {x["id"]: x for x in P.verdicts(infeasible)}
     assert v["stage2"]["ok"] is False and "no feasible" in v["stage2"]["reason"]
     assert v["liftoff"]["ok"] is None
 
 
 def test_paper_rows_and_mobility(paper):
-    rows = F.paper_rows(paper)
+    rows = P.paper_rows(paper)
     assert rows[0]["paper"] == "0.2878"
-    assert len(F.mobility_rows(paper)) == 3
+    assert len(P.mobility_rows(paper)) == 3
+
+
+def test_paper_row_within_bounds_is_the_engines_summary(paper, infeasible):
+    """Fig. 11c's row shows ``summary.stage2_within_bounds`` (the engine's check, tested in
+    tests/engine/test_pipeline.py); the page recomputes nothing: a summary saying no reads no."""
+
+    def row(r: dict) -> dict:
+        (x,) = [x for x in P.paper_rows(r) if x["quantity"].startswith("stage 2 within bounds")]
+        return x
+
+    assert paper["summary"]["stage2_within_bounds"] is True
+    assert (row(paper)["ours"], row(paper)["match"]) == ("yes", True)
+    assert (row(infeasible)["ours"], row(infeasible)["match"]) == ("—", None)
+    outside = {**paper, "summary": {**paper["summary"], "stage2_within_bounds": False}}
+    assert (row(outside)["ours"], row(outside)["match"]) == ("no", False)
+
+
+@pytest.mark.parametrize("name", list(F.PANELS))
+def test_figure_by_name_is_the_validated_spec(paper, name):
+    spec = F.spec(name, paper, max_points=200)
+    fig = F.figure(name, paper, max_points=200)
+    assert [tr.name for tr in fig.data] == [tr.get("name") for tr in spec["data"]]
+    for got, want in zip(fig.data, spec["data"], strict=True):
+        if want.get("y") is not None:
+            np.testing.assert_array_equal(np.array(got.y, dtype=float), np.array(want["y"], float))
+
+
+def test_figure_options_reach_the_builder(paper):
+    """``show_bounds`` reaches fig. 7's builder: its bound lines are shown, not legend-only."""
+    for show, want in ((False, "legendonly"), (True, True)):
+        fig = F.figure("fig7", paper, max_points=200, show_bounds=show)
+        assert {tr.visible for tr in fig.data if tr.legendgroup in ("tb", "fb")} == {want}
+
+
+def test_unknown_figure_names_the_known_ones(paper):
+    known = ", ".join(F.PANELS)
+    for build in (F.figure, F.spec):
+        with pytest.raises(ValueError, match=f"unknown figure 'fig99'; known: {known}$"):
+            build("fig99", paper)
 
 
 def test_page_payload_is_small(paper):
-    body = orjson.dumps(F.page_payload(paper, 400))
+    body = orjson.dumps(P.page_payload(paper, 400))
     assert len(body) < 250_000, len(body)  # vs ~1.5 MB for the full result
     p = json.loads(body)
     assert set(p["panels"]) == set(F.PANELS)
@@ -211,8 +254,8 @@ def test_page_payload_from_the_array_view_is_the_same(data):
     sample): byte for byte what the list dict gives."""
     entry = CACHE.entry(resolve_scenario(data))[0]
     opt = orjson.OPT_SERIALIZE_NUMPY
-    assert orjson.dumps(F.page_payload(entry.arrays, 250), option=opt) == orjson.dumps(
-        F.page_payload(entry.result, 250), option=opt
+    assert orjson.dumps(P.page_payload(entry.arrays, 250), option=opt) == orjson.dumps(
+        P.page_payload(entry.result, 250), option=opt
     )
 
 
@@ -249,7 +292,7 @@ def test_feet_panel_shows_the_feet_forces(ballast):
     """The feet panel's numbers are stage2.feet's: the total Fz is the engine's total and the
     sum of the two feet (the split conserves the force); the friction ratios are |Fx|/Fz and
     stay under the μ_foot line for this feasible scenario; the rear CoP lies on the sole."""
-    fig = F.feet_figure(ballast)  # full resolution
+    fig = F.figure("feet", ballast)  # full resolution
     ft = ballast["stage2"]["feet"]
     total = np.array(_trace(fig, "total Fz").y, dtype=float)
     np.testing.assert_allclose(total, ft["total_fz"], rtol=1e-5)  # 6 significant digits
@@ -276,12 +319,12 @@ def test_not_executable_is_marked(defaults):
     s2 = defaults["stage2"]
     assert s2["trajectory_scope"] == "legs_welded" and s2["executable"] is False
     for name in ("fig11", "feet"):
-        fig = F.FIGURES[name](defaults)
+        fig = F.figure(name, defaults)
         (note,) = [a for a in fig.layout.annotations if a.name == "not-executable"]
         assert "NOT EXECUTABLE" in note.text and f"{s2['sdot0']:.4g}" in note.text
-    rear = np.array(_trace(F.feet_figure(defaults), "rear Fz").y, dtype=float)
+    rear = np.array(_trace(F.figure("feet", defaults), "rear Fz").y, dtype=float)
     assert rear.min() == pytest.approx(s2["feet"]["min_fz_N"], rel=1e-5) and rear.min() < 0
-    tl = F.timeline(defaults)
+    tl = P.timeline(defaults)
     assert tl["stage2_executable"] is False and tl["end"] > tl["stage2_start"]
 
 
@@ -290,7 +333,7 @@ def test_conflict_is_drawn(heavy_trunk):
     (w > 0 from landing at rest, the f6 bound) and marks where they cross; fig. 11 (c) shows
     the closest infeasible ṡ0's f6 beyond its bound, marked not executable."""
     c = heavy_trunk["stage2"]["conflict"]
-    ph = F.phase_figure(heavy_trunk)
+    ph = F.figure("phase", heavy_trunk)
     assert _trace(ph, "lower edge (needs ṡ0 ≥)") and _trace(ph, "upper edge (allows ṡ0 ≤)")
     marks = [t for t in ph.data if t.name == "conflict"]
     texts = " ".join(t.text[0] for t in marks)
@@ -298,25 +341,25 @@ def test_conflict_is_drawn(heavy_trunk):
     assert "(w > 0)" in texts and "f6 ≤ f6_max allows" in texts
     cross = [t for t in marks if "edges cross" in t.text[0]][0]
     assert (cross.x[0], cross.y[0]) == pytest.approx(tuple(c["crossing"]))
-    fig11 = F.stage2_figure(heavy_trunk)
+    fig11 = F.figure("fig11", heavy_trunk)
     f6 = np.array(_trace(fig11, "f6 (not executable)").y, dtype=float)
     f6_max = heavy_trunk["scenario"]["bounds"]["f6_max"]
     np.testing.assert_allclose(f6, c["f6"], rtol=1e-5)
     assert np.abs(f6).max() > f6_max  # beyond the bound: why it is not executable
     assert [a for a in fig11.layout.annotations if a.name == "not-executable"]
-    feet = F.feet_figure(heavy_trunk)
+    feet = F.figure("feet", heavy_trunk)
     np.testing.assert_allclose(
         np.array(_trace(feet, "total Fz").y, dtype=float), c["feet"]["total_fz"], rtol=1e-5
     )
 
 
 def test_whole_step_verdict_and_paper_row(defaults, ballast):
-    v = F.verdicts(defaults)[0]
+    v = P.verdicts(defaults)[0]
     g = defaults["summary"]["gait_reason"]
     assert v["ok"] is False and v["reason"] == g["text"] and v["detail"] == g["detail"]
-    st2 = {x["id"]: x for x in F.verdicts(defaults)}["stage2"]
+    st2 = {x["id"]: x for x in P.verdicts(defaults)}["stage2"]
     assert "whole body" in st2["title"] and "passive" in st2["title"]
-    row = [x for x in F.paper_rows(ballast) if "feet on the ground" in x["quantity"]][0]
+    row = [x for x in P.paper_rows(ballast) if "feet on the ground" in x["quantity"]][0]
     assert row["ours"] == "yes"
-    row = [x for x in F.paper_rows(defaults) if "feet on the ground" in x["quantity"]][0]
+    row = [x for x in P.paper_rows(defaults) if "feet on the ground" in x["quantity"]][0]
     assert row["ours"] == "no"

@@ -89,6 +89,8 @@ def post_compare(
             "summary": cached.result["summary"],
         }
         if panels:
-            one["panels"] = {k: figures.PANELS[k](cached.arrays, MAX_POINTS) for k in COMPARED}
+            one["panels"] = {
+                k: figures.spec(k, cached.arrays, max_points=MAX_POINTS) for k in COMPARED
+            }
         out.append(one)
     return {"scenarios": out, "differences": differences([o["scenario"] for o in out])}

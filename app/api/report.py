@@ -98,7 +98,7 @@ def post_figure_csv(
     """Every trace of one figure at full resolution (``trace,x,y,x_axis,y_axis``, SI units as
     the axis titles say), as the page plots it before decimation."""
     entry, _ = cached_analysis(compute, settings, resolve(scenario))
-    text = report.figure_csv(figures.PANELS[figure](entry.arrays, None))
+    text = report.figure_csv(figures.spec(figure, entry.arrays))
     return Response(
         text,
         media_type="text/csv; charset=utf-8",

@@ -320,6 +320,10 @@ class SummaryOut(_Out):
     feet_max_friction_ratio: Num
     sdot0: Num
     stage2_duration_s: Num
+    stage2_within_bounds: bool | None = Field(
+        description="Stage 2's max |τ5| and |f6| within bounds.tau5_max and f6_max "
+        "(fig. 11c; null when stage 2 is infeasible)."
+    )
     region_inside: bool | None
     liftoff_by_consistency: bool | None = Field(
         description="The tip lifts off at t0 by mode consistency (region.consistency)."

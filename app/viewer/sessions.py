@@ -8,7 +8,7 @@ reaped after ``IDLE_S``.
 
 ``prepare_scenario`` is the service behind ``POST /api/v1/ui/session/{id}/scenario`` and the
 scenario requests on the page's socket: it resolves the scenario, runs the cached analysis
-(``app.services``, the same as the REST API), builds the page payload (``app.figures``) and
+(``app.services``, the same as the REST API), builds the page payload (``app.page``) and
 returns it with a ``show()`` that builds the playback frames and puts them in the paired viser
 client. Per session the requests are serialised and a request that a newer one has overtaken
 returns ``None`` without touching the scene (latest value wins). Both call ``show()`` after the
@@ -30,8 +30,8 @@ from typing import Any
 
 import orjson
 
-from app import figures
 from app.config import MAX_POINTS
+from app.page import page_payload
 from app.services import CACHE, analysis, canonical_key, resolve_scenario
 
 from .frames import Frames, build_frames
@@ -173,7 +173,7 @@ def _payload(result: dict, max_points: int) -> bytes:
     """The page payload as JSON, with a digest of each panel's spec: the page skips redrawing a
     panel whose digest it already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as
     they are)."""
-    payload = figures.page_payload(result, max_points)
+    payload = page_payload(result, max_points)
     panels = {
         k: orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
         for k, spec in payload["panels"].items()

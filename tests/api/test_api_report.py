@@ -12,6 +12,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app import figures, report, services
+from app import page as view
 from app.config import Settings
 from app.main import create_app
 from app.schemas.scenario import FIELD_DOCS
@@ -94,7 +95,7 @@ def test_html_report_holds_every_figure_with_the_analysis_numbers(html_report):
     )
     result = services.analysis_dict(services.resolve_scenario(SCENARIO))
     for fid in report.REPORT_FIGURES:
-        want = figures.PANELS[fid](result, 600)
+        want = figures.spec(fid, result, max_points=600)
         assert len(specs[fid]["data"]) == len(want["data"]) > 0
         for got, exp in zip(specs[fid]["data"], want["data"], strict=True):
             assert got.get("y") == exp.get("y")
@@ -107,7 +108,7 @@ def test_html_report_is_self_contained_with_verdicts_inputs_and_options(html_rep
     assert page.external == []  # no script, style or link fetched from anywhere
     assert not re.search(r"<script[^>]+src=", text)
     result = services.analysis_dict(services.resolve_scenario(SCENARIO))
-    shown = figures.verdicts(result)  # the page's strip first, in its order
+    shown = view.verdicts(result)  # the page's strip first, in its order
     assert [v["id"] for v in shown] == page.verdicts[: len(shown)]
     for v in shown:
         assert v["reason"].replace("&", "&amp;") in text.replace("&#x27;", "'")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,8 +15,9 @@ from hypothesis import strategies as st
 
 from engine import dynamics, kinematics
 from engine.errors import ReachabilityError
-from engine.params import Scenario, scenario_from_dict
+from engine.params import Bounds, Options, Scenario, scenario_from_dict
 from engine.pipeline import analyze
+from engine.results import within_bounds
 from engine.stage1 import E
 
 CASES = json.loads((Path(__file__).parents[1] / "data" / "reference_scenarios.json").read_text())[
@@ -124,3 +126,23 @@ def test_summary_reports_the_true_swing_ankle_apex() -> None:
     assert apex["z_m"] == pytest.approx(z[k], abs=1e-9)  # a maximum: flat to 2nd order there
     assert apex["t_s"] == pytest.approx(t[k], abs=2 * (t[1] - t[0]))
     assert apex["z_m"] > sc.gait.H_ao
+
+
+def test_summary_stage2_within_bounds_by_inverse_dynamics() -> None:
+    """Fig. 11c: ``summary.stage2_within_bounds`` against the peaks of τ5 and f6 recomputed by
+    inverse dynamics of the reduced model along the stage-2 samples (q, q̇, q̈), not the time
+    law's τ = a·s̈ + b·ṡ² + c; a bound just under that peak turns it False, and an infeasible
+    stage 2 leaves it unevaluated (None)."""
+    a = analyze(Scenario(options=Options(stage2_contacts="legs_welded")))
+    s2, sc = a.stage2, a.scenario
+    assert s2.feasible
+    tau = dynamics.inverse_dynamics(a.setup.model, s2.q, s2.qd, s2.qdd)  # θ4, θ5, d6
+    np.testing.assert_allclose(tau[:, 1:], np.column_stack([s2.tau5, s2.f6]), rtol=1e-8, atol=1e-6)
+    peak = np.abs(tau[:, 1:]).max(axis=0)
+    expect = bool(peak[0] <= sc.bounds.tau5_max and peak[1] <= sc.bounds.f6_max)
+    assert a.to_dict()["summary"]["stage2_within_bounds"] is expect is True
+    for field, value in (("tau5_max", peak[0]), ("f6_max", peak[1])):
+        tight = replace(sc, bounds=replace(sc.bounds, **{field: 0.999 * value}))
+        assert within_bounds(s2, tight) is False, field
+    low = analyze(Scenario(bounds=Bounds(tau5_max=50.0, f6_max=50.0)))
+    assert not low.stage2.feasible and low.to_dict()["summary"]["stage2_within_bounds"] is None

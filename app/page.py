@@ -1,0 +1,211 @@
+"""The page's view data of one analysis, as pure functions of the result dict
+(``engine.results``): the verdict strip, the paper-comparison and mobility tables, the playback
+timeline, and ``page_payload``, everything the page draws for one result (the panels from
+``app.figures``). Nothing here computes physics: it words and arranges the engine's numbers.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.figures import PANELS, executable, fmt, has_samples, has_trajectory, reason_text
+
+
+def verdicts(r: dict) -> list[dict]:
+    """The summary strip: each verdict with ``ok`` (True/False/None = not evaluated), a short
+    ``title`` and its ``reason`` in numbers."""
+    sm, sc = r["summary"], r["scenario"]
+    fr = sc["friction"]
+    iv = sm.get("sdot0_interval")
+    gait = sm.get("gait_reason")
+    out = [
+        {  # issue 16 item 5: one verdict for the step, plain first, the detail behind a toggle
+            "id": "whole_step",
+            "title": "Whole step",
+            "ok": sm.get("gait_feasible"),
+            "reason": gait["text"] if gait else "Every condition of stage 1 and stage 2 holds.",
+            "detail": gait["detail"] if gait else None,
+            "code": gait["code"] if gait else None,
+        },
+        {
+            "id": "contact",
+            "title": "Contact maintained (stage 1)",
+            "ok": sm["contact_ok"],
+            "reason": f"min λn crutch {fmt(sm['lambda_n_min'], 4, 'N')}, "
+            f"foot {fmt(sm['foot_normal_min'], 4, 'N')}",
+        },
+        {
+            "id": "slip_crutch",
+            "title": "No slip at crutch tip",
+            "ok": sm["no_slip_crutch"],
+            "reason": f"needs μ ≥ {fmt(sm['mu_crutch'])}, you have μ = {fmt(fr['mu_crutch'])}",
+        },
+        {
+            "id": "slip_foot",
+            "title": "No slip at stance foot",
+            "ok": sm["no_slip_foot"],
+            "reason": f"needs μ ≥ {fmt(sm['mu_foot'])}, you have μ = {fmt(fr['mu_foot'])}",
+        },
+    ]
+    if sm["stage2_feasible"]:
+        reason = (
+            (
+                f"ṡ0 ∈ [{fmt(iv[0])}, {fmt(iv[1])}] 1/s; chosen {fmt(sm['sdot0'])} 1/s, "
+                f"swing {fmt(sm['stage2_duration_s'], 3, 's')}"
+            )
+            if iv
+            else "feasible"
+        )
+    else:
+        reason = reason_text(sm.get("stage2_reason")) or "infeasible"
+    contacts = sm.get("stage2_contacts", "legs_welded")
+    model = (
+        f"whole body, {sc['options'].get('stage2_ankles', 'passive')} ankles"
+        if contacts == "whole_body"
+        else "legs welded, the paper's scope"
+    )
+    out.append(
+        {
+            "id": "stage2",
+            "title": f"Stage 2 feasible ({model})",
+            "ok": sm["stage2_feasible"],
+            "reason": reason,
+            "contacts": contacts,
+        }
+    )
+    inside = sm.get("region_inside")
+    rg = r["region"]
+    if inside is None:
+        why = "not evaluated (no stage-2 time law)"
+    elif rg.get("point"):
+        why = (
+            f"(τ5, f6) at t0 = ({fmt(rg['point'][0])} N·m, {fmt(rg['point'][1])} N) is "
+            f"{'inside' if inside else 'outside'} the region"
+        )
+    else:
+        why = "inside" if inside else "outside"
+    out.append({"id": "liftoff", "title": "Lift-off guaranteed", "ok": inside, "reason": why})
+    return out
+
+
+def paper_rows(r: dict) -> list[dict]:
+    """The paper's reported values beside ours: quantity, paper, ours, agreement."""
+    p, sm, s1 = r["paper"], r["summary"], r["stage1"]
+    ratio = sm.get("stage1_peak_ratio") or {}
+    peak_frac = max(ratio.values()) if ratio else None
+
+    def close(a: Any, b: Any, rel: float = 0.05) -> bool | None:
+        if a is None or b is None:
+            return None
+        return abs(a - b) <= rel * max(abs(a), abs(b), 1e-12)
+
+    within = sm["stage2_within_bounds"]
+    rows = [
+        {
+            "quantity": "critical μ, crutch tip (eq. 22)",
+            "paper": p["mu_crutch"],
+            "ours": sm["mu_crutch"],
+            "match": close(p["mu_crutch"], sm["mu_crutch"]),
+        },
+        {
+            "quantity": "critical μ, stance foot (eq. 22)",
+            "paper": p["mu_foot"],
+            "ours": sm["mu_foot"],
+            "match": close(p["mu_foot"], sm["mu_foot"]),
+        },
+        {
+            "quantity": "λn > 0 throughout stage 1 (fig. 8)",
+            "paper": p["lambda_n_positive"],
+            "ours": s1["contact_ok"],
+            "match": p["lambda_n_positive"] == s1["contact_ok"],
+        },
+        {
+            "quantity": "stage-1 peak / bound (fig. 7)",
+            "paper": f"< {p['stage1_peak_fraction_of_smallest_bound']}",
+            "ours": peak_frac,
+            "match": None
+            if peak_frac is None
+            else peak_frac < p["stage1_peak_fraction_of_smallest_bound"],
+        },
+        {
+            "quantity": "stage 2 within bounds (fig. 11c)",
+            "paper": p["stage2_within_bounds"],
+            "ours": within,
+            "match": None if within is None else within == p["stage2_within_bounds"],
+        },
+        {  # the paper welds the legs (A22): it does not ask whether the feet can carry stage 2
+            "quantity": "stage 2 feasible with the feet on the ground",
+            "paper": "not analysed (legs welded)",
+            "ours": sm["stage2_feasible"] if sm.get("stage2_contacts") == "whole_body" else None,
+            "match": None,
+        },
+        {
+            "quantity": "lift-off point inside region (fig. 12)",
+            "paper": p["region_inside"],
+            "ours": sm["region_inside"],
+            "match": None
+            if sm["region_inside"] is None
+            else sm["region_inside"] == p["region_inside"],
+        },
+    ]
+    ours = {m["stage"]: m for m in r["mobility"]}
+    for m in p["mobility"]:
+        o = ours.get(m["stage"], {})
+        rows.append(
+            {
+                "quantity": f"mobility stage {m['stage']}: dof / actuated (eq. 2)",
+                "paper": f"{m['dof']} / {m['actuated']}",
+                "ours": f"{o.get('dof')} / {o.get('actuated')}",
+                "match": o.get("dof") == m["dof"] and o.get("actuated") == m["actuated"],
+            }
+        )
+    for row in rows:
+        row["paper"] = fmt(row["paper"])
+        row["ours"] = fmt(row["ours"])
+    return rows
+
+
+def mobility_rows(r: dict) -> list[dict]:
+    """Eq. (2) per movement stage: links n, joints p, mobility, actuated, class."""
+    return [
+        {
+            "stage": m["stage"],
+            "n": m["n"],
+            "p": m["p"],
+            "dof": m["dof"],
+            "actuated": m["actuated"],
+            "class": m["class"],
+        }
+        for m in r["mobility"]
+    ]
+
+
+def timeline(r: dict) -> dict:
+    """Playback span: stage 1 from its first sample, stage 2 (if it has a trajectory, N15) to
+    its last [s]; ``stage2_executable`` False marks a trajectory that cannot be carried out."""
+    t1 = r["stage1"]["t"]
+    s2 = r["stage2"]
+    t2 = s2["t"] if has_trajectory(s2) else []
+    start = float(t1[0]) if has_samples(t1) else 0.0
+    split = float(t1[-1]) if has_samples(t1) else 0.0
+    end = float(t2[-1]) if has_samples(t2) else split
+    return {
+        "start": start,
+        "stage2_start": split,
+        "end": end,
+        "stage2_feasible": bool(s2["feasible"]),
+        "stage2_executable": executable(s2) if has_trajectory(s2) else None,
+    }
+
+
+def page_payload(r: dict, max_points: int = 400) -> dict:
+    """Everything the page draws for one result: panels, verdicts, tables, the timeline."""
+    return {
+        "panels": {k: build(r, max_points) for k, build in PANELS.items()},
+        "verdicts": verdicts(r),
+        "paper": paper_rows(r),
+        "mobility": mobility_rows(r),
+        "timeline": timeline(r),
+        "scenario": r["scenario"],
+        "summary": {k: v for k, v in r["summary"].items() if k != "stage1_peak_ratio"},
+    }

@@ -516,12 +516,6 @@
     }).map(([name]) => name);
   }
 
-  function actualRanges(gd) {
-    const out = {};
-    for (const [k, ax] of Object.entries(gd._fullLayout)) if (AXIS_RE.test(k) && ax.range) out[k] = ax.range.slice();
-    return out;
-  }
-
   function panelOf(id) {
     let st = panelState.get(id);
     if (st) return st;
@@ -539,7 +533,7 @@
     const differs = (a, b) => a.some((v, i) => Math.abs(v - b[i]) > 1e-9 * (Math.abs(b[i]) + 1));
     gd.on("plotly_relayout", () => {
       if (st.relaying) return; // the page's own new ranges (drawPanel)
-      const now = actualRanges(gd);
+      const now = window.exoPaths.ranges(gd);
       st.userZoom = Object.entries(st.ours).some(([k, r]) => now[k] && differs(now[k], r));
       st.ranges = now;
       requestAnimationFrame(drawCursors);
@@ -595,7 +589,7 @@
     return Plotly.relayout(gd, ranges)
       .then(() => {
         st.relaying = false;
-        st.ranges = actualRanges(gd); // what Plotly made of them (e.g. an equal-aspect pair)
+        st.ranges = window.exoPaths.ranges(gd); // what Plotly made of them (e.g. an equal-aspect pair)
         for (const k of Object.keys(st.ours)) st.ours[k] = st.ranges[k];
         return own() ? notes() : plotly().then(notes);
       })
@@ -678,7 +672,7 @@
     const first = st.key === null;
     return Plotly.react(gd, spec.data, lay, PLOT_CONFIG).then(() => {
       st.key = key;
-      st.ranges = actualRanges(gd);
+      st.ranges = window.exoPaths.ranges(gd);
       if (!st.userZoom) for (const k of Object.keys(st.ours)) st.ours[k] = st.ranges[k];
       if (first) watchZoom(gd, st);
     });
@@ -800,41 +794,36 @@
     return v0 + a * (v1 - v0);
   }
 
-  function axisOf(fl, name, kind) {
-    return fl[kind + "axis" + name.slice(1)];
-  }
-
   function drawCursors() {
     for (const p of PANELS) {
       const gd = document.getElementById("plot-" + p.id);
       const layer = gd && gd.querySelector(".cursor-layer");
-      if (!gd || !layer || !gd._fullLayout) continue;
+      if (!gd || !layer || !window.exoPaths.drawn(gd)) continue;
       const cur = S.cursors[p.id] || [];
       while (layer.children.length < cur.length) layer.append(el("div"));
       while (layer.children.length > cur.length) layer.lastChild.remove();
       cur.forEach((c, k) => {
         const node = layer.children[k];
-        const xa = axisOf(gd._fullLayout, c.xaxis, "x");
-        const ya = axisOf(gd._fullLayout, c.yaxis, "y");
-        if (!xa || !ya) { node.style.display = "none"; return; }
+        const f = window.exoPaths.frame(gd, c.xaxis, c.yaxis);
+        if (!f) { node.style.display = "none"; return; }
         let x = null, y = null;
         if (c.kind === "t") x = S.t;
         else if (c.kind === "line") x = interp(c.t, c.v, S.t);
         else if (c.kind === "point") { x = interp(c.t, c.x, S.t); y = interp(c.t, c.y, S.t); }
-        const r = xa.range;
+        const r = f.xRange;
         const inside = x !== null && x >= Math.min(r[0], r[1]) && x <= Math.max(r[0], r[1]);
         if (!inside || (c.kind === "point" && y === null)) { node.style.display = "none"; return; }
-        const px = xa._offset + xa.l2p(x);
+        const px = f.x(x);
         node.style.display = "";
         if (c.kind === "point") {
           node.className = "dot";
           node.style.left = px + "px";
-          node.style.top = (ya._offset + ya.l2p(y)) + "px";
+          node.style.top = f.y(y) + "px";
         } else {
           node.className = "vline";
           node.style.left = px + "px";
-          node.style.top = ya._offset + "px";
-          node.style.height = ya._length + "px";
+          node.style.top = f.top + "px";
+          node.style.height = f.height + "px";
         }
       });
     }
@@ -1032,7 +1021,7 @@
     const gd = document.getElementById("plot-" + id);
     if (!gd || !gd.data) return Promise.resolve();
     const w = Math.max(gd.clientWidth, 800);
-    return Plotly.downloadImage(gd, { format, filename: `exocrutch-${id}`, width: w, height: gd._fullLayout.height, scale: format === "png" ? 2 : 1 });
+    return Plotly.downloadImage(gd, { format, filename: `exocrutch-${id}`, width: w, height: window.exoPaths.height(gd), scale: format === "png" ? 2 : 1 });
   }
 
   // Hooks of workflow.js / compare.js: load a whole scenario, redraw every panel.

@@ -1,4 +1,10 @@
-/* ExoCrutch: new numbers drawn into a Plotly panel's SVG by the page.
+/* ExoCrutch: the one module that reads plotly.js internals; the rest of the page uses Plotly's
+ * public API only (tests/test_plotly_internals.py checks every other static/*.js).
+ *
+ * Two parts: new numbers drawn into a panel's SVG by the page (`move`, `note`, below), and
+ * what the page reads of a drawn panel that the public API does not give (`drawn`, `ranges`,
+ * `frame`, `height`, `lineColor`, at the end): the axis ranges and pixel maps Plotly laid out,
+ * the layout height, the default colours it gave traces.
  *
  * While a slider moves only the numbers of a panel change. Plotly.animate (data only, no
  * transition) still recomputes the defaults of every axis and trace and their calc data before
@@ -194,5 +200,43 @@
     return true;
   }
 
-  window.exoPaths = { move, note, why: () => why, PLOTLY_VALIDATED };
+  // ---------------------------------------------------------------- reading a drawn panel
+  // Unguarded by PLOTLY_VALIDATED: the page has no Plotly-drawn fallback for these; on a
+  // release without them the cursors and the overlay colours go, the panels stay.
+
+  const AXIS_RE = /^[xy]axis\d*$/;
+
+  // Plotly has laid panel `gd` out (its full layout exists).
+  const drawn = (gd) => Boolean(gd._fullLayout);
+
+  // The range on screen of every axis of panel `gd`: {xaxis: [a, b], yaxis2: [a, b], …}.
+  function ranges(gd) {
+    const out = {};
+    for (const [k, ax] of Object.entries(gd._fullLayout)) if (AXIS_RE.test(k) && ax.range) out[k] = ax.range.slice();
+    return out;
+  }
+
+  // The axes `xref`, `yref` ("x", "y2", …) of panel `gd` for the ranges on screen: the x range,
+  // data → pixel maps `x(v)`, `y(v)` from the panel's corner, the y axis' `top` and `height`
+  // [px]; null when either axis is not drawn.
+  function frame(gd, xref, yref) {
+    const fl = gd._fullLayout, xa = fl && axis(fl, xref, "x"), ya = fl && axis(fl, yref, "y");
+    if (!xa || !ya) return null;
+    return {
+      xRange: xa.range,
+      x: (v) => xa._offset + xa.l2p(v),
+      y: (v) => ya._offset + ya.l2p(v),
+      top: ya._offset,
+      height: ya._length,
+    };
+  }
+
+  // The height [px] Plotly laid panel `gd` out at.
+  const height = (gd) => gd._fullLayout.height;
+
+  // The line colour of trace `i` of panel `gd` as Plotly draws it (its default when the trace
+  // names none); undefined when there is none.
+  const lineColor = (gd, i) => gd._fullData?.[i]?.line?.color;
+
+  window.exoPaths = { move, note, why: () => why, PLOTLY_VALIDATED, drawn, ranges, frame, height, lineColor };
 })();

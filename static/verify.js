@@ -59,8 +59,7 @@
 
   function colorOf(gd, name) {
     const i = (gd.data || []).findIndex((t) => t.name === name);
-    const fd = gd._fullData && gd._fullData[i];
-    return fd && fd.line ? fd.line.color : undefined;
+    return window.exoPaths.lineColor(gd, i);
   }
 
   function traceFor(gd, engineName, x, y, extra = {}) {

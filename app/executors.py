@@ -22,7 +22,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Any, Protocol
@@ -157,10 +157,9 @@ def ordered_map(
                 if not pending:
                     return
                 head = pending[0]
-                while not head.done():
+                while not _finished(head, POLL_S):
                     if cancelled():
                         return
-                    time.sleep(POLL_S)
                 pending.popleft()
                 yield head.result()
         finally:
@@ -172,3 +171,19 @@ def ordered_map(
 
 
 _END = object()
+
+
+def _finished(future: Any, timeout: float) -> bool:
+    """Wait up to ``timeout`` [s] for ``future`` (a ``concurrent.futures`` or a dask one) and
+    say whether it is done: woken when it finishes, not at the next poll (a designer's task
+    takes ~10 ms, less than one poll period)."""
+    if isinstance(future, Future):
+        wait([future], timeout)
+        return future.done()
+    try:
+        future.result(timeout=timeout)
+    except TimeoutError:
+        return False
+    except Exception:  # the task failed: done, its error comes with result()
+        return True
+    return True

@@ -10,7 +10,14 @@ from typing import Any
 
 import pytest
 
-from app.executors import DaskCluster, LocalProcesses, batch_map, chunk_size, ordered_map
+from app.executors import (
+    DaskCluster,
+    LocalProcesses,
+    _finished,
+    batch_map,
+    chunk_size,
+    ordered_map,
+)
 from engine.params import Sampling, Scenario
 from engine.sweep import plan_sweep, run_sweep
 
@@ -114,6 +121,22 @@ def test_ordered_map_keeps_order_bounds_its_window_and_cancels() -> None:
         assert ex.submitted <= 10 + 5 + 3
     finally:
         ex.shutdown()
+
+
+def test_a_waiting_map_wakes_when_its_task_ends_not_at_a_poll() -> None:
+    """The map waits on the future itself: a 10 ms task (a designer's evaluation) is not held
+    up to a poll period, and a wait of 10 s ends as soon as the task does."""
+    pool = ThreadPoolExecutor(1)
+    try:
+        slow = pool.submit(time.sleep, 0.5)
+        assert _finished(slow, 0.01) is False
+        t0 = time.perf_counter()
+        assert _finished(slow, 10.0) is True
+        assert time.perf_counter() - t0 < 5.0  # woken by the task, not the 10 s timeout
+        failing = pool.submit(int, "x")
+        assert _finished(failing, 10.0) is True  # a failed task is done; result() raises
+    finally:
+        pool.shutdown()
 
 
 def test_chunk_sizes() -> None:

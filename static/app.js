@@ -61,10 +61,16 @@
     cursors: {},         // panel id -> its playback cursors (layout.meta.cursor of its spec)
     timings: [],
     errors: 0,
+    missing: new Set(),  // parts of the shown revision not received yet (partsNear)
+    asked: new Set(),    // of those, the ones asked for
+    partsInFlight: 0,
+    partsDrawing: 0,
   };
   // Exposed for tests and the benchmark; S.load(scenario) shows a whole scenario (design.js).
   window.exo = S;
-  S.idle = () => !S.controller && !S.dirty && !S.pending && !S.rendering && S.shownSeq === S.seq;
+  // The newest scenario drawn (settled), and every part of it too (idle).
+  S.settled = () => !S.controller && !S.dirty && !S.pending && !S.rendering && S.shownSeq === S.seq;
+  S.idle = () => S.settled() && !S.missing.size && !S.partsInFlight && !S.partsDrawing;
 
   const $ = (sel, root = document) => root.querySelector(sel);
   const el = (tag, attrs = {}, ...kids) => {
@@ -311,7 +317,7 @@
         S.waiting.delete(seq);
         reject(new DOMException("aborted", "AbortError"));
       });
-      ws.send(JSON.stringify({ type: "scenario", max_points: S.config.max_points, ...body }));
+      ws.send(JSON.stringify({ type: "scenario", max_points: S.config.max_points, parts: partsNear(), ...body }));
     });
   }
 
@@ -356,6 +362,106 @@
       }
     } finally {
       S.rendering = false;
+    }
+    if (S.missing.size) {
+      requestParts(partsNear()); // what came near the view meanwhile
+      scheduleParts();
+    }
+  }
+
+  // ------------------------------------------------------------------ parts on demand
+
+  // Issue 33: a scenario request over the socket names the parts (panels, the torque-speed
+  // planes) near the view; its answer carries those, and the page asks for the others
+  // ({"type": "parts"}) when they come near the view or once the page has been settled for
+  // PARTS_IDLE_MS. While a slider moves, the panels out of view cost no server, socket or
+  // drawing time; when it stops, every panel is drawn (S.idle() waits for that). The answer
+  // over a POST (no socket) carries every part.
+  const LAZY_PARTS = [...PANELS.map((p) => p.id), "torque_speed"];
+  const PARTS_IDLE_MS = 150;
+  const NEAR = 0.5; // of the viewport's height, above and below it
+
+  // The torque-speed planes (seven, one drawn) count only in view: drives.js asks for them
+  // when its plane comes into view.
+  const partElement = (id) => document.getElementById("plot-" + id) || document.querySelector(`[data-part="${id}"]`);
+  function partsNear() {
+    const vh = window.innerHeight;
+    return LAZY_PARTS.filter((id) => {
+      const e = partElement(id);
+      if (!e) return false;
+      const r = e.getBoundingClientRect();
+      const near = id === "torque_speed" ? 0 : NEAR * vh;
+      return r.height > 0 && r.bottom > -near && r.top < vh + near;
+    });
+  }
+
+  function requestParts(ids) {
+    const ws = S.ws;
+    const want = ids.filter((id) => S.missing.has(id) && !S.asked.has(id));
+    if (!want.length || !S.data || !ws || ws.readyState !== WebSocket.OPEN) return;
+    for (const id of want) S.asked.add(id);
+    S.partsInFlight += 1;
+    ws.send(JSON.stringify({ type: "parts", rev: S.data.rev, parts: want }));
+  }
+  S.requestParts = requestParts; // drives.js: its plane when it is to be drawn
+
+  let partsTimer = null;
+  function scheduleParts() {
+    clearTimeout(partsTimer);
+    partsTimer = setTimeout(() => {
+      if (!S.missing.size) return;
+      if (!S.settled()) { scheduleParts(); return; }
+      requestParts([...S.missing]);
+    }, PARTS_IDLE_MS);
+  }
+
+  // Every part of the shown revision (a download of every figure waits for them, at most
+  // PARTS_WAIT_MS: without the socket they never come, and the figures drawn are downloaded).
+  const PARTS_WAIT_MS = 10000;
+  function allParts() {
+    requestParts([...S.missing]);
+    const until = performance.now() + PARTS_WAIT_MS;
+    return new Promise((resolve) => {
+      const check = () => (!S.missing.size && !S.partsDrawing) || performance.now() > until ? resolve() : setTimeout(check, 20);
+      check();
+    });
+  }
+
+  const nearObserver = new IntersectionObserver((entries) => {
+    const ids = entries.filter((e) => e.isIntersecting).map((e) => e.target.dataset.part || e.target.id.slice(5));
+    if (ids.length) requestParts(ids);
+  }, { rootMargin: `${NEAR * 100}% 0px` });
+
+  // The parts of the shown revision asked for: kept in S.data and drawn (a 409: a newer
+  // revision is on its way, whose answer asks again).
+  async function receiveParts(m) {
+    S.partsInFlight = Math.max(0, S.partsInFlight - 1);
+    if (m.status !== 200) {
+      if (m.status !== 409) console.error("parts request refused", m.body);
+      return;
+    }
+    const data = S.data;
+    if (!data || m.rev !== data.rev) return;
+    const got = Object.keys(m.body.panels);
+    Object.assign(data.panels, m.body.panels);
+    Object.assign((data.digests ??= {}), m.body.digests);
+    if (m.body.torque_speed) { data.torque_speed = m.body.torque_speed; got.push("torque_speed"); }
+    for (const id of got) S.missing.delete(id);
+    S.partsDrawing += 1;
+    try {
+      while (S.rendering) await nextPaint(); // the render in progress ends first
+      if (S.data !== data) return;
+      await Promise.all(got.filter((id) => id !== "torque_speed").map((id) => {
+        const st = panelOf(id);
+        const digest = data.digests[id];
+        if (digest === st.digest) { S.panelModes[id] = "same"; return null; }
+        return drawPanel(id, data.panels[id]).then(() => { st.digest = digest; });
+      }));
+      if (PANELS.some((p) => S.panelBehind(p.id))) scheduleCatchUp();
+      drawCursors();
+      window.dispatchEvent(new CustomEvent("exo:parts", { detail: { rev: data.rev, parts: got } })); // drives.js, verify.js
+    } finally {
+      S.partsDrawing -= 1;
     }
   }
 
@@ -423,8 +529,8 @@
         tools.append(el("label", {}, cb, "show actuator bounds"));
       }
       tools.append(el("span", { class: "tools-label", text: "download" }));
-      tools.append(el("button", { type: "button", text: "PNG", "data-png": p.id, onclick: () => downloadFigure(p.id, "png") }));
-      tools.append(el("button", { type: "button", text: "SVG", "data-svg": p.id, onclick: () => downloadFigure(p.id, "svg") }));
+      tools.append(el("button", { type: "button", text: "PNG", "data-png": p.id, onclick: () => allParts().then(() => downloadFigure(p.id, "png")) }));
+      tools.append(el("button", { type: "button", text: "SVG", "data-svg": p.id, onclick: () => allParts().then(() => downloadFigure(p.id, "svg")) }));
       const plot = el("div", { class: "plot", id: "plot-" + p.id, "data-testid": "panel-" + p.id });
       for (const type of ["pointerenter", "pointermove"]) plot.addEventListener(type, () => catchUp(p.id), { passive: true });
       const layer = el("div", { class: "cursor-layer" });
@@ -432,6 +538,7 @@
       const card = el("div", { class: "card panel", "data-panel": p.id }, plot, tools);
       card.style.gridArea = p.id;
       root.append(card);
+      nearObserver.observe(plot);
     }
   }
 
@@ -731,6 +838,8 @@
     // the DOM changes below (reading positions after them would force a layout pass).
     const order = panelOrder();
     S.data = data;
+    S.missing = new Set(LAZY_PARTS.filter((id) => id === "torque_speed" ? data.sizing && !data.torque_speed : !data.panels[id]));
+    S.asked.clear();
     renderVerdicts(data.verdicts);
     renderTables(data);
     const tl = data.timeline;
@@ -767,6 +876,7 @@
         if (S.pending) { await Promise.all(drawn); return false; }
       }
       const st = panelOf(p.id);
+      if (S.missing.has(p.id)) continue; // not sent: asked for when near the view or idle
       const digest = data.digests?.[p.id];
       if (digest && digest === st.digest) { S.panelModes[p.id] = "same"; times[p.id] = 0; continue; }
       const t0 = performance.now();
@@ -966,6 +1076,8 @@
         S.waiting.delete(m.seq);
         Object.assign(w.mark, { t_body, t_parsed: performance.now() });
         w.resolve({ status: m.status, data: m.body, bytes: ev.data.length });
+      } else if (m.type === "parts") {
+        receiveParts(m);
       } else if (m.type === "viewer") {
         S.paired = !!m.connected;
         const pill = $("#scene-state");
@@ -982,6 +1094,8 @@
     ws.onclose = () => {
       for (const w of S.waiting.values()) w.reject(new Error("the connection closed"));
       S.waiting.clear();
+      S.partsInFlight = 0; // asked again after the reconnection's answer
+      S.asked.clear();
       if (S.closing) return;
       setTimeout(() => { connectSocket(); if (S.values) requestAnalysis(); }, 1000);
     };
@@ -1062,6 +1176,7 @@
 
   async function download(kind) {
     if (kind === "png" || kind === "svg") {
+      await allParts();
       for (const p of PANELS) await downloadFigure(p.id, kind);
       return;
     }

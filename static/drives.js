@@ -55,7 +55,7 @@
     "energy J", "fits"];
   const table = el("table", { "data-testid": "drives-table" },
     el("thead", {}, el("tr", {}, ...head.map((h) => el("th", { text: h })))), el("tbody"));
-  const plot = el("div", { class: "plot", "data-testid": "drives-plot" });
+  const plot = el("div", { class: "plot", "data-testid": "drives-plot", "data-part": "torque_speed" });
   const section = el("section", { class: "card drives", id: "drives", "data-testid": "drives" },
     el("div", { class: "bar" }, el("strong", { text: "Drives" }), el("label", { text: "preset " }, preset),
       el("label", { text: "torque–speed of " }, actuator), csvButton, totals),
@@ -102,10 +102,48 @@
     if (D.inView && D.planeStale) drawPlane();
   }).observe(plot);
 
-  function drawPlane() {
+  // The planes come with the page's parts (app.js, issue 33): asked for when missing, drawn
+  // when they arrive ("exo:parts").
+  // When only numbers changed (the same traces and styles), Plotly relays out the axis ranges
+  // if they changed (the server rounds their ends, figures/sizing.py nice_up) and redraws the
+  // traces alone: a Plotly.react of the plane took 30-50 ms of every slider change with the
+  // plane in view (issue 33).
+  const PLANE_CONFIG = { displayModeBar: false, responsive: true };
+  const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" };
+  const ranges = (lay) => ({ "xaxis.range": lay.xaxis.range, "yaxis.range": lay.yaxis.range });
+  // The axes drawn are kept while the new ones fit inside them and span at least KEEP of
+  // them; outgrown, they grow GROW times past the new end (a slider moving on crosses fewer
+  // ends). Null: keep them.
+  const KEEP = 0.5, GROW = 1.25;
+  function keptRanges(want, drawn) {
+    const out = {};
+    for (const [k, [lo, hi]] of Object.entries(want)) {
+      const [dlo, dhi] = drawn[k] || [NaN, NaN];
+      if (hi <= dhi && lo >= dlo && hi - lo >= KEEP * (dhi - dlo)) continue;
+      out[k] = hi > dhi ? [lo * GROW, hi * GROW] : [lo, hi];
+    }
+    return Object.keys(out).length ? out : null;
+  }
+  const planeKey = (spec) => {
+    const { xaxis, yaxis, ...rest } = spec.layout;
+    const axes = [xaxis, yaxis].map(({ range, ...a }) => a);
+    return JSON.stringify([rest, axes, spec.data.map(({ x, y, ...tr }) => tr)]);
+  };
+  async function drawPlane() {
+    const data = window.exo?.data;
+    if (data?.sizing && !data.torque_speed) { window.exo.requestParts(["torque_speed"]); return; }
     D.planeStale = false;
-    const spec = window.exo?.data?.torque_speed?.[D.actuator];
-    if (spec && window.Plotly) Plotly.react(plot, spec.data, spec.layout, { displayModeBar: false, responsive: true });
+    const spec = data?.torque_speed?.[D.actuator];
+    if (!spec || !window.Plotly) return;
+    const key = planeKey(spec);
+    if (key === D.planeKey && plot.data) {
+      const r = keptRanges(ranges(spec.layout), ranges(plot.layout));
+      if (r) await Plotly.relayout(plot, r);
+      await Plotly.animate(plot, { data: spec.data.map((tr) => ({ x: tr.x, y: tr.y })), traces: spec.data.map((_, i) => i) }, DATA_ONLY);
+      return;
+    }
+    D.planeKey = key;
+    await Plotly.react(plot, spec.data, spec.layout, PLANE_CONFIG);
   }
 
   function draw(now = false) {
@@ -134,4 +172,8 @@
   }
 
   window.addEventListener("exo:rendered", draw);
+  window.addEventListener("exo:parts", (e) => {
+    if (e.detail.parts.includes("torque_speed") && D.planeStale && D.inView) drawPlane();
+  });
+
 })();

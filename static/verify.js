@@ -247,4 +247,5 @@
 
   button.addEventListener("click", verify);
   window.addEventListener("exo:rendered", () => { chip(); applyOverlays(); });
+  window.addEventListener("exo:parts", () => applyOverlays()); // panels drawn after the render
 })();

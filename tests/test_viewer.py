@@ -18,6 +18,7 @@ from app.scene.frames import build_frames
 from app.scene.scene import PATH_TOL, simplify
 from app.services import analysis, resolve_scenario
 from app.views.controls import GROUPS, control_paths
+from app.views.figures import PANELS
 from app.web import ui
 from app.web.sessions import SESSIONS, prepare_scenario
 from engine.errors import ParameterError
@@ -421,6 +422,60 @@ def test_scenario_requests_over_the_page_socket_answer_like_the_post():
             with pytest.raises(WebSocketDisconnect) as closed:
                 ws.receive_json()
             assert closed.value.code == 1009
+    finally:
+        SESSIONS.drop(sid)
+        SESSIONS.drop(other)
+
+
+def test_the_page_socket_sends_the_parts_asked_for_and_the_others_on_request():
+    """A scenario request naming ``parts`` is answered with those panels only (and the
+    verdicts, tables and summary); a ``parts`` request brings the others, each the same as
+    in the whole payload of a POST; a part of a revision no longer shown is a 409, an unknown
+    part a 422 naming it."""
+    sid, other = "test-parts", "test-parts-post"
+    scenario = {"body": {"M4": 6.5}, "drives": {"preset": "mina-v2"}}
+    try:
+        with (
+            TestClient(create_app(Settings())) as client,
+            client.websocket_connect(f"/api/v1/ui/session/{sid}/ws") as ws,
+        ):
+            assert ws.receive_json()["type"] == "viewer"
+            whole = client.post(
+                f"/api/v1/ui/session/{other}/scenario?max_points=120",
+                json={"scenario": scenario, "seq": 1},
+            ).json()
+            assert set(whole["panels"]) == set(whole["digests"]) == set(PANELS)
+            assert whole["torque_speed"]
+            msg = {"type": "scenario", "scenario": scenario, "seq": 1, "max_points": 120}
+            ws.send_json({**msg, "parts": ["fig7"]})
+            m = ws.receive_json()
+            assert m["status"] == 200 and m["body"]["rev"] == 1
+            body = m["body"]
+            assert set(body["panels"]) == set(body["digests"]) == {"fig7"}
+            assert "torque_speed" not in body
+            assert body["panels"]["fig7"] == whole["panels"]["fig7"]
+            assert body["digests"]["fig7"] == whole["digests"]["fig7"]
+            for key in ("verdicts", "paper", "timeline", "summary", "sizing"):
+                assert body[key] == whole[key], key
+            assert ws.receive_json()["type"] == "scene"
+            ws.send_json({"type": "parts", "rev": 1, "parts": ["feet", "torque_speed"]})
+            got = ws.receive_json()
+            assert got["type"] == "parts" and got["rev"] == 1 and got["status"] == 200
+            assert set(got["body"]["panels"]) == {"feet"}
+            assert got["body"]["panels"]["feet"] == whole["panels"]["feet"]
+            assert got["body"]["digests"]["feet"] == whole["digests"]["feet"]
+            assert got["body"]["torque_speed"] == whole["torque_speed"]
+            ws.send_json({"type": "parts", "rev": 1, "parts": ["fig99"]})
+            bad = ws.receive_json()
+            assert bad["status"] == 422 and "fig99" in bad["body"]["detail"][0]["msg"]
+            ws.send_json({**msg, "seq": 2, "scenario": {"body": {"M4": 6.6}}, "parts": []})
+            assert ws.receive_json()["body"]["panels"] == {}
+            assert ws.receive_json()["type"] == "scene"
+            ws.send_json({"type": "parts", "rev": 1, "parts": ["feet"]})  # rev 2 is shown
+            assert ws.receive_json()["status"] == 409
+            ws.send_json({**msg, "seq": 3, "parts": "fig7"})
+            err = ws.receive_json()["body"]["detail"][0]
+            assert err["loc"] == ["body", "parts"]
     finally:
         SESSIONS.drop(sid)
         SESSIONS.drop(other)

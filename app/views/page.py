@@ -321,35 +321,49 @@ def timeline(r: dict) -> dict:
 
 def page_payload(r: dict, max_points: int = 400) -> dict:
     """Everything the page draws for one result: panels, verdicts, tables, the timeline."""
+    extras = {k: build(r, max_points) for k, build in LAZY_EXTRAS.items()}
     return {
+        **page_base(r),
         "panels": {k: build(r, max_points) for k, build in PANELS.items()},
+        **(extras if r.get("sizing") else {}),
+    }
+
+
+def page_base(r: dict) -> dict:
+    """What every answer to the page carries: verdicts, tables, the timeline, the summary and
+    the sizing table; the panels and the torque–speed planes (``LAZY_PARTS``) are built one
+    by one, for the page to ask for those near its view first (issue 33)."""
+    out = {
         "verdicts": verdicts(r),
         "paper": paper_rows(r),
         "mobility": mobility_rows(r),
         "timeline": timeline(r),
         "scenario": r["scenario"],
         "summary": {k: v for k, v in r["summary"].items() if k != "stage1_peak_ratio"},
-        **_drives_payload(r, max_points),
     }
+    if r.get("sizing"):
+        from app.views.sizing_table import sizing_table
+
+        out["sizing"] = sizing_table(r["sizing"])
+    return out
 
 
 TORQUE_SPEED_POINTS = 120
 
 
-def _drives_payload(r: dict, max_points: int) -> dict:
-    """The drives panel's data (static/drives.js, issue 28): the sizing table and each
-    actuator's torque–speed plane (at most ``TORQUE_SPEED_POINTS`` markers a stage: seven
-    planes ride on every render); nothing for a result without a sizing."""
+def torque_speed(r: dict, max_points: int) -> dict:
+    """The drives panel's planes (static/drives.js, issue 28): each actuator's torque–speed
+    plane, at most ``TORQUE_SPEED_POINTS`` markers a stage; nothing without a sizing."""
     from app.views.figures.sizing import torque_speed_spec
-    from app.views.sizing_table import sizing_table
 
     sz = r.get("sizing")
     if not sz:
         return {}
-    return {
-        "sizing": sizing_table(sz),
-        "torque_speed": {
-            n: torque_speed_spec(r, n, min(max_points, TORQUE_SPEED_POINTS))
-            for n in sz["actuators"]
-        },
-    }
+    n = min(max_points, TORQUE_SPEED_POINTS)
+    return {a: torque_speed_spec(r, a, n) for a in sz["actuators"]}
+
+
+#: Parts of the page payload outside ``panels`` that are built on request like a panel.
+LAZY_EXTRAS = {"torque_speed": torque_speed}
+#: Every part the page may ask for by name: each panel and ``LAZY_EXTRAS``.
+LAZY_PARTS = (*PANELS, *LAZY_EXTRAS)

@@ -10,9 +10,10 @@ reaped after ``IDLE_S``.
 scenario requests on the page's socket: it reads the scenario through the REST door
 (``app.services.scenario_of``: ``ScenarioIn``, then the engine), runs the cached analysis (the
 same as the REST API; the cache entry carries the scenario's canonical key, computed once, which
-keys the payloads and frames made from it), builds the page payload (``app.views.page``) and
-returns it with a ``show()`` that builds the playback frames and puts them in the paired viser
-client. Per session the requests are serialised and a request that a newer one has overtaken
+keys the payloads and frames made from it), builds the page payload (``app.views.page``: its
+base and the parts the page named, ``PagePayload``; the session keeps it, for the parts the page
+asks for later, ``parts_of``) and returns it with a ``show()`` that builds the playback frames
+and puts them in the paired viser client. Per session the requests are serialised and a request that a newer one has overtaken
 returns ``None`` without touching the scene (latest value wins). Both call ``show()`` after the
 answer is sent: the page starts drawing its plots while the frames are built and the scene
 updates, instead of waiting for them first.
@@ -26,7 +27,7 @@ import hashlib
 import threading
 import time
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,7 +36,8 @@ import orjson
 from app.config import MAX_POINTS
 from app.scene.frames import Frames, build_frames
 from app.services import CACHE, CacheEntry, scenario_of
-from app.views.page import page_payload
+from app.views.figures import PANELS
+from app.views.page import LAZY_EXTRAS, LAZY_PARTS, page_base
 
 IDLE_S = 120.0
 
@@ -61,7 +63,7 @@ class _LRU:
         return value, False
 
 
-PAYLOADS = _LRU(64)  # ~0.1 MB each
+PAYLOADS = _LRU(64)  # up to ~0.25 MB each
 FRAMES = _LRU(16)  # ~0.7 MB each
 
 
@@ -77,6 +79,7 @@ class Session:
     rev: int = 0
     frames: Frames | None = None  # the playback frames of revision ``frames_rev``
     frames_rev: int = 0
+    payload: tuple[int, PagePayload] | None = None  # the page payload of revision ``rev``
     t: float = 0.0
     scene: Any = None  # app.scene.scene.ClientScene of the paired viser client
     client_id: int | None = None
@@ -170,34 +173,98 @@ class SessionRegistry:
 SESSIONS = SessionRegistry()
 
 
-def _payload(result: dict, max_points: int) -> bytes:
-    """The page payload as JSON, with a digest of each panel's spec: the page skips redrawing a
-    panel whose digest it already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as
-    they are)."""
-    payload = page_payload(result, max_points)
-    panels = {
-        k: orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
-        for k, spec in payload["panels"].items()
-    }  # each panel serialised once: hashed, then spliced into the payload as is
-    payload["panels"] = {k: orjson.Fragment(b) for k, b in panels.items()}
-    payload["digests"] = {
-        k: hashlib.blake2b(b, digest_size=8).hexdigest() for k, b in panels.items()
-    }
-    return orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY)
+class PagePayload:
+    """The page payload of one cache entry at one ``max_points`` (``app.views.page``): its
+    base (``page_base``: verdicts, tables, summary) and each of ``LAZY_PARTS`` (a panel's
+    Plotly spec, the torque–speed planes), each built and serialised once, when first asked
+    for. A panel's spec comes with a digest: the page skips redrawing a panel whose digest it
+    already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as they are)."""
+
+    def __init__(self, arrays: dict, max_points: int) -> None:
+        self._arrays, self._max_points = arrays, max_points
+        self._base: dict | None = None
+        self._parts: dict[str, bytes] = {}
+        self._lock = threading.Lock()
+
+    def _part(self, name: str) -> bytes:
+        with self._lock:
+            body = self._parts.get(name)
+        if body is None:
+            build = PANELS.get(name) or LAZY_EXTRAS[name]
+            spec = build(self._arrays, self._max_points)
+            body = orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
+            with self._lock:
+                self._parts[name] = body
+        return body
+
+    def parts(self, names: Iterable[str]) -> dict:
+        """``{"panels": {...}, "digests": {...}}`` of the panels in ``names`` and the other
+        parts named (``torque_speed``) under their own keys, as ``orjson.Fragment``s."""
+        out: dict[str, Any] = {"panels": {}, "digests": {}}
+        for name in names:
+            if name in LAZY_EXTRAS:
+                if self._arrays.get("sizing"):
+                    out[name] = orjson.Fragment(self._part(name))
+                continue
+            body = self._part(name)
+            out["panels"][name] = orjson.Fragment(body)
+            out["digests"][name] = hashlib.blake2b(body, digest_size=8).hexdigest()
+        return out
+
+    def body(self, names: Iterable[str] | None = None) -> bytes:
+        """The answer to a scenario request: the base and the parts in ``names`` (``None``:
+        all of them, the whole ``page_payload``)."""
+        if self._base is None:
+            self._base = page_base(self._arrays)
+        parts = self.parts(LAZY_PARTS if names is None else names)
+        return orjson.dumps({**self._base, **parts}, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+def check_parts(names: Any) -> list[str] | None:
+    """``names`` as the list of ``LAZY_PARTS`` a page asks for (``None``: all of them);
+    raises ``ValueError`` naming what is wrong."""
+    if names is None:
+        return None
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ValueError("must be a list of part names")
+    unknown = sorted(set(names) - set(LAZY_PARTS))
+    if unknown:
+        raise ValueError(f"unknown parts {', '.join(unknown)}; known: {', '.join(LAZY_PARTS)}")
+    return list(dict.fromkeys(names))
+
+
+def payload_of(entry: CacheEntry, max_points: int = MAX_POINTS) -> tuple[PagePayload, bool]:
+    """The page payload of a cache entry (kept under the entry's key) and whether it was."""
+    return PAYLOADS.get((entry.key, max_points), lambda: PagePayload(entry.arrays, max_points))
 
 
 def payload_bytes(
-    entry: CacheEntry, max_points: int = MAX_POINTS
+    entry: CacheEntry, max_points: int = MAX_POINTS, parts: list[str] | None = None
 ) -> tuple[bytes, dict[str, float]]:
-    """The page payload of a cache entry as JSON bytes (kept under the entry's key) and the
-    time it took."""
+    """The page payload of a cache entry with the ``parts`` named (``None``: all) as JSON
+    bytes, and the time it took."""
     t0 = time.perf_counter()
-    body, hit = PAYLOADS.get((entry.key, max_points), lambda: _payload(entry.arrays, max_points))
+    payload, hit = payload_of(entry, max_points)
+    body = payload.body(parts)
     return body, {"payload_ms": 1e3 * (time.perf_counter() - t0), "payload_cached": float(hit)}
 
 
+def parts_of(sid: str, rev: int, names: list[str]) -> bytes | None:
+    """The parts ``names`` of session ``sid``'s scenario revision ``rev`` as JSON bytes
+    (``PagePayload.parts``); ``None`` if the session shows another revision by now."""
+    s = SESSIONS.get(sid, create=False)
+    shown = None if s is None else s.payload
+    if shown is None or shown[0] != rev:
+        return None
+    return orjson.dumps(shown[1].parts(names))
+
+
 def prepare_scenario(
-    sid: str, data: dict, seq: int, max_points: int = MAX_POINTS
+    sid: str,
+    data: dict,
+    seq: int,
+    max_points: int = MAX_POINTS,
+    parts: list[str] | None = None,
 ) -> tuple[bytes, dict[str, float], Callable[[], None]] | None:
     """Validate and analyse ``data`` for session ``sid`` and make it the session's scenario:
     the page payload, where the time went and a ``show()`` that puts it in the paired scene;
@@ -215,12 +282,13 @@ def prepare_scenario(
         t0 = time.perf_counter()
         entry = CACHE.entry(scenario_of(data))[0]
         t_analysis = time.perf_counter()
-        body, timing = payload_bytes(entry, max_points)
+        body, timing = payload_bytes(entry, max_points, parts)
         timing = {"compute_ms": 1e3 * (t_analysis - t0), **timing}
         if seq < s.latest_seq:
             return None
         s.rev += 1
         rev = s.rev
+        s.payload = (rev, payload_of(entry, max_points)[0])
         timing["server_ms"] = 1e3 * (time.perf_counter() - t0)
         timing["rev"] = rev
         timing["paired"] = float(s.scene is not None)

@@ -8,9 +8,11 @@
 * ``GET /api/v1/ui/config``: controls (unit, range), the paper's scenario, the presets and the
   viser port the page embeds.
 * ``POST /api/v1/ui/session/{sid}/scenario``: body ``{"scenario": {group: {field: value}},
-  "seq": n}``. Analyses the scenario (the same cached service as ``POST /api/v1/analysis``),
-  shows it in the tab's viser scene and returns the page payload: panels as Plotly JSON
-  (decimated to ``max_points``), verdicts, tables, timeline (~100 kB instead of ~1.5 MB).
+  "seq": n, "parts": [...]}``. Analyses the scenario (the same cached service as
+  ``POST /api/v1/analysis``), shows it in the tab's viser scene and returns the page payload:
+  verdicts, tables, timeline, and the panels as Plotly JSON (decimated to ``max_points``; only
+  those named in ``parts`` when it is given, ``app.views.page.LAZY_PARTS``), ~230 kB in all
+  instead of ~1.5 MB.
   An input the engine rejects is a 422 ``{"detail": [{"loc": [...], "msg": ...}]}``; a request
   overtaken by a newer one of the same tab answers 409 without touching the scene.
 * ``WS /api/v1/ui/session/{sid}/ws``: the page's playback time in (``{"t": ...}``), pairing and
@@ -18,6 +20,10 @@
   requests here while the socket is open (``{"type": "scenario", "scenario", "seq",
   "max_points"}``; a few ms less per change than a POST): the answer is
   ``{"type": "answer", "seq", "status", "body"}`` with the POST's status and JSON body.
+  ``{"type": "parts", "rev", "parts"}`` asks for more parts of the revision shown (the page
+  names the panels near its view in a scenario request and fetches the others when they come
+  near it or the page is idle, issue 33); the answer ``{"type": "parts", "rev", "status",
+  "body": {"panels", "digests", ...}}`` is a 409 once a newer revision has been prepared.
 """
 
 from __future__ import annotations
@@ -178,7 +184,7 @@ def _answer(
     ``show()`` that puts it in the scene (``None`` unless 200)."""
     from app.errors import InputError, engine_errors, validation_items
     from app.schemas import ScenarioIn
-    from app.web.sessions import prepare_scenario
+    from app.web.sessions import check_parts, prepare_scenario
 
     def error(loc: list, msg: str, kind: str, status: int = 422) -> tuple:
         return status, _detail(loc, msg, kind), "", None
@@ -189,8 +195,12 @@ def _answer(
     if not isinstance(seq, int):
         return error(["body", "seq"], "must be an integer", "type_error")
     try:
+        parts = check_parts(body.get("parts"))
+    except ValueError as exc:
+        return error(["body", "parts"], str(exc), "value_error")
+    try:
         with engine_errors():  # the REST API's messages: loc ["body", group, field]
-            out = prepare_scenario(sid, body.get("scenario", {}), seq, max_points)
+            out = prepare_scenario(sid, body.get("scenario", {}), seq, max_points, parts)
     except ValidationError as exc:  # as REST answers a body ScenarioIn rejects
         errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors()]
         items = validation_items(errors, ScenarioIn, in_body=True)
@@ -306,6 +316,27 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
         if show is not None:
             await run_in_threadpool(show)
 
+    def parts(msg: dict) -> bytes:
+        """The parts of a shown revision the page asks for (``{"type": "parts", "rev",
+        "parts"}``): 409 once the session shows a newer one (its answer is on its way)."""
+        from app.web.sessions import check_parts, parts_of
+
+        rev = msg.get("rev")
+        try:
+            names = check_parts(msg.get("parts"))
+            if not isinstance(rev, int) or names is None:
+                raise ValueError("needs an integer rev and a list of parts")
+        except ValueError as exc:
+            status, content = 422, _detail(["parts"], str(exc), "value_error")
+        else:
+            body = parts_of(sid, rev, names)
+            status, content = (200, body) if body is not None else (409, b"null")
+        head = orjson.dumps(rev if isinstance(rev, int) else None)
+        return b'{"type":"parts","rev":%b,"status":%d,"body":%b}' % (head, status, content)
+
+    async def answer_parts(msg: dict) -> None:
+        queue.put_nowait(await run_in_threadpool(parts, msg))
+
     sender = asyncio.create_task(pump())
     tasks: set[asyncio.Task] = set()
     try:
@@ -317,8 +348,9 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
             msg = orjson.loads(raw)
             if not isinstance(msg, dict):
                 continue
-            if msg.get("type") == "scenario":
-                task = asyncio.create_task(answer(msg))
+            kind = msg.get("type")
+            if kind in ("scenario", "parts"):
+                task = asyncio.create_task(answer(msg) if kind == "scenario" else answer_parts(msg))
                 tasks.add(task)
                 task.add_done_callback(tasks.discard)
             elif isinstance(t := msg.get("t"), (int, float)):

@@ -34,7 +34,9 @@ def set_number(page, path: str, value: float | str) -> int:
 
 
 def wait_shown(page, seq: int) -> None:
-    page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=seq)
+    """Until the answer to request ``seq`` (or a newer one) is drawn, every panel included:
+    those out of view come after the answer (issue 33), once the page is idle."""
+    page.wait_for_function("(s) => window.exo.shownSeq >= s && window.exo.idle()", arg=seq)
 
 
 def trace_y(page, panel: str, index: int = 0) -> list:

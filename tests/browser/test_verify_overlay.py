@@ -84,7 +84,7 @@ def test_verify_overlays_and_chip(page, live, artifacts):
     box.fill("0.22")
     box.dispatch_event("change")
     seq = page.evaluate("window.exo.seq")
-    page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=seq)
+    page.wait_for_function("(s) => window.exo.shownSeq >= s && window.exo.idle()", arg=seq)
     page.wait_for_function(
         "() => !(document.getElementById('plot-fig7').data || [])"
         ".some(t => t.meta === 'mujoco-overlay')"

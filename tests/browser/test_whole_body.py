@@ -25,12 +25,14 @@ def set_number(page, path: str, value: float) -> None:
     box = reveal(page, path)
     box.fill(str(value))
     box.dispatch_event("change")
-    page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=page.evaluate("window.exo.seq"))
+    seq = page.evaluate("window.exo.seq")
+    page.wait_for_function("(s) => window.exo.shownSeq >= s && window.exo.idle()", arg=seq)
 
 
 def choose(page, path: str, value: str) -> None:
     reveal(page, path).select_option(value)
-    page.wait_for_function("(s) => window.exo.shownSeq >= s", arg=page.evaluate("window.exo.seq"))
+    seq = page.evaluate("window.exo.seq")
+    page.wait_for_function("(s) => window.exo.shownSeq >= s && window.exo.idle()", arg=seq)
 
 
 def analysis(live, scenario: dict) -> dict:

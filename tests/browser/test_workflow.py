@@ -68,7 +68,7 @@ def test_degrees_shown_where_radians_are_sent(page, live):
     seq = page.evaluate("window.exo.seq")
     box.fill("30")
     box.dispatch_event("change")
-    page.wait_for_function("(s) => window.exo.shownSeq > s", arg=seq)
+    page.wait_for_function("(s) => window.exo.shownSeq > s && window.exo.idle()", arg=seq)
     assert_allclose(values(page)["gait"]["q_b"], math.radians(30), rtol=1e-12)
     assert page.evaluate("window.exo.data.scenario.gait.q_b") == pytest.approx(math.radians(30))
 
@@ -79,7 +79,7 @@ def test_copied_link_reopens_the_same_scenario(page, live, context):
         seq = page.evaluate("window.exo.seq")
         page.get_by_test_id(path).fill(v)
         page.get_by_test_id(path).dispatch_event("change")
-        page.wait_for_function("(s) => window.exo.shownSeq > s", arg=seq)
+        page.wait_for_function("(s) => window.exo.shownSeq > s && window.exo.idle()", arg=seq)
     page.get_by_test_id("copy-link").click()
     link = page.evaluate("window.exoWorkflow.last")
     assert "gait.d=0.3" in link and "bounds.tau5_max=1800" in link
@@ -101,7 +101,7 @@ def test_save_open_rename_delete_and_compare_two(page, live):
     seq = page.evaluate("window.exo.seq")
     page.get_by_test_id("body.M4").fill("7")
     page.get_by_test_id("body.M4").dispatch_event("change")
-    page.wait_for_function("(s) => window.exo.shownSeq > s", arg=seq)
+    page.wait_for_function("(s) => window.exo.shownSeq > s && window.exo.idle()", arg=seq)
     page.get_by_test_id("save-name").fill("heavier trunk")
     page.get_by_test_id("save").click()
     item = page.locator("[data-testid=saved-list] li", has_text="heavier trunk")
@@ -113,7 +113,7 @@ def test_save_open_rename_delete_and_compare_two(page, live):
     assert values(page)["body"]["M4"] == 5.0
     seq = page.evaluate("window.exo.seq")
     page.locator(f"[data-open='{sid}']").click()
-    page.wait_for_function("(s) => window.exo.shownSeq > s", arg=seq)
+    page.wait_for_function("(s) => window.exo.shownSeq > s && window.exo.idle()", arg=seq)
     assert values(page)["body"]["M4"] == 7.0
     # Compare the current scenario with the paper's: reset, tick the saved one, compare.
     page.locator("#reset").click()

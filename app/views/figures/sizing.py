@@ -29,6 +29,19 @@ def _limit(x: Any, y: Any, name: str, dash: str, colour: str, legend: bool) -> d
     }
 
 
+#: How far past the axis ends the drive's limits are drawn.
+REACH = 4.0
+#: The mantissas an axis end of the torque–speed plane is rounded up to.
+NICE = (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+def nice_up(x: float) -> float:
+    """The smallest ``m·10^k ≥ x`` with ``m`` in ``NICE`` (``x > 0``): an axis end that stays
+    put while the data move a little, so the page redraws only the markers (issue 33)."""
+    k = 10.0 ** np.floor(np.log10(x))
+    return float(next(m for m in NICE if m * k >= x * (1 - 1e-12)) * k)
+
+
 def torque_speed_spec(r: dict, actuator: str, max_points: int | None = 600) -> dict[str, Any]:
     """Plotly spec (``data``, ``layout``) of ``actuator``'s torque–speed plane."""
     a = r["sizing"]["actuators"][actuator]
@@ -57,20 +70,23 @@ def torque_speed_spec(r: dict, actuator: str, max_points: int | None = 600) -> d
             )
     d = a["drive"] or {}
     need_w = max(float(np.abs(w).max()), 1e-9)
-    w_max = max(need_w, d.get("max_speed") or 0.0) * 1.15
-    t_max = max(float(np.abs(tau).max()), d.get("peak") or 0.0) * 1.15
+    w_max = nice_up(max(need_w, d.get("max_speed") or 0.0) * 1.15)
+    t_max = nice_up(max(float(np.abs(tau).max()), d.get("peak") or 0.0, 1e-9) * 1.15)
+    # the limits run REACH times past the axis ends: a page that keeps wider axes while the
+    # data move (static/drives.js) still shows them across the plane
+    w_end, t_end = REACH * w_max, REACH * t_max
     for key, dash, colour in (("peak", "dash", "#111111"), ("continuous", "dot", "#555555")):
         if d.get(key):
             for sign in (1, -1):
                 y = [sign * d[key]] * 2
-                data.append(_limit([-w_max, w_max], y, key, dash, colour, sign > 0))
+                data.append(_limit([-w_end, w_end], y, key, dash, colour, sign > 0))
     if d.get("max_speed"):
         for sign in (1, -1):
             x = [sign * d["max_speed"]] * 2
-            data.append(_limit(x, [-t_max, t_max], "max_speed", "dashdot", "#2ca02c", sign > 0))
+            data.append(_limit(x, [-t_end, t_end], "max_speed", "dashdot", "#2ca02c", sign > 0))
     if d.get("max_power"):
         p = d["max_power"]
-        ws = np.geomspace(p / t_max, w_max, 80)
+        ws = np.geomspace(p / t_end, w_end, 120)
         for k, (sw, st) in enumerate(((1, 1), (-1, -1), (-1, 1), (1, -1))):
             # τ·ω = +P in quadrants I, III (motoring), −P in II, IV (braking)
             data.append(_limit(sw * ws, st * p / ws, "max_power", "longdash", "#9467bd", k == 0))

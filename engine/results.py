@@ -277,7 +277,8 @@ _AS_IS = frozenset((str, int, bool, type(None)))
 def _plain(x: Any, arrays: bool = False) -> Any:
     """``x`` with numpy scalars as Python numbers, non-finite floats as None and arrays as lists
     (``arrays``: as C-contiguous arrays, NaN for non-finite). Dispatched on the exact type first:
-    the result holds ~3,000 nodes, most of them dicts, floats and arrays."""
+    the result holds ~1,200 nodes besides two lists of ~900 labels, most of them dicts, floats
+    and arrays."""
     t = type(x)
     if t is dict:
         return {k: _plain(v, arrays) for k, v in x.items()}
@@ -285,6 +286,8 @@ def _plain(x: Any, arrays: bool = False) -> Any:
         return x if math.isfinite(x) else None
     if t in _AS_IS:
         return x
+    if t is list and all(type(v) in _AS_IS for v in x):  # e.g. a label per sample
+        return list(x)
     if isinstance(x, np.ndarray):
         finite = x.dtype.kind != "f" or np.isfinite(x).all()
         if arrays:  # C-contiguous (orjson serialises only those; np.where keeps an F order)

@@ -371,37 +371,39 @@
 
   // ------------------------------------------------------------------ parts on demand
 
-  // Issue 33: a scenario request over the socket names the parts (panels, the torque-speed
-  // planes) near the view; its answer carries those, and the page asks for the others
+  // Issue 33: a scenario request over the socket names the parts (the panels, the drive
+  // plane shown) near the view; its answer carries those, and the page asks for the others
   // ({"type": "parts"}) when they come near the view or once the page has been settled for
   // PARTS_IDLE_MS. While a slider moves, the panels out of view cost no server, socket or
   // drawing time; when it stops, every panel is drawn (S.idle() waits for that). The answer
   // over a POST (no socket) carries every part.
-  const LAZY_PARTS = [...PANELS.map((p) => p.id), "torque_speed"];
   const PARTS_IDLE_MS = 150;
   const NEAR = 0.5; // of the viewport's height, above and below it
+  const PLANE = "torque_speed."; // + an actuator: its torque-speed plane (drives.js)
+  const lazyParts = () => [...PANELS.map((p) => p.id), ...(S.planePart ? [S.planePart()] : [])];
+  const has = (data, id) => !id.startsWith(PLANE) ? !!data.panels[id] : !data.sizing || !!data.torque_speed?.[id.slice(PLANE.length)];
 
-  // The torque-speed planes (seven, one drawn) count only in view: drives.js asks for them
-  // when its plane comes into view.
-  const partElement = (id) => document.getElementById("plot-" + id) || document.querySelector(`[data-part="${id}"]`);
+  // The drive plane counts only in view (drives.js asks for it when it comes into view).
+  const partElement = (id) => id.startsWith(PLANE) ? document.querySelector("[data-part='torque_speed']") : document.getElementById("plot-" + id);
   function partsNear() {
     const vh = window.innerHeight;
-    return LAZY_PARTS.filter((id) => {
+    return lazyParts().filter((id) => {
       const e = partElement(id);
       if (!e) return false;
       const r = e.getBoundingClientRect();
-      const near = id === "torque_speed" ? 0 : NEAR * vh;
+      const near = id.startsWith(PLANE) ? 0 : NEAR * vh;
       return r.height > 0 && r.bottom > -near && r.top < vh + near;
     });
   }
 
   function requestParts(ids) {
-    const ws = S.ws;
-    const want = ids.filter((id) => S.missing.has(id) && !S.asked.has(id));
-    if (!want.length || !S.data || !ws || ws.readyState !== WebSocket.OPEN) return;
-    for (const id of want) S.asked.add(id);
+    const ws = S.ws, data = S.data;
+    if (!data) return;
+    const want = ids.filter((id) => !has(data, id) && !S.asked.has(id));
+    if (!want.length || !ws || ws.readyState !== WebSocket.OPEN) return;
+    for (const id of want) { S.asked.add(id); S.missing.add(id); }
     S.partsInFlight += 1;
-    ws.send(JSON.stringify({ type: "parts", rev: S.data.rev, parts: want }));
+    ws.send(JSON.stringify({ type: "parts", rev: data.rev, parts: want }));
   }
   S.requestParts = requestParts; // drives.js: its plane when it is to be drawn
 
@@ -442,16 +444,16 @@
     }
     const data = S.data;
     if (!data || m.rev !== data.rev) return;
-    const got = Object.keys(m.body.panels);
+    const got = m.parts; // the names asked: a plane the result has not is not sent
     Object.assign(data.panels, m.body.panels);
     Object.assign((data.digests ??= {}), m.body.digests);
-    if (m.body.torque_speed) { data.torque_speed = m.body.torque_speed; got.push("torque_speed"); }
-    for (const id of got) S.missing.delete(id);
+    if (m.body.torque_speed) data.torque_speed = { ...data.torque_speed, ...m.body.torque_speed };
+    for (const id of got) { S.missing.delete(id); S.asked.delete(id); }
     S.partsDrawing += 1;
     try {
       while (S.rendering) await nextPaint(); // the render in progress ends first
       if (S.data !== data) return;
-      await Promise.all(got.filter((id) => id !== "torque_speed").map((id) => {
+      await Promise.all(got.filter((id) => data.panels[id]).map((id) => {
         const st = panelOf(id);
         const digest = data.digests[id];
         if (digest === st.digest) { S.panelModes[id] = "same"; return null; }
@@ -838,7 +840,7 @@
     // the DOM changes below (reading positions after them would force a layout pass).
     const order = panelOrder();
     S.data = data;
-    S.missing = new Set(LAZY_PARTS.filter((id) => id === "torque_speed" ? data.sizing && !data.torque_speed : !data.panels[id]));
+    S.missing = new Set(lazyParts().filter((id) => !has(data, id)));
     S.asked.clear();
     renderVerdicts(data.verdicts);
     renderTables(data);

@@ -14,6 +14,7 @@
 
   const D = { catalogue: null, actuator: "tau5" };
   window.exoDrives = D; // for tests
+  window.exo.planePart = () => "torque_speed." + D.actuator; // the page's part it draws (app.js)
 
   const style = document.createElement("style");
   style.textContent = `
@@ -131,7 +132,7 @@
   };
   async function drawPlane() {
     const data = window.exo?.data;
-    if (data?.sizing && !data.torque_speed) { window.exo.requestParts(["torque_speed"]); return; }
+    if (data?.sizing && !data.torque_speed?.[D.actuator]) { window.exo.requestParts([window.exo.planePart()]); return; }
     D.planeStale = false;
     const spec = data?.torque_speed?.[D.actuator];
     if (!spec || !window.Plotly) return;
@@ -173,7 +174,7 @@
 
   window.addEventListener("exo:rendered", draw);
   window.addEventListener("exo:parts", (e) => {
-    if (e.detail.parts.includes("torque_speed") && D.planeStale && D.inView) drawPlane();
+    if (e.detail.parts.includes(window.exo.planePart()) && D.planeStale && D.inView) drawPlane();
   });
 
 })();

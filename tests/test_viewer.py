@@ -458,13 +458,16 @@ def test_the_page_socket_sends_the_parts_asked_for_and_the_others_on_request():
             for key in ("verdicts", "paper", "timeline", "summary", "sizing"):
                 assert body[key] == whole[key], key
             assert ws.receive_json()["type"] == "scene"
-            ws.send_json({"type": "parts", "rev": 1, "parts": ["feet", "torque_speed"]})
+            asked = ["feet", "torque_speed.tau5", "torque_speed.f6", "torque_speed.tau4"]
+            ws.send_json({"type": "parts", "rev": 1, "parts": asked})
             got = ws.receive_json()
             assert got["type"] == "parts" and got["rev"] == 1 and got["status"] == 200
+            assert got["parts"] == asked
             assert set(got["body"]["panels"]) == {"feet"}
             assert got["body"]["panels"]["feet"] == whole["panels"]["feet"]
             assert got["body"]["digests"]["feet"] == whole["digests"]["feet"]
-            assert got["body"]["torque_speed"] == whole["torque_speed"]
+            planes = got["body"]["torque_speed"]  # no tau4 under the paper's passive lumbar
+            assert planes == {a: whole["torque_speed"][a] for a in ("tau5", "f6")}
             ws.send_json({"type": "parts", "rev": 1, "parts": ["fig99"]})
             bad = ws.receive_json()
             assert bad["status"] == 422 and "fig99" in bad["body"]["detail"][0]["msg"]

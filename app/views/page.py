@@ -7,12 +7,14 @@ timeline, and ``page_payload``, everything the page draws for one result (the pa
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Any
 
 from app.services import PLAYBACK_STEPS
 from app.views.figures import PANELS
 from app.views.figures.style import ACTUATOR_LABELS
 from app.views.text import executable, fmt, has_samples, has_trajectory, reason_text
+from engine.names import DRIVE_NAMES
 
 
 def verdicts(r: dict) -> list[dict]:
@@ -321,18 +323,18 @@ def timeline(r: dict) -> dict:
 
 def page_payload(r: dict, max_points: int = 400) -> dict:
     """Everything the page draws for one result: panels, verdicts, tables, the timeline."""
-    extras = {k: build(r, max_points) for k, build in LAZY_EXTRAS.items()}
+    planes = {"torque_speed": torque_speed(r, max_points)} if r.get("sizing") else {}
     return {
         **page_base(r),
         "panels": {k: build(r, max_points) for k, build in PANELS.items()},
-        **(extras if r.get("sizing") else {}),
+        **planes,
     }
 
 
 def page_base(r: dict) -> dict:
     """What every answer to the page carries: verdicts, tables, the timeline, the summary and
     the sizing table; the panels and the torque–speed planes (``LAZY_PARTS``) are built one
-    by one, for the page to ask for those near its view first (issue 33)."""
+    by one, for the page to ask for those it shows first (issue 33)."""
     out = {
         "verdicts": verdicts(r),
         "paper": paper_rows(r),
@@ -351,19 +353,21 @@ def page_base(r: dict) -> dict:
 TORQUE_SPEED_POINTS = 120
 
 
-def torque_speed(r: dict, max_points: int) -> dict:
-    """The drives panel's planes (static/drives.js, issue 28): each actuator's torque–speed
-    plane, at most ``TORQUE_SPEED_POINTS`` markers a stage; nothing without a sizing."""
+def torque_speed(r: dict, max_points: int, actuators: Iterable[str] | None = None) -> dict:
+    """The drives panel's planes (static/drives.js, issue 28): the torque–speed plane of each
+    sized actuator (of those in ``actuators``: default all), at most ``TORQUE_SPEED_POINTS``
+    markers a stage; nothing without a sizing."""
     from app.views.figures.sizing import torque_speed_spec
 
     sz = r.get("sizing")
     if not sz:
         return {}
     n = min(max_points, TORQUE_SPEED_POINTS)
-    return {a: torque_speed_spec(r, a, n) for a in sz["actuators"]}
+    names = sz["actuators"] if actuators is None else [a for a in actuators if a in sz["actuators"]]
+    return {a: torque_speed_spec(r, a, n) for a in names}
 
 
-#: Parts of the page payload outside ``panels`` that are built on request like a panel.
-LAZY_EXTRAS = {"torque_speed": torque_speed}
-#: Every part the page may ask for by name: each panel and ``LAZY_EXTRAS``.
-LAZY_PARTS = (*PANELS, *LAZY_EXTRAS)
+#: The part of the page payload that is one actuator's torque–speed plane: ``PLANE`` + its name.
+PLANE = "torque_speed."
+#: Every part the page may ask for by name: each panel and each drive's plane.
+LAZY_PARTS = (*PANELS, *(PLANE + a for a in DRIVE_NAMES))

@@ -13,10 +13,10 @@ same as the REST API; the cache entry carries the scenario's canonical key, comp
 keys the payloads and frames made from it), builds the page payload (``app.views.page``: its
 base and the parts the page named, ``PagePayload``; the session keeps it, for the parts the page
 asks for later, ``parts_of``) and returns it with a ``show()`` that builds the playback frames
-and puts them in the paired viser client. Per session the requests are serialised and a request that a newer one has overtaken
-returns ``None`` without touching the scene (latest value wins). Both call ``show()`` after the
-answer is sent: the page starts drawing its plots while the frames are built and the scene
-updates, instead of waiting for them first.
+and puts them in the paired viser client. Per session the requests are serialised and a request
+that a newer one has overtaken returns ``None`` without touching the scene (latest value wins).
+Both call ``show()`` after the answer is sent: the page starts drawing its plots while the
+frames are built and the scene updates, instead of waiting for them first.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from app.config import MAX_POINTS
 from app.scene.frames import Frames, build_frames
 from app.services import CACHE, CacheEntry, scenario_of
 from app.views.figures import PANELS
-from app.views.page import LAZY_EXTRAS, LAZY_PARTS, page_base
+from app.views.page import LAZY_PARTS, PLANE, page_base, torque_speed
 
 IDLE_S = 120.0
 
@@ -176,8 +176,8 @@ SESSIONS = SessionRegistry()
 class PagePayload:
     """The page payload of one cache entry at one ``max_points`` (``app.views.page``): its
     base (``page_base``: verdicts, tables, summary) and each of ``LAZY_PARTS`` (a panel's
-    Plotly spec, the torque–speed planes), each built and serialised once, when first asked
-    for. A panel's spec comes with a digest: the page skips redrawing a panel whose digest it
+    Plotly spec, a drive's torque–speed plane), each built and serialised once, when first
+    asked for. A panel's spec comes with a digest: the page skips redrawing a panel whose digest it
     already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as they are)."""
 
     def __init__(self, arrays: dict, max_points: int) -> None:
@@ -190,25 +190,30 @@ class PagePayload:
         with self._lock:
             body = self._parts.get(name)
         if body is None:
-            build = PANELS.get(name) or LAZY_EXTRAS[name]
-            spec = build(self._arrays, self._max_points)
+            if name.startswith(PLANE):
+                spec = torque_speed(self._arrays, self._max_points, [name[len(PLANE) :]])
+            else:
+                spec = PANELS[name](self._arrays, self._max_points)
             body = orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
             with self._lock:
                 self._parts[name] = body
         return body
 
     def parts(self, names: Iterable[str]) -> dict:
-        """``{"panels": {...}, "digests": {...}}`` of the panels in ``names`` and the other
-        parts named (``torque_speed``) under their own keys, as ``orjson.Fragment``s."""
+        """``{"panels": {...}, "digests": {...}}`` of the panels in ``names`` and, under
+        ``torque_speed``, the planes named (``PLANE`` + actuator; ``{}`` for a plane the result
+        has not), as ``orjson.Fragment``s."""
         out: dict[str, Any] = {"panels": {}, "digests": {}}
         for name in names:
-            if name in LAZY_EXTRAS:
+            if name.startswith(PLANE):
                 if self._arrays.get("sizing"):
-                    out[name] = orjson.Fragment(self._part(name))
+                    out.setdefault("torque_speed", []).append(self._part(name))
                 continue
             body = self._part(name)
             out["panels"][name] = orjson.Fragment(body)
             out["digests"][name] = hashlib.blake2b(body, digest_size=8).hexdigest()
+        if "torque_speed" in out:  # each a {actuator: spec} fragment: merged here
+            out["torque_speed"] = orjson.Fragment(_merge(out["torque_speed"]))
         return out
 
     def body(self, names: Iterable[str] | None = None) -> bytes:
@@ -216,8 +221,19 @@ class PagePayload:
         all of them, the whole ``page_payload``)."""
         if self._base is None:
             self._base = page_base(self._arrays)
-        parts = self.parts(LAZY_PARTS if names is None else names)
+        parts = self.parts(self._every() if names is None else names)
         return orjson.dumps({**self._base, **parts}, option=orjson.OPT_SERIALIZE_NUMPY)
+
+    def _every(self) -> list[str]:
+        """Every part of this result: the panels and the planes of its sized actuators."""
+        sized = (self._arrays.get("sizing") or {}).get("actuators", {})
+        return [*PANELS, *(PLANE + a for a in sized)]
+
+
+def _merge(objects: list[bytes]) -> bytes:
+    """One JSON object of several serialised ones (``{"a": …}``, ``{}``, ``{"b": …}``)."""
+    inner = [x[1:-1] for x in objects]
+    return b"{" + b",".join(x for x in inner if x) + b"}"
 
 
 def check_parts(names: Any) -> list[str] | None:

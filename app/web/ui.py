@@ -22,8 +22,9 @@
   ``{"type": "answer", "seq", "status", "body"}`` with the POST's status and JSON body.
   ``{"type": "parts", "rev", "parts"}`` asks for more parts of the revision shown (the page
   names the panels near its view in a scenario request and fetches the others when they come
-  near it or the page is idle, issue 33); the answer ``{"type": "parts", "rev", "status",
-  "body": {"panels", "digests", ...}}`` is a 409 once a newer revision has been prepared.
+  near it or the page is idle, issue 33); the answer ``{"type": "parts", "rev", "parts",
+  "status", "body": {"panels", "digests", "torque_speed"}}`` (``parts``: the names asked) is a
+  409 once a newer revision has been prepared.
 """
 
 from __future__ import annotations
@@ -318,7 +319,8 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
 
     def parts(msg: dict) -> bytes:
         """The parts of a shown revision the page asks for (``{"type": "parts", "rev",
-        "parts"}``): 409 once the session shows a newer one (its answer is on its way)."""
+        "parts"}``), answered with the names asked: 409 once the session shows a newer one (its
+        answer is on its way)."""
         from app.web.sessions import check_parts, parts_of
 
         rev = msg.get("rev")
@@ -332,7 +334,9 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
             body = parts_of(sid, rev, names)
             status, content = (200, body) if body is not None else (409, b"null")
         head = orjson.dumps(rev if isinstance(rev, int) else None)
-        return b'{"type":"parts","rev":%b,"status":%d,"body":%b}' % (head, status, content)
+        asked = orjson.dumps(names if status != 422 else None)
+        reply = b'{"type":"parts","rev":%b,"parts":%b,"status":%d,"body":%b}'
+        return reply % (head, asked, status, content)
 
     async def answer_parts(msg: dict) -> None:
         queue.put_nowait(await run_in_threadpool(parts, msg))

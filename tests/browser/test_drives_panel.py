@@ -68,6 +68,11 @@ def test_preset_table_and_plane(page, live, artifacts):
     cells = page.locator('[data-testid="drives-table"] tr[data-actuator="tau4"] td')
     assert float(cells.all_inner_texts()[2]) == pytest.approx(need, rel=1e-3)
     page.get_by_test_id("drives-actuator").select_option("tau4")
+    # its plane comes from the server when first shown (app.js asks for it, issue 33)
+    page.wait_for_function(
+        "() => (document.querySelector('[data-testid=drives-plot]').layout?.title?.text || '')"
+        ".startsWith('tau4')"
+    )
     traces = page.evaluate(
         "Array.from(document.querySelector('[data-testid=drives-plot]').data)"
         ".map(t => ({name: t.name, y: t.y}))"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
@@ -71,6 +70,26 @@ def _qdd(
         (A12 * r0 + A22 * r1 + A23 * r2) / det,
         (A13 * r0 + A23 * r1 + A33 * r2) / det,
     )
+
+
+@njit(cache=True)
+def _rhs(
+    x: np.ndarray, t: float, knots: np.ndarray, pieces: np.ndarray, k: np.ndarray
+) -> np.ndarray:
+    """``simulate``'s right-hand side (q̇, q̈) (6,) at the state ``x`` (6,) and time ``t``: the
+    efforts from their cubic spline (``knots`` (K,), ``pieces`` (K − 1, 3, 4) the coefficients
+    per interval and joint, highest power first), q̈ by eq. (29) (``_qdd``). Compiled (numba):
+    LSODA calls it directly, ~450 times a run."""
+    i = min(max(np.searchsorted(knots, t) - 1, 0), knots.size - 2)
+    h = t - knots[i]
+    c = pieces[i]
+    u0 = ((c[0, 0] * h + c[0, 1]) * h + c[0, 2]) * h + c[0, 3]
+    u1 = ((c[1, 0] * h + c[1, 1]) * h + c[1, 2]) * h + c[1, 3]
+    u2 = ((c[2, 0] * h + c[2, 1]) * h + c[2, 2]) * h + c[2, 3]
+    out = np.empty(6)
+    out[0], out[1], out[2] = x[3], x[4], x[5]
+    out[3], out[4], out[5] = _qdd(k, x[0], x[1], x[2], x[3], x[4], x[5], u0, u1, u2)
+    return out
 
 
 @njit(cache=True)
@@ -168,29 +187,24 @@ def simulate(
     """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t).
 
     LSODA (``odeint``: its stepping and output interpolation are compiled) at rtol 1e-6,
-    atol 1e-9: for the defaults ~380 right-hand-side evaluations (each the closed form of
-    ``_OneSample``) in ~1.5 ms, the tip within 2 µm of the converged solution over M4 5–8.5 kg.
+    atol 1e-9: for the defaults ~450 right-hand-side evaluations (``_rhs``, compiled, called by
+    LSODA without a Python wrapper), the tip within 2 µm of the converged solution over M4
+    5–8.5 kg.
     scipy's RK45 (``solve_ivp``, stepping in Python) took 5 ms for 5 µm at rtol 1e-5. If LSODA
     fails (a diverging motion), RK45 gives the motion up to where it stops and NaN after it."""
     spline = CubicSpline(t, tau)
-    knots = spline.x.tolist()
-    pieces = spline.c.transpose(1, 2, 0).tolist()  # [interval][joint]: cubic coefficients
-    last = len(knots) - 2
+    args = (spline.x, np.ascontiguousarray(spline.c.transpose(1, 2, 0)), _OneSample(model).k)
     n = model.ndof
-    one = _OneSample(model)
-
-    def rhs(x, tt):
-        i = min(max(bisect.bisect_left(knots, tt) - 1, 0), last)
-        h = tt - knots[i]
-        u = [((c0 * h + c1) * h + c2) * h + c3 for c0, c1, c2, c3 in pieces[i]]
-        xs = x.tolist()
-        return xs[n:] + one.accel(xs[:n], xs[n:], u)
-
     x0 = np.concatenate([q0, qd0])
-    x, info = odeint(rhs, x0, t, rtol=rtol, atol=rtol * 1e-3, full_output=True)
+    x, info = odeint(_rhs, x0, t, args=args, rtol=rtol, atol=rtol * 1e-3, full_output=True)
     if info["message"] != "Integration successful.":
         sol = solve_ivp(
-            lambda tt, xx: rhs(xx, tt), (t[0], t[-1]), x0, t_eval=t, rtol=rtol, atol=rtol * 1e-3
+            lambda tt, xx: _rhs(xx, tt, *args),
+            (t[0], t[-1]),
+            x0,
+            t_eval=t,
+            rtol=rtol,
+            atol=rtol * 1e-3,
         )
         x = np.full((t.size, 2 * n), np.nan)
         x[: sol.y.shape[1]] = sol.y.T

@@ -184,17 +184,33 @@ def simulate(
     qd0: np.ndarray,
     rtol: float = 1e-6,
 ) -> Motion:
-    """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t).
+    """Eq. (29): open-loop forward dynamics under τ(t) (K, 3) (cubic interpolation in t):
+    ``simulate_states`` and q̈ = M⁻¹(τ − B − G) along them."""
+    spline = CubicSpline(t, tau)
+    x = simulate_states(model, t, spline, q0, qd0, rtol)
+    n = model.ndof
+    q, qd = np.nan_to_num(x[:, :n]), np.nan_to_num(x[:, n:])
+    return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, spline(t)))
+
+
+def simulate_states(
+    model: ChainModel,
+    t: np.ndarray,
+    spline: CubicSpline,
+    q0: np.ndarray,
+    qd0: np.ndarray,
+    rtol: float = 1e-6,
+) -> np.ndarray:
+    """Eq. (29)'s states (q, q̇) (K, 6) at the times ``t`` (K,) from (``q0``, ``qd0``) under the
+    efforts ``spline`` (τ(t), a ``CubicSpline`` on the knots ``t``).
 
     LSODA (``odeint``: its stepping and output interpolation are compiled) at rtol 1e-6,
     atol 1e-9: for the defaults ~450 right-hand-side evaluations (``_rhs``, compiled, called by
     LSODA without a Python wrapper), the tip within 2 µm of the converged solution over M4
-    5–8.5 kg.
-    scipy's RK45 (``solve_ivp``, stepping in Python) took 5 ms for 5 µm at rtol 1e-5. If LSODA
-    fails (a diverging motion), RK45 gives the motion up to where it stops and NaN after it."""
-    spline = CubicSpline(t, tau)
+    5–8.5 kg. scipy's RK45 (``solve_ivp``, stepping in Python) took 5 ms for 5 µm at rtol 1e-5.
+    If LSODA fails (a diverging motion), RK45 gives the motion up to where it stops and NaN
+    after it."""
     args = (spline.x, np.ascontiguousarray(spline.c.transpose(1, 2, 0)), _OneSample(model).k)
-    n = model.ndof
     x0 = np.concatenate([q0, qd0])
     x, info = odeint(_rhs, x0, t, args=args, rtol=rtol, atol=rtol * 1e-3, full_output=True)
     if info["message"] != "Integration successful.":
@@ -206,10 +222,9 @@ def simulate(
             rtol=rtol,
             atol=rtol * 1e-3,
         )
-        x = np.full((t.size, 2 * n), np.nan)
+        x = np.full((t.size, x0.size), np.nan)
         x[: sol.y.shape[1]] = sol.y.T
-    q, qd = np.nan_to_num(x[:, :n]), np.nan_to_num(x[:, n:])
-    return Motion(t, x[:, :n], x[:, n:], dynamics.forward_dynamics(model, q, qd, spline(t)))
+    return x
 
 
 def simulate_steps(model: ChainModel, T: np.ndarray, tau: np.ndarray, x0: np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from .. import explain, kinematics
 from .. import feet as feet_mod
@@ -46,7 +46,7 @@ from .exact import (
 from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
 from .result import GridSolution, Stage2Result, transition
 from .shooting import shooting_interval
-from .simulation import simulate, simulate_steps
+from .simulation import simulate_states, simulate_steps
 
 
 @dataclass(frozen=True)
@@ -401,8 +401,9 @@ def _motion(
     """A time law's motion on the path ``p`` at the times ``t``: eq. (25) efforts with the
     applied lumbar torque ``tau4`` (K,) and its residual, the tip paths, eq. (29)'s open-loop
     simulation under (τ4, τ5, f6) (``sim(tau)`` the simulated q (K, 3) of the efforts ``tau``
-    (K, 3) at ``t``; default eq. 29 on their cubic interpolant, ``simulate``), the feet report and
-    the stage 1 → 2 transition — the ``Stage2Result`` fields that every time law shares."""
+    (K, 3) at ``t``; default eq. 29 on their cubic interpolant, ``simulate_states``: no q̈ is
+    needed), the feet report and the stage 1 → 2 transition — the ``Stage2Result`` fields that
+    every time law shares."""
     model = setup.model
     w = sdot**2
     qd = p.dq * sdot[:, None]
@@ -418,7 +419,10 @@ def _motion(
     if open_loop:
         tau_in = tau.copy()
         tau_in[:, 0] = tau4  # what the lower-back joint applies (0 when passive)
-        sim_q = sim(tau_in) if sim is not None else simulate(model, t, tau_in, p.q[0], qd[0]).q
+        if sim is not None:
+            sim_q = sim(tau_in)
+        else:
+            sim_q = simulate_states(model, t, CubicSpline(t, tau_in), p.q[0], qd[0])[:, :3]
         both = kinematics.positions(model, np.concatenate([p.q, np.nan_to_num(sim_q)]), tip_idx)
         tip_desired, tip_sim = np.split(both[:, 0], 2)  # planned and simulated, one evaluation
         err = np.hypot(*(tip_sim - tip_desired).T)

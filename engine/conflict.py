@@ -90,35 +90,40 @@ class Conflict:
 
 
 def pole_tails(P: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """The samples (K,) of one family P·w0 ≤ R on the tail of a pole (MODEL.md N24): where P
+    """The samples of one family P·w0 ≤ R on the tail of a pole (MODEL.md N24): where P
     changes sign between neighbours with R < 0 on both, the lower bound R/P (P < 0) rises to
     +∞ at the crossing and the other side (P > 0, R/P < 0) fails for every ṡ0. The tail is the
     run of P < 0 samples from the crossing outwards along which R/P keeps falling: its sampled
     height says only where the grid falls (×70 between 0.1 kg trunk steps on the 2001-point
-    grid), so the closest infeasible ṡ0 is taken off the rest of the family."""
+    grid), so the closest infeasible ṡ0 is taken off the rest of the family. P, R (K,) or
+    (F, K), one family per row; the mask has their shape."""
+    shape = P.shape
     with np.errstate(divide="ignore", invalid="ignore"):
-        x = R / P
-    K = P.size
-    tail = np.zeros(K, dtype=bool)
-    pole = np.flatnonzero((P[:-1] * P[1:] < 0) & (R[:-1] < 0) & (R[1:] < 0))
+        x = np.atleast_2d(R / P)
+    P, R = np.atleast_2d(P), np.atleast_2d(R)
+    K = P.shape[1]
+    tail = np.zeros(P.shape, dtype=bool)
+    rows, pole = np.nonzero((P[:, :-1] * P[:, 1:] < 0) & (R[:, :-1] < 0) & (R[:, 1:] < 0))
     if not pole.size:
-        return tail
+        return tail.reshape(shape)
+    poled, rows = np.unique(rows, return_inverse=True)  # only the families with a pole
+    P, x = P[poled], x[poled]
     idx = np.arange(K)
     neg = P < 0
     # step j-1 → j rises into j (left tails) / step j+1 → j rises into j (right tails)
-    up = np.zeros(K, dtype=bool)
-    up[1:] = neg[:-1] & (x[:-1] <= x[1:])
-    down = np.zeros(K, dtype=bool)
-    down[:-1] = neg[1:] & (x[1:] <= x[:-1])
-    first = np.maximum.accumulate(np.where(up, 0, idx))  # where the rising run into j starts
-    last = np.minimum.accumulate(np.where(down, K - 1, idx)[::-1])[::-1]
-    diff = np.zeros(K + 1, dtype=int)
-    for c in pole:  # one pair of cumulative marks per pole
-        lo, hi = (first[c], c) if P[c] < 0 else (c + 1, last[c + 1])
-        diff[lo] += 1
-        diff[hi + 1] -= 1
-    tail[:] = np.cumsum(diff[:-1]) > 0
-    return tail
+    up = np.zeros(P.shape, dtype=bool)
+    up[:, 1:] = neg[:, :-1] & (x[:, :-1] <= x[:, 1:])
+    down = np.zeros(P.shape, dtype=bool)
+    down[:, :-1] = neg[:, 1:] & (x[:, 1:] <= x[:, :-1])
+    first = np.maximum.accumulate(np.where(up, 0, idx), axis=1)  # where the run into j starts
+    last = np.minimum.accumulate(np.where(down, K - 1, idx)[:, ::-1], axis=1)[:, ::-1]
+    diff = np.zeros((poled.size, K + 1), dtype=int)
+    for f, c in zip(rows.tolist(), pole.tolist(), strict=True):  # a pair of marks per pole
+        lo, hi = (first[f, c], c) if P[f, c] < 0 else (c + 1, last[f, c + 1])
+        diff[f, lo] += 1
+        diff[f, hi + 1] -= 1
+    tail[poled] = np.cumsum(diff[:, :-1], axis=1) > 0
+    return tail.reshape(shape)
 
 
 def _ends(
@@ -126,22 +131,44 @@ def _ends(
 ) -> tuple[tuple[float, Bound | None, int], tuple[float, Bound | None], bool]:
     """(largest lower bound on w0 off the pole tails, its family, its grid sample), (smallest
     upper bound, its family) — the numbers ``engine.stage2.intersect`` compares, the lower one
-    without the poles' tails (``pole_tails``) — and whether leaving a tail out lowered it."""
+    without the poles' tails (``pole_tails``) — and whether leaving a tail out lowered it. The
+    families of one start and length are reduced together (rows of one array); the first
+    family in order keeps a tie."""
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, b in enumerate(bounds):
+        groups.setdefault((b.start, b.P.size), []).append(i)
+    ends: dict[int, tuple[float, float, int, float, bool, bool]] = {}
+    for (start, _), members in groups.items():
+        P = np.stack([bounds[i].P[start:] for i in members])
+        R = np.stack([bounds[i].R[start:] for i in members])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = R / P
+        neg, pos = P < 0, P > 0
+        low = neg & ~pole_tails(P, R)
+        x_low = np.where(low, x, -np.inf)
+        k = np.argmax(x_low, axis=1)  # a NaN's index if any: its value then fails the test
+        rows = zip(
+            members,
+            x_low[np.arange(len(members)), k].tolist(),
+            k.tolist(),
+            np.where(neg, x, 0.0).max(axis=1).tolist(),  # with the tails
+            low.any(axis=1).tolist(),
+            np.where(pos, x, np.inf).min(axis=1).tolist(),
+            pos.any(axis=1).tolist(),
+            strict=True,
+        )
+        for i, lo_i, k_i, top_i, has_lo, hi_i, has_hi in rows:
+            ends[i] = (lo_i, top_i, k_i, hi_i, has_lo, has_hi)
     lo: tuple[float, Bound | None, int] = (0.0, None, 0)
     hi: tuple[float, Bound | None] = (math.inf, None)
     top = 0.0  # the largest with the tails
-    for b in bounds:
-        P, R = b.P[b.start :], b.R[b.start :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = R / P
-        tail = pole_tails(P, R)
-        low = np.flatnonzero((P < 0) & ~tail)
-        top = max(top, float(x[P < 0].max(initial=0.0)))
-        if low.size and float(x[low].max()) > lo[0]:
-            k = int(low[np.argmax(x[low])])
-            lo = (float(x[k]), b, k + b.start)
-        if (P > 0).any() and float(x[P > 0].min()) < hi[0]:
-            hi = (float(x[P > 0].min()), b)
+    for i, b in enumerate(bounds):
+        lo_i, top_i, k_i, hi_i, has_lo, has_hi = ends[i]
+        top = max(top, top_i)
+        if has_lo and lo_i > lo[0]:
+            lo = (lo_i, b, k_i + b.start)
+        if has_hi and hi_i < hi[0]:
+            hi = (hi_i, b)
     return lo, hi, top > lo[0]
 
 

@@ -8,12 +8,38 @@ The paper's x is offset by k·d (its stance ankle stands at x = k·d); we subtra
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from .params import Scenario
 
 Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@njit(cache=True)
+def _three_knot(
+    t: np.ndarray, knots: np.ndarray, y: np.ndarray, c: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eqs. (3) and (6) and their t-derivatives at the samples ``t`` (N,) of the spline through
+    ``knots``, ``y`` (3,) with the knot slopes ``c`` (3,) (``ThreeKnotSpline.__call__``), each
+    sample in its interval. Compiled (numba): one pass instead of ~30 array operations, in the
+    same arithmetic (u² and h² as products, as numpy's square)."""
+    n = t.size
+    val, d1, d2 = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        k = 1 if t[i] >= knots[1] else 0
+        lo, h = knots[k], knots[k + 1] - knots[k]
+        dy = y[k + 1] - y[k]
+        a = c[k] * h - dy  # Eq. (6)
+        b = -c[k + 1] * h + dy
+        u = (t[i] - lo) / h
+        v = 1 - u
+        val[i] = v * y[k] + u * y[k + 1] + u * v * (a * v + b * u)  # Eq. (3)
+        d1[i] = (dy + a + 2 * (b - 2 * a) * u - 3 * (b - a) * (u * u)) / h
+        d2[i] = (2 * (b - 2 * a) - 6 * (b - a) * u) / (h * h)
+    return val, d1, d2
 
 
 @dataclass(frozen=True)
@@ -32,7 +58,11 @@ class ThreeKnotSpline:
     ends: str = "natural"
 
     def slopes(self) -> np.ndarray:
-        """Knot slopes c0, c1, c2 [unit/s] of eq. (5)."""
+        """Knot slopes c0, c1, c2 [unit/s] of eq. (5) (read-only: computed once)."""
+        return self._slopes
+
+    @cached_property
+    def _slopes(self) -> np.ndarray:
         t0, t1, t2 = self.knots
         y0, y1, y2 = self.values
         h1, h2 = t1 - t0, t2 - t1
@@ -40,30 +70,20 @@ class ThreeKnotSpline:
         e3 = 3 * (y2 - y1) / h2**2
         e2 = e1 + e3
         if self.ends == "clamped":
-            return np.array([0.0, e2 / (2 / h1 + 2 / h2), 0.0])
-        a = np.array(
-            [[2 / h1, 1 / h1, 0.0], [1 / h1, 2 / h1 + 2 / h2, 1 / h2], [0.0, 1 / h2, 2 / h2]]
-        )
-        return np.linalg.solve(a, np.array([e1, e2, e3]))  # Eq. (5)
+            c = np.array([0.0, e2 / (2 / h1 + 2 / h2), 0.0])
+        else:
+            a = np.array(
+                [[2 / h1, 1 / h1, 0.0], [1 / h1, 2 / h1 + 2 / h2, 1 / h2], [0.0, 1 / h2, 2 / h2]]
+            )
+            c = np.linalg.solve(a, np.array([e1, e2, e3]))  # Eq. (5)
+        c.flags.writeable = False
+        return c
 
     def __call__(self, t: np.ndarray) -> Triple:
         t = np.asarray(t, dtype=float)
-        t0, t1, t2 = self.knots
-        y = np.asarray(self.values)
-        c = self.slopes()
-        second = t >= t1
-        lo = np.where(second, t1, t0)
-        h = np.where(second, t2 - t1, t1 - t0)
-        ya, yb = np.where(second, y[1], y[0]), np.where(second, y[2], y[1])
-        ca, cb = np.where(second, c[1], c[0]), np.where(second, c[2], c[1])
-        dy = yb - ya
-        a = ca * h - dy  # Eq. (6)
-        b = -cb * h + dy
-        u = (t - lo) / h
-        val = (1 - u) * ya + u * yb + u * (1 - u) * (a * (1 - u) + b * u)  # Eq. (3)
-        d1 = (dy + a + 2 * (b - 2 * a) * u - 3 * (b - a) * u**2) / h
-        d2 = (2 * (b - 2 * a) - 6 * (b - a) * u) / h**2
-        return val, d1, d2
+        knots, y = np.array(self.knots, dtype=float), np.array(self.values, dtype=float)
+        out = _three_knot(np.ascontiguousarray(t).reshape(-1), knots, y, self.slopes())
+        return tuple(x.reshape(t.shape) for x in out)  # type: ignore[return-value]
 
     def maximum(self) -> tuple[float, float]:
         """(t, y) of the spline's largest value on [t0, t2]: a knot or a root of y′ = 0 inside

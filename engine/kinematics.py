@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numba import njit
 
 from .model import ChainModel, memo
 
@@ -72,6 +73,58 @@ def lengths(model: ChainModel, points: np.ndarray | None = None) -> np.ndarray:
     )
 
 
+#: ``direction_terms``' orders → ``_terms``' codes.
+_ORDERS = {"p": 0, "v": 1, "a": 2, "b": 3}
+
+
+@njit(cache=True)
+def _terms(
+    order: int,
+    s: np.ndarray,
+    c: np.ndarray,
+    w: np.ndarray,
+    wd: np.ndarray,
+    d6: np.ndarray,
+    v1: np.ndarray,
+    a1: np.ndarray,
+    k: np.ndarray,
+    X: np.ndarray,
+    Z: np.ndarray,
+) -> None:
+    """``direction_terms``' arithmetic per sample and direction into ``X``, ``Z`` (N, K + k):
+    sin/cos ``s``, ``c`` (N, K), φ̇ ``w`` and φ̈ ``wd`` (N, K, where the order needs them), d6,
+    ḋ6, d̈6 (N,) and the stretched directions ``k``. Compiled (numba): one pass instead of ~20
+    array operations, in their arithmetic (a missing term as 0.0, as the array version adds
+    it)."""
+    N, K = s.shape
+    m = k.size
+    for n in range(N):
+        for j in range(K):
+            if order == 0:
+                X[n, j], Z[n, j] = s[n, j], c[n, j]
+            elif order == 1:
+                X[n, j], Z[n, j] = w[n, j] * c[n, j], -w[n, j] * s[n, j]
+            else:
+                w2 = w[n, j] * w[n, j]
+                if order == 2:
+                    X[n, j] = wd[n, j] * c[n, j] - w2 * s[n, j]
+                    Z[n, j] = -wd[n, j] * s[n, j] - w2 * c[n, j]
+                else:
+                    X[n, j], Z[n, j] = -w2 * s[n, j], -w2 * c[n, j]
+        for i in range(m):
+            j = k[i]
+            yx = yz = 0.0
+            if order == 1:
+                yx, yz = v1[n] * s[n, j], v1[n] * c[n, j]
+            elif order > 1:
+                acc = a1[n] if order == 2 else 0.0
+                two = 2 * v1[n] * w[n, j]
+                yx = acc * s[n, j] + two * c[n, j]
+                yz = acc * c[n, j] - two * s[n, j]
+            X[n, K + i] = d6[n] * X[n, j] + yx
+            Z[n, K + i] = d6[n] * Z[n, j] + yz
+
+
 def direction_terms(
     model: ChainModel,
     q: np.ndarray,
@@ -83,35 +136,31 @@ def direction_terms(
     """x and z direction terms [X | Y] (N, K + k) of the point positions (``order="p"``),
     velocities ("v"), accelerations ("a") or bias accelerations ("b", q̈ = 0): the point
     quantity is [X | Y] · LD_jᵀ (module docstring). q, qd, qdd (N, n) arrays; ``trig`` from
-    ``direction_trig(model, q)``."""
-    s, c = trig
+    ``direction_trig(model, q)``. Per direction (``_terms``), with φ̇ = A q̇, φ̈ = A q̈:
+
+        p: X = (s, c);  v: X = φ̇ (c, −s);  a: X = φ̈ (c, −s) − φ̇² (s, c);  b: X = −φ̇² (s, c),
+
+    and on the stretched directions Y = d6 X + (0 | ḋ6 (s, c) | d̈6 (s, c) + 2ḋ6 φ̇ (c, −s)).
+    The terms of "p" are column-ordered when ``trig`` is (a restriction to some points' directions,
+    ``_prepare``), as the array version's were: the products with them keep their rounding."""
+    s, c = (np.asarray(x, dtype=float) for x in trig)
     k = stretched(model)
-    if order == "p":
-        X = (s, c)
-        Y = (0.0, 0.0)
-    else:
-        w = qd @ model.A.T  # φ̇ (N, K)
-        v1 = qd[:, model.prismatic, None] if k.size else 0.0  # ḋ6
-        if order == "v":
-            X = (w * c, -w * s)
-            Y = (v1 * s[:, k], v1 * c[:, k])
-        else:
-            w2 = w * w
-            a1 = qdd[:, model.prismatic, None] if (k.size and order == "a") else 0.0  # d̈6
-            if order == "a":
-                wd = qdd @ model.A.T  # φ̈
-                X = (wd * c - w2 * s, -wd * s - w2 * c)
-            else:
-                X = (-w2 * s, -w2 * c)
-            two = 2 * v1 * w[:, k]
-            Y = (a1 * s[:, k] + two * c[:, k], a1 * c[:, k] - two * s[:, k])
-    if not k.size:
-        return X[0], X[1]
-    d6 = q[:, model.prismatic, None]
-    return tuple(
-        np.concatenate([x, d6 * x[:, k] + y], axis=1)  # type: ignore[return-value]
-        for x, y in zip(X, Y, strict=True)
+    none, unused = np.zeros(0), np.zeros((0, 0))  # what the order does not read
+    w = unused if order == "p" else np.ascontiguousarray(qd @ model.A.T)  # φ̇ (N, K)
+    wd = np.ascontiguousarray(qdd @ model.A.T) if order == "a" else unused  # φ̈
+    d6 = v1 = a1 = none
+    if k.size:
+        d6 = np.ascontiguousarray(q[:, model.prismatic], dtype=float)
+        if order != "p":
+            v1 = np.ascontiguousarray(qd[:, model.prismatic], dtype=float)
+        if order == "a":
+            a1 = np.ascontiguousarray(qdd[:, model.prismatic], dtype=float)
+    fortran = order == "p" and s.flags.f_contiguous and not s.flags.c_contiguous
+    X, Z = (
+        np.empty((s.shape[0], s.shape[1] + k.size), order="F" if fortran else "C") for _ in "xz"
     )
+    _terms(_ORDERS[order], s, c, w, wd, d6, v1, a1, k, X, Z)
+    return X, Z
 
 
 def _points(

@@ -75,21 +75,20 @@ def _qdd(
 @njit(cache=True)
 def _rhs(
     x: np.ndarray, t: float, knots: np.ndarray, pieces: np.ndarray, k: np.ndarray
-) -> np.ndarray:
-    """``simulate``'s right-hand side (q̇, q̈) (6,) at the state ``x`` (6,) and time ``t``: the
-    efforts from their cubic spline (``knots`` (K,), ``pieces`` (K − 1, 3, 4) the coefficients
-    per interval and joint, highest power first), q̈ by eq. (29) (``_qdd``). Compiled (numba):
-    LSODA calls it directly, ~450 times a run."""
+) -> tuple[float, ...]:
+    """``simulate_states``' right-hand side (q̇, q̈) (6 numbers) at the state ``x`` (6,) and time
+    ``t``: the efforts from their cubic spline (``knots`` (K,), ``pieces`` (K − 1, 3, 4) the
+    coefficients per interval and joint, highest power first), q̈ by eq. (29) (``_qdd``).
+    Compiled (numba): LSODA calls it directly, ~450 times a run (a tuple: a new array would be
+    boxed at each call)."""
     i = min(max(np.searchsorted(knots, t) - 1, 0), knots.size - 2)
     h = t - knots[i]
     c = pieces[i]
     u0 = ((c[0, 0] * h + c[0, 1]) * h + c[0, 2]) * h + c[0, 3]
     u1 = ((c[1, 0] * h + c[1, 1]) * h + c[1, 2]) * h + c[1, 3]
     u2 = ((c[2, 0] * h + c[2, 1]) * h + c[2, 2]) * h + c[2, 3]
-    out = np.empty(6)
-    out[0], out[1], out[2] = x[3], x[4], x[5]
-    out[3], out[4], out[5] = _qdd(k, x[0], x[1], x[2], x[3], x[4], x[5], u0, u1, u2)
-    return out
+    a0, a1, a2 = _qdd(k, x[0], x[1], x[2], x[3], x[4], x[5], u0, u1, u2)
+    return x[3], x[4], x[5], a0, a1, a2
 
 
 @njit(cache=True)

@@ -97,6 +97,21 @@ def null_split(E: np.ndarray, h: np.ndarray, free: int) -> tuple[np.ndarray, np.
     return x0, n
 
 
+@njit(cache=True)
+def _minus_transposed(tau: np.ndarray, Ja: np.ndarray, lam: np.ndarray) -> None:
+    """tau (N, na, 2) −= J_aᵀ λ, with J_a (N, c, na) and λ (N, c, 2), the sum over J's c rows
+    in their order from 0.0 (as Python's ``sum`` of the rows' products did). Compiled (numba):
+    numpy spent ~8 array operations a row."""
+    N, c, na = Ja.shape
+    for n in range(N):
+        for a in range(na):
+            for b in range(2):
+                acc = 0.0
+                for k in range(c):
+                    acc = acc + Ja[n, k, a] * lam[n, k, b]
+                tau[n, a, b] -= acc
+
+
 def actuated_split(
     h: np.ndarray, J: np.ndarray, actuated: tuple[int, ...], free: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -118,9 +133,7 @@ def actuated_split(
     lam[:, free, 1] = 1.0
     Ja = J[:, :, list(actuated)]  # (N, c, na)
     tau = np.stack([h[:, list(actuated)], np.zeros((N, na))], axis=2)
-    # J_aᵀ λ (N, na, 2), summed over J's c rows one by one: numpy's sum over the short axis 1
-    # cost three times as much
-    tau -= sum(Ja[:, k, :, None] * lam[:, k, None, :] for k in range(c))
+    _minus_transposed(tau, Ja, lam)  # J_aᵀ λ (N, na, 2)
     x = np.concatenate([tau, lam], axis=1)  # (N, na + c, 2)
     return x[:, :, 0], x[:, :, 1]
 

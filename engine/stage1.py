@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from . import dynamics, kinematics
 from .errors import ReachabilityError
@@ -388,6 +389,31 @@ def motor_redundancy(
     return resolve(x0, n, pack(soft), pack(hard), width=width)
 
 
+@njit(cache=True)
+def _newton(
+    lam: np.ndarray, c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, c3: np.ndarray
+) -> None:
+    """``extended_condition``'s Newton iterations on the quartic λ⁴ − c3 λ³ + c2 λ² − c1 λ + c0
+    from the bounds ``lam`` (2, N), in place: all samples step together until the largest step
+    is below 1e-13 of the largest |λ| (at most 60 steps; a zero derivative steps 0). Compiled
+    (numba): numpy made ~12 array operations a step."""
+    N = lam.shape[1]
+    for _ in range(60):
+        step_max, lam_max, nan = 0.0, 0.0, False
+        for r in range(2):
+            for n in range(N):
+                x = lam[r, n]
+                p = (((x - c3[n]) * x + c2[n]) * x - c1[n]) * x + c0[n]
+                dp = ((4 * x - 3 * c3[n]) * x + 2 * c2[n]) * x - c1[n]
+                step = p / dp if dp != 0 else 0.0
+                x -= step
+                lam[r, n] = x
+                nan = nan or np.isnan(step) or np.isnan(x)
+                step_max, lam_max = max(step_max, abs(step)), max(lam_max, abs(x))
+        if not nan and step_max <= 1e-13 * lam_max:
+            break
+
+
 def extended_condition(W: np.ndarray) -> np.ndarray:
     """cond₂(Ẽ) of eq. (20), Ẽ = [E Wᵀ], for tip Jacobians W (N, 2, 9): (N,), inf if singular.
 
@@ -418,13 +444,7 @@ def extended_condition(W: np.ndarray) -> np.ndarray:
     singular = ~(c0 > 0)
     lo = np.divide(c0, k_max * s_max, out=np.zeros_like(c0), where=~singular)
     lam = np.stack([lo, s_max])  # λ_min(K) = det K / λ_max(K) for the lower bound
-    for _ in range(60):
-        p = (((lam - c3) * lam + c2) * lam - c1) * lam + c0
-        dp = ((4 * lam - 3 * c3) * lam + 2 * c2) * lam - c1
-        step = np.divide(p, dp, out=np.zeros_like(p), where=dp != 0)
-        lam -= step
-        if np.abs(step).max() <= 1e-13 * np.abs(lam).max():
-            break
+    _newton(lam, *(np.ascontiguousarray(c, dtype=float) for c in (c0, c1, c2, c3)))
     lo = np.where(singular, 0.0, np.minimum(lam[0], 1.0))
     with np.errstate(divide="ignore"):
         return np.sqrt(np.maximum(lam[1], 1.0) / lo)

@@ -187,7 +187,7 @@ def _trajectory(
     qd = p.dq * sdot[:, None]
     qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
     geo = feet_mod.geometry(sc, full, setup.q_full_final)
-    wr = feet_mod.arch_wrench(setup.model, geo, p.q, p.dq, p.ddq)
+    wr = feet_mod.arch_wrench(setup.model, geo, p.q, p.dq, p.ddq, trig=pc.trig)
     rep = feet_mod.feet_report(
         full, geo, wr.at(sddot, w), p.q, qd, qdd, sc.bounds.leg_torque_max, ankles=sc.stage2_ankles
     )

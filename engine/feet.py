@@ -163,11 +163,11 @@ def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
     return out
 
 
-def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray):
+def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray, trig: kinematics.Trig | None):
     """``arch_wrench``'s terms along q (K, 3): the moving masses' wrench ``wrench(qd, qdd)``
     (K, 3) and the weights' (K, 3)."""
     gram, mu = dynamics.mass_moments(red)
-    trig = kinematics.direction_trig(red, q)
+    trig = kinematics.direction_trig(red, q) if trig is None else trig
     px, pz = kinematics.direction_terms(red, q, trig, "p")
     rot = np.flatnonzero(red.inertia > 0)
     inertia = red.inertia[rot]
@@ -189,7 +189,13 @@ def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray):
 
 
 def arch_wrench(
-    red: ChainModel, geo: FeetGeometry, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+    red: ChainModel,
+    geo: FeetGeometry,
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    *,
+    trig: kinematics.Trig | None = None,
 ) -> Wrench:
     """Momentum balance of the arch (every moving or held mass above the ankles) about O along
     the reduced path q, q′, q″ (K, 3): the wrench its two ankle pins must supply.
@@ -199,17 +205,24 @@ def arch_wrench(
     (``kinematics``; b its base, the lower back), so the sums collapse onto its mass-weighted
     lengths μ = Σ m_j LD_j and Gram matrix Γ = Σ m_j LD_jᵀ LD_j (``dynamics.mass_moments``):
     Σ m_j p̈_j = X·μ and Σ m_j (p_j − O) × p̈_j = (b − O) × X·μ + Σ_kl Γ_kl (P_z,k X_x,l −
-    P_x,k X_z,l)."""
-    wrench, grav = _arch(red, geo, q)
+    P_x,k X_z,l). ``trig``: ``kinematics.direction_trig(red, q)`` if already formed (the
+    path's coefficients share it, ``stage2.Coefficients.trig``)."""
+    wrench, grav = _arch(red, geo, q, trig)
     return Wrench(wrench(np.zeros_like(q), dq), wrench(dq, ddq), grav)
 
 
 def arch_load(
-    red: ChainModel, geo: FeetGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    red: ChainModel,
+    geo: FeetGeometry,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    *,
+    trig: kinematics.Trig | None = None,
 ) -> np.ndarray:
     """``arch_wrench`` of one motion q, q̇, q̈ (K, 3) along the path: its u·s̈ + v·ṡ² + g
-    (K, 3) in one pass (X is linear in q̈ and in q̇ q̇ᵀ)."""
-    wrench, grav = _arch(red, geo, q)
+    (K, 3) in one pass (X is linear in q̈ and in q̇ q̇ᵀ); ``trig`` as there."""
+    wrench, grav = _arch(red, geo, q, trig)
     return wrench(qd, qdd) + grav
 
 

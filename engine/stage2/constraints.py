@@ -198,7 +198,7 @@ def feet_bounds(
     aff: Affine,
 ) -> list[Bound]:
     """The feet's conditions (``engine.feet``) as ``Bound`` on w0 over the path grid."""
-    wr = feet_mod.arch_wrench(red, geo, path.q, path.dq, path.ddq)
+    wr = feet_mod.arch_wrench(red, geo, path.q, path.dq, path.ddq, trig=co.trig)
     P, Q = aff.affine(co, wr.u, wr.v, wr.g)
     cons = FEET_RULES[sc.stage2_ankles](geo, P, Q)
     mu = sc.friction.mu_foot  # the value of the feet_slip bounds, for the plain text

@@ -84,7 +84,10 @@ class Coefficients:
     the passive equation A·s̈ + B·ṡ² + C = 0, where ``applied`` (K,) is the torque a lumbar
     spring applies, −k(θ4 − θ_rest) (N-J2: it shifts C = c₀ − applied), None for none;
     ``damping`` (K,) D = c·θ4′ of a damped spring, whose −c·θ̇4 = −D·ṡ adds D·ṡ to eq. (27)
-    (N-J8), None for none."""
+    (N-J8), None for none. ``trig``: sin/cos of the model's directions along the path
+    (``kinematics.direction_trig``, each (K, directions)) that the coefficients were formed
+    with, for the feet's momentum balance on the same samples (``engine.feet.arch_wrench``);
+    None when not at hand."""
 
     s: np.ndarray
     a: np.ndarray
@@ -92,6 +95,7 @@ class Coefficients:
     c: np.ndarray
     applied: np.ndarray | None = None
     damping: np.ndarray | None = None
+    trig: kinematics.Trig | None = None
 
     @property
     def A(self) -> np.ndarray:
@@ -125,7 +129,7 @@ def coefficients(
     c = dynamics.inverse_dynamics(model, q, zero, zero, trig=trig)
     a = dynamics.inverse_dynamics(model, q, zero, path.dq, trig=trig) - c
     b = dynamics.inverse_dynamics(model, q, path.dq, path.ddq, trig=trig) - c
-    return Coefficients(path.s, a, b, c, applied, damping)
+    return Coefficients(path.s, a, b, c, applied, damping, trig)
 
 
 def path_at(path: Path, co: Coefficients, s: np.ndarray) -> tuple[Path, Coefficients]:

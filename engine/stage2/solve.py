@@ -172,7 +172,8 @@ def stage2_solution(
 def _split(p: Path, co: Coefficients, s: np.ndarray, start: int = 0) -> tuple[Path, Coefficients]:
     """The samples ``start`` … ``start + s.size`` of a path and its coefficients, at ``s``."""
     k = slice(start, start + s.size)
-    return Path(s, p.q[k], p.dq[k], p.ddq[k]), Coefficients(s, co.a[k], co.b[k], co.c[k])
+    trig = None if co.trig is None else (co.trig[0][k], co.trig[1][k])
+    return Path(s, p.q[k], p.dq[k], p.ddq[k]), Coefficients(s, co.a[k], co.b[k], co.c[k], trig=trig)
 
 
 def _passive_law(
@@ -435,7 +436,7 @@ def _motion(
     report = feet_mod.feet_report(
         full,
         geo,
-        feet_mod.arch_load(model, geo, p.q, qd, qdd),
+        feet_mod.arch_load(model, geo, p.q, qd, qdd, trig=pc.trig),
         p.q,
         qd,
         qdd,

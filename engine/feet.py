@@ -379,15 +379,27 @@ def _eliminate(
     lower = [c for c in cons if getattr(c[0].value, var) > 0]
     upper = [c for c in cons if getattr(c[0].value, var) < 0]
     out = list(free)
-    for a, sa in lower:
-        for b, sb in upper:
-            src = sa | sb
-            if len(src) > done + 1:
-                continue
+    pairs = [(a, b, sa | sb) for a, sa in lower for b, sb in upper if len(sa | sb) <= done + 1]
+    if pairs:  # a.value/a_var + b.value/|b_var|, the arrays of every pair at once
+        ka = [1 / getattr(a.value, var) for a, _, _ in pairs]
+        kb = [1 / -getattr(b.value, var) for _, b, _ in pairs]
+        P, Q = (
+            np.stack([getattr(a.value, x) for a, _, _ in pairs]) * np.array(ka)[:, None]
+            + np.stack([getattr(b.value, x) for _, b, _ in pairs]) * np.array(kb)[:, None]
+            for x in "pq"
+        )
+        for i, ((a, b, src), fa, fb) in enumerate(zip(pairs, ka, kb, strict=True)):
             code = min(a.code, b.code, key=_PRIORITY.index)
-            v = a.value * (1 / getattr(a.value, var)) + b.value * (1 / -getattr(b.value, var))
-            kw = {"p": v.p, "h": v.h, "q": v.q, "r": v.r, "f": v.f, var: 0.0}  # eliminated
-            out.append((FeetConstraint(f"{a.label} & {b.label}", code, Lin(**kw)), src))
+            va, vb = a.value, b.value
+            kw = {
+                "h": va.h * fa + vb.h * fb,
+                "r": va.r * fa + vb.r * fb,
+                "f": va.f * fa + vb.f * fb,
+            }
+            kw[var] = 0.0  # eliminated
+            out.append(
+                (FeetConstraint(f"{a.label} & {b.label}", code, Lin(P[i], q=Q[i], **kw)), src)
+            )
     keep = []
     for c in out:  # drop a combination whose sources contain another's (implied by it)
         if not any(o[1] < c[1] for o in out):

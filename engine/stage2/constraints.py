@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .. import feet as feet_mod
 from ..model import ChainModel
@@ -208,13 +209,42 @@ def feet_bounds(
     ]
 
 
+@njit(cache=True)
+def _band(
+    P: np.ndarray, R: np.ndarray, alpha: np.ndarray, beta: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``band`` per sample: the largest lower bound (from 0) and the smallest upper bound
+    (from ∞) over the rows in their order, as numpy's reductions with ``np.maximum`` /
+    ``np.minimum`` (a NaN wins, a tie gives the later value: the sign of a zero kept), −∞
+    where a row fails for every w0. Compiled (numba): one pass over (B, K)."""
+    B, K = P.shape
+    lo, hi, fail = np.zeros(K), np.full(K, np.inf), np.zeros(K, dtype=np.bool_)
+    for r in range(B):  # row by row, as the reductions go
+        for k in range(K):
+            p, a, b = P[r, k], lo[k], hi[k]
+            v = alpha[k] * (R[r, k] / p) + beta[k] if p != 0 else 0.0  # w where P ≠ 0
+            if p < 0:
+                lo[k] = a if np.isnan(a) else (v if np.isnan(v) or not a > v else a)
+            else:  # where(P < 0, w, 0.0)
+                lo[k] = a if np.isnan(a) or a > 0.0 else 0.0
+            if p > 0:
+                hi[k] = b if np.isnan(b) else (v if np.isnan(v) or not b < v else b)
+            fail[k] = fail[k] or (p == 0 and R[r, k] < 0)
+    for k in range(K):
+        a = lo[k]
+        lo[k] = a if np.isnan(a) or a > 0.0 else 0.0  # np.maximum(·, 0.0)
+        if fail[k]:
+            hi[k] = -np.inf
+    return lo, hi
+
+
 def band(P: np.ndarray, R: np.ndarray, aff: Affine) -> tuple[np.ndarray, np.ndarray]:
     """The phase-plane band [w_lower, w_upper] (K,) of stacked bounds P·w0 ≤ R (B, K)
     (``stacked_bounds``): at each sample the w0 bounds mapped through w = α w0 + β (α > 0),
-    w ≥ 0."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = aff.alpha * (R / P) + aff.beta
-    lo = np.maximum(np.where(P < 0, w, 0.0).max(axis=0, initial=0.0), 0.0)
-    hi = np.where(P > 0, w, np.inf).min(axis=0, initial=np.inf)
-    hi[((P == 0) & (R < 0)).any(axis=0)] = -np.inf
-    return lo, hi
+    w ≥ 0 (``_band``)."""
+    return _band(
+        np.ascontiguousarray(P, dtype=float),
+        np.ascontiguousarray(R, dtype=float),
+        np.ascontiguousarray(aff.alpha, dtype=float),
+        np.ascontiguousarray(aff.beta, dtype=float),
+    )

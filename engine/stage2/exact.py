@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .. import explain
 from ..reasons import FEASIBLE, Reason, reason
@@ -99,23 +100,46 @@ class RowExtrema:
         return RowExtrema(*(cat(n) for n in ("ub", "ub_k", "lb", "lb_k", "fail_k")), first)
 
 
+@njit(cache=True)
+def _row_extrema(
+    P: np.ndarray, R: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``row_extrema``'s reductions per row: the smallest R/P over P > 0 (∞ elsewhere) and the
+    largest over P < 0 (−∞ elsewhere) with their samples as numpy's argmin/argmax give them
+    (the first extreme, the first NaN if any), the first sample with P = 0, R < 0 (−1: none).
+    Compiled (numba): one pass over (B, K)."""
+    B, K = P.shape
+    ub, lb = np.empty(B), np.empty(B)
+    ub_k, lb_k, fail_k = np.zeros(B, np.int64), np.zeros(B, np.int64), np.zeros(B, np.int64)
+    for r in range(B):
+        u, lo, nan_u, nan_l = np.inf, -np.inf, False, False
+        fail_k[r] = -1
+        for k in range(K):
+            p, x = P[r, k], R[r, k]
+            v = x / p if p != 0 else 0.0
+            vu = v if p > 0 else np.inf
+            vl = v if p < 0 else -np.inf
+            if not nan_u and (k == 0 or vu < u or np.isnan(vu)):
+                u, ub_k[r], nan_u = vu, k, np.isnan(vu)
+            if not nan_l and (k == 0 or vl > lo or np.isnan(vl)):
+                lo, lb_k[r], nan_l = vl, k, np.isnan(vl)
+            if fail_k[r] < 0 and p == 0 and x < 0:
+                fail_k[r] = k
+        ub[r], lb[r] = u, lo
+    return ub, ub_k, lb, lb_k, fail_k
+
+
 def row_extrema(P: np.ndarray, R: np.ndarray) -> RowExtrema:
-    """``RowExtrema`` of the bounds P·w0 ≤ R (B, K) (``stacked_bounds``)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = R / P
-    fails = (P == 0) & (R < 0)
-    ub = np.where(P > 0, ratio, np.inf)
-    lb = np.where(P < 0, ratio, -np.inf)
-    rows = np.arange(P.shape[0])
-    ub_k, lb_k = ub.argmin(axis=1), lb.argmax(axis=1)
-    failing = fails.any(axis=1)
+    """``RowExtrema`` of the bounds P·w0 ≤ R (B, K) (``stacked_bounds``; ``_row_extrema``)."""
+    P, R = np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(R, dtype=float)
+    ub, ub_k, lb, lb_k, fail_k = _row_extrema(P, R)
     shortfall = None
-    if failing.any():  # the first failing constraint's worst violation over its median size
-        row = int(np.argmax(failing))
+    if (fail_k >= 0).any():  # the first failing constraint's worst violation over its median
+        row = int(np.argmax(fail_k >= 0))
+        fails = (P[row] == 0) & (R[row] < 0)
         size = float(np.median(np.abs(R[row][R[row] != 0])))  # skipped samples are 0
-        shortfall = -float(R[row][fails[row]].min()) / size
-    fail_k = np.where(failing, fails.argmax(axis=1), -1)
-    return RowExtrema(ub[rows, ub_k], ub_k, lb[rows, lb_k], lb_k, fail_k, shortfall)
+        shortfall = -float(R[row][fails].min()) / size
+    return RowExtrema(ub, ub_k, lb, lb_k, fail_k, shortfall)
 
 
 def intersect(

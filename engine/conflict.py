@@ -147,18 +147,21 @@ def _ends(
         low = neg & ~pole_tails(P, R)
         x_low = np.where(low, x, -np.inf)
         k = np.argmax(x_low, axis=1)  # a NaN's index if any: its value then fails the test
+        has_hi = pos.any(axis=1).tolist()
+        # the upper end as the family's own reduction (a zero keeps the sign it gives)
+        hi = [float(x[j][pos[j]].min()) if has else math.inf for j, has in enumerate(has_hi)]
         rows = zip(
             members,
             x_low[np.arange(len(members)), k].tolist(),
             k.tolist(),
             np.where(neg, x, 0.0).max(axis=1).tolist(),  # with the tails
             low.any(axis=1).tolist(),
-            np.where(pos, x, np.inf).min(axis=1).tolist(),
-            pos.any(axis=1).tolist(),
+            hi,
+            has_hi,
             strict=True,
         )
-        for i, lo_i, k_i, top_i, has_lo, hi_i, has_hi in rows:
-            ends[i] = (lo_i, top_i, k_i, hi_i, has_lo, has_hi)
+        for i, lo_i, k_i, top_i, has_lo, hi_i, has in rows:
+            ends[i] = (lo_i, top_i, k_i, hi_i, has_lo, has)
     lo: tuple[float, Bound | None, int] = (0.0, None, 0)
     hi: tuple[float, Bound | None] = (math.inf, None)
     top = 0.0  # the largest with the tails

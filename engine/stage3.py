@@ -124,8 +124,9 @@ def _neg(x: Triple) -> Triple:
 def _arm(length: float, phi: Triple) -> Triple:
     """r = ℓ·e(φ) (N, 2) with its rates: ṙ = ℓ φ̇ n(φ), r̈ = ℓ(φ̈ n − φ̇² e), n = (cos, −sin)."""
     p, pd, pdd = phi
-    e = np.stack([np.sin(p), np.cos(p)], axis=1)
-    nn = np.stack([np.cos(p), -np.sin(p)], axis=1)
+    sin, cos = np.sin(p), np.cos(p)
+    e = np.stack([sin, cos], axis=1)
+    nn = np.stack([cos, -sin], axis=1)
     return (
         length * e,
         length * pd[:, None] * nn,

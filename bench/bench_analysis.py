@@ -12,7 +12,8 @@ series again, reporting its process CPU time (``time.process_time``; the machine
 the wall clock carries other processes' load). Rounds alternate the order (A B, B A, …).
 
 Printed: each round's CPU ms per analysis for both sides and their ratio, then the medians over
-the rounds and the ratio of the medians (working tree / baseline: < 1 is faster now).
+the rounds, the ratio of the medians (working tree / baseline: < 1 is faster now), the median
+of the rounds' ratios and each side's fastest round.
 """
 
 from __future__ import annotations
@@ -121,7 +122,8 @@ def main() -> None:
     per_round = statistics.median(y / x for x, y in zip(cpu["A"], cpu["B"], strict=True))
     print(
         f"CPU per analysis, median of {args.rounds} rounds of {args.count}: A {a:.2f} ms, "
-        f"B {b:.2f} ms; B/A {b / a:.3f} (median of the rounds' ratios {per_round:.3f})"
+        f"B {b:.2f} ms; B/A {b / a:.3f} (median of the rounds' ratios {per_round:.3f}; "
+        f"fastest rounds A {min(cpu['A']):.2f}, B {min(cpu['B']):.2f} ms)"
     )
 
 

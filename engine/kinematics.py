@@ -168,10 +168,11 @@ def _points(
 ) -> np.ndarray:
     """Σ over directions for the selected points: (N, P, 2)."""
     LD = lengths(model, points).T  # (K + k, P)
-    x, z = terms[0] @ LD, terms[1] @ LD
+    out = np.empty((terms[0].shape[0], LD.shape[1], 2))
+    out[..., 0], out[..., 1] = terms[0] @ LD, terms[1] @ LD
     if base:
-        x, z = x + model.base[0], z + model.base[1]
-    return np.stack([x, z], axis=-1)
+        out += model.base
+    return out
 
 
 def _prepare(model: ChainModel, q: np.ndarray, trig: Trig | None, points=None):

@@ -28,6 +28,15 @@ def lerp(grid: np.ndarray, s: np.ndarray, *ys: np.ndarray) -> list[np.ndarray]:
     return out
 
 
+def _columns(*cols: np.ndarray | float) -> np.ndarray:
+    """The columns ``cols`` (each (N,) or a number) side by side, (N, len(cols))."""
+    first = next(c for c in cols if isinstance(c, np.ndarray))
+    out = np.empty((first.shape[0], len(cols)))
+    for j, c in enumerate(cols):
+        out[:, j] = c
+    return out
+
+
 @dataclass(frozen=True)
 class Path:
     """q(s), q′(s), q″(s) of the reduced model, (K, 3) each, on the grid ``s`` (K,)."""
@@ -53,12 +62,11 @@ class Stage2Setup:
         """Eqs. (11)–(12) through the crutch inverse kinematics: q(s) and its s-derivatives."""
         s = np.asarray(s, dtype=float)
         th4 = self.plan.th4(s)
-        z = np.zeros_like(s)
-        q_up = tuple(np.stack([th4[i], z, z], axis=1) for i in range(3))
+        q_up = tuple(_columns(th4[i], 0.0, 0.0) for i in range(3))
         xc, zc = self.plan.xc(s), self.plan.zc(s)
-        tip = tuple(np.stack([xc[i], zc[i]], axis=1) for i in range(3))
+        tip = tuple(_columns(xc[i], zc[i]) for i in range(3))
         th5, d6 = crutch_ik(self.model, q_up, tip, sc, self.model.index("shoulder"), 0)
-        q, dq, ddq = (np.stack([th4[i], th5[i], d6[i]], axis=1) for i in range(3))
+        q, dq, ddq = (_columns(th4[i], th5[i], d6[i]) for i in range(3))
         check_crutch_travel(sc, s, d6[0], "crutch tip (stage 2)")
         return Path(s, q, dq, ddq)
 

@@ -313,6 +313,30 @@ def generalised_forces(
     return direction_forces(model, q, sums, trig=t)
 
 
+@njit(cache=True)
+def _force_terms(
+    s: np.ndarray, c: np.ndarray, Fx: np.ndarray, Fz: np.ndarray, d6: np.ndarray, k: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``direction_forces``' per-direction terms: n_k · Σ_p ℓ_pk f_p (N, K) (x: ``Fx``, z:
+    ``Fz``, each (N, K + k), with ℓ = L + d6·D on the stretched directions ``k``) and the d6
+    row Σ_k e_k · Σ_p D_pk f_p (N,), summed from 0.0 in the directions' order as numpy sums
+    fewer than eight terms. Compiled (numba): one pass instead of ~12 array operations and two
+    copies."""
+    N, K = s.shape
+    M, extra = np.empty((N, K)), np.zeros(N)
+    for n in range(N):
+        for j in range(K):
+            M[n, j] = c[n, j] * Fx[n, j] - s[n, j] * Fz[n, j]
+        for i in range(k.size):
+            j = k[i]
+            lx = Fx[n, j] + d6[n] * Fx[n, K + i]
+            lz = Fz[n, j] + d6[n] * Fz[n, K + i]
+            M[n, j] = c[n, j] * lx - s[n, j] * lz
+            e = s[n, j] * Fx[n, K + i] + c[n, j] * Fz[n, K + i]
+            extra[n] += e
+    return M, extra
+
+
 def direction_forces(
     model: ChainModel,
     q: np.ndarray,
@@ -327,16 +351,14 @@ def direction_forces(
 
     with Σ_p ℓ_pk f_p = F_L + d6 F_D on the stretched directions."""
     _, q, (s, c) = _prepare(model, q, trig)
-    K, k = model.A.shape[0], stretched(model)
-    (Lx, Dx), (Lz, Dz) = ((F[:, :K], F[:, K:]) for F in sums)
+    k = stretched(model)
+    d6 = np.ascontiguousarray(q[:, model.prismatic]) if k.size else np.zeros(0)
+    M, extra = _force_terms(
+        *(np.ascontiguousarray(x, dtype=float) for x in (s, c, *sums)), d6.astype(float), k
+    )
+    out = M @ model.A
     if k.size:
-        d6 = q[:, model.prismatic, None]
-        Lx, Lz = Lx.copy(), Lz.copy()
-        Lx[:, k] += d6 * Dx
-        Lz[:, k] += d6 * Dz
-    out = (c * Lx - s * Lz) @ model.A
-    if k.size:
-        out[:, model.prismatic] += (s[:, k] * Dx + c[:, k] * Dz).sum(axis=1)
+        out[:, model.prismatic] += extra
     return out
 
 

@@ -8,23 +8,49 @@ e(β) = (sin β, cos β) is the building block: the crutch (ℓ = L5 + d6) and t
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .errors import ReachabilityError
 
 Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _polar_rates(
+    p: np.ndarray, pd: np.ndarray, pdd: np.ndarray, ell: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``polar``'s rates ℓ̇, ℓ̈, β̇, β̈ (N,) from p, ṗ, p̈ (N, 2) and ℓ = |p|, per sample in the
+    array version's arithmetic (squares as products). Compiled (numba): ~30 array operations."""
+    N = p.shape[0]
+    elld, elldd, betad, betadd = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    for n in range(N):
+        x, z, xd, zd, xdd, zdd, r = (
+            p[n, 0],
+            p[n, 1],
+            pd[n, 0],
+            pd[n, 1],
+            pdd[n, 0],
+            pdd[n, 1],
+            ell[n],
+        )
+        ld = (x * xd + z * zd) / r
+        elld[n] = ld
+        elldd[n] = (xd * xd + zd * zd + x * xdd + z * zdd) / r - ld * ld / r
+        bd = (z * xd - x * zd) / (r * r)
+        betad[n] = bd
+        betadd[n] = (z * xdd - x * zdd) / (r * r) - 2 * bd * ld / r
+    return elld, elldd, betad, betadd
+
+
 def polar(p: np.ndarray, pd: np.ndarray, pdd: np.ndarray) -> tuple[Triple, Triple]:
-    """p (N, 2) = ℓ e(β): returns (ℓ, ℓ̇, ℓ̈) and (β, β̇, β̈)."""
+    """p (N, 2) = ℓ e(β): returns (ℓ, ℓ̇, ℓ̈) and (β, β̇, β̈) (ℓ and β by numpy's hypot and
+    arctan2, the rates by ``_polar_rates``)."""
     x, z = p[:, 0], p[:, 1]
-    xd, zd = pd[:, 0], pd[:, 1]
-    xdd, zdd = pdd[:, 0], pdd[:, 1]
     ell = np.hypot(x, z)
-    elld = (x * xd + z * zd) / ell
-    elldd = (xd**2 + zd**2 + x * xdd + z * zdd) / ell - elld**2 / ell
     beta = np.arctan2(x, z)
-    betad = (z * xd - x * zd) / ell**2
-    betadd = (z * xdd - x * zdd) / ell**2 - 2 * betad * elld / ell
+    elld, elldd, betad, betadd = _polar_rates(
+        *(np.ascontiguousarray(a, dtype=float) for a in (p, pd, pdd, ell))
+    )
     return (ell, elld, elldd), (beta, betad, betadd)
 
 

@@ -276,6 +276,21 @@ def motion_of_points(
     )
 
 
+@njit(cache=True)
+def _length_terms(
+    L: np.ndarray, D: np.ndarray, d6: np.ndarray, s: np.ndarray, c: np.ndarray, out: np.ndarray
+) -> None:
+    """``jacobians``' ℓ_k n_k into ``out`` (N, P, 2, K): ℓ = L + D·d6 (``d6`` (N,); empty: ℓ = L),
+    n = (cos, −sin). Compiled (numba): one pass instead of four array operations."""
+    N, P, _, K = out.shape
+    for n in range(N):
+        for pt in range(P):
+            for j in range(K):
+                lk = L[pt, j] + D[pt, j] * d6[n] if d6.size else L[pt, j]
+                out[n, pt, 0, j] = lk * c[n, j]
+                out[n, pt, 1, j] = lk * -s[n, j]
+
+
 def jacobians(
     model: ChainModel, q: np.ndarray, points: np.ndarray | None = None, *, trig: Trig | None = None
 ) -> np.ndarray:
@@ -283,12 +298,16 @@ def jacobians(
     model, q, (s, c) = _prepare(model, q, trig, points)
     L, D = model.L, model.D
     k = stretched(model)
-    lk = L[None] if not k.size else L[None] + D[None] * q[:, model.prismatic, None, None]
+    d6 = np.ascontiguousarray(q[:, model.prismatic], dtype=float) if k.size else np.zeros(0)
     N, P, K = q.shape[0], L.shape[0], L.shape[1]
     # (N, P, 2, K) of ℓ_k n_k, then one product with A (K, n).
     terms = np.empty((N, P, 2, K))
-    np.multiply(lk, c[:, None, :], out=terms[:, :, 0])
-    np.multiply(lk, -s[:, None, :], out=terms[:, :, 1])
+    _length_terms(
+        *(np.ascontiguousarray(x, dtype=float) for x in (L, D)),
+        d6,
+        *(np.ascontiguousarray(x, dtype=float) for x in (s, c)),
+        terms,
+    )
     J = (terms.reshape(-1, K) @ model.A).reshape(N, P, 2, model.ndof)
     if k.size:
         Dk = D[:, k].T  # (k, P)

@@ -28,8 +28,9 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 # ALLOWED_HOSTS: the names the server answers to (Host, websocket Origin; app/server.py). The
 # image is reached through a published port on the host's loopback; serving it under another
 # name, set yours: -e EXOCRUTCH_ALLOWED_HOSTS='["exocrutch.example.org"]'.
-# NUMBA_CACHE_DIR: the engine's compiled kernels (engine.stage2), compiled once at build time by
-# one analysis that runs them all, so the first analysis of a container does not compile them.
+# NUMBA_CACHE_DIR: the engine's compiled kernels (numba; MODEL.md N-J9 (c), N-J14), compiled once
+# at build time by one analysis that runs them all, so the first analysis of a container does not
+# compile them.
 EXPOSE 8000 8080
 HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
     CMD ["python3", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/api/v1/health' % os.environ.get('EXOCRUTCH_PORT', '8000'), timeout=4)"]

@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from . import feet as feet_mod
 from .model import ChainModel
@@ -89,6 +90,38 @@ class Conflict:
         }
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _tails(P: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``pole_tails`` of each row of P, R (F, K): from each pole c (P changes sign between c
+    and c + 1, R < 0 on both) the run of P < 0 samples along which R/P falls away from the
+    crossing — back from c while R/P rises into the next sample, or on from c + 1 while it
+    rises into the previous one. Compiled (numba): one walk per pole."""
+    F, K = P.shape
+    tail = np.zeros((F, K), dtype=np.bool_)
+    for f in range(F):
+        for c in range(K - 1):
+            if not (P[f, c] * P[f, c + 1] < 0 and R[f, c] < 0 and R[f, c + 1] < 0):
+                continue
+            if P[f, c] < 0:  # the left tail ends at the crossing
+                lo = hi = c
+                while (
+                    lo > 0
+                    and P[f, lo - 1] < 0
+                    and R[f, lo - 1] / P[f, lo - 1] <= R[f, lo] / P[f, lo]
+                ):
+                    lo -= 1
+            else:  # the right tail starts after it
+                lo = hi = c + 1
+                while (
+                    hi < K - 1
+                    and P[f, hi + 1] < 0
+                    and R[f, hi + 1] / P[f, hi + 1] <= R[f, hi] / P[f, hi]
+                ):
+                    hi += 1
+            tail[f, lo : hi + 1] = True
+    return tail
+
+
 def pole_tails(P: np.ndarray, R: np.ndarray) -> np.ndarray:
     """The samples of one family P·w0 ≤ R on the tail of a pole (MODEL.md N24): where P
     changes sign between neighbours with R < 0 on both, the lower bound R/P (P < 0) rises to
@@ -96,34 +129,10 @@ def pole_tails(P: np.ndarray, R: np.ndarray) -> np.ndarray:
     run of P < 0 samples from the crossing outwards along which R/P keeps falling: its sampled
     height says only where the grid falls (×70 between 0.1 kg trunk steps on the 2001-point
     grid), so the closest infeasible ṡ0 is taken off the rest of the family. P, R (K,) or
-    (F, K), one family per row; the mask has their shape."""
-    shape = P.shape
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = np.atleast_2d(R / P)
-    P, R = np.atleast_2d(P), np.atleast_2d(R)
-    K = P.shape[1]
-    tail = np.zeros(P.shape, dtype=bool)
-    rows, pole = np.nonzero((P[:, :-1] * P[:, 1:] < 0) & (R[:, :-1] < 0) & (R[:, 1:] < 0))
-    if not pole.size:
-        return tail.reshape(shape)
-    poled, rows = np.unique(rows, return_inverse=True)  # only the families with a pole
-    P, x = P[poled], x[poled]
-    idx = np.arange(K)
-    neg = P < 0
-    # step j-1 → j rises into j (left tails) / step j+1 → j rises into j (right tails)
-    up = np.zeros(P.shape, dtype=bool)
-    up[:, 1:] = neg[:, :-1] & (x[:, :-1] <= x[:, 1:])
-    down = np.zeros(P.shape, dtype=bool)
-    down[:, :-1] = neg[:, 1:] & (x[:, 1:] <= x[:, :-1])
-    first = np.maximum.accumulate(np.where(up, 0, idx), axis=1)  # where the run into j starts
-    last = np.minimum.accumulate(np.where(down, K - 1, idx)[:, ::-1], axis=1)[:, ::-1]
-    diff = np.zeros((poled.size, K + 1), dtype=int)
-    for f, c in zip(rows.tolist(), pole.tolist(), strict=True):  # a pair of marks per pole
-        lo, hi = (first[f, c], c) if P[f, c] < 0 else (c + 1, last[f, c + 1])
-        diff[f, lo] += 1
-        diff[f, hi + 1] -= 1
-    tail[poled] = np.cumsum(diff[:, :-1], axis=1) > 0
-    return tail.reshape(shape)
+    (F, K), one family per row; the mask has their shape (``_tails``)."""
+    shape = np.shape(P)
+    P2, R2 = (np.ascontiguousarray(np.atleast_2d(a), dtype=float) for a in (P, R))
+    return _tails(P2, R2).reshape(shape)
 
 
 def _ends(

@@ -163,11 +163,11 @@ def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
     return out
 
 
-def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray):
+def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray, trig: kinematics.Trig | None):
     """``arch_wrench``'s terms along q (K, 3): the moving masses' wrench ``wrench(qd, qdd)``
     (K, 3) and the weights' (K, 3)."""
     gram, mu = dynamics.mass_moments(red)
-    trig = kinematics.direction_trig(red, q)
+    trig = kinematics.direction_trig(red, q) if trig is None else trig
     px, pz = kinematics.direction_terms(red, q, trig, "p")
     rot = np.flatnonzero(red.inertia > 0)
     inertia = red.inertia[rot]
@@ -189,7 +189,13 @@ def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray):
 
 
 def arch_wrench(
-    red: ChainModel, geo: FeetGeometry, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+    red: ChainModel,
+    geo: FeetGeometry,
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    *,
+    trig: kinematics.Trig | None = None,
 ) -> Wrench:
     """Momentum balance of the arch (every moving or held mass above the ankles) about O along
     the reduced path q, q′, q″ (K, 3): the wrench its two ankle pins must supply.
@@ -199,17 +205,24 @@ def arch_wrench(
     (``kinematics``; b its base, the lower back), so the sums collapse onto its mass-weighted
     lengths μ = Σ m_j LD_j and Gram matrix Γ = Σ m_j LD_jᵀ LD_j (``dynamics.mass_moments``):
     Σ m_j p̈_j = X·μ and Σ m_j (p_j − O) × p̈_j = (b − O) × X·μ + Σ_kl Γ_kl (P_z,k X_x,l −
-    P_x,k X_z,l)."""
-    wrench, grav = _arch(red, geo, q)
+    P_x,k X_z,l). ``trig``: ``kinematics.direction_trig(red, q)`` if already formed (the
+    path's coefficients share it, ``stage2.Coefficients.trig``)."""
+    wrench, grav = _arch(red, geo, q, trig)
     return Wrench(wrench(np.zeros_like(q), dq), wrench(dq, ddq), grav)
 
 
 def arch_load(
-    red: ChainModel, geo: FeetGeometry, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    red: ChainModel,
+    geo: FeetGeometry,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    *,
+    trig: kinematics.Trig | None = None,
 ) -> np.ndarray:
     """``arch_wrench`` of one motion q, q̇, q̈ (K, 3) along the path: its u·s̈ + v·ṡ² + g
-    (K, 3) in one pass (X is linear in q̈ and in q̇ q̇ᵀ)."""
-    wrench, grav = _arch(red, geo, q)
+    (K, 3) in one pass (X is linear in q̈ and in q̇ q̇ᵀ); ``trig`` as there."""
+    wrench, grav = _arch(red, geo, q, trig)
     return wrench(qd, qdd) + grav
 
 
@@ -366,15 +379,27 @@ def _eliminate(
     lower = [c for c in cons if getattr(c[0].value, var) > 0]
     upper = [c for c in cons if getattr(c[0].value, var) < 0]
     out = list(free)
-    for a, sa in lower:
-        for b, sb in upper:
-            src = sa | sb
-            if len(src) > done + 1:
-                continue
+    pairs = [(a, b, sa | sb) for a, sa in lower for b, sb in upper if len(sa | sb) <= done + 1]
+    if pairs:  # a.value/a_var + b.value/|b_var|, the arrays of every pair at once
+        ka = [1 / getattr(a.value, var) for a, _, _ in pairs]
+        kb = [1 / -getattr(b.value, var) for _, b, _ in pairs]
+        P, Q = (
+            np.stack([getattr(a.value, x) for a, _, _ in pairs]) * np.array(ka)[:, None]
+            + np.stack([getattr(b.value, x) for _, b, _ in pairs]) * np.array(kb)[:, None]
+            for x in "pq"
+        )
+        for i, ((a, b, src), fa, fb) in enumerate(zip(pairs, ka, kb, strict=True)):
             code = min(a.code, b.code, key=_PRIORITY.index)
-            v = a.value * (1 / getattr(a.value, var)) + b.value * (1 / -getattr(b.value, var))
-            kw = {"p": v.p, "h": v.h, "q": v.q, "r": v.r, "f": v.f, var: 0.0}  # eliminated
-            out.append((FeetConstraint(f"{a.label} & {b.label}", code, Lin(**kw)), src))
+            va, vb = a.value, b.value
+            kw = {
+                "h": va.h * fa + vb.h * fb,
+                "r": va.r * fa + vb.r * fb,
+                "f": va.f * fa + vb.f * fb,
+            }
+            kw[var] = 0.0  # eliminated
+            out.append(
+                (FeetConstraint(f"{a.label} & {b.label}", code, Lin(P[i], q=Q[i], **kw)), src)
+            )
     keep = []
     for c in out:  # drop a combination whose sources contain another's (implied by it)
         if not any(o[1] < c[1] for o in out):

@@ -28,6 +28,15 @@ def lerp(grid: np.ndarray, s: np.ndarray, *ys: np.ndarray) -> list[np.ndarray]:
     return out
 
 
+def _columns(*cols: np.ndarray | float) -> np.ndarray:
+    """The columns ``cols`` (each (N,) or a number) side by side, (N, len(cols))."""
+    first = next(c for c in cols if isinstance(c, np.ndarray))
+    out = np.empty((first.shape[0], len(cols)))
+    for j, c in enumerate(cols):
+        out[:, j] = c
+    return out
+
+
 @dataclass(frozen=True)
 class Path:
     """q(s), q′(s), q″(s) of the reduced model, (K, 3) each, on the grid ``s`` (K,)."""
@@ -53,12 +62,11 @@ class Stage2Setup:
         """Eqs. (11)–(12) through the crutch inverse kinematics: q(s) and its s-derivatives."""
         s = np.asarray(s, dtype=float)
         th4 = self.plan.th4(s)
-        z = np.zeros_like(s)
-        q_up = tuple(np.stack([th4[i], z, z], axis=1) for i in range(3))
+        q_up = tuple(_columns(th4[i], 0.0, 0.0) for i in range(3))
         xc, zc = self.plan.xc(s), self.plan.zc(s)
-        tip = tuple(np.stack([xc[i], zc[i]], axis=1) for i in range(3))
+        tip = tuple(_columns(xc[i], zc[i]) for i in range(3))
         th5, d6 = crutch_ik(self.model, q_up, tip, sc, self.model.index("shoulder"), 0)
-        q, dq, ddq = (np.stack([th4[i], th5[i], d6[i]], axis=1) for i in range(3))
+        q, dq, ddq = (_columns(th4[i], th5[i], d6[i]) for i in range(3))
         check_crutch_travel(sc, s, d6[0], "crutch tip (stage 2)")
         return Path(s, q, dq, ddq)
 
@@ -84,7 +92,10 @@ class Coefficients:
     the passive equation A·s̈ + B·ṡ² + C = 0, where ``applied`` (K,) is the torque a lumbar
     spring applies, −k(θ4 − θ_rest) (N-J2: it shifts C = c₀ − applied), None for none;
     ``damping`` (K,) D = c·θ4′ of a damped spring, whose −c·θ̇4 = −D·ṡ adds D·ṡ to eq. (27)
-    (N-J8), None for none."""
+    (N-J8), None for none. ``trig``: sin/cos of the model's directions along the path
+    (``kinematics.direction_trig``, each (K, directions)) that the coefficients were formed
+    with, for the feet's momentum balance on the same samples (``engine.feet.arch_wrench``);
+    None when not at hand."""
 
     s: np.ndarray
     a: np.ndarray
@@ -92,6 +103,7 @@ class Coefficients:
     c: np.ndarray
     applied: np.ndarray | None = None
     damping: np.ndarray | None = None
+    trig: kinematics.Trig | None = None
 
     @property
     def A(self) -> np.ndarray:
@@ -125,7 +137,7 @@ def coefficients(
     c = dynamics.inverse_dynamics(model, q, zero, zero, trig=trig)
     a = dynamics.inverse_dynamics(model, q, zero, path.dq, trig=trig) - c
     b = dynamics.inverse_dynamics(model, q, path.dq, path.ddq, trig=trig) - c
-    return Coefficients(path.s, a, b, c, applied, damping)
+    return Coefficients(path.s, a, b, c, applied, damping, trig)
 
 
 def path_at(path: Path, co: Coefficients, s: np.ndarray) -> tuple[Path, Coefficients]:

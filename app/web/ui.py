@@ -298,6 +298,9 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
     async def pump() -> None:
         while True:
             m = await queue.get()
+            if isinstance(m, asyncio.Event):  # what was queued before it is sent
+                m.set()
+                continue
             await (ws.send_text(m.decode()) if isinstance(m, bytes) else ws.send_json(m))
 
     state = ws.scope["app"].state  # the app's settings (create_app)
@@ -315,6 +318,11 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
         reply = b'{"type":"answer","seq":%b,"status":%d,"body":%b}' % (seq, status, content)
         queue.put_nowait(reply)
         if show is not None:
+            # the scene's frames are built once the answer is out: a thread holding the GIL
+            # would hold its send up to Python's switch interval (5 ms)
+            sent = asyncio.Event()
+            queue.put_nowait(sent)
+            await sent.wait()
             await run_in_threadpool(show)
 
     def parts(msg: dict) -> bytes:

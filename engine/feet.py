@@ -37,6 +37,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from . import dynamics, kinematics
 from .model import ChainModel
@@ -365,6 +366,20 @@ def passive_constraints(geo: FeetGeometry, P: np.ndarray, Q: np.ndarray) -> list
     ]
 
 
+@njit(cache=True)
+def _combine(
+    A: np.ndarray, B: np.ndarray, ia: np.ndarray, ib: np.ndarray, ka: np.ndarray, kb: np.ndarray
+) -> np.ndarray:
+    """Row i of ``_eliminate``'s combinations A[ia_i]·ka_i + B[ib_i]·kb_i (A, B (R, K)), as the
+    array version's products and sum. Compiled (numba): one pass instead of two stacks of every
+    pair's rows and three array operations."""
+    out = np.empty((ia.size, A.shape[1]))
+    for i in range(ia.size):
+        for n in range(A.shape[1]):
+            out[i, n] = A[ia[i], n] * ka[i] + B[ib[i], n] * kb[i]
+    return out
+
+
 def _eliminate(
     cons: list[tuple[FeetConstraint, frozenset]], var: str, done: int
 ) -> list[tuple[FeetConstraint, frozenset]]:
@@ -379,16 +394,27 @@ def _eliminate(
     lower = [c for c in cons if getattr(c[0].value, var) > 0]
     upper = [c for c in cons if getattr(c[0].value, var) < 0]
     out = list(free)
-    pairs = [(a, b, sa | sb) for a, sa in lower for b, sb in upper if len(sa | sb) <= done + 1]
+    pairs = [
+        (a, b, sa | sb, i, j)
+        for i, (a, sa) in enumerate(lower)
+        for j, (b, sb) in enumerate(upper)
+        if len(sa | sb) <= done + 1
+    ]
     if pairs:  # a.value/a_var + b.value/|b_var|, the arrays of every pair at once
-        ka = [1 / getattr(a.value, var) for a, _, _ in pairs]
-        kb = [1 / -getattr(b.value, var) for _, b, _ in pairs]
+        ka = [1 / getattr(a.value, var) for a, *_ in pairs]
+        kb = [1 / -getattr(b.value, var) for _, b, *_ in pairs]
+        ia, ib = (np.array([p[k] for p in pairs]) for k in (3, 4))
         P, Q = (
-            np.stack([getattr(a.value, x) for a, _, _ in pairs]) * np.array(ka)[:, None]
-            + np.stack([getattr(b.value, x) for _, b, _ in pairs]) * np.array(kb)[:, None]
+            _combine(
+                *(np.stack([getattr(c[0].value, x) for c in side]) for side in (lower, upper)),
+                ia,
+                ib,
+                np.array(ka),
+                np.array(kb),
+            )
             for x in "pq"
         )
-        for i, ((a, b, src), fa, fb) in enumerate(zip(pairs, ka, kb, strict=True)):
+        for i, ((a, b, src, _, _), fa, fb) in enumerate(zip(pairs, ka, kb, strict=True)):
             code = min(a.code, b.code, key=_PRIORITY.index)
             va, vb = a.value, b.value
             kw = {

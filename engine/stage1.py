@@ -43,8 +43,12 @@ Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def _stack(*cols: Triple) -> Triple:
-    """Columns (value, rate, acceleration) → the three (N, len(cols)) arrays."""
-    return tuple(np.array([c[i] for c in cols]).T.copy() for i in range(3))  # type: ignore
+    """Columns (value, rate, acceleration) → the three (N, len(cols)) arrays, filled in place."""
+    out = tuple(np.empty((len(cols[0][i]), len(cols))) for i in range(3))
+    for j, c in enumerate(cols):
+        for i in range(3):
+            out[i][:, j] = c[i]
+    return out  # type: ignore
 
 
 def _minus(a: Triple, b: Triple) -> Triple:

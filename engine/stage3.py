@@ -27,6 +27,7 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from . import dynamics, kinematics
 from .ik import two_link
@@ -121,17 +122,35 @@ def _neg(x: Triple) -> Triple:
     return -x[0], -x[1], -x[2]
 
 
+@njit(cache=True)
+def _arm_terms(
+    length: float,
+    s: np.ndarray,
+    c: np.ndarray,
+    pd: np.ndarray,
+    pdd: np.ndarray,
+    r: np.ndarray,
+    rd: np.ndarray,
+    rdd: np.ndarray,
+) -> None:
+    """``_arm``'s r, ṙ, r̈ (N, 2) from sin/cos ``s``, ``c`` and φ̇, φ̈ (N,), the array version's
+    arithmetic (ℓ·e, (ℓ φ̇)·n, ℓ·(φ̈ n − φ̇² e) with φ̇² as φ̇·φ̇). Compiled (numba): one pass
+    instead of two stacks and ~10 array operations."""
+    for i in range(s.size):
+        lw, w2 = length * pd[i], pd[i] * pd[i]
+        r[i, 0], r[i, 1] = length * s[i], length * c[i]
+        rd[i, 0], rd[i, 1] = lw * c[i], lw * -s[i]
+        rdd[i, 0] = length * (pdd[i] * c[i] - w2 * s[i])
+        rdd[i, 1] = length * (pdd[i] * -s[i] - w2 * c[i])
+
+
 def _arm(length: float, phi: Triple) -> Triple:
-    """r = ℓ·e(φ) (N, 2) with its rates: ṙ = ℓ φ̇ n(φ), r̈ = ℓ(φ̈ n − φ̇² e), n = (cos, −sin)."""
+    """r = ℓ·e(φ) (N, 2) with its rates: ṙ = ℓ φ̇ n(φ), r̈ = ℓ(φ̈ n − φ̇² e), n = (cos, −sin)
+    (``_arm_terms``)."""
     p, pd, pdd = phi
-    sin, cos = np.sin(p), np.cos(p)
-    e = np.stack([sin, cos], axis=1)
-    nn = np.stack([cos, -sin], axis=1)
-    return (
-        length * e,
-        length * pd[:, None] * nn,
-        length * (pdd[:, None] * nn - pd[:, None] ** 2 * e),
-    )
+    out = tuple(np.empty((p.size, 2)) for _ in range(3))
+    _arm_terms(float(length), np.sin(p), np.cos(p), pd, pdd, *out)
+    return out  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)

@@ -223,6 +223,31 @@ def friction_ratio(force: np.ndarray) -> np.ndarray:
     return np.where(ln > 0, lt / np.where(ln > 0, ln, 1.0), np.inf)
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _crutch_force(
+    W: np.ndarray,
+    h: np.ndarray,
+    h0: np.ndarray,
+    h3: np.ndarray,
+    actuated: np.ndarray,
+    lam: np.ndarray,
+    act: np.ndarray,
+) -> None:
+    """Eq. (21) into ``lam`` (N, 2) and ``act`` (N, 7): the passive rows W_pᵀ Λ = (h0, h3) with
+    W_pᵀ = [[a, b], [c, d]] by Cramer's rule, then τ = h_a − W_a,xᵀ Λx − W_a,zᵀ Λz; W (N, 2, 9),
+    h (N, 9). Compiled (numba): the array version's arithmetic in its order, in one pass instead
+    of ~12 array operations and their fancy-indexed copies."""
+    p0, p1 = PASSIVE
+    for n in range(h.shape[0]):
+        a, c, b, d = W[n, 0, p0], W[n, 0, p1], W[n, 1, p0], W[n, 1, p1]
+        det = a * d - b * c
+        lx, lz = (h0[n] * d - b * h3[n]) / det, (a * h3[n] - c * h0[n]) / det
+        lam[n, 0], lam[n, 1] = lx, lz
+        for j in range(actuated.size):
+            i = actuated[j]
+            act[n, j] = h[n, i] - W[n, 0, i] * lx - W[n, 1, i] * lz
+
+
 def stage1_analysis(
     sc: Scenario,
     motion: Motion | None = None,
@@ -247,8 +272,6 @@ def stage1_analysis(
     # h = M q̈ + B + G (eq. 15) and Σ m p̈ (for the foot reaction, A21)
     h, momentum_rate = dynamics.inverse_dynamics_and_momentum(model, q, qd, qdd, trig=trig)
     W = kinematics.jacobians(model, q, tip, trig=trig)[:, 0]  # (N, 2, 9), eq. (14)
-    # Eq. (21), passive rows: W_pᵀ Λ = h_p with W_pᵀ = [[a, b], [c, d]], by Cramer's rule.
-    (a, c), (b, d) = W[:, 0, PASSIVE].T, W[:, 1, PASSIVE].T
     h0, h3 = h[:, PASSIVE[0]], h[:, PASSIVE[1]]
     spring = lumbar_spring(sc, q[:, 3], float(q[-1, 3]), qd[:, 3])
     if spring is not None:  # N-J2: θ4's row balances the spring, h_p − τ_spring
@@ -277,10 +300,9 @@ def stage1_analysis(
         tau[:, list(motors(extra))] = redundancy.x[:, :8]
         act = tau[:, ACTUATED]
     else:
-        det = a * d - b * c
-        lam = np.stack([(h0 * d - b * h3) / det, (a * h3 - c * h0) / det], axis=1)
-        act = h[:, ACTUATED] - W[:, 0, ACTUATED] * lam[:, :1] - W[:, 1, ACTUATED] * lam[:, 1:]
-        # (Eq. (21), the other rows: τ = h_a − W_aᵀ Λ.)
+        # act column-ordered, as h[:, ACTUATED]'s arithmetic made it: the product reads it so
+        lam, act = np.empty((q.shape[0], 2)), np.empty((q.shape[0], len(ACTUATED)), order="F")
+        _crutch_force(W, h, h0, h3, np.array(ACTUATED), lam, act)
         tau = act @ E.T
         if spring is not None:
             tau[:, PASSIVE[1]] = spring  # the applied lumbar torque (stage1.tau's θ4 column)

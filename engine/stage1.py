@@ -217,10 +217,20 @@ def lumbar_spring(
     return joint_spring(sc.joints.lumbar, q4, q4_rest, qd4)
 
 
+@njit(cache=True, error_model="numpy")
+def _friction_ratio(force: np.ndarray, out: np.ndarray) -> None:
+    """``friction_ratio`` into ``out`` (N,). Compiled (numba): one pass instead of five array
+    operations."""
+    for n in range(out.size):
+        ln = force[n, 1]
+        out[n] = abs(force[n, 0]) / ln if ln > 0 else np.inf
+
+
 def friction_ratio(force: np.ndarray) -> np.ndarray:
-    """|λ_t|/λ_n of eq. (22), inf where the normal force does not push (λ_n ≤ 0)."""
-    lt, ln = np.abs(force[:, 0]), force[:, 1]
-    return np.where(ln > 0, lt / np.where(ln > 0, ln, 1.0), np.inf)
+    """|λ_t|/λ_n of eq. (22), inf where the normal force does not push (λ_n ≤ 0); force (N, 2)."""
+    out = np.empty(force.shape[0])
+    _friction_ratio(np.asarray(force, dtype=float), out)
+    return out
 
 
 @njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's

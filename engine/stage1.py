@@ -43,8 +43,12 @@ Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def _stack(*cols: Triple) -> Triple:
-    """Columns (value, rate, acceleration) → the three (N, len(cols)) arrays."""
-    return tuple(np.array([c[i] for c in cols]).T.copy() for i in range(3))  # type: ignore
+    """Columns (value, rate, acceleration) → the three (N, len(cols)) arrays, filled in place."""
+    out = tuple(np.empty((len(cols[0][i]), len(cols))) for i in range(3))
+    for j, c in enumerate(cols):
+        for i in range(3):
+            out[i][:, j] = c[i]
+    return out  # type: ignore
 
 
 def _minus(a: Triple, b: Triple) -> Triple:
@@ -213,10 +217,45 @@ def lumbar_spring(
     return joint_spring(sc.joints.lumbar, q4, q4_rest, qd4)
 
 
+@njit(cache=True, error_model="numpy")
+def _friction_ratio(force: np.ndarray, out: np.ndarray) -> None:
+    """``friction_ratio`` into ``out`` (N,). Compiled (numba): one pass instead of five array
+    operations."""
+    for n in range(out.size):
+        ln = force[n, 1]
+        out[n] = abs(force[n, 0]) / ln if ln > 0 else np.inf
+
+
 def friction_ratio(force: np.ndarray) -> np.ndarray:
-    """|λ_t|/λ_n of eq. (22), inf where the normal force does not push (λ_n ≤ 0)."""
-    lt, ln = np.abs(force[:, 0]), force[:, 1]
-    return np.where(ln > 0, lt / np.where(ln > 0, ln, 1.0), np.inf)
+    """|λ_t|/λ_n of eq. (22), inf where the normal force does not push (λ_n ≤ 0); force (N, 2)."""
+    out = np.empty(force.shape[0])
+    _friction_ratio(np.asarray(force, dtype=float), out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _crutch_force(
+    W: np.ndarray,
+    h: np.ndarray,
+    h0: np.ndarray,
+    h3: np.ndarray,
+    actuated: np.ndarray,
+    lam: np.ndarray,
+    act: np.ndarray,
+) -> None:
+    """Eq. (21) into ``lam`` (N, 2) and ``act`` (N, 7): the passive rows W_pᵀ Λ = (h0, h3) with
+    W_pᵀ = [[a, b], [c, d]] by Cramer's rule, then τ = h_a − W_a,xᵀ Λx − W_a,zᵀ Λz; W (N, 2, 9),
+    h (N, 9). Compiled (numba): the array version's arithmetic in its order, in one pass instead
+    of ~12 array operations and their fancy-indexed copies."""
+    p0, p1 = PASSIVE
+    for n in range(h.shape[0]):
+        a, c, b, d = W[n, 0, p0], W[n, 0, p1], W[n, 1, p0], W[n, 1, p1]
+        det = a * d - b * c
+        lx, lz = (h0[n] * d - b * h3[n]) / det, (a * h3[n] - c * h0[n]) / det
+        lam[n, 0], lam[n, 1] = lx, lz
+        for j in range(actuated.size):
+            i = actuated[j]
+            act[n, j] = h[n, i] - W[n, 0, i] * lx - W[n, 1, i] * lz
 
 
 def stage1_analysis(
@@ -243,8 +282,6 @@ def stage1_analysis(
     # h = M q̈ + B + G (eq. 15) and Σ m p̈ (for the foot reaction, A21)
     h, momentum_rate = dynamics.inverse_dynamics_and_momentum(model, q, qd, qdd, trig=trig)
     W = kinematics.jacobians(model, q, tip, trig=trig)[:, 0]  # (N, 2, 9), eq. (14)
-    # Eq. (21), passive rows: W_pᵀ Λ = h_p with W_pᵀ = [[a, b], [c, d]], by Cramer's rule.
-    (a, c), (b, d) = W[:, 0, PASSIVE].T, W[:, 1, PASSIVE].T
     h0, h3 = h[:, PASSIVE[0]], h[:, PASSIVE[1]]
     spring = lumbar_spring(sc, q[:, 3], float(q[-1, 3]), qd[:, 3])
     if spring is not None:  # N-J2: θ4's row balances the spring, h_p − τ_spring
@@ -273,10 +310,9 @@ def stage1_analysis(
         tau[:, list(motors(extra))] = redundancy.x[:, :8]
         act = tau[:, ACTUATED]
     else:
-        det = a * d - b * c
-        lam = np.stack([(h0 * d - b * h3) / det, (a * h3 - c * h0) / det], axis=1)
-        act = h[:, ACTUATED] - W[:, 0, ACTUATED] * lam[:, :1] - W[:, 1, ACTUATED] * lam[:, 1:]
-        # (Eq. (21), the other rows: τ = h_a − W_aᵀ Λ.)
+        # act column-ordered, as h[:, ACTUATED]'s arithmetic made it: the product reads it so
+        lam, act = np.empty((q.shape[0], 2)), np.empty((q.shape[0], len(ACTUATED)), order="F")
+        _crutch_force(W, h, h0, h3, np.array(ACTUATED), lam, act)
         tau = act @ E.T
         if spring is not None:
             tau[:, PASSIVE[1]] = spring  # the applied lumbar torque (stage1.tau's θ4 column)

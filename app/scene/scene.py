@@ -274,6 +274,8 @@ class ClientScene:
             d = fr.step
             marks = [[[k * d, -0.3, 0.001], [k * d, 0.3, 0.001]] for k in range(-2, 4)]
             prints, pc, paths = [], [], []
+            ankle = simplify(fr.swing_ankle_path)  # once: every step shows them shifted
+            tip = simplify(fr.tip_path) if fr.stage2_feasible else None
             for k in range(fr.steps):  # every step's prints and paths, k·advance ahead
                 dx = k * fr.advance
                 # coloured by the leg, as the links: the legs swap roles every step
@@ -289,9 +291,9 @@ class ClientScene:
                     ]
                     pc += [GREEN] * 2
                 shift = np.array([dx, 0.0])
-                paths.append((_segments(_xyz(simplify(fr.swing_ankle_path) + shift)), swing))
-                if fr.stage2_feasible:
-                    paths.append((_segments(_xyz(simplify(fr.tip_path) + shift)), GREEN))
+                paths.append((_segments(_xyz(ankle + shift)), swing))
+                if tip is not None:
+                    paths.append((_segments(_xyz(tip + shift)), GREEN))
             points = np.concatenate(
                 [np.array(marks, np.float32), np.array(prints, np.float32)] + [p for p, _ in paths]
             )

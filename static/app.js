@@ -380,7 +380,9 @@
   const PARTS_IDLE_MS = 150;
   const NEAR = 0.5; // of the viewport's height, above and below it
   const PLANE = "torque_speed."; // + an actuator: its torque-speed plane (drives.js)
-  const lazyParts = () => [...PANELS.map((p) => p.id), ...(S.planePart ? [S.planePart()] : [])];
+  // the plane drives.js shows (S.planeActuator: its actuator) as a part's name
+  S.planePart = () => (S.planeActuator ? PLANE + S.planeActuator() : null);
+  const lazyParts = () => [...PANELS.map((p) => p.id), ...(S.planeActuator ? [S.planePart()] : [])];
   const has = (data, id) => !id.startsWith(PLANE) ? !!data.panels[id] : !data.sizing || !!data.torque_speed?.[id.slice(PLANE.length)];
 
   // The drive plane counts only in view (drives.js asks for it when it comes into view).
@@ -741,6 +743,7 @@
   // No transition, no redraw of axes, legends and titles: the traces are recomputed and drawn.
   const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" };
   const redrawData = (gd, data) => Plotly.animate(gd, { data, traces: data.map((_, i) => i) }, DATA_ONLY);
+  S.redrawData = redrawData; // drives.js
   // The numbers of traces: what changes between scenarios of the same structure.
   const numbers = (traces) => traces.map((tr) => (tr.text ? { x: tr.x, y: tr.y, text: tr.text } : { x: tr.x, y: tr.y }));
 

@@ -14,7 +14,7 @@
 
   const D = { catalogue: null, actuator: "tau5" };
   window.exoDrives = D; // for tests
-  window.exo.planePart = () => "torque_speed." + D.actuator; // the page's part it draws (app.js)
+  window.exo.planeActuator = () => D.actuator; // the plane app.js fetches as a part
 
   const style = document.createElement("style");
   style.textContent = `
@@ -110,7 +110,6 @@
   // traces alone: a Plotly.react of the plane took 30-50 ms of every slider change with the
   // plane in view (issue 33).
   const PLANE_CONFIG = { displayModeBar: false, responsive: true };
-  const DATA_ONLY = { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" };
   const ranges = (lay) => ({ "xaxis.range": lay.xaxis.range, "yaxis.range": lay.yaxis.range });
   // The axes drawn are kept while the new ones fit inside them and span at least KEEP of
   // them; outgrown, they grow GROW times past the new end (a slider moving on crosses fewer
@@ -140,7 +139,7 @@
     if (key === D.planeKey && plot.data) {
       const r = keptRanges(ranges(spec.layout), ranges(plot.layout));
       if (r) await Plotly.relayout(plot, r);
-      await Plotly.animate(plot, { data: spec.data.map((tr) => ({ x: tr.x, y: tr.y })), traces: spec.data.map((_, i) => i) }, DATA_ONLY);
+      await window.exo.redrawData(plot, spec.data.map((tr) => ({ x: tr.x, y: tr.y })));
       return;
     }
     D.planeKey = key;

@@ -191,7 +191,8 @@ class PagePayload:
             body = self._parts.get(name)
         if body is None:
             if name.startswith(PLANE):
-                spec = torque_speed(self._arrays, self._max_points, [name[len(PLANE) :]])
+                actuator = name[len(PLANE) :]
+                spec = torque_speed(self._arrays, self._max_points, [actuator])[actuator]
             else:
                 spec = PANELS[name](self._arrays, self._max_points)
             body = orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
@@ -201,19 +202,19 @@ class PagePayload:
 
     def parts(self, names: Iterable[str]) -> dict:
         """``{"panels": {...}, "digests": {...}}`` of the panels in ``names`` and, under
-        ``torque_speed``, the planes named (``PLANE`` + actuator; ``{}`` for a plane the result
-        has not), as ``orjson.Fragment``s."""
+        ``torque_speed``, the planes named (``PLANE`` + actuator) that the result has, as
+        ``orjson.Fragment``s."""
         out: dict[str, Any] = {"panels": {}, "digests": {}}
+        sized = (self._arrays.get("sizing") or {}).get("actuators", {})
         for name in names:
             if name.startswith(PLANE):
-                if self._arrays.get("sizing"):
-                    out.setdefault("torque_speed", []).append(self._part(name))
+                if name[len(PLANE) :] in sized:
+                    planes = out.setdefault("torque_speed", {})
+                    planes[name[len(PLANE) :]] = orjson.Fragment(self._part(name))
                 continue
             body = self._part(name)
             out["panels"][name] = orjson.Fragment(body)
             out["digests"][name] = hashlib.blake2b(body, digest_size=8).hexdigest()
-        if "torque_speed" in out:  # each a {actuator: spec} fragment: merged here
-            out["torque_speed"] = orjson.Fragment(_merge(out["torque_speed"]))
         return out
 
     def body(self, names: Iterable[str] | None = None) -> bytes:
@@ -228,12 +229,6 @@ class PagePayload:
         """Every part of this result: the panels and the planes of its sized actuators."""
         sized = (self._arrays.get("sizing") or {}).get("actuators", {})
         return [*PANELS, *(PLANE + a for a in sized)]
-
-
-def _merge(objects: list[bytes]) -> bytes:
-    """One JSON object of several serialised ones (``{"a": …}``, ``{}``, ``{"b": …}``)."""
-    inner = [x[1:-1] for x in objects]
-    return b"{" + b",".join(x for x in inner if x) + b"}"
 
 
 def check_parts(names: Any) -> list[str] | None:
@@ -252,17 +247,6 @@ def check_parts(names: Any) -> list[str] | None:
 def payload_of(entry: CacheEntry, max_points: int = MAX_POINTS) -> tuple[PagePayload, bool]:
     """The page payload of a cache entry (kept under the entry's key) and whether it was."""
     return PAYLOADS.get((entry.key, max_points), lambda: PagePayload(entry.arrays, max_points))
-
-
-def payload_bytes(
-    entry: CacheEntry, max_points: int = MAX_POINTS, parts: list[str] | None = None
-) -> tuple[bytes, dict[str, float]]:
-    """The page payload of a cache entry with the ``parts`` named (``None``: all) as JSON
-    bytes, and the time it took."""
-    t0 = time.perf_counter()
-    payload, hit = payload_of(entry, max_points)
-    body = payload.body(parts)
-    return body, {"payload_ms": 1e3 * (time.perf_counter() - t0), "payload_cached": float(hit)}
 
 
 def parts_of(sid: str, rev: int, names: list[str]) -> bytes | None:
@@ -298,13 +282,18 @@ def prepare_scenario(
         t0 = time.perf_counter()
         entry = CACHE.entry(scenario_of(data))[0]
         t_analysis = time.perf_counter()
-        body, timing = payload_bytes(entry, max_points, parts)
-        timing = {"compute_ms": 1e3 * (t_analysis - t0), **timing}
+        payload, hit = payload_of(entry, max_points)
+        body = payload.body(parts)
+        timing = {
+            "compute_ms": 1e3 * (t_analysis - t0),
+            "payload_ms": 1e3 * (time.perf_counter() - t_analysis),
+            "payload_cached": float(hit),
+        }
         if seq < s.latest_seq:
             return None
         s.rev += 1
         rev = s.rev
-        s.payload = (rev, payload_of(entry, max_points)[0])
+        s.payload = (rev, payload)
         timing["server_ms"] = 1e3 * (time.perf_counter() - t0)
         timing["rev"] = rev
         timing["paired"] = float(s.scene is not None)

@@ -17,7 +17,7 @@ from app.errors import Unavailable
 from app.schemas import ScenarioIn, scenario_data
 from engine.params import Scenario, scenario_from_dict, scenario_to_dict
 from engine.pipeline import analyze
-from engine.results import Analysis
+from engine.results import ALL_PARTS, Analysis
 
 _PAPER = Scenario()
 
@@ -73,10 +73,16 @@ class CacheEntry:
 
     @property
     def arrays(self) -> dict[str, Any]:
-        """``Analysis.to_dict(arrays=True)``: the result dict with numpy arrays for its lists."""
+        """``Analysis.to_dict(arrays=True)``: the result dict with numpy arrays for its lists
+        (``partial`` when the analysis left optional parts out: the page's entries)."""
         if self._arrays is None:
-            self._arrays = self.analysis.to_dict(arrays=True)
+            self._arrays = self.analysis.to_dict(arrays=True, partial=True)
         return self._arrays
+
+    @property
+    def parts(self) -> frozenset[str]:
+        """The optional parts the analysis computed (``engine.results.PARTS``)."""
+        return self.analysis.parts
 
     #: Derived values kept per entry; past that they are built on every call (a client asking
     #: for many different decimations must not grow the cache without bound).
@@ -137,7 +143,9 @@ class AnalysisCache:
     ~80 MB each — must not exhaust a container's memory).
 
     Identical scenarios requested while one is being computed wait for that computation
-    instead of starting another.
+    instead of starting another. An entry may hold an analysis without some optional parts
+    (``engine.results.PARTS``: the page asks only for those it shows, issue 33); a request for
+    parts it lacks computes them with the ones it has and replaces it.
     """
 
     def __init__(self, maxsize: int = 64, max_bytes: int = 512 * 2**20) -> None:
@@ -145,60 +153,74 @@ class AnalysisCache:
         self.max_bytes = max_bytes
         self.bytes = 0
         self._items: OrderedDict[str, CacheEntry] = OrderedDict()
-        self._pending: dict[str, Future[CacheEntry]] = {}
+        self._pending: dict[str, tuple[frozenset[str], Future[CacheEntry]]] = {}
         self._lock = threading.Lock()
         self.hits = 0
         self.misses = 0
 
-    def lookup(self, sc: Scenario, key: str | None = None) -> CacheEntry | None:
-        """The cached entry of ``sc`` (``key``: its ``canonical_key`` if known) if there is one
-        (counted as a hit); never computes."""
+    def lookup(
+        self, sc: Scenario, key: str | None = None, parts: frozenset[str] = ALL_PARTS
+    ) -> CacheEntry | None:
+        """The cached entry of ``sc`` (``key``: its ``canonical_key`` if known) with at least
+        the optional ``parts`` if there is one (counted as a hit); never computes."""
         key = key or canonical_key(sc)
         with self._lock:
             item = self._items.get(key)
-            if item is not None:
-                self._items.move_to_end(key)
-                self.hits += 1
+            if item is None or not parts <= item.parts:
+                return None
+            self._items.move_to_end(key)
+            self.hits += 1
             return item
 
-    def pending(self, sc: Scenario, key: str | None = None) -> Future[CacheEntry] | None:
-        """The computation of ``sc`` in progress, if there is one (to wait on elsewhere)."""
+    def pending(
+        self, sc: Scenario, key: str | None = None, parts: frozenset[str] = ALL_PARTS
+    ) -> Future[CacheEntry] | None:
+        """The computation of ``sc`` with at least ``parts`` in progress, if there is one (to
+        wait on elsewhere)."""
         key = key or canonical_key(sc)
         with self._lock:
-            return self._pending.get(key)
+            got = self._pending.get(key)
+            return got[1] if got is not None and parts <= got[0] else None
 
     def entry(
         self,
         sc: Scenario,
         compute: Callable[[Scenario], Analysis | tuple[Analysis, bytes]] | None = None,
         key: str | None = None,
+        parts: frozenset[str] = ALL_PARTS,
     ) -> tuple[CacheEntry, bool]:
-        """The cache entry of ``sc`` (``key``: its ``canonical_key`` if known) and whether it
-        was already there (or being computed); a miss is computed by ``compute`` (default
-        ``analyze`` here; the API passes one that runs ``analyze_payload`` in a worker
-        process, whose JSON the entry keeps).
+        """The cache entry of ``sc`` (``key``: its ``canonical_key`` if known) with at least the
+        optional ``parts`` and whether it was already there (or being computed); a miss is
+        computed by ``compute`` (default ``analyze`` here with those parts and any the cached
+        entry has; the API passes one that runs ``analyze_payload`` in a worker process, whose
+        JSON the entry keeps, with every part).
 
         Raises what ``analyze`` raises (``ParameterError``, ``ReachabilityError``).
         """
         key = key or canonical_key(sc)
-        with self._lock:
-            item = self._items.get(key)
-            if item is not None:
-                self._items.move_to_end(key)
-                self.hits += 1
-                return item, True
-            pending = self._pending.get(key)
-            if pending is None:
-                pending = self._pending[key] = Future()
-                owner = True
-            else:
-                self.hits += 1
-                owner = False
-        if not owner:
-            return pending.result(), True
+        while True:
+            with self._lock:
+                item = self._items.get(key)
+                if item is not None and parts <= item.parts:
+                    self._items.move_to_end(key)
+                    self.hits += 1
+                    return item, True
+                pending = self._pending.get(key)
+                if pending is None:
+                    wanted = parts | (item.parts if item is not None else frozenset())
+                    future: Future[CacheEntry] = Future()
+                    self._pending[key] = (wanted, future)
+                    break
+            # being computed: wait for it; if it lacks parts asked for here, compute them
+            got = pending[1].result()
+            if parts <= got.parts:
+                with self._lock:
+                    self.hits += 1
+                return got, True
         try:
-            made = (compute or analyze)(sc)
-            item = (
+            run = compute or (lambda s: analyze(s, parts=wanted))
+            made = run(sc)
+            new = (
                 CacheEntry(made[0], key, made[1])
                 if isinstance(made, tuple)
                 else CacheEntry(made, key)
@@ -206,20 +228,22 @@ class AnalysisCache:
         except BaseException as exc:
             with self._lock:
                 del self._pending[key]
-            pending.set_exception(exc)
+            future.set_exception(exc)
             raise
         with self._lock:
             self.misses += 1
-            self._items[key] = item
-            self._items.move_to_end(key)
-            self.bytes += item.cost
+            old = self._items.pop(key, None)
+            if old is not None:
+                self.bytes -= old.cost
+            self._items[key] = new
+            self.bytes += new.cost
             while len(self._items) > 1 and (
                 len(self._items) > self.maxsize or self.bytes > self.max_bytes
             ):
                 self.bytes -= self._items.popitem(last=False)[1].cost
             del self._pending[key]
-        pending.set_result(item)
-        return item, False
+        future.set_result(new)
+        return new, False
 
     def clear(self) -> None:
         with self._lock:

@@ -81,10 +81,11 @@ class Analysis:
     sizing: Sizing | None = None  # every actuator against its drive (engine.sizing, N-DR4)
     bounds_applied: Scenario | None = None  # the scenario the stages ran on (N-DR3)
 
-    def to_dict(self, arrays: bool = False) -> dict:
+    def to_dict(self, arrays: bool = False, partial: bool = False) -> dict:
         """The result JSON contract (plain lists and floats; non-finite values become None);
-        ``arrays``: the same with numpy arrays for the lists (NaN for None)."""
-        return analysis_to_dict(self, arrays)
+        ``arrays``: the same with numpy arrays for the lists (NaN for None); ``partial``: see
+        ``analysis_to_dict``."""
+        return analysis_to_dict(self, arrays, partial)
 
     @property
     def gait_reason(self) -> Reason | None:
@@ -311,12 +312,16 @@ def _forces(f: np.ndarray) -> dict[str, Any]:
     return {"tangential": f[:, 0], "normal": f[:, 1]}
 
 
-def analysis_to_dict(a: Analysis, arrays: bool = False) -> dict[str, Any]:
+def analysis_to_dict(a: Analysis, arrays: bool = False, partial: bool = False) -> dict[str, Any]:
     """The full result; see the module docstring for names, units and ``arrays``. Raises
-    ``ValueError`` for an analysis without every optional part (``PARTS``)."""
-    if a.parts != ALL_PARTS:
-        missing = ", ".join(sorted(ALL_PARTS - a.parts))
-        raise ValueError(f"the full result needs every part of the analysis; missing: {missing}")
+    ``ValueError`` for an analysis without every optional part (``PARTS``), unless ``partial``:
+    then an analysis with at least ``details`` gives the same dict with the fields of the parts
+    it left out as it holds them (NaN, None; the summary without their keys), for a view that
+    reads none of them (the page's base and the panels that need no such part)."""
+    missing = ALL_PARTS - a.parts
+    if missing and not (partial and "details" in a.parts):
+        need = ", ".join(sorted(missing if not partial else {"details"}))
+        raise ValueError(f"the full result needs every part of the analysis; missing: {need}")
     sc, s1, s2, rg = a.scenario, a.stage1, a.stage2, a.region
     m = s1.motion
     iv, wd = s2.interval, s2.welded

@@ -540,3 +540,41 @@ def test_each_differing_paper_row_says_why_in_words(paper):
     row = next(x for x in P.paper_rows(forced) if x["quantity"].startswith("stage-1 peak"))
     assert row["match"] is False and f"{ACTUATOR_LABELS[name]} at 50.0 %" in row["why"]
     assert peak < 0.5
+
+
+@pytest.mark.parametrize("preset", ["paper", "lumbar actuator", "tight-bounds"])
+def test_each_panel_and_the_base_need_only_the_parts_declared(preset):
+    """The page analyses with ``PAGE_PARTS`` and the parts of the panels it shows
+    (``PANEL_PARTS``, issue 33): built from such an analysis, the page's base, each plane and
+    each panel are those of the full result, on a feasible stage 2 (eq. 29's simulation drawn)
+    and infeasible ones (the conflict drawn). Fails if a panel reads a part it does not declare."""
+    from engine.params import scenario_from_dict, scenario_to_dict
+    from engine.pipeline import analyze
+    from engine.presets import PRESETS
+
+    def dump(x):
+        return orjson.dumps(x, option=orjson.OPT_SERIALIZE_NUMPY)
+
+    sc = scenario_from_dict(
+        {**scenario_to_dict(PRESETS[preset]()), "drives": {"preset": "mina-v2"}}
+    )
+    full = analyze(sc).to_dict(arrays=True)
+    base = analyze(sc, parts=P.PAGE_PARTS).to_dict(arrays=True, partial=True)
+    assert P.analysis_parts([]) == P.PAGE_PARTS < P.analysis_parts(None)
+    drawn = {
+        "simulation": full["stage2"]["tip_error_max_m"] is not None,
+        "conflict": full["stage2"]["conflict"] is not None,
+    }
+    assert drawn["simulation"] != drawn["conflict"]  # the case covers one of the two
+    assert base["stage2"]["tip_error_max_m"] is None and base["stage2"]["conflict"] is None
+
+    def without_timing(b: dict) -> dict:
+        sm = {k: v for k, v in b["summary"].items() if k != "timing_ms"}
+        return {**b, "summary": sm}
+
+    assert dump(without_timing(P.page_base(base))) == dump(without_timing(P.page_base(full)))
+    assert dump(P.torque_speed(base, 120)) == dump(P.torque_speed(full, 120))
+    for name, build in F.PANELS.items():
+        parts = P.analysis_parts([name])
+        r = base if parts == P.PAGE_PARTS else analyze(sc, parts=parts).to_dict(True, True)
+        assert dump(build(r, 400)) == dump(build(full, 400)), name

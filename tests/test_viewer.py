@@ -484,6 +484,53 @@ def test_the_page_socket_sends_the_parts_asked_for_and_the_others_on_request():
         SESSIONS.drop(other)
 
 
+def test_the_page_socket_analyses_only_the_parts_its_answer_reads():
+    """A scenario request whose parts read no optional analysis part is analysed without them
+    (``analysis_parts``: no eq. (29) simulation, no conflict); a panel asked for later that
+    reads them is built from the analysis with every part, the same as a POST's (issue 33)."""
+    from app.services import CACHE, canonical_key
+    from app.views.page import PAGE_PARTS
+    from engine.results import ALL_PARTS
+
+    sid, other = "test-lean", "test-lean-post"
+    scenario = {"body": {"M4": 6.37}}
+    sc = scenario_from_dict(scenario)
+    try:
+        with (
+            TestClient(create_app(Settings())) as client,
+            client.websocket_connect(f"/api/v1/ui/session/{sid}/ws") as ws,
+        ):
+            assert ws.receive_json()["type"] == "viewer"
+            msg = {"type": "scenario", "scenario": scenario, "seq": 1, "max_points": 120}
+            ws.send_json({**msg, "parts": ["fig7", "torque_speed.tau5"]})
+            body = ws.receive_json()["body"]
+            assert set(body["panels"]) == {"fig7"}
+            assert CACHE.lookup(sc, parts=PAGE_PARTS).parts == PAGE_PARTS
+            assert CACHE.lookup(sc) is None  # the full result is not there yet
+            assert ws.receive_json()["type"] == "scene"
+            asked = ["fig11", "phase", "feet"]
+            ws.send_json({"type": "parts", "rev": 1, "parts": asked})
+            got = ws.receive_json()["body"]
+            assert CACHE.lookup(sc).parts == ALL_PARTS
+            whole = client.post(
+                f"/api/v1/ui/session/{other}/scenario?max_points=120",
+                json={"scenario": scenario, "seq": 1},
+            ).json()
+            for name in asked:
+                assert got["panels"][name] == whole["panels"][name], name
+                assert got["digests"][name] == whole["digests"][name], name
+            assert body["panels"]["fig7"] == whole["panels"]["fig7"]
+            for key in ("verdicts", "paper", "timeline", "sizing"):
+                assert body[key] == whole[key], key
+            same = set(body["summary"]) - {"timing_ms"}
+            assert same == set(whole["summary"]) - {"timing_ms"}
+            assert {k: body["summary"][k] for k in same} == {k: whole["summary"][k] for k in same}
+            assert canonical_key(sc) == CACHE.lookup(sc).key
+    finally:
+        SESSIONS.drop(sid)
+        SESSIONS.drop(other)
+
+
 def _agreed_extensions(live) -> str | None:
     from websockets.sync.client import connect
 

@@ -11,10 +11,11 @@ from collections.abc import Iterable
 from typing import Any
 
 from app.services import PLAYBACK_STEPS
-from app.views.figures import PANELS
+from app.views.figures import PANEL_PARTS, PANELS
 from app.views.figures.style import ACTUATOR_LABELS
 from app.views.text import executable, fmt, has_samples, has_trajectory, reason_text
 from engine.names import DRIVE_NAMES
+from engine.results import ALL_PARTS, SUMMARY_NEEDS
 
 
 def verdicts(r: dict) -> list[dict]:
@@ -334,14 +335,17 @@ def page_payload(r: dict, max_points: int = 400) -> dict:
 def page_base(r: dict) -> dict:
     """What every answer to the page carries: verdicts, tables, the timeline, the summary and
     the sizing table; the panels and the torque–speed planes (``LAZY_PARTS``) are built one
-    by one, for the page to ask for those it shows first (issue 33)."""
+    by one, for the page to ask for those it shows first (issue 33). The summary leaves out
+    what the page does not show: the keys of optional analysis parts (``SUMMARY_NEEDS``: the
+    page analyses without them, ``PAGE_PARTS``) and ``stage1_peak_ratio``."""
+    hidden = {"stage1_peak_ratio", *SUMMARY_NEEDS}
     out = {
         "verdicts": verdicts(r),
         "paper": paper_rows(r),
         "mobility": mobility_rows(r),
         "timeline": timeline(r),
         "scenario": r["scenario"],
-        "summary": {k: v for k, v in r["summary"].items() if k != "stage1_peak_ratio"},
+        "summary": {k: v for k, v in r["summary"].items() if k not in hidden},
     }
     if r.get("sizing"):
         from app.views.sizing_table import sizing_table
@@ -371,3 +375,15 @@ def torque_speed(r: dict, max_points: int, actuators: Iterable[str] | None = Non
 PLANE = "torque_speed."
 #: Every part the page may ask for by name: each panel and each drive's plane.
 LAZY_PARTS = (*PANELS, *(PLANE + a for a in DRIVE_NAMES))
+
+#: The analysis parts (``engine.results.PARTS``) that every answer to the page reads: its base
+#: (``page_base``), the torque–speed planes and every panel read ``details``.
+PAGE_PARTS = frozenset({"details"})
+
+
+def analysis_parts(names: Iterable[str] | None) -> frozenset[str]:
+    """The analysis parts an answer with the parts ``names`` (``LAZY_PARTS``; ``None``: all of
+    them) reads: ``PAGE_PARTS`` and each panel's ``PANEL_PARTS``."""
+    if names is None:
+        return ALL_PARTS
+    return PAGE_PARTS.union(*(PANEL_PARTS.get(n, ()) for n in names))

@@ -8,15 +8,16 @@ reaped after ``IDLE_S``.
 
 ``prepare_scenario`` is the service behind ``POST /api/v1/ui/session/{id}/scenario`` and the
 scenario requests on the page's socket: it reads the scenario through the REST door
-(``app.services.scenario_of``: ``ScenarioIn``, then the engine), runs the cached analysis (the
-same as the REST API; the cache entry carries the scenario's canonical key, computed once, which
-keys the payloads and frames made from it), builds the page payload (``app.views.page``: its
-base and the parts the page named, ``PagePayload``; the session keeps it, for the parts the page
-asks for later, ``parts_of``) and returns it with a ``show()`` that builds the playback frames
-and puts them in the paired viser client. Per session the requests are serialised and a request
-that a newer one has overtaken returns ``None`` without touching the scene (latest value wins).
-Both call ``show()`` after the answer is sent: the page starts drawing its plots while the
-frames are built and the scene updates, instead of waiting for them first.
+(``app.services.scenario_of``: ``ScenarioIn``, then the engine), runs the cached analysis (the REST
+API's cache, with only the optional analysis parts the answer reads: ``analysis_parts``, the others
+computed when a part asked for later reads them; the cache entry carries the scenario's canonical
+key, computed once, which keys the payloads and frames made from it), builds the page payload
+(``app.views.page``: its base and the parts the page named, ``PagePayload``; the session keeps it,
+for the parts the page asks for later, ``parts_of``) and returns it with a ``show()`` that builds
+the playback frames and puts them in the paired viser client. Per session the requests are
+serialised and a request that a newer one has overtaken returns ``None`` without touching the scene
+(latest value wins). Both call ``show()`` after the answer is sent: the page starts drawing its
+plots while the frames are built and the scene updates, instead of waiting for them first.
 """
 
 from __future__ import annotations
@@ -36,8 +37,8 @@ import orjson
 from app.config import MAX_POINTS
 from app.scene.frames import Frames, build_frames
 from app.services import CACHE, CacheEntry, scenario_of
-from app.views.figures import PANELS
-from app.views.page import LAZY_PARTS, PLANE, page_base, torque_speed
+from app.views.figures import PANEL_PARTS, PANELS
+from app.views.page import LAZY_PARTS, PLANE, analysis_parts, page_base, torque_speed
 
 IDLE_S = 120.0
 
@@ -178,23 +179,34 @@ class PagePayload:
     base (``page_base``: verdicts, tables, summary) and each of ``LAZY_PARTS`` (a panel's
     Plotly spec, a drive's torque–speed plane), each built and serialised once, when first
     asked for. A panel's spec comes with a digest: the page skips redrawing a panel whose digest it
-    already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as they are)."""
+    already shows (a change of μ, say, leaves figs. 7, 8, 11, 12 as they are). The entry may
+    lack optional analysis parts a panel reads (``PANEL_PARTS``): that panel is built from the
+    scenario's entry with every part (``CACHE.entry``), computed then if need be."""
 
-    def __init__(self, arrays: dict, max_points: int) -> None:
-        self._arrays, self._max_points = arrays, max_points
+    def __init__(self, entry: CacheEntry, max_points: int) -> None:
+        self._entry, self._max_points = entry, max_points
         self._base: dict | None = None
         self._parts: dict[str, bytes] = {}
         self._lock = threading.Lock()
+
+    def _arrays(self, name: str = "") -> dict:
+        """The result's arrays form that part ``name`` can be built from (``""``: the base)."""
+        entry = self._entry
+        if not PANEL_PARTS.get(name, frozenset()) <= entry.parts:
+            entry = CACHE.entry(entry.analysis.scenario, key=entry.key)[0]
+            self._entry = entry  # the same numbers, with every part (engine.pipeline.analyze)
+        return entry.arrays
 
     def _part(self, name: str) -> bytes:
         with self._lock:
             body = self._parts.get(name)
         if body is None:
+            arrays = self._arrays(name)
             if name.startswith(PLANE):
                 actuator = name[len(PLANE) :]
-                spec = torque_speed(self._arrays, self._max_points, [actuator])[actuator]
+                spec = torque_speed(arrays, self._max_points, [actuator])[actuator]
             else:
-                spec = PANELS[name](self._arrays, self._max_points)
+                spec = PANELS[name](arrays, self._max_points)
             body = orjson.dumps(spec, option=orjson.OPT_SERIALIZE_NUMPY)
             with self._lock:
                 self._parts[name] = body
@@ -205,7 +217,7 @@ class PagePayload:
         ``torque_speed``, the planes named (``PLANE`` + actuator) that the result has, as
         ``orjson.Fragment``s."""
         out: dict[str, Any] = {"panels": {}, "digests": {}}
-        sized = (self._arrays.get("sizing") or {}).get("actuators", {})
+        sized = (self._arrays().get("sizing") or {}).get("actuators", {})
         for name in names:
             if name.startswith(PLANE):
                 if name[len(PLANE) :] in sized:
@@ -221,13 +233,13 @@ class PagePayload:
         """The answer to a scenario request: the base and the parts in ``names`` (``None``:
         all of them, the whole ``page_payload``)."""
         if self._base is None:
-            self._base = page_base(self._arrays)
+            self._base = page_base(self._arrays())
         parts = self.parts(self._every() if names is None else names)
         return orjson.dumps({**self._base, **parts}, option=orjson.OPT_SERIALIZE_NUMPY)
 
     def _every(self) -> list[str]:
         """Every part of this result: the panels and the planes of its sized actuators."""
-        sized = (self._arrays.get("sizing") or {}).get("actuators", {})
+        sized = (self._arrays().get("sizing") or {}).get("actuators", {})
         return [*PANELS, *(PLANE + a for a in sized)]
 
 
@@ -246,7 +258,7 @@ def check_parts(names: Any) -> list[str] | None:
 
 def payload_of(entry: CacheEntry, max_points: int = MAX_POINTS) -> tuple[PagePayload, bool]:
     """The page payload of a cache entry (kept under the entry's key) and whether it was."""
-    return PAYLOADS.get((entry.key, max_points), lambda: PagePayload(entry.arrays, max_points))
+    return PAYLOADS.get((entry.key, max_points), lambda: PagePayload(entry, max_points))
 
 
 def parts_of(sid: str, rev: int, names: list[str]) -> bytes | None:
@@ -280,7 +292,8 @@ def prepare_scenario(
         if seq < s.latest_seq:
             return None
         t0 = time.perf_counter()
-        entry = CACHE.entry(scenario_of(data))[0]
+        # the analysis parts this answer reads; the others when a part asked later reads them
+        entry = CACHE.entry(scenario_of(data), parts=analysis_parts(parts))[0]
         t_analysis = time.perf_counter()
         payload, hit = payload_of(entry, max_points)
         body = payload.body(parts)

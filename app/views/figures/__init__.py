@@ -55,6 +55,7 @@ __all__ = [
     "MESSAGE_CHARS",
     "NOTE_CHARS",
     "PANELS",
+    "PANEL_PARTS",
     "Spec",
     "_plotly_text",
     "_two_lines",
@@ -83,6 +84,15 @@ PANELS = {
     "phase": phase_spec,
     "stage3": stage3_spec,
     "cycle": cycle_spec,
+}
+
+#: The optional parts of the analysis (``engine.results.PARTS``) that each panel reads beyond
+#: ``details``, which every view of the page reads (``app.views.page.PAGE_PARTS``); a panel not
+#: named here reads none (the raster of ``region.consistency`` is drawn by none of them).
+PANEL_PARTS: dict[str, frozenset[str]] = {
+    "fig11": frozenset({"simulation", "conflict"}),
+    "feet": frozenset({"conflict"}),
+    "phase": frozenset({"conflict"}),
 }
 
 

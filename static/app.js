@@ -385,17 +385,14 @@
   const lazyParts = () => [...PANELS.map((p) => p.id), ...(S.planeActuator ? [S.planePart()] : [])];
   const has = (data, id) => !id.startsWith(PLANE) ? !!data.panels[id] : !data.sizing || !!data.torque_speed?.[id.slice(PLANE.length)];
 
-  // The drive plane counts only in view (drives.js asks for it when it comes into view).
-  const partElement = (id) => id.startsWith(PLANE) ? document.querySelector("[data-part='torque_speed']") : document.getElementById("plot-" + id);
+  // The parts near the view as the observers last reported them (nearObserver below, drives.js
+  // for its plane, which counts only in view): reading the panels' boxes at each request forced
+  // a layout of the whole page before the request went out (issue 33).
+  const near = new Set();
   function partsNear() {
-    const vh = window.innerHeight;
-    return lazyParts().filter((id) => {
-      const e = partElement(id);
-      if (!e) return false;
-      const r = e.getBoundingClientRect();
-      const near = id.startsWith(PLANE) ? 0 : NEAR * vh;
-      return r.height > 0 && r.bottom > -near && r.top < vh + near;
-    });
+    const ids = PANELS.map((p) => p.id).filter((id) => near.has(id));
+    if (S.planeActuator && S.planeInView?.()) ids.push(S.planePart());
+    return ids;
   }
 
   function requestParts(ids) {
@@ -432,7 +429,11 @@
   }
 
   const nearObserver = new IntersectionObserver((entries) => {
-    const ids = entries.filter((e) => e.isIntersecting).map((e) => e.target.dataset.part || e.target.id.slice(5));
+    const ids = [];
+    for (const e of entries) {
+      const id = e.target.id.slice(5); // plot-<panel>
+      if (e.isIntersecting) { near.add(id); ids.push(id); } else near.delete(id);
+    }
     if (ids.length) requestParts(ids);
   }, { rootMargin: `${NEAR * 100}% 0px` });
 

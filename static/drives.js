@@ -15,6 +15,7 @@
   const D = { catalogue: null, actuator: "tau5" };
   window.exoDrives = D; // for tests
   window.exo.planeActuator = () => D.actuator; // the plane app.js fetches as a part
+  window.exo.planeInView = () => D.inView; // ... with a scenario's answer when in view
 
   const style = document.createElement("style");
   style.textContent = `

@@ -373,12 +373,14 @@
     }
     W.refreshSaved();
   });
-  // The address bar follows the scenario when the page is idle: history.replaceState cost
-  // 3-15 ms of each slider change in Chromium (issue 33); "Copy link" writes it at once.
-  let urlQueued = false;
+  // The address bar follows the scenario once the page has shown none for URL_QUIET_MS, when
+  // it is idle: history.replaceState cost 3-15 ms of each slider change in Chromium, and its
+  // idle callback still ran between the changes of a drag (issue 33); "Copy link" writes it
+  // at once.
+  const URL_QUIET_MS = 300;
+  let urlTimer = null;
   window.addEventListener("exo:rendered", () => {
-    if (urlQueued) return;
-    urlQueued = true;
-    requestIdleCallback(() => { urlQueued = false; updateUrl(); }, { timeout: 1000 });
+    clearTimeout(urlTimer);
+    urlTimer = setTimeout(() => requestIdleCallback(updateUrl, { timeout: 1000 }), URL_QUIET_MS);
   });
 })();

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from .catalogue import LINEAR_ACTUATORS, Catalogue, Entry, load_catalogue
 from .drives import Limits
@@ -295,34 +296,126 @@ def _checks(name: str, a: dict[str, Any], d: Drive, s: Series) -> tuple[list[Rea
     return failed, unrated
 
 
+@njit(cache=True)
+def _block(x: np.ndarray, lo: int, n: int) -> float:
+    """numpy's pairwise sum of x[lo : lo + n], n ≤ 128: below 8 terms one by one from −0.0,
+    else eight interleaved partial sums joined as a tree, then the remainder one by one."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += x[i]
+        return res
+    r0, r1, r2, r3, r4, r5, r6, r7 = x[lo : lo + 8]
+    i = 8
+    while i < n - n % 8:
+        j = lo + i
+        r0, r1, r2, r3 = r0 + x[j], r1 + x[j + 1], r2 + x[j + 2], r3 + x[j + 3]
+        r4, r5, r6, r7 = r4 + x[j + 4], r5 + x[j + 5], r6 + x[j + 6], r7 + x[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += x[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise(x: np.ndarray, lo: int, n: int, todo: np.ndarray, vals: np.ndarray) -> float:
+    """numpy's pairwise sum of x[lo : lo + n] (``np.sum``'s grouping): above 128 terms the sum
+    of the two halves, the first a multiple of 8 long, down to ``_block``s — without recursion
+    (numba's cache does not load it): ``todo`` (2, D) int and ``vals`` (D,) hold the halves
+    pending (start, length; length −1: join the last two sums) and the sums formed (D = 64
+    serves any length)."""
+    if n <= 128:
+        return _block(x, lo, n)
+    todo[0, 0], todo[1, 0], top, nv = lo, n, 1, 0
+    while top:
+        top -= 1
+        at, m = todo[0, top], todo[1, top]
+        if m < 0:  # both halves summed: join them
+            nv -= 1
+            vals[nv - 1] = vals[nv - 1] + vals[nv]
+        elif m <= 128:
+            vals[nv] = _block(x, at, m)
+            nv += 1
+        else:  # the halves' sums, then their join
+            m2 = m // 2
+            m2 -= m2 % 8
+            todo[1, top] = -1
+            todo[0, top + 1], todo[1, top + 1] = at + m2, m - m2
+            todo[0, top + 2], todo[1, top + 2] = at, m2
+            top += 3
+    return vals[0]
+
+
+@njit(cache=True, error_model="numpy")
+def _needs(
+    t: np.ndarray, tau: np.ndarray, om: np.ndarray, stage: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``needs``' arithmetic on the rows of τ, ω (A, N) on the samples t (N,) in the stages
+    ``stage`` (N,): the samples of the peak |τ|, |ω|, |P| and the peaks (3, A) (the first
+    extreme, a NaN first), 2·∫ max(P, 0) of each stage (S, A) (``segment_work``'s segments
+    halved and summed), W+ and ∫ P (A,) summed stage by stage from 0.0, and ∫ τ² (A,) (``rms``'s
+    trapezoid). Compiled (numba): one pass per row instead of ~40 array operations, in their
+    arithmetic and numpy's summation (``_pairwise`` from 0.0; ``np.maximum`` the later value on
+    a tie)."""
+    A, N = tau.shape
+    cuts = [0]
+    for i in range(N - 1):
+        if stage[i + 1] != stage[i]:
+            cuts.append(i + 1)
+    cuts.append(N)
+    S = len(cuts) - 1
+    at, peak = np.zeros((3, A), np.int64), np.empty((3, A))
+    w_stage, w_pos, w_net, sq_int = np.empty((S, A)), np.zeros(A), np.zeros(A), np.empty(A)
+    pos, net, sq = np.empty(max(N - 1, 0)), np.empty(max(N - 1, 0)), np.empty(max(N - 1, 0))
+    todo, vals = np.empty((2, 64), np.int64), np.empty(64)  # ``_pairwise``'s
+    for r in range(A):
+        b0, b1, b2 = abs(tau[r, 0]), abs(om[r, 0]), abs(tau[r, 0] * om[r, 0])  # the peaks
+        k0 = k1 = k2 = 0  # and their samples: the first largest, a first NaN for good
+        for i in range(N - 1):
+            dt = t[i + 1] - t[i]
+            ta, tb, oa, ob = tau[r, i], tau[r, i + 1], om[r, i], om[r, i + 1]
+            a, b = ta * oa, tb * ob
+            if (a > 0) != (b > 0):  # P crosses zero: the part above it
+                seg = a * a / (a - b) if a > b else (b * b / (b - a) if b > a else 0.0)
+            else:  # the trapezoid of max(P, 0)
+                seg = (b if b > 0 or np.isnan(b) else 0.0) + (a if a > 0 or np.isnan(a) else 0.0)
+            pos[i], net[i] = seg * dt, (b + a) * dt
+            sq[i] = 0.5 * (tb * tb + ta * ta) * dt
+            v0, v1, v2 = abs(tb), abs(ob), abs(b)
+            if v0 > b0 or (v0 != v0 and b0 == b0):
+                b0, k0 = v0, i + 1
+            if v1 > b1 or (v1 != v1 and b1 == b1):
+                b1, k1 = v1, i + 1
+            if v2 > b2 or (v2 != v2 and b2 == b2):
+                b2, k2 = v2, i + 1
+        at[0, r], at[1, r], at[2, r] = k0, k1, k2
+        peak[0, r], peak[1, r], peak[2, r] = b0, b1, b2
+        for k in range(S):
+            lo, n = cuts[k], cuts[k + 1] - 1 - cuts[k]
+            w_stage[k, r] = 0.5 * (0.0 + _pairwise(pos, lo, n, todo, vals))
+            w_pos[r] += w_stage[k, r]
+            w_net[r] += 0.5 * (0.0 + _pairwise(net, lo, n, todo, vals))
+        sq_int[r] = 0.0 + _pairwise(sq, 0, N - 1, todo, vals)
+    return at, peak, w_stage, w_pos, w_net, sq_int
+
+
 def needs(g: Group) -> dict[str, dict[str, Any]]:
     """Peak |τ| (with its sample ``peak_k``), RMS τ, peak |ω|, peak |P| (with their times), W±
-    of each actuator of the group ``g`` (computed together), and W+ of each stage
+    of each actuator of the group ``g`` (computed together, ``_needs``), and W+ of each stage
     (``stage_work``, ``g.stages`` order). W± are summed stage by stage (the stages meet at one
     shared instant): a stage without power (the held legs of stage 2) adds exactly 0, so an
     actuator's work does not depend on whether its stage-2 torques were computed
     (``engine.results.PARTS``)."""
-    t, tau, om = g.t, g.tau, g.omega
-    p = tau * om
-    dt = np.diff(t)
-    pos, net = segment_work(dt, p), (p[:, 1:] + p[:, :-1]) * dt  # 2·∫ on every segment
-    cuts = np.flatnonzero(np.diff(g.stage)) + 1  # the stages follow one another
-    w_stage = []
-    w_pos, w_net = np.zeros(len(g.names)), np.zeros(len(g.names))
-    for lo, hi in zip([0, *cuts], [*cuts, t.size], strict=True):  # a stage's own segments
-        w_stage.append(0.5 * np.sum(pos[:, lo : hi - 1], axis=-1))
-        w_pos += w_stage[-1]
-        w_net += 0.5 * np.sum(net[:, lo : hi - 1], axis=-1)
-    rows = np.arange(len(g.names))
-    at = [np.abs(x).argmax(axis=1) for x in (tau, om, p)]
-    peak, peak_speed, peak_power = (
-        np.abs(x[rows, k]).tolist() for x, k in zip((tau, om, p), at, strict=True)
-    )
+    t = g.t
+    at, peaks, w_stage, w_pos, w_net, sq_int = _needs(t, g.tau, g.omega, g.stage)
+    peak, peak_speed, peak_power = peaks.tolist()
     peak_k = at[0].tolist()
-    peak_t, peak_speed_t, peak_power_t = (t[k].tolist() for k in at)
-    root, w_plus = rms(t, tau, dt).tolist(), w_pos.tolist()
+    peak_t, peak_speed_t, peak_power_t = t[at].tolist()
+    root, w_plus = np.sqrt(sq_int / (t[-1] - t[0])).tolist(), w_pos.tolist()
     w_minus = [min(0.0, w) for w in (w_net - w_pos).tolist()]  # ∫p − W+
-    per_stage = list(zip(*(w.tolist() for w in w_stage), strict=True))
+    per_stage = list(zip(*w_stage.tolist(), strict=True))
     return {
         n: {
             "peak": peak[i],

@@ -18,7 +18,7 @@ from engine.model import full_model
 from engine.params import ACTUATOR_NAMES, Drive, Scenario, scenario_from_dict
 from engine.pipeline import analyze
 from engine.presets import lumbar_actuator
-from engine.sizing import positive_work
+from engine.sizing import Group, needs, positive_work, rms, segment_work
 from engine.stage1 import ACTUATED
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
@@ -206,6 +206,70 @@ def test_exact_positive_work_of_a_line_through_zero() -> None:
     """p from −1 to 3 over 1 s: ∫ max(p, 0) = ½·(3/4)·3 = 1.125 (the trapezoid of the clipped
     samples gives 1.5)."""
     assert positive_work(np.array([0.0, 1.0]), np.array([-1.0, 3.0])) == pytest.approx(1.125)
+
+
+def _needs_by_arrays(g: Group) -> dict:
+    """``needs`` as array operations (``segment_work``, ``rms``, numpy's sums and argmax): the
+    compiled kernel's reference."""
+    t, tau, om = g.t, g.tau, g.omega
+    p, dt = tau * om, np.diff(t)
+    pos, net = segment_work(dt, p), (p[:, 1:] + p[:, :-1]) * dt
+    cuts = np.flatnonzero(np.diff(g.stage)) + 1
+    w_stage, w_pos, w_net = [], np.zeros(len(g.names)), np.zeros(len(g.names))
+    for lo, hi in zip([0, *cuts], [*cuts, t.size], strict=True):
+        w_stage.append(0.5 * np.sum(pos[:, lo : hi - 1], axis=-1))
+        w_pos += w_stage[-1]
+        w_net += 0.5 * np.sum(net[:, lo : hi - 1], axis=-1)
+    rows = np.arange(len(g.names))
+    at = [np.abs(x).argmax(axis=1) for x in (tau, om, p)]
+    peaks = [np.abs(x[rows, k]) for x, k in zip((tau, om, p), at, strict=True)]
+    return {
+        "at": np.array(at),
+        "peaks": np.array(peaks),
+        "times": t[np.array(at)],
+        "rms": rms(t, tau, dt),
+        "w_pos": w_pos,
+        "w_minus": np.array([min(0.0, w) for w in (w_net - w_pos).tolist()]),
+        "w_stage": np.array(w_stage),
+    }
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_needs_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """``needs`` (the compiled ``_needs``) against the array version on random rows with zeros,
+    signed zeros, NaN, zero crossings and ties, one to three stages of 1–1500 samples: every
+    figure bit for bit (numpy's pairwise sums, the first extreme, the first NaN)."""
+    rng = np.random.default_rng(seed)
+    sizes = rng.integers(1, 1500, size=rng.integers(1, 4))
+    sizes[0] += 1
+    n = int(sizes.sum())
+    t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
+    stage = np.repeat(np.arange(1, sizes.size + 1), sizes)
+    tau, om = (rng.choice([-2.0, 2.0, 0.5], size=(9, n)) * rng.normal(size=(9, n)) for _ in "ab")
+    for x in (tau, om):
+        x[rng.random(x.shape) < 0.1] = 0.0
+        x[rng.random(x.shape) < 0.05] = -0.0
+        x[1] = np.round(x[1])  # ties of the peak
+        x[2, :3] = -0.0
+    tau[3, rng.integers(n)] = np.nan
+    om[4, rng.integers(n, size=2)] = np.nan
+    tau[5] = 0.0
+    om[6, 0] = np.nan
+    names = tuple(f"a{i}" for i in range(9))
+    g = Group(names, t, stage, ("stage1",), tau, om, np.zeros_like(tau))
+    got, want = needs(g), _needs_by_arrays(g)
+    cols = {k: np.array([[got[n][k]] for n in names])[:, 0] for k in got[names[0]]}
+    for key, have in (
+        ("at", np.array([cols["peak_k"]])),
+        ("peaks", np.array([cols["peak"], cols["peak_speed"], cols["peak_power"]])),
+        ("times", np.array([cols["peak_t"], cols["peak_speed_t"], cols["peak_power_t"]])),
+        ("rms", cols["rms"]),
+        ("w_pos", cols["positive_work"]),
+        ("w_minus", cols["negative_work"]),
+        ("w_stage", cols["stage_work"].T),
+    ):
+        ref = want[key][:1] if key == "at" else want[key]
+        assert have.tobytes() == np.asarray(ref, dtype=have.dtype).tobytes(), key
 
 
 def test_efficiency_scales_energy_and_regeneration(paper) -> None:

@@ -443,23 +443,25 @@ MARGINS = (
 )
 
 
-#: ``_kind_table``'s tables by kind, with the catalogue they were formed from.
-_KIND_TABLES: dict[bool, tuple[Catalogue, list[Entry], np.ndarray, np.ndarray]] = {}
+#: ``_kind_table``'s rows by kind, with the catalogue they were formed from.
+_KIND_TABLES: dict[bool, tuple[Catalogue, list[tuple[Entry, list[float | None]]]]] = {}
 
 
-def _kind_table(linear: bool) -> tuple[list[Entry], np.ndarray, np.ndarray]:
-    """The catalogue's drives of one kind (linear or rotary), whether each rates each figure of
-    ``MARGINS`` and that rating (0 where not rated), (E, 4) each: formed once per catalogue
-    (``load_catalogue`` reads the shipped one once)."""
+def _kind_table(linear: bool) -> list[tuple[Entry, list[float | None]]]:
+    """The catalogue's drives of one kind (linear or rotary), each with its rating of each
+    figure of ``MARGINS`` (None: not rated): formed once per catalogue (``load_catalogue``
+    reads the shipped one once)."""
     cat = load_catalogue()
     hit = _KIND_TABLES.get(linear)
     if hit is None or hit[0] is not cat:
         kind = [e for e in cat.entries.values() if e.kind == ("linear" if linear else "rotary")]
-        shape = (len(kind), len(MARGINS))
-        rated = np.array([[e.figures[f] is not None for _, f, _ in MARGINS] for e in kind], bool)
-        rating = np.array([[e.figures[f] or 0.0 for _, f, _ in MARGINS] for e in kind], float)
-        hit = _KIND_TABLES[linear] = (cat, kind, rated.reshape(shape), rating.reshape(shape))
-    return hit[1], hit[2], hit[3]
+        rows = [(e, [_figure(e.figures[f]) for _, f, _ in MARGINS]) for e in kind]
+        hit = _KIND_TABLES[linear] = (cat, rows)
+    return hit[1]
+
+
+def _figure(x: float | None) -> float | None:
+    return None if x is None else float(x)
 
 
 def candidates(
@@ -467,25 +469,27 @@ def candidates(
 ) -> dict[str, tuple[list[dict[str, Any]], str | None]]:
     """Per actuator of ``all_needs`` (``needs``): the catalogue's drives of its kind that meet
     every rated need, with their margins rating/need − 1 (None: not rated; inf for no need),
-    and the lightest of them with a known mass. All the actuators of a kind at once."""
+    and the lightest of them with a known mass. A handful of numbers each: plain floats."""
     out = {}
     keys = ("id", *(m for m, _, _ in MARGINS))
-    for linear in (False, True):
-        names = [n for n in all_needs if (n in LINEAR_ACTUATORS) == linear]
-        if not names:
-            continue
-        kind, rated, rating = _kind_table(linear)
-        need = np.array([[all_needs[n][k] for _, _, k in MARGINS] for n in names])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            margin = np.where(need[:, None] > 0, rating[None] / need[:, None] - 1, np.inf)
-        fits = (~rated[None] | (margin >= -REL)).all(axis=2)
-        # each margin as a Python float, None where not rated, for every (actuator, drive)
-        shown = np.where(rated[None], margin.astype(object), None).tolist()
-        for i, n in enumerate(names):
-            js = np.flatnonzero(fits[i]).tolist()
-            found = [dict(zip(keys, (kind[j].id, *shown[i][j]), strict=True)) for j in js]
-            masses = {kind[j].id: kind[j].mass for j in js if kind[j].mass is not None}
-            out[n] = (found, min(masses, key=masses.get) if masses else None)  # type: ignore[arg-type]
+    for name, a in all_needs.items():
+        need = [a[k] for _, _, k in MARGINS]
+        found, masses = [], {}
+        for e, ratings in _kind_table(name in LINEAR_ACTUATORS):
+            shown: list[float | None] = []
+            for rating, x in zip(ratings, need, strict=True):
+                if rating is None:
+                    shown.append(None)
+                    continue
+                margin = rating / x - 1 if x > 0 else math.inf
+                if not margin >= -REL:
+                    break
+                shown.append(margin)
+            else:
+                found.append(dict(zip(keys, (e.id, *shown), strict=True)))
+                if e.mass is not None:
+                    masses[e.id] = e.mass
+        out[name] = (found, min(masses, key=masses.get) if masses else None)  # type: ignore[arg-type]
     return out
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.integrate import cumulative_simpson
 
 from .. import explain
@@ -139,17 +140,33 @@ def saddle_solution(co: Coefficients, sing: float) -> Affine | None:
     )
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _hermite(
+    x: np.ndarray, y: np.ndarray, dy: np.ndarray, at: np.ndarray, k: np.ndarray
+) -> np.ndarray:
+    """``hermite``'s arithmetic at each of ``at`` on the interval after x[k] (k clipped to
+    0 … K − 2 here). Compiled (numba): one pass instead of ~20 array operations, in their
+    arithmetic."""
+    out = np.empty(at.size)
+    last = x.size - 2
+    for i in range(at.size):
+        j = min(max(k[i], 0), last)
+        x0, y0, d0, x1, y1, d1 = x[j], y[j], dy[j], x[j + 1], y[j + 1], dy[j + 1]
+        h = x1 - x0
+        u = (at[i] - x0) / h
+        v = 1.0 - u
+        out[i] = v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * (
+            (3.0 - 2.0 * u) * y1 - v * h * d1
+        )
+    return out
+
+
 def hermite(x: np.ndarray, y: np.ndarray, dy: np.ndarray, at: np.ndarray) -> np.ndarray:
     """The cubic Hermite interpolant of y (K,) with slopes dy (K,) on the increasing x (K,) at
     ``at`` (N,) inside [x0, x_K] (``scipy.interpolate.CubicHermiteSpline``'s values to
-    rounding), formed on the intervals that hold ``at`` only."""
-    k = np.clip(np.searchsorted(x, at, side="right") - 1, 0, x.size - 2)
-    x0, y0, d0 = x.take(k), y.take(k), dy.take(k)
-    x1, y1, d1 = x.take(k + 1), y.take(k + 1), dy.take(k + 1)
-    h = x1 - x0
-    u = (at - x0) / h
-    v = 1.0 - u
-    return v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * ((3.0 - 2.0 * u) * y1 - v * h * d1)
+    rounding), formed on the intervals that hold ``at`` only (``_hermite``)."""
+    k = np.searchsorted(x, at, side="right") - 1
+    return _hermite(*(np.ascontiguousarray(a, dtype=float) for a in (x, y, dy, at)), k)
 
 
 def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[np.ndarray, ...]:

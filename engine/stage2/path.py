@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .. import dynamics, kinematics
 from ..model import ChainModel, reduced_model
@@ -14,17 +15,42 @@ from ..planning import Stage2Plan, plan_stage2
 from ..stage1 import check_crutch_travel, crutch_ik
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _fractions(grid: np.ndarray, s: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """``lerp``'s interval of each s after grid[k] (k clipped to 0 … K − 2, in place) and its
+    fraction in [0, 1] (``np.clip``'s: a NaN kept, a tie the value's). Compiled (numba): one
+    pass instead of ~8 array operations."""
+    f = np.empty(s.size)
+    last = grid.size - 2
+    for i in range(s.size):
+        j = min(max(k[i], 0), last)
+        k[i] = j
+        x = (s[i] - grid[j]) / (grid[j + 1] - grid[j])
+        f[i] = 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+    return f
+
+
+@njit(cache=True)
+def _between(y: np.ndarray, k: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """y (K, m) linear between rows k and k + 1 at the fractions f (N,): lo + f·(hi − lo).
+    Compiled (numba): one pass instead of four array operations."""
+    out = np.empty((k.size, y.shape[1]))
+    for i in range(k.size):
+        for j in range(y.shape[1]):
+            lo = y[k[i], j]
+            out[i, j] = lo + f[i] * (y[k[i] + 1, j] - lo)
+    return out
+
+
 def lerp(grid: np.ndarray, s: np.ndarray, *ys: np.ndarray) -> list[np.ndarray]:
     """Each ``y`` of ``ys`` (K, …) given on the increasing ``grid`` (K,), linear between its
-    points, at s (N,) (clipped to the grid's ends)."""
-    k = np.clip(np.searchsorted(grid, s) - 1, 0, grid.size - 2)
-    k1 = k + 1
-    f = np.clip((s - grid[k]) / (grid[k1] - grid[k]), 0.0, 1.0)
+    points, at s (N,) (clipped to the grid's ends; ``_fractions``, ``_between``)."""
+    k = np.searchsorted(grid, s) - 1
+    f = _fractions(np.asarray(grid, dtype=float), np.asarray(s, dtype=float), k)
     out = []
     for y in ys:
-        lo = y.take(k, axis=0)
-        fy = f.reshape(f.shape + (1,) * (y.ndim - 1))
-        out.append(lo + fy * (y.take(k1, axis=0) - lo))
+        flat = np.asarray(y, dtype=float).reshape(y.shape[0], -1)
+        out.append(_between(flat, k, f).reshape((s.size, *y.shape[1:])))
     return out
 
 

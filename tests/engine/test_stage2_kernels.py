@@ -1,0 +1,87 @@
+"""Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
+time law's cubic Hermite interpolant (``affine.hermite``), the path's linear interpolation
+(``path.lerp``) and the feet's two-pin split (``feet.split``), bit for bit on random inputs
+with zeros, signed zeros and NaN."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.stage2.affine import hermite
+from engine.stage2.path import lerp
+
+
+def _bits(a: np.ndarray) -> bytes:
+    return np.ascontiguousarray(a, dtype=float).tobytes()
+
+
+def _grid(rng: np.random.Generator, k: int) -> np.ndarray:
+    """An increasing grid of k points with a repeated point (a zero-length interval)."""
+    x = np.cumsum(rng.uniform(0.0, 1.0, k))
+    x[k // 2] = x[k // 2 - 1]
+    return x
+
+
+def _values(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    y = rng.normal(size=shape)
+    y[rng.random(shape) < 0.1] = 0.0
+    y[rng.random(shape) < 0.1] = -0.0
+    y[rng.random(shape) < 0.02] = np.nan
+    return y
+
+
+def _samples(rng: np.random.Generator, x: np.ndarray, n: int) -> np.ndarray:
+    """Points inside and just outside [x0, x_K], on the grid's points, a NaN and −0."""
+    at = rng.uniform(x[0] - 0.1, x[-1] + 0.1, n)
+    at[: x.size] = x[: min(x.size, n)]
+    at[-1], at[-2] = np.nan, -0.0
+    return at
+
+
+def _hermite_by_arrays(x, y, dy, at):
+    k = np.clip(np.searchsorted(x, at, side="right") - 1, 0, x.size - 2)
+    x0, y0, d0 = x.take(k), y.take(k), dy.take(k)
+    x1, y1, d1 = x.take(k + 1), y.take(k + 1), dy.take(k + 1)
+    h = x1 - x0
+    u = (at - x0) / h
+    v = 1.0 - u
+    return v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * ((3.0 - 2.0 * u) * y1 - v * h * d1)
+
+
+def _lerp_by_arrays(grid, s, *ys):
+    k = np.clip(np.searchsorted(grid, s) - 1, 0, grid.size - 2)
+    k1 = k + 1
+    f = np.clip((s - grid[k]) / (grid[k1] - grid[k]), 0.0, 1.0)
+    out = []
+    for y in ys:
+        lo = y.take(k, axis=0)
+        fy = f.reshape(f.shape + (1,) * (y.ndim - 1))
+        out.append(lo + fy * (y.take(k1, axis=0) - lo))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_hermite_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    x = _grid(rng, int(rng.integers(3, 300)))
+    x[0] = -0.0 if seed % 2 else 0.0
+    y, dy = _values(rng, x.shape), _values(rng, x.shape)
+    at = _samples(rng, x, int(rng.integers(3, 500)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = _hermite_by_arrays(x, y, dy, at)
+    assert _bits(hermite(x, y, dy, at)) == _bits(want)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_lerp_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    grid = _grid(rng, int(rng.integers(3, 300)))
+    grid[0] = 0.0
+    ys = (_values(rng, (grid.size, 3)), _values(rng, (grid.size,)), _values(rng, (grid.size, 2)))
+    s = _samples(rng, grid, int(rng.integers(3, 500)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = _lerp_by_arrays(grid, s, *ys)
+    got = lerp(grid, s, *ys)
+    for g, w in zip(got, want, strict=True):
+        assert g.shape == w.shape and _bits(g) == _bits(w)

@@ -559,6 +559,42 @@ def _two_pin(
     return FeetSplit(tot, rear_fx, rear_fz, rear_cop, front_fx, front_fz, front_cop)
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _split(arch: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``split``'s arithmetic per sample of the arch wrench (K, 3), with its numbers ``c``:
+    the feet's weights added to the total (``feet_total``: Fz, My), Δx, Δz, m_f·g, W_r, the
+    fixed couples (lo_r, lo_f) taken off M for the thrust and (m_r, m_f) passed to the two-pin
+    balance (``_two_pin``), the rear and front ankle (x, z) and (p_ffx − A_fx)·m_f·g. Returns
+    the ``FeetSplit`` arrays. Compiled (numba): one pass instead of ~60 array operations, in
+    their arithmetic (every branch of the closed form's selection as ``np.where``'s)."""
+    add_z, sub_m, dx, dz, mg, W_r, lo_r, lo_f, m_r, m_f, r_x, r_z, f_x, f_z, f_m = c
+    K = arch.shape[0]
+    tot = np.empty((K, 3))
+    rear_fx, rear_fz, rear_cop = np.empty(K), np.empty(K), np.empty(K)
+    front_fx, front_fz, front_cop = np.empty(K), np.empty(K), np.empty(K)
+    for k in range(K):
+        Fx, Fz, M0 = arch[k, 0], arch[k, 1], arch[k, 2]
+        tot[k, 0], tot[k, 1], tot[k, 2] = Fx, Fz + add_z, M0 - sub_m
+        M = M0 - lo_r - lo_f
+        ok = tot[k, 1] > 0
+        rho = Fx / tot[k, 1] if ok else 0.0
+        H = rho * ((dz * rho * mg - M) / (dx - dz * rho) + mg)
+        R_eq = (dz * H - M) / dx
+        if not (ok and Fz - R_eq + W_r > 0 and R_eq + mg > 0):
+            if (dz * (0.0 * Fx) - M) / dx + mg <= 0:  # the front pulls at H = 0
+                H = 0.0
+            elif Fz - (dz * Fx - M) / dx + W_r <= 0:  # the rear pulls at H = Fx
+                H = Fx
+            else:
+                H = 0.5 * Fx
+        R = (dz * H - M0 + m_r + m_f) / dx
+        rear_fz[k], front_fz[k] = Fz - R + W_r, R + mg
+        rear_fx[k], front_fx[k] = Fx - H, H
+        rear_cop[k] = r_x - (r_z * rear_fx[k] + m_r) / rear_fz[k]
+        front_cop[k] = f_x + (f_m - f_z * H - m_f) / front_fz[k]
+    return tot, rear_fx, rear_fz, rear_cop, front_fx, front_fz, front_cop
+
+
 def split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
     """Both feet's forces under the passive two-pin rule, the thrust H = Fx_f chosen in closed
     form (MODEL.md N17): equal friction ratios Fx_i/Fz_i = ρ = Fx/Fz (total) where that leaves
@@ -566,31 +602,30 @@ def split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
     R_fz = (Δz ρ m_f g − M)/(Δx − Δz ρ) — else the foot that pulls gets no horizontal force
     (H = 0 if the front pulls at H = 0, H = Fx if the rear pulls at H = Fx), else H = Fx/2.
     Fixed ankle couples (a spring's, N-J10) enter as M − m_r − m_f and in the pressure
-    centres."""
-    tot = feet_total(geo, arch)
+    centres (``_two_pin``'s balance; ``_split``)."""
     (lo_r, hi_r), (lo_f, hi_f) = geo.ankle_moments
     assert lo_r == hi_r and lo_f == hi_f, "free ankle moments: moment_split"
-    Fx, Fz, M = arch.T
-    M = M - lo_r - lo_f
+    couples = (0.0, 0.0) if lo_r == 0 and lo_f == 0 else (lo_r, lo_f)  # as ``_two_pin`` gets
     dx, dz = geo.delta
     mg = geo.m_f * geo.g
-
-    def normals(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        Rfz = (dz * H - M) / dx  # (A_f − O) × R_f = M_arch with R_fx = H
-        return Fz - Rfz + geo.W_r, Rfz + mg  # rear, front
-
-    ok = tot[:, 1] > 0
-    rho = np.where(ok, tot[:, 0] / np.where(ok, tot[:, 1], 1.0), 0.0)
-    H_eq = rho * ((dz * rho * mg - M) / (dx - dz * rho) + mg)
-    rear_eq, front_eq = normals(H_eq)
-    H = np.where(
-        ok & (rear_eq > 0) & (front_eq > 0),
-        H_eq,
-        np.where(normals(0 * Fx)[1] <= 0, 0.0, np.where(normals(Fx)[0] <= 0, Fx, 0.5 * Fx)),
+    c = np.array(
+        [
+            geo.m_f * geo.g + geo.W_r,  # ``feet_total``'s
+            (geo.p_ff[0] - geo.rear[0]) * geo.m_f * geo.g,
+            dx,
+            dz,
+            mg,
+            geo.W_r,
+            lo_r,
+            lo_f,
+            *couples,
+            *geo.rear,
+            *geo.front,
+            (geo.p_ff[0] - geo.front[0]) * mg,
+        ],
+        dtype=float,
     )
-    if lo_r == 0 and lo_f == 0:
-        return _two_pin(geo, arch, H)
-    return _two_pin(geo, arch, H, lo_r, lo_f)
+    return FeetSplit(*_split(np.ascontiguousarray(arch, dtype=float), c))
 
 
 def moment_split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:

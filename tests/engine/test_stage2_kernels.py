@@ -5,9 +5,12 @@ with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, split
 from engine.stage2.affine import hermite
 from engine.stage2.path import lerp
 
@@ -85,3 +88,70 @@ def test_lerp_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
     got = lerp(grid, s, *ys)
     for g, w in zip(got, want, strict=True):
         assert g.shape == w.shape and _bits(g) == _bits(w)
+
+
+def _split_by_arrays(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
+    """``feet.split`` as array operations (its closed form, then ``_two_pin``)."""
+    tot = feet_total(geo, arch)
+    (lo_r, _), (lo_f, _) = geo.ankle_moments
+    Fx, Fz, M = arch.T
+    M = M - lo_r - lo_f
+    dx, dz = geo.delta
+    mg = geo.m_f * geo.g
+
+    def normals(H):
+        Rfz = (dz * H - M) / dx
+        return Fz - Rfz + geo.W_r, Rfz + mg
+
+    ok = tot[:, 1] > 0
+    rho = np.where(ok, tot[:, 0] / np.where(ok, tot[:, 1], 1.0), 0.0)
+    H_eq = rho * ((dz * rho * mg - M) / (dx - dz * rho) + mg)
+    rear_eq, front_eq = normals(H_eq)
+    H = np.where(
+        ok & (rear_eq > 0) & (front_eq > 0),
+        H_eq,
+        np.where(normals(0 * Fx)[1] <= 0, 0.0, np.where(normals(Fx)[0] <= 0, Fx, 0.5 * Fx)),
+    )
+    if lo_r == 0 and lo_f == 0:
+        return _two_pin(geo, arch, H)
+    return _two_pin(geo, arch, H, lo_r, lo_f)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_split_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """Every branch of the thrust's choice (both feet pushing, the front or the rear pulling,
+    the total pulling), passive ankles and a spring's fixed couples (one of them −0)."""
+    rng = np.random.default_rng(seed)
+    rear = np.array([0.0, rng.uniform(0.0, 0.1)])
+    front = rear + [rng.uniform(0.1, 0.6), rng.uniform(-0.1, 0.1)]
+    couples = ((0.0, 0.0), (0.0, 0.0)) if seed < 3 else ((3.0, 3.0), (-0.0, -0.0))
+    if seed == 5:
+        couples = ((-2.5, -2.5), (1.5, 1.5))
+    geo = FeetGeometry(
+        rear,
+        front,
+        front + [rng.uniform(-0.05, 0.15), -0.03],
+        rng.uniform(0.5, 2.0),
+        rng.uniform(0.0, 20.0),
+        np.zeros(0, dtype=int),
+        0.05,
+        0.2,
+        0.6,
+        9.81,
+        ankle_moments=couples,
+    )
+    k = 2000
+    arch = rng.normal(size=(k, 3)) * [100.0, 400.0, 80.0] + [0.0, 200.0, 0.0]
+    arch[::2, 0] *= 30.0  # large thrusts: a foot pulls under equal ratios, or both at H = Fx/2
+    arch[rng.random((k, 3)) < 0.05] = 0.0
+    arch[rng.random((k, 3)) < 0.05] = -0.0
+    arch[rng.random((k, 3)) < 0.02] = np.nan
+    arch[:5, 1] = -geo.m_f * geo.g - geo.W_r  # a total Fz of 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = _split_by_arrays(geo, arch)
+        got = split(geo, arch)
+    thrust = {"H = Fx/2": 0.5 * arch[:, 0], "H = Fx": arch[:, 0], "H = 0": 0.0}
+    for name, h in thrust.items():  # every branch of the choice is taken
+        assert np.equal(want.front_fx, h).any(), name
+    for f in dataclasses.fields(FeetSplit):
+        assert _bits(getattr(got, f.name)) == _bits(getattr(want, f.name)), f.name

@@ -169,20 +169,45 @@ def hermite(x: np.ndarray, y: np.ndarray, dy: np.ndarray, at: np.ndarray) -> np.
     return _hermite(*(np.ascontiguousarray(a, dtype=float) for a in (x, y, dy, at)), k)
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _grid_law(
+    s: np.ndarray,
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    w0: float,
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``time_law``'s arithmetic on the grid s (K,): w = max(α w0 + β, 0) (``np.maximum``'s:
+    a NaN kept, the later value on a tie), √w, t(s) from 0 (``np.cumsum``'s running sum) and
+    dw/ds = −2(B·w + C)/A of eq. (27). Compiled (numba): one pass instead of ~12 array
+    operations, in their arithmetic."""
+    K = s.size
+    w, r, t, wp = np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+    for k in range(K):
+        x = alpha[k] * w0 + beta[k]
+        w[k] = x if x > 0.0 or np.isnan(x) else 0.0
+        r[k] = np.sqrt(w[k])
+        wp[k] = -2 * (B[k] * w[k] + C[k]) / A[k]
+    t[0] = 0.0
+    for k in range(K - 1):
+        dt = 2 * (s[k + 1] - s[k]) / (r[k + 1] + r[k])
+        t[k + 1] = dt if k == 0 else t[k] + dt
+    return w, r, t, wp
+
+
 def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[np.ndarray, ...]:
     """s(t), ṡ(t) from the exact w(s): t(s) = ∫ ds/√w (exact for w linear between grid points),
     resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w). The duration is an
     outcome, not an input, so the sample count is clipped to the allowed range, never refused."""
-    w = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
-    r = np.sqrt(w)
-    t_grid = np.concatenate([[0.0], np.cumsum(2 * np.diff(co.s) / (r[1:] + r[:-1]))])
+    w, r, t_grid, wp = _grid_law(co.s, aff.alpha, aff.beta, float(w0), co.A, co.B, co.C)
     n = int(round(float(t_grid[-1]) * rate_hz)) + 1
     n = min(max(n, Sampling.MIN_SAMPLES), Sampling.MAX_SAMPLES)
     t = np.linspace(0.0, t_grid[-1], n)
     s = np.clip(hermite(t_grid, co.s, r, t), co.s[0], co.s[-1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        wp = -2 * (co.B * w + co.C) / co.A  # dw/ds, eq. (27)
-        if co.damping is not None:  # a damped spring's D·ṡ (N-J8)
+    if co.damping is not None:  # a damped spring's D·ṡ (N-J8)
+        with np.errstate(divide="ignore", invalid="ignore"):
             wp = wp - 2 * co.damping * r / co.A
     if aff.singular is not None:  # 0/0 beside a saddle: the chord's slope
         i, j = aff.singular

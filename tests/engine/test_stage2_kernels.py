@@ -1,7 +1,7 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
-time law's cubic Hermite interpolant (``affine.hermite``), the path's linear interpolation
-(``path.lerp``) and the feet's two-pin split (``feet.split``), bit for bit on random inputs
-with zeros, signed zeros and NaN."""
+time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
+the path's linear interpolation (``path.lerp``) and the feet's two-pin split (``feet.split``),
+bit for bit on random inputs with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, split
-from engine.stage2.affine import hermite
+from engine.stage2.affine import _grid_law, hermite
 from engine.stage2.path import lerp
 
 
@@ -155,3 +155,24 @@ def test_split_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
         assert np.equal(want.front_fx, h).any(), name
     for f in dataclasses.fields(FeetSplit):
         assert _bits(getattr(got, f.name)) == _bits(getattr(want, f.name)), f.name
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_grid_law_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """``time_law``'s w, √w, t(s) and dw/ds on the grid: w clipped at 0 (signed zeros, NaN),
+    a zero A (0/0 and x/0)."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(2, 3000))
+    s = _grid(rng, k) if k > 2 else np.array([0.0, 1.0])
+    alpha, beta = _values(rng, (k,)), _values(rng, (k,))
+    A, B, C = (_values(rng, (k, 3))[:, 0] for _ in "ABC")  # columns, as Coefficients gives
+    A[rng.random(k) < 0.05] = 0.0
+    w0 = float(rng.uniform(0.0, 3.0)) if seed else 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.maximum(alpha * w0 + beta, 0.0)
+        r = np.sqrt(w)
+        t = np.concatenate([[0.0], np.cumsum(2 * np.diff(s) / (r[1:] + r[:-1]))])
+        want = (w, r, t, -2 * (B * w + C) / A)
+        got = _grid_law(s, alpha, beta, w0, A, B, C)
+    for name, g, x in zip(("w", "r", "t", "wp"), got, want, strict=True):
+        assert _bits(g) == _bits(x), name

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from .. import explain, kinematics
@@ -384,6 +385,31 @@ def _leg_reason(sc: Scenario, report: feet_mod.FeetReport) -> Reason:
     )
 
 
+@njit(cache=True)
+def _motion_terms(
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    sdot: np.ndarray,
+    sddot: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q̇ = q′ṡ, q̈ = q′s̈ + q″ṡ² and eq. (25)'s efforts a·s̈ + b·ṡ² + c (K, 3 each) of a time law
+    ṡ, s̈ (K,) on the path's q′, q″ and coefficients a, b, c (K, 3); ṡ² as ṡ·ṡ (numpy's
+    square). Compiled (numba): one pass instead of ~12 array operations, in their arithmetic."""
+    K, n = dq.shape
+    qd, qdd, tau = np.empty((K, n)), np.empty((K, n)), np.empty((K, n))
+    for k in range(K):
+        sd, sdd = sdot[k], sddot[k]
+        w = sd * sd
+        for j in range(n):
+            qd[k, j] = dq[k, j] * sd
+            qdd[k, j] = dq[k, j] * sdd + ddq[k, j] * w
+            tau[k, j] = a[k, j] * sdd + b[k, j] * w + c[k, j]
+    return qd, qdd, tau
+
+
 def _motion(
     sc: Scenario,
     setup: Stage2Setup,
@@ -406,10 +432,7 @@ def _motion(
     needed), the feet report and the stage 1 → 2 transition — the ``Stage2Result`` fields that
     every time law shares."""
     model = setup.model
-    w = sdot**2
-    qd = p.dq * sdot[:, None]
-    qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
-    tau = pc.a * sddot[:, None] + pc.b * w[:, None] + pc.c  # eq. (25)
+    qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
     tip_idx = np.array([model.index("tip")])
     tip_desired = tip_nominal = np.zeros((0, 2))
     if details and not open_loop:

@@ -1,7 +1,8 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
 time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
-the path's linear interpolation (``path.lerp``) and the feet's two-pin split (``feet.split``),
-bit for bit on random inputs with zeros, signed zeros and NaN."""
+the path's linear interpolation (``path.lerp``), a law's motion and efforts
+(``solve._motion_terms``) and the feet's two-pin split (``feet.split``), bit for bit on random
+inputs with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import pytest
 from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, split
 from engine.stage2.affine import _grid_law, hermite
 from engine.stage2.path import lerp
+from engine.stage2.solve import _motion_terms
 
 
 def _bits(a: np.ndarray) -> bytes:
@@ -176,3 +178,21 @@ def test_grid_law_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
         got = _grid_law(s, alpha, beta, w0, A, B, C)
     for name, g, x in zip(("w", "r", "t", "wp"), got, want, strict=True):
         assert _bits(g) == _bits(x), name
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_motion_terms_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """q̇, q̈ and eq. (25)'s efforts of a time law (``solve._motion_terms``)."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 400))
+    dq, ddq, a, b, c = (_values(rng, (k, 3)) for _ in range(5))
+    sdot, sddot = _values(rng, (k,)), _values(rng, (k,))
+    w = sdot**2
+    want = (
+        dq * sdot[:, None],
+        dq * sddot[:, None] + ddq * w[:, None],
+        a * sddot[:, None] + b * w[:, None] + c,
+    )
+    got = _motion_terms(dq, ddq, a, b, c, sdot, sddot)
+    for name, g, x in zip(("qd", "qdd", "tau"), got, want, strict=True):
+        assert g.flags.c_contiguous and _bits(g) == _bits(x), name

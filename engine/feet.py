@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from . import dynamics, kinematics
-from .model import ChainModel
+from .model import ChainModel, memo
 from .params import Scenario
 
 #: The leg joints (eq. 1 indices) whose torques hold the legs in stage 2, and their names.
@@ -164,15 +164,20 @@ def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
     return out
 
 
+def _turning(red: ChainModel) -> tuple[np.ndarray, np.ndarray, np.floating]:
+    """The rotational inertias of the bodies that have one (R,), the rows of their directions
+    (R, n) (φ̈ = A_dir q̈) and the moving mass Σ m_j."""
+    rot = np.flatnonzero(red.inertia > 0)
+    return red.inertia[rot], red.A[red.body_dir[rot]], red.mass.sum()
+
+
 def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray, trig: kinematics.Trig | None):
     """``arch_wrench``'s terms along q (K, 3): the moving masses' wrench ``wrench(qd, qdd)``
     (K, 3) and the weights' (K, 3)."""
     gram, mu = dynamics.mass_moments(red)
     trig = kinematics.direction_trig(red, q) if trig is None else trig
     px, pz = kinematics.direction_terms(red, q, trig, "p")
-    rot = np.flatnonzero(red.inertia > 0)
-    inertia = red.inertia[rot]
-    dirs = red.A[red.body_dir[rot]]  # (R, 3): φ̈ = A_dir q̈
+    inertia, dirs, m = memo(red, "arch_inertia", lambda: _turning(red))
     gpz, gpx = pz @ gram, px @ gram
     bx, bz = red.base - geo.rear
 
@@ -183,7 +188,6 @@ def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray, trig: kinematics.Tr
         return np.column_stack([Fx, Fz, M + bz * Fx - bx * Fz + (qdd @ dirs.T) @ inertia])
 
     grav = np.zeros((q.shape[0], 3))
-    m = red.mass.sum()
     grav[:, 1] = (m + geo.held_mass) * geo.g
     grav[:, 2] = -geo.g * (px @ mu + bx * m + geo.held_mx)
     return wrench, grav
@@ -690,12 +694,26 @@ SPLIT_RULES = {
 }
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _ratios(
+    rear_fx: np.ndarray, rear_fz: np.ndarray, front_fx: np.ndarray, front_fz: np.ndarray
+) -> np.ndarray:
+    """``friction_ratios``' arithmetic per sample: |Fx|/Fz of each foot (inf where Fz ≤ 0), the
+    larger (``np.maximum``'s: a NaN wins, the later value on a tie). Compiled (numba): one
+    pass instead of ~10 array operations."""
+    out = np.empty(rear_fx.size)
+    for k in range(rear_fx.size):
+        r = abs(rear_fx[k]) / rear_fz[k] if rear_fz[k] > 0 else np.inf
+        f = abs(front_fx[k]) / front_fz[k] if front_fz[k] > 0 else np.inf
+        out[k] = r if r > f or np.isnan(r) else f
+    return out
+
+
 def friction_ratios(sp: FeetSplit) -> np.ndarray:
-    """max(|Fx|/Fz) over the two feet per sample (K,), inf where a foot does not push."""
-    out = []
-    for fx, fz in ((sp.rear_fx, sp.rear_fz), (sp.front_fx, sp.front_fz)):
-        out.append(np.where(fz > 0, np.abs(fx) / np.where(fz > 0, fz, 1.0), np.inf))
-    return np.maximum(*out)
+    """max(|Fx|/Fz) over the two feet per sample (K,), inf where a foot does not push
+    (``_ratios``)."""
+    parts = (sp.rear_fx, sp.rear_fz, sp.front_fx, sp.front_fz)
+    return _ratios(*(np.ascontiguousarray(x, dtype=float) for x in parts))
 
 
 def leg_torques(

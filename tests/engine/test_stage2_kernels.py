@@ -1,8 +1,8 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
 time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
 the path's linear interpolation (``path.lerp``), a law's motion and efforts
-(``solve._motion_terms``) and the feet's two-pin split (``feet.split``), bit for bit on random
-inputs with zeros, signed zeros and NaN."""
+(``solve._motion_terms``), the feet's two-pin split and friction ratios (``feet.split``,
+``friction_ratios``), bit for bit on random inputs with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, split
+from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, friction_ratios, split
 from engine.stage2.affine import _grid_law, hermite
 from engine.stage2.path import lerp
 from engine.stage2.solve import _motion_terms
@@ -196,3 +196,19 @@ def test_motion_terms_kernel_is_the_array_version_bit_for_bit(seed: int) -> None
     got = _motion_terms(dq, ddq, a, b, c, sdot, sddot)
     for name, g, x in zip(("qd", "qdd", "tau"), got, want, strict=True):
         assert g.flags.c_contiguous and _bits(g) == _bits(x), name
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_friction_ratios_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """The feet's larger |Fx|/Fz per sample (``feet.friction_ratios``): a foot that pulls or
+    carries nothing (Fz ≤ 0, ±0), NaN forces, ties."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 500))
+    fx, fz = _values(rng, (4, k)), _values(rng, (4, k))
+    fz[1] = np.abs(fz[1])
+    fx[2, ::3], fz[2, ::3] = fx[0, ::3], fz[0, ::3]  # equal ratios
+    sp = FeetSplit(np.zeros((k, 3)), fx[0], fz[0], fx[1], fx[2], fz[2], fx[3])
+    out = []
+    for x, z in ((sp.rear_fx, sp.rear_fz), (sp.front_fx, sp.front_fz)):
+        out.append(np.where(z > 0, np.abs(x) / np.where(z > 0, z, 1.0), np.inf))
+    assert _bits(friction_ratios(sp)) == _bits(np.maximum(*out))

@@ -56,20 +56,33 @@ def rms(t: np.ndarray, tau: np.ndarray, dt: np.ndarray | None = None) -> np.ndar
     return np.sqrt(integral / (t[-1] - t[0]))
 
 
+@njit(cache=True)
+def _segment(a: float, b: float) -> float:
+    """2·∫ max(p, 0) dt / Δt on a segment from p = a to p = b (``segment_work``)."""
+    if (a > 0) != (b > 0):  # p crosses zero: the part above it, hi²/(hi − lo)
+        return a * a / (a - b) if a > b else (b * b / (b - a) if b > a else 0.0)
+    # the trapezoid of max(p, 0) (np.maximum's: a NaN kept, the later value on a tie)
+    return (b if b > 0 or np.isnan(b) else 0.0) + (a if a > 0 or np.isnan(a) else 0.0)
+
+
+@njit(cache=True)
+def _segments(dt: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """``segment_work`` of the rows of p (A, N) into ``out`` (A, N − 1). Compiled (numba):
+    one pass instead of ~15 array operations, in their arithmetic."""
+    for r in range(p.shape[0]):
+        for i in range(p.shape[1] - 1):
+            out[r, i] = _segment(p[r, i], p[r, i + 1]) * dt[i]
+
+
 def segment_work(dt: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """2·∫ max(p, 0) dt on each segment (…, N − 1) of p (…, N) sampled Δt = ``dt`` (N − 1,)
-    apart, for p linear between the samples, exact at zero crossings: the trapezoid of the
-    clipped samples, but on a segment where p changes sign only the part above zero,
-    hi²/(hi − lo)·Δt."""
-    pos, up = np.maximum(p, 0.0), p > 0
-    seg = pos[..., 1:] + pos[..., :-1]  # the trapezoid's, but where p crosses zero:
-    a, b = p[..., :-1], p[..., 1:]
-    cross = up[..., 1:] != up[..., :-1]
-    if cross.any():
-        ac, bc = a[cross], b[cross]
-        hi, lo = np.maximum(ac, bc), np.minimum(ac, bc)
-        seg[cross] = np.where(hi > lo, hi * hi / np.where(hi > lo, hi - lo, 1.0), 0.0)
-    return seg * dt
+    """2·∫ max(p, 0) dt on each segment (…, N − 1) of p (N,) or (A, N) sampled Δt = ``dt``
+    (N − 1,) apart, for p linear between the samples, exact at zero crossings: the trapezoid
+    of the clipped samples, but on a segment where p changes sign only the part above zero,
+    hi²/(hi − lo)·Δt (``_segments``; in p's memory order, as the array operations gave it, for
+    the sum that follows)."""
+    out = np.empty_like(p[..., 1:], dtype=float)
+    _segments(np.asarray(dt, dtype=float), np.atleast_2d(p), np.atleast_2d(out))
+    return out
 
 
 def positive_work(t: np.ndarray, p: np.ndarray) -> Any:
@@ -377,11 +390,7 @@ def _needs(
             dt = t[i + 1] - t[i]
             ta, tb, oa, ob = tau[r, i], tau[r, i + 1], om[r, i], om[r, i + 1]
             a, b = ta * oa, tb * ob
-            if (a > 0) != (b > 0):  # P crosses zero: the part above it
-                seg = a * a / (a - b) if a > b else (b * b / (b - a) if b > a else 0.0)
-            else:  # the trapezoid of max(P, 0)
-                seg = (b if b > 0 or np.isnan(b) else 0.0) + (a if a > 0 or np.isnan(a) else 0.0)
-            pos[i], net[i] = seg * dt, (b + a) * dt
+            pos[i], net[i] = _segment(a, b) * dt, (b + a) * dt
             sq[i] = 0.5 * (tb * tb + ta * ta) * dt
             v0, v1, v2 = abs(tb), abs(ob), abs(b)
             if v0 > b0 or (v0 != v0 and b0 == b0):

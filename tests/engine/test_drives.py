@@ -208,12 +208,52 @@ def test_exact_positive_work_of_a_line_through_zero() -> None:
     assert positive_work(np.array([0.0, 1.0]), np.array([-1.0, 3.0])) == pytest.approx(1.125)
 
 
+def _segment_work_by_arrays(dt: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``segment_work`` as array operations: the compiled kernel's reference."""
+    pos, up = np.maximum(p, 0.0), p > 0
+    seg = pos[..., 1:] + pos[..., :-1]
+    a, b = p[..., :-1], p[..., 1:]
+    cross = up[..., 1:] != up[..., :-1]
+    if cross.any():
+        ac, bc = a[cross], b[cross]
+        hi, lo = np.maximum(ac, bc), np.minimum(ac, bc)
+        seg[cross] = np.where(hi > lo, hi * hi / np.where(hi > lo, hi - lo, 1.0), 0.0)
+    return seg * dt
+
+
+def _rows(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
+    """Random rows with zeros, signed zeros, ties and zero crossings."""
+    x = rng.choice([-2.0, 2.0, 0.5], size=shape) * rng.normal(size=shape)
+    x[rng.random(shape) < 0.1] = 0.0
+    x[rng.random(shape) < 0.05] = -0.0
+    x[1] = np.round(x[1])  # ties of the peak
+    x[2, :3] = -0.0
+    return x
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_segment_work_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """``segment_work`` (the compiled ``_segments``) against the array version on rows (C and
+    Fortran order, as the cycle's stage-3 powers come) and on one row, in the same memory
+    order; ``positive_work`` (numpy's sum over it) bit for bit too."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 1200))
+    t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
+    p = _rows(rng, (6, n))
+    p[3, rng.integers(n, size=2)] = np.nan
+    for x in (p, np.asfortranarray(p), p.T.copy().T, p[4]):
+        got, want = segment_work(np.diff(t), x), _segment_work_by_arrays(np.diff(t), x)
+        assert got.strides == want.strides and got.tobytes("A") == want.tobytes("A")
+        work = 0.5 * np.sum(want, axis=-1)
+        assert np.asarray(positive_work(t, x)).tobytes() == np.asarray(work).tobytes()
+
+
 def _needs_by_arrays(g: Group) -> dict:
     """``needs`` as array operations (``segment_work``, ``rms``, numpy's sums and argmax): the
     compiled kernel's reference."""
     t, tau, om = g.t, g.tau, g.omega
     p, dt = tau * om, np.diff(t)
-    pos, net = segment_work(dt, p), (p[:, 1:] + p[:, :-1]) * dt
+    pos, net = _segment_work_by_arrays(dt, p), (p[:, 1:] + p[:, :-1]) * dt
     cuts = np.flatnonzero(np.diff(g.stage)) + 1
     w_stage, w_pos, w_net = [], np.zeros(len(g.names)), np.zeros(len(g.names))
     for lo, hi in zip([0, *cuts], [*cuts, t.size], strict=True):
@@ -245,12 +285,7 @@ def test_needs_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
     n = int(sizes.sum())
     t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
     stage = np.repeat(np.arange(1, sizes.size + 1), sizes)
-    tau, om = (rng.choice([-2.0, 2.0, 0.5], size=(9, n)) * rng.normal(size=(9, n)) for _ in "ab")
-    for x in (tau, om):
-        x[rng.random(x.shape) < 0.1] = 0.0
-        x[rng.random(x.shape) < 0.05] = -0.0
-        x[1] = np.round(x[1])  # ties of the peak
-        x[2, :3] = -0.0
+    tau, om = _rows(rng, (9, n)), _rows(rng, (9, n))
     tau[3, rng.integers(n)] = np.nan
     om[4, rng.integers(n, size=2)] = np.nan
     tau[5] = 0.0

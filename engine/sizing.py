@@ -255,13 +255,24 @@ def _stage_at(s: Series, k: int) -> str:
     return f"stage {int(s.stage[k])}"
 
 
+@njit(cache=True)
+def _first_over(x: np.ndarray, y: np.ndarray | None, lim: float) -> int:
+    """The first sample where |x| (|x·y| with ``y``) exceeds ``lim``, 0 if none (the argmax of
+    the array version's comparison). Compiled (numba): no array formed."""
+    for i in range(x.size):
+        v = abs(x[i]) if y is None else abs(x[i] * y[i])
+        if v > lim:
+            return i
+    return 0
+
+
 def _checks(name: str, a: dict[str, Any], d: Drive, s: Series) -> tuple[list[Reason], list[str]]:
     """The drive's ratings against the needs ``a``: the failing ones and those not rated."""
     tu, su = _unit(name)
     failed, unrated = [], []
 
-    def first_over(x: np.ndarray, lim: float) -> int:
-        return int(np.argmax(np.abs(x) > lim * (1 + REL)))
+    def first_over(x: np.ndarray, lim: float, y: np.ndarray | None = None) -> int:
+        return int(_first_over(x, y, lim * (1 + REL)))
 
     if d.peak is None:
         unrated.append("peak")
@@ -289,15 +300,15 @@ def _checks(name: str, a: dict[str, Any], d: Drive, s: Series) -> tuple[list[Rea
                 f"{d.continuous:.4g} {tu} (drives.{name}.continuous)",
             )
         )
-    for rating, need, x, code, unit in (  # x: the series, formed only for a failing check
-        ("max_speed", "peak_speed", lambda: s.omega, "drive_speed", su),
-        ("max_power", "peak_power", lambda: s.tau * s.omega, "drive_power", "W"),
+    for rating, need, x, y, code, unit in (  # the series x (times y: the power)
+        ("max_speed", "peak_speed", s.omega, None, "drive_speed", su),
+        ("max_power", "peak_power", s.tau, s.omega, "drive_power", "W"),
     ):
         lim = getattr(d, rating)
         if lim is None:
             unrated.append(rating)
         elif a[need] > lim * (1 + REL):
-            k = first_over(x(), lim)
+            k = first_over(x, lim, y)
             failed.append(
                 reason(
                     code,

@@ -18,7 +18,7 @@ from engine.model import full_model
 from engine.params import ACTUATOR_NAMES, Drive, Scenario, scenario_from_dict
 from engine.pipeline import analyze
 from engine.presets import lumbar_actuator
-from engine.sizing import Group, needs, positive_work, rms, segment_work
+from engine.sizing import Group, _first_over, needs, positive_work, rms, segment_work
 from engine.stage1 import ACTUATED
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
@@ -246,6 +246,18 @@ def test_segment_work_kernel_is_the_array_version_bit_for_bit(seed: int) -> None
         assert got.strides == want.strides and got.tobytes("A") == want.tobytes("A")
         work = 0.5 * np.sum(want, axis=-1)
         assert np.asarray(positive_work(t, x)).tobytes() == np.asarray(work).tobytes()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_first_over_kernel_is_the_array_version(seed: int) -> None:
+    """The first sample above a rating (``sizing._first_over``): the array version's argmax
+    of |x| > lim (of |x·y| for the power), 0 where none is, NaN never above."""
+    rng = np.random.default_rng(seed)
+    x, y, _ = _rows(rng, (3, 300))
+    x[rng.integers(300, size=3)] = np.nan
+    for lim in (0.0, 0.5, 1.0, 3.0, 1e9):
+        assert _first_over(x, None, lim) == np.argmax(np.abs(x) > lim)
+        assert _first_over(x, y, lim) == np.argmax(np.abs(x * y) > lim)
 
 
 def _needs_by_arrays(g: Group) -> dict:

@@ -65,14 +65,39 @@ class Constraint:
         F_i·Q_v (sums over the nonzero entries of F_i only)."""
         assert aff.co is not None
         P, Q = PQ if PQ is not None else aff.affine(aff.co, self.a, self.b, self.c)
-        out = []
-        for Fi, gi, row in zip(self.F, self.g, self.rows, strict=True):
-            (js,) = np.nonzero(Fi)
-            Pi, Qi = Fi[js[0]] * P[:, js[0]], Fi[js[0]] * Q[:, js[0]]
-            for j in js[1:]:
-                Pi, Qi = Pi + Fi[j] * P[:, j], Qi + Fi[j] * Q[:, j]
-            out.append(Bound(row.constraint, row.code, Pi, gi - Qi, row.start, row.limit))
-        return out
+        Pw, Rw = _on_w0(*(np.asarray(x, dtype=float) for x in (self.F, self.g, P, Q)))
+        return [
+            Bound(row.constraint, row.code, Pw[i], Rw[i], row.start, row.limit)
+            for i, row in enumerate(self.rows)
+        ]
+
+
+@njit(cache=True)
+def _on_w0(
+    F: np.ndarray, g: np.ndarray, P: np.ndarray, Q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``Constraint.on_w0``'s rows (n, K) of P·w0 ≤ R: F_i·P_v and g_i − F_i·Q_v for v = P_v·w0
+    + Q_v (K, m), summed over F_i's nonzero entries in order from the first's product (F (n, m),
+    g (n,)). Compiled (numba): one pass instead of ~5 array operations a row."""
+    n, m = F.shape
+    K = P.shape[0]
+    Pw, Rw = np.empty((n, K)), np.empty((n, K))
+    for i in range(n):
+        first = -1
+        for j in range(m):
+            if F[i, j] != 0:
+                first = j
+                break
+        if first < 0:
+            raise ValueError("a constraint row without a nonzero entry")
+        for k in range(K):
+            f = F[i, first]
+            p, q = f * P[k, first], f * Q[k, first]
+            for j in range(first + 1, m):
+                if F[i, j] != 0:
+                    p, q = p + F[i, j] * P[k, j], q + F[i, j] * Q[k, j]
+            Pw[i, k], Rw[i, k] = p, g[i] - q
+    return Pw, Rw
 
 
 def actuator_constraints(co: Coefficients, bounds: tuple[float, float]) -> list[Constraint]:

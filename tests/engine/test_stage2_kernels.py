@@ -1,8 +1,9 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
 time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
-the path's linear interpolation (``path.lerp``), a law's motion and efforts
-(``solve._motion_terms``), the feet's two-pin split and friction ratios (``feet.split``,
-``friction_ratios``), bit for bit on random inputs with zeros, signed zeros and NaN."""
+a constraint's rows on w0 (``constraints._on_w0``), the path's linear interpolation
+(``path.lerp``), a law's motion and efforts (``solve._motion_terms``), the feet's two-pin
+split and friction ratios (``feet.split``, ``friction_ratios``), bit for bit on random inputs
+with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import pytest
 
 from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, friction_ratios, split
 from engine.stage2.affine import _grid_law, hermite
+from engine.stage2.constraints import _on_w0
 from engine.stage2.path import lerp
 from engine.stage2.solve import _motion_terms
 
@@ -212,3 +214,28 @@ def test_friction_ratios_kernel_is_the_array_version_bit_for_bit(seed: int) -> N
     for x, z in ((sp.rear_fx, sp.rear_fz), (sp.front_fx, sp.front_fz)):
         out.append(np.where(z > 0, np.abs(x) / np.where(z > 0, z, 1.0), np.inf))
     assert _bits(friction_ratios(sp)) == _bits(np.maximum(*out))
+
+
+def _on_w0_by_arrays(F, g, P, Q):
+    out = []
+    for Fi, gi in zip(F, g, strict=True):
+        (js,) = np.nonzero(Fi)
+        Pi, Qi = Fi[js[0]] * P[:, js[0]], Fi[js[0]] * Q[:, js[0]]
+        for j in js[1:]:
+            Pi, Qi = Pi + Fi[j] * P[:, j], Qi + Fi[j] * Q[:, j]
+        out.append((Pi, gi - Qi))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_on_w0_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """A constraint's rows as bounds on w0 (``constraints._on_w0``): rows of one or several
+    nonzero entries, ±1 and general ones."""
+    rng = np.random.default_rng(seed)
+    k, m = int(rng.integers(1, 600)), 3
+    F = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.5, -2.0], [0.3, 0.0, 1.0]])
+    g = _values(rng, (4,))
+    P, Q = _values(rng, (k, m)), _values(rng, (k, m))
+    Pw, Rw = _on_w0(F, g, P, Q)
+    for i, (p, r) in enumerate(_on_w0_by_arrays(F, g, P, Q)):
+        assert _bits(Pw[i]) == _bits(p) and _bits(Rw[i]) == _bits(r), i

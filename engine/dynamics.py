@@ -120,7 +120,7 @@ def inverse_dynamics(
     """Eq. (24) solved for the generalised forces: τ = M q̈ + B + G (N, n), as the virtual work
     of the d'Alembert forces plus the rotational inertia Σ_j I_j A_jᵀ A_j q̈ (module docstring).
     ``trig`` as in ``kinematics``."""
-    return inverse_dynamics_and_momentum(model, q, qd, qdd, trig=trig)[0]
+    return _inverse_dynamics(model, q, qd, qdd, trig)[0]
 
 
 def inverse_dynamics_and_momentum(
@@ -129,6 +129,15 @@ def inverse_dynamics_and_momentum(
     """τ = M q̈ + B + G (N, n) and the rate of linear momentum of the moving masses
     Σ_j M_j p̈_j (N, 2) [N], from one evaluation of the acceleration direction terms X:
     Σ_j M_j p̈_j = X·μ."""
+    tau, (ax, az) = _inverse_dynamics(model, q, qd, qdd, trig)
+    _, mu = mass_moments(model)
+    return tau, np.stack([ax @ mu, az @ mu], axis=1)
+
+
+def _inverse_dynamics(
+    model: ChainModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, trig: Trig | None
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """``inverse_dynamics``' τ (N, n) and the acceleration direction terms it was formed from."""
     q, (s, c) = _setup(model, q, trig)
     qd = as_samples("qd", qd, model.ndof)
     qdd = as_samples("qdd", qdd, model.ndof)
@@ -137,8 +146,7 @@ def inverse_dynamics_and_momentum(
     tau += ((qdd @ model.A.T) * direction_inertia(model)) @ model.A  # Σ_j I_j A_jᵀ A_j q̈
     if model.armature is not None:
         tau += qdd * model.armature  # the drives' reflected inertia N²·J_m q̈ (N-DR2)
-    _, mu = mass_moments(model)
-    return tau, np.stack([ax @ mu, az @ mu], axis=1)
+    return tau, (ax, az)
 
 
 def forward_dynamics(

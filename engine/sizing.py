@@ -492,10 +492,11 @@ def candidates(
     and the lightest of them with a known mass. A handful of numbers each: plain floats."""
     out = {}
     keys = ("id", *(m for m, _, _ in MARGINS))
+    kinds = {linear: _kind_table(linear) for linear in (False, True)}
     for name, a in all_needs.items():
         need = [a[k] for _, _, k in MARGINS]
         found, masses = [], {}
-        for e, ratings in _kind_table(name in LINEAR_ACTUATORS):
+        for e, ratings in kinds[name in LINEAR_ACTUATORS]:
             shown: list[float | None] = []
             for rating, x in zip(ratings, need, strict=True):
                 if rating is None:

@@ -226,9 +226,7 @@ def _passive_law(
         pc = coefficients(setup.model, p, q4)
     else:  # the demand run: the path and eq. (25)'s coefficients from the grid (N-DR3)
         p, pc = path_at(path, co, s)
-    w = sdot**2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sddot = -(pc.B * w + pc.C) / pc.A  # eq. (27), a damped spring's −c·θ̇4 inside C (N-J8)
+    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)  # a damped spring's −c·θ̇4 inside C (N-J8)
     if aff.singular is not None:  # beside a saddle eq. (27) is 0/0: s̈ = ½ dw/ds of the law
         sddot = 0.5 * np.gradient(w, s, edge_order=2)
     tau4 = pc.tau4_applied
@@ -383,6 +381,19 @@ def _leg_reason(sc: Scenario, report: feet_mod.FeetReport) -> Reason:
         f"bounds.leg_torque_max = {limit:.4g} N·m",
         explain.leg_torque(peak, limit),
     )
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _eq27(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, sdot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """w = ṡ² (ṡ·ṡ, numpy's square) and eq. (27)'s s̈ = −(B·w + C)/A (K,) along a time law ṡ
+    (K,). Compiled (numba): one pass instead of five array operations."""
+    w, sddot = np.empty(sdot.size), np.empty(sdot.size)
+    for k in range(sdot.size):
+        w[k] = sdot[k] * sdot[k]
+        sddot[k] = -(B[k] * w[k] + C[k]) / A[k]
+    return w, sddot
 
 
 @njit(cache=True)

@@ -1,9 +1,9 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
 time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
 a constraint's rows on w0 (``constraints._on_w0``), the path's linear interpolation
-(``path.lerp``), a law's motion and efforts (``solve._motion_terms``), the feet's two-pin
-split and friction ratios (``feet.split``, ``friction_ratios``), bit for bit on random inputs
-with zeros, signed zeros and NaN."""
+(``path.lerp``), a law's s̈, motion and efforts (``solve._eq27``, ``_motion_terms``), the
+feet's two-pin split and friction ratios (``feet.split``, ``friction_ratios``), bit for bit
+on random inputs with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, friction_
 from engine.stage2.affine import _grid_law, hermite
 from engine.stage2.constraints import _on_w0
 from engine.stage2.path import lerp
-from engine.stage2.solve import _motion_terms
+from engine.stage2.solve import _eq27, _motion_terms
 
 
 def _bits(a: np.ndarray) -> bytes:
@@ -239,3 +239,18 @@ def test_on_w0_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
     Pw, Rw = _on_w0(F, g, P, Q)
     for i, (p, r) in enumerate(_on_w0_by_arrays(F, g, P, Q)):
         assert _bits(Pw[i]) == _bits(p) and _bits(Rw[i]) == _bits(r), i
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_eq27_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """ṡ² and eq. (27)'s s̈ along a time law (``solve._eq27``), A = 0 included."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 400))
+    A, B, C = (_values(rng, (k, 3))[:, 0] for _ in "ABC")
+    A[rng.random(k) < 0.05] = 0.0
+    sdot = _values(rng, (k,))
+    w = sdot**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = -(B * w + C) / A
+    got_w, got = _eq27(A, B, C, sdot)
+    assert _bits(got_w) == _bits(w) and _bits(got) == _bits(want)

@@ -101,32 +101,48 @@ class RowExtrema:
 
 
 @njit(cache=True)
+def _extrema(P: np.ndarray, R: np.ndarray, start: int) -> tuple[float, int, float, int, int]:
+    """One row's reductions of P·w0 ≤ R (K,) from sample ``start`` on (the samples before it
+    hold for every w0, as ``stacked_bounds`` writes them): the smallest R/P over P > 0 (∞
+    elsewhere) and the largest over P < 0 (−∞ elsewhere) with their samples as numpy's
+    argmin/argmax give them (the first extreme, the first NaN if any; sample 0 where every
+    value is ∓∞), the first sample with P = 0, R < 0 (−1: none)."""
+    u, lo, nan_u, nan_l = np.inf, -np.inf, False, False
+    ub_k, lb_k, fail_k = 0, 0, -1
+    for k in range(start, P.size):
+        p, x = P[k], R[k]
+        v = x / p if p != 0 else 0.0
+        vu = v if p > 0 else np.inf
+        vl = v if p < 0 else -np.inf
+        if not nan_u and (vu < u or np.isnan(vu)):
+            u, ub_k, nan_u = vu, k, np.isnan(vu)
+        if not nan_l and (vl > lo or np.isnan(vl)):
+            lo, lb_k, nan_l = vl, k, np.isnan(vl)
+        if fail_k < 0 and p == 0 and x < 0:
+            fail_k = k
+    return u, ub_k, lo, lb_k, fail_k
+
+
+@njit(cache=True)
 def _row_extrema(
     P: np.ndarray, R: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``row_extrema``'s reductions per row: the smallest R/P over P > 0 (∞ elsewhere) and the
-    largest over P < 0 (−∞ elsewhere) with their samples as numpy's argmin/argmax give them
-    (the first extreme, the first NaN if any), the first sample with P = 0, R < 0 (−1: none).
-    Compiled (numba): one pass over (B, K)."""
-    B, K = P.shape
+    """``row_extrema``'s reductions per row (``_extrema``). Compiled (numba): one pass over
+    (B, K)."""
+    B = P.shape[0]
     ub, lb = np.empty(B), np.empty(B)
     ub_k, lb_k, fail_k = np.zeros(B, np.int64), np.zeros(B, np.int64), np.zeros(B, np.int64)
     for r in range(B):
-        u, lo, nan_u, nan_l = np.inf, -np.inf, False, False
-        fail_k[r] = -1
-        for k in range(K):
-            p, x = P[r, k], R[r, k]
-            v = x / p if p != 0 else 0.0
-            vu = v if p > 0 else np.inf
-            vl = v if p < 0 else -np.inf
-            if not nan_u and (k == 0 or vu < u or np.isnan(vu)):
-                u, ub_k[r], nan_u = vu, k, np.isnan(vu)
-            if not nan_l and (k == 0 or vl > lo or np.isnan(vl)):
-                lo, lb_k[r], nan_l = vl, k, np.isnan(vl)
-            if fail_k[r] < 0 and p == 0 and x < 0:
-                fail_k[r] = k
-        ub[r], lb[r] = u, lo
+        ub[r], ub_k[r], lb[r], lb_k[r], fail_k[r] = _extrema(P[r], R[r], 0)
     return ub, ub_k, lb, lb_k, fail_k
+
+
+def _shortfall(P: np.ndarray, R: np.ndarray) -> float:
+    """``Interval.shortfall`` of a failing row P, R: its worst violation over its median size
+    (the samples a bound skips are 0 and left out)."""
+    fails = (P == 0) & (R < 0)
+    size = float(np.median(np.abs(R[R != 0])))
+    return -float(R[fails].min()) / size
 
 
 def row_extrema(P: np.ndarray, R: np.ndarray) -> RowExtrema:
@@ -136,9 +152,20 @@ def row_extrema(P: np.ndarray, R: np.ndarray) -> RowExtrema:
     shortfall = None
     if (fail_k >= 0).any():  # the first failing constraint's worst violation over its median
         row = int(np.argmax(fail_k >= 0))
-        fails = (P[row] == 0) & (R[row] < 0)
-        size = float(np.median(np.abs(R[row][R[row] != 0])))  # skipped samples are 0
-        shortfall = -float(R[row][fails].min()) / size
+        shortfall = _shortfall(P[row], R[row])
+    return RowExtrema(ub, ub_k, lb, lb_k, fail_k, shortfall)
+
+
+def bound_extrema(bounds: list[Bound]) -> RowExtrema:
+    """``row_extrema(*stacked_bounds(bounds, K))`` from each bound's own P, R (``_extrema``
+    from its ``start``), without stacking them."""
+    cols = list(zip(*(_extrema(b.P, b.R, b.start) for b in bounds), strict=True)) or [()] * 5
+    kinds = (float, np.int64, float, np.int64, np.int64)
+    ub, ub_k, lb, lb_k, fail_k = (np.array(x, dtype=k) for x, k in zip(cols, kinds, strict=True))
+    shortfall = None
+    if (fail_k >= 0).any():
+        b = bounds[int(np.argmax(fail_k >= 0))]
+        shortfall = _shortfall(b.P[b.start :], b.R[b.start :])
     return RowExtrema(ub, ub_k, lb, lb_k, fail_k, shortfall)
 
 

@@ -38,11 +38,11 @@ from .exact import (
     RowExtrema,
     _narrow,
     _timed,
+    bound_extrema,
     choose_sdot0,
     exact_interval,
     interval_of,
     path_solution,
-    row_extrema,
 )
 from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
 from .result import GridSolution, Stage2Result, transition
@@ -291,7 +291,7 @@ def _affine(
         act_b = actuator_bounds(aff, bounds, stall)  # the earlier run's w > 0 row (N-DR3)
         speed_b = speed_bounds(sc, path, aff)  # the drives' speed limits (N-DR3)
         if aff.saddle is None:  # reduced once, for this interval and the one with the feet
-            own_rows = row_extrema(*stacked_bounds(act_b + speed_b, grid.size))
+            own_rows = bound_extrema(act_b + speed_b)
         welded = interval_of(co, aff, act_b + speed_b, rows=own_rows)
     welded = method.welded(co, bounds, welded)
     feet_b: list[Bound] = []
@@ -308,7 +308,7 @@ def _affine(
             rows = None
             if own_rows is not None:  # the feet's rows reduced once, kept for a rerun (N-DR3)
                 if feet_rows is None:
-                    feet_rows = row_extrema(*stacked_bounds(feet_b, grid.size))
+                    feet_rows = bound_extrema(feet_b)
                 rows = own_rows + feet_rows
             interval = method.narrow(interval_of(co, aff, all_b, rows=rows), welded)
         if details:  # the limits' times: only the full result's interval limits show them

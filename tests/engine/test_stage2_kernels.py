@@ -1,9 +1,10 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
 time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
-a constraint's rows on w0 (``constraints._on_w0``), the path's linear interpolation
-(``path.lerp``), a law's s̈, motion and efforts (``solve._eq27``, ``_motion_terms``), the
-feet's two-pin split and friction ratios (``feet.split``, ``friction_ratios``), bit for bit
-on random inputs with zeros, signed zeros and NaN."""
+a constraint's rows on w0 and their extremes (``constraints._on_w0``, ``exact.bound_extrema``),
+the path's linear interpolation (``path.lerp``), a law's s̈, motion and efforts
+(``solve._eq27``, ``_motion_terms``), the feet's two-pin split and friction ratios
+(``feet.split``, ``friction_ratios``), bit for bit on random inputs with zeros, signed zeros
+and NaN."""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ import pytest
 
 from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, friction_ratios, split
 from engine.stage2.affine import _grid_law, hermite
-from engine.stage2.constraints import _on_w0
+from engine.stage2.constraints import Bound, _on_w0, stacked_bounds
+from engine.stage2.exact import bound_extrema, row_extrema
 from engine.stage2.path import lerp
 from engine.stage2.solve import _eq27, _motion_terms
 
@@ -254,3 +256,28 @@ def test_eq27_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
         want = -(B * w + C) / A
     got_w, got = _eq27(A, B, C, sdot)
     assert _bits(got_w) == _bits(w) and _bits(got) == _bits(want)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_bound_extrema_are_the_stacked_rows_extrema(seed: int) -> None:
+    """``exact.bound_extrema`` (each bound from its ``start``, unstacked) against
+    ``row_extrema`` of ``stacked_bounds``: every field, a failing row's shortfall, rows that
+    are ∓∞ everywhere, NaN, and no bounds at all."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(2, 500))
+    bounds = []
+    for i in range(int(rng.integers(0, 7))):
+        P, R = _values(rng, (k,)), _values(rng, (k,))
+        if i == 1:
+            P[:] = np.abs(P) * -1.0  # lower bounds only: no upper bound (∞)
+        if i == 2:
+            P[rng.random(k) < 0.3], R[rng.random(k) < 0.3] = 0.0, -1.0  # fails for every w0
+        start = int(rng.integers(0, 3)) if i else 0
+        bounds.append(Bound(f"row {i}", "code", P, R, start))
+    got = bound_extrema(bounds)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = row_extrema(*stacked_bounds(bounds, k))
+    for f in ("ub", "ub_k", "lb", "lb_k", "fail_k"):
+        g, w = getattr(got, f), getattr(want, f)
+        assert g.dtype == w.dtype and g.tobytes() == w.tobytes(), f
+    assert np.asarray(got.shortfall, float).tobytes() == np.asarray(want.shortfall, float).tobytes()

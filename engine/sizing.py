@@ -126,6 +126,15 @@ class Group:
         }
 
 
+@njit(cache=True)
+def _columns_into(x: np.ndarray, cols: np.ndarray, tab: np.ndarray) -> None:
+    """tab[r, :N] = x[:, cols[r]] (x (N, ·), tab (R, ≥ N)): stage 1's columns as rows of a
+    table. Compiled (numba): one copy instead of a gathered copy and its transposed one."""
+    for r in range(cols.size):
+        for i in range(x.shape[0]):
+            tab[r, i] = x[i, cols[r]]
+
+
 def groups(
     s1: Stage1Result, s2: Stage2Result | None, lumbar: bool = False, ankle: bool = False
 ) -> list[Group]:
@@ -167,7 +176,7 @@ def groups(
         tables = [np.empty((len(rows), t.size)) for _ in stage1]  # filled row block by block
         cols = [joints[i] for i in rows]  # the rows' joints
         for tab, x, c in zip(tables, stage1, (rows, cols, cols), strict=True):
-            tab[:, :n1] = x[:, c].T
+            _columns_into(x, np.array(c), tab)
         for r, i in enumerate(rows if both else ()):
             for tab, x in zip(tables, second[names[i]], strict=True):
                 tab[r, n1:] = x

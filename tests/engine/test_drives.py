@@ -18,7 +18,7 @@ from engine.model import full_model
 from engine.params import ACTUATOR_NAMES, Drive, Scenario, scenario_from_dict
 from engine.pipeline import analyze
 from engine.presets import lumbar_actuator
-from engine.sizing import Group, _first_over, needs, positive_work, rms, segment_work
+from engine.sizing import Group, _columns_into, _first_over, needs, positive_work, rms, segment_work
 from engine.stage1 import ACTUATED
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
@@ -258,6 +258,16 @@ def test_first_over_kernel_is_the_array_version(seed: int) -> None:
     for lim in (0.0, 0.5, 1.0, 3.0, 1e9):
         assert _first_over(x, None, lim) == np.argmax(np.abs(x) > lim)
         assert _first_over(x, y, lim) == np.argmax(np.abs(x * y) > lim)
+
+
+def test_columns_into_is_the_transposed_gather() -> None:
+    """``sizing._columns_into``: stage 1's columns as table rows, as ``x[:, cols].T``."""
+    rng = np.random.default_rng(0)
+    x = _rows(rng, (50, 9))
+    tab = np.full((4, 60), np.nan)
+    _columns_into(x, np.array([3, 0, 8, 3]), tab)
+    assert tab[:, :50].tobytes() == np.ascontiguousarray(x[:, [3, 0, 8, 3]].T).tobytes()
+    assert np.isnan(tab[:, 50:]).all()
 
 
 def _needs_by_arrays(g: Group) -> dict:

@@ -49,8 +49,11 @@ def lerp(grid: np.ndarray, s: np.ndarray, *ys: np.ndarray) -> list[np.ndarray]:
     f = _fractions(np.asarray(grid, dtype=float), np.asarray(s, dtype=float), k)
     out = []
     for y in ys:
-        flat = np.asarray(y, dtype=float).reshape(y.shape[0], -1)
-        out.append(_between(flat, k, f).reshape((s.size, *y.shape[1:])))
+        if y.ndim == 2:
+            out.append(_between(y, k, f))
+        else:
+            flat = np.asarray(y, dtype=float).reshape(y.shape[0], -1)
+            out.append(_between(flat, k, f).reshape((s.size, *y.shape[1:])))
     return out
 
 

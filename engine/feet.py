@@ -50,11 +50,6 @@ LEG_JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta3r", "theta2r", "theta
 HELD_JOINTS = ("theta2l", "theta3l", "theta3r", "theta2r")
 
 
-def _cross(r: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """(r × f)_y = r_z f_x − r_x f_z for (..., 2) arrays with columns (x, z)."""
-    return r[..., 1] * f[..., 0] - r[..., 0] * f[..., 1]
-
-
 @dataclass(frozen=True)
 class FeetGeometry:
     """The frozen legs' contact geometry: the rear ankle O ``rear`` and the front ankle A_f
@@ -155,13 +150,25 @@ class Wrench:
         return self.u * sddot[:, None] + self.v * w[:, None] + self.g
 
 
-def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray):
-    """Full 9-coordinate q, q′, q″ (K, 9) of the frozen legs and a reduced path (K, 3) each."""
+@njit(cache=True)
+def _full_path(
+    q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``full_path``'s copies. Compiled (numba): one pass instead of six array operations."""
     n = q.shape[0]
-    out = [np.tile(q_legs, (n, 1)), np.zeros((n, 9)), np.zeros((n, 9))]
-    for o, x in zip(out, (q, dq, ddq), strict=True):
-        o[:, 3:6] = x
-    return out
+    qf, dqf, ddqf = np.empty((n, 9)), np.zeros((n, 9)), np.zeros((n, 9))
+    for k in range(n):
+        for j in range(9):
+            qf[k, j] = q_legs[j]
+        for j in range(3):
+            qf[k, 3 + j], dqf[k, 3 + j], ddqf[k, 3 + j] = q[k, j], dq[k, j], ddq[k, j]
+    return qf, dqf, ddqf
+
+
+def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray):
+    """Full 9-coordinate q, q′, q″ (K, 9) of the frozen legs and a reduced path (K, 3) each
+    (``_full_path``)."""
+    return list(_full_path(*(np.asarray(x, dtype=float) for x in (q_legs, q, dq, ddq))))
 
 
 def _turning(red: ChainModel) -> tuple[np.ndarray, np.ndarray, np.floating]:
@@ -733,12 +740,26 @@ def leg_torques(
     trig = kinematics.direction_trig(full, qf)
     h = dynamics.inverse_dynamics(full, qf, qdf, qddf, trig=trig)
     Ff = np.column_stack([sp.front_fx, sp.front_fz])
-    ankle = np.array([full.index("ankle_r")])
+    ankle, foot_dir = memo(full, "front_foot", lambda: _front_foot(full))
     J = kinematics.jacobians(full, qf, ankle, trig=trig)[:, 0]  # (K, 2, 9)
-    c = np.column_stack([sp.front_cop_x, np.zeros_like(sp.front_cop_x)])
-    moment = _cross(c - geo.front, Ff)
-    foot_dir = full.A[full.body_dir[full.index("foot_r_com")]]
+    moment = _moment(sp.front_cop_x, sp.front_fx, sp.front_fz, *geo.front)
     return h - np.einsum("kci,kc->ki", J, Ff) - moment[:, None] * foot_dir
+
+
+def _front_foot(full: ChainModel) -> tuple[np.ndarray, np.ndarray]:
+    """The front ankle's point index (1,) and the front foot's direction row (n,)."""
+    return np.array([full.index("ankle_r")]), full.A[full.body_dir[full.index("foot_r_com")]]
+
+
+@njit(cache=True)
+def _moment(cop: np.ndarray, fx: np.ndarray, fz: np.ndarray, ax: float, az: float) -> np.ndarray:
+    """(r × F_f)_y = r_z·F_x − r_x·F_z per sample (K,) for r = c − A_f, the pressure centre
+    c = (cop, 0), the front ankle A_f = (ax, az) and the front force F_f = (fx, fz). Compiled
+    (numba): one pass instead of five array operations."""
+    out = np.empty(cop.size)
+    for k in range(cop.size):
+        out[k] = (0.0 - az) * fx[k] - (cop[k] - ax) * fz[k]
+    return out
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,9 @@ time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``
 a constraint's rows on w0 and their extremes (``constraints._on_w0``, ``exact.bound_extrema``),
 the path's linear interpolation (``path.lerp``), a law's s̈, motion and efforts
 (``solve._eq27``, ``_motion_terms``), the feet's two-pin split and friction ratios
-(``feet.split``, ``friction_ratios``), bit for bit on random inputs with zeros, signed zeros
-and NaN."""
+(``feet.split``, ``friction_ratios``) and the leg torques' full path and front couple
+(``feet.full_path``, ``_moment``), bit for bit on random inputs with zeros, signed zeros and
+NaN."""
 
 from __future__ import annotations
 
@@ -13,7 +14,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from engine.feet import FeetGeometry, FeetSplit, _two_pin, feet_total, friction_ratios, split
+from engine.feet import (
+    FeetGeometry,
+    FeetSplit,
+    _moment,
+    _two_pin,
+    feet_total,
+    friction_ratios,
+    full_path,
+    split,
+)
 from engine.stage2.affine import _grid_law, hermite
 from engine.stage2.constraints import Bound, _on_w0, stacked_bounds
 from engine.stage2.exact import bound_extrema, row_extrema
@@ -281,3 +291,21 @@ def test_bound_extrema_are_the_stacked_rows_extrema(seed: int) -> None:
         g, w = getattr(got, f), getattr(want, f)
         assert g.dtype == w.dtype and g.tobytes() == w.tobytes(), f
     assert np.asarray(got.shortfall, float).tobytes() == np.asarray(want.shortfall, float).tobytes()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_full_path_and_front_moment_kernels_are_the_array_versions_bit_for_bit(seed: int) -> None:
+    """The frozen legs' full q, q′, q″ (``feet.full_path``) and the front foot's couple about its
+    ankle (``feet._moment``) of the leg torques."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 300))
+    legs, q, dq, ddq = _values(rng, (9,)), *(_values(rng, (k, 3)) for _ in range(3))
+    want = [np.tile(legs, (k, 1)), np.zeros((k, 9)), np.zeros((k, 9))]
+    for o, x in zip(want, (q, dq, ddq), strict=True):
+        o[:, 3:6] = x
+    for g, w in zip(full_path(legs, q, dq, ddq), want, strict=True):
+        assert _bits(g) == _bits(w)
+    cop, fx, fz = _values(rng, (3, k))
+    front = _values(rng, (2,))
+    c = np.column_stack([cop, np.zeros_like(cop)]) - front
+    assert _bits(_moment(cop, fx, fz, *front)) == _bits(c[:, 1] * fx - c[:, 0] * fz)

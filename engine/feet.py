@@ -179,25 +179,52 @@ def _turning(red: ChainModel) -> tuple[np.ndarray, np.ndarray, np.floating]:
 
 
 def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray, trig: kinematics.Trig | None):
-    """``arch_wrench``'s terms along q (K, 3): the moving masses' wrench ``wrench(qd, qdd)``
-    (K, 3) and the weights' (K, 3)."""
+    """``arch_wrench``'s terms along q (K, 3): ``terms(qd, qdd)`` the moving masses' Fx, Fz
+    and moment terms (the mass moments' and the turning bodies', (K,) each), the weights'
+    moment arm Σ m_j p_j,x − b_x·m along q ``px @ mu`` (K,), the base's (b − O) and the moving
+    mass m."""
     gram, mu = dynamics.mass_moments(red)
     trig = kinematics.direction_trig(red, q) if trig is None else trig
     px, pz = kinematics.direction_terms(red, q, trig, "p")
     inertia, dirs, m = memo(red, "arch_inertia", lambda: _turning(red))
     gpz, gpx = pz @ gram, px @ gram
-    bx, bz = red.base - geo.rear
 
-    def wrench(qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    def terms(qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
         ax, az = kinematics.direction_terms(red, q, trig, "a", qd, qdd)
-        Fx, Fz = ax @ mu, az @ mu
         M = np.einsum("nk,nk->n", gpz, ax) - np.einsum("nk,nk->n", gpx, az)
-        return np.column_stack([Fx, Fz, M + bz * Fx - bx * Fz + (qdd @ dirs.T) @ inertia])
+        return ax @ mu, az @ mu, M, (qdd @ dirs.T) @ inertia
 
-    grav = np.zeros((q.shape[0], 3))
-    grav[:, 1] = (m + geo.held_mass) * geo.g
-    grav[:, 2] = -geo.g * (px @ mu + bx * m + geo.held_mx)
-    return wrench, grav
+    return terms, px @ mu, red.base - geo.rear, m
+
+
+@njit(cache=True)
+def _wrench(
+    Fx: np.ndarray,
+    Fz: np.ndarray,
+    M: np.ndarray,
+    turn: np.ndarray,
+    arm: np.ndarray,
+    c: np.ndarray,
+    weigh: bool,
+) -> np.ndarray:
+    """The arch's wrench (K, 3) about O from its terms (``_arch``): (Fx, Fz, M + b_z·Fx −
+    b_x·Fz + the turning bodies'), with ``weigh`` plus the weights' (0, W, −g·(arm + b_x·m +
+    held m·x)), ``c`` = (b_x, b_z, W, g, b_x·m, held m·x). Compiled (numba): one pass instead
+    of ~10 array operations, in their arithmetic."""
+    bx, bz, W, g, bxm, held = c
+    out = np.empty((Fx.size, 3))
+    for k in range(Fx.size):
+        x, z, mo = Fx[k], Fz[k], M[k] + bz * Fx[k] - bx * Fz[k] + turn[k]
+        if weigh:
+            x, z, mo = x + 0.0, z + W, mo + -g * (arm[k] + bxm + held)
+        out[k, 0], out[k, 1], out[k, 2] = x, z, mo
+    return out
+
+
+def _weights(geo: FeetGeometry, b: np.ndarray, m: float) -> np.ndarray:
+    """``_wrench``'s numbers: the base's (b_x, b_z), the weight W = (m + held)·g, g, b_x·m
+    and the held masses' m·x."""
+    return np.array([b[0], b[1], (m + geo.held_mass) * geo.g, geo.g, b[0] * m, geo.held_mx])
 
 
 def arch_wrench(
@@ -219,8 +246,14 @@ def arch_wrench(
     Σ m_j p̈_j = X·μ and Σ m_j (p_j − O) × p̈_j = (b − O) × X·μ + Σ_kl Γ_kl (P_z,k X_x,l −
     P_x,k X_z,l). ``trig``: ``kinematics.direction_trig(red, q)`` if already formed (the
     path's coefficients share it, ``stage2.Coefficients.trig``)."""
-    wrench, grav = _arch(red, geo, q, trig)
-    return Wrench(wrench(np.zeros_like(q), dq), wrench(dq, ddq), grav)
+    terms, arm, b, m = _arch(red, geo, q, trig)
+    c = _weights(geo, b, m)
+    zero = np.zeros_like(q)
+    u, v = (_wrench(*terms(x, y), arm, c, False) for x, y in ((zero, dq), (dq, ddq)))
+    grav = np.zeros((q.shape[0], 3))
+    grav[:, 1] = (m + geo.held_mass) * geo.g
+    grav[:, 2] = -geo.g * (arm + b[0] * m + geo.held_mx)
+    return Wrench(u, v, grav)
 
 
 def arch_load(
@@ -234,8 +267,8 @@ def arch_load(
 ) -> np.ndarray:
     """``arch_wrench`` of one motion q, q̇, q̈ (K, 3) along the path: its u·s̈ + v·ṡ² + g
     (K, 3) in one pass (X is linear in q̈ and in q̇ q̇ᵀ); ``trig`` as there."""
-    wrench, grav = _arch(red, geo, q, trig)
-    return wrench(qd, qdd) + grav
+    terms, arm, b, m = _arch(red, geo, q, trig)
+    return _wrench(*terms(qd, qdd), arm, _weights(geo, b, m), True)
 
 
 def feet_total(geo: FeetGeometry, arch: np.ndarray) -> np.ndarray:

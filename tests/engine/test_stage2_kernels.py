@@ -3,9 +3,9 @@ time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``
 a constraint's rows on w0 and their extremes (``constraints._on_w0``, ``exact.bound_extrema``),
 the path's linear interpolation (``path.lerp``), a law's s̈, motion and efforts
 (``solve._eq27``, ``_motion_terms``), the feet's two-pin split and friction ratios
-(``feet.split``, ``friction_ratios``) and the leg torques' full path and front couple
-(``feet.full_path``, ``_moment``), bit for bit on random inputs with zeros, signed zeros and
-NaN."""
+(``feet.split``, ``friction_ratios``), the arch's wrench (``feet._wrench``) and the leg
+torques' full path and front couple (``feet.full_path``, ``_moment``), bit for bit on random
+inputs with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ from engine.feet import (
     FeetSplit,
     _moment,
     _two_pin,
+    _wrench,
     feet_total,
     friction_ratios,
     full_path,
@@ -309,3 +310,20 @@ def test_full_path_and_front_moment_kernels_are_the_array_versions_bit_for_bit(s
     front = _values(rng, (2,))
     c = np.column_stack([cop, np.zeros_like(cop)]) - front
     assert _bits(_moment(cop, fx, fz, *front)) == _bits(c[:, 1] * fx - c[:, 0] * fz)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_arch_wrench_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """The arch's wrench about O from its terms (``feet._wrench``), without and with the
+    weights, as the array version formed and added them."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(1, 300))
+    Fx, Fz, M, turn, arm = _values(rng, (5, k))
+    bx, bz, m, held_mass, held_mx, g = (*_values(rng, (2,)), 3.5, 0.7, -0.0 if seed else 0.2, 9.81)
+    c = np.array([bx, bz, (m + held_mass) * g, g, bx * m, held_mx])
+    wrench = np.column_stack([Fx, Fz, M + bz * Fx - bx * Fz + turn])
+    grav = np.zeros((k, 3))
+    grav[:, 1] = (m + held_mass) * g
+    grav[:, 2] = -g * (arm + bx * m + held_mx)
+    assert _bits(_wrench(Fx, Fz, M, turn, arm, c, False)) == _bits(wrench)
+    assert _bits(_wrench(Fx, Fz, M, turn, arm, c, True)) == _bits(wrench + grav)

@@ -142,11 +142,19 @@ def saddle_solution(co: Coefficients, sing: float) -> Affine | None:
 
 @njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
 def _hermite(
-    x: np.ndarray, y: np.ndarray, dy: np.ndarray, at: np.ndarray, k: np.ndarray
+    x: np.ndarray,
+    y: np.ndarray,
+    dy: np.ndarray,
+    at: np.ndarray,
+    k: np.ndarray,
+    post: int = 0,
+    lo: float = 0.0,
+    hi: float = 0.0,
 ) -> np.ndarray:
     """``hermite``'s arithmetic at each of ``at`` on the interval after x[k] (k clipped to
-    0 … K − 2 here). Compiled (numba): one pass instead of ~20 array operations, in their
-    arithmetic."""
+    0 … K − 2 here), then with ``post`` 1 clipped to [lo, hi] (``np.clip``'s: a NaN kept, a tie
+    the value's) or 2 √max(·, 0) (``np.maximum``'s: a NaN kept, 0 on a tie). Compiled (numba):
+    one pass instead of ~20 array operations, in their arithmetic."""
     out = np.empty(at.size)
     last = x.size - 2
     for i in range(at.size):
@@ -155,9 +163,14 @@ def _hermite(
         h = x1 - x0
         u = (at[i] - x0) / h
         v = 1.0 - u
-        out[i] = v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * (
+        val = v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * (
             (3.0 - 2.0 * u) * y1 - v * h * d1
         )
+        if post == 1:
+            val = lo if val < lo else (hi if val > hi else val)
+        elif post == 2:
+            val = np.sqrt(val if val > 0.0 or np.isnan(val) else 0.0)
+        out[i] = val
     return out
 
 
@@ -205,12 +218,13 @@ def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[
     n = int(round(float(t_grid[-1]) * rate_hz)) + 1
     n = min(max(n, Sampling.MIN_SAMPLES), Sampling.MAX_SAMPLES)
     t = np.linspace(0.0, t_grid[-1], n)
-    s = np.clip(hermite(t_grid, co.s, r, t), co.s[0], co.s[-1])
+    k = np.searchsorted(t_grid, t, side="right") - 1
+    s = _hermite(t_grid, co.s, r, t, k, 1, co.s[0], co.s[-1])  # clipped to the path
     if co.damping is not None:  # a damped spring's D·ṡ (N-J8)
         with np.errstate(divide="ignore", invalid="ignore"):
             wp = wp - 2 * co.damping * r / co.A
     if aff.singular is not None:  # 0/0 beside a saddle: the chord's slope
         i, j = aff.singular
         wp[[i, j]] = (w[j] - w[i]) / (co.s[j] - co.s[i])
-    w_s = np.maximum(hermite(co.s, w, wp, s), 0.0)
-    return t, s, np.sqrt(w_s), float(t_grid[-1])
+    sdot = _hermite(co.s, w, wp, s, np.searchsorted(co.s, s, side="right") - 1, 2)  # √max(w, 0)
+    return t, s, sdot, float(t_grid[-1])

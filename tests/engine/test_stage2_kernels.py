@@ -25,7 +25,7 @@ from engine.feet import (
     full_path,
     split,
 )
-from engine.stage2.affine import _grid_law, hermite
+from engine.stage2.affine import _grid_law, _hermite, hermite
 from engine.stage2.constraints import Bound, _on_w0, stacked_bounds
 from engine.stage2.exact import bound_extrema, row_extrema
 from engine.stage2.path import lerp
@@ -90,7 +90,12 @@ def test_hermite_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
     at = _samples(rng, x, int(rng.integers(3, 500)))
     with np.errstate(divide="ignore", invalid="ignore"):
         want = _hermite_by_arrays(x, y, dy, at)
-    assert _bits(hermite(x, y, dy, at)) == _bits(want)
+        assert _bits(hermite(x, y, dy, at)) == _bits(want)
+        k = np.searchsorted(x, at, side="right") - 1
+        lo, hi = (-0.0, 0.5) if seed % 2 else (0.0, 0.0)  # ties at the ends, signed zeros
+        clipped = _hermite(x, y, dy, at, k, 1, lo, hi)
+        assert _bits(clipped) == _bits(np.clip(want, lo, hi))
+        assert _bits(_hermite(x, y, dy, at, k, 2)) == _bits(np.sqrt(np.maximum(want, 0.0)))
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -430,6 +430,22 @@ def _needs(
     return at, peak, w_stage, w_pos, w_net, sq_int
 
 
+#: ``needs``' figures of each actuator, in order.
+NEEDS = (
+    "peak",
+    "peak_k",
+    "peak_t",
+    "rms",
+    "peak_speed",
+    "peak_speed_t",
+    "peak_power",
+    "peak_power_t",
+    "positive_work",
+    "negative_work",
+    "stage_work",
+)
+
+
 def needs(g: Group) -> dict[str, dict[str, Any]]:
     """Peak |τ| (with its sample ``peak_k``), RMS τ, peak |ω|, peak |P| (with their times), W±
     of each actuator of the group ``g`` (computed together, ``_needs``), and W+ of each stage
@@ -445,22 +461,9 @@ def needs(g: Group) -> dict[str, dict[str, Any]]:
     root, w_plus = np.sqrt(sq_int / (t[-1] - t[0])).tolist(), w_pos.tolist()
     w_minus = [min(0.0, w) for w in (w_net - w_pos).tolist()]  # ∫p − W+
     per_stage = list(zip(*w_stage.tolist(), strict=True))
-    return {
-        n: {
-            "peak": peak[i],
-            "peak_k": peak_k[i],
-            "peak_t": peak_t[i],
-            "rms": root[i],
-            "peak_speed": peak_speed[i],
-            "peak_speed_t": peak_speed_t[i],
-            "peak_power": peak_power[i],
-            "peak_power_t": peak_power_t[i],
-            "positive_work": w_plus[i],
-            "negative_work": w_minus[i],
-            "stage_work": per_stage[i],
-        }
-        for i, n in enumerate(g.names)
-    }
+    cols = (peak, peak_k, peak_t, root, peak_speed, peak_speed_t, peak_power, peak_power_t)
+    rows = zip(*cols, w_plus, w_minus, per_stage, strict=True)
+    return {n: dict(zip(NEEDS, row, strict=True)) for n, row in zip(g.names, rows, strict=True)}
 
 
 #: A candidate's margins: (name, the catalogue figure, the need it is rated against).

@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from . import dynamics, kinematics
-from .model import ChainModel
+from .model import ChainModel, memo
 from .params import Scenario
 
 #: The leg joints (eq. 1 indices) whose torques hold the legs in stage 2, and their names.
@@ -48,11 +48,6 @@ LEG_JOINTS = (0, 1, 2, 6, 7, 8)
 LEG_JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta3r", "theta2r", "theta1r")
 #: The knee and hip joints (actuated in stage 2; ``bounds.leg_torque_max`` applies to them).
 HELD_JOINTS = ("theta2l", "theta3l", "theta3r", "theta2r")
-
-
-def _cross(r: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """(r × f)_y = r_z f_x − r_x f_z for (..., 2) arrays with columns (x, z)."""
-    return r[..., 1] * f[..., 0] - r[..., 0] * f[..., 1]
 
 
 @dataclass(frozen=True)
@@ -155,38 +150,81 @@ class Wrench:
         return self.u * sddot[:, None] + self.v * w[:, None] + self.g
 
 
-def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray):
-    """Full 9-coordinate q, q′, q″ (K, 9) of the frozen legs and a reduced path (K, 3) each."""
+@njit(cache=True)
+def _full_path(
+    q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``full_path``'s copies. Compiled (numba): one pass instead of six array operations."""
     n = q.shape[0]
-    out = [np.tile(q_legs, (n, 1)), np.zeros((n, 9)), np.zeros((n, 9))]
-    for o, x in zip(out, (q, dq, ddq), strict=True):
-        o[:, 3:6] = x
-    return out
+    qf, dqf, ddqf = np.empty((n, 9)), np.zeros((n, 9)), np.zeros((n, 9))
+    for k in range(n):
+        for j in range(9):
+            qf[k, j] = q_legs[j]
+        for j in range(3):
+            qf[k, 3 + j], dqf[k, 3 + j], ddqf[k, 3 + j] = q[k, j], dq[k, j], ddq[k, j]
+    return qf, dqf, ddqf
+
+
+def full_path(q_legs: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray):
+    """Full 9-coordinate q, q′, q″ (K, 9) of the frozen legs and a reduced path (K, 3) each
+    (``_full_path``)."""
+    return list(_full_path(*(np.asarray(x, dtype=float) for x in (q_legs, q, dq, ddq))))
+
+
+def _turning(red: ChainModel) -> tuple[np.ndarray, np.ndarray, np.floating]:
+    """The rotational inertias of the bodies that have one (R,), the rows of their directions
+    (R, n) (φ̈ = A_dir q̈) and the moving mass Σ m_j."""
+    rot = np.flatnonzero(red.inertia > 0)
+    return red.inertia[rot], red.A[red.body_dir[rot]], red.mass.sum()
 
 
 def _arch(red: ChainModel, geo: FeetGeometry, q: np.ndarray, trig: kinematics.Trig | None):
-    """``arch_wrench``'s terms along q (K, 3): the moving masses' wrench ``wrench(qd, qdd)``
-    (K, 3) and the weights' (K, 3)."""
+    """``arch_wrench``'s terms along q (K, 3): ``terms(qd, qdd)`` the moving masses' Fx, Fz
+    and moment terms (the mass moments' and the turning bodies', (K,) each), the weights'
+    moment arm Σ m_j p_j,x − b_x·m along q ``px @ mu`` (K,), the base's (b − O) and the moving
+    mass m."""
     gram, mu = dynamics.mass_moments(red)
     trig = kinematics.direction_trig(red, q) if trig is None else trig
     px, pz = kinematics.direction_terms(red, q, trig, "p")
-    rot = np.flatnonzero(red.inertia > 0)
-    inertia = red.inertia[rot]
-    dirs = red.A[red.body_dir[rot]]  # (R, 3): φ̈ = A_dir q̈
+    inertia, dirs, m = memo(red, "arch_inertia", lambda: _turning(red))
     gpz, gpx = pz @ gram, px @ gram
-    bx, bz = red.base - geo.rear
 
-    def wrench(qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    def terms(qd: np.ndarray, qdd: np.ndarray) -> tuple[np.ndarray, ...]:
         ax, az = kinematics.direction_terms(red, q, trig, "a", qd, qdd)
-        Fx, Fz = ax @ mu, az @ mu
         M = np.einsum("nk,nk->n", gpz, ax) - np.einsum("nk,nk->n", gpx, az)
-        return np.column_stack([Fx, Fz, M + bz * Fx - bx * Fz + (qdd @ dirs.T) @ inertia])
+        return ax @ mu, az @ mu, M, (qdd @ dirs.T) @ inertia
 
-    grav = np.zeros((q.shape[0], 3))
-    m = red.mass.sum()
-    grav[:, 1] = (m + geo.held_mass) * geo.g
-    grav[:, 2] = -geo.g * (px @ mu + bx * m + geo.held_mx)
-    return wrench, grav
+    return terms, px @ mu, red.base - geo.rear, m
+
+
+@njit(cache=True)
+def _wrench(
+    Fx: np.ndarray,
+    Fz: np.ndarray,
+    M: np.ndarray,
+    turn: np.ndarray,
+    arm: np.ndarray,
+    c: np.ndarray,
+    weigh: bool,
+) -> np.ndarray:
+    """The arch's wrench (K, 3) about O from its terms (``_arch``): (Fx, Fz, M + b_z·Fx −
+    b_x·Fz + the turning bodies'), with ``weigh`` plus the weights' (0, W, −g·(arm + b_x·m +
+    held m·x)), ``c`` = (b_x, b_z, W, g, b_x·m, held m·x). Compiled (numba): one pass instead
+    of ~10 array operations, in their arithmetic."""
+    bx, bz, W, g, bxm, held = c
+    out = np.empty((Fx.size, 3))
+    for k in range(Fx.size):
+        x, z, mo = Fx[k], Fz[k], M[k] + bz * Fx[k] - bx * Fz[k] + turn[k]
+        if weigh:
+            x, z, mo = x + 0.0, z + W, mo + -g * (arm[k] + bxm + held)
+        out[k, 0], out[k, 1], out[k, 2] = x, z, mo
+    return out
+
+
+def _weights(geo: FeetGeometry, b: np.ndarray, m: float) -> np.ndarray:
+    """``_wrench``'s numbers: the base's (b_x, b_z), the weight W = (m + held)·g, g, b_x·m
+    and the held masses' m·x."""
+    return np.array([b[0], b[1], (m + geo.held_mass) * geo.g, geo.g, b[0] * m, geo.held_mx])
 
 
 def arch_wrench(
@@ -208,8 +246,14 @@ def arch_wrench(
     Σ m_j p̈_j = X·μ and Σ m_j (p_j − O) × p̈_j = (b − O) × X·μ + Σ_kl Γ_kl (P_z,k X_x,l −
     P_x,k X_z,l). ``trig``: ``kinematics.direction_trig(red, q)`` if already formed (the
     path's coefficients share it, ``stage2.Coefficients.trig``)."""
-    wrench, grav = _arch(red, geo, q, trig)
-    return Wrench(wrench(np.zeros_like(q), dq), wrench(dq, ddq), grav)
+    terms, arm, b, m = _arch(red, geo, q, trig)
+    c = _weights(geo, b, m)
+    zero = np.zeros_like(q)
+    u, v = (_wrench(*terms(x, y), arm, c, False) for x, y in ((zero, dq), (dq, ddq)))
+    grav = np.zeros((q.shape[0], 3))
+    grav[:, 1] = (m + geo.held_mass) * geo.g
+    grav[:, 2] = -geo.g * (arm + b[0] * m + geo.held_mx)
+    return Wrench(u, v, grav)
 
 
 def arch_load(
@@ -223,8 +267,8 @@ def arch_load(
 ) -> np.ndarray:
     """``arch_wrench`` of one motion q, q̇, q̈ (K, 3) along the path: its u·s̈ + v·ṡ² + g
     (K, 3) in one pass (X is linear in q̈ and in q̇ q̇ᵀ); ``trig`` as there."""
-    wrench, grav = _arch(red, geo, q, trig)
-    return wrench(qd, qdd) + grav
+    terms, arm, b, m = _arch(red, geo, q, trig)
+    return _wrench(*terms(qd, qdd), arm, _weights(geo, b, m), True)
 
 
 def feet_total(geo: FeetGeometry, arch: np.ndarray) -> np.ndarray:
@@ -559,6 +603,42 @@ def _two_pin(
     return FeetSplit(tot, rear_fx, rear_fz, rear_cop, front_fx, front_fz, front_cop)
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _split(arch: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``split``'s arithmetic per sample of the arch wrench (K, 3), with its numbers ``c``:
+    the feet's weights added to the total (``feet_total``: Fz, My), Δx, Δz, m_f·g, W_r, the
+    fixed couples (lo_r, lo_f) taken off M for the thrust and (m_r, m_f) passed to the two-pin
+    balance (``_two_pin``), the rear and front ankle (x, z) and (p_ffx − A_fx)·m_f·g. Returns
+    the ``FeetSplit`` arrays. Compiled (numba): one pass instead of ~60 array operations, in
+    their arithmetic (every branch of the closed form's selection as ``np.where``'s)."""
+    add_z, sub_m, dx, dz, mg, W_r, lo_r, lo_f, m_r, m_f, r_x, r_z, f_x, f_z, f_m = c
+    K = arch.shape[0]
+    tot = np.empty((K, 3))
+    rear_fx, rear_fz, rear_cop = np.empty(K), np.empty(K), np.empty(K)
+    front_fx, front_fz, front_cop = np.empty(K), np.empty(K), np.empty(K)
+    for k in range(K):
+        Fx, Fz, M0 = arch[k, 0], arch[k, 1], arch[k, 2]
+        tot[k, 0], tot[k, 1], tot[k, 2] = Fx, Fz + add_z, M0 - sub_m
+        M = M0 - lo_r - lo_f
+        ok = tot[k, 1] > 0
+        rho = Fx / tot[k, 1] if ok else 0.0
+        H = rho * ((dz * rho * mg - M) / (dx - dz * rho) + mg)
+        R_eq = (dz * H - M) / dx
+        if not (ok and Fz - R_eq + W_r > 0 and R_eq + mg > 0):
+            if (dz * (0.0 * Fx) - M) / dx + mg <= 0:  # the front pulls at H = 0
+                H = 0.0
+            elif Fz - (dz * Fx - M) / dx + W_r <= 0:  # the rear pulls at H = Fx
+                H = Fx
+            else:
+                H = 0.5 * Fx
+        R = (dz * H - M0 + m_r + m_f) / dx
+        rear_fz[k], front_fz[k] = Fz - R + W_r, R + mg
+        rear_fx[k], front_fx[k] = Fx - H, H
+        rear_cop[k] = r_x - (r_z * rear_fx[k] + m_r) / rear_fz[k]
+        front_cop[k] = f_x + (f_m - f_z * H - m_f) / front_fz[k]
+    return tot, rear_fx, rear_fz, rear_cop, front_fx, front_fz, front_cop
+
+
 def split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
     """Both feet's forces under the passive two-pin rule, the thrust H = Fx_f chosen in closed
     form (MODEL.md N17): equal friction ratios Fx_i/Fz_i = ρ = Fx/Fz (total) where that leaves
@@ -566,31 +646,30 @@ def split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
     R_fz = (Δz ρ m_f g − M)/(Δx − Δz ρ) — else the foot that pulls gets no horizontal force
     (H = 0 if the front pulls at H = 0, H = Fx if the rear pulls at H = Fx), else H = Fx/2.
     Fixed ankle couples (a spring's, N-J10) enter as M − m_r − m_f and in the pressure
-    centres."""
-    tot = feet_total(geo, arch)
+    centres (``_two_pin``'s balance; ``_split``)."""
     (lo_r, hi_r), (lo_f, hi_f) = geo.ankle_moments
     assert lo_r == hi_r and lo_f == hi_f, "free ankle moments: moment_split"
-    Fx, Fz, M = arch.T
-    M = M - lo_r - lo_f
+    couples = (0.0, 0.0) if lo_r == 0 and lo_f == 0 else (lo_r, lo_f)  # as ``_two_pin`` gets
     dx, dz = geo.delta
     mg = geo.m_f * geo.g
-
-    def normals(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        Rfz = (dz * H - M) / dx  # (A_f − O) × R_f = M_arch with R_fx = H
-        return Fz - Rfz + geo.W_r, Rfz + mg  # rear, front
-
-    ok = tot[:, 1] > 0
-    rho = np.where(ok, tot[:, 0] / np.where(ok, tot[:, 1], 1.0), 0.0)
-    H_eq = rho * ((dz * rho * mg - M) / (dx - dz * rho) + mg)
-    rear_eq, front_eq = normals(H_eq)
-    H = np.where(
-        ok & (rear_eq > 0) & (front_eq > 0),
-        H_eq,
-        np.where(normals(0 * Fx)[1] <= 0, 0.0, np.where(normals(Fx)[0] <= 0, Fx, 0.5 * Fx)),
+    c = np.array(
+        [
+            geo.m_f * geo.g + geo.W_r,  # ``feet_total``'s
+            (geo.p_ff[0] - geo.rear[0]) * geo.m_f * geo.g,
+            dx,
+            dz,
+            mg,
+            geo.W_r,
+            lo_r,
+            lo_f,
+            *couples,
+            *geo.rear,
+            *geo.front,
+            (geo.p_ff[0] - geo.front[0]) * mg,
+        ],
+        dtype=float,
     )
-    if lo_r == 0 and lo_f == 0:
-        return _two_pin(geo, arch, H)
-    return _two_pin(geo, arch, H, lo_r, lo_f)
+    return FeetSplit(*_split(np.ascontiguousarray(arch, dtype=float), c))
 
 
 def moment_split(geo: FeetGeometry, arch: np.ndarray) -> FeetSplit:
@@ -655,12 +734,26 @@ SPLIT_RULES = {
 }
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _ratios(
+    rear_fx: np.ndarray, rear_fz: np.ndarray, front_fx: np.ndarray, front_fz: np.ndarray
+) -> np.ndarray:
+    """``friction_ratios``' arithmetic per sample: |Fx|/Fz of each foot (inf where Fz ≤ 0), the
+    larger (``np.maximum``'s: a NaN wins, the later value on a tie). Compiled (numba): one
+    pass instead of ~10 array operations."""
+    out = np.empty(rear_fx.size)
+    for k in range(rear_fx.size):
+        r = abs(rear_fx[k]) / rear_fz[k] if rear_fz[k] > 0 else np.inf
+        f = abs(front_fx[k]) / front_fz[k] if front_fz[k] > 0 else np.inf
+        out[k] = r if r > f or np.isnan(r) else f
+    return out
+
+
 def friction_ratios(sp: FeetSplit) -> np.ndarray:
-    """max(|Fx|/Fz) over the two feet per sample (K,), inf where a foot does not push."""
-    out = []
-    for fx, fz in ((sp.rear_fx, sp.rear_fz), (sp.front_fx, sp.front_fz)):
-        out.append(np.where(fz > 0, np.abs(fx) / np.where(fz > 0, fz, 1.0), np.inf))
-    return np.maximum(*out)
+    """max(|Fx|/Fz) over the two feet per sample (K,), inf where a foot does not push
+    (``_ratios``)."""
+    parts = (sp.rear_fx, sp.rear_fz, sp.front_fx, sp.front_fz)
+    return _ratios(*(np.ascontiguousarray(x, dtype=float) for x in parts))
 
 
 def leg_torques(
@@ -680,12 +773,26 @@ def leg_torques(
     trig = kinematics.direction_trig(full, qf)
     h = dynamics.inverse_dynamics(full, qf, qdf, qddf, trig=trig)
     Ff = np.column_stack([sp.front_fx, sp.front_fz])
-    ankle = np.array([full.index("ankle_r")])
+    ankle, foot_dir = memo(full, "front_foot", lambda: _front_foot(full))
     J = kinematics.jacobians(full, qf, ankle, trig=trig)[:, 0]  # (K, 2, 9)
-    c = np.column_stack([sp.front_cop_x, np.zeros_like(sp.front_cop_x)])
-    moment = _cross(c - geo.front, Ff)
-    foot_dir = full.A[full.body_dir[full.index("foot_r_com")]]
+    moment = _moment(sp.front_cop_x, sp.front_fx, sp.front_fz, *geo.front)
     return h - np.einsum("kci,kc->ki", J, Ff) - moment[:, None] * foot_dir
+
+
+def _front_foot(full: ChainModel) -> tuple[np.ndarray, np.ndarray]:
+    """The front ankle's point index (1,) and the front foot's direction row (n,)."""
+    return np.array([full.index("ankle_r")]), full.A[full.body_dir[full.index("foot_r_com")]]
+
+
+@njit(cache=True)
+def _moment(cop: np.ndarray, fx: np.ndarray, fz: np.ndarray, ax: float, az: float) -> np.ndarray:
+    """(r × F_f)_y = r_z·F_x − r_x·F_z per sample (K,) for r = c − A_f, the pressure centre
+    c = (cop, 0), the front ankle A_f = (ax, az) and the front force F_f = (fx, fz). Compiled
+    (numba): one pass instead of five array operations."""
+    out = np.empty(cop.size)
+    for k in range(cop.size):
+        out[k] = (0.0 - az) * fx[k] - (cop[k] - ax) * fz[k]
+    return out
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from .catalogue import LINEAR_ACTUATORS, Catalogue, Entry, load_catalogue
 from .drives import Limits
@@ -55,20 +56,33 @@ def rms(t: np.ndarray, tau: np.ndarray, dt: np.ndarray | None = None) -> np.ndar
     return np.sqrt(integral / (t[-1] - t[0]))
 
 
+@njit(cache=True)
+def _segment(a: float, b: float) -> float:
+    """2·∫ max(p, 0) dt / Δt on a segment from p = a to p = b (``segment_work``)."""
+    if (a > 0) != (b > 0):  # p crosses zero: the part above it, hi²/(hi − lo)
+        return a * a / (a - b) if a > b else (b * b / (b - a) if b > a else 0.0)
+    # the trapezoid of max(p, 0) (np.maximum's: a NaN kept, the later value on a tie)
+    return (b if b > 0 or np.isnan(b) else 0.0) + (a if a > 0 or np.isnan(a) else 0.0)
+
+
+@njit(cache=True)
+def _segments(dt: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """``segment_work`` of the rows of p (A, N) into ``out`` (A, N − 1). Compiled (numba):
+    one pass instead of ~15 array operations, in their arithmetic."""
+    for r in range(p.shape[0]):
+        for i in range(p.shape[1] - 1):
+            out[r, i] = _segment(p[r, i], p[r, i + 1]) * dt[i]
+
+
 def segment_work(dt: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """2·∫ max(p, 0) dt on each segment (…, N − 1) of p (…, N) sampled Δt = ``dt`` (N − 1,)
-    apart, for p linear between the samples, exact at zero crossings: the trapezoid of the
-    clipped samples, but on a segment where p changes sign only the part above zero,
-    hi²/(hi − lo)·Δt."""
-    pos, up = np.maximum(p, 0.0), p > 0
-    seg = pos[..., 1:] + pos[..., :-1]  # the trapezoid's, but where p crosses zero:
-    a, b = p[..., :-1], p[..., 1:]
-    cross = up[..., 1:] != up[..., :-1]
-    if cross.any():
-        ac, bc = a[cross], b[cross]
-        hi, lo = np.maximum(ac, bc), np.minimum(ac, bc)
-        seg[cross] = np.where(hi > lo, hi * hi / np.where(hi > lo, hi - lo, 1.0), 0.0)
-    return seg * dt
+    """2·∫ max(p, 0) dt on each segment (…, N − 1) of p (N,) or (A, N) sampled Δt = ``dt``
+    (N − 1,) apart, for p linear between the samples, exact at zero crossings: the trapezoid
+    of the clipped samples, but on a segment where p changes sign only the part above zero,
+    hi²/(hi − lo)·Δt (``_segments``; in p's memory order, as the array operations gave it, for
+    the sum that follows)."""
+    out = np.empty_like(p[..., 1:], dtype=float)
+    _segments(np.asarray(dt, dtype=float), np.atleast_2d(p), np.atleast_2d(out))
+    return out
 
 
 def positive_work(t: np.ndarray, p: np.ndarray) -> Any:
@@ -112,6 +126,15 @@ class Group:
         }
 
 
+@njit(cache=True)
+def _columns_into(x: np.ndarray, cols: np.ndarray, tab: np.ndarray) -> None:
+    """tab[r, :N] = x[:, cols[r]] (x (N, ·), tab (R, ≥ N)): stage 1's columns as rows of a
+    table. Compiled (numba): one copy instead of a gathered copy and its transposed one."""
+    for r in range(cols.size):
+        for i in range(x.shape[0]):
+            tab[r, i] = x[i, cols[r]]
+
+
 def groups(
     s1: Stage1Result, s2: Stage2Result | None, lumbar: bool = False, ankle: bool = False
 ) -> list[Group]:
@@ -153,7 +176,7 @@ def groups(
         tables = [np.empty((len(rows), t.size)) for _ in stage1]  # filled row block by block
         cols = [joints[i] for i in rows]  # the rows' joints
         for tab, x, c in zip(tables, stage1, (rows, cols, cols), strict=True):
-            tab[:, :n1] = x[:, c].T
+            _columns_into(x, np.array(c), tab)
         for r, i in enumerate(rows if both else ()):
             for tab, x in zip(tables, second[names[i]], strict=True):
                 tab[r, n1:] = x
@@ -241,13 +264,24 @@ def _stage_at(s: Series, k: int) -> str:
     return f"stage {int(s.stage[k])}"
 
 
+@njit(cache=True)
+def _first_over(x: np.ndarray, y: np.ndarray | None, lim: float) -> int:
+    """The first sample where |x| (|x·y| with ``y``) exceeds ``lim``, 0 if none (the argmax of
+    the array version's comparison). Compiled (numba): no array formed."""
+    for i in range(x.size):
+        v = abs(x[i]) if y is None else abs(x[i] * y[i])
+        if v > lim:
+            return i
+    return 0
+
+
 def _checks(name: str, a: dict[str, Any], d: Drive, s: Series) -> tuple[list[Reason], list[str]]:
     """The drive's ratings against the needs ``a``: the failing ones and those not rated."""
     tu, su = _unit(name)
     failed, unrated = [], []
 
-    def first_over(x: np.ndarray, lim: float) -> int:
-        return int(np.argmax(np.abs(x) > lim * (1 + REL)))
+    def first_over(x: np.ndarray, lim: float, y: np.ndarray | None = None) -> int:
+        return int(_first_over(x, y, lim * (1 + REL)))
 
     if d.peak is None:
         unrated.append("peak")
@@ -275,15 +309,15 @@ def _checks(name: str, a: dict[str, Any], d: Drive, s: Series) -> tuple[list[Rea
                 f"{d.continuous:.4g} {tu} (drives.{name}.continuous)",
             )
         )
-    for rating, need, x, code, unit in (  # x: the series, formed only for a failing check
-        ("max_speed", "peak_speed", lambda: s.omega, "drive_speed", su),
-        ("max_power", "peak_power", lambda: s.tau * s.omega, "drive_power", "W"),
+    for rating, need, x, y, code, unit in (  # the series x (times y: the power)
+        ("max_speed", "peak_speed", s.omega, None, "drive_speed", su),
+        ("max_power", "peak_power", s.tau, s.omega, "drive_power", "W"),
     ):
         lim = getattr(d, rating)
         if lim is None:
             unrated.append(rating)
         elif a[need] > lim * (1 + REL):
-            k = first_over(x(), lim)
+            k = first_over(x, lim, y)
             failed.append(
                 reason(
                     code,
@@ -295,50 +329,141 @@ def _checks(name: str, a: dict[str, Any], d: Drive, s: Series) -> tuple[list[Rea
     return failed, unrated
 
 
+@njit(cache=True)
+def _block(x: np.ndarray, lo: int, n: int) -> float:
+    """numpy's pairwise sum of x[lo : lo + n], n ≤ 128: below 8 terms one by one from −0.0,
+    else eight interleaved partial sums joined as a tree, then the remainder one by one."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += x[i]
+        return res
+    r0, r1, r2, r3, r4, r5, r6, r7 = x[lo : lo + 8]
+    i = 8
+    while i < n - n % 8:
+        j = lo + i
+        r0, r1, r2, r3 = r0 + x[j], r1 + x[j + 1], r2 + x[j + 2], r3 + x[j + 3]
+        r4, r5, r6, r7 = r4 + x[j + 4], r5 + x[j + 5], r6 + x[j + 6], r7 + x[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += x[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise(x: np.ndarray, lo: int, n: int, todo: np.ndarray, vals: np.ndarray) -> float:
+    """numpy's pairwise sum of x[lo : lo + n] (``np.sum``'s grouping): above 128 terms the sum
+    of the two halves, the first a multiple of 8 long, down to ``_block``s — without recursion
+    (numba's cache does not load it): ``todo`` (2, D) int and ``vals`` (D,) hold the halves
+    pending (start, length; length −1: join the last two sums) and the sums formed (D = 64
+    serves any length)."""
+    if n <= 128:
+        return _block(x, lo, n)
+    todo[0, 0], todo[1, 0], top, nv = lo, n, 1, 0
+    while top:
+        top -= 1
+        at, m = todo[0, top], todo[1, top]
+        if m < 0:  # both halves summed: join them
+            nv -= 1
+            vals[nv - 1] = vals[nv - 1] + vals[nv]
+        elif m <= 128:
+            vals[nv] = _block(x, at, m)
+            nv += 1
+        else:  # the halves' sums, then their join
+            m2 = m // 2
+            m2 -= m2 % 8
+            todo[1, top] = -1
+            todo[0, top + 1], todo[1, top + 1] = at + m2, m - m2
+            todo[0, top + 2], todo[1, top + 2] = at, m2
+            top += 3
+    return vals[0]
+
+
+@njit(cache=True, error_model="numpy")
+def _needs(
+    t: np.ndarray, tau: np.ndarray, om: np.ndarray, stage: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``needs``' arithmetic on the rows of τ, ω (A, N) on the samples t (N,) in the stages
+    ``stage`` (N,): the samples of the peak |τ|, |ω|, |P| and the peaks (3, A) (the first
+    extreme, a NaN first), 2·∫ max(P, 0) of each stage (S, A) (``segment_work``'s segments
+    halved and summed), W+ and ∫ P (A,) summed stage by stage from 0.0, and ∫ τ² (A,) (``rms``'s
+    trapezoid). Compiled (numba): one pass per row instead of ~40 array operations, in their
+    arithmetic and numpy's summation (``_pairwise`` from 0.0; ``np.maximum`` the later value on
+    a tie)."""
+    A, N = tau.shape
+    cuts = [0]
+    for i in range(N - 1):
+        if stage[i + 1] != stage[i]:
+            cuts.append(i + 1)
+    cuts.append(N)
+    S = len(cuts) - 1
+    at, peak = np.zeros((3, A), np.int64), np.empty((3, A))
+    w_stage, w_pos, w_net, sq_int = np.empty((S, A)), np.zeros(A), np.zeros(A), np.empty(A)
+    pos, net, sq = np.empty(max(N - 1, 0)), np.empty(max(N - 1, 0)), np.empty(max(N - 1, 0))
+    todo, vals = np.empty((2, 64), np.int64), np.empty(64)  # ``_pairwise``'s
+    for r in range(A):
+        b0, b1, b2 = abs(tau[r, 0]), abs(om[r, 0]), abs(tau[r, 0] * om[r, 0])  # the peaks
+        k0 = k1 = k2 = 0  # and their samples: the first largest, a first NaN for good
+        for i in range(N - 1):
+            dt = t[i + 1] - t[i]
+            ta, tb, oa, ob = tau[r, i], tau[r, i + 1], om[r, i], om[r, i + 1]
+            a, b = ta * oa, tb * ob
+            pos[i], net[i] = _segment(a, b) * dt, (b + a) * dt
+            sq[i] = 0.5 * (tb * tb + ta * ta) * dt
+            v0, v1, v2 = abs(tb), abs(ob), abs(b)
+            if v0 > b0 or (v0 != v0 and b0 == b0):
+                b0, k0 = v0, i + 1
+            if v1 > b1 or (v1 != v1 and b1 == b1):
+                b1, k1 = v1, i + 1
+            if v2 > b2 or (v2 != v2 and b2 == b2):
+                b2, k2 = v2, i + 1
+        at[0, r], at[1, r], at[2, r] = k0, k1, k2
+        peak[0, r], peak[1, r], peak[2, r] = b0, b1, b2
+        for k in range(S):
+            lo, n = cuts[k], cuts[k + 1] - 1 - cuts[k]
+            w_stage[k, r] = 0.5 * (0.0 + _pairwise(pos, lo, n, todo, vals))
+            w_pos[r] += w_stage[k, r]
+            w_net[r] += 0.5 * (0.0 + _pairwise(net, lo, n, todo, vals))
+        sq_int[r] = 0.0 + _pairwise(sq, 0, N - 1, todo, vals)
+    return at, peak, w_stage, w_pos, w_net, sq_int
+
+
+#: ``needs``' figures of each actuator, in order.
+NEEDS = (
+    "peak",
+    "peak_k",
+    "peak_t",
+    "rms",
+    "peak_speed",
+    "peak_speed_t",
+    "peak_power",
+    "peak_power_t",
+    "positive_work",
+    "negative_work",
+    "stage_work",
+)
+
+
 def needs(g: Group) -> dict[str, dict[str, Any]]:
     """Peak |τ| (with its sample ``peak_k``), RMS τ, peak |ω|, peak |P| (with their times), W±
-    of each actuator of the group ``g`` (computed together), and W+ of each stage
+    of each actuator of the group ``g`` (computed together, ``_needs``), and W+ of each stage
     (``stage_work``, ``g.stages`` order). W± are summed stage by stage (the stages meet at one
     shared instant): a stage without power (the held legs of stage 2) adds exactly 0, so an
     actuator's work does not depend on whether its stage-2 torques were computed
     (``engine.results.PARTS``)."""
-    t, tau, om = g.t, g.tau, g.omega
-    p = tau * om
-    dt = np.diff(t)
-    pos, net = segment_work(dt, p), (p[:, 1:] + p[:, :-1]) * dt  # 2·∫ on every segment
-    cuts = np.flatnonzero(np.diff(g.stage)) + 1  # the stages follow one another
-    w_stage = []
-    w_pos, w_net = np.zeros(len(g.names)), np.zeros(len(g.names))
-    for lo, hi in zip([0, *cuts], [*cuts, t.size], strict=True):  # a stage's own segments
-        w_stage.append(0.5 * np.sum(pos[:, lo : hi - 1], axis=-1))
-        w_pos += w_stage[-1]
-        w_net += 0.5 * np.sum(net[:, lo : hi - 1], axis=-1)
-    rows = np.arange(len(g.names))
-    at = [np.abs(x).argmax(axis=1) for x in (tau, om, p)]
-    peak, peak_speed, peak_power = (
-        np.abs(x[rows, k]).tolist() for x, k in zip((tau, om, p), at, strict=True)
-    )
+    t = g.t
+    at, peaks, w_stage, w_pos, w_net, sq_int = _needs(t, g.tau, g.omega, g.stage)
+    peak, peak_speed, peak_power = peaks.tolist()
     peak_k = at[0].tolist()
-    peak_t, peak_speed_t, peak_power_t = (t[k].tolist() for k in at)
-    root, w_plus = rms(t, tau, dt).tolist(), w_pos.tolist()
+    peak_t, peak_speed_t, peak_power_t = t[at].tolist()
+    root, w_plus = np.sqrt(sq_int / (t[-1] - t[0])).tolist(), w_pos.tolist()
     w_minus = [min(0.0, w) for w in (w_net - w_pos).tolist()]  # ∫p − W+
-    per_stage = list(zip(*(w.tolist() for w in w_stage), strict=True))
-    return {
-        n: {
-            "peak": peak[i],
-            "peak_k": peak_k[i],
-            "peak_t": peak_t[i],
-            "rms": root[i],
-            "peak_speed": peak_speed[i],
-            "peak_speed_t": peak_speed_t[i],
-            "peak_power": peak_power[i],
-            "peak_power_t": peak_power_t[i],
-            "positive_work": w_plus[i],
-            "negative_work": w_minus[i],
-            "stage_work": per_stage[i],
-        }
-        for i, n in enumerate(g.names)
-    }
+    per_stage = list(zip(*w_stage.tolist(), strict=True))
+    cols = (peak, peak_k, peak_t, root, peak_speed, peak_speed_t, peak_power, peak_power_t)
+    rows = zip(*cols, w_plus, w_minus, per_stage, strict=True)
+    return {n: dict(zip(NEEDS, row, strict=True)) for n, row in zip(g.names, rows, strict=True)}
 
 
 #: A candidate's margins: (name, the catalogue figure, the need it is rated against).
@@ -350,23 +475,25 @@ MARGINS = (
 )
 
 
-#: ``_kind_table``'s tables by kind, with the catalogue they were formed from.
-_KIND_TABLES: dict[bool, tuple[Catalogue, list[Entry], np.ndarray, np.ndarray]] = {}
+#: ``_kind_table``'s rows by kind, with the catalogue they were formed from.
+_KIND_TABLES: dict[bool, tuple[Catalogue, list[tuple[Entry, list[float | None]]]]] = {}
 
 
-def _kind_table(linear: bool) -> tuple[list[Entry], np.ndarray, np.ndarray]:
-    """The catalogue's drives of one kind (linear or rotary), whether each rates each figure of
-    ``MARGINS`` and that rating (0 where not rated), (E, 4) each: formed once per catalogue
-    (``load_catalogue`` reads the shipped one once)."""
+def _kind_table(linear: bool) -> list[tuple[Entry, list[float | None]]]:
+    """The catalogue's drives of one kind (linear or rotary), each with its rating of each
+    figure of ``MARGINS`` (None: not rated): formed once per catalogue (``load_catalogue``
+    reads the shipped one once)."""
     cat = load_catalogue()
     hit = _KIND_TABLES.get(linear)
     if hit is None or hit[0] is not cat:
         kind = [e for e in cat.entries.values() if e.kind == ("linear" if linear else "rotary")]
-        shape = (len(kind), len(MARGINS))
-        rated = np.array([[e.figures[f] is not None for _, f, _ in MARGINS] for e in kind], bool)
-        rating = np.array([[e.figures[f] or 0.0 for _, f, _ in MARGINS] for e in kind], float)
-        hit = _KIND_TABLES[linear] = (cat, kind, rated.reshape(shape), rating.reshape(shape))
-    return hit[1], hit[2], hit[3]
+        rows = [(e, [_figure(e.figures[f]) for _, f, _ in MARGINS]) for e in kind]
+        hit = _KIND_TABLES[linear] = (cat, rows)
+    return hit[1]
+
+
+def _figure(x: float | None) -> float | None:
+    return None if x is None else float(x)
 
 
 def candidates(
@@ -374,25 +501,28 @@ def candidates(
 ) -> dict[str, tuple[list[dict[str, Any]], str | None]]:
     """Per actuator of ``all_needs`` (``needs``): the catalogue's drives of its kind that meet
     every rated need, with their margins rating/need − 1 (None: not rated; inf for no need),
-    and the lightest of them with a known mass. All the actuators of a kind at once."""
+    and the lightest of them with a known mass. A handful of numbers each: plain floats."""
     out = {}
     keys = ("id", *(m for m, _, _ in MARGINS))
-    for linear in (False, True):
-        names = [n for n in all_needs if (n in LINEAR_ACTUATORS) == linear]
-        if not names:
-            continue
-        kind, rated, rating = _kind_table(linear)
-        need = np.array([[all_needs[n][k] for _, _, k in MARGINS] for n in names])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            margin = np.where(need[:, None] > 0, rating[None] / need[:, None] - 1, np.inf)
-        fits = (~rated[None] | (margin >= -REL)).all(axis=2)
-        # each margin as a Python float, None where not rated, for every (actuator, drive)
-        shown = np.where(rated[None], margin.astype(object), None).tolist()
-        for i, n in enumerate(names):
-            js = np.flatnonzero(fits[i]).tolist()
-            found = [dict(zip(keys, (kind[j].id, *shown[i][j]), strict=True)) for j in js]
-            masses = {kind[j].id: kind[j].mass for j in js if kind[j].mass is not None}
-            out[n] = (found, min(masses, key=masses.get) if masses else None)  # type: ignore[arg-type]
+    kinds = {linear: _kind_table(linear) for linear in (False, True)}
+    for name, a in all_needs.items():
+        need = [a[k] for _, _, k in MARGINS]
+        found, masses = [], {}
+        for e, ratings in kinds[name in LINEAR_ACTUATORS]:
+            shown: list[float | None] = []
+            for rating, x in zip(ratings, need, strict=True):
+                if rating is None:
+                    shown.append(None)
+                    continue
+                margin = rating / x - 1 if x > 0 else math.inf
+                if not margin >= -REL:
+                    break
+                shown.append(margin)
+            else:
+                found.append(dict(zip(keys, (e.id, *shown), strict=True)))
+                if e.mass is not None:
+                    masses[e.id] = e.mass
+        out[name] = (found, min(masses, key=masses.get) if masses else None)  # type: ignore[arg-type]
     return out
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.integrate import cumulative_simpson
 
 from .. import explain
@@ -139,36 +140,91 @@ def saddle_solution(co: Coefficients, sing: float) -> Affine | None:
     )
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _hermite(
+    x: np.ndarray,
+    y: np.ndarray,
+    dy: np.ndarray,
+    at: np.ndarray,
+    k: np.ndarray,
+    post: int = 0,
+    lo: float = 0.0,
+    hi: float = 0.0,
+) -> np.ndarray:
+    """``hermite``'s arithmetic at each of ``at`` on the interval after x[k] (k clipped to
+    0 … K − 2 here), then with ``post`` 1 clipped to [lo, hi] (``np.clip``'s: a NaN kept, a tie
+    the value's) or 2 √max(·, 0) (``np.maximum``'s: a NaN kept, 0 on a tie). Compiled (numba):
+    one pass instead of ~20 array operations, in their arithmetic."""
+    out = np.empty(at.size)
+    last = x.size - 2
+    for i in range(at.size):
+        j = min(max(k[i], 0), last)
+        x0, y0, d0, x1, y1, d1 = x[j], y[j], dy[j], x[j + 1], y[j + 1], dy[j + 1]
+        h = x1 - x0
+        u = (at[i] - x0) / h
+        v = 1.0 - u
+        val = v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * (
+            (3.0 - 2.0 * u) * y1 - v * h * d1
+        )
+        if post == 1:
+            val = lo if val < lo else (hi if val > hi else val)
+        elif post == 2:
+            val = np.sqrt(val if val > 0.0 or np.isnan(val) else 0.0)
+        out[i] = val
+    return out
+
+
 def hermite(x: np.ndarray, y: np.ndarray, dy: np.ndarray, at: np.ndarray) -> np.ndarray:
     """The cubic Hermite interpolant of y (K,) with slopes dy (K,) on the increasing x (K,) at
     ``at`` (N,) inside [x0, x_K] (``scipy.interpolate.CubicHermiteSpline``'s values to
-    rounding), formed on the intervals that hold ``at`` only."""
-    k = np.clip(np.searchsorted(x, at, side="right") - 1, 0, x.size - 2)
-    x0, y0, d0 = x.take(k), y.take(k), dy.take(k)
-    x1, y1, d1 = x.take(k + 1), y.take(k + 1), dy.take(k + 1)
-    h = x1 - x0
-    u = (at - x0) / h
-    v = 1.0 - u
-    return v * v * ((1.0 + 2.0 * u) * y0 + u * h * d0) + u * u * ((3.0 - 2.0 * u) * y1 - v * h * d1)
+    rounding), formed on the intervals that hold ``at`` only (``_hermite``)."""
+    k = np.searchsorted(x, at, side="right") - 1
+    return _hermite(*(np.ascontiguousarray(a, dtype=float) for a in (x, y, dy, at)), k)
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _grid_law(
+    s: np.ndarray,
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    w0: float,
+    A: np.ndarray,
+    B: np.ndarray,
+    C: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``time_law``'s arithmetic on the grid s (K,): w = max(α w0 + β, 0) (``np.maximum``'s:
+    a NaN kept, the later value on a tie), √w, t(s) from 0 (``np.cumsum``'s running sum) and
+    dw/ds = −2(B·w + C)/A of eq. (27). Compiled (numba): one pass instead of ~12 array
+    operations, in their arithmetic."""
+    K = s.size
+    w, r, t, wp = np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+    for k in range(K):
+        x = alpha[k] * w0 + beta[k]
+        w[k] = x if x > 0.0 or np.isnan(x) else 0.0
+        r[k] = np.sqrt(w[k])
+        wp[k] = -2 * (B[k] * w[k] + C[k]) / A[k]
+    t[0] = 0.0
+    for k in range(K - 1):
+        dt = 2 * (s[k + 1] - s[k]) / (r[k + 1] + r[k])
+        t[k + 1] = dt if k == 0 else t[k] + dt
+    return w, r, t, wp
 
 
 def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[np.ndarray, ...]:
     """s(t), ṡ(t) from the exact w(s): t(s) = ∫ ds/√w (exact for w linear between grid points),
     resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w). The duration is an
     outcome, not an input, so the sample count is clipped to the allowed range, never refused."""
-    w = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
-    r = np.sqrt(w)
-    t_grid = np.concatenate([[0.0], np.cumsum(2 * np.diff(co.s) / (r[1:] + r[:-1]))])
+    w, r, t_grid, wp = _grid_law(co.s, aff.alpha, aff.beta, float(w0), co.A, co.B, co.C)
     n = int(round(float(t_grid[-1]) * rate_hz)) + 1
     n = min(max(n, Sampling.MIN_SAMPLES), Sampling.MAX_SAMPLES)
     t = np.linspace(0.0, t_grid[-1], n)
-    s = np.clip(hermite(t_grid, co.s, r, t), co.s[0], co.s[-1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        wp = -2 * (co.B * w + co.C) / co.A  # dw/ds, eq. (27)
-        if co.damping is not None:  # a damped spring's D·ṡ (N-J8)
+    k = np.searchsorted(t_grid, t, side="right") - 1
+    s = _hermite(t_grid, co.s, r, t, k, 1, co.s[0], co.s[-1])  # clipped to the path
+    if co.damping is not None:  # a damped spring's D·ṡ (N-J8)
+        with np.errstate(divide="ignore", invalid="ignore"):
             wp = wp - 2 * co.damping * r / co.A
     if aff.singular is not None:  # 0/0 beside a saddle: the chord's slope
         i, j = aff.singular
         wp[[i, j]] = (w[j] - w[i]) / (co.s[j] - co.s[i])
-    w_s = np.maximum(hermite(co.s, w, wp, s), 0.0)
-    return t, s, np.sqrt(w_s), float(t_grid[-1])
+    sdot = _hermite(co.s, w, wp, s, np.searchsorted(co.s, s, side="right") - 1, 2)  # √max(w, 0)
+    return t, s, sdot, float(t_grid[-1])

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 
 from .. import explain, kinematics
@@ -37,11 +38,11 @@ from .exact import (
     RowExtrema,
     _narrow,
     _timed,
+    bound_extrema,
     choose_sdot0,
     exact_interval,
     interval_of,
     path_solution,
-    row_extrema,
 )
 from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
 from .result import GridSolution, Stage2Result, transition
@@ -225,9 +226,7 @@ def _passive_law(
         pc = coefficients(setup.model, p, q4)
     else:  # the demand run: the path and eq. (25)'s coefficients from the grid (N-DR3)
         p, pc = path_at(path, co, s)
-    w = sdot**2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sddot = -(pc.B * w + pc.C) / pc.A  # eq. (27), a damped spring's −c·θ̇4 inside C (N-J8)
+    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)  # a damped spring's −c·θ̇4 inside C (N-J8)
     if aff.singular is not None:  # beside a saddle eq. (27) is 0/0: s̈ = ½ dw/ds of the law
         sddot = 0.5 * np.gradient(w, s, edge_order=2)
     tau4 = pc.tau4_applied
@@ -292,7 +291,7 @@ def _affine(
         act_b = actuator_bounds(aff, bounds, stall)  # the earlier run's w > 0 row (N-DR3)
         speed_b = speed_bounds(sc, path, aff)  # the drives' speed limits (N-DR3)
         if aff.saddle is None:  # reduced once, for this interval and the one with the feet
-            own_rows = row_extrema(*stacked_bounds(act_b + speed_b, grid.size))
+            own_rows = bound_extrema(act_b + speed_b)
         welded = interval_of(co, aff, act_b + speed_b, rows=own_rows)
     welded = method.welded(co, bounds, welded)
     feet_b: list[Bound] = []
@@ -309,7 +308,7 @@ def _affine(
             rows = None
             if own_rows is not None:  # the feet's rows reduced once, kept for a rerun (N-DR3)
                 if feet_rows is None:
-                    feet_rows = row_extrema(*stacked_bounds(feet_b, grid.size))
+                    feet_rows = bound_extrema(feet_b)
                 rows = own_rows + feet_rows
             interval = method.narrow(interval_of(co, aff, all_b, rows=rows), welded)
         if details:  # the limits' times: only the full result's interval limits show them
@@ -384,6 +383,44 @@ def _leg_reason(sc: Scenario, report: feet_mod.FeetReport) -> Reason:
     )
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _eq27(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, sdot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """w = ṡ² (ṡ·ṡ, numpy's square) and eq. (27)'s s̈ = −(B·w + C)/A (K,) along a time law ṡ
+    (K,). Compiled (numba): one pass instead of five array operations."""
+    w, sddot = np.empty(sdot.size), np.empty(sdot.size)
+    for k in range(sdot.size):
+        w[k] = sdot[k] * sdot[k]
+        sddot[k] = -(B[k] * w[k] + C[k]) / A[k]
+    return w, sddot
+
+
+@njit(cache=True)
+def _motion_terms(
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    sdot: np.ndarray,
+    sddot: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q̇ = q′ṡ, q̈ = q′s̈ + q″ṡ² and eq. (25)'s efforts a·s̈ + b·ṡ² + c (K, 3 each) of a time law
+    ṡ, s̈ (K,) on the path's q′, q″ and coefficients a, b, c (K, 3); ṡ² as ṡ·ṡ (numpy's
+    square). Compiled (numba): one pass instead of ~12 array operations, in their arithmetic."""
+    K, n = dq.shape
+    qd, qdd, tau = np.empty((K, n)), np.empty((K, n)), np.empty((K, n))
+    for k in range(K):
+        sd, sdd = sdot[k], sddot[k]
+        w = sd * sd
+        for j in range(n):
+            qd[k, j] = dq[k, j] * sd
+            qdd[k, j] = dq[k, j] * sdd + ddq[k, j] * w
+            tau[k, j] = a[k, j] * sdd + b[k, j] * w + c[k, j]
+    return qd, qdd, tau
+
+
 def _motion(
     sc: Scenario,
     setup: Stage2Setup,
@@ -406,10 +443,7 @@ def _motion(
     needed), the feet report and the stage 1 → 2 transition — the ``Stage2Result`` fields that
     every time law shares."""
     model = setup.model
-    w = sdot**2
-    qd = p.dq * sdot[:, None]
-    qdd = p.dq * sddot[:, None] + p.ddq * w[:, None]
-    tau = pc.a * sddot[:, None] + pc.b * w[:, None] + pc.c  # eq. (25)
+    qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
     tip_idx = np.array([model.index("tip")])
     tip_desired = tip_nominal = np.zeros((0, 2))
     if details and not open_loop:

@@ -106,6 +106,30 @@ def test_the_scene_plays_three_steps_with_the_legs_swapped(paper):
     np.testing.assert_allclose(swing, fr.swing_ankle_path[::50] + [fr.advance, 0.0], atol=1e-9)
 
 
+def test_the_scene_sends_the_paths_and_footprints_only_when_they_change(paper):
+    """A trunk mass changes no planned path (stages 1-3 are planned kinematics): the scene's
+    ground marks, paths and slip colours are not sent again; a step length moves them, and
+    they are (each update rebuilds that geometry in the client, issue 33)."""
+    from unittest.mock import MagicMock
+
+    from app.scene.scene import ClientScene
+
+    scene = ClientScene(MagicMock())
+    scene.show(build_frames(paper), 1, 0.0)
+    first = scene.marks.points
+    assert first.shape[1:] == (2, 3) and len(first) > 20
+    heavier = build_frames(analysis(resolve_scenario({"body": {"M4": 5.9}})))
+    assert heavier.t.size != build_frames(paper).t.size  # another time law, the same paths
+    for path in ("swing_ankle_path", "tip_path"):
+        np.testing.assert_array_equal(getattr(heavier, path), getattr(build_frames(paper), path))
+    scene.marks.points = scene.cones.batched_colors = None
+    scene.show(heavier, 2, 0.0)
+    assert scene.marks.points is None and scene.cones.batched_colors is None
+    longer = build_frames(analysis(resolve_scenario({"gait": {"d": 0.25}})))
+    scene.show(longer, 3, 0.0)
+    assert scene.marks.points is not None and not np.array_equal(scene.marks.points, first)
+
+
 def test_pose_interpolates_and_clamps(paper):
     fr = build_frames(paper)
     i = 100
@@ -127,6 +151,11 @@ def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
 
 def test_drawn_paths_stay_within_the_tolerance_of_the_computed_ones(paper):
     fr = build_frames(paper)
+    # the tip path (the planned path, reduced model) is the curve the tip takes in the frames'
+    # stage-2 samples (the full model's positions at the time law's samples)
+    moved = fr.points[fr.stage == 2, fr.index("tip")]
+    assert len(moved) > 100 and _distance_to_polyline(moved, fr.tip_path).max() < 1e-5
+    np.testing.assert_allclose(fr.tip_path[[0, -1]], moved[[0, -1]], atol=1e-9)
     for path in (fr.tip_path, fr.swing_ankle_path):
         drawn = simplify(path)
         assert np.array_equal(drawn[[0, -1]], path[[0, -1]])

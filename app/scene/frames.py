@@ -31,6 +31,8 @@ from engine.stage3 import stage3_model
 
 #: Extra fixed points of the stance foot (it is the chain's base and does not move).
 STANCE_FOOT = ("sole_l", "toe_l", "heel_l", "foot_l_com")
+#: Path parameters at which the scene's stage-2 tip path is drawn (evenly spaced).
+TIP_PATH_POINTS = 201
 
 
 def _swapped(name: str) -> str:
@@ -47,7 +49,9 @@ class Frames:
     (M, P, 2) [m] in the order of ``names``; ``crutch_force``/``foot_force`` (M, 2)
     ground-on-body (tangential, normal) [N], NaN where not computed (stages 2 and 3); ``com``
     (M, 2) [m]; the user's friction coefficients and whether each contact slips somewhere in
-    stage 1; ``tip_path`` (K, 2) the time-scaled stage-2 tip path; ``swing_ankle_path`` (N, 2);
+    stage 1; ``tip_path`` (K, 2) the stage-2 tip path, the planned one at ``TIP_PATH_POINTS`` path
+    parameters (the same curve whatever the time law, so a change of a mass leaves it as it
+    was); ``swing_ankle_path`` (N, 2);
     ``footprints`` a list of (label, heel x, toe x); ``crutch_marks`` tip ground points [m];
     ``step`` length d [m]. Played ``steps`` times, each ``step_time`` [s] long and ``advance``
     [m] ahead of the one before, every other one with the legs swapped (``mirror``: the point
@@ -214,7 +218,7 @@ def build_frames(a: Analysis) -> Frames:
         mu_foot=sc.friction.mu_foot,
         slip_crutch=verdicts["crutch_slip"] is not None,
         slip_foot=verdicts["foot_slip"] is not None,
-        tip_path=pts[t1.size : t1.size + t2.size, itip] if t2.size else np.zeros((0, 2)),
+        tip_path=_tip_path(a) if t2.size else np.zeros((0, 2)),
         swing_ankle_path=pts[: t1.size, ia],
         footprints=tuple(prints),
         crutch_marks=tuple(marks),
@@ -227,6 +231,15 @@ def build_frames(a: Analysis) -> Frames:
         advance=float(pts[-1, names.index("sole_r"), 0]) if whole else 0.0,
         mirror=np.array([names.index(_swapped(n)) for n in names]),
     )
+
+
+def _tip_path(a: Analysis) -> np.ndarray:
+    """The crutch tip along stage 2's planned path (eqs. 11–12, ``Stage2Setup.path``) at
+    ``TIP_PATH_POINTS`` path parameters from s0 to sf, (K, 2) [m]."""
+    setup = a.setup
+    s = np.linspace(setup.plan.s0, setup.plan.sf, TIP_PATH_POINTS)
+    tip = np.array([setup.model.index("tip")])
+    return kinematics.positions(setup.model, setup.path(s, a.scenario).q, tip)[:, 0]
 
 
 def _foot_com(b: Body) -> float:

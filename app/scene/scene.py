@@ -186,6 +186,7 @@ class ClientScene:
         self._idx_a: np.ndarray | None = None
         self._crutch_cone_shown: bool | None = None
         self._cone_step: int | None = None  # the step the contact cones stand at
+        self._sent: dict[str, tuple] = {}  # the per-scenario values last sent (_changed)
         sc = client.scene
         with client.atomic():
             client.gui.configure_theme(
@@ -306,15 +307,21 @@ class ClientScene:
                 [[fr.mu_crutch * h, fr.mu_crutch * h, h], [fr.mu_foot * h, fr.mu_foot * h, h]],
                 dtype=np.float32,
             )
+            slip = np.array(
+                [SLIP_COLOR if fr.slip_crutch else GREEN, SLIP_COLOR if fr.slip_foot else BLUE],
+                dtype=np.uint8,
+            )
             with self.client.atomic():
-                self.marks.points = points
-                self.marks.colors = np.repeat(colors[:, None, :], 2, axis=1)
-                self.cones.batched_colors = np.array(
-                    [SLIP_COLOR if fr.slip_crutch else GREEN, SLIP_COLOR if fr.slip_foot else BLUE],
-                    dtype=np.uint8,
-                )
-                for node in (self.links, self.joints, self.cones):
-                    node.visible = True
+                # only what changed goes out: a mass changes no planned path nor footprint,
+                # and each update makes the client rebuild that geometry (issue 33)
+                if self._changed("marks", points, colors):
+                    self.marks.points = points
+                    self.marks.colors = np.repeat(colors[:, None, :], 2, axis=1)
+                if self._changed("slip", slip):
+                    self.cones.batched_colors = slip
+                if self._changed("visible", True):
+                    for node in (self.links, self.joints, self.cones):
+                        node.visible = True
                 self._crutch_cone_shown = None  # new μ: _pose sends the cone scales
                 stage2 = "feasible" if fr.stage2_feasible else "infeasible"
                 if fr.stage2_feasible and not fr.stage2_executable:
@@ -327,6 +334,15 @@ class ClientScene:
                 )
                 self._pose(fr.at(t))
             self.client.flush()
+
+    def _changed(self, what: str, *values: object) -> bool:
+        """Whether ``values`` differ from those last sent as ``what`` (then kept as sent)."""
+        last = self._sent.get(what)
+        same = last is not None and all(map(np.array_equal, last, values))
+        if same:
+            return False
+        self._sent[what] = values
+        return True
 
     # ------------------------------------------------------------------ per frame
 

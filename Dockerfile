@@ -29,8 +29,9 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 # image is reached through a published port on the host's loopback; serving it under another
 # name, set yours: -e EXOCRUTCH_ALLOWED_HOSTS='["exocrutch.example.org"]'.
 # NUMBA_CACHE_DIR: the engine's compiled kernels (numba; MODEL.md N-J9 (c), N-J14), compiled once
-# at build time by two analyses that run them all (the default's and the time-optimal lumbar
-# actuator's), so the first analysis of a container does not compile them.
+# at build time by three analyses that run them all (the default's, the time-optimal lumbar
+# actuator's and the default's under a drive too weak for it), so the first analysis of a
+# container does not compile them.
 EXPOSE 8000 8080
 HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
     CMD ["python3", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/api/v1/health' % os.environ.get('EXOCRUTCH_PORT', '8000'), timeout=4)"]
@@ -66,5 +67,6 @@ RUN --mount=type=secret,id=pip_cert --mount=type=secret,id=pip_conf \
     && exocrutch analyze -o /dev/null \
     && exocrutch analyze --preset "lumbar actuator" --set options.stage2_time_law=time_optimal \
         -o /dev/null \
+    && exocrutch analyze --set drives.preset=mina-v2 -o /dev/null \
     && chown -R exocrutch /home/exocrutch/.cache
 USER exocrutch

@@ -31,6 +31,7 @@ echo "== the engine's compiled kernels, once"
 .venv/bin/exocrutch analyze -o /dev/null
 .venv/bin/exocrutch analyze --preset "lumbar actuator" --set options.stage2_time_law=time_optimal \
     -o /dev/null
+.venv/bin/exocrutch analyze --set drives.preset=mina-v2 -o /dev/null  # a drive's failing checks
 
 export EXOCRUTCH_SKIPS_FAIL=1
 workers=${EXOCRUTCH_TEST_WORKERS:-2}

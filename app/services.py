@@ -218,8 +218,10 @@ class AnalysisCache:
                     self.hits += 1
                 return got, True
         try:
-            run = compute or (lambda s: analyze(s, parts=wanted))
-            made = run(sc)
+            if compute is not None:
+                made = compute(sc)
+            else:  # every part is analyze's default
+                made = analyze(sc) if wanted == ALL_PARTS else analyze(sc, parts=wanted)
             new = (
                 CacheEntry(made[0], key, made[1])
                 if isinstance(made, tuple)

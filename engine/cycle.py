@@ -25,7 +25,7 @@ from . import clinical, dynamics, kinematics
 from .model import ChainModel
 from .params import Scenario
 from .reasons import Reason, reason
-from .sizing import Sizing, positive_work
+from .sizing import Sizing, column_work
 from .stage1 import Stage1Result
 from .stage2 import Stage2Result, Stage2Setup
 from .stage3 import ACTUATED3, ACTUATOR_NAMES3, MIRROR, Stage3Result, stage3_analysis
@@ -215,11 +215,15 @@ class Energy:
         }
 
 
+#: ``ACTUATED3`` as an array: the stage-3 actuators' columns of q̇ (``cycle_energy``).
+_ACTUATED3 = np.array(ACTUATED3)
+
+
 def cycle_energy(sc: Scenario, s3: Stage3Result, sizing: Sizing, step_length: float) -> Energy:
     """Stage 1 the sizing's W⁺ of stage 1 (``ActuatorSizing.stage_work``), stage 2 the rest of
     the sizing's step (its series meet stage 1 at one shared instant, no time between), stage 3
     from its actuators' τ·q̇ (``ACTUATED3``); W⁺ exact for P linear between samples
-    (``sizing.positive_work``), each actuator's divided by its drive's η."""
+    (``sizing.column_work``), each actuator's divided by its drive's η."""
     chosen = {n: a.drive for n, a in sizing.actuators.items() if a.drive is not None}  # resolved
 
     def eta(names: tuple[str, ...]) -> np.ndarray:
@@ -229,8 +233,7 @@ def cycle_energy(sc: Scenario, s3: Stage3Result, sizing: Sizing, step_length: fl
     w1 = np.array([a.stage_work[0] for a in sizing.actuators.values()])
     e1 = float(w1 @ (1 / eta(tuple(sizing.actuators))))
     m = s3.motion
-    p3 = (s3.actuators * m.qd[:, list(ACTUATED3)]).T
-    e3 = float(positive_work(m.t, p3) @ (1 / eta(ACTUATOR_NAMES3)))
+    e3 = float(column_work(m.t, s3.actuators, m.qd, _ACTUATED3) @ (1 / eta(ACTUATOR_NAMES3)))
     weight = sc.total_mass * sc.options.gravity
     return Energy((e1, sizing.per_step_J - e1, e3), step_length, weight, bool(chosen))
 

@@ -85,6 +85,31 @@ def segment_work(dt: np.ndarray, p: np.ndarray) -> np.ndarray:
     return out
 
 
+@njit(cache=True)
+def _column_work(t: np.ndarray, tau: np.ndarray, qd: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """``column_work``'s arithmetic: P = τ·q̇ per sample, ``_segment`` by segment, each
+    column's sum from 0.0 in sample order (numpy's sum over a row of the transposed power, a
+    Fortran-ordered array: a running sum), halved. Compiled (numba): one pass instead of the
+    power, its transposed segments and their sum."""
+    out = np.zeros(cols.size)
+    for i in range(t.size - 1):
+        dt = t[i + 1] - t[i]
+        for j in range(cols.size):
+            a, b = tau[i, j] * qd[i, cols[j]], tau[i + 1, j] * qd[i + 1, cols[j]]
+            out[j] += _segment(a, b) * dt
+    for j in range(cols.size):
+        out[j] = 0.5 * out[j]
+    return out
+
+
+def column_work(t: np.ndarray, tau: np.ndarray, qd: np.ndarray, cols: Any) -> np.ndarray:
+    """``positive_work`` of the powers τ_j·q̇_cols[j] (A,) of the torques ``tau`` (N, A) and the
+    speeds ``qd`` (N, ·) on the samples t (N,): ``positive_work(t, (tau * qd[:, cols]).T)`` bit
+    for bit for ``tau`` in row order, as stage 3's (C-ordered or columns of a C array: the
+    power C-ordered, its transpose Fortran-ordered; ``_column_work``)."""
+    return _column_work(t, tau, qd, np.asarray(cols))
+
+
 def positive_work(t: np.ndarray, p: np.ndarray) -> Any:
     """∫ max(p, 0) dt over the last axis of p (…, N) on the samples t (N,) (``segment_work``
     summed). A float for p (N,), else an array (…)."""

@@ -18,7 +18,16 @@ from engine.model import full_model
 from engine.params import ACTUATOR_NAMES, Drive, Scenario, scenario_from_dict
 from engine.pipeline import analyze
 from engine.presets import lumbar_actuator
-from engine.sizing import Group, _columns_into, _first_over, needs, positive_work, rms, segment_work
+from engine.sizing import (
+    Group,
+    _columns_into,
+    _first_over,
+    column_work,
+    needs,
+    positive_work,
+    rms,
+    segment_work,
+)
 from engine.stage1 import ACTUATED
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
@@ -246,6 +255,27 @@ def test_segment_work_kernel_is_the_array_version_bit_for_bit(seed: int) -> None
         assert got.strides == want.strides and got.tobytes("A") == want.tobytes("A")
         work = 0.5 * np.sum(want, axis=-1)
         assert np.asarray(positive_work(t, x)).tobytes() == np.asarray(work).tobytes()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_column_work_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """``column_work`` (the compiled ``_column_work``) against the array version's positive
+    work of the powers τ·q̇ of the chosen columns, transposed as the cycle's stage-3 powers
+    came (numpy's sum over the rows of a Fortran-ordered array), with the torques a C array
+    and, as stage 3's come, columns of a wider one."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 1200))
+    t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
+    tau, qd = _rows(rng, (n, 6)), _rows(rng, (n, 10))
+    tau[rng.integers(n, size=2), 3] = np.nan
+    qd[:, 0] = -0.0
+    cols = (1, 2, 4, 5, 6, 0)
+    wide = np.full((n, 11), np.nan)
+    wide[:, 2:8] = tau
+    for x in (tau, wide[:, 2:8]):
+        p = (x * qd[:, list(cols)]).T
+        want = 0.5 * np.sum(_segment_work_by_arrays(np.diff(t), p), axis=-1)
+        assert column_work(t, x, qd, cols).tobytes() == want.tobytes()
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -772,11 +772,10 @@ def leg_torques(
     qf, qdf, qddf = full_path(geo.q_legs, q, qd, qdd)
     trig = kinematics.direction_trig(full, qf)
     h = dynamics.inverse_dynamics(full, qf, qdf, qddf, trig=trig)
-    Ff = np.column_stack([sp.front_fx, sp.front_fz])
     ankle, foot_dir = memo(full, "front_foot", lambda: _front_foot(full))
     J = kinematics.jacobians(full, qf, ankle, trig=trig)[:, 0]  # (K, 2, 9)
-    moment = _moment(sp.front_cop_x, sp.front_fx, sp.front_fz, *geo.front)
-    return h - np.einsum("kci,kc->ki", J, Ff) - moment[:, None] * foot_dir
+    parts = (sp.front_fx, sp.front_fz, sp.front_cop_x)
+    return _holding(h, J, *(np.asarray(x, dtype=float) for x in parts), *geo.front, foot_dir)
 
 
 def _front_foot(full: ChainModel) -> tuple[np.ndarray, np.ndarray]:
@@ -785,13 +784,29 @@ def _front_foot(full: ChainModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
-def _moment(cop: np.ndarray, fx: np.ndarray, fz: np.ndarray, ax: float, az: float) -> np.ndarray:
-    """(r × F_f)_y = r_z·F_x − r_x·F_z per sample (K,) for r = c − A_f, the pressure centre
-    c = (cop, 0), the front ankle A_f = (ax, az) and the front force F_f = (fx, fz). Compiled
-    (numba): one pass instead of five array operations."""
-    out = np.empty(cop.size)
-    for k in range(cop.size):
-        out[k] = (0.0 - az) * fx[k] - (cop[k] - ax) * fz[k]
+def _holding(
+    h: np.ndarray,
+    J: np.ndarray,
+    fx: np.ndarray,
+    fz: np.ndarray,
+    cop: np.ndarray,
+    ax: float,
+    az: float,
+    foot_dir: np.ndarray,
+) -> np.ndarray:
+    """``leg_torques``' τ = h − J_Afᵀ F_f − a_footᵀ (r × F_f)_y per sample (K, n) from the
+    inverse dynamics h (K, n), the front ankle's Jacobian J (K, 2, n), the front force F_f =
+    (fx, fz) at the pressure centre c = (cop, 0), r = c − A_f for the front ankle A_f = (ax,
+    az), and the foot's direction row ``foot_dir`` (n,): Jᵀ F_f as ``np.einsum``'s sum from 0.0,
+    (r × F_f)_y = r_z·F_x − r_x·F_z. Compiled (numba): one pass instead of the force's columns,
+    the einsum, the couple and three array operations."""
+    K, n = h.shape
+    out = np.empty((K, n))
+    for k in range(K):
+        m = (0.0 - az) * fx[k] - (cop[k] - ax) * fz[k]
+        for i in range(n):
+            e = (0.0 + J[k, 0, i] * fx[k]) + J[k, 1, i] * fz[k]
+            out[k, i] = (h[k, i] - e) - m * foot_dir[i]
     return out
 
 

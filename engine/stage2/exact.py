@@ -110,15 +110,22 @@ def _extrema(P: np.ndarray, R: np.ndarray, start: int) -> tuple[float, int, floa
     u, lo, nan_u, nan_l = np.inf, -np.inf, False, False
     ub_k, lb_k, fail_k = 0, 0, -1
     for k in range(start, P.size):
-        p, x = P[k], R[k]
-        v = x / p if p != 0 else 0.0
-        vu = v if p > 0 else np.inf
-        vl = v if p < 0 else -np.inf
-        if not nan_u and (vu < u or np.isnan(vu)):
-            u, ub_k, nan_u = vu, k, np.isnan(vu)
-        if not nan_l and (vl > lo or np.isnan(vl)):
-            lo, lb_k, nan_l = vl, k, np.isnan(vl)
-        if fail_k < 0 and p == 0 and x < 0:
+        p = P[k]  # a NaN P bounds nothing (R/P is NaN, but neither side takes it)
+        if p > 0:
+            if not nan_u:  # a NaN R/P is the minimum for good
+                v = R[k] / p
+                if v < u:
+                    u, ub_k = v, k
+                elif v != v:
+                    u, ub_k, nan_u = v, k, True
+        elif p < 0:
+            if not nan_l:
+                v = R[k] / p
+                if v > lo:
+                    lo, lb_k = v, k
+                elif v != v:
+                    lo, lb_k, nan_l = v, k, True
+        elif p == 0 and fail_k < 0 and R[k] < 0:
             fail_k = k
     return u, ub_k, lo, lb_k, fail_k
 
@@ -169,6 +176,34 @@ def bound_extrema(bounds: list[Bound]) -> RowExtrema:
     return RowExtrema(ub, ub_k, lb, lb_k, fail_k, shortfall)
 
 
+@njit(cache=True)
+def _binding(ub: np.ndarray, lb: np.ndarray, fail_k: np.ndarray) -> tuple[int, int, int]:
+    """``intersect``'s rows (B ≥ 1 of a ``RowExtrema``): the first that fails for every w0
+    (−1: none), the smallest upper bound's and the largest lower bound's (numpy's argmin and
+    argmax: the first extreme, the first NaN if any). Compiled (numba): one call instead of
+    five array operations."""
+    failing = -1
+    for j in range(fail_k.size):
+        if fail_k[j] >= 0:
+            failing = j
+            break
+    return failing, _first_extreme(ub, False), _first_extreme(lb, True)
+
+
+@njit(cache=True)
+def _first_extreme(x: np.ndarray, largest: bool) -> int:
+    """numpy's argmax (``largest``) or argmin of x (n ≥ 1): the first extreme, the first NaN
+    if any."""
+    best, at = x[0], 0
+    for j in range(1, x.size):
+        if best != best:
+            break
+        v = x[j]
+        if (v > best if largest else v < best) or v != v:
+            best, at = v, j
+    return at
+
+
 def intersect(
     bounds: list[Bound],
     s: np.ndarray,
@@ -192,15 +227,11 @@ def intersect(
                 *(stacked if stacked is not None else stacked_bounds(bounds, s.size, skip))
             )
         shortfall = rows.shortfall
-        failing = rows.fail_k >= 0
-        if failing.any():
-            j = int(np.argmax(failing))
-            hi = (-math.inf, bounds[j], int(rows.fail_k[j]))
-        else:
-            j = int(np.argmin(rows.ub))
-            if np.isfinite(rows.ub[j]):
-                hi = (float(rows.ub[j]), bounds[j], int(rows.ub_k[j]))
-        j = int(np.argmax(rows.lb))
+        failing, j_ub, j = _binding(rows.ub, rows.lb, rows.fail_k)
+        if failing >= 0:
+            hi = (-math.inf, bounds[failing], int(rows.fail_k[failing]))
+        elif math.isfinite(rows.ub[j_ub]):
+            hi = (float(rows.ub[j_ub]), bounds[j_ub], int(rows.ub_k[j_ub]))
         if rows.lb[j] > 0:
             lo = (float(rows.lb[j]), bounds[j], int(rows.lb_k[j]))
 

@@ -1,10 +1,11 @@
 """Stage 2's compiled kernels against the array versions they replace (MODEL.md N-J14): the
 time law on the grid and its cubic Hermite interpolant (``affine._grid_law``, ``hermite``),
-a constraint's rows on w0 and their extremes (``constraints._on_w0``, ``exact.bound_extrema``),
+a constraint's rows on w0, their extremes and the binding rows (``constraints._on_w0``,
+``exact._extrema``, ``bound_extrema``, ``_binding``),
 the path's linear interpolation (``path.lerp``), a law's s̈, motion and efforts
 (``solve._eq27``, ``_motion_terms``), the feet's two-pin split and friction ratios
 (``feet.split``, ``friction_ratios``), the arch's wrench (``feet._wrench``) and the leg
-torques' full path and front couple (``feet.full_path``, ``_moment``), bit for bit on random
+torques' full path and front force's share (``feet.full_path``, ``_holding``), bit for bit on random
 inputs with zeros, signed zeros and NaN."""
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 from engine.feet import (
     FeetGeometry,
     FeetSplit,
-    _moment,
+    _holding,
     _two_pin,
     _wrench,
     feet_total,
@@ -27,7 +28,7 @@ from engine.feet import (
 )
 from engine.stage2.affine import _grid_law, _hermite, hermite
 from engine.stage2.constraints import Bound, _on_w0, stacked_bounds
-from engine.stage2.exact import bound_extrema, row_extrema
+from engine.stage2.exact import _binding, _extrema, bound_extrema, row_extrema
 from engine.stage2.path import lerp
 from engine.stage2.solve import _eq27, _motion_terms
 
@@ -275,6 +276,48 @@ def test_eq27_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
 
 
 @pytest.mark.parametrize("seed", range(5))
+def test_row_extrema_kernel_is_the_array_version(seed: int) -> None:
+    """One row's reductions (``exact._extrema``) against the array version on the stacked row
+    (0·w0 ≤ 0 before ``start``): numpy's argmin of R/P where P > 0 (∞ elsewhere), argmax where
+    P < 0 (−∞ elsewhere), the first P = 0, R < 0, with ±∞, NaN and signed zeros in P and R."""
+    rng = np.random.default_rng(seed)
+    for _ in range(60):
+        k = int(rng.integers(1, 80))
+        P, R = _values(rng, (k,)), _values(rng, (k,))
+        P[rng.random(k) < 0.05], R[rng.random(k) < 0.05] = np.inf, -np.inf
+        if rng.random() < 0.3:
+            P[np.isnan(P)], R[np.isnan(R)] = 1.0, 2.0  # no NaN: the plain extremes
+        start = int(rng.integers(0, k))
+        Ps, Rs = P.copy(), R.copy()
+        Ps[:start], Rs[:start] = 0.0, 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = Rs / Ps
+        up, low = np.where(Ps > 0, v, np.inf), np.where(Ps < 0, v, -np.inf)
+        fails = (Ps == 0) & (Rs < 0)
+        j, i = int(np.argmin(up)), int(np.argmax(low))
+        want = (up[j], j, low[i], i, int(np.argmax(fails)) if fails.any() else -1)
+        got = _extrema(P, R, start)
+        assert np.array(got[::2]).tobytes() == np.array(want[::2]).tobytes()
+        assert got[1::2] == want[1::2]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_binding_rows_kernel_is_the_array_version(seed: int) -> None:
+    """The interval's binding rows (``exact._binding``) against numpy's argmax of the failing
+    rows (−1 without one), argmin of the upper and argmax of the lower bounds, with ties, ±∞,
+    NaN and signed zeros."""
+    rng = np.random.default_rng(seed)
+    for _ in range(60):
+        b = int(rng.integers(1, 12))
+        ub, lb = np.round(_values(rng, (2, b)), 1)
+        ub[rng.random(b) < 0.2], lb[rng.random(b) < 0.2] = np.inf, -np.inf
+        fail_k = np.where(rng.random(b) < 0.2, rng.integers(0, 9, b), -1)
+        failing = fail_k >= 0
+        want = (int(np.argmax(failing)) if failing.any() else -1, np.argmin(ub), np.argmax(lb))
+        assert _binding(ub, lb, fail_k) == want
+
+
+@pytest.mark.parametrize("seed", range(5))
 def test_bound_extrema_are_the_stacked_rows_extrema(seed: int) -> None:
     """``exact.bound_extrema`` (each bound from its ``start``, unstacked) against
     ``row_extrema`` of ``stacked_bounds``: every field, a failing row's shortfall, rows that
@@ -300,9 +343,9 @@ def test_bound_extrema_are_the_stacked_rows_extrema(seed: int) -> None:
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_full_path_and_front_moment_kernels_are_the_array_versions_bit_for_bit(seed: int) -> None:
-    """The frozen legs' full q, q′, q″ (``feet.full_path``) and the front foot's couple about its
-    ankle (``feet._moment``) of the leg torques."""
+def test_full_path_and_front_force_kernels_are_the_array_versions_bit_for_bit(seed: int) -> None:
+    """The frozen legs' full q, q′, q″ (``feet.full_path``) and the leg torques' front force
+    through the ankle's Jacobian and its couple about the ankle (``feet._holding``)."""
     rng = np.random.default_rng(seed)
     k = int(rng.integers(1, 300))
     legs, q, dq, ddq = _values(rng, (9,)), *(_values(rng, (k, 3)) for _ in range(3))
@@ -313,8 +356,11 @@ def test_full_path_and_front_moment_kernels_are_the_array_versions_bit_for_bit(s
         assert _bits(g) == _bits(w)
     cop, fx, fz = _values(rng, (3, k))
     front = _values(rng, (2,))
+    h, J, foot_dir = _values(rng, (k, 9)), _values(rng, (k, 1, 2, 9))[:, 0], _values(rng, (9,))
     c = np.column_stack([cop, np.zeros_like(cop)]) - front
-    assert _bits(_moment(cop, fx, fz, *front)) == _bits(c[:, 1] * fx - c[:, 0] * fz)
+    moment = c[:, 1] * fx - c[:, 0] * fz
+    want = h - np.einsum("kci,kc->ki", J, np.column_stack([fx, fz])) - moment[:, None] * foot_dir
+    assert _bits(_holding(h, J, fx, fz, cop, *front, foot_dir)) == _bits(want)
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -67,10 +67,10 @@ def sizing_of(
 
 def analyze(sc: Scenario, *, parts: Iterable[str] = ALL_PARTS) -> Analysis:
     """Stage 1 (eqs. 19–22), stage 2 (eqs. 23–29, with the feet under ``whole_body``), the
-    separation region (eqs. 30–32), stage 3 and the cycle (``engine.cycle``, MODEL.md N-S3; a
-    stage-3 plan out of reach is kept as ``stage3_unreachable``) and the sizing of every actuator
-    (``engine.sizing``; the chosen drives' peaks replace ``bounds.*``, N-DR3), with the optional
-    ``parts``
+    sizing of every actuator (``engine.sizing``; the chosen drives' peaks replace ``bounds.*``,
+    N-DR3; right after stage 2, whose grid solution its demand run reuses), the separation
+    region (eqs. 30–32), stage 3 and the cycle (``engine.cycle``, MODEL.md N-S3; a stage-3
+    plan out of reach is kept as ``stage3_unreachable``), with the optional ``parts``
     (``engine.results.PARTS``: the eq. (29) simulation, the conflict drawing, the consistency
     raster, the details; default all of them, the full result). No verdict and no summary key
     outside ``SUMMARY_NEEDS`` depends on them; a part left out is computed nowhere else, so
@@ -94,6 +94,9 @@ def analyze(sc: Scenario, *, parts: Iterable[str] = ALL_PARTS) -> Analysis:
     )
     clash = conflict(sc, setup, model, s2, on_grid) if "conflict" in parts else None
     t2 = clock()
+    # the sizing's demand run while stage 2's grid solution is fresh in the caches
+    sizing = sizing_of(user, lim, setup, model, s1, s2, on_grid)
+    t3 = clock()
     rest = np.zeros(3)
     tau4 = 0.0  # the lumbar torque at t0: fig. 12 is the slice at it (N-J13)
     if s2.has_trajectory:
@@ -120,26 +123,23 @@ def analyze(sc: Scenario, *, parts: Iterable[str] = ALL_PARTS) -> Analysis:
         raster="raster" in parts,
         tau4=tau4,
     )
-    t3 = clock()
+    t4 = clock()
     # Stage 3 and the cycle (MODEL.md N-S3): after everything stages 1-2 need, changing none.
     s3 = cy = unreachable = None
     try:
         s3, cy = analyze_cycle(sc, model, s1, setup, s2)
     except ReachabilityError as exc:
         unreachable = exc
-    t4 = clock()
-    sizing = sizing_of(user, lim, setup, model, s1, s2, on_grid)
-    t5 = clock()
     if s3 is not None and cy is not None and sizing is not None:
         cy = dataclasses.replace(cy, energy=cycle_energy(user, s3, sizing, cy.step_length))
-    t6 = clock()
+    t5 = clock()
     timing = {
         "stage1": 1e3 * (t1 - t0),
         "stage2": 1e3 * (t2 - t1),
-        "region": 1e3 * (t3 - t2),
-        "stage3": 1e3 * (t4 - t3 + t6 - t5),  # with the cycle's energy (after the sizing)
-        "sizing": 1e3 * (t5 - t4),
-        "total": 1e3 * (t6 - t0),
+        "region": 1e3 * (t4 - t3),
+        "stage3": 1e3 * (t5 - t4),  # with the cycle's energy
+        "sizing": 1e3 * (t3 - t2),
+        "total": 1e3 * (t5 - t0),
     }
     return Analysis(
         scenario=user,

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .catalogue import LINEAR_ACTUATORS, Catalogue, Entry, load_catalogue
+from .catalogue import LINEAR_ACTUATORS, Catalogue, load_catalogue
 from .drives import Limits
 from .feet import LEG_JOINT_NAMES
 from .names import ACTUATOR_NAMES, ANKLE_DRIVE, DRIVE_NAMES, LUMBAR_DRIVE
@@ -160,6 +160,36 @@ def _columns_into(x: np.ndarray, cols: np.ndarray, tab: np.ndarray) -> None:
             tab[r, i] = x[i, cols[r]]
 
 
+@njit(cache=True)
+def _second_into(
+    tau4: np.ndarray,
+    tau5: np.ndarray,
+    f6: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    leg_tau: np.ndarray,
+    leg: np.ndarray,
+    cols: np.ndarray,
+    n1: int,
+    tau: np.ndarray,
+    om: np.ndarray,
+    acc: np.ndarray,
+) -> None:
+    """Stage 2's K samples into the rows of the tables τ, ω, q̈ (R, n1 + K) from column n1 on:
+    a crutch row (``leg[r]`` False) its effort (``cols[r]`` 0, 1, 2: τ4, τ5, f6) and its
+    coordinate's q̇, q̈ (K, 3); a leg row (held) its column ``cols[r]`` of the feet report's
+    ``leg_tau`` and zeros. Compiled (numba): one call instead of three row copies per
+    actuator."""
+    for r in range(cols.size):
+        c = cols[r]
+        for i in range(qd.shape[0]):
+            if leg[r]:
+                tau[r, n1 + i], om[r, n1 + i], acc[r, n1 + i] = leg_tau[i, c], 0.0, 0.0
+            else:
+                tau[r, n1 + i] = tau4[i] if c == 0 else (tau5[i] if c == 1 else f6[i])
+                om[r, n1 + i], acc[r, n1 + i] = qd[i, c], qdd[i, c]
+
+
 def groups(
     s1: Stage1Result, s2: Stage2Result | None, lumbar: bool = False, ankle: bool = False
 ) -> list[Group]:
@@ -176,35 +206,34 @@ def groups(
             tau1 = np.column_stack([tau1, s1.tau[:, k]])
             joints.append(k)
     stage1 = [tau1, m.qd, m.qdd]  # (N1, ·) each: τ by actuator, the others by joint
-    second: dict[str, tuple[np.ndarray, ...]] = {}  # stage 2's tau, omega, qdd of each
+    second: dict[str, tuple[bool, int]] = {}  # stage 2's source of each: (a leg's, its column)
     t2 = None
     if s2 is not None and s2.has_trajectory:
         t2 = s2.t + float(m.t[-1])
         legs = s2.feet is not None and s2.feet.leg_tau.shape[0] == t2.size
-        zero = np.zeros_like(t2)
         for name in names:
             if name in STAGE2_CRUTCH:
-                k = STAGE2_CRUTCH[name]
-                second[name] = (getattr(s2, name), s2.qd[:, k], s2.qdd[:, k])
-            elif legs and s2.feet is not None:
-                second[name] = (s2.feet.leg_tau[:, STAGE2_LEG[name]], zero, zero)
+                second[name] = (False, STAGE2_CRUTCH[name])
+            elif legs:
+                second[name] = (True, STAGE2_LEG[name])
     out, n1 = [], m.t.size
     for both in (True, False):  # those with a stage 2 part, then those without
         rows = [i for i, n in enumerate(names) if (n in second) == both]
         if not rows:
             continue
-        t, stage, stages = m.t, np.ones(n1, dtype=int), ("stage1",)
+        t, stages = m.t, ("stage1",)
         if both and t2 is not None:
-            t = np.concatenate([m.t, t2])
-            stage = np.repeat(np.array([1, 2]), [n1, t2.size])
-            stages = ("stage1", "stage2")
+            t, stages = np.concatenate([m.t, t2]), ("stage1", "stage2")
+        stage = np.ones(t.size, dtype=int)
+        stage[n1:] = 2
         tables = [np.empty((len(rows), t.size)) for _ in stage1]  # filled row block by block
         cols = [joints[i] for i in rows]  # the rows' joints
         for tab, x, c in zip(tables, stage1, (rows, cols, cols), strict=True):
             _columns_into(x, np.array(c), tab)
-        for r, i in enumerate(rows if both else ()):
-            for tab, x in zip(tables, second[names[i]], strict=True):
-                tab[r, n1:] = x
+        if both and s2 is not None:
+            leg, col = (np.array(x) for x in zip(*(second[names[i]] for i in rows), strict=True))
+            leg_tau = s2.feet.leg_tau if s2.feet is not None else np.zeros((0, 6))
+            _second_into(s2.tau4, s2.tau5, s2.f6, s2.qd, s2.qdd, leg_tau, leg, col, n1, *tables)
         out.append(Group(tuple(names[i] for i in rows), t, stage, stages, *tables))
     return out
 
@@ -428,11 +457,14 @@ def _needs(
     w_stage, w_pos, w_net, sq_int = np.empty((S, A)), np.zeros(A), np.zeros(A), np.empty(A)
     pos, net, sq = np.empty(max(N - 1, 0)), np.empty(max(N - 1, 0)), np.empty(max(N - 1, 0))
     todo, vals = np.empty((2, 64), np.int64), np.empty(64)  # ``_pairwise``'s
+    steps = np.empty(max(N - 1, 0))
+    for i in range(N - 1):
+        steps[i] = t[i + 1] - t[i]
     for r in range(A):
         b0, b1, b2 = abs(tau[r, 0]), abs(om[r, 0]), abs(tau[r, 0] * om[r, 0])  # the peaks
         k0 = k1 = k2 = 0  # and their samples: the first largest, a first NaN for good
         for i in range(N - 1):
-            dt = t[i + 1] - t[i]
+            dt = steps[i]
             ta, tb, oa, ob = tau[r, i], tau[r, i + 1], om[r, i], om[r, i + 1]
             a, b = ta * oa, tb * ob
             pos[i], net[i] = _segment(a, b) * dt, (b + a) * dt
@@ -501,18 +533,18 @@ MARGINS = (
 
 
 #: ``_kind_table``'s rows by kind, with the catalogue they were formed from.
-_KIND_TABLES: dict[bool, tuple[Catalogue, list[tuple[Entry, list[float | None]]]]] = {}
+_KIND_TABLES: dict[bool, tuple[Catalogue, list[tuple[str, float | None, tuple]]]] = {}
 
 
-def _kind_table(linear: bool) -> list[tuple[Entry, list[float | None]]]:
-    """The catalogue's drives of one kind (linear or rotary), each with its rating of each
-    figure of ``MARGINS`` (None: not rated): formed once per catalogue (``load_catalogue``
-    reads the shipped one once)."""
+def _kind_table(linear: bool) -> list[tuple[str, float | None, tuple]]:
+    """The catalogue's drives of one kind (linear or rotary), each as its id, its mass and its
+    rating of each figure of ``MARGINS`` (None: not rated): formed once per catalogue
+    (``load_catalogue`` reads the shipped one once)."""
     cat = load_catalogue()
     hit = _KIND_TABLES.get(linear)
     if hit is None or hit[0] is not cat:
         kind = [e for e in cat.entries.values() if e.kind == ("linear" if linear else "rotary")]
-        rows = [(e, [_figure(e.figures[f]) for _, f, _ in MARGINS]) for e in kind]
+        rows = [(e.id, e.mass, tuple(_figure(e.figures[f]) for _, f, _ in MARGINS)) for e in kind]
         hit = _KIND_TABLES[linear] = (cat, rows)
     return hit[1]
 
@@ -526,15 +558,17 @@ def candidates(
 ) -> dict[str, tuple[list[dict[str, Any]], str | None]]:
     """Per actuator of ``all_needs`` (``needs``): the catalogue's drives of its kind that meet
     every rated need, with their margins rating/need − 1 (None: not rated; inf for no need),
-    and the lightest of them with a known mass. A handful of numbers each: plain floats."""
+    and the lightest of them with a known mass (the first of the lightest). A handful of
+    numbers each: plain floats."""
     out = {}
     keys = ("id", *(m for m, _, _ in MARGINS))
+    needed = tuple(k for _, _, k in MARGINS)
     kinds = {linear: _kind_table(linear) for linear in (False, True)}
     for name, a in all_needs.items():
-        need = [a[k] for _, _, k in MARGINS]
-        found, masses = [], {}
-        for e, ratings in kinds[name in LINEAR_ACTUATORS]:
-            shown: list[float | None] = []
+        need = [a[k] for k in needed]
+        found, light, light_mass = [], None, math.inf
+        for e_id, mass, ratings in kinds[name in LINEAR_ACTUATORS]:
+            shown: list[Any] = [e_id]
             for rating, x in zip(ratings, need, strict=True):
                 if rating is None:
                     shown.append(None)
@@ -544,10 +578,10 @@ def candidates(
                     break
                 shown.append(margin)
             else:
-                found.append(dict(zip(keys, (e.id, *shown), strict=True)))
-                if e.mass is not None:
-                    masses[e.id] = e.mass
-        out[name] = (found, min(masses, key=masses.get) if masses else None)  # type: ignore[arg-type]
+                found.append(dict(zip(keys, shown, strict=True)))
+                if mass is not None and (light is None or mass < light_mass):
+                    light, light_mass = e_id, mass
+        out[name] = (found, light)
     return out
 
 

@@ -22,6 +22,7 @@ from engine.sizing import (
     Group,
     _columns_into,
     _first_over,
+    _second_into,
     column_work,
     needs,
     positive_work,
@@ -298,6 +299,28 @@ def test_columns_into_is_the_transposed_gather() -> None:
     _columns_into(x, np.array([3, 0, 8, 3]), tab)
     assert tab[:, :50].tobytes() == np.ascontiguousarray(x[:, [3, 0, 8, 3]].T).tobytes()
     assert np.isnan(tab[:, 50:]).all()
+
+
+def test_second_into_is_the_row_copies() -> None:
+    """``sizing._second_into``: stage 2's samples after stage 1's in the table rows, as the
+    rows' copies of the efforts, the coordinates' q̇, q̈ (a crutch row) or a leg torque column
+    and zeros (a held leg), bit for bit (NaN and signed zeros kept)."""
+    rng = np.random.default_rng(1)
+    k, n1 = 40, 7
+    tau4, tau5, f6 = _rows(rng, (3, k))
+    qd, qdd, leg_tau = _rows(rng, (k, 3)), _rows(rng, (k, 3)), _rows(rng, (k, 6))
+    qd[3, 1], leg_tau[5, 2] = np.nan, np.nan
+    leg, cols = np.array([False, True, False, True, False]), np.array([1, 2, 2, 5, 0])
+    tabs = [np.full((5, n1 + k), 7.0) for _ in range(3)]
+    _second_into(tau4, tau5, f6, qd, qdd, leg_tau, leg, cols, n1, *tabs)
+    want = [np.full((5, n1 + k), 7.0) for _ in range(3)]
+    efforts, zero = (tau4, tau5, f6), np.zeros(k)
+    for r, (held, c) in enumerate(zip(leg, cols, strict=True)):
+        rows = (leg_tau[:, c], zero, zero) if held else (efforts[c], qd[:, c], qdd[:, c])
+        for tab, x in zip(want, rows, strict=True):
+            tab[r, n1:] = x
+    for got, w in zip(tabs, want, strict=True):
+        assert got.tobytes() == w.tobytes()
 
 
 def _needs_by_arrays(g: Group) -> dict:

@@ -18,7 +18,17 @@ from engine.model import full_model
 from engine.params import ACTUATOR_NAMES, Drive, Scenario, scenario_from_dict
 from engine.pipeline import analyze
 from engine.presets import lumbar_actuator
-from engine.sizing import Group, _columns_into, _first_over, needs, positive_work, rms, segment_work
+from engine.sizing import (
+    Group,
+    _columns_into,
+    _first_over,
+    _second_into,
+    column_work,
+    needs,
+    positive_work,
+    rms,
+    segment_work,
+)
 from engine.stage1 import ACTUATED
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
@@ -249,6 +259,27 @@ def test_segment_work_kernel_is_the_array_version_bit_for_bit(seed: int) -> None
 
 
 @pytest.mark.parametrize("seed", range(4))
+def test_column_work_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    """``column_work`` (the compiled ``_column_work``) against the array version's positive
+    work of the powers τ·q̇ of the chosen columns, transposed as the cycle's stage-3 powers
+    came (numpy's sum over the rows of a Fortran-ordered array), with the torques a C array
+    and, as stage 3's come, columns of a wider one."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 1200))
+    t = np.cumsum(rng.uniform(1e-4, 1e-2, n))
+    tau, qd = _rows(rng, (n, 6)), _rows(rng, (n, 10))
+    tau[rng.integers(n, size=2), 3] = np.nan
+    qd[:, 0] = -0.0
+    cols = (1, 2, 4, 5, 6, 0)
+    wide = np.full((n, 11), np.nan)
+    wide[:, 2:8] = tau
+    for x in (tau, wide[:, 2:8]):
+        p = (x * qd[:, list(cols)]).T
+        want = 0.5 * np.sum(_segment_work_by_arrays(np.diff(t), p), axis=-1)
+        assert column_work(t, x, qd, cols).tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("seed", range(4))
 def test_first_over_kernel_is_the_array_version(seed: int) -> None:
     """The first sample above a rating (``sizing._first_over``): the array version's argmax
     of |x| > lim (of |x·y| for the power), 0 where none is, NaN never above."""
@@ -268,6 +299,28 @@ def test_columns_into_is_the_transposed_gather() -> None:
     _columns_into(x, np.array([3, 0, 8, 3]), tab)
     assert tab[:, :50].tobytes() == np.ascontiguousarray(x[:, [3, 0, 8, 3]].T).tobytes()
     assert np.isnan(tab[:, 50:]).all()
+
+
+def test_second_into_is_the_row_copies() -> None:
+    """``sizing._second_into``: stage 2's samples after stage 1's in the table rows, as the
+    rows' copies of the efforts, the coordinates' q̇, q̈ (a crutch row) or a leg torque column
+    and zeros (a held leg), bit for bit (NaN and signed zeros kept)."""
+    rng = np.random.default_rng(1)
+    k, n1 = 40, 7
+    tau4, tau5, f6 = _rows(rng, (3, k))
+    qd, qdd, leg_tau = _rows(rng, (k, 3)), _rows(rng, (k, 3)), _rows(rng, (k, 6))
+    qd[3, 1], leg_tau[5, 2] = np.nan, np.nan
+    leg, cols = np.array([False, True, False, True, False]), np.array([1, 2, 2, 5, 0])
+    tabs = [np.full((5, n1 + k), 7.0) for _ in range(3)]
+    _second_into(tau4, tau5, f6, qd, qdd, leg_tau, leg, cols, n1, *tabs)
+    want = [np.full((5, n1 + k), 7.0) for _ in range(3)]
+    efforts, zero = (tau4, tau5, f6), np.zeros(k)
+    for r, (held, c) in enumerate(zip(leg, cols, strict=True)):
+        rows = (leg_tau[:, c], zero, zero) if held else (efforts[c], qd[:, c], qdd[:, c])
+        for tab, x in zip(want, rows, strict=True):
+            tab[r, n1:] = x
+    for got, w in zip(tabs, want, strict=True):
+        assert got.tobytes() == w.tobytes()
 
 
 def _needs_by_arrays(g: Group) -> dict:

@@ -394,6 +394,7 @@
     if (S.planeActuator && S.planeInView?.()) ids.push(S.planePart());
     return ids;
   }
+  S.partsNear = partsNear; // for tests: the observers report a scroll at the next frame
 
   function requestParts(ids) {
     const ws = S.ws, data = S.data;

@@ -68,6 +68,9 @@ def test_panels_out_of_view_come_when_idle_and_near_ones_with_the_answer(page, l
 
     # scrolled to fig. 11: the panels near it come with the answer, the far ones after it
     page.locator("#plot-fig11").scroll_into_view_if_needed()
+    # the page knows what is near its view from its observers, which report the scroll at
+    # the next frame (it reads no box at a request)
+    page.wait_for_function("() => window.exo.partsNear().includes('fig11')")
     page.wait_for_function("() => window.exo.idle()")
     sent.clear()
     _change_trunk_mass(page, 6.4)

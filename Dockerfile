@@ -63,10 +63,7 @@ COPY . /src
 RUN --mount=type=secret,id=pip_cert --mount=type=secret,id=pip_conf \
     . /usr/local/bin/pip-secrets.sh \
     && pip install --no-deps /src \
+    && bash -c 'source /src/scripts/lib.sh && warm_kernels python' \
     && rm -rf /src \
-    && exocrutch analyze -o /dev/null \
-    && exocrutch analyze --preset "lumbar actuator" --set options.stage2_time_law=time_optimal \
-        -o /dev/null \
-    && exocrutch analyze --set drives.preset=mina-v2 -o /dev/null \
     && chown -R exocrutch /home/exocrutch/.cache
 USER exocrutch

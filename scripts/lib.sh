@@ -38,6 +38,27 @@ ensure_apt_packages() {
     apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
+# Compile the engine's kernels (numba, cache=True; MODEL.md N-J14) into numba's cache, in one
+# process with the Python $1: the first analysis on a fresh clone would else compile them
+# (~20 s alone, past the server's 30 s compute limit on a loaded machine), and every worker and
+# server a test starts would compile them at once. Later runs load them from the cache (~1 s).
+# The three analyses reach every kernel: the defaults, the lumbar actuator under the time-optimal
+# time law, and a drive whose checks fail (the sizing's failing-check kernels).
+warm_kernels() {
+    echo "== the engine's compiled kernels"
+    "$1" - <<'PY'
+from app.cli.commands import main
+
+for extra in (
+    [],
+    ["--preset", "lumbar actuator", "--set", "options.stage2_time_law=time_optimal"],
+    ["--set", "drives.preset=mina-v2"],
+):
+    if main(["analyze", *extra, "-o", "/dev/null"]) != 0:
+        raise SystemExit(f"the warm-up analysis {extra} failed")
+PY
+}
+
 # Make .venv and install exactly the versions of the lock file $1, then ExoCrutch itself
 # (editable, --no-deps: the lock already holds every dependency).
 ensure_venv() {

@@ -10,4 +10,5 @@ source scripts/lib.sh
 
 ensure_apt_packages $(runtime_apt_packages)
 ensure_venv requirements.lock
+warm_kernels .venv/bin/python
 exec .venv/bin/exocrutch serve "$@"

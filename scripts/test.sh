@@ -24,14 +24,7 @@ echo "== ruff check . && ruff format --check ."
 .venv/bin/ruff check .
 .venv/bin/ruff format --check .
 
-# The engine's compiled kernels (numba; MODEL.md N-J14) into numba's cache by one process, as
-# the Dockerfile does at build time: else every worker and every server a test starts compiles
-# them at once on a fresh clone (~5 s each alone, minutes beside the container build).
-echo "== the engine's compiled kernels, once"
-.venv/bin/exocrutch analyze -o /dev/null
-.venv/bin/exocrutch analyze --preset "lumbar actuator" --set options.stage2_time_law=time_optimal \
-    -o /dev/null
-.venv/bin/exocrutch analyze --set drives.preset=mina-v2 -o /dev/null  # a drive's failing checks
+warm_kernels .venv/bin/python
 
 export EXOCRUTCH_SKIPS_FAIL=1
 workers=${EXOCRUTCH_TEST_WORKERS:-2}

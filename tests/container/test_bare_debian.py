@@ -164,11 +164,11 @@ def test_every_shared_library_is_found(debian) -> None:
     the system, so a name found inside the venv does not count as missing; nor does one that
     only an optional plugin links (``OPTIONAL``)."""
     name, logs = debian
-    # After the test above has installed everything; alone, install the test lock first.
+    # The test lock and its Debian packages first: nothing to do after the test above passed;
+    # alone, or after that test failed before its scripts/test.sh, all of them.
     script = (
-        f"cd {CHECKOUT} && {{ [ -x /usr/bin/chromium ] && [ -x .venv/bin/playwright ] || "
-        "EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh --co -q tests/test_lock.py; } "
-        ">/dev/null && { find .venv -name '*.so*' -type f; "
+        f"cd {CHECKOUT} && EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh --co -q "
+        "tests/test_lock.py >/dev/null && { find .venv -name '*.so*' -type f; "
         "find .venv -path '*playwright/driver/node' -type f; "
         "ls /usr/lib/chromium/chromium; } | sort -u | xargs -n1 ldd 2>/dev/null "
         "| awk '/not found/ {print \"missing\", $1}' | sort -u; "

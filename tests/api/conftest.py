@@ -12,6 +12,15 @@ from app.config import Settings
 from app.main import create_app
 
 
+@pytest.fixture(autouse=True)
+def _no_gc_freeze(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every app of these tests without ``gc_freeze`` (unless a test passes it): the freeze's
+    ``gc.collect`` at each app's start walks this test process's whole heap, 0.3–1.2 s per
+    app once a few hundred tests have run (a server starts once). ``tests/test_gc_policy.py``
+    checks the freeze."""
+    monkeypatch.setenv("EXOCRUTCH_GC_FREEZE", "false")
+
+
 @pytest.fixture
 def settings() -> Settings:
     return Settings(compute_timeout_s=120.0)

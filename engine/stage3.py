@@ -38,7 +38,6 @@ from .reasons import Reason, reason
 from .redundancy import Conditions, Resolution, actuated_split, resolve
 from .stage1 import (
     Motion,
-    _stack,
     check_crutch_travel,
     crutch_ik,
     friction_ratio,
@@ -110,47 +109,149 @@ def stage3_model(sc: Scenario, full: ChainModel | None = None) -> ChainModel:
     )
 
 
-def _const(value: float, n: int) -> Triple:
-    return np.full(n, float(value)), np.zeros(n), np.zeros(n)
-
-
-def _add(*xs: Triple) -> Triple:
-    return tuple(sum(x[i] for x in xs) for i in range(3))  # type: ignore[return-value]
-
-
-def _neg(x: Triple) -> Triple:
-    return -x[0], -x[1], -x[2]
+@njit(cache=True)
+def _arm(length: float, s: float, c: float, w: float, a: float) -> tuple:
+    """r = ℓ·e(φ) (x, z) with its rates ṙ = ℓ φ̇ n(φ), r̈ = ℓ(φ̈ n − φ̇² e), n = (cos, −sin),
+    from sin/cos ``s``, ``c`` and φ̇ ``w``, φ̈ ``a`` of one sample (φ̇² as φ̇·φ̇)."""
+    lw, w2 = length * w, w * w
+    return (
+        length * s,
+        length * c,
+        lw * c,
+        lw * -s,
+        length * (a * c - w2 * s),
+        length * (a * -s - w2 * c),
+    )
 
 
 @njit(cache=True)
-def _arm_terms(
-    length: float,
+def _sum_less(a: float, b: float) -> float:
+    """``_add(a, _neg(b))`` of the array version: Python's ``sum`` from 0, then −b."""
+    return (0.0 + a) + -b
+
+
+@njit(cache=True)
+def _arm_angles(
+    sh: np.ndarray,
+    kn: np.ndarray,
+    psi: np.ndarray,
+    shift: float,
+    thigh: np.ndarray,
+    foot: np.ndarray,
+) -> None:
+    """The angles of a sub-phase's second arms (N,) into ``thigh`` = sh − kn and ``foot`` =
+    ψ + ``shift``, as the array version's ``_add(sh, _neg(kn))`` and ``_add(ψ, _const(shift))``
+    (each a ``sum`` from 0). Compiled (numba): one pass instead of five array operations."""
+    for i in range(sh.size):
+        thigh[i] = _sum_less(sh[i], kn[i])
+        foot[i] = (0.0 + psi[i]) + shift
+
+
+@njit(cache=True)
+def _gap_terms(
+    bases: np.ndarray,
+    lengths: np.ndarray,
     s: np.ndarray,
     c: np.ndarray,
+    sh: tuple[np.ndarray, np.ndarray],
+    kn: tuple[np.ndarray, np.ndarray],
+    psi: tuple[np.ndarray, np.ndarray],
+    p: np.ndarray,
     pd: np.ndarray,
     pdd: np.ndarray,
-    r: np.ndarray,
-    rd: np.ndarray,
-    rdd: np.ndarray,
 ) -> None:
-    """``_arm``'s r, ṙ, r̈ (N, 2) from sin/cos ``s``, ``c`` and φ̇, φ̈ (N,), the array version's
-    arithmetic (ℓ·e, (ℓ φ̇)·n, ℓ·(φ̈ n − φ̇² e) with φ̇² as φ̇·φ̇). Compiled (numba): one pass
-    instead of two stacks and ~10 array operations."""
-    for i in range(s.size):
-        lw, w2 = length * pd[i], pd[i] * pd[i]
-        r[i, 0], r[i, 1] = length * s[i], length * c[i]
-        rd[i, 0], rd[i, 1] = lw * c[i], lw * -s[i]
-        rdd[i, 0] = length * (pdd[i] * c[i] - w2 * s[i])
-        rdd[i, 1] = length * (pdd[i] * -s[i] - w2 * c[i])
+    """The hip − ankle vector of a sub-phase and its rates (N, 2) into ``p``, ``pd``, ``pdd``:
+    the hip = ``bases[0]`` + ℓ0 e(sh) + ℓ1 e(sh − kn), the ankle = ``bases[1]`` + ℓ2 e(ψ + shift)
+    + ℓ3 e(ψ) (``lengths`` (4,); sin/cos of the four angles ``s``, ``c`` (4, N); the rates φ̇,
+    φ̈ of sh, kn and ψ), as the array version's ``_add(_fixed(base), _arm(…), _arm(…))`` each
+    (a ``sum`` from 0; the fixed point's rates 0.0) and ``_add(hip, _neg(ankle))``. Compiled
+    (numba): one pass instead of ~60 array operations."""
+    pts = np.empty((2, 6))  # per sample: (x, z, ẋ, ż, ẍ, z̈) of the hip and the ankle
+    for i in range(p.shape[0]):
+        tw, ta = _sum_less(sh[0][i], kn[0][i]), _sum_less(sh[1][i], kn[1][i])
+        rates = (
+            (sh[0][i], sh[1][i]),
+            (tw, ta),
+            ((0.0 + psi[0][i]) + 0.0, (0.0 + psi[1][i]) + 0.0),
+            (psi[0][i], psi[1][i]),
+        )
+        for e in range(2):
+            for m in range(6):
+                pts[e, m] = (0.0 + bases[e, m]) if m < 2 else 0.0
+            for k in range(2 * e, 2 * e + 2):
+                r = _arm(lengths[k], s[k, i], c[k, i], rates[k][0], rates[k][1])
+                for m in range(6):
+                    pts[e, m] = pts[e, m] + r[m]
+        for m in range(2):
+            p[i, m] = (0.0 + pts[0, m]) + -pts[1, m]
+            pd[i, m] = (0.0 + pts[0, 2 + m]) + -pts[1, 2 + m]
+            pdd[i, m] = (0.0 + pts[0, 4 + m]) + -pts[1, 4 + m]
 
 
-def _arm(length: float, phi: Triple) -> Triple:
-    """r = ℓ·e(φ) (N, 2) with its rates: ṙ = ℓ φ̇ n(φ), r̈ = ℓ(φ̈ n − φ̇² e), n = (cos, −sin)
-    (``_arm_terms``)."""
-    p, pd, pdd = phi
-    out = tuple(np.empty((p.size, 2)) for _ in range(3))
-    _arm_terms(float(length), np.sin(p), np.cos(p), pd, pdd, *out)
+def _leg_gap(
+    base: np.ndarray,
+    planned: tuple[Triple, Triple],
+    foot_base: np.ndarray,
+    foot_arms: tuple[float, float],
+    psi: Triple,
+    shift: float,
+    b: Body,
+) -> Triple:
+    """hip − ankle (each (N, 2), with rates) of a sub-phase: the planned leg's ankle at
+    ``base`` (2,) with its shank angle and knee ``planned``, the other ankle ℓ_a e(ψ + shift) +
+    L0 e(ψ) from ``foot_base`` (``foot_arms`` = (ℓ_a, L0)) (``_gap_terms``; sin and cos by
+    numpy)."""
+    sh, kn = planned
+    n = sh[0].size
+    thigh, foot = np.empty(n), np.empty(n)
+    _arm_angles(sh[0], kn[0], psi[0], shift, thigh, foot)
+    angles = (sh[0], thigh, foot, psi[0])
+    s = np.stack([np.sin(x) for x in angles])
+    c = np.stack([np.cos(x) for x in angles])
+    out = tuple(np.empty((n, 2)) for _ in range(3))
+    _gap_terms(
+        np.array([base, foot_base], dtype=float),
+        np.array([b.L1, b.L2, *foot_arms], dtype=float),
+        s,
+        c,
+        sh[1:],
+        kn[1:],
+        psi[1:],
+        *out,
+    )
     return out  # type: ignore[return-value]
+
+
+@njit(cache=True)
+def _columns_into(
+    row: int,
+    left: tuple[np.ndarray, np.ndarray],
+    right: tuple[np.ndarray, np.ndarray],
+    psi: np.ndarray,
+    pelvis: np.ndarray,
+    th4: np.ndarray,
+    rear: bool,
+    out: np.ndarray,
+) -> None:
+    """One sub-phase's q (or q̇, q̈) columns (``JOINT_NAMES3``) into ``out`` (N, 10) from
+    ``row`` on: shank angle and knee of each leg ``left``, ``right``, the foot angle ``psi``,
+    the pelvis' absolute angle and θ4 (each (n,)); ``rear``: ψ is φ_r (sub-phase 2: θ1l =
+    shank − φ_r, φ_r itself), else the front foot's (θ1r = shank − ψ, φ_r = 0). As the array
+    version's ``_add(x, _neg(y))`` (a ``sum`` from 0) and ``_const(0.0)``; θ5, d6 0.0 (the
+    crutch's inverse kinematics fills them). Compiled (numba): one pass instead of ~40 array
+    operations and the stack."""
+    for i in range(psi.size):
+        r = row + i
+        thigh_l, thigh_r = _sum_less(left[0][i], left[1][i]), _sum_less(right[0][i], right[1][i])
+        out[r, 0] = _sum_less(left[0][i], psi[i]) if rear else left[0][i]
+        out[r, 1] = left[1][i]
+        out[r, 2] = _sum_less(thigh_l, pelvis[i])
+        out[r, 3] = th4[i]
+        out[r, 4] = out[r, 5] = 0.0
+        out[r, 6] = _sum_less(thigh_r, pelvis[i])
+        out[r, 7] = right[1][i]
+        out[r, 8] = right[0][i] if rear else _sum_less(right[0][i], psi[i])
+        out[r, 9] = psi[i] if rear else 0.0
 
 
 @dataclass(frozen=True)
@@ -243,11 +344,6 @@ def _static_leg(p: np.ndarray, b: Body, target: str) -> tuple[float, float]:
     return float(sh[0]), float(kn[0])
 
 
-def _fixed(p: np.ndarray, n: int) -> Triple:
-    """A point at rest at ``p`` (2,): (position, 0, 0) each (n, 2)."""
-    return np.broadcast_to(p, (n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-
-
 def _cubics(t: np.ndarray, t0: float, t1: float, *ends: tuple[float, float]) -> list[Triple]:
     """Rest-to-rest cubics (eqs. 8, 11) on [t0, t1] between each (y0, y1) of ``ends``."""
     return [RestToRestCubic(t0, t1, y0, y1)(t) for y0, y1 in ends]
@@ -259,8 +355,10 @@ def stage3_motion(sc: Scenario, plan: Stage3Plan, model: ChainModel) -> tuple[Mo
     n = sc.sampling.count(plan.T3, "stage 3")
     t = np.linspace(0.0, plan.T3, n)
     phase = (t > plan.ts).astype(int)
-    parts = [_subphase1(sc, plan, t[phase == 0]), _subphase2(sc, plan, t[phase == 1])]
-    q, qd, qdd = (np.concatenate([p[i] for p in parts]) for i in range(3))
+    q, qd, qdd = (np.empty((n, 10)) for _ in range(3))
+    first = int(np.count_nonzero(phase == 0))  # t increases: sub-phase 0 is a prefix
+    _subphase1(sc, plan, t[:first], (q, qd, qdd))
+    _subphase2(sc, plan, t[first:], (q, qd, qdd), first)
     # The crutch: θ5 and d6 that keep the tip where stage 2 put it (eq. 14).
     tip = np.broadcast_to(plan.tip, (n, 2))
     still = np.zeros((n, 2))
@@ -271,79 +369,38 @@ def stage3_motion(sc: Scenario, plan: Stage3Plan, model: ChainModel) -> tuple[Mo
     return Motion(t, q, qd, qdd), phase
 
 
-def _subphase1(sc: Scenario, plan: Stage3Plan, t: np.ndarray) -> Triple:
-    """Rear foot flat (φ_r = 0): rear leg joints planned, front foot about its heel."""
-    b, n = sc.body, t.size
+def _subphase1(sc: Scenario, plan: Stage3Plan, t: np.ndarray, out: Triple) -> None:
+    """Rear foot flat (φ_r = 0): rear leg joints planned, front foot about its heel; the rows
+    of ``out`` (q, q̇, q̈ (N, 10)) from 0 on (``_columns_into``)."""
+    b = sc.body
     (r0, k0), (r1, k1) = plan.rear0, plan.rear_mid
     shank_l, knee_l, foot = _cubics(t, 0.0, plan.ts, (r0, r1), (k0, k1), (plan.front_foot0, 0.0))
     pelvis, th4 = plan.pelvis(t), plan.th4(t)
-    hip = _add(
-        _fixed(plan.rear_ankle, n),
-        _arm(b.L1, shank_l),
-        _arm(b.L2, _add(shank_l, _neg(knee_l))),
+    # Hip from the rear ankle; front ankle = heel + l_ab·e(ψ + π/2) + L0·e(ψ) (the front sole
+    # turning about its heel).
+    gap = _leg_gap(
+        plan.rear_ankle, (shank_l, knee_l), plan.heel, (b.l_ab, b.L0), foot, np.pi / 2, b
     )
-    # Front ankle = heel + l_ab·e(ψ + π/2) + L0·e(ψ) (the front sole turning about its heel).
-    ankle = _add(
-        _fixed(plan.heel, n),
-        _arm(b.l_ab, _add(foot, _const(np.pi / 2, n))),
-        _arm(b.L0, foot),
-    )
-    shank_r, knee_r = two_link(
-        *_add(hip, _neg(ankle)), b.L1, b.L2, t=t, target="front ankle (stage 3)"
-    )
-    thigh_l = _add(shank_l, _neg(knee_l))
-    thigh_r = _add(shank_r, _neg(knee_r))
-    zero = _const(0.0, n)
-    cols = [
-        shank_l,
-        knee_l,
-        _add(thigh_l, _neg(pelvis)),
-        th4,
-        zero,
-        zero,
-        _add(thigh_r, _neg(pelvis)),
-        knee_r,
-        _add(shank_r, _neg(foot)),
-        zero,
-    ]
-    return _stack(*cols)
+    shank_r, knee_r = two_link(*gap, b.L1, b.L2, t=t, target="front ankle (stage 3)")
+    for i in range(3):
+        left, right = (shank_l[i], knee_l[i]), (shank_r[i], knee_r[i])
+        _columns_into(0, left, right, foot[i], pelvis[i], th4[i], False, out[i])
 
 
-def _subphase2(sc: Scenario, plan: Stage3Plan, t: np.ndarray) -> Triple:
-    """Front foot flat: front leg joints planned, rear foot about its toe (φ_r from 0)."""
-    b, n = sc.body, t.size
+def _subphase2(sc: Scenario, plan: Stage3Plan, t: np.ndarray, out: Triple, row: int) -> None:
+    """Front foot flat: front leg joints planned, rear foot about its toe (φ_r from 0); the
+    rows of ``out`` from ``row`` on."""
+    b = sc.body
     (s0, k0), (s1, k1) = plan.front_mid, plan.front_end
     shank_r, knee_r, phi = _cubics(t, plan.ts, plan.T3, (s0, s1), (k0, k1), (0.0, plan.toe_off))
     pelvis, th4 = plan.pelvis(t), plan.th4(t)
-    thigh_r = _add(shank_r, _neg(knee_r))
-    hip = _add(
-        _fixed(plan.front_ankle, n),
-        _arm(b.L1, shank_r),
-        _arm(b.L2, thigh_r),
-    )
-    ankle = _add(
-        _fixed(np.array([b.l_af, 0.0]), n),
-        _arm(b.l_af, _add(phi, _const(-np.pi / 2, n))),
-        _arm(b.L0, phi),
-    )
-    shank_l, knee_l = two_link(
-        *_add(hip, _neg(ankle)), b.L1, b.L2, t=t, target="rear ankle (stage 3)"
-    )
-    thigh_l = _add(shank_l, _neg(knee_l))
-    zero = _const(0.0, n)
-    cols = [
-        _add(shank_l, _neg(phi)),
-        knee_l,
-        _add(thigh_l, _neg(pelvis)),
-        th4,
-        zero,
-        zero,
-        _add(thigh_r, _neg(pelvis)),
-        knee_r,
-        shank_r,
-        phi,
-    ]
-    return _stack(*cols)
+    # Hip from the front ankle; rear ankle = toe + l_af·e(φ − π/2) + L0·e(φ).
+    toe = np.array([b.l_af, 0.0])
+    gap = _leg_gap(plan.front_ankle, (shank_r, knee_r), toe, (b.l_af, b.L0), phi, -np.pi / 2, b)
+    shank_l, knee_l = two_link(*gap, b.L1, b.L2, t=t, target="rear ankle (stage 3)")
+    for i in range(3):
+        left, right = (shank_l[i], knee_l[i]), (shank_r[i], knee_r[i])
+        _columns_into(row, left, right, phi[i], pelvis[i], th4[i], True, out[i])
 
 
 @dataclass(frozen=True)

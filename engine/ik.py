@@ -87,17 +87,96 @@ def two_link(
                 "(body.L1, body.L2)"
             )
             raise ReachabilityError(target, float(t[k]), float(bad[k]), detail, hint)
-    u = (ell**2 - l1**2 - l2**2) / (2 * l1 * l2)
-    ud = ell * elld / (l1 * l2)
-    udd = (elld**2 + ell * elldd) / (l1 * l2)
+    # Compiled (``_cosine_law``, ``_knee_terms``, ``_shank_terms``); arccos, sin, cos, arctan2
+    # and ℓ⁴ (numpy's power) by numpy, the scalars (l1², l2², 2 l1 l2, …) by Python as before.
+    u, ud, udd = (np.empty(ell.size) for _ in range(3))
+    _cosine_law(ell, elld, elldd, l1**2, l2**2, 2 * l1 * l2, l1 * l2, u, ud, udd)
     th = np.arccos(u)
     s, c = np.sin(th), np.cos(th)
-    thd = -ud / s
-    thdd = -(udd + c * thd**2) / s
-    gam = np.arctan2(l2 * s, l1 + l2 * c)
-    g1 = l2 * (l1 * c + l2) / ell**2  # dγ/dθ
-    g2 = l1 * l2 * s * (l2**2 - l1**2) / ell**4  # d²γ/dθ²
-    phi = beta + gam
-    phid = betad + g1 * thd
-    phidd = betadd + g1 * thdd + g2 * thd**2
+    thd, thdd, y, x, g1, g2 = (np.empty(ell.size) for _ in range(6))
+    _knee_terms(ud, udd, s, c, ell, ell**4, l1, l2, l2**2 - l1**2, thd, thdd, y, x, g1, g2)
+    gam = np.arctan2(y, x)
+    phi, phid, phidd = (np.empty(ell.size) for _ in range(3))
+    _shank_terms(beta, betad, betadd, gam, thd, thdd, g1, g2, phi, phid, phidd)
     return (phi, phid, phidd), (th, thd, thdd)
+
+
+@njit(cache=True, error_model="numpy")
+def _cosine_law(
+    ell: np.ndarray,
+    elld: np.ndarray,
+    elldd: np.ndarray,
+    l1_sq: float,
+    l2_sq: float,
+    two_l1l2: float,
+    l1l2: float,
+    u: np.ndarray,
+    ud: np.ndarray,
+    udd: np.ndarray,
+) -> None:
+    """``two_link``'s cos θ = u = (ℓ² − l1² − l2²)/(2 l1 l2) and its rates u̇ = ℓ ℓ̇/(l1 l2),
+    ü = (ℓ̇² + ℓ ℓ̈)/(l1 l2) (N,) into ``u``, ``ud``, ``udd``, in the array version's order
+    (ℓ² as ℓ·ℓ; the scalar products given). Compiled (numba): one pass instead of eight array
+    operations."""
+    for n in range(ell.size):
+        r = ell[n]
+        u[n] = (r * r - l1_sq - l2_sq) / two_l1l2
+        ud[n] = r * elld[n] / l1l2
+        udd[n] = (elld[n] * elld[n] + r * elldd[n]) / l1l2
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _knee_terms(
+    ud: np.ndarray,
+    udd: np.ndarray,
+    s: np.ndarray,
+    c: np.ndarray,
+    ell: np.ndarray,
+    ell4: np.ndarray,
+    l1: float,
+    l2: float,
+    diff_sq: float,
+    thd: np.ndarray,
+    thdd: np.ndarray,
+    y: np.ndarray,
+    x: np.ndarray,
+    g1: np.ndarray,
+    g2: np.ndarray,
+) -> None:
+    """``two_link``'s θ̇ = −u̇/sin θ, θ̈ = −(ü + cos θ θ̇²)/sin θ, arctan2's arguments of γ
+    (l2 sin θ, l1 + l2 cos θ) and γ's derivatives dγ/dθ = l2 (l1 cos θ + l2)/ℓ², d²γ/dθ² =
+    l1 l2 sin θ (l2² − l1²)/ℓ⁴ (``diff_sq`` = l2² − l1², ``ell4`` = ℓ⁴ by numpy), each (N,), in
+    the array version's order (squares as products). Compiled (numba): one pass instead of
+    ~14 array operations."""
+    l1l2 = l1 * l2
+    for n in range(ud.size):
+        sn, cn, r = s[n], c[n], ell[n]
+        w = -ud[n] / sn
+        thd[n] = w
+        thdd[n] = -(udd[n] + cn * (w * w)) / sn
+        y[n], x[n] = l2 * sn, l1 + l2 * cn
+        g1[n] = l2 * (l1 * cn + l2) / (r * r)
+        g2[n] = l1l2 * sn * diff_sq / ell4[n]
+
+
+@njit(cache=True)
+def _shank_terms(
+    beta: np.ndarray,
+    betad: np.ndarray,
+    betadd: np.ndarray,
+    gam: np.ndarray,
+    thd: np.ndarray,
+    thdd: np.ndarray,
+    g1: np.ndarray,
+    g2: np.ndarray,
+    phi: np.ndarray,
+    phid: np.ndarray,
+    phidd: np.ndarray,
+) -> None:
+    """``two_link``'s φ1 = β + γ, φ̇1 = β̇ + γ′ θ̇, φ̈1 = β̈ + γ′ θ̈ + γ″ θ̇² (N,), in the array
+    version's order (θ̇² as θ̇·θ̇). Compiled (numba): one pass instead of six array operations."""
+    for n in range(beta.size):
+        w = thd[n]
+        phi[n] = beta[n] + gam[n]
+        phid[n] = betad[n] + g1[n] * w
+        phidd[n] = betadd[n] + g1[n] * thdd[n] + g2[n] * (w * w)

@@ -98,18 +98,59 @@ def null_split(E: np.ndarray, h: np.ndarray, free: int) -> tuple[np.ndarray, np.
 
 
 @njit(cache=True)
-def _minus_transposed(tau: np.ndarray, Ja: np.ndarray, lam: np.ndarray) -> None:
-    """tau (N, na, 2) −= J_aᵀ λ, with J_a (N, c, na) and λ (N, c, 2), the sum over J's c rows
-    in their order from 0.0 (as Python's ``sum`` of the rows' products did). Compiled (numba):
-    numpy spent ~8 array operations a row."""
-    N, c, na = Ja.shape
+def _passive_system(
+    J: np.ndarray,
+    h: np.ndarray,
+    passive: np.ndarray,
+    others: np.ndarray,
+    free: int,
+    A: np.ndarray,
+    rhs: np.ndarray,
+) -> None:
+    """``actuated_split``'s passive rows J_pᵀ λ = h_p: the matrix on the multipliers ``others``
+    into ``A`` (N, r − na, c − 1) and the right-hand sides (h_p, −J_p,free) into ``rhs``
+    (N, r − na, 2), from J (N, c, r) and h (N, r), as the array version's transposed fancy
+    indexing and stack copied them. Compiled (numba): one pass instead of six copies."""
+    for n in range(J.shape[0]):
+        for i in range(passive.size):
+            p = passive[i]
+            for j in range(others.size):
+                A[n, i, j] = J[n, others[j], p]
+            rhs[n, i, 0] = h[n, p]
+            rhs[n, i, 1] = -J[n, free, p]
+
+
+@njit(cache=True)
+def _split_into(
+    J: np.ndarray,
+    h: np.ndarray,
+    actuated: np.ndarray,
+    others: np.ndarray,
+    free: int,
+    sol: np.ndarray,
+    x: np.ndarray,
+) -> None:
+    """x = [τ; λ] (N, na + c, 2) of ``actuated_split`` (column 0 the solution with λ_free = 0,
+    column 1 the null vector with λ_free = 1): λ the passive rows' solution ``sol``
+    (N, c − 1, 2) on the multipliers ``others`` and (0, 1) at ``free``, then τ = (h_a, 0) −
+    J_aᵀ λ, the sum over J's c rows in their order from 0.0 (as Python's ``sum`` of the rows'
+    products did). Compiled (numba): numpy spent ~8 array operations a row and the
+    concatenation."""
+    N, c, _ = J.shape
+    na = actuated.size
     for n in range(N):
+        for k in range(c):
+            x[n, na + k, 0] = x[n, na + k, 1] = 0.0
+        for j in range(others.size):
+            x[n, na + others[j], 0], x[n, na + others[j], 1] = sol[n, j, 0], sol[n, j, 1]
+        x[n, na + free, 1] = 1.0
         for a in range(na):
+            col = actuated[a]
             for b in range(2):
                 acc = 0.0
                 for k in range(c):
-                    acc = acc + Ja[n, k, a] * lam[n, k, b]
-                tau[n, a, b] -= acc
+                    acc = acc + J[n, k, col] * x[n, na + k, b]
+                x[n, a, b] = (h[n, col] if b == 0 else 0.0) - acc
 
 
 def actuated_split(
@@ -119,22 +160,17 @@ def actuated_split(
     coordinates: x = [τ; λ], h (N, r), J (N, c, r), r − len(actuated) = c − 1 passive rows and
     the multiplier ``free`` (an index into λ) as z. The passive rows alone fix the other
     multipliers, J_pᵀ λ = h_p (a (c − 1)-square solve, as stage 1's eq. (21) by its structure),
-    then τ = h_a − J_aᵀ λ."""
+    then τ = h_a − J_aᵀ λ (``_passive_system``, ``_split_into``; the solve by numpy)."""
     N, c, r = J.shape
     na = len(actuated)
-    passive = [i for i in range(r) if i not in actuated]
-    others = [k for k in range(c) if k != free]
-    Jp = J[:, :, passive].transpose(0, 2, 1)  # (N, r − na, c)
-    rhs = np.stack([h[:, passive], -Jp[:, :, free]], axis=2)
+    passive = np.array([i for i in range(r) if i not in actuated])
+    others = np.array([k for k in range(c) if k != free])
+    A, rhs = np.empty((N, passive.size, others.size)), np.empty((N, passive.size, 2))
+    _passive_system(J, h, passive, others, free, A, rhs)
     # one passive row (stage 1 with one extra motor): a division
-    sol = rhs / Jp[:, :, others] if len(others) == 1 else np.linalg.solve(Jp[:, :, others], rhs)
-    lam = np.zeros((N, c, 2))
-    lam[:, others] = sol
-    lam[:, free, 1] = 1.0
-    Ja = J[:, :, list(actuated)]  # (N, c, na)
-    tau = np.stack([h[:, list(actuated)], np.zeros((N, na))], axis=2)
-    _minus_transposed(tau, Ja, lam)  # J_aᵀ λ (N, na, 2)
-    x = np.concatenate([tau, lam], axis=1)  # (N, na + c, 2)
+    sol = rhs / A if others.size == 1 else np.linalg.solve(A, rhs)
+    x = np.empty((N, na + c, 2))
+    _split_into(J, h, np.array(actuated), others, free, sol, x)
     return x[:, :, 0], x[:, :, 1]
 
 

@@ -24,6 +24,7 @@ h − τ_spring and they are ``tau``'s columns; motors there stay idle (τ = 0).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -460,48 +461,61 @@ def _row(*terms: tuple[int, float]) -> np.ndarray:
     return v
 
 
+@functools.lru_cache(maxsize=64)
+def _condition_rows(
+    mu_crutch: float, mu_foot: float, sole: float, bounded: tuple[int, ...]
+) -> tuple[tuple[str, ...], np.ndarray, tuple[str, ...], np.ndarray]:
+    """The names and rows G (2, m, 11) (one set per sub-phase) of ``_conditions``' soft and hard
+    conditions: they depend on the friction coefficients, the sole's length and the bounded
+    actuators (indices into τ) alone, so they are formed once for them (read-only; μ and the
+    sole are validated positive and finite, so equal keys are the same numbers)."""
+    soft: list[tuple[str, np.ndarray]] = []
+    for name, (ix, iz), mu in (("crutch", (6, 7), mu_crutch), ("front", (8, 9), mu_foot)):
+        soft.append((f"{name}_normal", _row((iz, 1.0))))
+        for s in (1.0, -1.0):
+            soft.append((f"{name}_friction", _row((iz, mu), (ix, -s))))
+    rx, rz = -_row((6, 1.0), (8, 1.0)), -_row((7, 1.0), (9, 1.0))
+    soft.append(("rear_normal", rz))
+    for s in (1.0, -1.0):
+        soft.append(("rear_friction", mu_foot * rz - s * rx))
+    m = _row((10, 1.0))
+    # The flat foot's pressure centre: the rear's in sub-phase 0, the front's in 1 (rows per
+    # sub-phase, ``Conditions.segment``).
+    soft.append(("cop_on_sole", np.stack([m, -m]) / sole))
+    soft.append(("cop_on_sole", np.stack([sole * rz - m, sole * _row((9, 1.0)) + m]) / sole))
+    hard = [(ACTUATOR_NAMES3[i], _row((i, -s))) for i in bounded for s in (1.0, -1.0)]
+
+    def pack(items: list[tuple[str, np.ndarray]]) -> tuple[tuple[str, ...], np.ndarray]:
+        G = np.stack([np.broadcast_to(Gi, (2, 11)) for _, Gi in items], axis=1)
+        G.flags.writeable = False
+        return tuple(nm for nm, _ in items), G
+
+    return *pack(soft), *pack(hard)
+
+
 def _conditions(sc: Scenario, phase: np.ndarray, r0: np.ndarray) -> tuple[Conditions, Conditions]:
     """Soft (contacts, in N) and hard (actuator bounds) conditions G x + g ≥ 0 on the unknowns;
     the rear force is r0 − λ_c − λ_h (momentum balance, r0 (N, 2)). Per contact: normal ≥ 0
     and μ·normal ∓ tangential ≥ 0 (eq. 22); the flat foot's pressure centre on its sole,
     0 ≤ s·F_z ≤ ℓ·F_z with s·F_z = λ_m (rear, sub-phase 1) or −λ_m (front, sub-phase 2),
-    divided by the sole length ℓ. A row is (11,) or, per sub-phase, (2, 11)."""
+    divided by the sole length ℓ. A row is (11,) or, per sub-phase, (2, 11)
+    (``_condition_rows``); g (N, m) per sample."""
     N = phase.size
     fr, b = sc.friction, sc.body
-    sole = b.l_af + b.l_ab
-    zero = np.zeros(N)
-    soft: list[tuple[str, np.ndarray, np.ndarray]] = []
-    for name, (ix, iz), mu in (("crutch", (6, 7), fr.mu_crutch), ("front", (8, 9), fr.mu_foot)):
-        soft.append((f"{name}_normal", _row((iz, 1.0)), zero))
-        for s in (1.0, -1.0):
-            soft.append((f"{name}_friction", _row((iz, mu), (ix, -s)), zero))
-    rx, rz = -_row((6, 1.0), (8, 1.0)), -_row((7, 1.0), (9, 1.0))
-    soft.append(("rear_normal", rz, r0[:, 1]))
-    for s in (1.0, -1.0):
-        soft.append(
-            ("rear_friction", fr.mu_foot * rz - s * rx, fr.mu_foot * r0[:, 1] - s * r0[:, 0])
-        )
-    m = _row((10, 1.0))
-    # The flat foot's pressure centre: the rear's in sub-phase 0, the front's in 1 (rows per
-    # sub-phase, ``Conditions.segment``).
-    soft.append(("cop_on_sole", np.stack([m, -m]) / sole, zero))
-    G = np.stack([sole * rz - m, sole * _row((9, 1.0)) + m]) / sole
-    soft.append(("cop_on_sole", G, np.where(phase == 0, r0[:, 1], 0.0)))
     limits = {2: sc.bounds.tau5_max, 3: sc.bounds.f6_max}
     if sc.bounds.leg_torque_max is not None:
         limits.update(dict.fromkeys((0, 1, 4, 5), sc.bounds.leg_torque_max))
-    hard = [
-        (ACTUATOR_NAMES3[i], _row((i, -s)), np.full(N, lim))
-        for i, lim in limits.items()
-        for s in (1.0, -1.0)
-    ]
-
-    def pack(items: list[tuple[str, np.ndarray, np.ndarray]]) -> Conditions:
-        G = np.stack([np.broadcast_to(Gi, (2, 11)) for _, Gi, _ in items], axis=1)
-        g = np.stack([gi for _, _, gi in items], axis=1)
-        return Conditions(G, g, tuple(nm for nm, _, _ in items), phase)
-
-    return pack(soft), pack(hard)
+    soft_names, soft_G, hard_names, hard_G = _condition_rows(
+        fr.mu_crutch, fr.mu_foot, b.l_af + b.l_ab, tuple(limits)
+    )
+    zero = np.zeros(N)
+    rear = [r0[:, 1], *(fr.mu_foot * r0[:, 1] - s * r0[:, 0] for s in (1.0, -1.0))]
+    soft_g = np.stack([zero] * 6 + rear + [zero, np.where(phase == 0, r0[:, 1], 0.0)], axis=1)
+    hard_g = np.stack([np.full(N, lim) for lim in limits.values() for _ in (1.0, -1.0)], axis=1)
+    return (
+        Conditions(soft_G, soft_g, soft_names, phase),
+        Conditions(hard_G, hard_g, hard_names, phase),
+    )
 
 
 def stage3_analysis(

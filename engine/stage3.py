@@ -535,8 +535,11 @@ def stage3_analysis(
     # Springs (as in stage 1): the lumbar one (N-J2) in θ4's row, the ankles' (N-J10, N-S3.12;
     # rest_angle null: each at rest where stage 2 holds it, the stage-3 start) in θ1l's and
     # θ1r's; each row balances h_p − τ_spring.
+    lumbar = sc.joints.lumbar  # stage 1's plan only for a lumbar spring's default rest angle
+    default_rest = lumbar.kind == "spring" and lumbar.rest_angle is None
+    rest4 = plan_stage1(sc).th4.y1 if default_rest else 0.0
     springs = {
-        3: lumbar_spring(sc, q[:, 3], plan_stage1(sc).th4.y1),
+        3: lumbar_spring(sc, q[:, 3], rest4),
         **{i: joint_spring(sc.joints.ankles, q[:, i], float(q[0, i]), qd[:, i]) for i in (0, 8)},
     }
     springs = {i: torque for i, torque in springs.items() if torque is not None}

@@ -174,14 +174,35 @@ def actuated_split(
     return x[:, :, 0], x[:, :, 1]
 
 
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _roots(
+    a: np.ndarray, b: np.ndarray, tol: float, up: np.ndarray, down: np.ndarray, flat: np.ndarray
+) -> None:
+    """``interval``'s element-wise part: each column's root −(a + tol)/b where it bounds z from
+    below (b > 0; else −inf) into ``up`` and from above (b < 0; else inf) into ``down``
+    (N, m), and ``flat`` (N,) whether a flat column (b = 0) fails (a < −tol), in the array
+    version's arithmetic (its ``np.where`` of the roots). Compiled (numba): one pass instead
+    of ten array operations; the rows' extremes stay numpy's reductions."""
+    N, m = a.shape
+    for n in range(N):
+        bad = False
+        for j in range(m):
+            bj = b[n, j]
+            root = -(a[n, j] + tol) / bj
+            up[n, j] = root if bj > 0 else -np.inf
+            down[n, j] = root if bj < 0 else np.inf
+            bad = bad or (bj == 0 and a[n, j] < -tol)
+        flat[n] = bad
+
+
 def interval(a: np.ndarray, b: np.ndarray, tol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """[lo, hi] (each (N,)) of the z with a + b z ≥ −tol for every column; lo > hi if empty,
-    ±inf where no condition bounds that side. a, b (N, m)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = -(a + tol) / b
-    lo = np.where(b > 0, root, -np.inf).max(axis=1, initial=-np.inf)
-    hi = np.where(b < 0, root, np.inf).min(axis=1, initial=np.inf)
-    flat_bad = ((b == 0) & (a < -tol)).any(axis=1)
+    ±inf where no condition bounds that side. a, b (N, m) (``_roots``)."""
+    up, down = np.empty(a.shape), np.empty(a.shape)
+    flat_bad = np.empty(a.shape[0], dtype=bool)
+    _roots(a, b, float(tol), up, down, flat_bad)
+    lo = up.max(axis=1, initial=-np.inf)
+    hi = down.min(axis=1, initial=np.inf)
     return np.where(flat_bad, np.inf, lo), np.where(flat_bad, -np.inf, hi)
 
 

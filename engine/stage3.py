@@ -127,8 +127,13 @@ def _arm(length: float, s: float, c: float, w: float, a: float) -> tuple:
 
 @njit(cache=True)
 def _sum_less(a: float, b: float) -> float:
-    """``_add(a, _neg(b))`` of the array version: Python's ``sum`` from 0, then −b."""
-    return (0.0 + a) + -b
+    """``_add(a, _neg(b))`` of the array version: Python's ``sum`` from 0, then + (−b). A NaN b
+    gives −b (numpy adds the negated NaN; LLVM would fold the negation into a subtraction,
+    which keeps b's sign)."""
+    x = 0.0 + a
+    if np.isnan(b) and not np.isnan(x):
+        return -b
+    return x - b
 
 
 @njit(cache=True)
@@ -184,9 +189,9 @@ def _gap_terms(
                 for m in range(6):
                     pts[e, m] = pts[e, m] + r[m]
         for m in range(2):
-            p[i, m] = (0.0 + pts[0, m]) + -pts[1, m]
-            pd[i, m] = (0.0 + pts[0, 2 + m]) + -pts[1, 2 + m]
-            pdd[i, m] = (0.0 + pts[0, 4 + m]) + -pts[1, 4 + m]
+            p[i, m] = _sum_less(pts[0, m], pts[1, m])
+            pd[i, m] = _sum_less(pts[0, 2 + m], pts[1, 2 + m])
+            pdd[i, m] = _sum_less(pts[0, 4 + m], pts[1, 4 + m])
 
 
 def _leg_gap(

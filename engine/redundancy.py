@@ -257,19 +257,37 @@ def maximin(
     return best, (a + b * best[:, None]).min(axis=1)
 
 
+@njit(cache=True)
+def _window_means(z: np.ndarray, half: int, segments: np.ndarray, out: np.ndarray) -> None:
+    """``moving_average``'s means into ``out`` (N,): per run of equal ``segments`` labels, the
+    running sum c = [0, z0, z0 + z1, …] (``np.cumsum``'s order) and (c[hi] − c[lo])/(hi − lo)
+    over the window [k − half, k + half] clipped to the run. Compiled (numba): ~12 array
+    operations a run."""
+    N = z.size
+    c = np.empty(N + 1)
+    s = 0
+    while s < N:
+        e = s + 1
+        while e < N and segments[e] == segments[s]:
+            e += 1
+        m = e - s
+        c[0], c[1] = 0.0, z[s]
+        for k in range(1, m):
+            c[k + 1] = c[k] + z[s + k]
+        for k in range(m):
+            lo, hi = max(k - half, 0), min(k + half + 1, m)
+            out[s + k] = (c[hi] - c[lo]) / float(hi - lo)
+        s = e
+
+
 def moving_average(z: np.ndarray, width: int, segments: np.ndarray) -> np.ndarray:
     """Centred moving average of z (N,) over ``width`` samples (odd; ≤ 1: unchanged), within
-    each run of equal ``segments`` labels (N,): the window shrinks at a segment's ends."""
+    each run of equal ``segments`` labels (N,): the window shrinks at a segment's ends
+    (``_window_means``)."""
     if width <= 1:
         return z.copy()
-    half = width // 2
-    out = np.empty_like(z)
-    edges = np.flatnonzero(np.diff(segments)) + 1
-    for s, e in zip(np.r_[0, edges], np.r_[edges, z.size], strict=True):
-        c = np.concatenate([[0.0], np.cumsum(z[s:e])])
-        k = np.arange(e - s)
-        lo, hi = np.maximum(k - half, 0), np.minimum(k + half + 1, e - s)
-        out[s:e] = (c[hi] - c[lo]) / (hi - lo)
+    out = np.empty_like(z, dtype=float)
+    _window_means(np.asarray(z, dtype=float), width // 2, np.asarray(segments), out)
     return out
 
 

@@ -3,8 +3,9 @@ array versions they replace (MODEL.md N-J14): a sub-phase's hip − ankle vector
 columns (``stage3._leg_gap``, ``_columns_into``), the conditions' constant rows
 (``stage3._condition_rows``), the two-link inverse kinematics after its transcendental functions
 (``ik._cosine_law``, ``_knee_terms``, ``_shank_terms``), the split x0 + z·n of the inverse
-dynamics (``redundancy.actuated_split``: ``_passive_system``, ``_split_into``) and the
-admissible interval's roots (``redundancy.interval``: ``_roots``), bit for bit on random inputs
+dynamics (``redundancy.actuated_split``: ``_passive_system``, ``_split_into``), the
+admissible interval's roots (``redundancy.interval``: ``_roots``) and the smoothing's window
+means (``redundancy.moving_average``: ``_window_means``), bit for bit on random inputs
 with zeros, signed zeros and NaN (a NaN's sign left out where LLVM leaves it unspecified:
 ``_same_but_nan_signs``). Exact equality is the right test here only because each kernel
 replays its array version's arithmetic in the same order (squares as products, sums from 0 in
@@ -20,7 +21,7 @@ import pytest
 from numba import njit
 
 from engine.ik import _cosine_law, _knee_terms, _shank_terms, polar
-from engine.redundancy import actuated_split, interval
+from engine.redundancy import actuated_split, interval, moving_average
 from engine.stage3 import (
     ACTUATED3,
     ACTUATOR_NAMES3,
@@ -310,3 +311,26 @@ def test_interval_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
     got = interval(a, b, tol)
     for g, w in zip(got, want, strict=True):
         assert _bits(g) == _bits(w)
+
+
+def _moving_average_by_arrays(z, width, segments):
+    half = width // 2
+    out = np.empty_like(z)
+    edges = np.flatnonzero(np.diff(segments)) + 1
+    for s, e in zip(np.r_[0, edges], np.r_[edges, z.size], strict=True):
+        c = np.concatenate([[0.0], np.cumsum(z[s:e])])
+        k = np.arange(e - s)
+        lo, hi = np.maximum(k - half, 0), np.minimum(k + half + 1, e - s)
+        out[s:e] = (c[hi] - c[lo]) / (hi - lo)
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_moving_average_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 400))
+    z = _values(rng, (n,), nan=seed % 2 == 1)
+    segments = np.cumsum(rng.random(n) < 0.02) % 3  # runs, some of one sample, labels reused
+    width = (3, 21, 1001)[seed % 3]
+    got = moving_average(z, width, segments)
+    assert _bits(got) == _bits(_moving_average_by_arrays(z, width, segments))

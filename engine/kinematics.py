@@ -143,24 +143,54 @@ def direction_terms(
     and on the stretched directions Y = d6 X + (0 | ḋ6 (s, c) | d̈6 (s, c) + 2ḋ6 φ̇ (c, −s)).
     The terms of "p" are column-ordered when ``trig`` is (a restriction to some points' directions,
     ``_prepare``), as the array version's were: the products with them keep their rounding."""
+    return _orders_terms(model, q, trig, (order,), qd, qdd)[0]
+
+
+def _orders_terms(
+    model: ChainModel,
+    q: np.ndarray,
+    trig: Trig,
+    orders: tuple[str, ...],
+    qd: np.ndarray | None = None,
+    qdd: np.ndarray | None = None,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``direction_terms`` of each of ``orders``, sharing φ̇ = A q̇, φ̈ = A q̈ and the stretched
+    columns (each product formed once, as each order's own call formed it)."""
     s, c = (np.asarray(x, dtype=float) for x in trig)
     k = stretched(model)
-    none, unused = np.zeros(0), np.zeros((0, 0))  # what the order does not read
-    w = unused if order == "p" else np.ascontiguousarray(qd @ model.A.T)  # φ̇ (N, K)
-    wd = np.ascontiguousarray(qdd @ model.A.T) if order == "a" else unused  # φ̈
+    none, unused = np.zeros(0), np.zeros((0, 0))  # what an order does not read
+    rates = any(o != "p" for o in orders)
+    w = np.ascontiguousarray(qd @ model.A.T) if rates else unused  # φ̇ (N, K)
+    wd = np.ascontiguousarray(qdd @ model.A.T) if "a" in orders else unused  # φ̈
     d6 = v1 = a1 = none
     if k.size:
         d6 = np.ascontiguousarray(q[:, model.prismatic], dtype=float)
-        if order != "p":
+        if rates:
             v1 = np.ascontiguousarray(qd[:, model.prismatic], dtype=float)
-        if order == "a":
+        if "a" in orders:
             a1 = np.ascontiguousarray(qdd[:, model.prismatic], dtype=float)
-    fortran = order == "p" and s.flags.f_contiguous and not s.flags.c_contiguous
-    X, Z = (
-        np.empty((s.shape[0], s.shape[1] + k.size), order="F" if fortran else "C") for _ in "xz"
-    )
-    _terms(_ORDERS[order], s, c, w, wd, d6, v1, a1, k, X, Z)
-    return X, Z
+    out = []
+    for order in orders:
+        fortran = order == "p" and s.flags.f_contiguous and not s.flags.c_contiguous
+        X, Z = (
+            np.empty((s.shape[0], s.shape[1] + k.size), order="F" if fortran else "C") for _ in "xz"
+        )
+        read = order != "p"
+        _terms(
+            _ORDERS[order],
+            s,
+            c,
+            w if read else unused,
+            wd if order == "a" else unused,
+            d6,
+            v1 if read else none,
+            a1 if order == "a" else none,
+            k,
+            X,
+            Z,
+        )
+        out.append((X, Z))
+    return out
 
 
 def _points(
@@ -267,13 +297,13 @@ def motion_of_points(
     *,
     trig: Trig | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positions, velocities and accelerations (p, ṗ, p̈), each (N, P, 2), sharing sin/cos."""
+    """Positions, velocities and accelerations (p, ṗ, p̈), each (N, P, 2), sharing sin/cos and
+    the direction rates (``_orders_terms``)."""
     model, q, t = _prepare(model, q, trig, points)
-    return (
-        positions(model, q, trig=t),
-        velocities(model, q, qd, trig=t),
-        accelerations(model, q, qd, qdd, trig=t),
-    )
+    qd = as_samples("qd", qd, model.ndof)
+    qdd = as_samples("qdd", qdd, model.ndof)
+    p, v, a = _orders_terms(model, q, t, ("p", "v", "a"), qd, qdd)
+    return _points(model, p, None, base=True), _points(model, v, None), _points(model, a, None)
 
 
 @njit(cache=True)

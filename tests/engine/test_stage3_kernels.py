@@ -1,19 +1,20 @@
 """Stage 3's compiled kernels (and the two-link inverse kinematics stage 1 shares) against the
 array versions they replace (MODEL.md N-J14): a sub-phase's hip − ankle vector and its joint
-columns (``stage3._leg_gap``, ``_columns_into``), the conditions' constant rows
-(``stage3._condition_rows``), the two-link inverse kinematics after its transcendental functions
-(``ik._cosine_law``, ``_knee_terms``, ``_shank_terms``), the split x0 + z·n of the inverse
-dynamics (``redundancy.actuated_split``: ``_passive_system``, ``_split_into``), the
-admissible interval's roots (``redundancy.interval``: ``_roots``) and the smoothing's window
-means (``redundancy.moving_average``: ``_window_means``), bit for bit on random inputs
-with zeros, signed zeros and NaN (a NaN's sign left out where LLVM leaves it unspecified:
-``_same_but_nan_signs``). Exact equality is the right test here only because each kernel
-replays its array version's arithmetic in the same order (squares as products, sums from 0 in
-the same order, no fused multiply-add), with numpy's own sin, cos, arccos, arctan2, powers,
-solves and reductions."""
+columns (``stage3._leg_gap``, ``_columns_into``), the conditions (``stage3._conditions``, its
+rows formed once by ``_condition_rows``), the two-link inverse kinematics after its
+transcendental functions (``ik._cosine_law``, ``_knee_terms``, ``_shank_terms``), the split
+x0 + z·n of the inverse dynamics (``redundancy.actuated_split``: ``_passive_system``,
+``_split_into``), the admissible interval's roots (``redundancy.interval``: ``_roots``) and the
+smoothing's window means (``redundancy.moving_average``: ``_window_means``), bit for bit on
+random inputs with zeros, signed zeros and NaN (a NaN's sign left out where LLVM leaves it
+unspecified: ``_same_but_nan_signs``). Exact equality is the right test here only because each
+kernel replays its array version's arithmetic in the same order (squares as products, sums
+from 0 in the same order, no fused multiply-add), with numpy's own sin, cos, arccos, arctan2,
+powers, solves and reductions."""
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
@@ -21,13 +22,14 @@ import pytest
 from numba import njit
 
 from engine.ik import _cosine_law, _knee_terms, _shank_terms, polar
+from engine.params import Scenario
 from engine.redundancy import actuated_split, interval, moving_average
 from engine.stage3 import (
     ACTUATED3,
     ACTUATOR_NAMES3,
     MOMENT,
     _columns_into,
-    _condition_rows,
+    _conditions,
     _leg_gap,
 )
 
@@ -165,31 +167,57 @@ def _row(*terms: tuple[int, float]) -> np.ndarray:
     return v
 
 
-def _rows_by_arrays(mu_c: float, mu_f: float, sole: float, bounded: tuple[int, ...]):
+def _conditions_by_arrays(sc, phase, r0):
+    """``stage3._conditions`` before its rows were formed once (main's version)."""
+    N = phase.size
+    fr, b = sc.friction, sc.body
+    sole = b.l_af + b.l_ab
+    zero = np.zeros(N)
     soft = []
-    for name, (ix, iz), mu in (("crutch", (6, 7), mu_c), ("front", (8, 9), mu_f)):
-        soft.append((f"{name}_normal", _row((iz, 1.0))))
+    for name, (ix, iz), mu in (("crutch", (6, 7), fr.mu_crutch), ("front", (8, 9), fr.mu_foot)):
+        soft.append((f"{name}_normal", _row((iz, 1.0)), zero))
         for s in (1.0, -1.0):
-            soft.append((f"{name}_friction", _row((iz, mu), (ix, -s))))
+            soft.append((f"{name}_friction", _row((iz, mu), (ix, -s)), zero))
     rx, rz = -_row((6, 1.0), (8, 1.0)), -_row((7, 1.0), (9, 1.0))
-    soft.append(("rear_normal", rz))
+    soft.append(("rear_normal", rz, r0[:, 1]))
     for s in (1.0, -1.0):
-        soft.append(("rear_friction", mu_f * rz - s * rx))
+        soft.append(
+            ("rear_friction", fr.mu_foot * rz - s * rx, fr.mu_foot * r0[:, 1] - s * r0[:, 0])
+        )
     m = _row((10, 1.0))
-    soft.append(("cop_on_sole", np.stack([m, -m]) / sole))
-    soft.append(("cop_on_sole", np.stack([sole * rz - m, sole * _row((9, 1.0)) + m]) / sole))
-    hard = [(ACTUATOR_NAMES3[i], _row((i, -s))) for i in bounded for s in (1.0, -1.0)]
-    pack = lambda items: np.stack([np.broadcast_to(G, (2, 11)) for _, G in items], axis=1)  # noqa: E731
-    return [nm for nm, _ in soft], pack(soft), [nm for nm, _ in hard], pack(hard)
+    soft.append(("cop_on_sole", np.stack([m, -m]) / sole, zero))
+    G = np.stack([sole * rz - m, sole * _row((9, 1.0)) + m]) / sole
+    soft.append(("cop_on_sole", G, np.where(phase == 0, r0[:, 1], 0.0)))
+    limits = {2: sc.bounds.tau5_max, 3: sc.bounds.f6_max}
+    if sc.bounds.leg_torque_max is not None:
+        limits.update(dict.fromkeys((0, 1, 4, 5), sc.bounds.leg_torque_max))
+    hard = [
+        (ACTUATOR_NAMES3[i], _row((i, -s)), np.full(N, lim))
+        for i, lim in limits.items()
+        for s in (1.0, -1.0)
+    ]
+
+    def pack(items):
+        G = np.stack([np.broadcast_to(Gi, (2, 11)) for _, Gi, _ in items], axis=1)
+        g = np.stack([gi for _, _, gi in items], axis=1)
+        return G, g, tuple(nm for nm, _, _ in items)
+
+    return pack(soft), pack(hard)
 
 
-@pytest.mark.parametrize("bounded", [(2, 3), (2, 3, 0, 1, 4, 5)])
-def test_condition_rows_are_the_array_version_bit_for_bit(bounded: tuple[int, ...]) -> None:
-    soft_names, soft_G, hard_names, hard_G = _condition_rows(0.37, 0.1197, 0.2, bounded)
-    want = _rows_by_arrays(0.37, 0.1197, 0.2, bounded)
-    assert list(soft_names) == want[0] and list(hard_names) == want[2]
-    assert _bits(soft_G) == _bits(want[1]) and _bits(hard_G) == _bits(want[3])
-    assert not soft_G.flags.writeable and _condition_rows(0.37, 0.1197, 0.2, bounded)[1] is soft_G
+@pytest.mark.parametrize("legs", [None, 80.0])
+def test_conditions_are_the_array_version_bit_for_bit(legs: float | None) -> None:
+    """The rows formed once (``_condition_rows``, read-only, shared) and g per analysis."""
+    sc = Scenario()
+    sc = dataclasses.replace(sc, bounds=dataclasses.replace(sc.bounds, leg_torque_max=legs))
+    rng = np.random.default_rng(7)
+    phase = (np.arange(301) > 150).astype(int)
+    r0 = _values(rng, (301, 2))
+    got = _conditions(sc, phase, r0)
+    for g, (G, gg, names) in zip(got, _conditions_by_arrays(sc, phase, r0), strict=True):
+        assert g.names == names and (g.segment == phase).all()
+        assert _bits(g.G) == _bits(G) and _bits(g.g) == _bits(gg) and not g.G.flags.writeable
+    assert _conditions(sc, phase, r0)[0].G is got[0].G
 
 
 def _two_link_by_arrays(ell, elld, elldd, beta, betad, betadd, l1, l2):

@@ -207,15 +207,21 @@ def interval(a: np.ndarray, b: np.ndarray, tol: float = 0.0) -> tuple[np.ndarray
 
 
 @njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's, not an exception
-def _best_pairs(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _best_pairs(
+    a: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per sample, the smallest crossing value v_ij = a_i + b_i z_ij over the pairs of one
     rising and one falling margin (z_ij = (a_j − a_i)/(b_i − b_j)) and its z: the first
     minimising pair in (i, j) order, each i's own minimum over j taken first as numpy's argmin
-    does (a NaN wins it), inf and 0 without a pair. Compiled (numba): m(m − 1)/2 pairs a
-    sample."""
+    does (a NaN wins it), inf and 0 without a pair; and whether some margin rises (b > 0) and
+    some falls (b < 0) in each sample. Compiled (numba): m(m − 1)/2 pairs a sample."""
     N, m = a.shape
     v_min, z_pair = np.full(N, np.inf), np.zeros(N)
+    rises, falls = np.zeros(N, dtype=np.bool_), np.zeros(N, dtype=np.bool_)
     for n in range(N):
+        for j in range(m):
+            rises[n] = rises[n] or b[n, j] > 0
+            falls[n] = falls[n] or b[n, j] < 0
         for i in range(m - 1):
             ai, bi = a[n, i], b[n, i]
             vk, zk, seen = np.inf, 0.0, False
@@ -229,7 +235,7 @@ def _best_pairs(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                     vk, zk, seen = v, z, True
             if vk < v_min[n]:  # strict: the first minimising pair
                 v_min[n], z_pair[n] = vk, zk
-    return v_min, z_pair
+    return v_min, z_pair, rises, falls
 
 
 def maximin(
@@ -246,11 +252,12 @@ def maximin(
     into [lo, hi] (at hi with no falling margin, at lo with no rising one). An unbounded side
     that f keeps rising towards gives z = 0 clipped into the interval (the pairs:
     ``_best_pairs``)."""
-    rise, fall = b > 0, b < 0
-    v_min, z_pair = _best_pairs(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float))
+    v_min, z_pair, rises, falls = _best_pairs(
+        np.ascontiguousarray(a, float), np.ascontiguousarray(b, float)
+    )
     has_pair = np.isfinite(v_min)
-    best = np.where(has_pair, z_pair, np.where(rise.any(axis=1), hi, lo))
-    best = np.where(rise.any(axis=1) | fall.any(axis=1), best, 0.0)
+    best = np.where(has_pair, z_pair, np.where(rises, hi, lo))
+    best = np.where(rises | falls, best, 0.0)
     best = np.clip(best, lo, hi)
     best = np.where(np.isfinite(best), best, np.clip(0.0, lo, hi))
     best = np.where(np.isfinite(best), best, 0.0)

@@ -4,7 +4,8 @@ columns (``stage3._leg_gap``, ``_columns_into``), the conditions (``stage3._cond
 rows formed once by ``_condition_rows``), the two-link inverse kinematics after its
 transcendental functions (``ik._cosine_law``, ``_knee_terms``, ``_shank_terms``), the split
 x0 + z·n of the inverse dynamics (``redundancy.actuated_split``: ``_passive_system``,
-``_split_into``), the admissible interval's roots (``redundancy.interval``: ``_roots``) and the
+``_split_into``), the admissible interval's roots (``redundancy.interval``: ``_roots``), the
+max–min's rising and falling rows (``redundancy.maximin``: ``_best_pairs``) and the
 smoothing's window means (``redundancy.moving_average``: ``_window_means``), bit for bit on
 random inputs with zeros, signed zeros and NaN (a NaN's sign left out where LLVM leaves it
 unspecified: ``_same_but_nan_signs``). Exact equality is the right test here only because each
@@ -23,7 +24,7 @@ from numba import njit
 
 from engine.ik import _cosine_law, _knee_terms, _shank_terms, polar
 from engine.params import Scenario
-from engine.redundancy import actuated_split, interval, moving_average
+from engine.redundancy import _best_pairs, actuated_split, interval, maximin, moving_average
 from engine.stage3 import (
     ACTUATED3,
     ACTUATOR_NAMES3,
@@ -362,3 +363,30 @@ def test_moving_average_kernel_is_the_array_version_bit_for_bit(seed: int) -> No
     width = (3, 21, 1001)[seed % 3]
     got = moving_average(z, width, segments)
     assert _bits(got) == _bits(_moving_average_by_arrays(z, width, segments))
+
+
+def _maximin_by_arrays(a, b, lo, hi):
+    """``redundancy.maximin`` with the rows' rising and falling flags by numpy (main's)."""
+    rise, fall = b > 0, b < 0
+    v_min, z_pair = _best_pairs(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float))[:2]
+    best = np.where(np.isfinite(v_min), z_pair, np.where(rise.any(axis=1), hi, lo))
+    best = np.where(rise.any(axis=1) | fall.any(axis=1), best, 0.0)
+    best = np.clip(best, lo, hi)
+    best = np.where(np.isfinite(best), best, np.clip(0.0, lo, hi))
+    best = np.where(np.isfinite(best), best, 0.0)
+    return best, (a + b * best[:, None]).min(axis=1)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_maximin_flags_are_the_array_version_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(1, 300)), int(rng.integers(0, 12)))
+    a, b = _values(rng, shape), _values(rng, shape)
+    b[rng.random(shape) < 0.2] = 0.0  # rows with no rising or no falling margin
+    lo, hi = -np.abs(_values(rng, shape[:1])), np.abs(_values(rng, shape[:1]))
+    lo[rng.random(shape[0]) < 0.1] = -np.inf
+    with np.errstate(all="ignore"):
+        want = _maximin_by_arrays(a, b, lo, hi)
+        got = maximin(a, b, lo, hi)
+    for g, w in zip(got, want, strict=True):
+        assert _bits(g) == _bits(w)

@@ -575,7 +575,8 @@ def stage3_analysis(
         rear_cop = np.where(one, pts[0, 0] - lm / rear[:, 1], np.nan)
         front_cop = np.where(one, np.nan, pts[1, 0] - lm / lh[:, 1])
     fc, ff, frr = friction_ratio(lc), friction_ratio(lh), friction_ratio(rear)
-    peak = {nm: float(np.abs(act[:, i]).max()) for i, nm in enumerate(ACTUATOR_NAMES3)}
+    peaks = np.abs(act).max(axis=0)  # the columns' at once: of |τ| ≥ +0, no zero sign to pick
+    peak = {nm: float(peaks[i]) for i, nm in enumerate(ACTUATOR_NAMES3)}
     contact_ok = bool(lc[:, 1].min() > 0 and lh[:, 1].min() > 0 and rear[:, 1].min() > 0)
     within = bool(res.hard_min.min() >= -1e-9 * max(sc.bounds.tau5_max, sc.bounds.f6_max))
     verdict = _verdict(sc, res, soft, hard, motion.t, phase)

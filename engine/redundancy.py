@@ -163,14 +163,14 @@ def actuated_split(
     then τ = h_a − J_aᵀ λ (``_passive_system``, ``_split_into``; the solve by numpy)."""
     N, c, r = J.shape
     na = len(actuated)
-    passive = np.array([i for i in range(r) if i not in actuated])
-    others = np.array([k for k in range(c) if k != free])
+    passive = np.array([i for i in range(r) if i not in actuated], dtype=np.int64)
+    others = np.array([k for k in range(c) if k != free], dtype=np.int64)
     A, rhs = np.empty((N, passive.size, others.size)), np.empty((N, passive.size, 2))
     _passive_system(J, h, passive, others, free, A, rhs)
     # one passive row (stage 1 with one extra motor): a division
     sol = rhs / A if others.size == 1 else np.linalg.solve(A, rhs)
     x = np.empty((N, na + c, 2))
-    _split_into(J, h, np.array(actuated), others, free, sol, x)
+    _split_into(J, h, np.array(actuated, dtype=np.int64), others, free, sol, x)
     return x[:, :, 0], x[:, :, 1]
 
 

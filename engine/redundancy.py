@@ -57,10 +57,39 @@ class Conditions:
             return x0 @ G.T + self.g[samples], n @ G.T
         seg = self.segment[samples]
         a, b = np.empty(seg.shape + self.g.shape[1:]), np.empty(seg.shape + self.g.shape[1:])
+        counts = np.bincount(seg, minlength=len(self.G))
         for s, G in enumerate(self.G):
-            rows = seg == s
-            a[rows], b[rows] = x0[rows] @ G.T, n[rows] @ G.T
+            # x0[seg == s] and n[seg == s] as the masks copied them (``_take_rows``), each
+            # product by numpy, its rows back in their samples (``_put_rows``)
+            rows_x0, rows_n = (np.empty((counts[s], x0.shape[1])) for _ in range(2))
+            _take_rows(seg, s, x0, rows_x0)
+            _take_rows(seg, s, n, rows_n)
+            _put_rows(seg, s, rows_x0 @ G.T, a)
+            _put_rows(seg, s, rows_n @ G.T, b)
         return a + self.g[samples], b
+
+
+@njit(cache=True)
+def _take_rows(seg: np.ndarray, s: int, x: np.ndarray, out: np.ndarray) -> None:
+    """out = x[seg == s] (the rows in their order, C-ordered as a mask's copy). Compiled
+    (numba): a boolean mask's gather cost ~12 µs a call on stage 3's samples."""
+    k = 0
+    for i in range(seg.size):
+        if seg[i] == s:
+            for j in range(out.shape[1]):
+                out[k, j] = x[i, j]
+            k += 1
+
+
+@njit(cache=True)
+def _put_rows(seg: np.ndarray, s: int, y: np.ndarray, out: np.ndarray) -> None:
+    """out[seg == s] = y (``_take_rows``' inverse)."""
+    k = 0
+    for i in range(seg.size):
+        if seg[i] == s:
+            for j in range(out.shape[1]):
+                out[i, j] = y[k, j]
+            k += 1
 
 
 @dataclass(frozen=True)

@@ -454,8 +454,26 @@ def _rows(
     directions' sines and cosines at q, if known)."""
     pts = np.array([model.index("tip"), model.index("heel_r")])
     J = kinematics.jacobians(model, q, pts, trig=trig).reshape(q.shape[0], 4, -1)
-    flat = np.where(phase[:, None] == 0, np.eye(10)[PHI], model.A[7])  # foot_r direction row
-    return np.concatenate([J, flat[:, None, :]], axis=1)
+    out = np.empty((q.shape[0], 5, J.shape[2]))
+    _with_flat_row(J, phase, np.eye(10)[PHI], model.A[7], out)  # foot_r direction row
+    return out
+
+
+@njit(cache=True)
+def _with_flat_row(
+    J: np.ndarray, phase: np.ndarray, rear: np.ndarray, front: np.ndarray, out: np.ndarray
+) -> None:
+    """``out`` (N, r + 1, n) = J (N, r, n) with the flat foot's row below: ``rear`` (n,) in
+    sub-phase 0, ``front`` in 1 (the array version's ``np.where`` and ``np.concatenate``, copies
+    both). Compiled (numba): one pass instead of a mask, a choice and a concatenation."""
+    N, r, n = J.shape
+    for i in range(N):
+        for k in range(r):
+            for j in range(n):
+                out[i, k, j] = J[i, k, j]
+        row = rear if phase[i] == 0 else front
+        for j in range(n):
+            out[i, r, j] = row[j]
 
 
 def _row(*terms: tuple[int, float]) -> np.ndarray:

@@ -1,17 +1,19 @@
 """Stage 3's compiled kernels (and the two-link inverse kinematics stage 1 shares) against the
 array versions they replace (MODEL.md N-J14): a sub-phase's hip − ankle vector and its joint
-columns (``stage3._leg_gap``, ``_columns_into``), the conditions (``stage3._conditions``, its
-rows formed once by ``_condition_rows``), the two-link inverse kinematics after its
-transcendental functions (``ik._cosine_law``, ``_knee_terms``, ``_shank_terms``), the split
-x0 + z·n of the inverse dynamics (``redundancy.actuated_split``: ``_passive_system``,
-``_split_into``), the admissible interval's roots (``redundancy.interval``: ``_roots``), the
+columns (``stage3._leg_gap``, ``_columns_into``), the constraint Jacobian with its flat foot's
+row (``stage3._rows``: ``_with_flat_row``), the conditions (``stage3._conditions``, its rows
+formed once by ``_condition_rows``), the two-link inverse kinematics after its transcendental
+functions (``ik._cosine_law``, ``_knee_terms``, ``_shank_terms``), the split x0 + z·n of the
+inverse dynamics (``redundancy.actuated_split``: ``_passive_system``, ``_split_into``), the
+conditions on a line per segment (``redundancy.Conditions.along``: ``_take_rows``,
+``_put_rows``), the admissible interval's roots (``redundancy.interval``: ``_roots``), the
 max–min's rising and falling rows (``redundancy.maximin``: ``_best_pairs``) and the
 smoothing's window means (``redundancy.moving_average``: ``_window_means``), bit for bit on
 random inputs with zeros, signed zeros and NaN (a NaN's sign left out where LLVM leaves it
 unspecified: ``_same_but_nan_signs``). Exact equality is the right test here only because each
 kernel replays its array version's arithmetic in the same order (squares as products, sums
-from 0 in the same order, no fused multiply-add), with numpy's own sin, cos, arccos, arctan2,
-powers, solves and reductions."""
+from 0 in the same order, no fused multiply-add) or copies what it copied, with numpy's own
+sin, cos, arccos, arctan2, powers, products, solves and reductions."""
 
 from __future__ import annotations
 
@@ -24,7 +26,14 @@ from numba import njit
 
 from engine.ik import _cosine_law, _knee_terms, _shank_terms, polar
 from engine.params import Scenario
-from engine.redundancy import _best_pairs, actuated_split, interval, maximin, moving_average
+from engine.redundancy import (
+    Conditions,
+    _best_pairs,
+    actuated_split,
+    interval,
+    maximin,
+    moving_average,
+)
 from engine.stage3 import (
     ACTUATED3,
     ACTUATOR_NAMES3,
@@ -390,3 +399,46 @@ def test_maximin_flags_are_the_array_version_bit_for_bit(seed: int) -> None:
         got = maximin(a, b, lo, hi)
     for g, w in zip(got, want, strict=True):
         assert _bits(g) == _bits(w)
+
+
+def _along_by_arrays(c: Conditions, x0, n, samples=slice(None)):
+    seg = c.segment[samples]
+    a, b = np.empty(seg.shape + c.g.shape[1:]), np.empty(seg.shape + c.g.shape[1:])
+    for s, G in enumerate(c.G):
+        rows = seg == s
+        a[rows], b[rows] = x0[rows] @ G.T, n[rows] @ G.T
+    return a + c.g[samples], b
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_along_rows_are_the_masks_bit_for_bit(seed: int) -> None:
+    """Each segment's rows gathered and put back by kernels, the products by numpy."""
+    rng = np.random.default_rng(seed)
+    N, m, p, S = int(rng.integers(1, 300)), int(rng.integers(1, 12)), 11, 2 + seed % 2
+    x = _values(rng, (N, p, 2))  # x0 and n strided, as actuated_split returns them
+    x0, n = x[:, :, 0], x[:, :, 1]
+    segment = rng.integers(0, S, N)
+    c = Conditions(_values(rng, (S, m, p)), _values(rng, (N, m)), ("c",) * m, segment)
+    k = int(rng.integers(0, N))
+    for samples in (slice(None), slice(k, k + 1)):
+        rows = slice(None) if samples == slice(None) else samples
+        with np.errstate(all="ignore"):
+            want = _along_by_arrays(c, x0[rows], n[rows], samples)
+            got = c.along(x0[rows], n[rows], samples)
+        for g, w in zip(got, want, strict=True):
+            assert _bits(g) == _bits(w)
+
+
+def test_rows_are_the_array_version_bit_for_bit() -> None:
+    """Stage 3's constraint Jacobian with the flat foot's row (``_with_flat_row``)."""
+    from engine import kinematics
+    from engine.stage3 import PHI, _rows, stage3_model
+
+    model = stage3_model(Scenario())
+    rng = np.random.default_rng(3)
+    q = _values(rng, (201, 10), nan=False)
+    phase = (np.arange(201) > 90).astype(int)
+    pts = np.array([model.index("tip"), model.index("heel_r")])
+    J = kinematics.jacobians(model, q, pts).reshape(201, 4, -1)
+    flat = np.where(phase[:, None] == 0, np.eye(10)[PHI], model.A[7])
+    assert _bits(_rows(model, q, phase)) == _bits(np.concatenate([J, flat[:, None, :]], axis=1))

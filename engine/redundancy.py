@@ -57,10 +57,39 @@ class Conditions:
             return x0 @ G.T + self.g[samples], n @ G.T
         seg = self.segment[samples]
         a, b = np.empty(seg.shape + self.g.shape[1:]), np.empty(seg.shape + self.g.shape[1:])
+        counts = np.bincount(seg, minlength=len(self.G))
         for s, G in enumerate(self.G):
-            rows = seg == s
-            a[rows], b[rows] = x0[rows] @ G.T, n[rows] @ G.T
+            # x0[seg == s] and n[seg == s] as the masks copied them (``_take_rows``), each
+            # product by numpy, its rows back in their samples (``_put_rows``)
+            rows_x0, rows_n = (np.empty((counts[s], x0.shape[1])) for _ in range(2))
+            _take_rows(seg, s, x0, rows_x0)
+            _take_rows(seg, s, n, rows_n)
+            _put_rows(seg, s, rows_x0 @ G.T, a)
+            _put_rows(seg, s, rows_n @ G.T, b)
         return a + self.g[samples], b
+
+
+@njit(cache=True)
+def _take_rows(seg: np.ndarray, s: int, x: np.ndarray, out: np.ndarray) -> None:
+    """out = x[seg == s] (the rows in their order, C-ordered as a mask's copy). Compiled
+    (numba): a boolean mask's gather cost ~12 µs a call on stage 3's samples."""
+    k = 0
+    for i in range(seg.size):
+        if seg[i] == s:
+            for j in range(out.shape[1]):
+                out[k, j] = x[i, j]
+            k += 1
+
+
+@njit(cache=True)
+def _put_rows(seg: np.ndarray, s: int, y: np.ndarray, out: np.ndarray) -> None:
+    """out[seg == s] = y (``_take_rows``' inverse)."""
+    k = 0
+    for i in range(seg.size):
+        if seg[i] == s:
+            for j in range(out.shape[1]):
+                out[i, j] = y[k, j]
+            k += 1
 
 
 @dataclass(frozen=True)
@@ -98,18 +127,59 @@ def null_split(E: np.ndarray, h: np.ndarray, free: int) -> tuple[np.ndarray, np.
 
 
 @njit(cache=True)
-def _minus_transposed(tau: np.ndarray, Ja: np.ndarray, lam: np.ndarray) -> None:
-    """tau (N, na, 2) −= J_aᵀ λ, with J_a (N, c, na) and λ (N, c, 2), the sum over J's c rows
-    in their order from 0.0 (as Python's ``sum`` of the rows' products did). Compiled (numba):
-    numpy spent ~8 array operations a row."""
-    N, c, na = Ja.shape
+def _passive_system(
+    J: np.ndarray,
+    h: np.ndarray,
+    passive: np.ndarray,
+    others: np.ndarray,
+    free: int,
+    A: np.ndarray,
+    rhs: np.ndarray,
+) -> None:
+    """``actuated_split``'s passive rows J_pᵀ λ = h_p: the matrix on the multipliers ``others``
+    into ``A`` (N, r − na, c − 1) and the right-hand sides (h_p, −J_p,free) into ``rhs``
+    (N, r − na, 2), from J (N, c, r) and h (N, r), as the array version's transposed fancy
+    indexing and stack copied them. Compiled (numba): one pass instead of six copies."""
+    for n in range(J.shape[0]):
+        for i in range(passive.size):
+            p = passive[i]
+            for j in range(others.size):
+                A[n, i, j] = J[n, others[j], p]
+            rhs[n, i, 0] = h[n, p]
+            rhs[n, i, 1] = -J[n, free, p]
+
+
+@njit(cache=True)
+def _split_into(
+    J: np.ndarray,
+    h: np.ndarray,
+    actuated: np.ndarray,
+    others: np.ndarray,
+    free: int,
+    sol: np.ndarray,
+    x: np.ndarray,
+) -> None:
+    """x = [τ; λ] (N, na + c, 2) of ``actuated_split`` (column 0 the solution with λ_free = 0,
+    column 1 the null vector with λ_free = 1): λ the passive rows' solution ``sol``
+    (N, c − 1, 2) on the multipliers ``others`` and (0, 1) at ``free``, then τ = (h_a, 0) −
+    J_aᵀ λ, the sum over J's c rows in their order from 0.0 (as Python's ``sum`` of the rows'
+    products did). Compiled (numba): numpy spent ~8 array operations a row and the
+    concatenation."""
+    N, c, _ = J.shape
+    na = actuated.size
     for n in range(N):
+        for k in range(c):
+            x[n, na + k, 0] = x[n, na + k, 1] = 0.0
+        for j in range(others.size):
+            x[n, na + others[j], 0], x[n, na + others[j], 1] = sol[n, j, 0], sol[n, j, 1]
+        x[n, na + free, 1] = 1.0
         for a in range(na):
+            col = actuated[a]
             for b in range(2):
                 acc = 0.0
                 for k in range(c):
-                    acc = acc + Ja[n, k, a] * lam[n, k, b]
-                tau[n, a, b] -= acc
+                    acc = acc + J[n, k, col] * x[n, na + k, b]
+                x[n, a, b] = (h[n, col] if b == 0 else 0.0) - acc
 
 
 def actuated_split(
@@ -119,46 +189,68 @@ def actuated_split(
     coordinates: x = [τ; λ], h (N, r), J (N, c, r), r − len(actuated) = c − 1 passive rows and
     the multiplier ``free`` (an index into λ) as z. The passive rows alone fix the other
     multipliers, J_pᵀ λ = h_p (a (c − 1)-square solve, as stage 1's eq. (21) by its structure),
-    then τ = h_a − J_aᵀ λ."""
+    then τ = h_a − J_aᵀ λ (``_passive_system``, ``_split_into``; the solve by numpy)."""
     N, c, r = J.shape
     na = len(actuated)
-    passive = [i for i in range(r) if i not in actuated]
-    others = [k for k in range(c) if k != free]
-    Jp = J[:, :, passive].transpose(0, 2, 1)  # (N, r − na, c)
-    rhs = np.stack([h[:, passive], -Jp[:, :, free]], axis=2)
+    passive = np.array([i for i in range(r) if i not in actuated], dtype=np.int64)
+    others = np.array([k for k in range(c) if k != free], dtype=np.int64)
+    A, rhs = np.empty((N, passive.size, others.size)), np.empty((N, passive.size, 2))
+    _passive_system(J, h, passive, others, free, A, rhs)
     # one passive row (stage 1 with one extra motor): a division
-    sol = rhs / Jp[:, :, others] if len(others) == 1 else np.linalg.solve(Jp[:, :, others], rhs)
-    lam = np.zeros((N, c, 2))
-    lam[:, others] = sol
-    lam[:, free, 1] = 1.0
-    Ja = J[:, :, list(actuated)]  # (N, c, na)
-    tau = np.stack([h[:, list(actuated)], np.zeros((N, na))], axis=2)
-    _minus_transposed(tau, Ja, lam)  # J_aᵀ λ (N, na, 2)
-    x = np.concatenate([tau, lam], axis=1)  # (N, na + c, 2)
+    sol = rhs / A if others.size == 1 else np.linalg.solve(A, rhs)
+    x = np.empty((N, na + c, 2))
+    _split_into(J, h, np.array(actuated, dtype=np.int64), others, free, sol, x)
     return x[:, :, 0], x[:, :, 1]
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _roots(
+    a: np.ndarray, b: np.ndarray, tol: float, up: np.ndarray, down: np.ndarray, flat: np.ndarray
+) -> None:
+    """``interval``'s element-wise part: each column's root −(a + tol)/b where it bounds z from
+    below (b > 0; else −inf) into ``up`` and from above (b < 0; else inf) into ``down``
+    (N, m), and ``flat`` (N,) whether a flat column (b = 0) fails (a < −tol), in the array
+    version's arithmetic (its ``np.where`` of the roots). Compiled (numba): one pass instead
+    of ten array operations; the rows' extremes stay numpy's reductions."""
+    N, m = a.shape
+    for n in range(N):
+        bad = False
+        for j in range(m):
+            bj = b[n, j]
+            root = -(a[n, j] + tol) / bj
+            up[n, j] = root if bj > 0 else -np.inf
+            down[n, j] = root if bj < 0 else np.inf
+            bad = bad or (bj == 0 and a[n, j] < -tol)
+        flat[n] = bad
 
 
 def interval(a: np.ndarray, b: np.ndarray, tol: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """[lo, hi] (each (N,)) of the z with a + b z ≥ −tol for every column; lo > hi if empty,
-    ±inf where no condition bounds that side. a, b (N, m)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = -(a + tol) / b
-    lo = np.where(b > 0, root, -np.inf).max(axis=1, initial=-np.inf)
-    hi = np.where(b < 0, root, np.inf).min(axis=1, initial=np.inf)
-    flat_bad = ((b == 0) & (a < -tol)).any(axis=1)
+    ±inf where no condition bounds that side. a, b (N, m) (``_roots``)."""
+    up, down = np.empty(a.shape), np.empty(a.shape)
+    flat_bad = np.empty(a.shape[0], dtype=bool)
+    _roots(a, b, float(tol), up, down, flat_bad)
+    lo = up.max(axis=1, initial=-np.inf)
+    hi = down.min(axis=1, initial=np.inf)
     return np.where(flat_bad, np.inf, lo), np.where(flat_bad, -np.inf, hi)
 
 
 @njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's, not an exception
-def _best_pairs(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _best_pairs(
+    a: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per sample, the smallest crossing value v_ij = a_i + b_i z_ij over the pairs of one
     rising and one falling margin (z_ij = (a_j − a_i)/(b_i − b_j)) and its z: the first
     minimising pair in (i, j) order, each i's own minimum over j taken first as numpy's argmin
-    does (a NaN wins it), inf and 0 without a pair. Compiled (numba): m(m − 1)/2 pairs a
-    sample."""
+    does (a NaN wins it), inf and 0 without a pair; and whether some margin rises (b > 0) and
+    some falls (b < 0) in each sample. Compiled (numba): m(m − 1)/2 pairs a sample."""
     N, m = a.shape
     v_min, z_pair = np.full(N, np.inf), np.zeros(N)
+    rises, falls = np.zeros(N, dtype=np.bool_), np.zeros(N, dtype=np.bool_)
     for n in range(N):
+        for j in range(m):
+            rises[n] = rises[n] or b[n, j] > 0
+            falls[n] = falls[n] or b[n, j] < 0
         for i in range(m - 1):
             ai, bi = a[n, i], b[n, i]
             vk, zk, seen = np.inf, 0.0, False
@@ -172,7 +264,7 @@ def _best_pairs(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                     vk, zk, seen = v, z, True
             if vk < v_min[n]:  # strict: the first minimising pair
                 v_min[n], z_pair[n] = vk, zk
-    return v_min, z_pair
+    return v_min, z_pair, rises, falls
 
 
 def maximin(
@@ -189,30 +281,49 @@ def maximin(
     into [lo, hi] (at hi with no falling margin, at lo with no rising one). An unbounded side
     that f keeps rising towards gives z = 0 clipped into the interval (the pairs:
     ``_best_pairs``)."""
-    rise, fall = b > 0, b < 0
-    v_min, z_pair = _best_pairs(np.ascontiguousarray(a, float), np.ascontiguousarray(b, float))
+    v_min, z_pair, rises, falls = _best_pairs(
+        np.ascontiguousarray(a, float), np.ascontiguousarray(b, float)
+    )
     has_pair = np.isfinite(v_min)
-    best = np.where(has_pair, z_pair, np.where(rise.any(axis=1), hi, lo))
-    best = np.where(rise.any(axis=1) | fall.any(axis=1), best, 0.0)
+    best = np.where(has_pair, z_pair, np.where(rises, hi, lo))
+    best = np.where(rises | falls, best, 0.0)
     best = np.clip(best, lo, hi)
     best = np.where(np.isfinite(best), best, np.clip(0.0, lo, hi))
     best = np.where(np.isfinite(best), best, 0.0)
     return best, (a + b * best[:, None]).min(axis=1)
 
 
+@njit(cache=True)
+def _window_means(z: np.ndarray, half: int, segments: np.ndarray, out: np.ndarray) -> None:
+    """``moving_average``'s means into ``out`` (N,): per run of equal ``segments`` labels, the
+    running sum c = [0, z0, z0 + z1, …] (``np.cumsum``'s order) and (c[hi] − c[lo])/(hi − lo)
+    over the window [k − half, k + half] clipped to the run. Compiled (numba): ~12 array
+    operations a run."""
+    N = z.size
+    c = np.empty(N + 1)
+    s = 0
+    while s < N:
+        e = s + 1
+        while e < N and segments[e] == segments[s]:
+            e += 1
+        m = e - s
+        c[0], c[1] = 0.0, z[s]
+        for k in range(1, m):
+            c[k + 1] = c[k] + z[s + k]
+        for k in range(m):
+            lo, hi = max(k - half, 0), min(k + half + 1, m)
+            out[s + k] = (c[hi] - c[lo]) / float(hi - lo)
+        s = e
+
+
 def moving_average(z: np.ndarray, width: int, segments: np.ndarray) -> np.ndarray:
     """Centred moving average of z (N,) over ``width`` samples (odd; ≤ 1: unchanged), within
-    each run of equal ``segments`` labels (N,): the window shrinks at a segment's ends."""
+    each run of equal ``segments`` labels (N,): the window shrinks at a segment's ends
+    (``_window_means``)."""
     if width <= 1:
         return z.copy()
-    half = width // 2
-    out = np.empty_like(z)
-    edges = np.flatnonzero(np.diff(segments)) + 1
-    for s, e in zip(np.r_[0, edges], np.r_[edges, z.size], strict=True):
-        c = np.concatenate([[0.0], np.cumsum(z[s:e])])
-        k = np.arange(e - s)
-        lo, hi = np.maximum(k - half, 0), np.minimum(k + half + 1, e - s)
-        out[s:e] = (c[hi] - c[lo]) / (hi - lo)
+    out = np.empty_like(z, dtype=float)
+    _window_means(np.asarray(z, dtype=float), width // 2, np.asarray(segments), out)
     return out
 
 

@@ -34,6 +34,7 @@ joint torques that hold the legs under that split (``leg_torques``).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -851,6 +852,32 @@ class FeetReport:
         }
 
 
+def split_rule(
+    geo: FeetGeometry, ankles: str
+) -> tuple[str, Callable[[FeetGeometry, np.ndarray], FeetSplit]]:
+    """The ``SPLIT_RULES`` entry of stage 2's ankles ``ankles`` (``Scenario.stage2_ankles``):
+    a spring on its stopper splits like a motor."""
+    (lo_r, hi_r), (lo_f, hi_f) = geo.ankle_moments
+    free = lo_r != hi_r or lo_f != hi_f
+    return SPLIT_RULES["actuated" if ankles == "spring" and free else ankles]
+
+
+def holding_torques(
+    full: ChainModel,
+    geo: FeetGeometry,
+    arch: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    ankles: str = "passive",
+) -> np.ndarray:
+    """``feet_report``'s leg torques ``leg_tau`` (K, 6) alone: the split under the ankles'
+    rule (``split_rule``) and the torques that hold the legs under it, with nothing else of
+    the report (the sizing's demand run reads only them, MODEL.md N-DR3)."""
+    sp = split_rule(geo, ankles)[1](geo, arch)
+    return leg_torques(full, geo, q, qd, qdd, sp)[:, list(LEG_JOINTS)]
+
+
 def feet_report(
     full: ChainModel,
     geo: FeetGeometry,
@@ -868,9 +895,7 @@ def feet_report(
     out the leg torques (``leg_tau`` (0, 6), ``leg_peak`` empty)."""
     if not legs and leg_torque_max is not None:
         raise ValueError("the leg torques are needed to check leg_torque_max")
-    (lo_r, hi_r), (lo_f, hi_f) = geo.ankle_moments
-    free = lo_r != hi_r or lo_f != hi_f  # a spring on its stopper splits like a motor
-    rule, splitter = SPLIT_RULES["actuated" if ankles == "spring" and free else ankles]
+    rule, splitter = split_rule(geo, ankles)
     sp = splitter(geo, arch)
     tau = np.zeros((0, len(LEG_JOINTS)))
     peak: dict[str, float] = {}

@@ -23,7 +23,15 @@ from .region import region_analysis
 from .results import ALL_PARTS, PARTS, Analysis
 from .sizing import Sizing, size_step
 from .stage1 import Stage1Result, stage1_analysis
-from .stage2 import GridSolution, Stage2Result, Stage2Setup, stage2_setup, stage2_solution
+from .stage2 import (
+    DemandMotion,
+    GridSolution,
+    Stage2Result,
+    Stage2Setup,
+    demand_motion,
+    stage2_setup,
+    stage2_solution,
+)
 
 
 @functools.cache
@@ -48,20 +56,26 @@ def sizing_of(
     leg torques kept for the check; ``stage2_trajectory = "bounds"``, not executable; N-DR3),
     on the analysis' own path grid
     ``on_grid`` (its coefficients, eq. (27)'s solution and the feet bounds are reused)."""
-    sized, scope = s2, "limits" if s2.has_trajectory else None
+    sized: Stage2Result | DemandMotion | None = s2
+    scope = "limits" if s2.has_trajectory else None
     if not s2.has_trajectory and lim.drives:
-        demand = dataclasses.replace(
-            lim.scenario,
-            bounds=dataclasses.replace(
-                user.bounds, leg_torque_max=lim.scenario.bounds.leg_torque_max
-            ),
-            joints=user.joints,  # the lumbar motor's own bound, not its drive's (N-DR8)
-            drives=_no_drives(),  # no speed limits in the interval either (the armature stays)
-        )
-        sized, _ = stage2_solution(
-            demand, setup, model, open_loop=False, details=False, grid_of=on_grid
-        )
-        scope = "bounds" if sized.has_trajectory else None
+        eff = lim.scenario
+        leg_max = eff.bounds.leg_torque_max
+        if eff.options.stage2_time_law == "passive" and on_grid.co.damping is None and on_grid.geo:
+            # eq. (27)'s law on the grid: only what the sizing reads (``demand_motion``)
+            bounds = (user.bounds.tau5_max, user.bounds.f6_max)
+            sized = demand_motion(eff, setup, model, on_grid, bounds, leg_max)
+        else:
+            demand = dataclasses.replace(
+                eff,
+                bounds=dataclasses.replace(user.bounds, leg_torque_max=leg_max),
+                joints=user.joints,  # the lumbar motor's own bound, not its drive's (N-DR8)
+                drives=_no_drives(),  # no speed limits in the interval (the armature stays)
+            )
+            sized, _ = stage2_solution(
+                demand, setup, model, open_loop=False, details=False, grid_of=on_grid
+            )
+        scope = "bounds" if sized is not None and sized.has_trajectory else None
     return size_step(user, lim, s1, sized, scope)
 
 

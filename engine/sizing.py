@@ -30,7 +30,7 @@ from .names import ACTUATOR_NAMES, ANKLE_DRIVE, DRIVE_NAMES, LUMBAR_DRIVE
 from .params import Drive, Scenario
 from .reasons import Reason, reason
 from .stage1 import ACTUATED, PASSIVE, Stage1Result
-from .stage2 import Stage2Result
+from .stage2 import DemandMotion, Stage2Result
 
 #: The stage-2 coordinate (θ4, θ5, d6 order) of the crutch actuators and the lumbar motor.
 STAGE2_CRUTCH = {"tau4": 0, "tau5": 1, "f6": 2}
@@ -191,7 +191,10 @@ def _second_into(
 
 
 def groups(
-    s1: Stage1Result, s2: Stage2Result | None, lumbar: bool = False, ankle: bool = False
+    s1: Stage1Result,
+    s2: Stage2Result | DemandMotion | None,
+    lumbar: bool = False,
+    ankle: bool = False,
 ) -> list[Group]:
     """Each actuator's torque and speed over stage 1 and, when ``s2`` has a trajectory, stage 2
     (the legs there only when the feet report computed their torques); the lumbar motor τ4 too
@@ -207,10 +210,14 @@ def groups(
             joints.append(k)
     stage1 = [tau1, m.qd, m.qdd]  # (N1, ·) each: τ by actuator, the others by joint
     second: dict[str, tuple[bool, int]] = {}  # stage 2's source of each: (a leg's, its column)
-    t2 = None
+    t2, leg_tau = None, np.zeros((0, 6))
     if s2 is not None and s2.has_trajectory:
         t2 = s2.t + float(m.t[-1])
-        legs = s2.feet is not None and s2.feet.leg_tau.shape[0] == t2.size
+        if isinstance(s2, DemandMotion):
+            leg_tau = s2.leg_tau
+        elif s2.feet is not None:
+            leg_tau = s2.feet.leg_tau
+        legs = leg_tau.shape[0] == t2.size
         for name in names:
             if name in STAGE2_CRUTCH:
                 second[name] = (False, STAGE2_CRUTCH[name])
@@ -232,7 +239,6 @@ def groups(
             _columns_into(x, np.array(c), tab)
         if both and s2 is not None:
             leg, col = (np.array(x) for x in zip(*(second[names[i]] for i in rows), strict=True))
-            leg_tau = s2.feet.leg_tau if s2.feet is not None else np.zeros((0, 6))
             _second_into(s2.tau4, s2.tau5, s2.f6, s2.qd, s2.qdd, leg_tau, leg, col, n1, *tables)
         out.append(Group(tuple(names[i] for i in rows), t, stage, stages, *tables))
     return out
@@ -549,6 +555,10 @@ def _kind_table(linear: bool) -> list[tuple[str, float | None, tuple]]:
     return hit[1]
 
 
+#: ``candidates``' margin keys, in ``MARGINS`` order.
+_MARGIN_KEYS = tuple(m for m, _, _ in MARGINS)
+
+
 def _figure(x: float | None) -> float | None:
     return None if x is None else float(x)
 
@@ -559,26 +569,27 @@ def candidates(
     """Per actuator of ``all_needs`` (``needs``): the catalogue's drives of its kind that meet
     every rated need, with their margins rating/need − 1 (None: not rated; inf for no need),
     and the lightest of them with a known mass (the first of the lightest). A handful of
-    numbers each: plain floats."""
+    numbers each: plain floats, the margin of each rating formed in the loop over the kind's
+    drives (a drive stops at its first failing margin)."""
     out = {}
-    keys = ("id", *(m for m, _, _ in MARGINS))
-    needed = tuple(k for _, _, k in MARGINS)
-    kinds = {linear: _kind_table(linear) for linear in (False, True)}
+    keys = _MARGIN_KEYS
+    kinds = (_kind_table(False), _kind_table(True))
+    floor = -REL
     for name, a in all_needs.items():
-        need = [a[k] for k in needed]
+        need = (a["peak"], a["rms"], a["peak_speed"], a["peak_power"])
         found, light, light_mass = [], None, math.inf
         for e_id, mass, ratings in kinds[name in LINEAR_ACTUATORS]:
-            shown: list[Any] = [e_id]
-            for rating, x in zip(ratings, need, strict=True):
+            row: dict[str, Any] = {"id": e_id}
+            for key, rating, x in zip(keys, ratings, need, strict=True):
                 if rating is None:
-                    shown.append(None)
+                    row[key] = None
                     continue
                 margin = rating / x - 1 if x > 0 else math.inf
-                if not margin >= -REL:
+                if not margin >= floor:
                     break
-                shown.append(margin)
+                row[key] = margin
             else:
-                found.append(dict(zip(keys, shown, strict=True)))
+                found.append(row)
                 if mass is not None and (light is None or mass < light_mass):
                     light, light_mass = e_id, mass
         out[name] = (found, light)
@@ -657,7 +668,11 @@ class Sizing:
 
 
 def size_step(
-    sc: Scenario, lim: Limits, s1: Stage1Result, s2: Stage2Result | None, scope: str | None
+    sc: Scenario,
+    lim: Limits,
+    s1: Stage1Result,
+    s2: Stage2Result | DemandMotion | None,
+    scope: str | None,
 ) -> Sizing:
     """Sizing of every actuator (module docstring) over stage 1 and the stage-2 trajectory
     ``s2`` (``scope`` as ``Sizing.stage2_trajectory``), with the drives ``lim.drives``."""

@@ -43,10 +43,18 @@ from .exact import (
     point_interval,
 )
 from .path import Coefficients, Path, Stage2Setup, coefficients, stage2_setup
-from .result import GridSolution, Stage2Result, Transition, transition
+from .result import DemandMotion, GridSolution, Stage2Result, Transition, transition
 from .shooting import SHOOTING_SDOT_LIMIT, shooting_feasible, shooting_interval
 from .simulation import _OneSample, simulate
-from .solve import CONTACTS, METHODS, TIME_LAWS, Method, stage2_analysis, stage2_solution
+from .solve import (
+    CONTACTS,
+    METHODS,
+    TIME_LAWS,
+    Method,
+    demand_motion,
+    stage2_analysis,
+    stage2_solution,
+)
 
 __all__ = [
     "CONTACTS",
@@ -61,6 +69,7 @@ __all__ = [
     "Bound",
     "Coefficients",
     "Constraint",
+    "DemandMotion",
     "GridSolution",
     "Interval",
     "Limit",
@@ -75,6 +84,7 @@ __all__ = [
     "band",
     "choose_sdot0",
     "coefficients",
+    "demand_motion",
     "exact_interval",
     "feet_bounds",
     "feet_constraint",

@@ -159,3 +159,26 @@ class Stage2Result:
     def has_trajectory(self) -> bool:
         """A time law exists (feasible, or shown at the welded ṡ0, N15)."""
         return self.trajectory_scope is not None
+
+
+@dataclass(frozen=True)
+class DemandMotion:
+    """What the sizing reads of its demand run (``engine.pipeline.sizing_of``, MODEL.md N-DR3;
+    ``solve.demand_motion``): a stage-2 trajectory's time law ``t`` (K,), efforts ``tau4``,
+    ``tau5``, ``f6`` (K,) and motion ``qd``, ``qdd`` (K, 3) as a ``Stage2Result`` holds them,
+    and the feet report's leg torques ``leg_tau`` (K, 6), or (0, 6) when not computed (no
+    ``bounds.leg_torque_max`` to check). Not executable (the scenario's own bounds, not the
+    drives')."""
+
+    t: np.ndarray
+    tau4: np.ndarray
+    tau5: np.ndarray
+    f6: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    leg_tau: np.ndarray
+    executable: bool = False
+
+    @property
+    def has_trajectory(self) -> bool:
+        return True

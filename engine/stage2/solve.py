@@ -45,7 +45,7 @@ from .exact import (
     path_solution,
 )
 from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
-from .result import GridSolution, Stage2Result, transition
+from .result import DemandMotion, GridSolution, Stage2Result, transition
 from .shooting import shooting_interval
 from .simulation import simulate_states, simulate_steps
 
@@ -251,6 +251,49 @@ def _passive_law(
     ), found.on_grid
 
 
+def demand_motion(
+    sc: Scenario,
+    setup: Stage2Setup,
+    full: ChainModel,
+    grid_of: GridSolution,
+    bounds: tuple[float, float],
+    leg_torque_max: float | None,
+) -> DemandMotion | None:
+    """The sizing's demand run (``engine.pipeline.sizing_of``, MODEL.md N-DR3) under the
+    passive time law of eq. (27) without damping, on the analysed step's grid solution
+    ``grid_of``: ``stage2_solution`` of the scenario ``sc`` with the (τ5, f6) ``bounds`` in
+    place of its own, no drive's speed limit, ``bounds.leg_torque_max = leg_torque_max``,
+    ``details=False`` and ``open_loop=False``, reduced to what the sizing reads of it — the same
+    steps, in the same arithmetic, as ``_passive_law`` with ``reuse`` and ``_motion``; of the
+    feet report only the leg torques (``feet.holding_torques``), and those only with a
+    ``leg_torque_max`` (the report computes them for nothing else without details). None
+    when there is no trajectory."""
+    path, co, geo = grid_of.path, grid_of.co, grid_of.geo
+    assert co.damping is None and geo is not None
+    model = setup.model
+    found = _affine(sc, model, geo, path, co, False, grid_of, bounds)
+    opt = sc.options
+    interval, welded = found.interval, found.welded
+    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
+    sdot0, _ = choose_sdot0(interval, choice)
+    if sdot0 is None and opt.stage2_contacts == "whole_body" and welded.feasible:
+        sdot0, _ = choose_sdot0(welded, choice)  # N15: what the plan demands
+    aff = found.law(sdot0**2) if sdot0 is not None else None
+    if sdot0 is None or aff is None:
+        return None
+    t, s, sdot, _ = time_law(co, aff, sdot0**2, sc.sampling.rate_hz)
+    p, pc = path_at(path, co, s)
+    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)
+    if aff.singular is not None:  # as ``_passive_law``
+        sddot = 0.5 * np.gradient(w, s, edge_order=2)
+    qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
+    leg_tau = np.zeros((0, len(feet_mod.LEG_JOINTS)))
+    if leg_torque_max is not None:
+        arch = feet_mod.arch_load(model, geo, p.q, qd, qdd, trig=pc.trig)
+        leg_tau = feet_mod.holding_torques(full, geo, arch, p.q, qd, qdd, sc.stage2_ankles)
+    return DemandMotion(t, pc.tau4_applied, tau[:, 1], tau[:, 2], qd, qdd, leg_tau)
+
+
 @dataclass(frozen=True)
 class _Found:
     """What a passive law's interval search hands on: the ``interval`` (under the contacts) and
@@ -274,12 +317,16 @@ def _affine(
     co: Coefficients,
     details: bool,
     reuse: GridSolution | None = None,
+    bounds: tuple[float, float] | None = None,
 ) -> _Found:
     """The exact interval along w = α w0 + β (or the saddle's single ṡ0), with the phase-plane
     band of its bounds; ``reuse``: eq. (27)'s solution, the w > 0 row and the feet bounds of an
-    earlier run."""
+    earlier run; ``bounds``: (τ5, f6) bounds in place of the scenario's, and then no drive's
+    speed limit (the sizing's demand, N-DR3: the scenario's own bounds, ``demand_motion``)."""
     opt, grid = sc.options, path.s
-    bounds = (sc.bounds.tau5_max, sc.bounds.f6_max)
+    own_bounds = bounds is not None
+    if bounds is None:
+        bounds = (sc.bounds.tau5_max, sc.bounds.f6_max)
     method = METHODS[opt.method]
     reused = reuse.aff if reuse is not None else None
     sol = reused if reused is not None else path_solution(co)
@@ -289,7 +336,7 @@ def _affine(
     else:
         aff, stall = sol, reuse.stall if reuse is not None and reused is not None else None
         act_b = actuator_bounds(aff, bounds, stall)  # the earlier run's w > 0 row (N-DR3)
-        speed_b = speed_bounds(sc, path, aff)  # the drives' speed limits (N-DR3)
+        speed_b = [] if own_bounds else speed_bounds(sc, path, aff)  # the drives' (N-DR3)
         if aff.saddle is None:  # reduced once, for this interval and the one with the feet
             own_rows = bound_extrema(act_b + speed_b)
         welded = interval_of(co, aff, act_b + speed_b, rows=own_rows)

@@ -63,13 +63,21 @@ class Constraint:
         """The rows as ``Bound`` on w0 along eq. (27)'s solution ``aff``: v = P_v·w0 + Q_v
         (``Affine.affine``, or ``PQ`` when already formed), so row i is (F_i·P_v)·w0 ≤ g_i −
         F_i·Q_v (sums over the nonzero entries of F_i only)."""
+        return self.on_w0_rows(aff, PQ)[0]
+
+    def on_w0_rows(
+        self, aff: Affine, PQ: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> tuple[list[Bound], np.ndarray, np.ndarray]:
+        """``on_w0`` with the P, R (n, K) whose rows the bounds are (for
+        ``exact.row_extrema``)."""
         assert aff.co is not None
         P, Q = PQ if PQ is not None else aff.affine(aff.co, self.a, self.b, self.c)
         Pw, Rw = _on_w0(*(np.asarray(x, dtype=float) for x in (self.F, self.g, P, Q)))
-        return [
+        out = [
             Bound(row.constraint, row.code, Pw[i], Rw[i], row.start, row.limit)
             for i, row in enumerate(self.rows)
         ]
+        return out, Pw, Rw
 
 
 @njit(cache=True)
@@ -192,6 +200,15 @@ def actuator_bounds(
     own = stall if stall is not None else _stall_constraint(aff.co.s.size).on_w0(aff)
     # v = (τ5, f6) along aff is aff.P·w0 + aff.Q, formed with aff (``affine._torques``)
     return own + _drive_constraint(aff.co, bounds).on_w0(aff, (aff.P, aff.Q))
+
+
+def drive_bounds(
+    aff: Affine, bounds: tuple[float, float]
+) -> tuple[list[Bound], np.ndarray, np.ndarray]:
+    """``actuator_bounds`` without the w > 0 row, with the rows' P, R (4, K) (every row from
+    sample 0 on: ``exact.row_extrema`` of them is ``exact.bound_extrema`` of the bounds)."""
+    assert aff.co is not None
+    return _drive_constraint(aff.co, bounds).on_w0_rows(aff, (aff.P, aff.Q))
 
 
 def stacked_bounds(

@@ -92,6 +92,12 @@ class RowExtrema:
     fail_k: np.ndarray
     shortfall: float | None
 
+    def head(self, n: int) -> RowExtrema:
+        """The first n rows' (their ``shortfall`` only if one of them fails)."""
+        fail_k = self.fail_k[:n]
+        shortfall = self.shortfall if (fail_k >= 0).any() else None
+        return RowExtrema(self.ub[:n], self.ub_k[:n], self.lb[:n], self.lb_k[:n], fail_k, shortfall)
+
     def __add__(self, other: RowExtrema) -> RowExtrema:
         def cat(name: str) -> np.ndarray:
             return np.concatenate([getattr(self, name), getattr(other, name)])

@@ -79,8 +79,9 @@ class GridSolution:
     singular path without a saddle), the feet's bounds (``feet_bounds``; empty unless
     ``whole_body`` with ``aff``), their ``row_extrema`` ``feet_rows`` (None on a saddle's
     path, whose interval leaves samples out, or without feet bounds), the feet's ``geo`` and
-    the bounds of the w > 0 row along ``aff`` (``stall``; empty without ``aff``): none depends
-    on an actuator bound."""
+    the bounds of the w > 0 row along ``aff`` (``stall``; empty without ``aff``) with their
+    ``row_extrema`` (``stall_rows``; None where ``feet_rows`` is, or without ``aff``): none
+    depends on an actuator bound."""
 
     path: Path
     co: Coefficients
@@ -89,6 +90,7 @@ class GridSolution:
     feet_rows: RowExtrema | None = None
     geo: feet_mod.FeetGeometry | None = None
     stall: list[Bound] = field(default_factory=list)
+    stall_rows: RowExtrema | None = None
 
 
 @dataclass(frozen=True)

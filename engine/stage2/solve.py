@@ -26,6 +26,7 @@ from .constraints import (
     actuator_bounds,
     actuator_constraints,
     band,
+    drive_bounds,
     feet_bounds,
     feet_constraint,
     feet_constraints,
@@ -43,6 +44,7 @@ from .exact import (
     exact_interval,
     interval_of,
     path_solution,
+    row_extrema,
 )
 from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
 from .result import DemandMotion, GridSolution, Stage2Result, transition
@@ -271,15 +273,13 @@ def demand_motion(
     path, co, geo = grid_of.path, grid_of.co, grid_of.geo
     assert co.damping is None and geo is not None
     model = setup.model
-    found = _affine(sc, model, geo, path, co, False, grid_of, bounds)
+    interval, welded, aff = _demand_interval(sc, model, geo, path, co, grid_of, bounds)
     opt = sc.options
-    interval, welded = found.interval, found.welded
     choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
     sdot0, _ = choose_sdot0(interval, choice)
     if sdot0 is None and opt.stage2_contacts == "whole_body" and welded.feasible:
         sdot0, _ = choose_sdot0(welded, choice)  # N15: what the plan demands
-    aff = found.law(sdot0**2) if sdot0 is not None else None
-    if sdot0 is None or aff is None:
+    if sdot0 is None or aff is None:  # ``_affine``'s law is its aff at every w0
         return None
     t, s, sdot, _ = time_law(co, aff, sdot0**2, sc.sampling.rate_hz)
     p, pc = path_at(path, co, s)
@@ -373,8 +373,41 @@ def _affine(
         out["w_chosen"] = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
         return out
 
-    on_grid = GridSolution(path, co, aff, feet_b, feet_rows, geo, act_b[:1])
+    stall_rows = own_rows.head(1) if own_rows is not None and act_b else None
+    on_grid = GridSolution(path, co, aff, feet_b, feet_rows, geo, act_b[:1], stall_rows)
     return _Found(interval, welded, lambda w0: aff, phase, on_grid)
+
+
+def _demand_interval(
+    sc: Scenario,
+    model: ChainModel,
+    geo: feet_mod.FeetGeometry,
+    path: Path,
+    co: Coefficients,
+    reuse: GridSolution,
+    bounds: tuple[float, float],
+) -> tuple[Interval, Interval, Affine | None]:
+    """``_affine(…, details=False, reuse, bounds)``'s interval, welded interval and law for the
+    sizing's demand run, with the reductions of its rows the grid solution ``reuse`` already
+    made taken from it: the w > 0 row's (``GridSolution.stall_rows``) beside the feet's, and
+    the drive rows reduced from their P, R in one pass (``row_extrema``: ``bound_extrema``'s
+    figures for rows from sample 0 on). ``_affine`` itself where ``reuse`` has no such
+    reductions (a saddle's path, no law)."""
+    aff = reuse.aff
+    if aff is None or aff.saddle is not None or reuse.stall_rows is None:
+        found = _affine(sc, model, geo, path, co, False, reuse, bounds)
+        return found.interval, found.welded, found.law(0.0)
+    method = METHODS[sc.options.method]
+    drive_b, Pw, Rw = drive_bounds(aff, bounds)
+    act_b = reuse.stall + drive_b  # ``actuator_bounds``' rows, no drive's speed limit
+    own_rows = reuse.stall_rows + row_extrema(Pw, Rw)
+    welded = method.welded(co, bounds, interval_of(co, aff, act_b, rows=own_rows))
+    interval = welded
+    if reuse.feet:
+        feet_rows = reuse.feet_rows if reuse.feet_rows is not None else bound_extrema(reuse.feet)
+        all_b = act_b + reuse.feet
+        interval = method.narrow(interval_of(co, aff, all_b, rows=own_rows + feet_rows), welded)
+    return interval, welded, aff
 
 
 def _damped(

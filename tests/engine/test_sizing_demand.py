@@ -13,6 +13,8 @@ from engine import pipeline
 from engine.params import Drives, scenario_from_dict
 from engine.sizing import size_step
 from engine.stage2 import demand_motion, stage2_solution
+from engine.stage2.exact import row_extrema
+from engine.stage2.solve import _affine, _demand_interval
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
 
@@ -89,3 +91,25 @@ def test_demand_motion_is_the_demand_stage2_solution_bit_for_bit(case: str) -> N
     for n, x in a["actuators"].items():
         for k, v in x["operating_points"].items():
             assert _same(v, b["actuators"][n]["operating_points"][k]), (n, k)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_demand_interval_is_affine_with_the_scenarios_bounds(case: str) -> None:
+    user, lim, setup, model, s1, s2, on_grid = _captured(CASES[case])
+    bounds = (user.bounds.tau5_max, user.bounds.f6_max)
+    sc, co, path, geo = lim.scenario, on_grid.co, on_grid.path, on_grid.geo
+    assert on_grid.stall_rows is not None  # the reduction the demand takes over
+    ref = _affine(sc, setup.model, geo, path, co, False, on_grid, bounds)
+    got = _demand_interval(sc, setup.model, geo, path, co, on_grid, bounds)
+    assert repr(got[:2]) == repr((ref.interval, ref.welded))
+    assert got[2] is ref.law(0.0)
+
+
+def test_row_extrema_head_keeps_a_failing_rows_shortfall() -> None:
+    P = np.array([[1.0, 0.0, 2.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
+    R = np.array([[1.0, 1.0, 1.0], [1.0, -2.0, 1.0], [1.0, -3.0, 1.0]])
+    rows = row_extrema(P, R)
+    assert rows.shortfall is not None
+    assert rows.head(1).shortfall is None and rows.head(2).shortfall == rows.shortfall
+    joined = rows.head(1) + row_extrema(P[1:], R[1:])
+    assert repr(joined) == repr(rows)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numba import njit
@@ -31,6 +31,8 @@ from .params import Drive, Scenario
 from .reasons import Reason, reason
 from .stage1 import ACTUATED, PASSIVE, Stage1Result
 from .stage2 import DemandMotion, Stage2Result
+
+_T = TypeVar("_T")
 
 #: The stage-2 coordinate (θ4, θ5, d6 order) of the crutch actuators and the lumbar motor.
 STAGE2_CRUTCH = {"tau4": 0, "tau5": 1, "f6": 2}
@@ -117,6 +119,16 @@ def positive_work(t: np.ndarray, p: np.ndarray) -> Any:
     return float(work) if np.ndim(work) == 0 else work
 
 
+def _frozen(cls: type[_T], **values: Any) -> _T:
+    """The frozen dataclass ``cls`` with every field's value ``values``, equal to
+    ``cls(**values)``, without the generated ``__init__``'s ``object.__setattr__`` per field
+    (the sizing forms one ``ActuatorSizing`` and one ``Series`` per actuator per analysis: ~3 µs
+    each of its ~0.2 ms, issue 28); ``tests/engine/test_sizing_demand.py`` checks the fields."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
+
+
 @dataclass(frozen=True)
 class Series:
     """One actuator over the step: ``t``, ``tau``, ``omega``, ``qdd`` (its joint acceleration,
@@ -146,7 +158,15 @@ class Group:
     def series(self) -> dict[str, Series]:
         """Each actuator's ``Series``: its rows of the tables."""
         return {
-            n: Series(self.t, self.tau[i], self.omega[i], self.qdd[i], self.stage, self.stages)
+            n: _frozen(
+                Series,
+                t=self.t,
+                tau=self.tau[i],
+                omega=self.omega[i],
+                qdd=self.qdd[i],
+                stage=self.stage,
+                stages=self.stages,
+            )
             for i, n in enumerate(self.names)
         }
 
@@ -690,7 +710,8 @@ def size_step(
         e = 1.0 if eta is None else eta
         failed, unrated = _checks(name, a, d, s) if d is not None else ([], [])
         cands, light = fitting[name]
-        out[name] = ActuatorSizing(
+        out[name] = _frozen(
+            ActuatorSizing,
             name=name,
             series=s,
             peak=a["peak"],

@@ -113,3 +113,16 @@ def test_row_extrema_head_keeps_a_failing_rows_shortfall() -> None:
     assert rows.head(1).shortfall is None and rows.head(2).shortfall == rows.shortfall
     joined = rows.head(1) + row_extrema(P[1:], R[1:])
     assert repr(joined) == repr(rows)
+
+
+def test_the_sizings_records_hold_every_field_as_their_init_would() -> None:
+    user, lim, setup, model, s1, s2, on_grid = _captured(CASES["paper mina-v2"])
+    sized = pipeline.sizing_of(user, lim, setup, model, s1, s2, on_grid)
+    for a in sized.actuators.values():
+        for record in (a, a.series):
+            names = [f.name for f in dataclasses.fields(record)]
+            assert list(vars(record)) == names
+            again = type(record)(**vars(record))
+            assert repr(again) == repr(record) and again == record
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                record.name = "x"  # type: ignore[misc]

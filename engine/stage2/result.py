@@ -79,8 +79,9 @@ class GridSolution:
     singular path without a saddle), the feet's bounds (``feet_bounds``; empty unless
     ``whole_body`` with ``aff``), their ``row_extrema`` ``feet_rows`` (None on a saddle's
     path, whose interval leaves samples out, or without feet bounds), the feet's ``geo`` and
-    the bounds of the w > 0 row along ``aff`` (``stall``; empty without ``aff``): none depends
-    on an actuator bound."""
+    the bounds of the w > 0 row along ``aff`` (``stall``; empty without ``aff``) with their
+    ``row_extrema`` (``stall_rows``; None where ``feet_rows`` is, or without ``aff``): none
+    depends on an actuator bound."""
 
     path: Path
     co: Coefficients
@@ -89,6 +90,7 @@ class GridSolution:
     feet_rows: RowExtrema | None = None
     geo: feet_mod.FeetGeometry | None = None
     stall: list[Bound] = field(default_factory=list)
+    stall_rows: RowExtrema | None = None
 
 
 @dataclass(frozen=True)
@@ -159,3 +161,26 @@ class Stage2Result:
     def has_trajectory(self) -> bool:
         """A time law exists (feasible, or shown at the welded ṡ0, N15)."""
         return self.trajectory_scope is not None
+
+
+@dataclass(frozen=True)
+class DemandMotion:
+    """What the sizing reads of its demand run (``engine.pipeline.sizing_of``, MODEL.md N-DR3;
+    ``solve.demand_motion``): a stage-2 trajectory's time law ``t`` (K,), efforts ``tau4``,
+    ``tau5``, ``f6`` (K,) and motion ``qd``, ``qdd`` (K, 3) as a ``Stage2Result`` holds them,
+    and the feet report's leg torques ``leg_tau`` (K, 6), or (0, 6) when not computed (no
+    ``bounds.leg_torque_max`` to check). Not executable (the scenario's own bounds, not the
+    drives')."""
+
+    t: np.ndarray
+    tau4: np.ndarray
+    tau5: np.ndarray
+    f6: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    leg_tau: np.ndarray
+    executable: bool = False
+
+    @property
+    def has_trajectory(self) -> bool:
+        return True

@@ -26,6 +26,7 @@ from .constraints import (
     actuator_bounds,
     actuator_constraints,
     band,
+    drive_bounds,
     feet_bounds,
     feet_constraint,
     feet_constraints,
@@ -43,9 +44,10 @@ from .exact import (
     exact_interval,
     interval_of,
     path_solution,
+    row_extrema,
 )
 from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
-from .result import GridSolution, Stage2Result, transition
+from .result import DemandMotion, GridSolution, Stage2Result, transition
 from .shooting import shooting_interval
 from .simulation import simulate_states, simulate_steps
 
@@ -251,6 +253,47 @@ def _passive_law(
     ), found.on_grid
 
 
+def demand_motion(
+    sc: Scenario,
+    setup: Stage2Setup,
+    full: ChainModel,
+    grid_of: GridSolution,
+    bounds: tuple[float, float],
+    leg_torque_max: float | None,
+) -> DemandMotion | None:
+    """The sizing's demand run (``engine.pipeline.sizing_of``, MODEL.md N-DR3) under the
+    passive time law of eq. (27) without damping, on the analysed step's grid solution
+    ``grid_of``: ``stage2_solution`` of the scenario ``sc`` with the (τ5, f6) ``bounds`` in
+    place of its own, no drive's speed limit, ``bounds.leg_torque_max = leg_torque_max``,
+    ``details=False`` and ``open_loop=False``, reduced to what the sizing reads of it — the same
+    steps, in the same arithmetic, as ``_passive_law`` with ``reuse`` and ``_motion``; of the
+    feet report only the leg torques (``feet.holding_torques``), and those only with a
+    ``leg_torque_max`` (the report computes them for nothing else without details). None
+    when there is no trajectory."""
+    path, co, geo = grid_of.path, grid_of.co, grid_of.geo
+    assert co.damping is None and geo is not None
+    model = setup.model
+    interval, welded, aff = _demand_interval(sc, model, geo, path, co, grid_of, bounds)
+    opt = sc.options
+    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
+    sdot0, _ = choose_sdot0(interval, choice)
+    if sdot0 is None and opt.stage2_contacts == "whole_body" and welded.feasible:
+        sdot0, _ = choose_sdot0(welded, choice)  # N15: what the plan demands
+    if sdot0 is None or aff is None:  # ``_affine``'s law is its aff at every w0
+        return None
+    t, s, sdot, _ = time_law(co, aff, sdot0**2, sc.sampling.rate_hz)
+    p, pc = path_at(path, co, s)
+    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)
+    if aff.singular is not None:  # as ``_passive_law``
+        sddot = 0.5 * np.gradient(w, s, edge_order=2)
+    qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
+    leg_tau = np.zeros((0, len(feet_mod.LEG_JOINTS)))
+    if leg_torque_max is not None:
+        arch = feet_mod.arch_load(model, geo, p.q, qd, qdd, trig=pc.trig)
+        leg_tau = feet_mod.holding_torques(full, geo, arch, p.q, qd, qdd, sc.stage2_ankles)
+    return DemandMotion(t, pc.tau4_applied, tau[:, 1], tau[:, 2], qd, qdd, leg_tau)
+
+
 @dataclass(frozen=True)
 class _Found:
     """What a passive law's interval search hands on: the ``interval`` (under the contacts) and
@@ -274,12 +317,16 @@ def _affine(
     co: Coefficients,
     details: bool,
     reuse: GridSolution | None = None,
+    bounds: tuple[float, float] | None = None,
 ) -> _Found:
     """The exact interval along w = α w0 + β (or the saddle's single ṡ0), with the phase-plane
     band of its bounds; ``reuse``: eq. (27)'s solution, the w > 0 row and the feet bounds of an
-    earlier run."""
+    earlier run; ``bounds``: (τ5, f6) bounds in place of the scenario's, and then no drive's
+    speed limit (the sizing's demand, N-DR3: the scenario's own bounds, ``demand_motion``)."""
     opt, grid = sc.options, path.s
-    bounds = (sc.bounds.tau5_max, sc.bounds.f6_max)
+    own_bounds = bounds is not None
+    if bounds is None:
+        bounds = (sc.bounds.tau5_max, sc.bounds.f6_max)
     method = METHODS[opt.method]
     reused = reuse.aff if reuse is not None else None
     sol = reused if reused is not None else path_solution(co)
@@ -289,7 +336,7 @@ def _affine(
     else:
         aff, stall = sol, reuse.stall if reuse is not None and reused is not None else None
         act_b = actuator_bounds(aff, bounds, stall)  # the earlier run's w > 0 row (N-DR3)
-        speed_b = speed_bounds(sc, path, aff)  # the drives' speed limits (N-DR3)
+        speed_b = [] if own_bounds else speed_bounds(sc, path, aff)  # the drives' (N-DR3)
         if aff.saddle is None:  # reduced once, for this interval and the one with the feet
             own_rows = bound_extrema(act_b + speed_b)
         welded = interval_of(co, aff, act_b + speed_b, rows=own_rows)
@@ -326,8 +373,41 @@ def _affine(
         out["w_chosen"] = np.maximum(aff.alpha * w0 + aff.beta, 0.0)
         return out
 
-    on_grid = GridSolution(path, co, aff, feet_b, feet_rows, geo, act_b[:1])
+    stall_rows = own_rows.head(1) if own_rows is not None and act_b else None
+    on_grid = GridSolution(path, co, aff, feet_b, feet_rows, geo, act_b[:1], stall_rows)
     return _Found(interval, welded, lambda w0: aff, phase, on_grid)
+
+
+def _demand_interval(
+    sc: Scenario,
+    model: ChainModel,
+    geo: feet_mod.FeetGeometry,
+    path: Path,
+    co: Coefficients,
+    reuse: GridSolution,
+    bounds: tuple[float, float],
+) -> tuple[Interval, Interval, Affine | None]:
+    """``_affine(…, details=False, reuse, bounds)``'s interval, welded interval and law for the
+    sizing's demand run, with the reductions of its rows the grid solution ``reuse`` already
+    made taken from it: the w > 0 row's (``GridSolution.stall_rows``) beside the feet's, and
+    the drive rows reduced from their P, R in one pass (``row_extrema``: ``bound_extrema``'s
+    figures for rows from sample 0 on). ``_affine`` itself where ``reuse`` has no such
+    reductions (a saddle's path, no law)."""
+    aff = reuse.aff
+    if aff is None or aff.saddle is not None or reuse.stall_rows is None:
+        found = _affine(sc, model, geo, path, co, False, reuse, bounds)
+        return found.interval, found.welded, found.law(0.0)
+    method = METHODS[sc.options.method]
+    drive_b, Pw, Rw = drive_bounds(aff, bounds)
+    act_b = reuse.stall + drive_b  # ``actuator_bounds``' rows, no drive's speed limit
+    own_rows = reuse.stall_rows + row_extrema(Pw, Rw)
+    welded = method.welded(co, bounds, interval_of(co, aff, act_b, rows=own_rows))
+    interval = welded
+    if reuse.feet:
+        feet_rows = reuse.feet_rows if reuse.feet_rows is not None else bound_extrema(reuse.feet)
+        all_b = act_b + reuse.feet
+        interval = method.narrow(interval_of(co, aff, all_b, rows=own_rows + feet_rows), welded)
+    return interval, welded, aff
 
 
 def _damped(

@@ -60,13 +60,11 @@ PY
 }
 
 # Make .venv and install exactly the versions of the lock file $1, then ExoCrutch itself
-# (editable, --no-deps: the lock already holds every dependency). --no-compile: pip would
-# byte-compile every module of every package (~40 % of a fresh install's time, 109 -> 68 s for
-# the test lock); Python compiles the ones a process imports, once, into their __pycache__.
+# (editable, --no-deps: the lock already holds every dependency).
 ensure_venv() {
     python3 -c 'import sys; sys.exit(sys.version_info < (3, 11) and f"need Python 3.11+: {sys.version}")'
     [ -x .venv/bin/python ] || python3 -m venv .venv
     echo "== pip install -r $1"
-    .venv/bin/python -m pip install -q --no-compile -r "$1"
-    .venv/bin/python -m pip install -q --no-compile --no-deps -e .
+    .venv/bin/python -m pip install -q -r "$1"
+    .venv/bin/python -m pip install -q --no-deps -e .
 }

@@ -68,7 +68,7 @@ ensure_venv() {
     .venv/bin/python -m pip install -q -r "$1"
     .venv/bin/python -m pip install -q --no-deps -e .
     # The project's own modules byte-compiled once: under PYTHONDONTWRITEBYTECODE=1 (set on
-    # some machines, this one's CI among them) Python never caches them, and every process
+    # some machines, this one among them) Python never caches them, and every process
     # (servers, their workers, the CLI) compiled them again (import app.main 3.0 -> 2.4 s).
     .venv/bin/python -m compileall -q engine app tests bench >/dev/null
 }

@@ -2,7 +2,8 @@
 
 Each round analyses the scenario twice, interleaved: ``engine.pipeline.analyze`` as shipped, and
 the same call with ``engine.pipeline.sizing_of`` replaced by a stub returning None (no sizing,
-no demand run of stage 2), so both see the same machine load. Prints, in CPU time of this process
+no demand run of stage 2), so both see the same machine load; the order alternates round by
+round, after ``WARMUP`` unmeasured rounds. Prints, in CPU time of this process
 (the target's figure: the shared machine's load stays out) and in wall-clock time, the medians
 and the median of the rounds' ratios with/without. Target: sizing adds ≤ 10 %. Scenarios:
 each scenario preset of ``--scenarios`` (``engine.presets``) under each drives preset of
@@ -26,6 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from engine import pipeline  # noqa: E402  (after the path)
 from engine.params import scenario_from_dict, scenario_to_dict  # noqa: E402
 from engine.presets import PRESETS  # noqa: E402
+
+#: Unmeasured rounds per case first: this machine's cores run slower after an idle spell.
+WARMUP = 5
 
 
 def one(sc, sizing: bool) -> tuple[float, float]:
@@ -59,10 +63,13 @@ def main() -> None:
         base = scenario_to_dict(PRESETS[name]())
         for preset in args.drives.split(","):
             sc = scenario_from_dict({**base, "drives": {"preset": preset}})
-            one(sc, True), one(sc, False)  # warm-up: imports, memoised model constants
+            for _ in range(WARMUP):  # imports, memoised model constants, the CPU's clock
+                one(sc, True), one(sc, False)
             runs: dict[bool, list[tuple[float, float]]] = {True: [], False: []}
-            for _ in range(args.rounds):
-                for sizing in (True, False):
+            for r in range(args.rounds):
+                # the order alternates (with, without | without, with): a machine speeding up
+                # or slowing down over a case no longer favours the second of each pair
+                for sizing in (True, False) if r % 2 == 0 else (False, True):
                     runs[sizing].append(one(sc, sizing))
             (w, wc), (wo, woc) = ([[x[i] for x in runs[k]] for i in (0, 1)] for k in (True, False))
             print(

@@ -6,7 +6,7 @@
 #
 #   bash scripts/test.sh [pytest arguments]
 #   EXOCRUTCH_CONTAINER_TESTS=0 bash scripts/test.sh ...   without podman (and its tests)
-#   EXOCRUTCH_TEST_WORKERS=1 bash scripts/test.sh ...      in one process (default: 3, xdist)
+#   EXOCRUTCH_TEST_WORKERS=1 bash scripts/test.sh ...      in one process (default: 2, xdist)
 #
 # The CI budget (docs/performance.md): pytest runs on EXOCRUTCH_TEST_WORKERS xdist workers,
 # grouped as tests/conftest.py says; without arguments the container tests (mostly apt and pip
@@ -27,7 +27,7 @@ echo "== ruff check . && ruff format --check ."
 warm_kernels .venv/bin/python
 
 export EXOCRUTCH_SKIPS_FAIL=1
-workers=${EXOCRUTCH_TEST_WORKERS:-3}
+workers=${EXOCRUTCH_TEST_WORKERS:-2}
 xdist=(-p no:xdist)
 ((workers > 1)) && xdist=(-n "$workers" --dist loadgroup)
 

@@ -575,8 +575,9 @@ def _kind_table(linear: bool) -> list[tuple[str, float | None, tuple]]:
     return hit[1]
 
 
-#: ``candidates``' margin keys, in ``MARGINS`` order.
+#: ``candidates``' margin keys and the needs they divide, in ``MARGINS`` order.
 _MARGIN_KEYS = tuple(m for m, _, _ in MARGINS)
+_NEED_KEYS = tuple(k for _, _, k in MARGINS)
 
 
 def _figure(x: float | None) -> float | None:
@@ -596,7 +597,7 @@ def candidates(
     kinds = (_kind_table(False), _kind_table(True))
     floor = -REL
     for name, a in all_needs.items():
-        need = (a["peak"], a["rms"], a["peak_speed"], a["peak_power"])
+        need = tuple(a[k] for k in _NEED_KEYS)
         found, light, light_mass = [], None, math.inf
         for e_id, mass, ratings in kinds[name in LINEAR_ACTUATORS]:
             row: dict[str, Any] = {"id": e_id}

@@ -203,7 +203,6 @@ def _passive_law(
     )
     opt, grid = sc.options, path.s
     interval, welded = found.interval, found.welded
-    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
     common = {
         "interval": interval,
         "welded": welded,
@@ -211,12 +210,8 @@ def _passive_law(
         "grid_s": grid,
         "robust": interval.robust if interval.feasible else None,
     }
-    sdot0, why = choose_sdot0(interval, choice)
-    scope = opt.stage2_contacts
-    feasible = sdot0 is not None
-    if sdot0 is None and opt.stage2_contacts == "whole_body" and welded.feasible:
-        sdot0, _ = choose_sdot0(welded, choice)  # N15: show what the plan demands
-        scope = "legs_welded"
+    sdot0, why, scope = _chosen_sdot0(sc, interval, welded)
+    feasible = scope == opt.stage2_contacts
     aff = found.law(sdot0**2) if sdot0 is not None else None
     if sdot0 is None or aff is None:
         return Stage2Result(feasible=False, reason=why, **common), found.on_grid
@@ -228,9 +223,7 @@ def _passive_law(
         pc = coefficients(setup.model, p, q4)
     else:  # the demand run: the path and eq. (25)'s coefficients from the grid (N-DR3)
         p, pc = path_at(path, co, s)
-    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)  # a damped spring's −c·θ̇4 inside C (N-J8)
-    if aff.singular is not None:  # beside a saddle eq. (27) is 0/0: s̈ = ½ dw/ds of the law
-        sddot = 0.5 * np.gradient(w, s, edge_order=2)
+    sddot = _sddot(pc, s, sdot, aff)  # a damped spring's −c·θ̇4 inside C (N-J8)
     tau4 = pc.tau4_applied
     moved = _motion(sc, setup, full, geo, t, p, pc, sdot, sddot, tau4, open_loop, details)
     executable = feasible and scope == opt.stage2_contacts
@@ -274,24 +267,45 @@ def demand_motion(
     assert co.damping is None and geo is not None
     model = setup.model
     interval, welded, aff = _demand_interval(sc, model, geo, path, co, grid_of, bounds)
-    opt = sc.options
-    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
-    sdot0, _ = choose_sdot0(interval, choice)
-    if sdot0 is None and opt.stage2_contacts == "whole_body" and welded.feasible:
-        sdot0, _ = choose_sdot0(welded, choice)  # N15: what the plan demands
+    sdot0 = _chosen_sdot0(sc, interval, welded)[0]
     if sdot0 is None or aff is None:  # ``_affine``'s law is its aff at every w0
         return None
     t, s, sdot, _ = time_law(co, aff, sdot0**2, sc.sampling.rate_hz)
     p, pc = path_at(path, co, s)
-    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)
-    if aff.singular is not None:  # as ``_passive_law``
-        sddot = 0.5 * np.gradient(w, s, edge_order=2)
+    sddot = _sddot(pc, s, sdot, aff)
     qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
     leg_tau = np.zeros((0, len(feet_mod.LEG_JOINTS)))
     if leg_torque_max is not None:
         arch = feet_mod.arch_load(model, geo, p.q, qd, qdd, trig=pc.trig)
         leg_tau = feet_mod.holding_torques(full, geo, arch, p.q, qd, qdd, sc.stage2_ankles)
     return DemandMotion(t, pc.tau4_applied, tau[:, 1], tau[:, 2], qd, qdd, leg_tau)
+
+
+def _chosen_sdot0(
+    sc: Scenario, interval: Interval, welded: Interval
+) -> tuple[float | None, Reason, str | None]:
+    """The ṡ0 of a passive law (A18, ``choose_sdot0``) in ``interval`` (under the contacts),
+    why not, and the scope it holds in: the contacts', or, with none there under
+    ``whole_body``, the legs-welded ṡ0 that shows what the plan demands (N15); None without."""
+    opt = sc.options
+    choice = 0.0 if opt.stage2_start == "rest" else opt.sdot0
+    sdot0, why = choose_sdot0(interval, choice)
+    if sdot0 is not None:
+        return sdot0, why, opt.stage2_contacts
+    if opt.stage2_contacts == "whole_body" and welded.feasible:
+        sdot0, _ = choose_sdot0(welded, choice)
+        if sdot0 is not None:
+            return sdot0, why, "legs_welded"
+    return None, why, None
+
+
+def _sddot(pc: Coefficients, s: np.ndarray, sdot: np.ndarray, aff: Affine) -> np.ndarray:
+    """Eq. (27)'s s̈ at the samples (``_eq27``); beside a saddle, where eq. (27) is 0/0, the
+    law's ½ dw/ds instead."""
+    w, sddot = _eq27(pc.A, pc.B, pc.C, sdot)
+    if aff.singular is not None:
+        sddot = 0.5 * np.gradient(w, s, edge_order=2)
+    return sddot
 
 
 @dataclass(frozen=True)

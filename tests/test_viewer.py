@@ -141,6 +141,34 @@ def test_pose_interpolates_and_clamps(paper):
     assert fr.at(hi).stage == 3 and fr.at(hi).step == 2
 
 
+def test_a_pose_from_its_own_samples_is_the_full_frames_pose(paper):
+    """The scene's first pose and the drawn marks form only the samples they read
+    (``Samples.points``); they agree with the same read from every sample's points, in every
+    stage and on a mirrored step."""
+    fr = build_frames(paper)
+    lo, hi = fr.span
+    times = np.linspace(lo, hi, 97)
+    lazy = [fr.at(t) for t in times]
+    assert "points" not in fr.__dict__  # nothing formed every sample's points yet
+    assert {p.stage for p in lazy} == {1, 2, 3} and {p.step for p in lazy} == {0, 1, 2}
+    pts, com = fr.points, fr.com
+    full = [fr.at(t) for t in times]
+    for a, b in zip(lazy, full, strict=True):
+        np.testing.assert_allclose(a.points, b.points, atol=1e-12)
+        np.testing.assert_allclose(a.com, b.com, atol=1e-12)
+        np.testing.assert_allclose(a.stance_sole, b.stance_sole, atol=1e-12)
+    n1 = paper.stage1.motion.t.size
+    n12 = n1 + paper.stage2.t.size
+    ih, it, itip = fr.index("heel_r"), fr.index("toe_r"), fr.index("tip")
+    assert fr.footprints[2][1:] == pytest.approx(
+        (pts[n1 - 1, ih, 0], pts[n1 - 1, it, 0]), abs=1e-12
+    )
+    assert fr.crutch_marks == pytest.approx((pts[0, itip, 0], pts[n12 - 1, itip, 0]), abs=1e-12)
+    assert fr.advance == pytest.approx(pts[-1, fr.index("sole_r"), 0], abs=1e-12)
+    np.testing.assert_allclose(fr.swing_ankle_path, pts[:n1, fr.index("ankle_r")], atol=1e-12)
+    np.testing.assert_allclose(com[:n1], paper.stage1.com, atol=1e-12)
+
+
 def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
     a, b = line[:-1], line[1:]
     ab = b - a

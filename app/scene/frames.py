@@ -18,7 +18,8 @@ World frame x forward, z up (the model's x–z plane) and y = 0 for every point.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -46,10 +47,11 @@ def _swapped(name: str) -> str:
 @dataclass(frozen=True)
 class Frames:
     """One step: ``t`` (M,) [s] stage 1, 2, then 3; ``stage`` (M,) 1, 2 or 3; ``points``
-    (M, P, 2) [m] in the order of ``names``; ``crutch_force``/``foot_force`` (M, 2)
-    ground-on-body (tangential, normal) [N], NaN where not computed (stages 2 and 3); ``com``
-    (M, 2) [m]; the user's friction coefficients and whether each contact slips somewhere in
-    stage 1; ``tip_path`` (K, 2) the stage-2 tip path, the planned one at ``TIP_PATH_POINTS`` path
+    (M, P, 2) [m] in the order of ``names`` and ``com`` (M, 2) [m], formed on first use (a pose
+    needs only its two samples: ``samples``); ``crutch_force``/``foot_force`` (M, 2)
+    ground-on-body (tangential, normal) [N], NaN where not computed (stages 2 and 3); the
+    user's friction coefficients and whether each contact slips somewhere in stage 1;
+    ``tip_path`` (K, 2) the stage-2 tip path, the planned one at ``TIP_PATH_POINTS`` path
     parameters (the same curve whatever the time law, so a change of a mass leaves it as it
     was); ``swing_ankle_path`` (N, 2);
     ``footprints`` a list of (label, heel x, toe x); ``crutch_marks`` tip ground points [m];
@@ -59,11 +61,10 @@ class Frames:
 
     t: np.ndarray
     stage: np.ndarray
-    points: np.ndarray
+    samples: Samples = field(repr=False)
     names: tuple[str, ...]
     crutch_force: np.ndarray
     foot_force: np.ndarray
-    com: np.ndarray
     mu_crutch: float
     mu_foot: float
     slip_crutch: bool
@@ -82,6 +83,16 @@ class Frames:
 
     def index(self, name: str) -> int:
         return self.names.index(name)
+
+    @cached_property
+    def points(self) -> np.ndarray:
+        """Every point at every sample, (M, P, 2) [m]."""
+        return self.samples.points(slice(None))
+
+    @cached_property
+    def com(self) -> np.ndarray:
+        """The centre of mass at every sample, (M, 2) [m]."""
+        return self.samples.com(self.points)
 
     @property
     def span(self) -> tuple[float, float]:
@@ -129,16 +140,18 @@ class Frames:
             i = j = k
 
         def lerp(x: np.ndarray) -> np.ndarray:
-            return x[i] + a * (x[j] - x[i])
+            return x[0] + a * (x[1] - x[0])
 
-        points = lerp(self.points)
+        rows = np.array([i, j])
+        two = self.points[rows] if "points" in self.__dict__ else self.samples.points(rows)
+        points = lerp(two)
         return Pose(
             t,
             int(self.stage[i]),
             points,
-            lerp(self.crutch_force),
-            lerp(self.foot_force),
-            lerp(self.com),
+            lerp(self.crutch_force[rows]),
+            lerp(self.foot_force[rows]),
+            lerp(self.samples.com(two)),
             0,
             points[self.index("sole_l")],
         )
@@ -159,11 +172,52 @@ class Pose:
     stance_sole: np.ndarray
 
 
+@dataclass(frozen=True)
+class Samples:
+    """Where the frame points come from: the full model's coordinates ``q12`` (K, n) of stages
+    1 and 2 with the stance ``foot``'s fixed points (4, 2) [m], then stage 3's ``q3`` (L, 10) on
+    its model re-rooted at the rear toe (``engine.stage3.stage3_model``)."""
+
+    scenario: Scenario
+    model: ChainModel
+    q12: np.ndarray
+    foot: np.ndarray
+    q3: np.ndarray
+
+    @cached_property
+    def _model3(self) -> ChainModel:
+        return stage3_model(self.scenario, self.model)
+
+    def points(self, rows: np.ndarray | slice) -> np.ndarray:
+        """The frame points (R, P, 2) [m] at the sample ``rows`` (stage 1, 2 then 3 order)."""
+        k = self.q12.shape[0]
+        rows = np.arange(k + self.q3.shape[0])[rows]
+        early = rows < k
+        late = rows[~early] - k
+        p12 = kinematics.positions(self.model, self.q12[rows[early]])
+        p12 = np.concatenate([p12, np.broadcast_to(self.foot, (p12.shape[0], 4, 2))], axis=1)
+        if not late.size:
+            return p12
+        p3 = _stage3_points(self.scenario, self.model, self._model3, self.q3[late])
+        out = np.empty((rows.size, *p12.shape[1:]))
+        out[early], out[~early] = p12, p3
+        return out
+
+    def com(self, points: np.ndarray) -> np.ndarray:
+        """The whole body's centre of mass (R, 2) [m] of frame ``points`` (R, P, 2), as
+        ``engine.stage1`` forms it."""
+        idx = self.model.massive
+        m = self.model.mass[idx]
+        return np.einsum("p,npc->nc", m, points[:, idx]) / m.sum()
+
+
 def build_frames(a: Analysis) -> Frames:
     """Frames of ``a``: stage 1 samples then (if it has a trajectory) stage 2 samples and, with
     the cycle's stage 3 after them, stage 3's, played ``PLAYBACK_STEPS`` times;
     ``stage2_executable`` False for a trajectory shown at the legs-welded ṡ0 (N15); the slip
-    flags are the engine's verdicts (``engine.results.check_conditions``)."""
+    flags are the engine's verdicts (``engine.results.check_conditions``). Of the points, only
+    those the scene draws at once are formed here (the swing ankle's path, the footprints, the
+    crutch marks and the next step's advance): a pose forms its own two samples."""
     sc, model, s1, s2 = a.scenario, a.model, a.stage1, a.stage2
     verdicts = check_conditions(a)
     q1 = s1.motion.q
@@ -177,49 +231,46 @@ def build_frames(a: Analysis) -> Frames:
     b = sc.body
     # the stance foot (sole, toe, heel, its centre of mass) where stages 1 and 2 hold it
     foot = np.array([[0.0, 0.0], [b.l_af, 0.0], [-b.l_ab, 0.0], [0.0, _foot_com(b)]])
-    pts = kinematics.positions(model, np.vstack([q1, q2]))  # (M, P, 2)
-    pts = np.concatenate([pts, np.broadcast_to(foot, (pts.shape[0], 4, 2))], axis=1)
     s3, cy = a.stage3, a.cycle
     whole = bool(t2.size) and s3 is not None and cy is not None and s3.motion.t.size > 0
     t3 = s3.motion.t + t1[-1] + cy.stage_times[1] if whole else np.zeros(0)  # the step clock
-    if whole:
-        pts = np.concatenate([pts, _stage3_points(sc, model, s3.motion.q)])
+    q3 = s3.motion.q if whole else np.zeros((0, 10))
+    samples = Samples(sc, model, np.vstack([q1, q2]), foot, q3)
     names = tuple(model.point_names) + STANCE_FOOT
-    idx = model.massive
-    m = model.mass[idx]
-    com = np.einsum("p,npc->nc", m, pts[:, idx]) / m.sum()  # as stage1.com
     nan2 = np.full((t2.size + t3.size, 2), np.nan)
     crutch = np.vstack([s1.crutch_force, nan2])
     footf = np.vstack([s1.foot_force, nan2])
     stage = np.concatenate(
         [np.full(n, k, dtype=int) for k, n in ((1, t1.size), (2, t2.size), (3, t3.size))]
     )
+    t = np.concatenate([t1, t2, t3])
+    # the samples drawn at once: stage 1's ends, stage 2's end and the step's last
+    ends = [0, t1.size - 1] + ([t1.size + t2.size - 1] if t2.size else []) + [t.size - 1]
+    few = samples.points(np.array(ends))
     ia, ih, it = names.index("ankle_r"), names.index("heel_r"), names.index("toe_r")
     prints = [
         ("stance", -b.l_ab, b.l_af),
-        ("swing start", float(pts[0, ih, 0]), float(pts[0, it, 0])),
-        ("swing end", float(pts[t1.size - 1, ih, 0]), float(pts[t1.size - 1, it, 0])),
+        ("swing start", float(few[0, ih, 0]), float(few[0, it, 0])),
+        ("swing end", float(few[1, ih, 0]), float(few[1, it, 0])),
     ]
     itip = names.index("tip")
-    marks = [float(pts[0, itip, 0])]
+    marks = [float(few[0, itip, 0])]
     if t2.size:
-        marks.append(float(pts[t1.size + t2.size - 1, itip, 0]))
-    t = np.concatenate([t1, t2, t3])
+        marks.append(float(few[2, itip, 0]))
     steps = PLAYBACK_STEPS if whole else 1
     return Frames(
         t=t,
         stage=stage,
-        points=pts,
+        samples=samples,
         names=names,
         crutch_force=crutch,
         foot_force=footf,
-        com=com,
         mu_crutch=sc.friction.mu_crutch,
         mu_foot=sc.friction.mu_foot,
         slip_crutch=verdicts["crutch_slip"] is not None,
         slip_foot=verdicts["foot_slip"] is not None,
         tip_path=_tip_path(a) if t2.size else np.zeros((0, 2)),
-        swing_ankle_path=pts[: t1.size, ia],
+        swing_ankle_path=kinematics.positions(model, q1, np.array([ia]))[:, 0],
         footprints=tuple(prints),
         crutch_marks=tuple(marks),
         step=sc.gait.d,
@@ -228,7 +279,7 @@ def build_frames(a: Analysis) -> Frames:
         steps=steps,
         step_time=float(t[-1] - t[0]) if whole else 0.0,
         # the next step's stance sole: this step's front sole where stage 3 leaves it flat
-        advance=float(pts[-1, names.index("sole_r"), 0]) if whole else 0.0,
+        advance=float(few[-1, names.index("sole_r"), 0]) if whole else 0.0,
         mirror=np.array([names.index(_swapped(n)) for n in names]),
     )
 
@@ -248,11 +299,10 @@ def _foot_com(b: Body) -> float:
     return (1 - b.com_fractions[0]) * b.L0
 
 
-def _stage3_points(sc: Scenario, model: ChainModel, q3: np.ndarray) -> np.ndarray:
+def _stage3_points(sc: Scenario, model: ChainModel, m3: ChainModel, q3: np.ndarray) -> np.ndarray:
     """Every frame point at stage 3's samples q3 (N, 10) [m], world frame: the full model's
-    points from stage 3's chain rooted at the rear toe, the rear foot's sole on its toe–heel
-    line l_af from the toe, and its toe, heel and centre of mass."""
-    m3 = stage3_model(sc, model)
+    points from stage 3's chain ``m3`` rooted at the rear toe, the rear foot's sole on its
+    toe–heel line l_af from the toe, and its toe, heel and centre of mass."""
     p3 = kinematics.positions(m3, q3)
     names = m3.point_names
     toe, heel = p3[:, names.index("toe_l")], p3[:, names.index("heel_l")]

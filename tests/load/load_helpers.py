@@ -35,6 +35,10 @@ HEALTH = "/api/v1/health"
 #: does: a thread starved past the cut (both cores taken) would otherwise write its next
 #: request into a socket the server has already closed and get a BrokenPipeError.
 KEEPALIVE_EXPIRY_S = Settings().head_timeout_s - 1.0
+#: What writing into a keep-alive connection the server has closed raises. Under a full load
+#: the reading thread may still be starved past the cut (a 1.4 MB answer read long after the
+#: server sent it), so ``client_loop`` sends such a request again once on a new connection.
+STALE = (BrokenPipeError, ConnectionResetError, http.client.RemoteDisconnected)
 
 #: The defaults: after the first request always an ``X-Cache: hit`` (a 1.4 MB answer).
 CACHED: dict[str, Any] = {}
@@ -273,9 +277,20 @@ def client_loop(
             if t0 - answered > KEEPALIVE_EXPIRY_S:
                 conn.close()  # the server may have closed it: open a new one (the next connect)
             try:
-                status, headers, content = request(
-                    port, "POST", ANALYSIS, body, conn=conn, gzip=gzip
-                )
+                try:
+                    reused = conn.sock is not None
+                    status, headers, content = request(
+                        port, "POST", ANALYSIS, body, conn=conn, gzip=gzip
+                    )
+                except STALE:
+                    if not reused:
+                        raise
+                    # closed by the server while this thread was starved past its idle cut:
+                    # sent again once on a new connection, as urllib3 and httpx do
+                    conn.close()
+                    status, headers, content = request(
+                        port, "POST", ANALYSIS, body, conn=conn, gzip=gzip
+                    )
             except (OSError, http.client.HTTPException) as exc:
                 out.append(
                     Sample(

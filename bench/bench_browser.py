@@ -301,10 +301,13 @@ def summarise(rows: list[dict], label: str) -> dict:
     out["label"] = label
     modes = [m for r in rows for m in r["modes"].values()]
     out["modes"] = {m: modes.count(m) / max(len(modes), 1) for m in sorted(set(modes))}
+    out["panels_per_change"] = len(modes) / len(rows)
     out["bytes"] = statistics.median(r["bytes"] for r in rows)
+    draws = ", ".join(f"{100 * v:.0f} % {k}" for k, v in out["modes"].items()) or "none"
     print(
-        f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB, panel draws: "
-        + ", ".join(f"{100 * v:.0f} % {k}" for k, v in out["modes"].items())
+        f"\n{label}: {len(rows)} changes, payload {out['bytes'] / 1e3:.0f} kB, "
+        f"{out['panels_per_change']:.1f} panels drawn per change before it counts as shown, "
+        f"panel draws: {draws}"
     )
     print(f"  {'':13s} {'p50 ms':>9s} {'p95 ms':>9s}")
     for k in keys:

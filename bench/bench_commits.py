@@ -10,7 +10,9 @@ carries over from a round, then measures the sides one after the other (the orde
 round by round: A B, B A, A B …). A side's block is ``bench_browser``'s in-page driver: a new
 headless Chromium at 1366×768, ``--changes`` onward steps of ``--control``'s slider (each a
 new scenario, a cache miss), made by the page itself with DevTools disconnected; the next one
-50 ms after the last is shown. The rounds' changes are pooled per side.
+50 ms after the last is shown. ``--view fig7`` scrolls that panel to the top of the window first
+(at 1366×768 the first screen holds the verdicts and the scene, the panels below them, and a
+page from issue 33 on draws the panels out of view once the slider rests). The rounds' changes are pooled per side.
 
 Printed: each side's breakdown (``bench_browser.summarise``: total, plots, scene, compute,
 payload, frames, viser, transfer, parse, render, scene_client, each panel's draw), then the
@@ -135,13 +137,19 @@ def block(p, server: Server, args: argparse.Namespace) -> list[dict]:
     try:
         browser, page = open_page(p, server, opts, stack)
         page.frame(url=lambda u: "websocket=" in u).evaluate(OBSERVER)
+        if args.view:  # the panel at the top of the window, as a user watching it scrolls
+            # (the scene is then out of view: a page up to issue 33's serves it from viser's
+            # port, a cross-origin frame Chromium stops drawing, so its time is not waited for)
+            page.evaluate(f"document.getElementById('plot-{args.view}').scrollIntoView()")
+            page.wait_for_timeout(500)  # the observers report, the parts near it are drawn
+            page.wait_for_function("!window.exo.idle || window.exo.idle()")
         base = page.evaluate(f"window.exo.values.{args.control}")
         step = float(
             page.locator(f"[data-path='{args.control}'] input[type=range]").get_attribute("step")
         )
         values = [round(base + step * (i + 1), 6) for i in range(args.changes)]
         page.evaluate(DRIVER, [POLL_MS])
-        return run_in_page(page, browser, opts, [("new", values)], True, stack)
+        return run_in_page(page, browser, opts, [("new", values)], not args.view, stack)
     finally:
         while stack:
             stack.pop()()
@@ -162,6 +170,12 @@ def main() -> int:
     ap.add_argument("--changes", type=int, default=30, help="new scenarios per side per round")
     ap.add_argument("--control", default="body.M4")
     ap.add_argument("--pause-ms", type=float, default=50)
+    ap.add_argument(
+        "--view",
+        default="",
+        help="a panel (fig7, phase, …) scrolled to the top of the window before the changes; "
+        "default the first screen, where the panels are below the verdicts",
+    )
     ap.add_argument("--chromium", default=CHROMIUM)
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_commits.json"))
     args = ap.parse_args()
@@ -179,7 +193,8 @@ def main() -> int:
         capture_output=True,
         text=True,
     ).stdout.strip()
-    print(f"A = {base} (git worktree), B = working tree {ROOT} ({head}); load {load()}")
+    view = f"panel {args.view} at the top" if args.view else "the first screen"
+    print(f"A = {base} (git worktree), B = working tree {ROOT} ({head}); {view}; load {load()}")
     rows: dict[str, list[dict]] = {"A": [], "B": []}
     rounds = []
     with contextlib.ExitStack() as stack:

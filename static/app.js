@@ -895,7 +895,9 @@
     drawCursors();
     const s = data.summary;
     $("#status").textContent = `scenario #${data.rev} · analysis ${fmt(s.timing_ms?.total, 3)} ms`;
-    S.renderTimes = { ...times, visible: times.visible ?? performance.now(), modes: { ...S.panelModes } };
+    // the modes of the panels this answer drew (or found unchanged), not those drawn before
+    const modes = Object.fromEntries(Object.keys(times).filter((k) => k !== "visible").map((k) => [k, S.panelModes[k]]));
+    S.renderTimes = { ...times, visible: times.visible ?? performance.now(), modes };
     window.dispatchEvent(new CustomEvent("exo:rendered", { detail: { rev: data.rev } })); // verify.js
     return true;
   }

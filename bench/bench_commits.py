@@ -10,9 +10,10 @@ carries over from a round, then measures the sides one after the other (the orde
 round by round: A B, B A, A B …). A side's block is ``bench_browser``'s in-page driver: a new
 headless Chromium at 1366×768, ``--changes`` onward steps of ``--control``'s slider (each a
 new scenario, a cache miss), made by the page itself with DevTools disconnected; the next one
-50 ms after the last is shown. ``--view fig7`` scrolls that panel to the top of the window first
-(at 1366×768 the first screen holds the verdicts and the scene, the panels below them, and a
-page from issue 33 on draws the panels out of view once the slider rests). The rounds' changes are pooled per side.
+50 ms after the last is shown. The rounds' changes are pooled per side. ``--view fig7`` scrolls
+that panel to the top of the window first: at 1366×768 the first screen holds no panel (they
+are below the verdicts and the scene), and a page from issue 33 on draws the panels out of view
+once the slider rests; the scene, then out of view, is not waited for.
 
 Printed: each side's breakdown (``bench_browser.summarise``: total, plots, scene, compute,
 payload, frames, viser, transfer, parse, render, scene_client, each panel's draw), then the

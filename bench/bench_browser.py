@@ -315,16 +315,24 @@ def summarise(rows: list[dict], label: str) -> dict:
     return out
 
 
+def window_size(args) -> tuple[int, int]:
+    """The page's size from ``args.window`` ("1920x1080"; none: 1366×768)."""
+    w, _, h = (getattr(args, "window", "") or "1366x768").partition("x")
+    return int(w), int(h)
+
+
 def open_page(p, live, args, stack: list):
-    """The app in a 1366×768 page: a browser Playwright launches (``devtools``), or one started
-    here with a DevTools port that Playwright connects to and can leave (``page``)."""
+    """The app in a page of ``args.window`` (W×H, default 1366×768): a browser Playwright
+    launches (``devtools``), or one started here with a DevTools port that Playwright connects
+    to and can leave (``page``)."""
+    W, H = window_size(args)
     q = [f"sceneDpr={args.scene_dpr}"] if args.scene_dpr else []
     q += [args.query] if args.query else []
     url = live.url + "/" + ("?" + "&".join(q) if q else "")
     if args.driver == "devtools":
         browser = p.chromium.launch(executable_path=args.chromium, args=CHROMIUM_ARGS)
         stack.append(browser.close)
-        page = browser.new_page(viewport={"width": 1366, "height": 768})
+        page = browser.new_page(viewport={"width": W, "height": H})
     else:
         port = free_port()
         # Chromium's helper processes may still write to the profile as it is removed.
@@ -335,7 +343,7 @@ def open_page(p, live, args, stack: list):
                 "--headless",
                 f"--remote-debugging-port={port}",
                 f"--user-data-dir={profile.name}",
-                "--window-size=1366,768",
+                f"--window-size={W},{H}",
                 *CHROMIUM_ARGS,
                 "about:blank",
             ],
@@ -358,7 +366,7 @@ def open_page(p, live, args, stack: list):
         w, h = page.evaluate("[innerWidth, innerHeight]")
         cdp.send(
             "Browser.setWindowBounds",
-            {"windowId": wid, "bounds": {"width": 1366 + 1366 - w, "height": 768 + 768 - h}},
+            {"windowId": wid, "bounds": {"width": 2 * W - w, "height": 2 * H - h}},
         )
     page.set_default_timeout(90_000)
     page.goto(url)
@@ -366,8 +374,8 @@ def open_page(p, live, args, stack: list):
     wait_paired(page)
     dismiss_scene_notices(page)
     size = page.evaluate("[innerWidth, innerHeight]")
-    if size != [1366, 768]:
-        raise RuntimeError(f"viewport {size}, not 1366x768")
+    if size != [W, H]:
+        raise RuntimeError(f"viewport {size}, not {W}x{H}")
     return browser, page
 
 

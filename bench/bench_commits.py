@@ -8,12 +8,12 @@ one server process per side (``python -m app.cli serve`` in that side's tree, wi
 the imports are checked to come from that tree) on free 127.0.0.1 ports, so no analysis cache
 carries over from a round, then measures the sides one after the other (the order alternates
 round by round: A B, B A, A B …). A side's block is ``bench_browser``'s in-page driver: a new
-headless Chromium at 1366×768, ``--changes`` onward steps of ``--control``'s slider (each a
-new scenario, a cache miss), made by the page itself with DevTools disconnected; the next one
-50 ms after the last is shown. The rounds' changes are pooled per side. ``--view fig7`` scrolls
-that panel to the top of the window first: at 1366×768 the first screen holds no panel (they
-are below the verdicts and the scene), and a page from issue 33 on draws the panels out of view
-once the slider rests; the scene, then out of view, is not waited for.
+headless Chromium at ``--window`` (1366×768), ``--changes`` onward steps of ``--control``'s
+slider (each a new scenario, a cache miss), made by the page itself with DevTools
+disconnected; the next one 50 ms after the last is shown. The rounds' changes are pooled per
+side. ``--view fig7`` scrolls that panel to the top of the window first: at 1366×768 the first
+screen holds no panel (they are below the verdicts and the scene), and a page from issue 33 on
+draws the panels out of view once the slider rests; the scene, then out of view, is not waited for.
 
 Printed: each side's breakdown (``bench_browser.summarise``: total, plots, scene, compute,
 payload, frames, viser, transfer, parse, render, scene_client, each panel's draw), then the
@@ -133,6 +133,7 @@ def block(p, server: Server, args: argparse.Namespace) -> list[dict]:
         chromium=args.chromium,
         control=args.control,
         pause_ms=args.pause_ms,
+        window=args.window,
     )
     stack: list = []
     try:
@@ -171,6 +172,7 @@ def main() -> int:
     ap.add_argument("--changes", type=int, default=30, help="new scenarios per side per round")
     ap.add_argument("--control", default="body.M4")
     ap.add_argument("--pause-ms", type=float, default=50)
+    ap.add_argument("--window", default="1366x768", help="the page's size W×H (e.g. 1920x1080)")
     ap.add_argument(
         "--view",
         default="",
@@ -194,7 +196,9 @@ def main() -> int:
         capture_output=True,
         text=True,
     ).stdout.strip()
-    view = f"panel {args.view} at the top" if args.view else "the first screen"
+    view = f"{args.window}, " + (
+        f"panel {args.view} at the top" if args.view else "the first screen"
+    )
     print(f"A = {base} (git worktree), B = working tree {ROOT} ({head}); {view}; load {load()}")
     rows: dict[str, list[dict]] = {"A": [], "B": []}
     rounds = []

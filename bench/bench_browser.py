@@ -24,7 +24,8 @@ Times per change, from the event:
   frame's paint); ``all_plots``: every panel, those out of view being drawn after that paint
   (from issue 33 on; a page before it draws all of them first, and both are the same);
 * ``scene``: the viser iframe shows the new scenario revision (a MutationObserver inside the
-  iframe) and one animation frame later (the WebGL frame with the new poses);
+  iframe) and one animation frame later (the WebGL frame with the new poses); not waited for
+  while the scene is out of view (a page from issue 33 on updates it when it comes near);
 * ``total``: the later of the two.
 
 Where the time goes: ``compute`` (engine analysis, server), ``payload`` (figure specs +
@@ -133,9 +134,11 @@ DRIVER = """([pollMs]) => {
     // before issue 33 has none): every panel, the ones out of view drawn after that paint.
     await until(() => markOf(seq).wall_painted && markOf(seq).wall_all_painted !== null);
     const mark = markOf(seq);
-    if (scene) await until(() => sceneAt[String(mark.rev)] > 0);
+    // a page from issue 33 on leaves a scene out of view as it is (window.exo.sceneNear)
+    const shows = scene && window.exo.sceneNear !== false;
+    if (shows) await until(() => sceneAt[String(mark.rev)] > 0);
     return {label, value, start: {t0, seq}, mark: JSON.parse(JSON.stringify(mark)),
-            scene_at: scene ? sceneAt[String(mark.rev)] : null,
+            scene_at: shows ? sceneAt[String(mark.rev)] : null,
             shown: window.exo.sceneTimes[mark.rev] || {}};
   };
   const run = (path, series, pauseMs, scene, reportUrl, settleMs) => (async () => {

@@ -13,7 +13,8 @@ slider (each a new scenario, a cache miss), made by the page itself with DevTool
 disconnected; the next one 50 ms after the last is shown. The rounds' changes are pooled per
 side. ``--view fig7`` scrolls that panel to the top of the window first: at 1366×768 the first
 screen holds no panel (they are below the verdicts and the scene), and a page from issue 33 on
-draws the panels out of view once the slider rests; the scene, then out of view, is not waited for.
+draws the panels out of view once the slider rests (and the scene once it comes near); the
+scene is not waited for then.
 
 Printed: each side's breakdown (``bench_browser.summarise``: total, plots, scene, compute,
 payload, frames, viser, transfer, parse, render, scene_client, each panel's draw), then the
@@ -140,8 +141,6 @@ def block(p, server: Server, args: argparse.Namespace) -> list[dict]:
         browser, page = open_page(p, server, opts, stack)
         page.frame(url=lambda u: "websocket=" in u).evaluate(OBSERVER)
         if args.view:  # the panel at the top of the window, as a user watching it scrolls
-            # (the scene is then out of view: a page up to issue 33's serves it from viser's
-            # port, a cross-origin frame Chromium stops drawing, so its time is not waited for)
             page.evaluate(f"document.getElementById('plot-{args.view}').scrollIntoView()")
             page.wait_for_timeout(500)  # the observers report, the parts near it are drawn
             page.wait_for_function("!window.exo.idle || window.exo.idle()")
@@ -151,6 +150,7 @@ def block(p, server: Server, args: argparse.Namespace) -> list[dict]:
         )
         values = [round(base + step * (i + 1), 6) for i in range(args.changes)]
         page.evaluate(DRIVER, [POLL_MS])
+        # the scene out of view: abdfae4's page (the scene from viser's port) never draws it
         return run_in_page(page, browser, opts, [("new", values)], not args.view, stack)
     finally:
         while stack:

@@ -317,7 +317,7 @@
         S.waiting.delete(seq);
         reject(new DOMException("aborted", "AbortError"));
       });
-      ws.send(JSON.stringify({ type: "scenario", max_points: S.config.max_points, parts: partsNear(), ...body }));
+      ws.send(JSON.stringify({ type: "scenario", max_points: S.config.max_points, parts: partsNear(), scene: S.sceneNear, ...body }));
     });
   }
 
@@ -1093,7 +1093,7 @@
         pill.textContent = m.connected ? "3D scene live" : "3D scene disconnected";
         pill.title = S.sceneDpr ? `rendered at ${S.sceneDpr}× resolution; ?sceneDpr=1 for full` : "";
         pill.classList.toggle("ok", !!m.connected);
-        if (m.connected) { S.sentT = null; sendTime(true); }
+        if (m.connected) { S.sentT = null; sendTime(true); askScene(); }
       } else if (m.type === "scene") {
         S.sceneRev = m.rev;
         S.sceneTimes[m.rev] = { ms: m.scene_ms, frames_ms: m.frames_ms, sent_wall: m.sent_wall_ms };
@@ -1137,6 +1137,22 @@
     const origin = `${location.protocol}//${host}${location.port ? ":" + location.port : ""}`;
     frame.src = `${origin}/scene/?websocket=${encodeURIComponent(ws)}&hideViserLogo&${CAMERA}` +
       (lite ? "&lite=1" : "") + (dpr ? `&fixedDpr=${dpr}` : "");
+    sceneObserver.observe(frame);
+  }
+
+  // The scene follows the scenario only while it is near the view (issue 33): a scenario
+  // request says so ("scene": false leaves the scene as it is), and the scene, coming near,
+  // asks for the revision shown. In software WebGL a frame of a scene nobody sees cost ~20 ms
+  // of the scene's process and ~30 ms of the GPU process, on the cores the plots need.
+  S.sceneNear = true; // until the observer reports
+  const sceneObserver = new IntersectionObserver(([e]) => {
+    S.sceneNear = e.isIntersecting;
+    askScene();
+  }, { rootMargin: `${NEAR * 100}% 0px` });
+  function askScene() {
+    if (S.sceneNear && S.data && S.sceneRev !== S.data.rev && S.ws?.readyState === WebSocket.OPEN) {
+      S.ws.send(JSON.stringify({ type: "scene" }));
+    }
   }
 
   // Without a GPU (software WebGL) every scene frame is rasterised on the CPU, at a cost that

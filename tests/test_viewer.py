@@ -541,6 +541,40 @@ def test_the_page_socket_sends_the_parts_asked_for_and_the_others_on_request():
         SESSIONS.drop(other)
 
 
+def test_a_scene_out_of_view_follows_when_the_page_asks():
+    """A scenario request with ``"scene": false`` leaves the scene as it is: no frames, no
+    scene news; ``{"type": "scene"}`` then shows the revision last prepared (once: asked again,
+    nothing more is sent), and the frames are those of that revision's scenario."""
+    sid = "test-scene-lazy"
+    try:
+        with (
+            TestClient(create_app(Settings())) as client,
+            client.websocket_connect(f"/api/v1/ui/session/{sid}/ws") as ws,
+        ):
+            assert ws.receive_json()["type"] == "viewer"
+            msg = {"type": "scenario", "seq": 1, "max_points": 120, "parts": [], "scene": False}
+            ws.send_json({**msg, "scenario": {"body": {"M4": 6.2}}})
+            assert ws.receive_json()["type"] == "answer"
+            ws.send_json({**msg, "seq": 2, "scenario": {"body": {"M4": 6.3}}})
+            second = ws.receive_json()  # the next message: no scene news came in between
+            assert second["type"] == "answer" and second["body"]["rev"] == 2
+            assert SESSIONS.get(sid, create=False).frames is None
+            ws.send_json({"type": "scene"})
+            news = ws.receive_json()
+            assert news["type"] == "scene" and news["rev"] == 2
+            frames = SESSIONS.get(sid, create=False).frames
+            want = build_frames(analysis(resolve_scenario({"body": {"M4": 6.3}})))
+            np.testing.assert_allclose(frames.t, want.t, atol=1e-12)
+            ws.send_json({"type": "scene"})  # shown already: nothing is sent
+            ws.send_json({**msg, "seq": 3, "scenario": {"body": {"M4": 6.4}}, "scene": True})
+            third = ws.receive_json()
+            assert third["type"] == "answer" and third["body"]["rev"] == 3
+            news = ws.receive_json()  # the scene follows again
+            assert news["type"] == "scene" and news["rev"] == 3
+    finally:
+        SESSIONS.drop(sid)
+
+
 def test_the_page_socket_analyses_only_the_parts_its_answer_reads():
     """A scenario request whose parts read no optional analysis part is analysed without them
     (``analysis_parts``: no eq. (29) simulation, no conflict); a panel asked for later that

@@ -17,7 +17,9 @@ for the parts the page asks for later, ``parts_of``) and returns it with a ``sho
 the playback frames and puts them in the paired viser client. Per session the requests are
 serialised and a request that a newer one has overtaken returns ``None`` without touching the scene
 (latest value wins). Both call ``show()`` after the answer is sent: the page starts drawing its
-plots while the frames are built and the scene updates, instead of waiting for them first.
+plots while the frames are built and the scene updates, instead of waiting for them first. The
+page's socket leaves it out while the scene is out of the page's view and asks for it when the
+scene comes near (``show_scene``).
 """
 
 from __future__ import annotations
@@ -189,6 +191,11 @@ class PagePayload:
         self._parts: dict[str, bytes] = {}
         self._lock = threading.Lock()
 
+    @property
+    def entry(self) -> CacheEntry:
+        """The cache entry it is made from (with every part once a part needed them)."""
+        return self._entry
+
     def _arrays(self, name: str = "") -> dict:
         """The result's arrays form that part ``name`` can be built from (``""``: the base)."""
         entry = self._entry
@@ -311,36 +318,48 @@ def prepare_scenario(
         timing["rev"] = rev
         timing["paired"] = float(s.scene is not None)
 
-    def show() -> None:
-        """Build the playback frames and show revision ``rev`` in the paired scene, unless a
-        newer one came meanwhile; tell the page (its websocket) with the scene's timing."""
+    return body, timing, lambda: _show(s, rev, entry)
+
+
+def show_scene(sid: str) -> None:
+    """Show session ``sid``'s revision last prepared in its scene, unless it already shows it:
+    the page leaves the scene out of its scenario requests while the scene is out of view
+    (``{"scene": false}``, ``app.web.ui``) and asks for it when it comes near."""
+    s = SESSIONS.get(sid, create=False)
+    shown = None if s is None else s.payload
+    if shown is not None and s.frames_rev != shown[0]:
+        _show(s, shown[0], shown[1].entry)
+
+
+def _show(s: Session, rev: int, entry: CacheEntry) -> None:
+    """Build the playback frames of ``entry`` and show them as revision ``rev`` in ``s``'s
+    paired scene, unless a newer one came meanwhile; tell the page (its websocket) with the
+    scene's timing."""
+    if s.rev != rev:
+        return
+    t1 = time.perf_counter()
+    frames, _ = FRAMES.get((entry.key,), lambda: build_frames(entry.analysis))
+    frames_ms = 1e3 * (time.perf_counter() - t1)
+    with s.scene_lock:
         if s.rev != rev:
             return
-        t1 = time.perf_counter()
-        frames, _ = FRAMES.get((entry.key,), lambda: build_frames(entry.analysis))
-        frames_ms = 1e3 * (time.perf_counter() - t1)
-        with s.scene_lock:
-            if s.rev != rev:
-                return
-            lo, hi = frames.span
-            if not lo <= s.t <= hi:
-                s.t = lo
-            s.frames, s.frames_rev = frames, rev
-            t2, wall = time.perf_counter(), time.time()
-            scene = s.scene
-            if scene is not None:
-                scene.show(frames, rev, s.t)
-            s.notify(
-                {
-                    "type": "scene",
-                    "rev": rev,
-                    "paired": scene is not None,
-                    "frames_ms": frames_ms,
-                    "scene_ms": 1e3 * (time.perf_counter() - t2),
-                    # epoch ms when the update began to go out (viser's thread may send it and
-                    # the scene draw it before this thread runs again), for end-to-end timing
-                    "sent_wall_ms": 1e3 * wall,
-                }
-            )
-
-    return body, timing, show
+        lo, hi = frames.span
+        if not lo <= s.t <= hi:
+            s.t = lo
+        s.frames, s.frames_rev = frames, rev
+        t2, wall = time.perf_counter(), time.time()
+        scene = s.scene
+        if scene is not None:
+            scene.show(frames, rev, s.t)
+        s.notify(
+            {
+                "type": "scene",
+                "rev": rev,
+                "paired": scene is not None,
+                "frames_ms": frames_ms,
+                "scene_ms": 1e3 * (time.perf_counter() - t2),
+                # epoch ms when the update began to go out (viser's thread may send it and
+                # the scene draw it before this thread runs again), for end-to-end timing
+                "sent_wall_ms": 1e3 * wall,
+            }
+        )

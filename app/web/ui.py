@@ -24,7 +24,10 @@
   names the panels near its view in a scenario request and fetches the others when they come
   near it or the page is idle, issue 33); the answer ``{"type": "parts", "rev", "parts",
   "status", "body": {"panels", "digests", "torque_speed"}}`` (``parts``: the names asked) is a
-  409 once a newer revision has been prepared.
+  409 once a newer revision has been prepared. A scenario request with ``"scene": false``
+  leaves the scene as it is (it is out of the page's view: a software-WebGL frame of an
+  unseen scene costs the page's thread ~20 ms); ``{"type": "scene"}`` shows the revision last
+  prepared when it comes near the view.
 """
 
 from __future__ import annotations
@@ -317,7 +320,7 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
         seq = orjson.dumps(msg.get("seq"))
         reply = b'{"type":"answer","seq":%b,"status":%d,"body":%b}' % (seq, status, content)
         queue.put_nowait(reply)
-        if show is not None:
+        if show is not None and msg.get("scene", True) is not False:
             # the scene's frames are built once the answer is out: a thread holding the GIL
             # would hold its send up to Python's switch interval (5 ms)
             sent = asyncio.Event()
@@ -349,6 +352,13 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
     async def answer_parts(msg: dict) -> None:
         queue.put_nowait(await run_in_threadpool(parts, msg))
 
+    async def answer_scene(msg: dict) -> None:
+        """``{"type": "scene"}``: the scene comes near the page's view; it shows the revision
+        last prepared (its news ``{"type": "scene", "rev", …}`` as after every scenario)."""
+        from app.web.sessions import show_scene
+
+        await run_in_threadpool(show_scene, sid)
+
     sender = asyncio.create_task(pump())
     tasks: set[asyncio.Task] = set()
     try:
@@ -361,8 +371,9 @@ async def ui_socket(ws: WebSocket, sid: str) -> None:
             if not isinstance(msg, dict):
                 continue
             kind = msg.get("type")
-            if kind in ("scenario", "parts"):
-                task = asyncio.create_task(answer(msg) if kind == "scenario" else answer_parts(msg))
+            if kind in ("scenario", "parts", "scene"):
+                job = {"scenario": answer, "parts": answer_parts, "scene": answer_scene}[kind]
+                task = asyncio.create_task(job(msg))
                 tasks.add(task)
                 task.add_done_callback(tasks.discard)
             elif isinstance(t := msg.get("t"), (int, float)):

@@ -152,6 +152,25 @@ def test_control_change_updates_plots_and_scene(page, live, artifacts):
     assert page.evaluate("window.exo.values.body.M4") == 8
 
 
+def test_a_scene_out_of_view_is_left_until_it_comes_near(page, live):
+    """Scrolled down to the last panels, a change leaves the scene at the revision it shows
+    (the server builds no frames for it); scrolled back, the scene asks for and shows the
+    latest one, that of the scenario shown."""
+    open_app(page, live)
+    page.locator("#plot-cycle").scroll_into_view_if_needed()
+    page.wait_for_function("() => window.exo.sceneNear === false")
+    rev0 = page.evaluate("window.exo.sceneRev")
+    seq = set_number(page, "body.M4", 6.6)
+    wait_shown(page, seq)
+    rev = page.evaluate("window.exo.data.rev")
+    assert rev > rev0
+    page.wait_for_timeout(500)
+    assert page.evaluate("window.exo.sceneRev") == rev0
+    wait_paired(page, rev)  # scrolls the scene into view
+    assert page.evaluate("window.exo.sceneRev") == rev
+    assert page.evaluate("window.exo.sceneNear") is True
+
+
 def test_invalid_value_shows_engine_message_and_keeps_result(page, live):
     open_app(page, live)
     shown = page.evaluate("window.exo.shownSeq")

@@ -54,8 +54,10 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
         # the panels in view are painted first, every panel (all_plots) after it is drawn
         assert r["all_plots"] >= r["render"] > 0 and r["all_plots"] >= r["plots"] > 0
         assert r["scene_client"] > 0
+        # the modes are those of the panels this answer drew (those near the view), each timed
         panels = {"fig7", "fig8", "fig9", "fig11", "fig12", "phase", "feet", "stage3", "cycle"}
-        assert set(r["modes"]) == panels
+        drawn = {k.removeprefix("panel:") for k in r if k.startswith("panel:")}
+        assert set(r["modes"]) == drawn <= panels
     # New scenarios were computed, revisited ones came from the cache.
     assert all(r["compute"] > 1.0 for r in rows[:CHANGES])
     assert got["miss"]["n"] == got["hit"]["n"] == CHANGES

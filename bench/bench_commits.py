@@ -11,10 +11,10 @@ round by round: A B, B A, A B …). A side's block is ``bench_browser``'s in-pag
 headless Chromium at ``--window`` (1366×768), ``--changes`` onward steps of ``--control``'s
 slider (each a new scenario, a cache miss), made by the page itself with DevTools
 disconnected; the next one 50 ms after the last is shown. The rounds' changes are pooled per
-side. ``--view fig7`` scrolls that panel to the top of the window first: at 1366×768 the first
-screen holds no panel (they are below the verdicts and the scene), and a page from issue 33 on
-draws the panels out of view once the slider rests (and the scene once it comes near); the
-scene is not waited for then.
+side. The page starts scrolled to the scene (``bench_browser.open_page`` waits for it to pair
+there): at 1366×768 no panel is near it, at 1920×1080 figs. 7–9 are. ``--view fig7`` scrolls
+that panel to the top of the window instead; the scene is then out of view and not waited for
+(a page from issue 33 on updates it only near the view, abdfae4's never draws it there).
 
 Printed: each side's breakdown (``bench_browser.summarise``: total, plots, scene, compute,
 payload, frames, viser, transfer, parse, render, scene_client, each panel's draw), then the
@@ -150,7 +150,6 @@ def block(p, server: Server, args: argparse.Namespace) -> list[dict]:
         )
         values = [round(base + step * (i + 1), 6) for i in range(args.changes)]
         page.evaluate(DRIVER, [POLL_MS])
-        # the scene out of view: abdfae4's page (the scene from viser's port) never draws it
         return run_in_page(page, browser, opts, [("new", values)], not args.view, stack)
     finally:
         while stack:
@@ -177,7 +176,7 @@ def main() -> int:
         "--view",
         default="",
         help="a panel (fig7, phase, …) scrolled to the top of the window before the changes; "
-        "default the first screen, where the panels are below the verdicts",
+        "default the scene in view",
     )
     ap.add_argument("--chromium", default=CHROMIUM)
     ap.add_argument("--out", default=str(ROOT / "artifacts" / "bench_commits.json"))

@@ -46,6 +46,8 @@ from .params import Scenario
 
 #: The leg joints (eq. 1 indices) whose torques hold the legs in stage 2, and their names.
 LEG_JOINTS = (0, 1, 2, 6, 7, 8)
+#: The coordinates that move in stage 2 (θ4, θ5, d6: the reduced model's, A22).
+REDUCED_JOINTS = (3, 4, 5)
 LEG_JOINT_NAMES = ("theta1l", "theta2l", "theta3l", "theta3r", "theta2r", "theta1r")
 #: The knee and hip joints (actuated in stage 2; ``bounds.leg_torque_max`` applies to them).
 HELD_JOINTS = ("theta2l", "theta3l", "theta3r", "theta2r")
@@ -771,7 +773,7 @@ def leg_torques(
     ground force is the reaction at the model's fixed root. With the passive rule the ankle
     torques (θ1l, θ1r) vanish and (τ4, τ5, f6) are the stage-2 efforts (tested)."""
     qf, qdf, qddf = full_path(geo.q_legs, q, qd, qdd)
-    trig = kinematics.direction_trig(full, qf)
+    trig = kinematics.held_trig(full, qf, REDUCED_JOINTS)  # the legs' directions: fixed
     h = dynamics.inverse_dynamics(full, qf, qdf, qddf, trig=trig)
     ankle, foot_dir = memo(full, "front_foot", lambda: _front_foot(full))
     J = kinematics.jacobians(full, qf, ankle, trig=trig)[:, 0]  # (K, 2, 9)

@@ -51,6 +51,31 @@ def direction_trig(model: ChainModel, q: np.ndarray) -> Trig:
     return np.sin(phi), np.cos(phi)
 
 
+def held_trig(model: ChainModel, q: np.ndarray, moving: tuple[int, ...]) -> Trig:
+    """``direction_trig`` of samples q (N, n) that only the coordinates ``moving`` change (the
+    legs held still, A22): φ = A q + φ0 as there, then sin, cos of each direction that none of
+    ``moving`` turns (A's columns ``moving`` zero on its row) evaluated once, from the first
+    sample, when every sample's φ there has the first's bits (else at every sample), and the
+    others' at every sample: bit for bit ``direction_trig``'s (the element-wise sin, cos)."""
+    phi = as_samples("q", q, model.ndof) @ model.A.T + model.phi0
+    held, turned = memo(model, ("held", moving), lambda: _held_directions(model, moving))
+    fixed = phi[:, held]
+    if not (fixed.view(np.int64) == fixed[:1].view(np.int64)).all():
+        return np.sin(phi), np.cos(phi)
+    out = []
+    for f in (np.sin, np.cos):
+        x = np.empty_like(phi)
+        x[:, held], x[:, turned] = f(fixed[0]), f(phi[:, turned])
+        out.append(x)
+    return out[0], out[1]
+
+
+def _held_directions(model: ChainModel, moving: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The directions (rows of A) none of the coordinates ``moving`` turns, and the others."""
+    turned = model.A[:, list(moving)].any(axis=1)
+    return np.flatnonzero(~turned), np.flatnonzero(turned)
+
+
 def stretched(model: ChainModel) -> np.ndarray:
     """Indices of the directions whose length terms d6 changes (non-zero columns of D), (k,)."""
     if model.prismatic < 0:

@@ -13,7 +13,7 @@ from scipy.integrate import cumulative_simpson
 from .. import explain
 from ..params import Sampling
 from ..reasons import Reason, reason
-from .path import Coefficients
+from .path import Coefficients, search
 
 
 def _singularity(co: Coefficients) -> float | None:
@@ -210,21 +210,45 @@ def _grid_law(
     return w, r, t, wp
 
 
+@njit(cache=True)
+def _linspace(stop: float, n: int) -> np.ndarray:
+    """``np.linspace(0.0, stop, n)`` (n ≥ 2) in its arithmetic: i·step + 0.0 with step =
+    stop/(n − 1) (i/(n − 1)·stop where the step is 0), the last sample ``stop``."""
+    out, div = np.empty(n), n - 1
+    step = stop / div
+    for i in range(n):
+        out[i] = (i * step if step != 0 else (i / div) * stop) + 0.0
+    out[n - 1] = stop
+    return out
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _resample(
+    t_grid: np.ndarray, s: np.ndarray, r: np.ndarray, w: np.ndarray, wp: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``time_law``'s samples from its grid law (``_grid_law``: √w ``r``, t(s) ``t_grid``, w and
+    dw/ds ``wp`` on the grid s): n times from 0 to t(s_f) (``_linspace``), s(t) by the Hermite
+    interpolant of t ↦ s with slopes √w clipped to the path, ṡ = √max(w, 0) by that of w with
+    slopes dw/ds (``_hermite``, on the intervals ``search`` finds). Compiled (numba): one call
+    instead of a linspace, two searches and two interpolations."""
+    t = _linspace(t_grid[-1], n)
+    at = _hermite(t_grid, s, r, t, search(t_grid, t, True) - 1, 1, s[0], s[-1])
+    return t, at, _hermite(s, w, wp, at, search(s, at, True) - 1, 2)
+
+
 def time_law(co: Coefficients, aff: Affine, w0: float, rate_hz: float) -> tuple[np.ndarray, ...]:
     """s(t), ṡ(t) from the exact w(s): t(s) = ∫ ds/√w (exact for w linear between grid points),
-    resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w). The duration is an
-    outcome, not an input, so the sample count is clipped to the allowed range, never refused."""
+    resampled at ``rate_hz`` with a cubic Hermite interpolant (ds/dt = √w; ``_resample``). The
+    duration is an outcome, not an input, so the sample count is clipped to the allowed range,
+    never refused."""
     w, r, t_grid, wp = _grid_law(co.s, aff.alpha, aff.beta, float(w0), co.A, co.B, co.C)
     n = int(round(float(t_grid[-1]) * rate_hz)) + 1
     n = min(max(n, Sampling.MIN_SAMPLES), Sampling.MAX_SAMPLES)
-    t = np.linspace(0.0, t_grid[-1], n)
-    k = np.searchsorted(t_grid, t, side="right") - 1
-    s = _hermite(t_grid, co.s, r, t, k, 1, co.s[0], co.s[-1])  # clipped to the path
     if co.damping is not None:  # a damped spring's D·ṡ (N-J8)
         with np.errstate(divide="ignore", invalid="ignore"):
             wp = wp - 2 * co.damping * r / co.A
     if aff.singular is not None:  # 0/0 beside a saddle: the chord's slope
         i, j = aff.singular
         wp[[i, j]] = (w[j] - w[i]) / (co.s[j] - co.s[i])
-    sdot = _hermite(co.s, w, wp, s, np.searchsorted(co.s, s, side="right") - 1, 2)  # √max(w, 0)
+    t, s, sdot = _resample(t_grid, *(np.ascontiguousarray(x) for x in (co.s, r, w, wp)), n)
     return t, s, sdot, float(t_grid[-1])

@@ -15,6 +15,22 @@ from ..planning import Stage2Plan, plan_stage2
 from ..stage1 import check_crutch_travel, crutch_ik
 
 
+@njit(cache=True)
+def search(a: np.ndarray, v: np.ndarray, right: bool) -> np.ndarray:
+    """``np.searchsorted(a, v, side="right" if right else "left")`` for a sorted a (K,): each v's
+    insertion index (N,), a NaN above every number (numpy's order). Compiled (numba)."""
+    out = np.empty(v.size, np.int64)
+    for i in range(v.size):
+        x, lo, hi = v[i], 0, a.size
+        while lo < hi:  # the first a[m] after x (right) or not before it (left)
+            m = (lo + hi) // 2
+            y = a[m]
+            before = (y <= x or x != x) if right else (y < x or (x != x and y == y))
+            lo, hi = (m + 1, hi) if before else (lo, m)
+        out[i] = lo
+    return out
+
+
 @njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
 def _fractions(grid: np.ndarray, s: np.ndarray, k: np.ndarray) -> np.ndarray:
     """``lerp``'s interval of each s after grid[k] (k clipped to 0 … K − 2, in place) and its

@@ -46,7 +46,16 @@ from .exact import (
     path_solution,
     row_extrema,
 )
-from .path import Coefficients, Path, Stage2Setup, coefficients, path_at
+from .path import (
+    Coefficients,
+    Path,
+    Stage2Setup,
+    _between,
+    _fractions,
+    coefficients,
+    path_at,
+    search,
+)
 from .result import DemandMotion, GridSolution, Stage2Result, transition
 from .shooting import shooting_interval
 from .simulation import simulate_states, simulate_steps
@@ -271,14 +280,53 @@ def demand_motion(
     if sdot0 is None or aff is None:  # ``_affine``'s law is its aff at every w0
         return None
     t, s, sdot, _ = time_law(co, aff, sdot0**2, sc.sampling.rate_hz)
-    p, pc = path_at(path, co, s)
-    sddot = _sddot(pc, s, sdot, aff)
-    qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
+    if aff.singular is None:  # path_at, _sddot and _motion_terms in one call
+        spring = np.zeros((0, 1)) if co.applied is None else np.reshape(co.applied, (-1, 1))
+        grid = (path.q, path.dq, path.ddq, co.a, co.b, co.c)
+        q, qd, qdd, tau, tau4 = _demand_terms(path.s, *grid, spring, s, sdot)
+    else:
+        p, pc = path_at(path, co, s)
+        sddot = _sddot(pc, s, sdot, aff)
+        qd, qdd, tau = _motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot)
+        q, tau4 = p.q, pc.tau4_applied
     leg_tau = np.zeros((0, len(feet_mod.LEG_JOINTS)))
     if leg_torque_max is not None:
-        arch = feet_mod.arch_load(model, geo, p.q, qd, qdd, trig=pc.trig)
-        leg_tau = feet_mod.holding_torques(full, geo, arch, p.q, qd, qdd, sc.stage2_ankles)
-    return DemandMotion(t, pc.tau4_applied, tau[:, 1], tau[:, 2], qd, qdd, leg_tau)
+        arch = feet_mod.arch_load(model, geo, q, qd, qdd)
+        leg_tau = feet_mod.holding_torques(full, geo, arch, q, qd, qdd, sc.stage2_ankles)
+    return DemandMotion(t, tau4, tau[:, 1], tau[:, 2], qd, qdd, leg_tau)
+
+
+@njit(cache=True, error_model="numpy")  # x/0 is ±inf or NaN, as numpy's
+def _demand_terms(
+    grid: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    spring: np.ndarray,
+    s: np.ndarray,
+    sdot: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``demand_motion``'s motion off a regular path's grid (no saddle) at the samples s with
+    the speeds ṡ (K,): the path q, q′, q″ and eq. (25)'s a, b, c (G, 3 each on ``grid``) and a
+    spring's applied torque ``spring`` (G, 1; (0, 1) without: 0) linear between the grid's
+    points (``path_at``), eq. (27)'s s̈ (``_eq27``) and the motion (``_motion_terms``): q, q̇, q̈,
+    the efforts (K, 3 each) and the applied torque (K,). Compiled (numba): one call instead of
+    ~15, in their arithmetic."""
+    k = search(grid, s, False) - 1
+    f = _fractions(grid, s, k)
+    qs, dqs, ddqs = _between(q, k, f), _between(dq, k, f), _between(ddq, k, f)
+    As, bs, cs = _between(a, k, f), _between(b, k, f), _between(c, k, f)
+    if spring.shape[0]:
+        tau4 = _between(spring, k, f)[:, 0].copy()
+        C = cs[:, 0] - tau4
+    else:
+        tau4, C = np.zeros(s.size), cs[:, 0]
+    sddot = _eq27(As[:, 0], bs[:, 0], C, sdot)[1]
+    qd, qdd, tau = _motion_terms(dqs, ddqs, As, bs, cs, sdot, sddot)
+    return qs, qd, qdd, tau, tau4
 
 
 def _chosen_sdot0(

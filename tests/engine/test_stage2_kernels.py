@@ -6,7 +6,10 @@ the path's linear interpolation (``path.lerp``), a law's s̈, motion and efforts
 (``solve._eq27``, ``_motion_terms``), the feet's two-pin split and friction ratios
 (``feet.split``, ``friction_ratios``), the arch's wrench (``feet._wrench``) and the leg
 torques' full path and front force's share (``feet.full_path``, ``_holding``), bit for bit on random
-inputs with zeros, signed zeros and NaN."""
+inputs with zeros, signed zeros and NaN; and the sizing's demand run's (issue 28): the sorted
+search and the time law's resampling (``path.search``, ``affine._linspace``, ``_resample``),
+its motion off the grid (``solve._demand_terms`` against ``path_at``, ``_sddot``,
+``_motion_terms``) and the held legs' sin/cos (``kinematics.held_trig``)."""
 
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from engine import kinematics
 from engine.feet import (
     FeetGeometry,
     FeetSplit,
@@ -26,11 +30,13 @@ from engine.feet import (
     full_path,
     split,
 )
-from engine.stage2.affine import _grid_law, _hermite, hermite
+from engine.model import full_model
+from engine.presets import PRESETS
+from engine.stage2.affine import Affine, _grid_law, _hermite, _linspace, _resample, hermite
 from engine.stage2.constraints import Bound, _on_w0, stacked_bounds
 from engine.stage2.exact import _binding, _extrema, bound_extrema, row_extrema
-from engine.stage2.path import lerp
-from engine.stage2.solve import _eq27, _motion_terms
+from engine.stage2.path import Coefficients, Path, lerp, path_at, search
+from engine.stage2.solve import _demand_terms, _eq27, _motion_terms, _sddot
 
 
 def _bits(a: np.ndarray) -> bytes:
@@ -378,3 +384,92 @@ def test_arch_wrench_kernel_is_the_array_version_bit_for_bit(seed: int) -> None:
     grav[:, 2] = -g * (arm + bx * m + held_mx)
     assert _bits(_wrench(Fx, Fz, M, turn, arm, c, False)) == _bits(wrench)
     assert _bits(_wrench(Fx, Fz, M, turn, arm, c, True)) == _bits(wrench + grav)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_search_is_numpys_searchsorted(seed: int) -> None:
+    """Both sides on a sorted grid with repeats, NaN at its end (seeds 1, 3, 5), keys on the
+    grid's points, outside it, ±0 and NaN."""
+    rng = np.random.default_rng(seed)
+    a = _grid(rng, int(rng.integers(1, 300)))
+    if seed % 2:
+        a[-1] = np.nan
+    v = rng.uniform(-1.0, a[np.isfinite(a)][-1] + 1.0, int(rng.integers(1, 400)))
+    v[: min(a.size, v.size)] = a[: min(a.size, v.size)]
+    v[-1], v[0] = np.nan, -0.0
+    for side in ("left", "right"):
+        got = search(a, v, side == "right")
+        assert got.dtype == np.int64
+        assert (got == np.searchsorted(a, v, side=side)).all(), side
+
+
+@pytest.mark.parametrize("stop", [0.0, -0.0, 5e-324, 0.183, 1.0 / 3.0, 12.5, np.inf, np.nan])
+def test_linspace_is_numpys(stop: float) -> None:
+    for n in (2, 3, 20, 184, 1001):
+        with np.errstate(invalid="ignore"):
+            assert _bits(_linspace(stop, n)) == _bits(np.linspace(0.0, stop, n)), n
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_resample_is_the_time_laws_steps(seed: int) -> None:
+    """The samples of a grid law: a linspace of the times, s(t) clipped to the path and
+    ṡ = √max(w, 0), each by its Hermite interpolant on the intervals numpy's search gives."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(3, 2001))
+    s = _grid(rng, k)
+    r, w, wp = rng.uniform(0.0, 2.0, k), rng.normal(size=k), rng.normal(size=k)
+    w[rng.random(k) < 0.1] = 0.0
+    t_grid = np.concatenate([[0.0], np.cumsum(rng.uniform(0.0, 1e-3, k - 1))])
+    n = int(rng.integers(20, 400))
+    t = np.linspace(0.0, t_grid[-1], n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at = _hermite(t_grid, s, r, t, np.searchsorted(t_grid, t, side="right") - 1, 1, s[0], s[-1])
+        sdot = _hermite(s, w, wp, at, np.searchsorted(s, at, side="right") - 1, 2)
+        got = _resample(t_grid, s, r, w, wp, n)
+    for name, g, x in zip(("t", "s", "sdot"), got, (t, at, sdot), strict=True):
+        assert _bits(g) == _bits(x), name
+
+
+@pytest.mark.parametrize(("seed", "spring"), [(0, False), (1, True), (2, False), (3, True)])
+def test_demand_terms_are_path_at_eq27_and_the_motion(seed: int, spring: bool) -> None:
+    """q, q̇, q̈, the efforts and the applied torque (a spring's, or 0) at the samples: those
+    of ``path_at``, ``_sddot`` and ``_motion_terms`` on the same grid, bit for bit."""
+    rng = np.random.default_rng(seed)
+    g = int(rng.integers(3, 2001))
+    grid = _grid(rng, g)
+    q, dq, ddq, a, b, c = (rng.normal(size=(g, 3)) for _ in range(6))
+    a[rng.random(g) < 0.05, 0] = 0.0  # A = 0: x/0 as numpy's
+    applied = rng.normal(size=g) if spring else None
+    path, co = Path(grid, q, dq, ddq), Coefficients(grid, a, b, c, applied)
+    s = rng.uniform(grid[0] - 0.1, grid[-1] + 0.1, int(rng.integers(20, 400)))
+    s[: min(g, s.size)] = grid[: min(g, s.size)]
+    sdot = rng.uniform(0.0, 2.0, s.size)
+    aff = Affine(np.ones(g), np.zeros(g), np.zeros((g, 2)), np.zeros((g, 2)), co=co)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p, pc = path_at(path, co, s)
+        sddot = _sddot(pc, s, sdot, aff)
+        want = (p.q, *_motion_terms(p.dq, p.ddq, pc.a, pc.b, pc.c, sdot, sddot), pc.tau4_applied)
+        held = np.zeros((0, 1)) if applied is None else applied.reshape(-1, 1)
+        got = _demand_terms(grid, q, dq, ddq, a, b, c, held, s, sdot)
+    for name, x, y in zip(("q", "qd", "qdd", "tau", "tau4"), got, want, strict=True):
+        assert x.shape == y.shape and _bits(x) == _bits(y), name
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_held_trig_is_direction_trig(seed: int) -> None:
+    """The full model with the legs held (the same leg angles at every sample) and θ4, θ5, d6
+    moving: the same sin, cos bits, C-ordered, as ``direction_trig``'s; with the legs moving
+    too (seed 3) every direction is evaluated at every sample."""
+    full = full_model(PRESETS["paper"]())
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 400))
+    q = np.tile(rng.uniform(-1.0, 1.0, 9), (n, 1))
+    q[:, 3:6] = rng.uniform(-1.0, 1.0, (n, 3))
+    if seed == 3:
+        q[:, 0] = rng.uniform(-1.0, 1.0, n)
+    want = kinematics.direction_trig(full, q)
+    got = kinematics.held_trig(full, q, (3, 4, 5))
+    for x, y in zip(got, want, strict=True):
+        assert x.flags.c_contiguous and _bits(x) == _bits(y)
+    held, turned = full.memo[("held", (3, 4, 5))]  # the legs' directions, the upper body's
+    assert held.tolist() == [0, 1, 2, 5, 6, 7, 8] and turned.tolist() == [3, 4]

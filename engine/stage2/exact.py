@@ -99,10 +99,17 @@ class RowExtrema:
         return RowExtrema(self.ub[:n], self.ub_k[:n], self.lb[:n], self.lb_k[:n], fail_k, shortfall)
 
     def __add__(self, other: RowExtrema) -> RowExtrema:
-        def cat(name: str) -> np.ndarray:
-            return np.concatenate([getattr(self, name), getattr(other, name)])
+        return RowExtrema.join(self, other)
 
-        first = self.shortfall if (self.fail_k >= 0).any() else other.shortfall
+    @staticmethod
+    def join(*parts: RowExtrema) -> RowExtrema:
+        """The rows of each of ``parts`` in turn: ``parts[0] + parts[1] + …`` in one step (the
+        first failing part's ``shortfall``, else the last's)."""
+
+        def cat(name: str) -> np.ndarray:
+            return np.concatenate([getattr(p, name) for p in parts])
+
+        first = next((p.shortfall for p in parts if (p.fail_k >= 0).any()), parts[-1].shortfall)
         return RowExtrema(*(cat(n) for n in ("ub", "ub_k", "lb", "lb_k", "fail_k")), first)
 
 

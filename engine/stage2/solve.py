@@ -462,13 +462,15 @@ def _demand_interval(
     method = METHODS[sc.options.method]
     drive_b, Pw, Rw = drive_bounds(aff, bounds)
     act_b = reuse.stall + drive_b  # ``actuator_bounds``' rows, no drive's speed limit
-    own_rows = reuse.stall_rows + row_extrema(Pw, Rw)
+    parts = [reuse.stall_rows, row_extrema(Pw, Rw)]
+    if reuse.feet:  # the feet's rows after them, joined once: the welded rows are its head
+        parts.append(reuse.feet_rows if reuse.feet_rows is not None else bound_extrema(reuse.feet))
+    rows = RowExtrema.join(*parts)
+    own_rows = rows.head(len(act_b)) if reuse.feet else rows
     welded = method.welded(co, bounds, interval_of(co, aff, act_b, rows=own_rows))
     interval = welded
     if reuse.feet:
-        feet_rows = reuse.feet_rows if reuse.feet_rows is not None else bound_extrema(reuse.feet)
-        all_b = act_b + reuse.feet
-        interval = method.narrow(interval_of(co, aff, all_b, rows=own_rows + feet_rows), welded)
+        interval = method.narrow(interval_of(co, aff, act_b + reuse.feet, rows=rows), welded)
     return interval, welded, aff
 
 

@@ -13,7 +13,7 @@ from engine import pipeline
 from engine.params import Drives, scenario_from_dict
 from engine.sizing import size_step
 from engine.stage2 import demand_motion, stage2_solution
-from engine.stage2.exact import row_extrema
+from engine.stage2.exact import RowExtrema, row_extrema
 from engine.stage2.solve import _affine, _demand_interval
 
 FAST = {"sampling": {"rate_hz": 500.0, "stage2_grid": 1001}}
@@ -113,6 +113,20 @@ def test_row_extrema_head_keeps_a_failing_rows_shortfall() -> None:
     assert rows.head(1).shortfall is None and rows.head(2).shortfall == rows.shortfall
     joined = rows.head(1) + row_extrema(P[1:], R[1:])
     assert repr(joined) == repr(rows)
+
+
+def test_row_extrema_joined_at_once_are_the_chained_sums() -> None:
+    """``RowExtrema.join`` of three parts: the rows of (a + b) + c and its shortfall, that of
+    the first part with a failing row (the second's here: R < 0 where P = 0 in its first row,
+    the third's second row fails too), and None when no part fails."""
+    P = np.array([[1.0, -1.0, 2.0], [0.0, 0.0, 1.0], [-1.0, 0.5, 0.0], [0.0, 3.0, 1.0]])
+    R = np.array([[1.0, 1.0, 1.0], [1.0, -2.0, 1.0], [1.0, 2.0, 1.0], [-5.0, 1.0, 1.0]])
+    a, b, c = row_extrema(P[:1], R[:1]), row_extrema(P[1:2], R[1:2]), row_extrema(P[2:], R[2:])
+    assert b.shortfall is not None and c.shortfall is not None and b.shortfall != c.shortfall
+    joined = RowExtrema.join(a, b, c)
+    assert repr(joined) == repr((a + b) + c) == repr(row_extrema(P, R))
+    assert joined.shortfall == b.shortfall and joined.ub_k.tolist() == [2, 2, 1, 1]
+    assert RowExtrema.join(a, row_extrema(P[2:3], R[2:3])).shortfall is None
 
 
 def test_the_sizings_records_hold_every_field_as_their_init_would() -> None:

@@ -122,17 +122,26 @@ def _stall_constraint(n: int) -> Constraint:
     return Constraint(zero, one, zero, -np.ones((1, 1)), np.zeros(1), stalls)
 
 
-def _drive_constraint(co: Coefficients, bounds: tuple[float, float]) -> Constraint:
-    """|τ5| ≤ bounds[0], |f6| ≤ bounds[1] (``actuator_constraints``' second)."""
+#: The drive bounds' F (``_drive_constraint``): τ5 ≤, τ5 ≥, f6 ≤, f6 ≥ (read-only).
+_DRIVE_F = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+_DRIVE_F.flags.writeable = False
+
+
+def _drive_rows(bounds: tuple[float, float]) -> tuple[tuple[Row, ...], np.ndarray]:
+    """The drive bounds' rows (``_DRIVE_F``'s order) and their g (4,)."""
     rows = []
     for name, bound in zip(("tau5", "f6"), bounds, strict=True):
         rows += [
             Row(f"{name} <= {name}_max", f"{name}_bound", bound),
             Row(f"{name} >= -{name}_max", f"{name}_bound", bound),
         ]
-    F = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    g = np.repeat(np.asarray(bounds, dtype=float), 2)
-    return Constraint(co.a[:, 1:], co.b[:, 1:], co.c[:, 1:], F, g, tuple(rows))
+    return tuple(rows), np.repeat(np.asarray(bounds, dtype=float), 2)
+
+
+def _drive_constraint(co: Coefficients, bounds: tuple[float, float]) -> Constraint:
+    """|τ5| ≤ bounds[0], |f6| ≤ bounds[1] (``actuator_constraints``' second)."""
+    rows, g = _drive_rows(bounds)
+    return Constraint(co.a[:, 1:], co.b[:, 1:], co.c[:, 1:], _DRIVE_F, g, rows)
 
 
 def speed_constraints(path: Path, max_speed: dict[int, tuple[str, float]]) -> list[Constraint]:
@@ -207,8 +216,10 @@ def drive_bounds(
 ) -> tuple[list[Bound], np.ndarray, np.ndarray]:
     """``actuator_bounds`` without the w > 0 row, with the rows' P, R (4, K) (every row from
     sample 0 on: ``exact.row_extrema`` of them is ``exact.bound_extrema`` of the bounds)."""
-    assert aff.co is not None
-    return _drive_constraint(aff.co, bounds).on_w0_rows(aff, (aff.P, aff.Q))
+    rows, g = _drive_rows(bounds)  # ``Constraint.on_w0_rows`` on aff's P, Q (``_on_w0``)
+    Pw, Rw = _on_w0(_DRIVE_F, g, *(np.asarray(x, dtype=float) for x in (aff.P, aff.Q)))
+    out = [Bound(r.constraint, r.code, Pw[i], Rw[i], r.start, r.limit) for i, r in enumerate(rows)]
+    return out, Pw, Rw
 
 
 def stacked_bounds(

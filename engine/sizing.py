@@ -469,7 +469,8 @@ def _needs(
     ``stage`` (N,): the samples of the peak |τ|, |ω|, |P| and the peaks (3, A) (the first
     extreme, a NaN first), 2·∫ max(P, 0) of each stage (S, A) (``segment_work``'s segments
     halved and summed), W+ and ∫ P (A,) summed stage by stage from 0.0, and ∫ τ² (A,) (``rms``'s
-    trapezoid). Compiled (numba): one pass per row instead of ~40 array operations, in their
+    trapezoid). Compiled (numba): per row a pass over the segments (no state carried from one to
+    the next), one for the peaks and the sums, instead of ~40 array operations, in their
     arithmetic and numpy's summation (``_pairwise`` from 0.0; ``np.maximum`` the later value on
     a tie)."""
     A, N = tau.shape
@@ -487,21 +488,22 @@ def _needs(
     for i in range(N - 1):
         steps[i] = t[i + 1] - t[i]
     for r in range(A):
-        b0, b1, b2 = abs(tau[r, 0]), abs(om[r, 0]), abs(tau[r, 0] * om[r, 0])  # the peaks
-        k0 = k1 = k2 = 0  # and their samples: the first largest, a first NaN for good
-        for i in range(N - 1):
+        for i in range(N - 1):  # the segments' terms: no state carried from one to the next
             dt = steps[i]
             ta, tb, oa, ob = tau[r, i], tau[r, i + 1], om[r, i], om[r, i + 1]
             a, b = ta * oa, tb * ob
             pos[i], net[i] = _segment(a, b) * dt, (b + a) * dt
             sq[i] = 0.5 * (tb * tb + ta * ta) * dt
-            v0, v1, v2 = abs(tb), abs(ob), abs(b)
+        b0, b1, b2 = abs(tau[r, 0]), abs(om[r, 0]), abs(tau[r, 0] * om[r, 0])  # the peaks
+        k0 = k1 = k2 = 0  # and their samples: the first largest, a first NaN for good
+        for i in range(1, N):
+            v0, v1, v2 = abs(tau[r, i]), abs(om[r, i]), abs(tau[r, i] * om[r, i])
             if v0 > b0 or (v0 != v0 and b0 == b0):
-                b0, k0 = v0, i + 1
+                b0, k0 = v0, i
             if v1 > b1 or (v1 != v1 and b1 == b1):
-                b1, k1 = v1, i + 1
+                b1, k1 = v1, i
             if v2 > b2 or (v2 != v2 and b2 == b2):
-                b2, k2 = v2, i + 1
+                b2, k2 = v2, i
         at[0, r], at[1, r], at[2, r] = k0, k1, k2
         peak[0, r], peak[1, r], peak[2, r] = b0, b1, b2
         for k in range(S):

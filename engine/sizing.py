@@ -121,11 +121,12 @@ def positive_work(t: np.ndarray, p: np.ndarray) -> Any:
 
 def _frozen(cls: type[_T], **values: Any) -> _T:
     """The frozen dataclass ``cls`` with every field's value ``values``, equal to
-    ``cls(**values)``, without the generated ``__init__``'s ``object.__setattr__`` per field
-    (the sizing forms one ``ActuatorSizing`` and one ``Series`` per actuator per analysis: ~3 µs
-    each of its ~0.2 ms, issue 28); ``tests/engine/test_sizing_demand.py`` checks the fields."""
+    ``cls(**values)``, without the generated ``__init__``'s ``object.__setattr__`` per field:
+    the keyword arguments' own new dict becomes the instance's (copying 22 fields into the
+    empty one took ~3 µs more; the sizing forms one ``ActuatorSizing`` and one ``Series`` per
+    actuator per analysis, issue 28); ``tests/engine/test_sizing_demand.py`` checks the fields."""
     obj = object.__new__(cls)
-    obj.__dict__.update(values)
+    object.__setattr__(obj, "__dict__", values)
     return obj
 
 

@@ -60,7 +60,7 @@ def held_trig(model: ChainModel, q: np.ndarray, moving: tuple[int, ...]) -> Trig
     phi = as_samples("q", q, model.ndof) @ model.A.T + model.phi0
     held, turned = memo(model, ("held", moving), lambda: _held_directions(model, moving))
     fixed = phi[:, held]
-    if not (fixed.view(np.int64) == fixed[:1].view(np.int64)).all():
+    if not fixed.size or not (fixed.view(np.int64) == fixed[:1].view(np.int64)).all():
         return np.sin(phi), np.cos(phi)
     out = []
     for f in (np.sin, np.cos):

@@ -462,7 +462,7 @@ def test_held_trig_is_direction_trig(seed: int) -> None:
     too (seed 3) every direction is evaluated at every sample."""
     full = full_model(PRESETS["paper"]())
     rng = np.random.default_rng(seed)
-    n = int(rng.integers(1, 400))
+    n = int(rng.integers(1, 400)) if seed else 0  # no samples too
     q = np.tile(rng.uniform(-1.0, 1.0, 9), (n, 1))
     q[:, 3:6] = rng.uniform(-1.0, 1.0, (n, 3))
     if seed == 3:

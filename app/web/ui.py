@@ -25,9 +25,9 @@
   near it or the page is idle, issue 33); the answer ``{"type": "parts", "rev", "parts",
   "status", "body": {"panels", "digests", "torque_speed"}}`` (``parts``: the names asked) is a
   409 once a newer revision has been prepared. A scenario request with ``"scene": false``
-  leaves the scene as it is (it is out of the page's view: a software-WebGL frame of an
-  unseen scene costs the page's thread ~20 ms); ``{"type": "scene"}`` shows the revision last
-  prepared when it comes near the view.
+  leaves the scene as it is (it is out of the page's view: in software WebGL a frame of an
+  unseen scene costs ~20 ms of its process and ~30 ms of the GPU process, ``app.scene.client``);
+  ``{"type": "scene"}`` shows the revision last prepared when it comes near the view.
 """
 
 from __future__ import annotations

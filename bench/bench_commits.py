@@ -15,6 +15,8 @@ side. The page starts scrolled to the scene (``bench_browser.open_page`` waits f
 there): at 1366×768 no panel is near it, at 1920×1080 figs. 7–9 are. ``--view fig7`` scrolls
 that panel to the top of the window instead; the scene is then out of view and not waited for
 (a page from issue 33 on updates it only near the view, abdfae4's never draws it there).
+``--page-only`` serves the baseline's page (its ``static/``) from the working tree's server on
+side A, so the sides differ by their page alone (issue 32's comparison of the static files).
 
 Printed: each side's breakdown (``bench_browser.summarise``: total, plots, scene, compute,
 payload, frames, viser, transfer, parse, render, scene_client, each panel's draw), then the
@@ -57,17 +59,18 @@ from bench_browser import (  # noqa: E402
 )
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-#: Runs ``exocrutch serve`` from the tree in ``sys.argv[1]`` after checking that ``app`` and the
-#: page (``exocrutch_static``, which the editable install maps to the working tree's
-#: ``static/``) come from there: ``sys.argv[2]`` holds an ``exocrutch_static`` link to it.
+#: Runs ``exocrutch serve`` from the tree in ``sys.argv[1]`` after checking that ``app`` comes
+#: from there and the page (``exocrutch_static``, which the editable install maps to the working
+#: tree's ``static/``) from the ``exocrutch_static`` link in ``sys.argv[2]``.
 SERVE = """import importlib.util, sys
 from pathlib import Path
 tree, shim = sys.argv[1], sys.argv[2]
 sys.path[:0] = [tree, shim]
 import app
 page = Path(importlib.util.find_spec("exocrutch_static").submodule_search_locations[0])
-for got in (Path(app.__file__), page):
-    assert got.resolve().is_relative_to(Path(tree).resolve()), (got, tree)
+static = (Path(shim) / "exocrutch_static").resolve()
+assert Path(app.__file__).resolve().is_relative_to(Path(tree).resolve()), (app.__file__, tree)
+assert page.resolve() == static, (page, static)
 from app.cli import main
 sys.argv = ["exocrutch", "serve", *sys.argv[3:]]
 raise SystemExit(main())
@@ -80,15 +83,15 @@ def load() -> str:
 
 
 class Server:
-    """One side's ``exocrutch serve`` in its own process on free ports of 127.0.0.1, its output
-    in ``log``."""
+    """One side's ``exocrutch serve`` of ``tree`` in its own process on free ports of 127.0.0.1,
+    serving the page in ``static`` (default the tree's), its output in ``log``."""
 
-    def __init__(self, tree: Path, log: Path) -> None:
+    def __init__(self, tree: Path, log: Path, static: Path | None = None) -> None:
         self.port, self.viser = free_port(), free_port()
         self.log = log
         shim = log.with_suffix(".shim")
         shim.mkdir()
-        (shim / "exocrutch_static").symlink_to(tree / "static")
+        (shim / "exocrutch_static").symlink_to(static or tree / "static")
         with log.open("w") as out:
             self.proc = subprocess.Popen(
                 [sys.executable, "-c", SERVE, str(tree), str(shim), "--host", "127.0.0.1"]
@@ -173,6 +176,12 @@ def main() -> int:
     ap.add_argument("--pause-ms", type=float, default=50)
     ap.add_argument("--window", default="1366x768", help="the page's size W×H (e.g. 1920x1080)")
     ap.add_argument(
+        "--page-only",
+        action="store_true",
+        help="A: the baseline's page (static/) served by the working tree's server, so the two "
+        "sides differ by their page alone",
+    )
+    ap.add_argument(
         "--view",
         default="",
         help="a panel (fig7, phase, …) scrolled to the top of the window before the changes; "
@@ -196,9 +205,10 @@ def main() -> int:
         text=True,
     ).stdout.strip()
     view = f"{args.window}, " + (
-        f"panel {args.view} at the top" if args.view else "the first screen"
+        f"panel {args.view} at the top" if args.view else "the scene in view"
     )
-    print(f"A = {base} (git worktree), B = working tree {ROOT} ({head}); {view}; load {load()}")
+    a = f"{base}'s page served by the working tree" if args.page_only else f"{base} (git worktree)"
+    print(f"A = {a}, B = working tree {ROOT} ({head}); {view}; load {load()}")
     rows: dict[str, list[dict]] = {"A": [], "B": []}
     rounds = []
     with contextlib.ExitStack() as stack:
@@ -213,10 +223,14 @@ def main() -> int:
             cwd=ROOT,
             check=False,
         )
-        trees = {"A": tree, "B": ROOT}
+        trees = {"A": ROOT if args.page_only else tree, "B": ROOT}
+        pages = {"A": tree / "static", "B": ROOT / "static"}
         p = stack.enter_context(sync_playwright())
         for r in range(args.rounds):
-            servers = {side: Server(t, Path(tmp) / f"{side}{r}.log") for side, t in trees.items()}
+            servers = {
+                side: Server(t, Path(tmp) / f"{side}{r}.log", pages[side])
+                for side, t in trees.items()
+            }
             try:
                 for s in servers.values():
                     s.wait()

@@ -92,7 +92,7 @@ def geometry(sc: Scenario, full: ChainModel, q_legs: np.ndarray) -> FeetGeometry
     foot = full.index("foot_r_com")
     arch = np.array([j for j in full.massive if j != foot])
     # a point is held still when none of its directions turns with θ4, θ5 or d6 (and no d6 term)
-    moving_dirs = np.flatnonzero(np.abs(full.A[:, 3:6]).sum(axis=1) > 0)
+    moving_dirs = kinematics.held_directions(full, REDUCED_JOINTS)[1]
     uses = (full.L[:, moving_dirs] != 0).any(axis=1) | (full.D != 0).any(axis=1)
     held = np.array([j for j in arch if not uses[j]])
     x_held = kinematics.positions(full, q_legs, held)[0, :, 0] - full.base[0]

@@ -58,7 +58,7 @@ def held_trig(model: ChainModel, q: np.ndarray, moving: tuple[int, ...]) -> Trig
     sample, when every sample's φ there has the first's bits (else at every sample), and the
     others' at every sample: bit for bit ``direction_trig``'s (the element-wise sin, cos)."""
     phi = as_samples("q", q, model.ndof) @ model.A.T + model.phi0
-    held, turned = memo(model, ("held", moving), lambda: _held_directions(model, moving))
+    held, turned = memo(model, ("held", moving), lambda: held_directions(model, moving))
     fixed = phi[:, held]
     if not fixed.size or not (fixed.view(np.int64) == fixed[:1].view(np.int64)).all():
         return np.sin(phi), np.cos(phi)
@@ -70,7 +70,7 @@ def held_trig(model: ChainModel, q: np.ndarray, moving: tuple[int, ...]) -> Trig
     return out[0], out[1]
 
 
-def _held_directions(model: ChainModel, moving: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+def held_directions(model: ChainModel, moving: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """The directions (rows of A) none of the coordinates ``moving`` turns, and the others."""
     turned = model.A[:, list(moving)].any(axis=1)
     return np.flatnonzero(~turned), np.flatnonzero(turned)

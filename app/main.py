@@ -31,7 +31,7 @@ from app.api import (
 )
 from app.api.deps import Compute, ORJSONResponse
 from app.api.limits import BodyGuard, InFlightLimit
-from app.config import VERSION, Settings, get_settings
+from app.config import MAX_POINTS, VERSION, Settings, get_settings
 from app.gc_policy import freeze_startup_objects
 from app.web import ui
 
@@ -114,6 +114,23 @@ def operation_id(route: APIRoute) -> str:
     return head + "".join(w.capitalize() for w in rest)
 
 
+def first_request() -> None:
+    """What the page's first request runs, outside every cache: the default scenario's
+    analysis with every part, its whole page payload and its scene frames (the imports and
+    numba's compiled functions they load on first use are then there before the start-up
+    freeze, ``app.gc_policy``)."""
+    from app.scene.frames import build_frames
+    from app.services import CacheEntry, canonical_key
+    from app.web.sessions import PagePayload
+    from engine.params import Scenario
+    from engine.pipeline import analyze
+
+    sc = Scenario()
+    a = analyze(sc)
+    PagePayload(CacheEntry(a, canonical_key(sc)), MAX_POINTS).body()
+    build_frames(a)
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     """The FastAPI application (REST API, the page, the error handlers) for ``settings``
     (default: from the environment, ``EXOCRUTCH_*``)."""
@@ -124,7 +141,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         if settings.gc_freeze:
-            freeze_startup_objects()
+            freeze_startup_objects(first_request)
         jobs.start(app)
         yield
         if settings.gc_freeze:

@@ -364,8 +364,37 @@ def test_layout_screenshots(browser, live, artifacts, size):
         scene_w = page.evaluate("document.querySelector('.scene-wrap').clientWidth")
         main_w = page.evaluate("document.querySelector('main').clientWidth")
         assert scene_w >= 0.6 * main_w
+        # A card contains its paint (static/app.css): what it would draw outside is cut off.
+        assert page.evaluate(OUTSIDE_CARDS) == []
     finally:
         ctx.close()
+
+
+#: The boxes drawn outside their card (``.card``: ``contain: content``), each as "card › tag.class
+#: left,top,right,bottom": those inside an SVG (clipped by their plot), a scroller or a
+#: clipping box are left out, which cut them off themselves.
+OUTSIDE_CARDS = """() => {
+  const out = [];
+  for (const card of document.querySelectorAll('.card')) {
+    if (!card.getClientRects().length) continue;
+    const c = card.getBoundingClientRect();
+    for (const e of card.querySelectorAll('*')) {
+      if (e.parentElement.closest('svg')) continue;
+      let clipped = false;
+      for (let p = e.parentElement; p !== card; p = p.parentElement) {
+        const s = getComputedStyle(p);
+        if (s.overflowX !== 'visible' || s.overflowY !== 'visible') { clipped = true; break; }
+      }
+      const r = e.getBoundingClientRect();
+      if (clipped || !r.width || !r.height) continue;
+      if (r.left < c.left - 1 || r.top < c.top - 1 || r.right > c.right + 1 || r.bottom > c.bottom + 1) {
+        const box = [r.left, r.top, r.right, r.bottom].map(Math.round).join(',');
+        out.push(`${card.id || card.className} › ${e.tagName.toLowerCase()}.${e.className} ${box}`);
+      }
+    }
+  }
+  return out;
+}"""
 
 
 def _plot_state(page, panel: str) -> dict:

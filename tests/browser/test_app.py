@@ -387,7 +387,9 @@ OUTSIDE_CARDS = """() => {
       }
       const r = e.getBoundingClientRect();
       if (clipped || !r.width || !r.height) continue;
-      if (r.left < c.left - 1 || r.top < c.top - 1 || r.right > c.right + 1 || r.bottom > c.bottom + 1) {
+      const inside = r.left >= c.left - 1 && r.top >= c.top - 1
+        && r.right <= c.right + 1 && r.bottom <= c.bottom + 1;
+      if (!inside) {
         const box = [r.left, r.top, r.right, r.bottom].map(Math.round).join(',');
         out.push(`${card.id || card.className} › ${e.tagName.toLowerCase()}.${e.className} ${box}`);
       }

@@ -10,11 +10,11 @@ vs 18.6 ms, this 2-core machine shared with other work), which is why that colle
 deferring full collections to idle time) was removed.
 
 That bench analyses before it freezes. A server froze before its first request, which then
-created ~50,000 long-lived objects of its own (the modules it imports on first use, numba's
+created ~60,000 long-lived objects of its own (the modules it imports on first use, numba's
 compiled functions loaded from their cache): those were left to the automatic collection,
 whose first full pass (~40 ms) fell inside a slider change some 35 changes later
-(``docs/performance.md``, tenth session). ``warm`` runs that first request's path before the
-freeze.
+(``docs/performance.md``, tenth session; ``bench/bench_gc.py --startup``). ``warm`` runs that
+first request's path before the freeze.
 """
 
 from __future__ import annotations

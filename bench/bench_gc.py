@@ -4,10 +4,16 @@ automatic collection alone and with one ``gc.freeze()`` after start-up
 (``app.gc_policy.freeze_startup_objects``, what the app does), in turns.
 
     python bench/bench_gc.py [--n 80] [--repeat 1]
+    python bench/bench_gc.py --startup [--n 400]
 
 Prints p50 / p95 / max per policy and the full-collection pauses inside requests
 (gc.callbacks), then what one full collection costs with the cache filled: traversing
-everything, and after the survivors were frozen.
+everything, and after the survivors were frozen. This warms the analysis before it freezes.
+
+``--startup`` compares the server's start-up freeze as it was and as it is, each in a fresh
+interpreter: the freeze before the first request, and after ``app.main.first_request``. Each
+then makes ``--n`` page changes (analysis, page payload, scene frames) and prints the full
+collections inside them and the objects the collector tracks at the end.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import argparse
 import gc
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -56,11 +63,54 @@ def pct(xs: list[float], q: float) -> float:
     return xs[min(len(xs) - 1, round(q * (len(xs) - 1)))]
 
 
+def startup(when: str, n: int) -> None:
+    """One fresh interpreter's start-up freeze ``when`` ("before" the first request or
+    "after" it, ``app.main.first_request``), then ``n`` page changes (``--startup``)."""
+    from app.main import first_request
+    from app.scene.frames import build_frames
+    from app.web.sessions import payload_of
+
+    freeze_startup_objects(first_request if when == "after" else None)
+    pauses: list[float] = []
+    t_start = [0.0]
+
+    def watch(phase: str, info: dict) -> None:
+        if info["generation"] == 2 and phase == "start":
+            t_start[0] = time.perf_counter()
+        elif info["generation"] == 2:
+            pauses.append(1e3 * (time.perf_counter() - t_start[0]))
+
+    gc.callbacks.append(watch)
+    for i in range(n):
+        sc = resolve_scenario({"body": {"M4": round(3.0 + 0.01 * i, 6)}})
+        entry = CACHE.entry(sc)[0]
+        payload_of(entry)[0].body()
+        build_frames(entry.analysis)
+    gc.callbacks.remove(watch)
+    gc.collect(1)  # the young garbage, not a full pass
+    took = f" ({', '.join(f'{p:.0f}' for p in pauses)} ms)" if pauses else ""
+    print(
+        f"freeze {when:6s} the first request: {len(pauses)} full collections in {n} page "
+        f"changes{took}; {len(gc.get_objects())} objects tracked at the end",
+        flush=True,
+    )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=80)
     ap.add_argument("--repeat", type=int, default=1, help="rounds of all policies (in turn)")
+    ap.add_argument("--startup", action="store_true", help="the start-up freeze, as it was and is")
+    ap.add_argument("--_startup", choices=("before", "after"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args._startup:
+        startup(args._startup, args.n)
+        return 0
+    if args.startup:
+        for when in ("before", "after"):
+            cmd = [sys.executable, __file__, "--_startup", when, "--n", str(args.n)]
+            subprocess.run(cmd, check=True)
+        return 0
     analysis(resolve_scenario({}))  # warm
     policies = (("automatic", False), ("freeze", True))
     for r in range(args.repeat):

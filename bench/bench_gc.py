@@ -19,11 +19,13 @@ collections inside them and the objects the collector tracks at the end.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -32,7 +34,9 @@ from app.gc_policy import freeze_startup_objects  # noqa: E402
 from app.services import CACHE, analysis, resolve_scenario  # noqa: E402
 
 
-def run(n: int, offset: float) -> tuple[list[float], list[float]]:
+@contextlib.contextmanager
+def full_collections() -> Iterator[list[float]]:
+    """The pauses [ms] of the full (generation-2) collections while the block runs."""
     pauses: list[float] = []
     t_start = [0.0]
 
@@ -45,16 +49,21 @@ def run(n: int, offset: float) -> tuple[list[float], list[float]]:
             pauses.append(1e3 * (time.perf_counter() - t_start[0]))
 
     gc.callbacks.append(watch)
-    times = []
     try:
+        yield pauses
+    finally:
+        gc.callbacks.remove(watch)
+
+
+def run(n: int, offset: float) -> tuple[list[float], list[float]]:
+    times = []
+    with full_collections() as pauses:
         for i in range(n):
             sc = resolve_scenario({"body": {"M4": round(offset + 0.05 * i, 6)}})
             t0 = time.perf_counter()
             analysis(sc)
             times.append(1e3 * (time.perf_counter() - t0))
             time.sleep(0.01)  # a client's think time shorter than the idle threshold
-    finally:
-        gc.callbacks.remove(watch)
     return times, pauses
 
 
@@ -71,22 +80,12 @@ def startup(when: str, n: int) -> None:
     from app.web.sessions import payload_of
 
     freeze_startup_objects(first_request if when == "after" else None)
-    pauses: list[float] = []
-    t_start = [0.0]
-
-    def watch(phase: str, info: dict) -> None:
-        if info["generation"] == 2 and phase == "start":
-            t_start[0] = time.perf_counter()
-        elif info["generation"] == 2:
-            pauses.append(1e3 * (time.perf_counter() - t_start[0]))
-
-    gc.callbacks.append(watch)
-    for i in range(n):
-        sc = resolve_scenario({"body": {"M4": round(3.0 + 0.01 * i, 6)}})
-        entry = CACHE.entry(sc)[0]
-        payload_of(entry)[0].body()
-        build_frames(entry.analysis)
-    gc.callbacks.remove(watch)
+    with full_collections() as pauses:
+        for i in range(n):
+            sc = resolve_scenario({"body": {"M4": round(3.0 + 0.01 * i, 6)}})
+            entry = CACHE.entry(sc)[0]
+            payload_of(entry)[0].body()
+            build_frames(entry.analysis)
     gc.collect(1)  # the young garbage, not a full pass
     took = f" ({', '.join(f'{p:.0f}' for p in pauses)} ms)" if pauses else ""
     print(

@@ -16,8 +16,8 @@ ROOT = Path(__file__).resolve().parents[2]
 CHANGES = 3
 
 
-@pytest.mark.parametrize("driver", ["page", "devtools"])
-def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> None:
+def _bench(tmp_path: Path, *opts: str) -> tuple[subprocess.CompletedProcess, dict]:
+    """``bench/bench_browser.py --changes CHANGES --probe 3 OPTS`` and the JSON it wrote."""
     if not Path(CHROMIUM).exists():
         pytest.skip(f"no chromium at {CHROMIUM}")
     out = tmp_path / "bench.json"
@@ -25,14 +25,10 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
         [
             sys.executable,
             str(ROOT / "bench" / "bench_browser.py"),
-            "--changes",
-            str(CHANGES),
-            "--driver",
-            driver,
-            "--out",
-            str(out),
-            "--probe",
-            "3",
+            f"--changes={CHANGES}",
+            "--probe=3",
+            f"--out={out}",
+            *opts,
         ],
         capture_output=True,
         text=True,
@@ -40,8 +36,11 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
         cwd=ROOT,
     )
     assert run.returncode == 0, run.stderr[-3000:]
-    assert f"driver {driver}" in run.stdout
-    got = json.loads(out.read_text())
+    return run, json.loads(out.read_text())
+
+
+def _check_run(got: dict, driver: str) -> None:
+    """One run measured every change: new scenarios, then the same ones revisited."""
     assert got["driver"] == driver
     rows = got["rows"]
     assert [r["series"].split()[0] for r in rows] == ["new"] * CHANGES + ["revisited"] * CHANGES
@@ -64,40 +63,26 @@ def test_bench_browser_measures_every_change(driver: str, tmp_path: Path) -> Non
     # The machine probes ran the analysis before and after the browser.
     probes = got["machine"]["probes"]
     assert len(probes) == 2 and all(p["n"] == 3 and 0 < p["p50"] <= p["max"] for p in probes)
-    assert "machine: the analysis alone" in run.stdout
+
+
+def test_bench_browser_measures_every_change_with_devtools(tmp_path: Path) -> None:
+    run, got = _bench(tmp_path, "--driver=devtools")
+    assert "driver devtools" in run.stdout and "machine: the analysis alone" in run.stdout
+    _check_run(got, "devtools")
 
 
 def test_bench_browser_repeats_and_pools(tmp_path: Path) -> None:
-    """``--repeat``: whole runs in their own processes, every change pooled per series."""
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"no chromium at {CHROMIUM}")
-    out = tmp_path / "pooled.json"
-    run = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "bench" / "bench_browser.py"),
-            "--changes",
-            "2",
-            "--probe",
-            "1",
-            "--repeat",
-            "2",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=ROOT,
-    )
-    assert run.returncode == 0, run.stderr[-3000:]
-    got = json.loads(out.read_text())
+    """``--repeat``: whole runs (the page driver) in their own processes, each measuring every
+    change, and every change pooled per series."""
+    run, got = _bench(tmp_path, "--driver=page", "--repeat=2")
     assert len(got["runs"]) == 2
+    for one in got["runs"]:
+        _check_run(one, "page")
     for key in ("miss", "hit"):
         pooled = got["pooled"][key]
         rows = [r for g in got["runs"] for r in g["rows"] if r["series"] == pooled["label"]]
         totals = [r["total"] for r in rows]
-        assert pooled["n"] == len(totals) == 4
+        assert pooled["n"] == len(totals) == 2 * CHANGES
         assert min(totals) <= pooled["p50"] <= pooled["p95"] <= max(totals)
         assert pooled["runs_p95"] == [g[key]["total"]["p95"] for g in got["runs"]]
-    assert run.stdout.count("run ") >= 2 and "4 changes in 2 runs" in run.stdout
+    assert run.stdout.count("run ") >= 2 and f"{2 * CHANGES} changes in 2 runs" in run.stdout

@@ -2,10 +2,11 @@
 of the page is on screen once the first analysis is drawn, and a shared link restores its
 scenario, however late the later scripts arrive.
 
-The later scripts are held back by Playwright's ``route`` with a different delay on each of
-20 fresh loads, while the UI config (what the first analysis waits for) is answered at once:
-with the old classic scripts the page fired ``exo:init`` before workflow.js and compare.js had
-run and came up without half its groups (measured: 4 of 4 fresh visits on a busy machine)."""
+The later scripts are held back by Playwright's ``route``, one on each of 8 fresh loads (each
+script once, every other load a shared link), while the UI config (what the first analysis
+waits for) is answered at once: with the old classic scripts the page fired ``exo:init`` before
+workflow.js and compare.js had run and came up without half its groups (measured: 4 of 4 fresh
+visits on a busy machine)."""
 
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ PARTS = {
     "verify": "[data-testid=verify]",
     "drives": "[data-testid=drives]",
 }
-LOADS = 20
+LOADS = len(LATE)  # each late script held back once
 LINK = {"gait.d": 0.3, "bounds.tau5_max": 1800.0, "friction.mu_crutch": 0.8}
 
 
@@ -50,7 +51,7 @@ def _delay_late_scripts(page, delays: dict[str, float]) -> None:
 
 def _no_scene(page) -> None:
     """The 3-D scene's client is not what this test is about: an empty page in its frame keeps
-    20 software-WebGL start-ups out of the run."""
+    LOADS software-WebGL start-ups out of the run."""
     page.route("**/scene/**", lambda r: r.fulfill(content_type="text/html", body="<!doctype html>"))
 
 

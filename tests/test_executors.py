@@ -141,3 +141,26 @@ def test_a_waiting_map_wakes_when_its_task_ends_not_at_a_poll() -> None:
 
 def test_chunk_sizes() -> None:
     assert chunk_size(400, 2) == 16 and chunk_size(20, 2) == 3 and chunk_size(1, 8) == 1
+
+
+def test_an_app_ends_only_after_its_workers_started(monkeypatch) -> None:
+    """A lifespan shorter than the worker processes' start waits for it: a pool made after the
+    interpreter's exit began is never told to stop, and the exit waits for its processes (a
+    test's interpreter hung so once)."""
+    from fastapi.testclient import TestClient
+
+    from app.config import Settings
+    from app.main import create_app
+
+    started = threading.Event()
+
+    def slow_start(self: LocalProcesses) -> None:
+        time.sleep(1.0)  # a spawn under load: the engine's import in each worker
+        started.set()
+
+    monkeypatch.setattr(LocalProcesses, "start", slow_start)
+    app = create_app(Settings(compute_processes=True, gc_freeze=False, resume_jobs=False))
+    with TestClient(app):
+        pass  # the lifespan's start and end, at once
+    assert started.is_set()
+    assert not app.state.starting_workers.is_alive()

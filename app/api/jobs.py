@@ -76,19 +76,29 @@ def start(app: FastAPI) -> None:
     queued (``JobRunner.resume``)."""
     settings = app.state.settings
     if settings.compute_processes:
-        threading.Thread(
+        app.state.starting_workers = threading.Thread(
             target=local_processes(settings.compute_workers).start,
             name="exocrutch-start-workers",
             daemon=True,
-        ).start()
+        )
+        app.state.starting_workers.start()
     if settings.resume_jobs:
         threading.Thread(
             target=lambda: runner(app).resume(), name="exocrutch-resume-jobs", daemon=True
         ).start()
 
 
+#: Longest wait [s] at the app's end for its worker processes' start (1–2 s, more under load).
+START_JOIN_S = 60.0
+
+
 def stop(app: FastAPI) -> None:
-    """Stop the running job (at the app's lifespan end)."""
+    """Stop the running job (at the app's lifespan end), once the worker processes' start has
+    returned: a pool made after the interpreter's exit began would never be told to stop, and
+    the exit would wait for its processes for ever (seen once in ``tests/test_server.py``)."""
+    starting = getattr(app.state, "starting_workers", None)
+    if starting is not None:
+        starting.join(START_JOIN_S)
     jobs = getattr(app.state, "jobs", None)
     if jobs is not None:
         jobs.stop()

@@ -135,7 +135,16 @@ class Settings(BaseSettings):
         description="gzip level of HTTP answers of at least gzip_min_bytes to a "
         "client that accepts gzip (1 fastest … 9 smallest; 0 off). Level 1 makes the 1.45 MB "
         "analysis 0.62 MB (level 6: 0.58 MB) for a tenth of level 6's CPU (bench/bench_gzip.py)."
-        " The page's websocket is compressed when the browser offers permessage-deflate.",
+        " The page's websocket has its own level (ws_deflate_level).",
+    )
+    ws_deflate_level: int = Field(
+        1,
+        ge=0,
+        le=9,
+        description="zlib level of the websockets' permessage-deflate (RFC 7692), which every "
+        "browser offers (1 fastest … 9 smallest; 0: declined, messages go uncompressed). Level "
+        "1 makes a 64 kB page answer 20 kB in 0.5 ms, against 18 kB in 1.7–3.8 ms at wsproto's "
+        "own level 6 (bench/bench_ws_deflate.py). One level per process (app.server).",
     )
     gzip_min_bytes: int = Field(
         1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed."

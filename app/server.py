@@ -10,7 +10,11 @@ socket, a head trickled a line a second and an idle keep-alive connection are al
 ``Settings.head_timeout_s`` after they last had a complete head (``bench/bench_slow_heads.py``
 measures it). Hypercorn has no connection limit; ``Settings.max_connections`` bounds the
 requests in flight instead (``app.api.limits.InFlightLimit``), which idle sockets never reach.
-Hypercorn agrees to permessage-deflate whenever a websocket client offers it.
+Hypercorn agrees to permessage-deflate whenever a websocket client offers it, at wsproto's
+fixed zlib level 6, with no setting for either (pgjones/hypercorn#307): ``LeveledDeflate`` is
+that extension at ``Settings.ws_deflate_level``, put where hypercorn's websocket handshake
+takes it from (``install_ws_deflate``; the pinned hypercorn and wsproto,
+``tests/test_ws_deflate.py`` guards both).
 """
 
 from __future__ import annotations
@@ -21,18 +25,59 @@ import socket
 import sys
 import threading
 import time
+import zlib
 from dataclasses import dataclass, field
 
+import hypercorn.protocol.ws_stream
 from hypercorn.asyncio import serve as hypercorn_serve
 from hypercorn.config import Config
 from starlette.types import ASGIApp
+from wsproto.extensions import PerMessageDeflate
+from wsproto.frame_protocol import FrameDecoder, FrameProtocol, Opcode, RsvBits
 
 from app.api.limits import HostGuard
 from app.config import Settings, allowed_hosts
 
 
+class LeveledDeflate(PerMessageDeflate):
+    """wsproto's permessage-deflate with its compressor at zlib level ``level`` (wsproto's own
+    is level 6), or declined at level 0. The frames are those of the extension (RFC 7692,
+    section 7.2.1); only the effort spent on them differs."""
+
+    level = 6
+
+    def accept(self, offer: str) -> str | bool | None:
+        return None if self.level == 0 else super().accept(offer)
+
+    def frame_outbound(
+        self,
+        proto: FrameDecoder | FrameProtocol,
+        opcode: Opcode,
+        rsv: RsvBits,
+        data: bytes,
+        fin: bool,
+    ) -> tuple[RsvBits, bytes]:
+        # wsproto makes its compressor with the first frame of a message when it has none
+        # (none yet, or none kept between messages): this one is made first, at ``level``.
+        if self._compressor is None and opcode in (Opcode.TEXT, Opcode.BINARY):
+            bits = self.client_max_window_bits if proto.client else self.server_max_window_bits
+            self._compressor = zlib.compressobj(self.level, zlib.DEFLATED, -int(bits))
+        return super().frame_outbound(proto, opcode, rsv, data, fin)
+
+
+def install_ws_deflate(level: int) -> None:
+    """Every websocket this process's hypercorn accepts from now on deflates at ``level``
+    (``LeveledDeflate``; 0 declines the extension). Hypercorn's handshake makes the extension
+    it offers as ``ws_stream.PerMessageDeflate()``."""
+    hypercorn.protocol.ws_stream.PerMessageDeflate = type(  # type: ignore[misc]
+        "LeveledDeflate", (LeveledDeflate,), {"level": level}
+    )
+
+
 def server_config(settings: Settings, host: str, port: int) -> Config:
-    """Hypercorn's configuration for the app on ``host:port`` under ``settings``."""
+    """Hypercorn's configuration for the app on ``host:port`` under ``settings`` (and its
+    websockets' deflate level, ``install_ws_deflate``)."""
+    install_ws_deflate(settings.ws_deflate_level)
     config = Config()
     config.bind = [f"[{host}]:{port}" if ":" in host else f"{host}:{port}"]
     config.keep_alive_timeout = settings.head_timeout_s

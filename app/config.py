@@ -143,8 +143,9 @@ class Settings(BaseSettings):
         le=9,
         description="zlib level of the websockets' permessage-deflate (RFC 7692), which every "
         "browser offers (1 fastest … 9 smallest; 0: declined, messages go uncompressed). Level "
-        "1 makes a 64 kB page answer 20 kB in 0.5 ms, against 18 kB in 1.7–3.8 ms at wsproto's "
-        "own level 6 (bench/bench_ws_deflate.py). One level per process (app.server).",
+        "1 makes a 64 kB page answer 20 kB in 0.6 ms of the event loop, against 17 kB in 2.1 "
+        "ms at wsproto's own level 6 (bench/bench_ws_deflate.py). One level per process "
+        "(app.server).",
     )
     gzip_min_bytes: int = Field(
         1000, ge=0, description="Smallest HTTP answer [bytes] that is gzip-compressed."

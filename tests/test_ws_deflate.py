@@ -52,14 +52,10 @@ def test_the_patched_packages_are_the_pinned_ones(name: str) -> None:
     )
 
 
-def _send(level: int | None) -> tuple[dict[bytes, bytes], bool, bytes]:
-    """Hypercorn's handshake of a browser's offer with ``level`` installed (None: wsproto's own
-    extension), then ``TEXT`` sent on the connection it makes: its response headers, the
-    frame's RSV1 bit and payload."""
-    if level is None:
-        ws_stream.PerMessageDeflate = PerMessageDeflate
-    else:
-        install_ws_deflate(level)
+def _send() -> tuple[dict[bytes, bytes], bool, bytes]:
+    """Hypercorn's handshake of a browser's offer with the extension installed now, then
+    ``TEXT`` sent on the connection it makes: its response headers, the frame's RSV1 bit and
+    payload."""
     head = [
         (b"connection", b"Upgrade"),
         (b"upgrade", b"websocket"),
@@ -88,7 +84,8 @@ def _deflated(level: int, text: str) -> bytes:
 
 @pytest.mark.parametrize("level", [1, 6, 9])
 def test_frames_are_deflated_at_the_level_installed(level: int) -> None:
-    headers, rsv1, payload = _send(level)
+    install_ws_deflate(level)
+    headers, rsv1, payload = _send()
     assert headers[b"sec-websocket-extensions"].startswith(b"permessage-deflate")
     assert rsv1
     assert payload == _deflated(level, TEXT)
@@ -99,13 +96,17 @@ def test_frames_are_deflated_at_the_level_installed(level: int) -> None:
 def test_level_1_is_not_wsprotos_own_level() -> None:
     """The patch changes something: wsproto's own extension, in the same handshake, makes
     level 6's frames, smaller than level 1's."""
-    stock, ours = _send(None)[2], _send(1)[2]
+    ws_stream.PerMessageDeflate = PerMessageDeflate
+    stock = _send()[2]
+    install_ws_deflate(1)
+    ours = _send()[2]
     assert stock == _deflated(6, TEXT) and ours == _deflated(1, TEXT)
     assert len(ours) > len(stock)
 
 
 def test_level_0_declines_the_extension() -> None:
-    headers, rsv1, payload = _send(0)
+    install_ws_deflate(0)
+    headers, rsv1, payload = _send()
     assert b"sec-websocket-extensions" not in headers
     assert not rsv1 and payload == TEXT.encode()
 
@@ -113,4 +114,4 @@ def test_level_0_declines_the_extension() -> None:
 def test_server_config_installs_the_settings_level() -> None:
     server_config(Settings(ws_deflate_level=3), "127.0.0.1", 9)
     assert ws_stream.PerMessageDeflate.level == 3
-    assert _send(3)[2] == _deflated(3, TEXT)
+    assert _send()[2] == _deflated(3, TEXT)
